@@ -1,0 +1,455 @@
+//! The serial-chain model: joints, links, and the validated [`Chain`].
+
+use nalgebra::{Isometry3, Matrix3, SymmetricEigen, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, RobotError};
+use crate::spatial::{RigidInertia, Xform};
+
+/// How a joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// Rotation about the axis, within limits.
+    Revolute,
+    /// Rotation about the axis without position limits.
+    Continuous,
+    /// Translation along the axis.
+    Prismatic,
+}
+
+impl JointKind {
+    /// `true` for revolute and continuous joints.
+    pub fn is_rotational(self) -> bool {
+        !matches!(self, JointKind::Prismatic)
+    }
+}
+
+/// Joint limits. Units: rad or m, N·m or N, rad/s or m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    /// Lowest position.
+    pub lower: f64,
+    /// Highest position.
+    pub upper: f64,
+    /// Largest absolute torque (force); `f64::INFINITY` for none.
+    pub effort: f64,
+    /// Largest absolute velocity; `f64::INFINITY` for none.
+    pub velocity: f64,
+}
+
+/// Stribeck extension of Coulomb friction: near zero velocity the friction rises to
+/// `static_friction`, falling to the Coulomb level over `velocity`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stribeck {
+    /// Breakaway (static) friction, N·m; at least the Coulomb level.
+    pub static_friction: f64,
+    /// Stribeck velocity, rad/s (> 0).
+    pub velocity: f64,
+}
+
+/// Joint friction, on the joint (link) side: `τ_f = b q̇ + F(q̇) sgn(q̇)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Friction {
+    /// Viscous coefficient b, N·m·s/rad.
+    pub viscous: f64,
+    /// Coulomb level Fc, N·m.
+    pub coulomb: f64,
+    /// Optional Stribeck effect.
+    pub stribeck: Option<Stribeck>,
+}
+
+impl Friction {
+    /// `true` when the joint has no friction at all.
+    pub fn is_zero(&self) -> bool {
+        self.viscous == 0.0 && self.coulomb == 0.0 && self.stribeck.is_none()
+    }
+}
+
+/// Joint elasticity between motor and link (Spong's model). All on the link side of the gear.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Flexibility {
+    /// Motor inertia reflected through the gear, kg·m² (> 0).
+    pub motor_inertia: f64,
+    /// Joint stiffness, N·m/rad (> 0).
+    pub stiffness: f64,
+    /// Joint damping, N·m·s/rad (≥ 0).
+    pub damping: f64,
+}
+
+/// One joint: the transform from the parent link's frame, the axis, and its drive.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Joint {
+    /// Name (unique within the chain).
+    pub name: String,
+    /// Kind of motion.
+    pub kind: JointKind,
+    /// Unit axis in the joint frame.
+    pub axis: Vector3<f64>,
+    /// Pose of the joint frame in the parent link's frame (at q = 0 the child link frame).
+    pub origin: Isometry3<f64>,
+    /// Limits; required for revolute and prismatic joints.
+    pub limits: Option<Limits>,
+    /// Friction.
+    pub friction: Friction,
+    /// Optional elasticity between motor and link.
+    pub flexibility: Option<Flexibility>,
+    /// Gear ratio motor : joint (1 for direct drive).
+    pub gear_ratio: f64,
+    /// Rotor inertia on the motor side, kg·m²; the plant adds `gear_ratio² · rotor_inertia`
+    /// to the joint (the "armature").
+    pub rotor_inertia: f64,
+}
+
+impl Joint {
+    /// A revolute joint about `axis` at `origin`, with limits and no friction.
+    pub fn revolute(name: &str, origin: Isometry3<f64>, axis: Vector3<f64>, limits: Limits) -> Self {
+        Joint {
+            name: name.to_string(),
+            kind: JointKind::Revolute,
+            axis,
+            origin,
+            limits: Some(limits),
+            friction: Friction::default(),
+            flexibility: None,
+            gear_ratio: 1.0,
+            rotor_inertia: 0.0,
+        }
+    }
+
+    /// The reflected rotor inertia `gear_ratio² · rotor_inertia`.
+    pub fn armature(&self) -> f64 {
+        self.gear_ratio * self.gear_ratio * self.rotor_inertia
+    }
+}
+
+/// One link: mass, centre of mass and inertia in the link frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Link {
+    /// Name (unique within the chain).
+    pub name: String,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the link frame, m.
+    pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass, in link-frame axes, kg·m².
+    pub inertia: Matrix3<f64>,
+}
+
+impl Link {
+    /// A slender rod of length `length` along the link's x axis from the origin, with a
+    /// small radius so that its inertia is positive definite.
+    pub fn rod(name: &str, mass: f64, length: f64, radius: f64) -> Self {
+        let ixx = 0.5 * mass * radius * radius;
+        let iyy = mass * (3.0 * radius * radius + length * length) / 12.0;
+        Link {
+            name: name.to_string(),
+            mass,
+            com: Vector3::new(length / 2.0, 0.0, 0.0),
+            inertia: Matrix3::from_diagonal(&Vector3::new(ixx, iyy, iyy)),
+        }
+    }
+
+    /// The 10 standard inertial parameters about the link origin:
+    /// `[m, m cx, m cy, m cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz]`.
+    pub fn standard_parameters(&self) -> [f64; 10] {
+        let ri = RigidInertia::from_com(self.mass, &self.com, &self.inertia);
+        let i = ri.inertia;
+        [ri.mass, ri.h.x, ri.h.y, ri.h.z, i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]
+    }
+}
+
+/// A validated serial chain with a runtime number of joints.
+///
+/// Link `i` is moved by joint `i`; joint 0's parent is the fixed base. Build one with
+/// [`Chain::new`], from URDF ([`crate::load_urdf`]) or from [`crate::models`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ChainSpec", into = "ChainSpec")]
+pub struct Chain {
+    name: String,
+    base: String,
+    joints: Vec<Joint>,
+    links: Vec<Link>,
+    tool: Isometry3<f64>,
+    origins: Vec<Xform>,
+    inertias: Vec<RigidInertia>,
+}
+
+/// The serialised form of a [`Chain`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct ChainSpec {
+    name: String,
+    base: String,
+    joints: Vec<Joint>,
+    links: Vec<Link>,
+    tool: Isometry3<f64>,
+}
+
+impl TryFrom<ChainSpec> for Chain {
+    type Error = RobotError;
+    fn try_from(s: ChainSpec) -> Result<Chain> {
+        Chain::new(&s.name, &s.base, s.joints, s.links)?.with_tool(s.tool)
+    }
+}
+
+impl From<Chain> for ChainSpec {
+    fn from(c: Chain) -> ChainSpec {
+        ChainSpec { name: c.name, base: c.base, joints: c.joints, links: c.links, tool: c.tool }
+    }
+}
+
+fn invalid(element: &'static str, name: &str, message: impl Into<String>) -> RobotError {
+    RobotError::InvalidModel { element, name: name.to_string(), message: message.into() }
+}
+
+/// Checks an inertia tensor about the centre of mass: finite, symmetric, positive definite,
+/// principal moments obeying the triangle inequality. Returns a message on failure.
+pub(crate) fn check_inertia(i: &Matrix3<f64>) -> std::result::Result<(), String> {
+    if i.iter().any(|v| !v.is_finite()) {
+        return Err("inertia has a non-finite entry".into());
+    }
+    if (i - i.transpose()).norm() > 1e-12 * (1.0 + i.norm()) {
+        return Err("inertia is not symmetric".into());
+    }
+    let eig = SymmetricEigen::new(*i).eigenvalues;
+    let mut e = [eig[0], eig[1], eig[2]];
+    e.sort_by(|a, b| a.total_cmp(b));
+    if e[0] <= 0.0 {
+        return Err(format!("inertia is not positive definite (principal moments {:.3e}, {:.3e}, {:.3e})", e[0], e[1], e[2]));
+    }
+    if e[0] + e[1] < e[2] * (1.0 - 1e-9) {
+        return Err(format!(
+            "principal moments {:.3e}, {:.3e}, {:.3e} break the triangle inequality (no real body has them)",
+            e[0], e[1], e[2]
+        ));
+    }
+    Ok(())
+}
+
+impl Chain {
+    /// Builds and validates a chain: `joints[i]` moves `links[i]`.
+    ///
+    /// # Errors
+    /// [`RobotError::InvalidModel`] naming the joint or link for: mismatched counts, a zero or
+    /// non-finite axis, a revolute or prismatic joint without limits, `lower > upper`, negative
+    /// friction, non-positive flexibility or gear parameters, a non-positive mass, an inertia
+    /// that is not positive definite or breaks the triangle inequality, duplicate names.
+    pub fn new(name: &str, base: &str, mut joints: Vec<Joint>, links: Vec<Link>) -> Result<Chain> {
+        if joints.is_empty() {
+            return Err(invalid("chain", name, "has no movable joint"));
+        }
+        if joints.len() != links.len() {
+            return Err(invalid(
+                "chain",
+                name,
+                format!("{} joints but {} links: joint i must move link i", joints.len(), links.len()),
+            ));
+        }
+        let mut names = std::collections::HashSet::new();
+        for j in &mut joints {
+            if !names.insert(("j", j.name.clone())) {
+                return Err(invalid("joint", &j.name, "name used twice"));
+            }
+            let n = j.axis.norm();
+            if !n.is_finite() || n < 1e-12 {
+                return Err(invalid("joint", &j.name, "axis is zero or not finite"));
+            }
+            j.axis /= n;
+            let o = &j.origin;
+            if o.translation.vector.iter().chain(o.rotation.coords.iter()).any(|v| !v.is_finite()) {
+                return Err(invalid("joint", &j.name, "origin is not finite"));
+            }
+            match (j.kind, &j.limits) {
+                (JointKind::Revolute | JointKind::Prismatic, None) => {
+                    return Err(invalid("joint", &j.name, "a revolute or prismatic joint needs limits"))
+                }
+                (_, Some(l)) => {
+                    if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
+                        return Err(invalid("joint", &j.name, format!("limits lower {} > upper {}", l.lower, l.upper)));
+                    }
+                    if !(l.effort > 0.0) || !(l.velocity > 0.0) {
+                        return Err(invalid("joint", &j.name, "limit effort and velocity must be positive (use infinity for none)"));
+                    }
+                }
+                _ => {}
+            }
+            let f = &j.friction;
+            if !(f.viscous >= 0.0 && f.viscous.is_finite() && f.coulomb >= 0.0 && f.coulomb.is_finite()) {
+                return Err(invalid("joint", &j.name, "friction coefficients must be finite and non-negative"));
+            }
+            if let Some(s) = f.stribeck {
+                if !(s.static_friction >= f.coulomb && s.static_friction.is_finite() && s.velocity > 0.0 && s.velocity.is_finite()) {
+                    return Err(invalid("joint", &j.name, "Stribeck: static friction must be ≥ Coulomb and the velocity positive"));
+                }
+            }
+            if let Some(fl) = j.flexibility {
+                if !(fl.motor_inertia > 0.0 && fl.motor_inertia.is_finite()
+                    && fl.stiffness > 0.0 && fl.stiffness.is_finite()
+                    && fl.damping >= 0.0 && fl.damping.is_finite())
+                {
+                    return Err(invalid("joint", &j.name, "flexibility needs motor inertia > 0, stiffness > 0, damping ≥ 0"));
+                }
+            }
+            if !(j.gear_ratio > 0.0 && j.gear_ratio.is_finite()) {
+                return Err(invalid("joint", &j.name, "gear ratio must be positive"));
+            }
+            if !(j.rotor_inertia >= 0.0 && j.rotor_inertia.is_finite()) {
+                return Err(invalid("joint", &j.name, "rotor inertia must be non-negative"));
+            }
+        }
+        for l in &links {
+            if !names.insert(("l", l.name.clone())) {
+                return Err(invalid("link", &l.name, "name used twice"));
+            }
+            if !(l.mass > 0.0 && l.mass.is_finite()) {
+                return Err(invalid("link", &l.name, format!("mass must be positive, got {}", l.mass)));
+            }
+            if l.com.iter().any(|v| !v.is_finite()) {
+                return Err(invalid("link", &l.name, "centre of mass is not finite"));
+            }
+            check_inertia(&l.inertia).map_err(|m| invalid("link", &l.name, m))?;
+        }
+        let origins = joints
+            .iter()
+            .map(|j| Xform { rot: *j.origin.rotation.to_rotation_matrix().matrix(), pos: j.origin.translation.vector })
+            .collect();
+        let inertias = links.iter().map(|l| RigidInertia::from_com(l.mass, &l.com, &l.inertia)).collect();
+        Ok(Chain { name: name.to_string(), base: base.to_string(), joints, links, tool: Isometry3::identity(), origins, inertias })
+    }
+
+    /// Sets the tool frame: a pose in the last link's frame (the end effector).
+    pub fn with_tool(mut self, tool: Isometry3<f64>) -> Result<Chain> {
+        if tool.translation.vector.iter().chain(tool.rotation.coords.iter()).any(|v| !v.is_finite()) {
+            return Err(invalid("chain", &self.name, "tool frame is not finite"));
+        }
+        self.tool = tool;
+        Ok(self)
+    }
+
+    /// Number of joints (degrees of freedom).
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// The chain's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The fixed base link's name.
+    pub fn base_name(&self) -> &str {
+        &self.base
+    }
+
+    /// The joints, base to tip.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// The links, base to tip (`links()[i]` is moved by `joints()[i]`).
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+
+    /// The tool frame in the last link's frame.
+    pub fn tool(&self) -> &Isometry3<f64> {
+        &self.tool
+    }
+
+    /// Replaces link `i` (a payload change, say), re-validating it.
+    pub fn set_link(&mut self, i: usize, link: Link) -> Result<()> {
+        if i >= self.links.len() {
+            return Err(RobotError::Dimension { what: "link index", expected: self.links.len(), got: i });
+        }
+        let mut links = self.links.clone();
+        links[i] = link;
+        let c = Chain::new(&self.name, &self.base, self.joints.clone(), links)?.with_tool(self.tool)?;
+        *self = c;
+        Ok(())
+    }
+
+    /// All joints' standard inertial parameters, 10 per link (see [`Link::standard_parameters`]).
+    pub fn standard_parameters(&self) -> Vec<f64> {
+        self.links.iter().flat_map(|l| l.standard_parameters()).collect()
+    }
+
+    /// Names of the standard parameters, `link.m`, `link.mx`, … `link.Izz`.
+    pub fn standard_parameter_names(&self) -> Vec<String> {
+        const P: [&str; 10] = ["m", "mx", "my", "mz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"];
+        self.links.iter().flat_map(|l| P.iter().map(move |p| format!("{}.{p}", l.name))).collect()
+    }
+
+    /// Lower and upper position limits of each joint (±∞ for continuous joints without limits).
+    pub fn position_limits(&self) -> Vec<(f64, f64)> {
+        self.joints
+            .iter()
+            .map(|j| j.limits.map(|l| (l.lower, l.upper)).unwrap_or((f64::NEG_INFINITY, f64::INFINITY)))
+            .collect()
+    }
+
+    /// Torque limit of each joint (∞ when none).
+    pub fn effort_limits(&self) -> Vec<f64> {
+        self.joints.iter().map(|j| j.limits.map(|l| l.effort).unwrap_or(f64::INFINITY)).collect()
+    }
+
+    /// Checks that a slice has this chain's DOF.
+    pub(crate) fn check_len(&self, what: &'static str, v: &[f64]) -> Result<()> {
+        if v.len() != self.dof() {
+            return Err(RobotError::Dimension { what, expected: self.dof(), got: v.len() });
+        }
+        Ok(())
+    }
+
+    pub(crate) fn rigid_inertia(&self, i: usize) -> &RigidInertia {
+        &self.inertias[i]
+    }
+
+    /// The transform from the parent link to link `i` at position `q`.
+    #[inline]
+    pub(crate) fn joint_xform(&self, i: usize, q: f64) -> Xform {
+        let j = &self.joints[i];
+        let o = &self.origins[i];
+        match j.kind {
+            JointKind::Revolute | JointKind::Continuous => {
+                Xform { rot: o.rot * axis_rotation(&j.axis, q), pos: o.pos }
+            }
+            JointKind::Prismatic => Xform { rot: o.rot, pos: o.pos + o.rot * (j.axis * q) },
+        }
+    }
+}
+
+/// Rotation matrix about a unit axis (Rodrigues), specialised for the coordinate axes.
+#[inline]
+pub(crate) fn axis_rotation(a: &Vector3<f64>, q: f64) -> Matrix3<f64> {
+    let (s, c) = q.sin_cos();
+    if a.x == 1.0 {
+        Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+    } else if a.y == 1.0 {
+        Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+    } else if a.z == 1.0 {
+        Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+    } else {
+        let t = 1.0 - c;
+        let (x, y, z) = (a.x, a.y, a.z);
+        Matrix3::new(
+            t * x * x + c,
+            t * x * y - s * z,
+            t * x * z + s * y,
+            t * x * y + s * z,
+            t * y * y + c,
+            t * y * z - s * x,
+            t * x * z - s * y,
+            t * y * z + s * x,
+            t * z * z + c,
+        )
+    }
+}
+
+/// An isometry from a translation and roll-pitch-yaw angles (URDF's convention:
+/// `R = Rz(yaw) Ry(pitch) Rx(roll)`).
+pub fn pose(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(xyz[0], xyz[1], xyz[2]),
+        UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}

@@ -1,0 +1,299 @@
+//! Rigid-body dynamics: RNEA, CRBA, bias forces, ABA, energy. Allocation-free given a
+//! [`Workspace`].
+//!
+//! These are the rigid-body terms only, so that `rnea` means what it means in every other
+//! library: `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`. Friction, joint flexibility and rotor inertia
+//! are added by the plants ([`crate::plant`]) and by [`crate::friction_torque`].
+
+use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
+
+use crate::chain::Chain;
+use crate::error::Result;
+use crate::spatial::{Force, Motion, RigidInertia, Xform};
+
+/// Scratch memory for the dynamics algorithms of one chain, sized once.
+///
+/// Every function here takes a `&mut Workspace` and writes into caller-owned outputs: after
+/// [`Workspace::new`] nothing allocates.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    dof: usize,
+    pub(crate) xf: Vec<Xform>,
+    pub(crate) vel: Vec<Motion>,
+    pub(crate) acc: Vec<Motion>,
+    pub(crate) force: Vec<Force>,
+    pub(crate) composite: Vec<RigidInertia>,
+    pub(crate) world: Vec<Xform>,
+    art: Vec<Matrix6<f64>>,
+    bias: Vec<Vector6<f64>>,
+    u_vec: Vec<Vector6<f64>>,
+    d: Vec<f64>,
+    u: Vec<f64>,
+    c: Vec<Vector6<f64>>,
+}
+
+impl Workspace {
+    /// Scratch memory for `chain`.
+    pub fn new(chain: &Chain) -> Self {
+        let n = chain.dof();
+        Workspace {
+            dof: n,
+            xf: vec![Xform::default(); n],
+            vel: vec![Motion::ZERO; n],
+            acc: vec![Motion::ZERO; n],
+            force: vec![Force::ZERO; n],
+            composite: vec![RigidInertia::ZERO; n],
+            world: vec![Xform::default(); n],
+            art: vec![Matrix6::zeros(); n],
+            bias: vec![Vector6::zeros(); n],
+            u_vec: vec![Vector6::zeros(); n],
+            d: vec![0.0; n],
+            u: vec![0.0; n],
+            c: vec![Vector6::zeros(); n],
+        }
+    }
+
+    /// The DOF this workspace was sized for.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+}
+
+#[inline]
+fn joint_motion(chain: &Chain, i: usize) -> Motion {
+    let j = &chain.joints()[i];
+    if j.kind.is_rotational() {
+        Motion { ang: j.axis, lin: Vector3::zeros() }
+    } else {
+        Motion { ang: Vector3::zeros(), lin: j.axis }
+    }
+}
+
+/// Checks the lengths of a state triple and of the output.
+fn check(chain: &Chain, ws: &Workspace, a: &[f64], b: &[f64], c: &[f64], out: &[f64]) -> Result<()> {
+    chain.check_len("q", a)?;
+    chain.check_len("qd", b)?;
+    chain.check_len("qdd / tau", c)?;
+    chain.check_len("output", out)?;
+    if ws.dof != chain.dof() {
+        return Err(crate::RobotError::Dimension { what: "workspace", expected: chain.dof(), got: ws.dof });
+    }
+    Ok(())
+}
+
+/// Recursive Newton–Euler inverse dynamics: `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`.
+///
+/// `gravity` is the gravitational acceleration in base coordinates (e.g. `[0, 0, -9.81]`).
+///
+/// # Errors
+/// A [`crate::RobotError::Dimension`] if a slice does not have the chain's DOF.
+pub fn rnea(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) -> Result<()> {
+    check(chain, ws, q, qd, qdd, tau)?;
+    rnea_unchecked(chain, ws, q, Some(qd), Some(qdd), gravity, tau);
+    Ok(())
+}
+
+/// RNEA without length checks; `qdd = None` means zero acceleration.
+pub(crate) fn rnea_unchecked(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) {
+    let n = chain.dof();
+    let mut v_p = Motion::ZERO;
+    let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity };
+    for i in 0..n {
+        let x = chain.joint_xform(i, q[i]);
+        let s = joint_motion(chain, i);
+        let vj = s.scaled(qd.map_or(0.0, |qd| qd[i]));
+        let v = x.apply_motion(&v_p).add(&vj);
+        let mut a = x.apply_motion(&a_p).add(&v.cross_motion(&vj));
+        if let Some(qdd) = qdd {
+            a = a.add(&s.scaled(qdd[i]));
+        }
+        let inertia = chain.rigid_inertia(i);
+        let f = inertia.mul_motion(&a).add(&v.cross_force(&inertia.mul_motion(&v)));
+        ws.xf[i] = x;
+        ws.vel[i] = v;
+        ws.acc[i] = a;
+        ws.force[i] = f;
+        v_p = v;
+        a_p = a;
+    }
+    for i in (0..n).rev() {
+        let s = joint_motion(chain, i);
+        tau[i] = s.dot_force(&ws.force[i]);
+        if i > 0 {
+            let fp = ws.xf[i].apply_force_inv(&ws.force[i]);
+            ws.force[i - 1] = ws.force[i - 1].add(&fp);
+        }
+    }
+}
+
+/// Gravity torques `g(q)`.
+pub fn gravity_torque(chain: &Chain, ws: &mut Workspace, q: &[f64], gravity: &Vector3<f64>, tau: &mut [f64]) -> Result<()> {
+    check(chain, ws, q, q, q, tau)?;
+    rnea_unchecked(chain, ws, q, None, None, gravity, tau);
+    Ok(())
+}
+
+/// Bias forces ("non-linear effects") `C(q, q̇) q̇ + g(q)`.
+pub fn bias_forces(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) -> Result<()> {
+    check(chain, ws, q, qd, qd, tau)?;
+    rnea_unchecked(chain, ws, q, Some(qd), None, gravity, tau);
+    Ok(())
+}
+
+/// Composite-rigid-body algorithm: the joint-space mass matrix `M(q)` into `m` (n × n,
+/// symmetric, both triangles filled).
+pub fn mass_matrix(chain: &Chain, ws: &mut Workspace, q: &[f64], m: &mut DMatrix<f64>) -> Result<()> {
+    chain.check_len("q", q)?;
+    let n = chain.dof();
+    if m.nrows() != n || m.ncols() != n {
+        return Err(crate::RobotError::Dimension { what: "mass matrix rows", expected: n, got: m.nrows() });
+    }
+    mass_matrix_unchecked(chain, ws, q, m);
+    Ok(())
+}
+
+pub(crate) fn mass_matrix_unchecked(chain: &Chain, ws: &mut Workspace, q: &[f64], m: &mut DMatrix<f64>) {
+    let n = chain.dof();
+    for i in 0..n {
+        ws.xf[i] = chain.joint_xform(i, q[i]);
+        ws.composite[i] = *chain.rigid_inertia(i);
+    }
+    for i in (0..n).rev() {
+        if i > 0 {
+            let p = ws.composite[i].to_parent(&ws.xf[i]);
+            ws.composite[i - 1] = ws.composite[i - 1].add(&p);
+        }
+        let si = joint_motion(chain, i);
+        let mut f = ws.composite[i].mul_motion(&si);
+        m[(i, i)] = si.dot_force(&f);
+        for j in (0..i).rev() {
+            f = ws.xf[j + 1].apply_force_inv(&f);
+            let v = joint_motion(chain, j).dot_force(&f);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+}
+
+/// Articulated-body algorithm: forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g)`.
+pub fn aba(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    gravity: &Vector3<f64>,
+    qdd: &mut [f64],
+) -> Result<()> {
+    check(chain, ws, q, qd, tau, qdd)?;
+    aba_unchecked(chain, ws, q, qd, tau, gravity, None, qdd);
+    Ok(())
+}
+
+/// ABA with an optional per-joint armature (reflected rotor inertia) added to the joint's
+/// own inertia.
+pub(crate) fn aba_unchecked(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    gravity: &Vector3<f64>,
+    armature: Option<&[f64]>,
+    qdd: &mut [f64],
+) {
+    let n = chain.dof();
+    let mut v_p = Motion::ZERO;
+    for i in 0..n {
+        let x = chain.joint_xform(i, q[i]);
+        let s = joint_motion(chain, i);
+        let vj = s.scaled(qd[i]);
+        let v = x.apply_motion(&v_p).add(&vj);
+        ws.xf[i] = x;
+        ws.vel[i] = v;
+        ws.c[i] = v.cross_motion(&vj).to_vec6();
+        let inertia = chain.rigid_inertia(i);
+        ws.art[i] = inertia.matrix();
+        ws.bias[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
+        v_p = v;
+    }
+    for i in (0..n).rev() {
+        let s = joint_motion(chain, i).to_vec6();
+        let u_vec = ws.art[i] * s;
+        let d = s.dot(&u_vec) + armature.map_or(0.0, |a| a[i]);
+        let u = tau[i] - s.dot(&ws.bias[i]);
+        ws.u_vec[i] = u_vec;
+        ws.d[i] = d;
+        ws.u[i] = u;
+        if i > 0 {
+            let ia = ws.art[i] - u_vec * (u_vec.transpose() / d);
+            let pa = ws.bias[i] + ia * ws.c[i] + u_vec * (u / d);
+            let xm = ws.xf[i].motion_matrix();
+            let xt = xm.transpose();
+            ws.art[i - 1] += xt * ia * xm;
+            ws.bias[i - 1] += xt * pa;
+        }
+    }
+    let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity }.to_vec6();
+    for i in 0..n {
+        let s = joint_motion(chain, i).to_vec6();
+        let a = Motion::from_vec6(&a_p);
+        let a = ws.xf[i].apply_motion(&a).to_vec6() + ws.c[i];
+        qdd[i] = (ws.u[i] - ws.u_vec[i].dot(&a)) / ws.d[i];
+        a_p = a + s * qdd[i];
+    }
+}
+
+/// Kinetic energy `½ q̇ᵀ M(q) q̇` of the rigid bodies (J).
+pub fn kinetic_energy(chain: &Chain, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<f64> {
+    chain.check_len("q", q)?;
+    chain.check_len("qd", qd)?;
+    let mut v_p = Motion::ZERO;
+    let mut e = 0.0;
+    for i in 0..chain.dof() {
+        let x = chain.joint_xform(i, q[i]);
+        let v = x.apply_motion(&v_p).add(&joint_motion(chain, i).scaled(qd[i]));
+        e += 0.5 * v.dot_force(&chain.rigid_inertia(i).mul_motion(&v));
+        v_p = v;
+    }
+    let _ = ws;
+    Ok(e)
+}
+
+/// Gravitational potential energy `−Σ mᵢ g·cᵢ` (J), zero with every centre of mass at the
+/// base origin's height.
+pub fn potential_energy(chain: &Chain, ws: &mut Workspace, q: &[f64], gravity: &Vector3<f64>) -> Result<f64> {
+    chain.check_len("q", q)?;
+    crate::kinematics::update_world(chain, ws, q);
+    let mut e = 0.0;
+    for i in 0..chain.dof() {
+        let w = &ws.world[i];
+        let l = &chain.links()[i];
+        let c = w.pos + w.rot * l.com;
+        e -= l.mass * gravity.dot(&c);
+    }
+    Ok(e)
+}

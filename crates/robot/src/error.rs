@@ -1,0 +1,107 @@
+//! The one error type of `neuromotor-robot`.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong when building, loading or simulating an arm.
+///
+/// Errors carry the names a user can act on: the file, the joint or link, the field.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RobotError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The URDF text is not well-formed XML or not a URDF document.
+    #[error("{file}: not a valid URDF document: {message}")]
+    Xml {
+        /// File name (or `<string>`).
+        file: String,
+        /// What the parser said, with its position.
+        message: String,
+    },
+    /// An element of the URDF is invalid: a bad value, a missing field, an unsupported kind.
+    #[error("{file}:{line}: {element} '{name}': {message}")]
+    Urdf {
+        /// File name (or `<string>`).
+        file: String,
+        /// 1-based line of the offending element (0 when unknown).
+        line: u32,
+        /// `joint`, `link` or `robot`.
+        element: &'static str,
+        /// The joint's or link's name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The kinematic tree is not a serial chain (and no tip link was named to pick one).
+    #[error("{file}: not a serial chain: {message}")]
+    NotSerialChain {
+        /// File name (or `<string>`).
+        file: String,
+        /// Which link branches, or why the chain cannot be found.
+        message: String,
+    },
+    /// A chain built in code is invalid.
+    #[error("invalid {element} '{name}': {message}")]
+    InvalidModel {
+        /// `joint`, `link` or `chain`.
+        element: &'static str,
+        /// The name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A buffer or vector has the wrong length for this chain.
+    #[error("{what}: expected length {expected}, got {got}")]
+    Dimension {
+        /// Which argument.
+        what: &'static str,
+        /// What the chain needs.
+        expected: usize,
+        /// What was given.
+        got: usize,
+    },
+    /// No built-in model of this name.
+    #[error("no built-in model named '{name}' (known: {known})")]
+    UnknownModel {
+        /// The name asked for.
+        name: String,
+        /// The names that exist.
+        known: String,
+    },
+    /// Inverse kinematics found no solution.
+    #[error("inverse kinematics: {0}")]
+    Ik(String),
+    /// A torque given to a plant is not finite.
+    #[error("torque for joint {joint} is not finite ({value})")]
+    NonFiniteTorque {
+        /// The joint.
+        joint: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A plant or sensor setting is out of range.
+    #[error("invalid setting '{field}': {message}")]
+    InvalidConfig {
+        /// The setting.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// The simulated state became non-finite (a diverging controller or too coarse a step).
+    #[error("plant state became non-finite at t = {time} s (joint {joint}); the step may be too coarse or the input torque unbounded")]
+    NonFinite {
+        /// Simulated time.
+        time: f64,
+        /// First joint that went bad.
+        joint: usize,
+    },
+}
+
+/// `Result` with [`RobotError`].
+pub type Result<T, E = RobotError> = std::result::Result<T, E>;

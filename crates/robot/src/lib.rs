@@ -1,0 +1,52 @@
+//! # neuromotor-robot
+//!
+//! Arm models, kinematics, rigid-body dynamics and simulated plants for neuromotor.
+//!
+//! - [`Chain`]: a validated serial chain with a runtime DOF (joints with limits, friction,
+//!   optional elasticity and gearing; links with mass, centre of mass and inertia), from
+//!   [`load_urdf`], from [`models`], or built in code; [`to_urdf`] writes it back.
+//! - Dynamics on a [`Workspace`] sized once, allocation-free: [`rnea`], [`mass_matrix`]
+//!   (CRBA), [`bias_forces`], [`gravity_torque`], [`aba`], [`kinetic_energy`],
+//!   [`potential_energy`], the regressor [`regressor`] with [`BaseParameters`].
+//! - Kinematics: [`forward_kinematics`], [`jacobian`], closed-form [`PlanarTwoLinkIk`] and
+//!   [`YawPitchPitchIk`], and [`dls_ik`] for any chain.
+//! - Plants behind [`Plant`]: [`RigidArm`] and [`FlexibleArm`], with friction, torque limits,
+//!   RK4 or semi-implicit Euler at a step finer than the control step, and a [`Sensors`] chain.
+//!
+//! ```
+//! use neuromotor_robot::{models, rnea, aba, Workspace};
+//!
+//! let arm = models::tsuji_ito();
+//! let mut ws = Workspace::new(&arm.chain);
+//! let (q, qd, qdd) = ([0.3, 1.2], [0.5, -0.4], [1.0, 2.0]);
+//! let mut tau = [0.0; 2];
+//! rnea(&arm.chain, &mut ws, &q, &qd, &qdd, &arm.gravity, &mut tau).unwrap();
+//! // Forward dynamics undoes inverse dynamics.
+//! let mut back = [0.0; 2];
+//! aba(&arm.chain, &mut ws, &q, &qd, &tau, &arm.gravity, &mut back).unwrap();
+//! assert!((back[0] - qdd[0]).abs() < 1e-10 && (back[1] - qdd[1]).abs() < 1e-10);
+//! ```
+#![deny(missing_docs)]
+
+mod chain;
+mod dynamics;
+mod error;
+mod kinematics;
+pub mod models;
+mod plant;
+mod regressor;
+mod spatial;
+mod urdf;
+
+pub use chain::{pose, Chain, Flexibility, Friction, Joint, JointKind, Limits, Link, Stribeck};
+pub use dynamics::{aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea, Workspace};
+pub use error::{Result, RobotError};
+pub use kinematics::{
+    dls_ik, forward_kinematics, jacobian, joint_positions, tool_jacobian, tool_pose, tool_position, DlsOptions, DlsResult,
+    IkChoice, PlanarTwoLinkIk, Solutions, YawPitchPitchIk,
+};
+pub use plant::{friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig, Sensors};
+pub use regressor::{regressor, BaseParameters};
+pub use urdf::{load_urdf, load_urdf_with, parse_urdf, to_urdf, UrdfOptions};
+
+pub use nalgebra;

@@ -1,0 +1,79 @@
+//! A counting global allocator shows that the dynamics and a plant step allocate nothing after
+//! set-up. Counts only the allocations of the thread that asks, so parallel tests don't
+//! disturb it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nalgebra::DMatrix;
+use neuromotor_robot::*;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations<F: FnMut()>(mut f: F) -> usize {
+    let before = COUNT.with(|c| c.get());
+    f();
+    COUNT.with(|c| c.get()) - before
+}
+
+#[test]
+fn dynamics_and_plant_steps_allocate_nothing() {
+    for m in models::all() {
+        let chain = &m.chain;
+        let n = chain.dof();
+        let mut ws = Workspace::new(chain);
+        let (q, qd, qdd) = (vec![0.3; n], vec![0.2; n], vec![0.1; n]);
+        let mut tau = vec![0.0; n];
+        let mut out = vec![0.0; n];
+        let mut mm = DMatrix::zeros(n, n);
+        let mut y = DMatrix::zeros(n, 10 * n);
+        let mut jac = DMatrix::zeros(6, n);
+        let mut rigid = RigidArm::new(chain.clone(), PlantConfig { gravity: m.gravity, ..PlantConfig::default() }).unwrap();
+        let mut flexible = chain
+            .joints()
+            .iter()
+            .all(|j| j.flexibility.is_some())
+            .then(|| FlexibleArm::new(chain.clone(), PlantConfig { gravity: m.gravity, max_step: 2.5e-4, ..PlantConfig::default() }).unwrap());
+        let mut sensors = Sensors::new(SensorConfig { position_noise: 1e-3, lowpass_cutoff_hz: Some(5.0), encoder_resolution: Some(1e-4), ..SensorConfig::default() }, n).unwrap();
+        let (mut mq, mut mqd) = (vec![0.0; n], vec![0.0; n]);
+        let count = allocations(|| {
+            for _ in 0..100 {
+                rnea(chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut tau).unwrap();
+                aba(chain, &mut ws, &q, &qd, &tau, &m.gravity, &mut out).unwrap();
+                mass_matrix(chain, &mut ws, &q, &mut mm).unwrap();
+                bias_forces(chain, &mut ws, &q, &qd, &m.gravity, &mut out).unwrap();
+                gravity_torque(chain, &mut ws, &q, &m.gravity, &mut out).unwrap();
+                regressor(chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut y).unwrap();
+                tool_jacobian(chain, &mut ws, &q, &mut jac).unwrap();
+                let _ = tool_position(chain, &mut ws, &q).unwrap();
+                rigid.step(&tau, 0.04).unwrap();
+                if let Some(f) = flexible.as_mut() {
+                    f.step(&[0.1; 3][..n], 0.04).unwrap();
+                }
+                sensors.measure(rigid.q(), rigid.qd(), 0.04, &mut mq, &mut mqd);
+            }
+        });
+        assert_eq!(count, 0, "{}: {count} allocations in the loop", m.name);
+    }
+}

@@ -1,0 +1,202 @@
+use nalgebra::{DMatrix, DVector, Vector3};
+use neuromotor_robot::models::{self, tsuji_ito_params as p};
+use neuromotor_robot::*;
+
+use crate::common::*;
+
+/// The closed-form model of DESIGN.md for the Tsuji–Ito arm.
+fn tsuji_closed_form(q: &[f64], qd: &[f64], qdd: &[f64]) -> [f64; 2] {
+    let (c2, s2) = (q[1].cos(), q[1].sin());
+    let m11 = p::P1 + 2.0 * p::P3 * c2;
+    let m12 = p::P2 + p::P3 * c2;
+    let m22 = p::P2;
+    let h1 = -(p::P3 * qd[1] * qd[1] + 2.0 * p::P3 * qd[0] * qd[1]) * s2;
+    let h2 = p::P3 * qd[0] * qd[0] * s2;
+    [m11 * qdd[0] + m12 * qdd[1] + h1, m12 * qdd[0] + m22 * qdd[1] + h2]
+}
+
+#[test]
+fn rnea_equals_tsuji_ito_closed_form() {
+    let arm = models::tsuji_ito();
+    let mut ws = Workspace::new(&arm.chain);
+    let mut r = rng(1);
+    for _ in 0..200 {
+        let (q, qd, qdd) = random_state(&arm.chain, &mut r);
+        let mut tau = [0.0; 2];
+        rnea(&arm.chain, &mut ws, &q, &qd, &qdd, &arm.gravity, &mut tau).unwrap();
+        let cf = tsuji_closed_form(&q, &qd, &qdd);
+        assert!(max_abs_diff(&tau, &cf) < 1e-12, "rnea {tau:?} vs closed form {cf:?}");
+    }
+}
+
+#[test]
+fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {
+    let mut r = rng(2);
+    for m in all_models() {
+        let n = m.chain.dof();
+        let mut ws = Workspace::new(&m.chain);
+        let mut mm = DMatrix::zeros(n, n);
+        for _ in 0..20 {
+            let (q, qd, qdd) = random_state(&m.chain, &mut r);
+            mass_matrix(&m.chain, &mut ws, &q, &mut mm).unwrap();
+            assert!((&mm - mm.transpose()).norm() < 1e-12 * mm.norm(), "{}: M not symmetric", m.name);
+            assert!(mm.clone().cholesky().is_some(), "{}: M not positive definite", m.name);
+            // rnea = M q̈ + nle.
+            let (mut tau, mut nle) = (vec![0.0; n], vec![0.0; n]);
+            rnea(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut tau).unwrap();
+            bias_forces(&m.chain, &mut ws, &q, &qd, &m.gravity, &mut nle).unwrap();
+            let mq = &mm * DVector::from_column_slice(&qdd);
+            let sum: Vec<f64> = (0..n).map(|i| mq[i] + nle[i]).collect();
+            assert!(max_abs_diff(&tau, &sum) < 1e-10, "{}: rnea != M qdd + h", m.name);
+        }
+    }
+}
+
+/// Christoffel-symbol Coriolis matrix from finite differences of M.
+fn coriolis_fd(chain: &Chain, q: &[f64], qd: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = chain.dof();
+    let mut ws = Workspace::new(chain);
+    let h = 1e-6;
+    let mut dm = Vec::new();
+    for k in 0..n {
+        let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+        qp[k] += h;
+        qm[k] -= h;
+        let (mut mp, mut mmn) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        mass_matrix(chain, &mut ws, &qp, &mut mp).unwrap();
+        mass_matrix(chain, &mut ws, &qm, &mut mmn).unwrap();
+        dm.push((mp - mmn) / (2.0 * h));
+    }
+    let mut c = DMatrix::zeros(n, n);
+    let mut mdot = DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                c[(i, j)] += 0.5 * (dm[k][(i, j)] + dm[j][(i, k)] - dm[i][(j, k)]) * qd[k];
+                mdot[(i, j)] += dm[k][(i, j)] * qd[k];
+            }
+        }
+    }
+    (c, mdot)
+}
+
+#[test]
+fn mdot_minus_two_c_is_skew_symmetric() {
+    let mut r = rng(3);
+    for m in all_models() {
+        let n = m.chain.dof();
+        let mut ws = Workspace::new(&m.chain);
+        for _ in 0..5 {
+            let (q, qd, _) = random_state(&m.chain, &mut r);
+            let (c, mdot) = coriolis_fd(&m.chain, &q, &qd);
+            let s = &mdot - 2.0 * &c;
+            let scale = mdot.norm().max(1e-3);
+            assert!((&s + s.transpose()).norm() < 1e-6 * scale, "{}: Mdot - 2C not skew: {s}", m.name);
+            // And C q̇ is what RNEA computes without gravity.
+            let mut h = vec![0.0; n];
+            bias_forces(&m.chain, &mut ws, &q, &qd, &Vector3::zeros(), &mut h).unwrap();
+            let cq = &c * DVector::from_column_slice(&qd);
+            assert!(max_abs_diff(&h, cq.as_slice()) < 1e-6 * (1.0 + cq.norm()), "{}: C qd != rnea bias", m.name);
+        }
+    }
+}
+
+#[test]
+fn aba_inverts_rnea() {
+    let mut r = rng(4);
+    for m in all_models() {
+        let n = m.chain.dof();
+        let mut ws = Workspace::new(&m.chain);
+        for _ in 0..50 {
+            let (q, qd, tau) = random_state(&m.chain, &mut r);
+            let (mut qdd, mut back) = (vec![0.0; n], vec![0.0; n]);
+            aba(&m.chain, &mut ws, &q, &qd, &tau, &m.gravity, &mut qdd).unwrap();
+            rnea(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut back).unwrap();
+            assert!(max_abs_diff(&tau, &back) < 1e-9, "{}: rnea(aba(tau)) = {back:?}, tau = {tau:?}", m.name);
+        }
+    }
+}
+
+#[test]
+fn gravity_torque_is_rnea_at_rest_and_matches_potential_gradient() {
+    let mut r = rng(5);
+    for m in all_models() {
+        let n = m.chain.dof();
+        let mut ws = Workspace::new(&m.chain);
+        let (q, _, _) = random_state(&m.chain, &mut r);
+        let mut g = vec![0.0; n];
+        gravity_torque(&m.chain, &mut ws, &q, &m.gravity, &mut g).unwrap();
+        for k in 0..n {
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[k] += 1e-6;
+            qm[k] -= 1e-6;
+            let dv = (potential_energy(&m.chain, &mut ws, &qp, &m.gravity).unwrap()
+                - potential_energy(&m.chain, &mut ws, &qm, &m.gravity).unwrap())
+                / 2e-6;
+            assert!((dv - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()), "{}: dV/dq{k} = {dv}, g = {}", m.name, g[k]);
+        }
+    }
+}
+
+#[test]
+fn regressor_times_parameters_is_rnea_and_base_parameters_suffice() {
+    let mut r = rng(6);
+    for m in all_models() {
+        let n = m.chain.dof();
+        let mut ws = Workspace::new(&m.chain);
+        let pi = m.chain.standard_parameters();
+        let base = BaseParameters::compute(&m.chain, &m.gravity, 11);
+        let pib = base.from_standard(&pi);
+        let mut y = DMatrix::zeros(n, 10 * n);
+        let mut yb = DMatrix::zeros(n, base.count());
+        for _ in 0..20 {
+            let (q, qd, qdd) = random_state(&m.chain, &mut r);
+            regressor(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut y).unwrap();
+            let mut tau = vec![0.0; n];
+            rnea(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut tau).unwrap();
+            let ypi = &y * DVector::from_vec(pi.clone());
+            assert!(max_abs_diff(&tau, ypi.as_slice()) < 1e-10, "{}: Y pi != rnea", m.name);
+            base.reduce(&y, &mut yb);
+            let ybp = &yb * DVector::from_vec(pib.clone());
+            assert!(max_abs_diff(&tau, ybp.as_slice()) < 1e-9, "{}: Y_b pi_b != rnea", m.name);
+        }
+    }
+}
+
+#[test]
+fn planar_two_link_has_four_base_parameters() {
+    // The textbook result for a horizontal 2R arm: ZZ1R, ZZ2R, MX2R, MY2R.
+    let arm = models::tsuji_ito();
+    let base = BaseParameters::compute(&arm.chain, &arm.gravity, 3);
+    assert_eq!(base.count(), 4, "{:?}", base.names());
+    // With gravity in the plane of motion, the first link's first moments appear too.
+    let base_g = BaseParameters::compute(&arm.chain, &Vector3::new(0.0, -9.81, 0.0), 3);
+    assert_eq!(base_g.count(), 6, "{:?}", base_g.names());
+}
+
+#[test]
+fn kinetic_energy_is_half_qd_m_qd() {
+    let mut r = rng(7);
+    for m in all_models() {
+        let n = m.chain.dof();
+        let mut ws = Workspace::new(&m.chain);
+        let (q, qd, _) = random_state(&m.chain, &mut r);
+        let mut mm = DMatrix::zeros(n, n);
+        mass_matrix(&m.chain, &mut ws, &q, &mut mm).unwrap();
+        let v = DVector::from_column_slice(&qd);
+        let expected = 0.5 * v.dot(&(&mm * &v));
+        let got = kinetic_energy(&m.chain, &mut ws, &q, &qd).unwrap();
+        assert!((expected - got).abs() < 1e-12 * (1.0 + expected), "{}: {got} vs {expected}", m.name);
+    }
+}
+
+#[test]
+fn wrong_lengths_are_errors_not_panics() {
+    let arm = models::tsuji_ito();
+    let mut ws = Workspace::new(&arm.chain);
+    let mut tau = [0.0; 2];
+    let err = rnea(&arm.chain, &mut ws, &[0.0; 3], &[0.0; 2], &[0.0; 2], &arm.gravity, &mut tau).unwrap_err();
+    assert!(matches!(err, RobotError::Dimension { what: "q", expected: 2, got: 3 }), "{err}");
+    let mut m3 = DMatrix::zeros(3, 3);
+    assert!(mass_matrix(&arm.chain, &mut ws, &[0.0; 2], &mut m3).is_err());
+}

@@ -1,0 +1,8 @@
+//! Integration tests of neuromotor-robot (one binary).
+
+mod common;
+mod dynamics_invariants;
+mod kinematics;
+mod plants;
+mod properties;
+mod urdf_io;

@@ -1,0 +1,161 @@
+use nalgebra::Vector3;
+use neuromotor_robot::*;
+
+use crate::common::*;
+
+#[test]
+fn every_built_in_model_round_trips_through_urdf() {
+    let mut r = rng(30);
+    for m in all_models() {
+        let text = to_urdf(&m.chain);
+        let back = parse_urdf(&text, m.name, &UrdfOptions::default()).unwrap_or_else(|e| panic!("{}: {e}\n{text}", m.name));
+        assert_eq!(back.dof(), m.chain.dof());
+        for (a, b) in m.chain.joints().iter().zip(back.joints()) {
+            assert_eq!(a.name, b.name);
+            assert_eq!(a.kind, b.kind);
+            assert_eq!(a.flexibility, b.flexibility, "{}", a.name);
+            assert_eq!(a.gear_ratio, b.gear_ratio);
+            assert_eq!(a.rotor_inertia, b.rotor_inertia);
+            assert_eq!(a.friction, b.friction);
+        }
+        let mut wa = Workspace::new(&m.chain);
+        let mut wb = Workspace::new(&back);
+        let n = m.chain.dof();
+        for _ in 0..10 {
+            let (q, qd, qdd) = random_state(&m.chain, &mut r);
+            let (mut ta, mut tb) = (vec![0.0; n], vec![0.0; n]);
+            rnea(&m.chain, &mut wa, &q, &qd, &qdd, &m.gravity, &mut ta).unwrap();
+            rnea(&back, &mut wb, &q, &qd, &qdd, &m.gravity, &mut tb).unwrap();
+            assert!(max_abs_diff(&ta, &tb) < 1e-10, "{}: {ta:?} vs {tb:?}", m.name);
+            let pa = tool_position(&m.chain, &mut wa, &q).unwrap();
+            let pb = tool_position(&back, &mut wb, &q).unwrap();
+            assert!((pa - pb).norm() < 1e-12);
+        }
+    }
+}
+
+const GOOD: &str = r#"<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  <link name="a">
+    <inertial><origin xyz="0.1 0 0"/><mass value="1.0"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial>
+  </link>
+  <link name="b">
+    <inertial><origin xyz="0.1 0 0"/><mass value="MASS_B"/><inertia ixx="IXX_B" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial>
+  </link>
+  <link name="camera">
+    <inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>
+  </link>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="2"/>
+  </joint>
+  <joint name="j2" type="JTYPE">
+    <origin xyz="0.2 0 0"/>
+    <parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    LIMIT
+  </joint>
+  <joint name="cam_mount" type="fixed">
+    <origin xyz="0.2 0 0"/>
+    <parent link="b"/><child link="camera"/>
+  </joint>
+</robot>
+"#;
+
+fn variant(mass: &str, ixx: &str, jtype: &str, limit: &str) -> String {
+    GOOD.replace("MASS_B", mass).replace("IXX_B", ixx).replace("JTYPE", jtype).replace("LIMIT", limit)
+}
+
+const LIMIT: &str = r#"<limit lower="-2" upper="2" effort="5" velocity="3"/>"#;
+
+fn parse(text: &str) -> Result<Chain> {
+    parse_urdf(text, "arm.urdf", &UrdfOptions::default())
+}
+
+#[test]
+fn fixed_joints_are_merged_into_their_parent_and_become_the_tool() {
+    let c = parse(&variant("1.0", "0.01", "revolute", LIMIT)).unwrap();
+    assert_eq!(c.dof(), 2);
+    // The camera (0.5 kg at 0.2 m) is merged into link b: mass 1.5, com (1·0.1 + 0.5·0.2)/1.5.
+    let b = &c.links()[1];
+    assert!((b.mass - 1.5).abs() < 1e-12);
+    assert!((b.com.x - 0.2 / 1.5).abs() < 1e-12);
+    assert!((c.tool().translation.vector - Vector3::new(0.2, 0.0, 0.0)).norm() < 1e-12);
+}
+
+fn err_text(text: &str) -> String {
+    parse(text).unwrap_err().to_string()
+}
+
+#[test]
+fn unparsable_xml_is_reported_with_the_file() {
+    let e = err_text("<robot name='x'><link name='a'></robot>");
+    assert!(e.starts_with("arm.urdf:") && e.contains("not a valid URDF"), "{e}");
+}
+
+#[test]
+fn unknown_joint_type_names_the_joint_and_line() {
+    let e = err_text(&variant("1.0", "0.01", "hinge", LIMIT));
+    assert!(e.contains("arm.urdf:17") && e.contains("'j2'") && e.contains("unknown joint type 'hinge'"), "{e}");
+    let e = err_text(&variant("1.0", "0.01", "floating", LIMIT));
+    assert!(e.contains("'j2'") && e.contains("not supported"), "{e}");
+}
+
+#[test]
+fn missing_limits_on_a_revolute_joint_are_an_error() {
+    let e = err_text(&variant("1.0", "0.01", "revolute", ""));
+    assert!(e.contains("'j2'") && e.contains("needs a <limit"), "{e}");
+    // A continuous joint needs none.
+    assert!(parse(&variant("1.0", "0.01", "continuous", "")).is_ok());
+}
+
+#[test]
+fn non_positive_mass_names_the_link() {
+    let e = err_text(&variant("-1.0", "0.01", "revolute", LIMIT));
+    assert!(e.contains("link 'b'") && e.contains("mass"), "{e}");
+    let e = err_text(&variant("0", "0.01", "revolute", LIMIT).replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#));
+    assert!(e.contains("link 'b'") && e.contains("positive mass"), "{e}");
+}
+
+#[test]
+fn inertia_not_positive_definite_names_the_link() {
+    let e = err_text(&variant("1.0", "-0.01", "revolute", LIMIT));
+    assert!(e.contains("link 'b'") && e.contains("not positive definite"), "{e}");
+}
+
+#[test]
+fn inertia_breaking_the_triangle_inequality_names_the_link() {
+    let e = err_text(&variant("1.0", "0.5", "revolute", LIMIT));
+    assert!(e.contains("link 'b'") && e.contains("triangle inequality"), "{e}");
+}
+
+#[test]
+fn a_branching_tree_needs_a_tip() {
+    let text = variant("1.0", "0.01", "revolute", LIMIT).replace(
+        "</robot>",
+        r#"<link name="c"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="j3" type="revolute"><parent link="a"/><child link="c"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"#,
+    );
+    let e = err_text(&text);
+    assert!(e.contains("not a serial chain") && e.contains("link 'a' branches"), "{e}");
+    let c = parse_urdf(&text, "arm.urdf", &UrdfOptions { tip: Some("c".into()) }).unwrap();
+    assert_eq!(c.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["j1", "j3"]);
+    let e = parse_urdf(&text, "arm.urdf", &UrdfOptions { tip: Some("nope".into()) }).unwrap_err().to_string();
+    assert!(e.contains("'nope' does not exist"), "{e}");
+}
+
+#[test]
+fn unreadable_file_names_the_path() {
+    let e = load_urdf("/nonexistent/arm.urdf").unwrap_err().to_string();
+    assert!(e.contains("/nonexistent/arm.urdf"), "{e}");
+}
+
+#[test]
+fn bad_drive_extension_is_reported() {
+    let text = variant("1.0", "0.01", "revolute", LIMIT).replace("</robot>", r#"<neuromotor joint="j2" stiffness="abc"/></robot>"#);
+    let e = err_text(&text);
+    assert!(e.contains("'j2'") && e.contains("not a number"), "{e}");
+    let text = variant("1.0", "0.01", "revolute", LIMIT).replace("</robot>", r#"<neuromotor joint="j2" stiffness="10"/></robot>"#);
+    assert!(err_text(&text).contains("needs both motor_inertia and stiffness"));
+}
