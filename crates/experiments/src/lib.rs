@@ -1,1 +1,37 @@
-//! x
+//! # neuromotor-experiments
+//!
+//! One module per paper table or figure, each with a `run` returning typed results and a
+//! `report` turning them into a [`Report`] (tables, figures, text) that the CLI renders. The
+//! [`EXPERIMENTS`] table is what `neuromotor reproduce` lists and runs.
+//!
+//! ```
+//! use neuromotor_experiments::{find, Context, NoProgress};
+//!
+//! let entry = find("dynamics").unwrap();
+//! let out = (entry.run)(&Context { progress: &NoProgress, seed: 1 }).unwrap();
+//! assert_eq!(out.report.name, "dynamics");
+//! assert!(!out.report.sections.is_empty());
+//! ```
+#![deny(missing_docs)]
+
+pub mod dynamics;
+mod registry;
+mod report;
+
+pub use registry::{find, Context, Entry, NoProgress, Outcome, Progress, EXPERIMENTS};
+pub use report::{format_sig, Block, Cell, Figure, Report, Section, Series, Style, Table};
+
+/// Errors of an experiment run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    /// From the arm models and dynamics.
+    #[error(transparent)]
+    Robot(#[from] neuromotor_robot::RobotError),
+    /// Results could not be serialised.
+    #[error("serialising results: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// `Result` with [`ExperimentError`].
+pub type Result<T, E = ExperimentError> = std::result::Result<T, E>;

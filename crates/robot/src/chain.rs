@@ -103,7 +103,12 @@ pub struct Joint {
 
 impl Joint {
     /// A revolute joint about `axis` at `origin`, with limits and no friction.
-    pub fn revolute(name: &str, origin: Isometry3<f64>, axis: Vector3<f64>, limits: Limits) -> Self {
+    pub fn revolute(
+        name: &str,
+        origin: Isometry3<f64>,
+        axis: Vector3<f64>,
+        limits: Limits,
+    ) -> Self {
         Joint {
             name: name.to_string(),
             kind: JointKind::Revolute,
@@ -155,7 +160,18 @@ impl Link {
     pub fn standard_parameters(&self) -> [f64; 10] {
         let ri = RigidInertia::from_com(self.mass, &self.com, &self.inertia);
         let i = ri.inertia;
-        [ri.mass, ri.h.x, ri.h.y, ri.h.z, i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]
+        [
+            ri.mass,
+            ri.h.x,
+            ri.h.y,
+            ri.h.z,
+            i[(0, 0)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 1)],
+            i[(1, 2)],
+            i[(2, 2)],
+        ]
     }
 }
 
@@ -215,7 +231,10 @@ pub(crate) fn check_inertia(i: &Matrix3<f64>) -> std::result::Result<(), String>
     let mut e = [eig[0], eig[1], eig[2]];
     e.sort_by(|a, b| a.total_cmp(b));
     if e[0] <= 0.0 {
-        return Err(format!("inertia is not positive definite (principal moments {:.3e}, {:.3e}, {:.3e})", e[0], e[1], e[2]));
+        return Err(format!(
+            "inertia is not positive definite (principal moments {:.3e}, {:.3e}, {:.3e})",
+            e[0], e[1], e[2]
+        ));
     }
     if e[0] + e[1] < e[2] * (1.0 - 1e-9) {
         return Err(format!(
@@ -242,7 +261,11 @@ impl Chain {
             return Err(invalid(
                 "chain",
                 name,
-                format!("{} joints but {} links: joint i must move link i", joints.len(), links.len()),
+                format!(
+                    "{} joints but {} links: joint i must move link i",
+                    joints.len(),
+                    links.len()
+                ),
             ));
         }
         let mut names = std::collections::HashSet::new();
@@ -261,33 +284,68 @@ impl Chain {
             }
             match (j.kind, &j.limits) {
                 (JointKind::Revolute | JointKind::Prismatic, None) => {
-                    return Err(invalid("joint", &j.name, "a revolute or prismatic joint needs limits"))
+                    return Err(invalid(
+                        "joint",
+                        &j.name,
+                        "a revolute or prismatic joint needs limits",
+                    ))
                 }
                 (_, Some(l)) => {
                     if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
-                        return Err(invalid("joint", &j.name, format!("limits lower {} > upper {}", l.lower, l.upper)));
+                        return Err(invalid(
+                            "joint",
+                            &j.name,
+                            format!("limits lower {} > upper {}", l.lower, l.upper),
+                        ));
                     }
                     if !(l.effort > 0.0) || !(l.velocity > 0.0) {
-                        return Err(invalid("joint", &j.name, "limit effort and velocity must be positive (use infinity for none)"));
+                        return Err(invalid(
+                            "joint",
+                            &j.name,
+                            "limit effort and velocity must be positive (use infinity for none)",
+                        ));
                     }
                 }
                 _ => {}
             }
             let f = &j.friction;
-            if !(f.viscous >= 0.0 && f.viscous.is_finite() && f.coulomb >= 0.0 && f.coulomb.is_finite()) {
-                return Err(invalid("joint", &j.name, "friction coefficients must be finite and non-negative"));
+            if !(f.viscous >= 0.0
+                && f.viscous.is_finite()
+                && f.coulomb >= 0.0
+                && f.coulomb.is_finite())
+            {
+                return Err(invalid(
+                    "joint",
+                    &j.name,
+                    "friction coefficients must be finite and non-negative",
+                ));
             }
             if let Some(s) = f.stribeck {
-                if !(s.static_friction >= f.coulomb && s.static_friction.is_finite() && s.velocity > 0.0 && s.velocity.is_finite()) {
-                    return Err(invalid("joint", &j.name, "Stribeck: static friction must be ≥ Coulomb and the velocity positive"));
+                if !(s.static_friction >= f.coulomb
+                    && s.static_friction.is_finite()
+                    && s.velocity > 0.0
+                    && s.velocity.is_finite())
+                {
+                    return Err(invalid(
+                        "joint",
+                        &j.name,
+                        "Stribeck: static friction must be ≥ Coulomb and the velocity positive",
+                    ));
                 }
             }
             if let Some(fl) = j.flexibility {
-                if !(fl.motor_inertia > 0.0 && fl.motor_inertia.is_finite()
-                    && fl.stiffness > 0.0 && fl.stiffness.is_finite()
-                    && fl.damping >= 0.0 && fl.damping.is_finite())
+                if !(fl.motor_inertia > 0.0
+                    && fl.motor_inertia.is_finite()
+                    && fl.stiffness > 0.0
+                    && fl.stiffness.is_finite()
+                    && fl.damping >= 0.0
+                    && fl.damping.is_finite())
                 {
-                    return Err(invalid("joint", &j.name, "flexibility needs motor inertia > 0, stiffness > 0, damping ≥ 0"));
+                    return Err(invalid(
+                        "joint",
+                        &j.name,
+                        "flexibility needs motor inertia > 0, stiffness > 0, damping ≥ 0",
+                    ));
                 }
             }
             if !(j.gear_ratio > 0.0 && j.gear_ratio.is_finite()) {
@@ -302,7 +360,11 @@ impl Chain {
                 return Err(invalid("link", &l.name, "name used twice"));
             }
             if !(l.mass > 0.0 && l.mass.is_finite()) {
-                return Err(invalid("link", &l.name, format!("mass must be positive, got {}", l.mass)));
+                return Err(invalid(
+                    "link",
+                    &l.name,
+                    format!("mass must be positive, got {}", l.mass),
+                ));
             }
             if l.com.iter().any(|v| !v.is_finite()) {
                 return Err(invalid("link", &l.name, "centre of mass is not finite"));
@@ -311,15 +373,28 @@ impl Chain {
         }
         let origins = joints
             .iter()
-            .map(|j| Xform { rot: *j.origin.rotation.to_rotation_matrix().matrix(), pos: j.origin.translation.vector })
+            .map(|j| Xform {
+                rot: *j.origin.rotation.to_rotation_matrix().matrix(),
+                pos: j.origin.translation.vector,
+            })
             .collect();
-        let inertias = links.iter().map(|l| RigidInertia::from_com(l.mass, &l.com, &l.inertia)).collect();
-        Ok(Chain { name: name.to_string(), base: base.to_string(), joints, links, tool: Isometry3::identity(), origins, inertias })
+        let inertias =
+            links.iter().map(|l| RigidInertia::from_com(l.mass, &l.com, &l.inertia)).collect();
+        Ok(Chain {
+            name: name.to_string(),
+            base: base.to_string(),
+            joints,
+            links,
+            tool: Isometry3::identity(),
+            origins,
+            inertias,
+        })
     }
 
     /// Sets the tool frame: a pose in the last link's frame (the end effector).
     pub fn with_tool(mut self, tool: Isometry3<f64>) -> Result<Chain> {
-        if tool.translation.vector.iter().chain(tool.rotation.coords.iter()).any(|v| !v.is_finite()) {
+        if tool.translation.vector.iter().chain(tool.rotation.coords.iter()).any(|v| !v.is_finite())
+        {
             return Err(invalid("chain", &self.name, "tool frame is not finite"));
         }
         self.tool = tool;
@@ -359,11 +434,16 @@ impl Chain {
     /// Replaces link `i` (a payload change, say), re-validating it.
     pub fn set_link(&mut self, i: usize, link: Link) -> Result<()> {
         if i >= self.links.len() {
-            return Err(RobotError::Dimension { what: "link index", expected: self.links.len(), got: i });
+            return Err(RobotError::Dimension {
+                what: "link index",
+                expected: self.links.len(),
+                got: i,
+            });
         }
         let mut links = self.links.clone();
         links[i] = link;
-        let c = Chain::new(&self.name, &self.base, self.joints.clone(), links)?.with_tool(self.tool)?;
+        let c =
+            Chain::new(&self.name, &self.base, self.joints.clone(), links)?.with_tool(self.tool)?;
         *self = c;
         Ok(())
     }
@@ -383,7 +463,9 @@ impl Chain {
     pub fn position_limits(&self) -> Vec<(f64, f64)> {
         self.joints
             .iter()
-            .map(|j| j.limits.map(|l| (l.lower, l.upper)).unwrap_or((f64::NEG_INFINITY, f64::INFINITY)))
+            .map(|j| {
+                j.limits.map(|l| (l.lower, l.upper)).unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
+            })
             .collect()
     }
 

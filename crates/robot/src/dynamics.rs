@@ -70,13 +70,24 @@ fn joint_motion(chain: &Chain, i: usize) -> Motion {
 }
 
 /// Checks the lengths of a state triple and of the output.
-fn check(chain: &Chain, ws: &Workspace, a: &[f64], b: &[f64], c: &[f64], out: &[f64]) -> Result<()> {
+fn check(
+    chain: &Chain,
+    ws: &Workspace,
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    out: &[f64],
+) -> Result<()> {
     chain.check_len("q", a)?;
     chain.check_len("qd", b)?;
     chain.check_len("qdd / tau", c)?;
     chain.check_len("output", out)?;
     if ws.dof != chain.dof() {
-        return Err(crate::RobotError::Dimension { what: "workspace", expected: chain.dof(), got: ws.dof });
+        return Err(crate::RobotError::Dimension {
+            what: "workspace",
+            expected: chain.dof(),
+            got: ws.dof,
+        });
     }
     Ok(())
 }
@@ -143,7 +154,13 @@ pub(crate) fn rnea_unchecked(
 }
 
 /// Gravity torques `g(q)`.
-pub fn gravity_torque(chain: &Chain, ws: &mut Workspace, q: &[f64], gravity: &Vector3<f64>, tau: &mut [f64]) -> Result<()> {
+pub fn gravity_torque(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) -> Result<()> {
     check(chain, ws, q, q, q, tau)?;
     rnea_unchecked(chain, ws, q, None, None, gravity, tau);
     Ok(())
@@ -165,17 +182,31 @@ pub fn bias_forces(
 
 /// Composite-rigid-body algorithm: the joint-space mass matrix `M(q)` into `m` (n × n,
 /// symmetric, both triangles filled).
-pub fn mass_matrix(chain: &Chain, ws: &mut Workspace, q: &[f64], m: &mut DMatrix<f64>) -> Result<()> {
+pub fn mass_matrix(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    m: &mut DMatrix<f64>,
+) -> Result<()> {
     chain.check_len("q", q)?;
     let n = chain.dof();
     if m.nrows() != n || m.ncols() != n {
-        return Err(crate::RobotError::Dimension { what: "mass matrix rows", expected: n, got: m.nrows() });
+        return Err(crate::RobotError::Dimension {
+            what: "mass matrix rows",
+            expected: n,
+            got: m.nrows(),
+        });
     }
     mass_matrix_unchecked(chain, ws, q, m);
     Ok(())
 }
 
-pub(crate) fn mass_matrix_unchecked(chain: &Chain, ws: &mut Workspace, q: &[f64], m: &mut DMatrix<f64>) {
+pub(crate) fn mass_matrix_unchecked(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    m: &mut DMatrix<f64>,
+) {
     let n = chain.dof();
     for i in 0..n {
         ws.xf[i] = chain.joint_xform(i, q[i]);
@@ -183,7 +214,7 @@ pub(crate) fn mass_matrix_unchecked(chain: &Chain, ws: &mut Workspace, q: &[f64]
     }
     for i in (0..n).rev() {
         if i > 0 {
-            let p = ws.composite[i].to_parent(&ws.xf[i]);
+            let p = ws.composite[i].in_parent(&ws.xf[i]);
             ws.composite[i - 1] = ws.composite[i - 1].add(&p);
         }
         let si = joint_motion(chain, i);
@@ -285,7 +316,12 @@ pub fn kinetic_energy(chain: &Chain, ws: &mut Workspace, q: &[f64], qd: &[f64]) 
 
 /// Gravitational potential energy `−Σ mᵢ g·cᵢ` (J), zero with every centre of mass at the
 /// base origin's height.
-pub fn potential_energy(chain: &Chain, ws: &mut Workspace, q: &[f64], gravity: &Vector3<f64>) -> Result<f64> {
+pub fn potential_energy(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    gravity: &Vector3<f64>,
+) -> Result<f64> {
     chain.check_len("q", q)?;
     crate::kinematics::update_world(chain, ws, q);
     let mut e = 0.0;

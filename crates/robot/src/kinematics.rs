@@ -23,10 +23,19 @@ fn to_iso(x: &Xform) -> Isometry3<f64> {
 }
 
 /// World poses of every link frame at `q`, into `poses` (length = DOF).
-pub fn forward_kinematics(chain: &Chain, ws: &mut Workspace, q: &[f64], poses: &mut [Isometry3<f64>]) -> Result<()> {
+pub fn forward_kinematics(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    poses: &mut [Isometry3<f64>],
+) -> Result<()> {
     chain.check_len("q", q)?;
     if poses.len() != chain.dof() {
-        return Err(RobotError::Dimension { what: "poses", expected: chain.dof(), got: poses.len() });
+        return Err(RobotError::Dimension {
+            what: "poses",
+            expected: chain.dof(),
+            got: poses.len(),
+        });
     }
     update_world(chain, ws, q);
     for (p, w) in poses.iter_mut().zip(&ws.world) {
@@ -52,10 +61,19 @@ pub fn tool_position(chain: &Chain, ws: &mut Workspace, q: &[f64]) -> Result<Vec
 
 /// World positions of every joint origin followed by the tool point, into `points`
 /// (length DOF + 1): the arm drawn as segments.
-pub fn joint_positions(chain: &Chain, ws: &mut Workspace, q: &[f64], points: &mut [Vector3<f64>]) -> Result<()> {
+pub fn joint_positions(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    points: &mut [Vector3<f64>],
+) -> Result<()> {
     chain.check_len("q", q)?;
     if points.len() != chain.dof() + 1 {
-        return Err(RobotError::Dimension { what: "points", expected: chain.dof() + 1, got: points.len() });
+        return Err(RobotError::Dimension {
+            what: "points",
+            expected: chain.dof() + 1,
+            got: points.len(),
+        });
     }
     update_world(chain, ws, q);
     for i in 0..chain.dof() {
@@ -83,7 +101,11 @@ pub fn jacobian(
         return Err(RobotError::Dimension { what: "link index", expected: n, got: link });
     }
     if jac.nrows() != 6 || jac.ncols() != n {
-        return Err(RobotError::Dimension { what: "jacobian columns (6 rows)", expected: n, got: jac.ncols() });
+        return Err(RobotError::Dimension {
+            what: "jacobian columns (6 rows)",
+            expected: n,
+            got: jac.ncols(),
+        });
     }
     update_world(chain, ws, q);
     let w = &ws.world[link];
@@ -109,7 +131,12 @@ pub fn jacobian(
 }
 
 /// Jacobian of the tool point (see [`jacobian`]).
-pub fn tool_jacobian(chain: &Chain, ws: &mut Workspace, q: &[f64], jac: &mut DMatrix<f64>) -> Result<()> {
+pub fn tool_jacobian(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    jac: &mut DMatrix<f64>,
+) -> Result<()> {
     let p = chain.tool().translation.vector;
     jacobian(chain, ws, q, chain.dof() - 1, &p, jac)
 }
@@ -207,7 +234,10 @@ impl PlanarTwoLinkIk {
     /// From a 2-DOF chain whose joints are rotational with parallel axes.
     pub fn from_chain(chain: &Chain) -> Result<Self> {
         if chain.dof() != 2 || !chain.joints().iter().all(|j| j.kind.is_rotational()) {
-            return Err(RobotError::Ik(format!("'{}' is not a 2-joint rotational chain", chain.name())));
+            return Err(RobotError::Ik(format!(
+                "'{}' is not a 2-joint rotational chain",
+                chain.name()
+            )));
         }
         let mut ws = Workspace::new(chain);
         let mut pts = [Vector3::zeros(); 3];
@@ -217,12 +247,24 @@ impl PlanarTwoLinkIk {
         Self::from_points(chain, &pts, a0, a1, [0, 1])
     }
 
-    fn from_points(chain: &Chain, pts: &[Vector3<f64>], a0: Vector3<f64>, a1: Vector3<f64>, idx: [usize; 2]) -> Result<Self> {
+    fn from_points(
+        chain: &Chain,
+        pts: &[Vector3<f64>],
+        a0: Vector3<f64>,
+        a1: Vector3<f64>,
+        idx: [usize; 2],
+    ) -> Result<Self> {
         if a0.cross(&a1).norm() > 1e-9 {
-            return Err(RobotError::Ik(format!("'{}': the two joint axes are not parallel", chain.name())));
+            return Err(RobotError::Ik(format!(
+                "'{}': the two joint axes are not parallel",
+                chain.name()
+            )));
         }
         if a0.dot(&a1) < 0.0 {
-            return Err(RobotError::Ik(format!("'{}': the joint axes point in opposite directions", chain.name())));
+            return Err(RobotError::Ik(format!(
+                "'{}': the joint axes point in opposite directions",
+                chain.name()
+            )));
         }
         let axis = a0;
         let mut e1 = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
@@ -234,12 +276,24 @@ impl PlanarTwoLinkIk {
         let l1 = x1.hypot(y1);
         let l2 = x2.hypot(y2);
         if l1 < 1e-9 || l2 < 1e-9 {
-            return Err(RobotError::Ik(format!("'{}': a link has zero length in the plane of motion", chain.name())));
+            return Err(RobotError::Ik(format!(
+                "'{}': a link has zero length in the plane of motion",
+                chain.name()
+            )));
         }
         let phi1 = y1.atan2(x1);
         let phi2 = y2.atan2(x2) - phi1;
         let lim = chain.position_limits();
-        Ok(PlanarTwoLinkIk { origin: pts[idx[0]], e1, e2, l1, l2, phi1, phi2, limits: [lim[idx[0]], lim[idx[1]]] })
+        Ok(PlanarTwoLinkIk {
+            origin: pts[idx[0]],
+            e1,
+            e2,
+            l1,
+            l2,
+            phi1,
+            phi2,
+            limits: [lim[idx[0]], lim[idx[1]]],
+        })
     }
 
     /// Solutions reaching the world point `target` (projected onto the plane of motion), within
@@ -261,12 +315,18 @@ impl PlanarTwoLinkIk {
         }
         let c = c.clamp(-1.0, 1.0);
         let b = c.acos();
-        let betas = if b.abs() < 1e-12 || (b - std::f64::consts::PI).abs() < 1e-12 { vec![b] } else { vec![b, -b] };
+        let betas = if b.abs() < 1e-12 || (b - std::f64::consts::PI).abs() < 1e-12 {
+            vec![b]
+        } else {
+            vec![b, -b]
+        };
         for beta in betas {
             let t1 = py.atan2(px) - (l2 * beta.sin()).atan2(l1 + l2 * beta.cos());
             let q1 = wrap(t1 - self.phi1);
             let q2 = wrap(beta - self.phi2);
-            if let (Some(q1), Some(q2)) = (fit_limits(q1, self.limits[0]), fit_limits(q2, self.limits[1])) {
+            if let (Some(q1), Some(q2)) =
+                (fit_limits(q1, self.limits[0]), fit_limits(q2, self.limits[1]))
+            {
                 out.push([q1, q2]);
             }
         }
@@ -290,14 +350,21 @@ impl YawPitchPitchIk {
     /// From a 3-DOF rotational chain of that shape.
     pub fn from_chain(chain: &Chain) -> Result<Self> {
         if chain.dof() != 3 || !chain.joints().iter().all(|j| j.kind.is_rotational()) {
-            return Err(RobotError::Ik(format!("'{}' is not a 3-joint rotational chain", chain.name())));
+            return Err(RobotError::Ik(format!(
+                "'{}' is not a 3-joint rotational chain",
+                chain.name()
+            )));
         }
         let mut ws = Workspace::new(chain);
         let mut pts = [Vector3::zeros(); 4];
         joint_positions(chain, &mut ws, &[0.0; 3], &mut pts)?;
-        let a: Vec<Vector3<f64>> = (0..3).map(|i| ws.world[i].rot * chain.joints()[i].axis).collect();
+        let a: Vec<Vector3<f64>> =
+            (0..3).map(|i| ws.world[i].rot * chain.joints()[i].axis).collect();
         if a[0].dot(&a[1]).abs() > 1e-9 {
-            return Err(RobotError::Ik(format!("'{}': joint 1 is not perpendicular to joint 0", chain.name())));
+            return Err(RobotError::Ik(format!(
+                "'{}': joint 1 is not perpendicular to joint 0",
+                chain.name()
+            )));
         }
         let o0 = pts[0];
         let h = pts[3] - o0;
@@ -309,7 +376,10 @@ impl YawPitchPitchIk {
         let normal = a[0].cross(&rho);
         for p in &pts[1..] {
             if (p - o0).dot(&normal).abs() > 1e-9 {
-                return Err(RobotError::Ik(format!("'{}': the arm does not lie in a plane through joint 0's axis", chain.name())));
+                return Err(RobotError::Ik(format!(
+                    "'{}': the arm does not lie in a plane through joint 0's axis",
+                    chain.name()
+                )));
             }
         }
         let planar = PlanarTwoLinkIk::from_points(chain, &pts, a[1], a[2], [1, 2])?;
@@ -370,7 +440,12 @@ pub struct DlsResult {
 
 /// Damped-least-squares IK for any chain: `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`, joint limits enforced by
 /// clamping. Allocates (not for the control loop).
-pub fn dls_ik(chain: &Chain, target: &Isometry3<f64>, q0: &[f64], opt: &DlsOptions) -> Result<DlsResult> {
+pub fn dls_ik(
+    chain: &Chain,
+    target: &Isometry3<f64>,
+    q0: &[f64],
+    opt: &DlsOptions,
+) -> Result<DlsResult> {
     chain.check_len("q0", q0)?;
     let n = chain.dof();
     let mut ws = Workspace::new(chain);

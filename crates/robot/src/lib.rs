@@ -39,13 +39,18 @@ mod spatial;
 mod urdf;
 
 pub use chain::{pose, Chain, Flexibility, Friction, Joint, JointKind, Limits, Link, Stribeck};
-pub use dynamics::{aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea, Workspace};
+pub use dynamics::{
+    aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea,
+    Workspace,
+};
 pub use error::{Result, RobotError};
 pub use kinematics::{
-    dls_ik, forward_kinematics, jacobian, joint_positions, tool_jacobian, tool_pose, tool_position, DlsOptions, DlsResult,
-    IkChoice, PlanarTwoLinkIk, Solutions, YawPitchPitchIk,
+    dls_ik, forward_kinematics, jacobian, joint_positions, tool_jacobian, tool_pose, tool_position,
+    DlsOptions, DlsResult, IkChoice, PlanarTwoLinkIk, Solutions, YawPitchPitchIk,
 };
-pub use plant::{friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig, Sensors};
+pub use plant::{
+    friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig, Sensors,
+};
 pub use regressor::{regressor, BaseParameters};
 pub use urdf::{load_urdf, load_urdf_with, parse_urdf, to_urdf, UrdfOptions};
 

@@ -53,7 +53,12 @@ fn lim(lower: f64, upper: f64, effort: f64, velocity: f64) -> Limits {
 }
 
 fn body(name: &str, mass: f64, com: [f64; 3], diag: [f64; 3]) -> Link {
-    Link { name: name.into(), mass, com: Vector3::from(com), inertia: Matrix3::from_diagonal(&Vector3::from(diag)) }
+    Link {
+        name: name.into(),
+        mass,
+        com: Vector3::from(com),
+        inertia: Matrix3::from_diagonal(&Vector3::from(diag)),
+    }
 }
 
 /// Link parameters of the Tsuji–Ito arm (SI units): lengths `l`, centre-of-mass distances `a`,
@@ -93,9 +98,15 @@ pub mod tsuji_ito_params {
 /// which the rigid-body model lacks and the plant adds.
 pub fn tsuji_ito() -> Model {
     use tsuji_ito_params::*;
-    let mut j1 = Joint::revolute("shoulder", Isometry3::identity(), Vector3::z(), lim(-2.6, 2.6, 60.0, 8.0));
+    let mut j1 =
+        Joint::revolute("shoulder", Isometry3::identity(), Vector3::z(), lim(-2.6, 2.6, 60.0, 8.0));
     j1.friction = Friction { viscous: 0.2, coulomb: 0.3, stribeck: None };
-    let mut j2 = Joint::revolute("elbow", pose([L1, 0.0, 0.0], [0.0; 3]), Vector3::z(), lim(-2.6, 2.6, 20.0, 10.0));
+    let mut j2 = Joint::revolute(
+        "elbow",
+        pose([L1, 0.0, 0.0], [0.0; 3]),
+        Vector3::z(),
+        lim(-2.6, 2.6, 20.0, 10.0),
+    );
     j2.friction = Friction { viscous: 0.1, coulomb: 0.2, stribeck: None };
     let links = vec![
         body("upper_arm", M1, [A1, 0.0, 0.0], [0.3 * I1, 0.8 * I1, I1]),
@@ -114,7 +125,7 @@ pub fn tsuji_ito() -> Model {
 
 /// An SM²-like 3-DOF arm: joint 0 about the vertical axis, joints 1–2 pitch; light links, a
 /// lumped mass for the dorsal joints and gripper at the tip; harmonic drives (100:1, 100:1,
-/// 60:1) with heavy friction (Coulomb 4–6 N·m plus viscous) and joint elasticity whose lowest
+/// 60:1) with heavy friction (Coulomb 1.5–2.5 N·m plus viscous 1–2 N·m·s/rad) and joint elasticity whose lowest
 /// modes lie at a few hertz, so only low feedback gains are stable at 25 Hz. Gravity is
 /// compensated (the model's gravity is zero), as by the paper's GCII rig.
 ///
@@ -122,26 +133,45 @@ pub fn tsuji_ito() -> Model {
 /// dynamics`.
 pub fn sm2() -> Model {
     let mut joints = vec![
-        Joint::revolute("j0_yaw", pose([0.0, 0.0, 0.2], [0.0; 3]), Vector3::z(), lim(-PI, PI, 60.0, 1.0)),
-        Joint::revolute("j1_pitch", pose([0.0, 0.0, 0.1], [0.0; 3]), Vector3::y(), lim(-2.0, 2.0, 60.0, 1.0)),
-        Joint::revolute("j2_pitch", pose([0.7, 0.0, 0.0], [0.0; 3]), Vector3::y(), lim(-2.5, 2.5, 40.0, 1.2)),
+        Joint::revolute(
+            "j0_yaw",
+            pose([0.0, 0.0, 0.2], [0.0; 3]),
+            Vector3::z(),
+            lim(-PI, PI, 60.0, 1.0),
+        ),
+        Joint::revolute(
+            "j1_pitch",
+            pose([0.0, 0.0, 0.1], [0.0; 3]),
+            Vector3::y(),
+            lim(-2.0, 2.0, 60.0, 1.0),
+        ),
+        Joint::revolute(
+            "j2_pitch",
+            pose([0.7, 0.0, 0.0], [0.0; 3]),
+            Vector3::y(),
+            lim(-2.5, 2.5, 40.0, 1.2),
+        ),
     ];
     let drive = [
-        (100.0, 3.0e-5, 5.0, 6.0, 300.0, 2.0),
-        (100.0, 3.0e-5, 4.0, 6.0, 250.0, 2.0),
-        (60.0, 3.0e-5, 2.0, 4.0, 120.0, 1.0),
+        (100.0, 3.0e-5, 2.0, 2.5, 300.0, 2.0),
+        (100.0, 3.0e-5, 2.0, 2.5, 250.0, 2.0),
+        (60.0, 3.0e-5, 1.0, 1.5, 120.0, 1.0),
     ];
     for (j, &(gear, rotor, viscous, coulomb, stiffness, damping)) in joints.iter_mut().zip(&drive) {
         j.gear_ratio = gear;
         j.rotor_inertia = rotor;
         j.friction = Friction { viscous, coulomb, stribeck: None };
-        j.flexibility = Some(Flexibility { motor_inertia: gear * gear * rotor, stiffness, damping });
+        j.flexibility =
+            Some(Flexibility { motor_inertia: gear * gear * rotor, stiffness, damping });
     }
     let tip_mass: f64 = 3.0;
     let (m2, l2): (f64, f64) = (2.0, 0.7);
     let m2_total = m2 + tip_mass;
     let com2 = (m2 * l2 / 2.0 + tip_mass * l2) / m2_total;
-    let iyy2 = m2 * l2 * l2 / 12.0 + m2 * (l2 / 2.0 - com2).powi(2) + tip_mass * (l2 - com2).powi(2) + 0.01;
+    let iyy2 = m2 * l2 * l2 / 12.0
+        + m2 * (l2 / 2.0 - com2).powi(2)
+        + tip_mass * (l2 - com2).powi(2)
+        + 0.01;
     let links = vec![
         body("turret", 2.0, [0.0, 0.0, 0.05], [0.01, 0.01, 0.008]),
         Link::rod("upper_link", 3.0, 0.7, 0.03),
@@ -161,24 +191,64 @@ pub fn sm2() -> Model {
 /// Sayers' two-link arm with unit links (1 m, 1 kg rods), moving in the horizontal plane.
 /// Limits θ1 ∈ [−π/2, π/2], θ2 ∈ [−π/6, 5π/6] (a small region reachable with both elbow signs).
 pub fn sayers() -> Model {
-    let j1 = Joint::revolute("theta1", Isometry3::identity(), Vector3::z(), lim(-FRAC_PI_2, FRAC_PI_2, 50.0, 3.0));
-    let j2 = Joint::revolute("theta2", pose([1.0, 0.0, 0.0], [0.0; 3]), Vector3::z(), lim(-PI / 6.0, 5.0 * PI / 6.0, 50.0, 3.0));
+    let j1 = Joint::revolute(
+        "theta1",
+        Isometry3::identity(),
+        Vector3::z(),
+        lim(-FRAC_PI_2, FRAC_PI_2, 50.0, 3.0),
+    );
+    let j2 = Joint::revolute(
+        "theta2",
+        pose([1.0, 0.0, 0.0], [0.0; 3]),
+        Vector3::z(),
+        lim(-PI / 6.0, 5.0 * PI / 6.0, 50.0, 3.0),
+    );
     let links = vec![Link::rod("link1", 1.0, 1.0, 0.02), Link::rod("link2", 1.0, 1.0, 0.02)];
     let chain = Chain::new("sayers", "base", vec![j1, j2], links)
         .and_then(|c| c.with_tool(pose([1.0, 0.0, 0.0], [0.0; 3])))
         .expect("valid model");
-    Model { name: "sayers", description: "Sayers' 2-link arm with unit links, horizontal plane", chain, gravity: Vector3::new(0.0, 0.0, -9.81) }
+    Model {
+        name: "sayers",
+        description: "Sayers' 2-link arm with unit links, horizontal plane",
+        chain,
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    }
 }
 
 /// A 5-DOF reaching arm: base yaw, shoulder and elbow pitch, and a 2-DOF wrist (pitch, roll),
 /// as in Martinez & Schulten's reaching task.
 pub fn reach5() -> Model {
     let joints = vec![
-        Joint::revolute("base_yaw", pose([0.0, 0.0, 0.3], [0.0; 3]), Vector3::z(), lim(-PI, PI, 80.0, 2.0)),
-        Joint::revolute("shoulder_pitch", pose([0.0, 0.0, 0.05], [0.0; 3]), Vector3::y(), lim(-2.0, 2.0, 80.0, 2.0)),
-        Joint::revolute("elbow_pitch", pose([0.4, 0.0, 0.0], [0.0; 3]), Vector3::y(), lim(-2.6, 2.6, 40.0, 2.5)),
-        Joint::revolute("wrist_pitch", pose([0.35, 0.0, 0.0], [0.0; 3]), Vector3::y(), lim(-2.0, 2.0, 10.0, 3.0)),
-        Joint::revolute("wrist_roll", pose([0.05, 0.0, 0.0], [0.0; 3]), Vector3::x(), lim(-PI, PI, 5.0, 4.0)),
+        Joint::revolute(
+            "base_yaw",
+            pose([0.0, 0.0, 0.3], [0.0; 3]),
+            Vector3::z(),
+            lim(-PI, PI, 80.0, 2.0),
+        ),
+        Joint::revolute(
+            "shoulder_pitch",
+            pose([0.0, 0.0, 0.05], [0.0; 3]),
+            Vector3::y(),
+            lim(-2.0, 2.0, 80.0, 2.0),
+        ),
+        Joint::revolute(
+            "elbow_pitch",
+            pose([0.4, 0.0, 0.0], [0.0; 3]),
+            Vector3::y(),
+            lim(-2.6, 2.6, 40.0, 2.5),
+        ),
+        Joint::revolute(
+            "wrist_pitch",
+            pose([0.35, 0.0, 0.0], [0.0; 3]),
+            Vector3::y(),
+            lim(-2.0, 2.0, 10.0, 3.0),
+        ),
+        Joint::revolute(
+            "wrist_roll",
+            pose([0.05, 0.0, 0.0], [0.0; 3]),
+            Vector3::x(),
+            lim(-PI, PI, 5.0, 4.0),
+        ),
     ];
     let links = vec![
         body("turret", 3.0, [0.0, 0.0, 0.03], [0.02, 0.02, 0.015]),
@@ -190,7 +260,12 @@ pub fn reach5() -> Model {
     let chain = Chain::new("reach5", "base", joints, links)
         .and_then(|c| c.with_tool(pose([0.1, 0.0, 0.0], [0.0; 3])))
         .expect("valid model");
-    Model { name: "reach5", description: "5-DOF reaching arm with a 2-DOF wrist", chain, gravity: Vector3::new(0.0, 0.0, -9.81) }
+    Model {
+        name: "reach5",
+        description: "5-DOF reaching arm with a 2-DOF wrist",
+        chain,
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    }
 }
 
 /// A 7-DOF arm with the Franka Panda's kinematics (joint origins of its public URDF) and
@@ -206,7 +281,15 @@ pub fn seven_dof() -> Model {
         ([0.0, 0.0, 0.0], [h, 0.0, 0.0]),
         ([0.088, 0.0, 0.0], [h, 0.0, 0.0]),
     ];
-    let limits = [(-2.9, 2.9), (-1.76, 1.76), (-2.9, 2.9), (-3.07, -0.07), (-2.9, 2.9), (-0.02, 3.75), (-2.9, 2.9)];
+    let limits = [
+        (-2.9, 2.9),
+        (-1.76, 1.76),
+        (-2.9, 2.9),
+        (-3.07, -0.07),
+        (-2.9, 2.9),
+        (-0.02, 3.75),
+        (-2.9, 2.9),
+    ];
     let masses = [4.97, 0.65, 3.23, 3.59, 1.23, 1.67, 0.74];
     let coms = [
         [0.0035, -0.0316, -0.0733],
@@ -222,7 +305,12 @@ pub fn seven_dof() -> Model {
         .zip(limits)
         .enumerate()
         .map(|(i, (&(xyz, rpy), (lo, hi)))| {
-            let mut j = Joint::revolute(&format!("joint{}", i + 1), pose(xyz, rpy), Vector3::z(), lim(lo, hi, 87.0, 2.2));
+            let mut j = Joint::revolute(
+                &format!("joint{}", i + 1),
+                pose(xyz, rpy),
+                Vector3::z(),
+                lim(lo, hi, 87.0, 2.2),
+            );
             j.kind = JointKind::Revolute;
             j
         })
@@ -241,5 +329,10 @@ pub fn seven_dof() -> Model {
     let chain = Chain::new("seven-dof", "link0", joints, links)
         .and_then(|c| c.with_tool(pose([0.0, 0.0, 0.107], [0.0; 3])))
         .expect("valid model");
-    Model { name: "seven-dof", description: "7-DOF arm, Panda-like kinematics, illustrative inertias (benchmarks)", chain, gravity: Vector3::new(0.0, 0.0, -9.81) }
+    Model {
+        name: "seven-dof",
+        description: "7-DOF arm, Panda-like kinematics, illustrative inertias (benchmarks)",
+        chain,
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    }
 }

@@ -23,7 +23,11 @@ pub fn friction_torque(f: &Friction, v: f64, smoothing: f64) -> f64 {
         Some(s) => f.coulomb + (s.static_friction - f.coulomb) * (-(v / s.velocity).powi(2)).exp(),
         None => f.coulomb,
     };
-    let sign = if smoothing > 0.0 { (v / smoothing).tanh() } else { v.signum() * (v != 0.0) as i32 as f64 };
+    let sign = if smoothing > 0.0 {
+        (v / smoothing).tanh()
+    } else {
+        v.signum() * (v != 0.0) as i32 as f64
+    };
     f.viscous * v + level * sign
 }
 
@@ -71,13 +75,22 @@ impl Default for PlantConfig {
 impl PlantConfig {
     fn validate(&self) -> Result<()> {
         if !(self.max_step > 0.0 && self.max_step.is_finite()) {
-            return Err(RobotError::InvalidConfig { field: "max_step", message: format!("must be positive, got {}", self.max_step) });
+            return Err(RobotError::InvalidConfig {
+                field: "max_step",
+                message: format!("must be positive, got {}", self.max_step),
+            });
         }
         if !(self.friction_smoothing >= 0.0 && self.friction_smoothing.is_finite()) {
-            return Err(RobotError::InvalidConfig { field: "friction_smoothing", message: "must be ≥ 0".into() });
+            return Err(RobotError::InvalidConfig {
+                field: "friction_smoothing",
+                message: "must be ≥ 0".into(),
+            });
         }
         if self.gravity.iter().any(|g| !g.is_finite()) {
-            return Err(RobotError::InvalidConfig { field: "gravity", message: "must be finite".into() });
+            return Err(RobotError::InvalidConfig {
+                field: "gravity",
+                message: "must be finite".into(),
+            });
         }
         Ok(())
     }
@@ -140,7 +153,12 @@ impl Integration {
     }
 
     /// One step of size `h`; `acc(pos, vel, out)` gives accelerations.
-    fn step(&mut self, integrator: Integrator, h: f64, mut acc: impl FnMut(&[f64], &[f64], &mut [f64])) {
+    fn step(
+        &mut self,
+        integrator: Integrator,
+        h: f64,
+        mut acc: impl FnMut(&[f64], &[f64], &mut [f64]),
+    ) {
         let k = self.pos.len();
         match integrator {
             Integrator::SemiImplicitEuler => {
@@ -166,8 +184,16 @@ impl Integration {
                     acc(&self.tmp_pos, &self.tmp_vel, &mut self.k_vel[s]);
                 }
                 for i in 0..k {
-                    self.pos[i] += h / 6.0 * (self.k_pos[0][i] + 2.0 * self.k_pos[1][i] + 2.0 * self.k_pos[2][i] + self.k_pos[3][i]);
-                    self.vel[i] += h / 6.0 * (self.k_vel[0][i] + 2.0 * self.k_vel[1][i] + 2.0 * self.k_vel[2][i] + self.k_vel[3][i]);
+                    self.pos[i] += h / 6.0
+                        * (self.k_pos[0][i]
+                            + 2.0 * self.k_pos[1][i]
+                            + 2.0 * self.k_pos[2][i]
+                            + self.k_pos[3][i]);
+                    self.vel[i] += h / 6.0
+                        * (self.k_vel[0][i]
+                            + 2.0 * self.k_vel[1][i]
+                            + 2.0 * self.k_vel[2][i]
+                            + self.k_vel[3][i]);
                 }
             }
         }
@@ -195,7 +221,11 @@ fn saturate(chain: &Chain, cfg: &PlantConfig, tau: &[f64], out: &mut [f64]) -> R
         if !t.is_finite() {
             return Err(RobotError::NonFiniteTorque { joint: i, value: t });
         }
-        let lim = if cfg.torque_limits { chain.joints()[i].limits.map_or(f64::INFINITY, |l| l.effort) } else { f64::INFINITY };
+        let lim = if cfg.torque_limits {
+            chain.joints()[i].limits.map_or(f64::INFINITY, |l| l.effort)
+        } else {
+            f64::INFINITY
+        };
         *o = t.clamp(-lim, lim);
     }
     Ok(())
@@ -203,7 +233,10 @@ fn saturate(chain: &Chain, cfg: &PlantConfig, tau: &[f64], out: &mut [f64]) -> R
 
 fn substeps(dt: f64, max_step: f64) -> Result<(usize, f64)> {
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(RobotError::InvalidConfig { field: "dt", message: format!("step must be positive, got {dt}") });
+        return Err(RobotError::InvalidConfig {
+            field: "dt",
+            message: format!("step must be positive, got {dt}"),
+        });
     }
     let n = (dt / max_step - 1e-9).ceil().max(1.0) as usize;
     Ok((n, dt / n as f64))
@@ -228,7 +261,16 @@ impl RigidArm {
         cfg.validate()?;
         let n = chain.dof();
         let armature = chain.joints().iter().map(|j| j.armature()).collect();
-        Ok(RigidArm { ws: Workspace::new(&chain), st: Integration::new(n), tau: vec![0.0; n], net: vec![0.0; n], armature, chain, cfg, time: 0.0 })
+        Ok(RigidArm {
+            ws: Workspace::new(&chain),
+            st: Integration::new(n),
+            tau: vec![0.0; n],
+            net: vec![0.0; n],
+            armature,
+            chain,
+            cfg,
+            time: 0.0,
+        })
     }
 
     /// The configuration.
@@ -264,13 +306,18 @@ impl Plant for RigidArm {
         saturate(&self.chain, &self.cfg, tau, &mut self.tau)?;
         let (n_sub, h) = substeps(dt, self.cfg.max_step)?;
         self.st.save();
-        let (chain, cfg, ws, tau, net, arm) = (&self.chain, &self.cfg, &mut self.ws, &self.tau, &mut self.net, &self.armature);
+        let (chain, cfg, ws, tau, net, arm) =
+            (&self.chain, &self.cfg, &mut self.ws, &self.tau, &mut self.net, &self.armature);
         for _ in 0..n_sub {
             self.st.step(cfg.integrator, h, |q, qd, qdd| {
                 for i in 0..q.len() {
                     net[i] = tau[i];
                     if cfg.friction {
-                        net[i] -= friction_torque(&chain.joints()[i].friction, qd[i], cfg.friction_smoothing);
+                        net[i] -= friction_torque(
+                            &chain.joints()[i].friction,
+                            qd[i],
+                            cfg.friction_smoothing,
+                        );
                     }
                 }
                 aba_unchecked(chain, ws, q, qd, net, &cfg.gravity, Some(arm), qdd);
@@ -297,7 +344,8 @@ impl Plant for RigidArm {
     fn energy(&mut self) -> f64 {
         let (q, qd) = (&self.st.pos, &self.st.vel);
         let ke = kinetic_energy(&self.chain, &mut self.ws, q, qd).unwrap_or(f64::NAN);
-        let pe = potential_energy(&self.chain, &mut self.ws, q, &self.cfg.gravity).unwrap_or(f64::NAN);
+        let pe =
+            potential_energy(&self.chain, &mut self.ws, q, &self.cfg.gravity).unwrap_or(f64::NAN);
         let rotor: f64 = self.armature.iter().zip(qd).map(|(a, v)| 0.5 * a * v * v).sum();
         ke + pe + rotor
     }
@@ -393,7 +441,8 @@ impl Plant for FlexibleArm {
         let (n_sub, h) = substeps(dt, self.cfg.max_step)?;
         self.st.save();
         let n = self.chain.dof();
-        let (chain, cfg, ws, tau, spring, qdd) = (&self.chain, &self.cfg, &mut self.ws, &self.tau, &mut self.spring, &mut self.qdd);
+        let (chain, cfg, ws, tau, spring, qdd) =
+            (&self.chain, &self.cfg, &mut self.ws, &self.tau, &mut self.spring, &mut self.qdd);
         for _ in 0..n_sub {
             self.st.step(cfg.integrator, h, |pos, vel, acc| {
                 let (q, th) = pos.split_at(n);
@@ -406,7 +455,11 @@ impl Plant for FlexibleArm {
                 for i in 0..n {
                     let j = &chain.joints()[i];
                     let f = j.flexibility.expect("checked in new");
-                    let fr = if cfg.friction { friction_torque(&j.friction, thd[i], cfg.friction_smoothing) } else { 0.0 };
+                    let fr = if cfg.friction {
+                        friction_torque(&j.friction, thd[i], cfg.friction_smoothing)
+                    } else {
+                        0.0
+                    };
                     acc[i] = qdd[i];
                     acc[n + i] = (tau[i] - fr - spring[i]) / f.motor_inertia;
                 }
@@ -438,11 +491,13 @@ impl Plant for FlexibleArm {
         let (q, th) = self.st.pos.split_at(n);
         let (qd, thd) = self.st.vel.split_at(n);
         let ke = kinetic_energy(&self.chain, &mut self.ws, q, qd).unwrap_or(f64::NAN);
-        let pe = potential_energy(&self.chain, &mut self.ws, q, &self.cfg.gravity).unwrap_or(f64::NAN);
+        let pe =
+            potential_energy(&self.chain, &mut self.ws, q, &self.cfg.gravity).unwrap_or(f64::NAN);
         let mut el = 0.0;
         for i in 0..n {
             let f = self.chain.joints()[i].flexibility.expect("checked in new");
-            el += 0.5 * f.stiffness * (th[i] - q[i]).powi(2) + 0.5 * f.motor_inertia * thd[i] * thd[i];
+            el += 0.5 * f.stiffness * (th[i] - q[i]).powi(2)
+                + 0.5 * f.motor_inertia * thd[i] * thd[i];
         }
         ke + pe + el
     }
@@ -465,7 +520,13 @@ pub struct SensorConfig {
 
 impl Default for SensorConfig {
     fn default() -> Self {
-        SensorConfig { position_noise: 0.0, velocity_noise: 0.0, encoder_resolution: None, lowpass_cutoff_hz: None, seed: 0 }
+        SensorConfig {
+            position_noise: 0.0,
+            velocity_noise: 0.0,
+            encoder_resolution: None,
+            lowpass_cutoff_hz: None,
+            seed: 0,
+        }
     }
 }
 
@@ -483,7 +544,9 @@ pub struct Sensors {
 impl Sensors {
     /// A sensor chain for `dof` joints.
     pub fn new(cfg: SensorConfig, dof: usize) -> Result<Self> {
-        let bad = |field, message: &str| Err(RobotError::InvalidConfig { field, message: message.into() });
+        let bad = |field, message: &str| {
+            Err(RobotError::InvalidConfig { field, message: message.into() })
+        };
         if !(cfg.position_noise >= 0.0 && cfg.position_noise.is_finite()) {
             return bad("position_noise", "must be finite and ≥ 0");
         }
@@ -496,7 +559,13 @@ impl Sensors {
         if cfg.lowpass_cutoff_hz.is_some_and(|f| !(f > 0.0 && f.is_finite())) {
             return bad("lowpass_cutoff_hz", "must be positive");
         }
-        Ok(Sensors { cfg, rng: ChaCha8Rng::seed_from_u64(cfg.seed), q: vec![0.0; dof], qd: vec![0.0; dof], primed: false })
+        Ok(Sensors {
+            cfg,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            q: vec![0.0; dof],
+            qd: vec![0.0; dof],
+            primed: false,
+        })
     }
 
     /// Clears the filter (the next measurement initialises it) and reseeds the noise.
@@ -506,7 +575,14 @@ impl Sensors {
     }
 
     /// Measures `(q, q̇)` sampled every `dt` seconds into `q_out`, `qd_out`.
-    pub fn measure(&mut self, q: &[f64], qd: &[f64], dt: f64, q_out: &mut [f64], qd_out: &mut [f64]) {
+    pub fn measure(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        dt: f64,
+        q_out: &mut [f64],
+        qd_out: &mut [f64],
+    ) {
         let alpha = match self.cfg.lowpass_cutoff_hz {
             Some(fc) if self.primed => 1.0 - (-std::f64::consts::TAU * fc * dt).exp(),
             _ => 1.0,

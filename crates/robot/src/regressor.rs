@@ -36,7 +36,11 @@ pub fn regressor(
     chain.check_len("qdd", qdd)?;
     let n = chain.dof();
     if y.nrows() != n || y.ncols() != 10 * n {
-        return Err(RobotError::Dimension { what: "regressor columns", expected: 10 * n, got: y.ncols() });
+        return Err(RobotError::Dimension {
+            what: "regressor columns",
+            expected: 10 * n,
+            got: y.ncols(),
+        });
     }
     let mut v_p = Motion::ZERO;
     let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity };
@@ -124,7 +128,8 @@ impl BaseParameters {
         let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for s in 0..samples {
             for i in 0..n {
-                let (lo, hi) = (lim[i].0.max(-std::f64::consts::PI), lim[i].1.min(std::f64::consts::PI));
+                let (lo, hi) =
+                    (lim[i].0.max(-std::f64::consts::PI), lim[i].1.min(std::f64::consts::PI));
                 q[i] = if hi > lo { rng.random_range(lo..hi) } else { lo };
                 qd[i] = rng.random_range(-2.0..2.0);
                 qdd[i] = rng.random_range(-2.0..2.0);
@@ -169,7 +174,8 @@ impl BaseParameters {
             DMatrix::zeros(independent.len(), 0)
         } else {
             let svd = wi.clone().svd(true, true);
-            svd.solve(&wd, 1e-12).unwrap_or_else(|_| DMatrix::zeros(independent.len(), dependent.len()))
+            svd.solve(&wd, 1e-12)
+                .unwrap_or_else(|_| DMatrix::zeros(independent.len(), dependent.len()))
         };
         beta.iter_mut().for_each(|b| {
             if b.abs() < 1e-9 {
@@ -184,7 +190,13 @@ impl BaseParameters {
                 for (c, &d) in dependent.iter().enumerate() {
                     let b = beta[(r, c)];
                     if b != 0.0 {
-                        let coef = if (b - 1.0).abs() < 1e-9 { String::new() } else if (b + 1.0).abs() < 1e-9 { "-".into() } else { format!("{b:.6} ") };
+                        let coef = if (b - 1.0).abs() < 1e-9 {
+                            String::new()
+                        } else if (b + 1.0).abs() < 1e-9 {
+                            "-".into()
+                        } else {
+                            format!("{b:.6} ")
+                        };
                         s.push_str(&format!(" + {coef}{}", standard_names[d]));
                     }
                 }
@@ -219,7 +231,12 @@ impl BaseParameters {
         (0..self.count())
             .map(|r| {
                 self.independent[r..=r].iter().map(|&i| pi[i]).sum::<f64>()
-                    + self.dependent.iter().enumerate().map(|(c, &d)| self.beta[(r, c)] * pi[d]).sum::<f64>()
+                    + self
+                        .dependent
+                        .iter()
+                        .enumerate()
+                        .map(|(c, &d)| self.beta[(r, c)] * pi[d])
+                        .sum::<f64>()
             })
             .collect()
     }

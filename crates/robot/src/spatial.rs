@@ -22,7 +22,8 @@ pub(crate) struct Force {
 }
 
 impl Motion {
-    pub(crate) const ZERO: Motion = Motion { ang: Vector3::new(0.0, 0.0, 0.0), lin: Vector3::new(0.0, 0.0, 0.0) };
+    pub(crate) const ZERO: Motion =
+        Motion { ang: Vector3::new(0.0, 0.0, 0.0), lin: Vector3::new(0.0, 0.0, 0.0) };
 
     #[inline]
     pub(crate) fn scaled(&self, s: f64) -> Motion {
@@ -63,7 +64,8 @@ impl Motion {
 }
 
 impl Force {
-    pub(crate) const ZERO: Force = Force { ang: Vector3::new(0.0, 0.0, 0.0), lin: Vector3::new(0.0, 0.0, 0.0) };
+    pub(crate) const ZERO: Force =
+        Force { ang: Vector3::new(0.0, 0.0, 0.0), lin: Vector3::new(0.0, 0.0, 0.0) };
 
     #[inline]
     pub(crate) fn add(&self, o: &Force) -> Force {
@@ -139,8 +141,11 @@ pub(crate) struct RigidInertia {
 }
 
 impl RigidInertia {
-    pub(crate) const ZERO: RigidInertia =
-        RigidInertia { mass: 0.0, h: Vector3::new(0.0, 0.0, 0.0), inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
+    pub(crate) const ZERO: RigidInertia = RigidInertia {
+        mass: 0.0,
+        h: Vector3::new(0.0, 0.0, 0.0),
+        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
 
     /// From mass, centre of mass and the inertia about the centre of mass.
     pub(crate) fn from_com(mass: f64, com: &Vector3<f64>, inertia_com: &Matrix3<f64>) -> Self {
@@ -159,17 +164,25 @@ impl RigidInertia {
 
     #[inline]
     pub(crate) fn add(&self, o: &RigidInertia) -> RigidInertia {
-        RigidInertia { mass: self.mass + o.mass, h: self.h + o.h, inertia: self.inertia + o.inertia }
+        RigidInertia {
+            mass: self.mass + o.mass,
+            h: self.h + o.h,
+            inertia: self.inertia + o.inertia,
+        }
     }
 
     /// This inertia (in child coordinates) expressed in the parent frame of `x` (`Xᵀ I X`).
-    pub(crate) fn to_parent(&self, x: &Xform) -> RigidInertia {
+    pub(crate) fn in_parent(&self, x: &Xform) -> RigidInertia {
         let r = &x.rot;
         let hr = r * self.h;
         let ir = r * self.inertia * r.transpose();
         let sp = skew(&x.pos);
         let sh = skew(&hr);
-        RigidInertia { mass: self.mass, h: hr + x.pos * self.mass, inertia: ir - (sh * sp + sp * sh) - sp * sp * self.mass }
+        RigidInertia {
+            mass: self.mass,
+            h: hr + x.pos * self.mass,
+            inertia: ir - (sh * sp + sp * sh) - sp * sp * self.mass,
+        }
     }
 
     /// The 6×6 matrix (angular rows first).
@@ -190,7 +203,8 @@ mod tests {
     use nalgebra::{Rotation3, Unit};
 
     fn sample_x() -> Xform {
-        let rot = Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.3, -1.0, 0.4)), 0.7);
+        let rot =
+            Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.3, -1.0, 0.4)), 0.7);
         Xform { rot: *rot.matrix(), pos: Vector3::new(0.2, -0.5, 1.1) }
     }
 
@@ -204,7 +218,7 @@ mod tests {
         );
         let xm = x.motion_matrix();
         let expected = xm.transpose() * i.matrix() * xm;
-        let got = i.to_parent(&x).matrix();
+        let got = i.in_parent(&x).matrix();
         assert!((expected - got).norm() < 1e-12, "{expected} vs {got}");
     }
 

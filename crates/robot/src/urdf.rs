@@ -11,7 +11,9 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
-use crate::chain::{check_inertia, pose, Chain, Flexibility, Friction, Joint, JointKind, Limits, Link, Stribeck};
+use crate::chain::{
+    check_inertia, pose, Chain, Flexibility, Friction, Joint, JointKind, Limits, Link, Stribeck,
+};
 use crate::error::{Result, RobotError};
 use crate::spatial::{skew, RigidInertia};
 
@@ -37,7 +39,8 @@ pub fn load_urdf(path: impl AsRef<Path>) -> Result<Chain> {
 /// [`load_urdf`] with options.
 pub fn load_urdf_with(path: impl AsRef<Path>, opt: &UrdfOptions) -> Result<Chain> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| RobotError::Io { path: path.to_path_buf(), source })?;
     parse_urdf(&text, &path.display().to_string(), opt)
 }
 
@@ -65,15 +68,14 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
     let doc = roxmltree::Document::parse(text).map_err(|e| xml_err(e.to_string()))?;
     let root = doc.root_element();
     if root.tag_name().name() != "robot" {
-        return Err(xml_err(format!("the root element is <{}>, not <robot>", root.tag_name().name())));
+        return Err(xml_err(format!(
+            "the root element is <{}>, not <robot>",
+            root.tag_name().name()
+        )));
     }
     let line_of = |n: &roxmltree::Node<'_, '_>| doc.text_pos_at(n.range().start).row;
-    let urdf_err = |line: u32, element: &'static str, name: &str, message: String| RobotError::Urdf {
-        file: file.to_string(),
-        line,
-        element,
-        name: name.to_string(),
-        message,
+    let urdf_err = |line: u32, element: &'static str, name: &str, message: String| {
+        RobotError::Urdf { file: file.to_string(), line, element, name: name.to_string(), message }
     };
 
     let mut xjoints: HashMap<String, XmlJoint> = HashMap::new();
@@ -97,15 +99,25 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
                     "" => return Err(urdf_err(line, "joint", &name, "has no type attribute".into())),
                     other => return Err(urdf_err(line, "joint", &name, format!("unknown joint type '{other}'"))),
                 }
-                let attr_of = |tag: &str| n.children().find(|c| c.has_tag_name(tag)).and_then(|c| c.attribute("link").map(str::to_string));
-                attr_of("parent").ok_or_else(|| urdf_err(line, "joint", &name, "has no <parent link=…>".into()))?;
-                attr_of("child").ok_or_else(|| urdf_err(line, "joint", &name, "has no <child link=…>".into()))?;
+                let attr_of = |tag: &str| {
+                    n.children()
+                        .find(|c| c.has_tag_name(tag))
+                        .and_then(|c| c.attribute("link").map(str::to_string))
+                };
+                attr_of("parent").ok_or_else(|| {
+                    urdf_err(line, "joint", &name, "has no <parent link=…>".into())
+                })?;
+                attr_of("child").ok_or_else(|| {
+                    urdf_err(line, "joint", &name, "has no <child link=…>".into())
+                })?;
                 let has_limit = n.children().any(|c| c.has_tag_name("limit"));
                 xjoints.insert(name, XmlJoint { line, kind, has_limit });
             }
             "neuromotor" => {
                 let line = line_of(&n);
-                let joint = n.attribute("joint").ok_or_else(|| urdf_err(line, "joint", "", "<neuromotor> needs a joint attribute".into()))?;
+                let joint = n.attribute("joint").ok_or_else(|| {
+                    urdf_err(line, "joint", "", "<neuromotor> needs a joint attribute".into())
+                })?;
                 let mut d = Drive::default();
                 for a in n.attributes() {
                     let slot = match a.name() {
@@ -117,9 +129,23 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
                         "damping" => &mut d.damping,
                         "stribeck_static" => &mut d.stribeck_static,
                         "stribeck_velocity" => &mut d.stribeck_velocity,
-                        other => return Err(urdf_err(line, "joint", joint, format!("<neuromotor>: unknown attribute '{other}'"))),
+                        other => {
+                            return Err(urdf_err(
+                                line,
+                                "joint",
+                                joint,
+                                format!("<neuromotor>: unknown attribute '{other}'"),
+                            ))
+                        }
                     };
-                    let v: f64 = a.value().trim().parse().map_err(|_| urdf_err(line, "joint", joint, format!("<neuromotor>: {} = '{}' is not a number", a.name(), a.value())))?;
+                    let v: f64 = a.value().trim().parse().map_err(|_| {
+                        urdf_err(
+                            line,
+                            "joint",
+                            joint,
+                            format!("<neuromotor>: {} = '{}' is not a number", a.name(), a.value()),
+                        )
+                    })?;
                     *slot = Some(v);
                 }
                 drives.insert(joint.to_string(), (line, d));
@@ -129,8 +155,10 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
     }
 
     let robot = urdf_rs::read_from_string(text).map_err(|e| xml_err(e.to_string()))?;
-    let ulinks: HashMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    let ujoints: HashMap<&str, &urdf_rs::Joint> = robot.joints.iter().map(|j| (j.name.as_str(), j)).collect();
+    let ulinks: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let ujoints: HashMap<&str, &urdf_rs::Joint> =
+        robot.joints.iter().map(|j| (j.name.as_str(), j)).collect();
 
     // Tree structure.
     let mut children: HashMap<&str, Vec<&str>> = HashMap::new();
@@ -139,35 +167,66 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
         let xj = &xjoints[&j.name];
         for l in [&j.parent.link, &j.child.link] {
             if !ulinks.contains_key(l.as_str()) {
-                return Err(urdf_err(xj.line, "joint", &j.name, format!("refers to link '{l}', which does not exist")));
+                return Err(urdf_err(
+                    xj.line,
+                    "joint",
+                    &j.name,
+                    format!("refers to link '{l}', which does not exist"),
+                ));
             }
         }
         if let Some(other) = parent_joint.insert(&j.child.link, &j.name) {
             return Err(RobotError::NotSerialChain {
                 file: file.into(),
-                message: format!("link '{}' is the child of both '{other}' and '{}'", j.child.link, j.name),
+                message: format!(
+                    "link '{}' is the child of both '{other}' and '{}'",
+                    j.child.link, j.name
+                ),
             });
         }
         children.entry(j.parent.link.as_str()).or_default().push(&j.name);
     }
-    let roots: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).filter(|l| !parent_joint.contains_key(l)).collect();
+    let roots: Vec<&str> = robot
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|l| !parent_joint.contains_key(l))
+        .collect();
     let base = match roots.as_slice() {
         [r] => *r,
-        [] => return Err(RobotError::NotSerialChain { file: file.into(), message: "the joints form a loop (no root link)".into() }),
-        many => return Err(RobotError::NotSerialChain { file: file.into(), message: format!("several root links: {}", many.join(", ")) }),
+        [] => {
+            return Err(RobotError::NotSerialChain {
+                file: file.into(),
+                message: "the joints form a loop (no root link)".into(),
+            })
+        }
+        many => {
+            return Err(RobotError::NotSerialChain {
+                file: file.into(),
+                message: format!("several root links: {}", many.join(", ")),
+            })
+        }
     };
     // Whether the subtree below a link holds a movable joint.
-    fn movable_below(link: &str, children: &HashMap<&str, Vec<&str>>, ujoints: &HashMap<&str, &urdf_rs::Joint>) -> bool {
+    fn movable_below(
+        link: &str,
+        children: &HashMap<&str, Vec<&str>>,
+        ujoints: &HashMap<&str, &urdf_rs::Joint>,
+    ) -> bool {
         children.get(link).into_iter().flatten().any(|j| {
             let uj = ujoints[j];
-            uj.joint_type != urdf_rs::JointType::Fixed || movable_below(&uj.child.link, children, ujoints)
+            uj.joint_type != urdf_rs::JointType::Fixed
+                || movable_below(&uj.child.link, children, ujoints)
         })
     }
 
     // The path of joints from the root.
     let path: Vec<&str> = if let Some(tip) = &opt.tip {
         if !ulinks.contains_key(tip.as_str()) {
-            return Err(RobotError::NotSerialChain { file: file.into(), message: format!("tip link '{tip}' does not exist") });
+            return Err(RobotError::NotSerialChain {
+                file: file.into(),
+                message: format!("tip link '{tip}' does not exist"),
+            });
         }
         let mut p = Vec::new();
         let mut l = tip.as_str();
@@ -185,7 +244,10 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
             let moving: Vec<&str> = ch
                 .iter()
                 .copied()
-                .filter(|j| ujoints[j].joint_type != urdf_rs::JointType::Fixed || movable_below(&ujoints[j].child.link, &children, &ujoints))
+                .filter(|j| {
+                    ujoints[j].joint_type != urdf_rs::JointType::Fixed
+                        || movable_below(&ujoints[j].child.link, &children, &ujoints)
+                })
                 .collect();
             let next = match moving.len() {
                 0 if ch.len() == 1 => ch[0],
@@ -194,7 +256,10 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
                 _ => {
                     return Err(RobotError::NotSerialChain {
                         file: file.into(),
-                        message: format!("link '{l}' branches into joints {}; name the tip link to choose a chain", moving.join(", ")),
+                        message: format!(
+                        "link '{l}' branches into joints {}; name the tip link to choose a chain",
+                        moving.join(", ")
+                    ),
                     })
                 }
             };
@@ -216,11 +281,17 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
             if has_inertial {
                 let m = ul.inertial.mass.value;
                 if !m.is_finite() || m < 0.0 {
-                    return Err(urdf_err(line, "link", &ln, format!("mass must be positive, got {m}")));
+                    return Err(urdf_err(
+                        line,
+                        "link",
+                        &ln,
+                        format!("mass must be positive, got {m}"),
+                    ));
                 }
                 if m > 0.0 {
                     let i = &ul.inertial.inertia;
-                    let ic = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+                    let ic =
+                        Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
                     check_inertia(&ic).map_err(|msg| urdf_err(line, "link", &ln, msg))?;
                     let o = t * iso(&ul.inertial.origin);
                     let r = o.rotation.to_rotation_matrix();
@@ -249,8 +320,11 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
         if uj.joint_type == urdf_rs::JointType::Fixed {
             pending *= iso(&uj.origin);
             if let Some(last) = inertias.last_mut() {
-                let x = crate::spatial::Xform { rot: *pending.rotation.to_rotation_matrix().matrix(), pos: pending.translation.vector };
-                *last = last.add(&child_inertia.to_parent(&x));
+                let x = crate::spatial::Xform {
+                    rot: *pending.rotation.to_rotation_matrix().matrix(),
+                    pos: pending.translation.vector,
+                };
+                *last = last.add(&child_inertia.in_parent(&x));
             }
             continue;
         }
@@ -270,12 +344,30 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
             }),
             _ => {
                 if !xj.has_limit {
-                    return Err(urdf_err(xj.line, "joint", jn, format!("a {} joint needs a <limit lower=… upper=… effort=… velocity=…/>", xj.kind)));
+                    return Err(urdf_err(
+                        xj.line,
+                        "joint",
+                        jn,
+                        format!(
+                            "a {} joint needs a <limit lower=… upper=… effort=… velocity=…/>",
+                            xj.kind
+                        ),
+                    ));
                 }
                 if !(l.lower <= l.upper) {
-                    return Err(urdf_err(xj.line, "joint", jn, format!("limit lower {} is above upper {}", l.lower, l.upper)));
+                    return Err(urdf_err(
+                        xj.line,
+                        "joint",
+                        jn,
+                        format!("limit lower {} is above upper {}", l.lower, l.upper),
+                    ));
                 }
-                Some(Limits { lower: l.lower, upper: l.upper, effort: inf_if_zero(l.effort), velocity: inf_if_zero(l.velocity) })
+                Some(Limits {
+                    lower: l.lower,
+                    upper: l.upper,
+                    effort: inf_if_zero(l.effort),
+                    velocity: inf_if_zero(l.velocity),
+                })
             }
         };
         let (dline, drive) = drives.get(*jn).copied().unwrap_or((xj.line, Drive::default()));
@@ -288,9 +380,20 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
             friction.stribeck = Some(Stribeck { static_friction: s, velocity: v });
         }
         let flexibility = match (drive.motor_inertia, drive.stiffness) {
-            (Some(motor_inertia), Some(stiffness)) => Some(Flexibility { motor_inertia, stiffness, damping: drive.damping.unwrap_or(0.0) }),
+            (Some(motor_inertia), Some(stiffness)) => Some(Flexibility {
+                motor_inertia,
+                stiffness,
+                damping: drive.damping.unwrap_or(0.0),
+            }),
             (None, None) => None,
-            _ => return Err(urdf_err(dline, "joint", jn, "<neuromotor>: joint elasticity needs both motor_inertia and stiffness".into())),
+            _ => {
+                return Err(urdf_err(
+                    dline,
+                    "joint",
+                    jn,
+                    "<neuromotor>: joint elasticity needs both motor_inertia and stiffness".into(),
+                ))
+            }
         };
         joints.push(Joint {
             name: jn.to_string(),
@@ -308,13 +411,22 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
         links.push(uj.child.link.clone());
     }
     if joints.is_empty() {
-        return Err(RobotError::NotSerialChain { file: file.into(), message: "no movable joint between the root and the tip".into() });
+        return Err(RobotError::NotSerialChain {
+            file: file.into(),
+            message: "no movable joint between the root and the tip".into(),
+        });
     }
     let mut out_links = Vec::new();
     for (name, ri) in links.iter().zip(&inertias) {
         let line = xlinks.get(name).map_or(0, |x| x.0);
         if !(ri.mass > 0.0) {
-            return Err(urdf_err(line, "link", name, "a link moved by a joint needs a positive mass (it has no <inertial>, or mass 0)".into()));
+            return Err(urdf_err(
+                line,
+                "link",
+                name,
+                "a link moved by a joint needs a positive mass (it has no <inertial>, or mass 0)"
+                    .into(),
+            ));
         }
         let com = ri.h / ri.mass;
         let s = skew(&com);
@@ -324,7 +436,11 @@ pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
     }
     let chain = Chain::new(&robot.name, base, joints, out_links).map_err(|e| match e {
         RobotError::InvalidModel { element, name, message } => {
-            let line = if element == "joint" { xjoints.get(&name).map_or(0, |j| j.line) } else { xlinks.get(&name).map_or(0, |l| l.0) };
+            let line = if element == "joint" {
+                xjoints.get(&name).map_or(0, |j| j.line)
+            } else {
+                xlinks.get(&name).map_or(0, |l| l.0)
+            };
             urdf_err(line, element, &name, message)
         }
         other => other,
@@ -340,7 +456,12 @@ pub fn to_urdf(chain: &Chain) -> String {
         let (r, p, y) = iso.rotation.euler_angles();
         u::Pose { xyz: u::Vec3(iso.translation.vector.into()), rpy: u::Vec3([r, p, y]) }
     };
-    let mut links = vec![u::Link { name: chain.base_name().to_string(), inertial: u::Inertial::default(), visual: vec![], collision: vec![] }];
+    let mut links = vec![u::Link {
+        name: chain.base_name().to_string(),
+        inertial: u::Inertial::default(),
+        visual: vec![],
+        collision: vec![],
+    }];
     for l in chain.links() {
         let i = &l.inertia;
         links.push(u::Link {
@@ -348,7 +469,14 @@ pub fn to_urdf(chain: &Chain) -> String {
             inertial: u::Inertial {
                 origin: u::Pose { xyz: u::Vec3(l.com.into()), rpy: u::Vec3([0.0; 3]) },
                 mass: u::Mass { value: l.mass },
-                inertia: u::Inertia { ixx: i[(0, 0)], ixy: i[(0, 1)], ixz: i[(0, 2)], iyy: i[(1, 1)], iyz: i[(1, 2)], izz: i[(2, 2)] },
+                inertia: u::Inertia {
+                    ixx: i[(0, 0)],
+                    ixy: i[(0, 1)],
+                    ixz: i[(0, 2)],
+                    iyy: i[(1, 1)],
+                    iyz: i[(1, 2)],
+                    izz: i[(2, 2)],
+                },
             },
             visual: vec![],
             collision: vec![],
@@ -377,15 +505,21 @@ pub fn to_urdf(chain: &Chain) -> String {
             axis: u::Axis { xyz: u::Vec3(j.axis.into()) },
             limit,
             calibration: None,
-            dynamics: (!(j.friction.viscous == 0.0 && j.friction.coulomb == 0.0))
-                .then_some(u::Dynamics { damping: j.friction.viscous, friction: j.friction.coulomb }),
+            dynamics: (!(j.friction.viscous == 0.0 && j.friction.coulomb == 0.0)).then_some(
+                u::Dynamics { damping: j.friction.viscous, friction: j.friction.coulomb },
+            ),
             mimic: None,
             safety_controller: None,
         });
         parent = l.name.clone();
     }
     let tool_name = format!("{}_tool", chain.name());
-    links.push(u::Link { name: tool_name.clone(), inertial: u::Inertial::default(), visual: vec![], collision: vec![] });
+    links.push(u::Link {
+        name: tool_name.clone(),
+        inertial: u::Inertial::default(),
+        visual: vec![],
+        collision: vec![],
+    });
     joints.push(u::Joint {
         name: format!("{}_tool_joint", chain.name()),
         joint_type: u::JointType::Fixed,
@@ -399,7 +533,13 @@ pub fn to_urdf(chain: &Chain) -> String {
         mimic: None,
         safety_controller: None,
     });
-    let robot = u::Robot { name: chain.name().to_string(), version: None, links, joints, materials: vec![] };
+    let robot = u::Robot {
+        name: chain.name().to_string(),
+        version: None,
+        links,
+        joints,
+        materials: vec![],
+    };
     let mut text = u::write_to_string(&robot).expect("a chain always serialises");
     let mut ext = String::new();
     for j in chain.joints() {
@@ -411,10 +551,16 @@ pub fn to_urdf(chain: &Chain) -> String {
             attrs.push_str(&format!(" rotor_inertia=\"{:?}\"", j.rotor_inertia));
         }
         if let Some(f) = j.flexibility {
-            attrs.push_str(&format!(" motor_inertia=\"{:?}\" stiffness=\"{:?}\" damping=\"{:?}\"", f.motor_inertia, f.stiffness, f.damping));
+            attrs.push_str(&format!(
+                " motor_inertia=\"{:?}\" stiffness=\"{:?}\" damping=\"{:?}\"",
+                f.motor_inertia, f.stiffness, f.damping
+            ));
         }
         if let Some(s) = j.friction.stribeck {
-            attrs.push_str(&format!(" stribeck_static=\"{:?}\" stribeck_velocity=\"{:?}\"", s.static_friction, s.velocity));
+            attrs.push_str(&format!(
+                " stribeck_static=\"{:?}\" stribeck_velocity=\"{:?}\"",
+                s.static_friction, s.velocity
+            ));
         }
         if !attrs.is_empty() {
             ext.push_str(&format!("  <neuromotor joint=\"{}\"{attrs}/>\n", j.name));

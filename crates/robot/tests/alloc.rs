@@ -49,13 +49,28 @@ fn dynamics_and_plant_steps_allocate_nothing() {
         let mut mm = DMatrix::zeros(n, n);
         let mut y = DMatrix::zeros(n, 10 * n);
         let mut jac = DMatrix::zeros(6, n);
-        let mut rigid = RigidArm::new(chain.clone(), PlantConfig { gravity: m.gravity, ..PlantConfig::default() }).unwrap();
-        let mut flexible = chain
-            .joints()
-            .iter()
-            .all(|j| j.flexibility.is_some())
-            .then(|| FlexibleArm::new(chain.clone(), PlantConfig { gravity: m.gravity, max_step: 2.5e-4, ..PlantConfig::default() }).unwrap());
-        let mut sensors = Sensors::new(SensorConfig { position_noise: 1e-3, lowpass_cutoff_hz: Some(5.0), encoder_resolution: Some(1e-4), ..SensorConfig::default() }, n).unwrap();
+        let mut rigid = RigidArm::new(
+            chain.clone(),
+            PlantConfig { gravity: m.gravity, ..PlantConfig::default() },
+        )
+        .unwrap();
+        let mut flexible = chain.joints().iter().all(|j| j.flexibility.is_some()).then(|| {
+            FlexibleArm::new(
+                chain.clone(),
+                PlantConfig { gravity: m.gravity, max_step: 2.5e-4, ..PlantConfig::default() },
+            )
+            .unwrap()
+        });
+        let mut sensors = Sensors::new(
+            SensorConfig {
+                position_noise: 1e-3,
+                lowpass_cutoff_hz: Some(5.0),
+                encoder_resolution: Some(1e-4),
+                ..SensorConfig::default()
+            },
+            n,
+        )
+        .unwrap();
         let (mut mq, mut mqd) = (vec![0.0; n], vec![0.0; n]);
         let count = allocations(|| {
             for _ in 0..100 {

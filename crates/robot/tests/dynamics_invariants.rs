@@ -39,7 +39,11 @@ fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {
         for _ in 0..20 {
             let (q, qd, qdd) = random_state(&m.chain, &mut r);
             mass_matrix(&m.chain, &mut ws, &q, &mut mm).unwrap();
-            assert!((&mm - mm.transpose()).norm() < 1e-12 * mm.norm(), "{}: M not symmetric", m.name);
+            assert!(
+                (&mm - mm.transpose()).norm() < 1e-12 * mm.norm(),
+                "{}: M not symmetric",
+                m.name
+            );
             assert!(mm.clone().cholesky().is_some(), "{}: M not positive definite", m.name);
             // rnea = M q̈ + nle.
             let (mut tau, mut nle) = (vec![0.0; n], vec![0.0; n]);
@@ -91,12 +95,20 @@ fn mdot_minus_two_c_is_skew_symmetric() {
             let (c, mdot) = coriolis_fd(&m.chain, &q, &qd);
             let s = &mdot - 2.0 * &c;
             let scale = mdot.norm().max(1e-3);
-            assert!((&s + s.transpose()).norm() < 1e-6 * scale, "{}: Mdot - 2C not skew: {s}", m.name);
+            assert!(
+                (&s + s.transpose()).norm() < 1e-6 * scale,
+                "{}: Mdot - 2C not skew: {s}",
+                m.name
+            );
             // And C q̇ is what RNEA computes without gravity.
             let mut h = vec![0.0; n];
             bias_forces(&m.chain, &mut ws, &q, &qd, &Vector3::zeros(), &mut h).unwrap();
             let cq = &c * DVector::from_column_slice(&qd);
-            assert!(max_abs_diff(&h, cq.as_slice()) < 1e-6 * (1.0 + cq.norm()), "{}: C qd != rnea bias", m.name);
+            assert!(
+                max_abs_diff(&h, cq.as_slice()) < 1e-6 * (1.0 + cq.norm()),
+                "{}: C qd != rnea bias",
+                m.name
+            );
         }
     }
 }
@@ -112,7 +124,11 @@ fn aba_inverts_rnea() {
             let (mut qdd, mut back) = (vec![0.0; n], vec![0.0; n]);
             aba(&m.chain, &mut ws, &q, &qd, &tau, &m.gravity, &mut qdd).unwrap();
             rnea(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut back).unwrap();
-            assert!(max_abs_diff(&tau, &back) < 1e-9, "{}: rnea(aba(tau)) = {back:?}, tau = {tau:?}", m.name);
+            assert!(
+                max_abs_diff(&tau, &back) < 1e-9,
+                "{}: rnea(aba(tau)) = {back:?}, tau = {tau:?}",
+                m.name
+            );
         }
     }
 }
@@ -133,7 +149,12 @@ fn gravity_torque_is_rnea_at_rest_and_matches_potential_gradient() {
             let dv = (potential_energy(&m.chain, &mut ws, &qp, &m.gravity).unwrap()
                 - potential_energy(&m.chain, &mut ws, &qm, &m.gravity).unwrap())
                 / 2e-6;
-            assert!((dv - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()), "{}: dV/dq{k} = {dv}, g = {}", m.name, g[k]);
+            assert!(
+                (dv - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()),
+                "{}: dV/dq{k} = {dv}, g = {}",
+                m.name,
+                g[k]
+            );
         }
     }
 }
@@ -186,7 +207,11 @@ fn kinetic_energy_is_half_qd_m_qd() {
         let v = DVector::from_column_slice(&qd);
         let expected = 0.5 * v.dot(&(&mm * &v));
         let got = kinetic_energy(&m.chain, &mut ws, &q, &qd).unwrap();
-        assert!((expected - got).abs() < 1e-12 * (1.0 + expected), "{}: {got} vs {expected}", m.name);
+        assert!(
+            (expected - got).abs() < 1e-12 * (1.0 + expected),
+            "{}: {got} vs {expected}",
+            m.name
+        );
     }
 }
 
@@ -195,7 +220,8 @@ fn wrong_lengths_are_errors_not_panics() {
     let arm = models::tsuji_ito();
     let mut ws = Workspace::new(&arm.chain);
     let mut tau = [0.0; 2];
-    let err = rnea(&arm.chain, &mut ws, &[0.0; 3], &[0.0; 2], &[0.0; 2], &arm.gravity, &mut tau).unwrap_err();
+    let err = rnea(&arm.chain, &mut ws, &[0.0; 3], &[0.0; 2], &[0.0; 2], &arm.gravity, &mut tau)
+        .unwrap_err();
     assert!(matches!(err, RobotError::Dimension { what: "q", expected: 2, got: 3 }), "{err}");
     let mut m3 = DMatrix::zeros(3, 3);
     assert!(mass_matrix(&arm.chain, &mut ws, &[0.0; 2], &mut m3).is_err());

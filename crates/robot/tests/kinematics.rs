@@ -41,7 +41,10 @@ fn forward_kinematics_of_tsuji_arm_is_the_textbook_formula() {
     assert!((p.x - x).abs() < 1e-14 && (p.y - y).abs() < 1e-14 && p.z.abs() < 1e-14);
     let mut poses = [Isometry3::identity(); 2];
     forward_kinematics(&arm.chain, &mut ws, &q, &mut poses).unwrap();
-    assert!((poses[1].translation.vector - Vector3::new(l1 * q[0].cos(), l1 * q[0].sin(), 0.0)).norm() < 1e-14);
+    assert!(
+        (poses[1].translation.vector - Vector3::new(l1 * q[0].cos(), l1 * q[0].sin(), 0.0)).norm()
+            < 1e-14
+    );
 }
 
 #[test]
@@ -95,7 +98,9 @@ fn dls_ik_reaches_a_reachable_pose_on_any_chain() {
         let q0: Vec<f64> = q.iter().map(|x| x + 0.1).collect();
         let lim = m.chain.position_limits();
         let q0: Vec<f64> = q0.iter().zip(&lim).map(|(x, l)| x.clamp(l.0, l.1)).collect();
-        let res = dls_ik(&m.chain, &target, &q0, &DlsOptions { tolerance: 1e-8, ..Default::default() }).unwrap();
+        let res =
+            dls_ik(&m.chain, &target, &q0, &DlsOptions { tolerance: 1e-8, ..Default::default() })
+                .unwrap();
         assert!(res.converged, "{}: error {}", m.name, res.error);
         let p = tool_position(&m.chain, &mut ws, &res.q).unwrap();
         assert!((p - target.translation.vector).norm() < 1e-7);

@@ -3,7 +3,12 @@ use neuromotor_robot::*;
 use crate::common::*;
 
 fn frictionless(cfg_step: f64) -> PlantConfig {
-    PlantConfig { friction: false, torque_limits: false, max_step: cfg_step, ..PlantConfig::default() }
+    PlantConfig {
+        friction: false,
+        torque_limits: false,
+        max_step: cfg_step,
+        ..PlantConfig::default()
+    }
 }
 
 #[test]
@@ -12,7 +17,8 @@ fn rigid_energy_drift_is_below_1e_6_over_10_s_with_rk4_at_1_khz() {
         let n = m.chain.dof();
         let cfg = PlantConfig { gravity: m.gravity, ..frictionless(1e-3) };
         let mut plant = RigidArm::new(m.chain.clone(), cfg).unwrap();
-        let q0: Vec<f64> = m.chain.position_limits().iter().map(|l| 0.3f64.clamp(l.0, l.1)).collect();
+        let q0: Vec<f64> =
+            m.chain.position_limits().iter().map(|l| 0.3f64.clamp(l.0, l.1)).collect();
         let qd0: Vec<f64> = (0..n).map(|i| 1.0 - 0.3 * i as f64).collect();
         plant.reset(&q0, &qd0).unwrap();
         let e0 = plant.energy();
@@ -63,7 +69,11 @@ fn flexible_arm_conserves_energy_without_friction_or_damping() {
 #[test]
 fn friction_dissipates_and_torque_limits_clamp() {
     let m = models::tsuji_ito();
-    let mut plant = RigidArm::new(m.chain.clone(), PlantConfig { gravity: m.gravity, ..PlantConfig::default() }).unwrap();
+    let mut plant = RigidArm::new(
+        m.chain.clone(),
+        PlantConfig { gravity: m.gravity, ..PlantConfig::default() },
+    )
+    .unwrap();
     plant.reset(&[0.0, 0.0], &[2.0, -2.0]).unwrap();
     let e0 = plant.energy();
     for _ in 0..100 {
@@ -73,7 +83,10 @@ fn friction_dissipates_and_torque_limits_clamp() {
     plant.step(&[1e6, -1e6], 0.001).unwrap();
     let eff = m.chain.effort_limits();
     assert_eq!(plant.applied_torque(), &[eff[0], -eff[1]]);
-    assert!(matches!(plant.step(&[f64::NAN, 0.0], 0.001), Err(RobotError::NonFiniteTorque { joint: 0, .. })));
+    assert!(matches!(
+        plant.step(&[f64::NAN, 0.0], 0.001),
+        Err(RobotError::NonFiniteTorque { joint: 0, .. })
+    ));
 }
 
 #[test]
@@ -111,7 +124,13 @@ fn plant_step_is_independent_of_the_control_step() {
 
 #[test]
 fn sensors_quantize_filter_and_are_seeded() {
-    let cfg = SensorConfig { position_noise: 0.01, velocity_noise: 0.0, encoder_resolution: Some(0.001), lowpass_cutoff_hz: Some(2.0), seed: 5 };
+    let cfg = SensorConfig {
+        position_noise: 0.01,
+        velocity_noise: 0.0,
+        encoder_resolution: Some(0.001),
+        lowpass_cutoff_hz: Some(2.0),
+        seed: 5,
+    };
     let run = || {
         let mut s = Sensors::new(cfg, 1).unwrap();
         let (mut q, mut qd) = ([0.0], [0.0]);
@@ -129,11 +148,17 @@ fn sensors_quantize_filter_and_are_seeded() {
     assert!(a[8] > 0.5 && a[8] < 0.75, "{}", a[8]);
     assert!((a[199] - 1.0).abs() < 0.02);
     // Without noise and filter, quantization alone rounds to the resolution.
-    let mut s = Sensors::new(SensorConfig { encoder_resolution: Some(0.01), ..SensorConfig::default() }, 1).unwrap();
+    let mut s =
+        Sensors::new(SensorConfig { encoder_resolution: Some(0.01), ..SensorConfig::default() }, 1)
+            .unwrap();
     let (mut q, mut qd) = ([0.0], [0.0]);
     s.measure(&[0.12345], &[0.0], 0.01, &mut q, &mut qd);
     assert!((q[0] - 0.12).abs() < 1e-12);
-    assert!(Sensors::new(SensorConfig { lowpass_cutoff_hz: Some(-1.0), ..SensorConfig::default() }, 1).is_err());
+    assert!(Sensors::new(
+        SensorConfig { lowpass_cutoff_hz: Some(-1.0), ..SensorConfig::default() },
+        1
+    )
+    .is_err());
 }
 
 #[test]

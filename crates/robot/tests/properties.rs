@@ -27,7 +27,12 @@ fn arb_joint(i: usize) -> impl Strategy<Value = Joint> {
 }
 
 fn arb_link(i: usize) -> impl Strategy<Value = Link> {
-    (0.1f64..5.0, prop::array::uniform3(-0.3f64..0.3), prop::array::uniform3(0.01f64..0.2), prop::array::uniform3(-0.3f64..0.3))
+    (
+        0.1f64..5.0,
+        prop::array::uniform3(-0.3f64..0.3),
+        prop::array::uniform3(0.01f64..0.2),
+        prop::array::uniform3(-0.3f64..0.3),
+    )
         .prop_map(move |(mass, com, d, rpy)| {
             // Principal moments from a box keep the triangle inequality; rotate them.
             let (a, b, c) = (d[0] * d[0], d[1] * d[1], d[2] * d[2]);
@@ -43,12 +48,17 @@ fn arb_chain() -> impl Strategy<Value = Chain> {
     (1usize..7).prop_flat_map(|n| {
         let joints: Vec<_> = (0..n).map(arb_joint).collect();
         let links: Vec<_> = (0..n).map(arb_link).collect();
-        (joints, links).prop_map(|(j, l)| Chain::new("random", "base", j, l).expect("valid by construction"))
+        (joints, links)
+            .prop_map(|(j, l)| Chain::new("random", "base", j, l).expect("valid by construction"))
     })
 }
 
 fn arb_state(n: usize) -> impl Strategy<Value = (Vec<f64>, Vec<f64>, Vec<f64>)> {
-    (prop::collection::vec(-3.0f64..3.0, n), prop::collection::vec(-2.0f64..2.0, n), prop::collection::vec(-3.0f64..3.0, n))
+    (
+        prop::collection::vec(-3.0f64..3.0, n),
+        prop::collection::vec(-2.0f64..2.0, n),
+        prop::collection::vec(-3.0f64..3.0, n),
+    )
 }
 
 proptest! {

@@ -8,7 +8,8 @@ fn every_built_in_model_round_trips_through_urdf() {
     let mut r = rng(30);
     for m in all_models() {
         let text = to_urdf(&m.chain);
-        let back = parse_urdf(&text, m.name, &UrdfOptions::default()).unwrap_or_else(|e| panic!("{}: {e}\n{text}", m.name));
+        let back = parse_urdf(&text, m.name, &UrdfOptions::default())
+            .unwrap_or_else(|e| panic!("{}: {e}\n{text}", m.name));
         assert_eq!(back.dof(), m.chain.dof());
         for (a, b) in m.chain.joints().iter().zip(back.joints()) {
             assert_eq!(a.name, b.name);
@@ -63,7 +64,10 @@ const GOOD: &str = r#"<?xml version="1.0"?>
 "#;
 
 fn variant(mass: &str, ixx: &str, jtype: &str, limit: &str) -> String {
-    GOOD.replace("MASS_B", mass).replace("IXX_B", ixx).replace("JTYPE", jtype).replace("LIMIT", limit)
+    GOOD.replace("MASS_B", mass)
+        .replace("IXX_B", ixx)
+        .replace("JTYPE", jtype)
+        .replace("LIMIT", limit)
 }
 
 const LIMIT: &str = r#"<limit lower="-2" upper="2" effort="5" velocity="3"/>"#;
@@ -96,7 +100,10 @@ fn unparsable_xml_is_reported_with_the_file() {
 #[test]
 fn unknown_joint_type_names_the_joint_and_line() {
     let e = err_text(&variant("1.0", "0.01", "hinge", LIMIT));
-    assert!(e.contains("arm.urdf:17") && e.contains("'j2'") && e.contains("unknown joint type 'hinge'"), "{e}");
+    assert!(
+        e.contains("arm.urdf:17") && e.contains("'j2'") && e.contains("unknown joint type 'hinge'"),
+        "{e}"
+    );
     let e = err_text(&variant("1.0", "0.01", "floating", LIMIT));
     assert!(e.contains("'j2'") && e.contains("not supported"), "{e}");
 }
@@ -113,7 +120,10 @@ fn missing_limits_on_a_revolute_joint_are_an_error() {
 fn non_positive_mass_names_the_link() {
     let e = err_text(&variant("-1.0", "0.01", "revolute", LIMIT));
     assert!(e.contains("link 'b'") && e.contains("mass"), "{e}");
-    let e = err_text(&variant("0", "0.01", "revolute", LIMIT).replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#));
+    let e = err_text(
+        &variant("0", "0.01", "revolute", LIMIT)
+            .replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#),
+    );
     assert!(e.contains("link 'b'") && e.contains("positive mass"), "{e}");
 }
 
@@ -141,7 +151,9 @@ fn a_branching_tree_needs_a_tip() {
     assert!(e.contains("not a serial chain") && e.contains("link 'a' branches"), "{e}");
     let c = parse_urdf(&text, "arm.urdf", &UrdfOptions { tip: Some("c".into()) }).unwrap();
     assert_eq!(c.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["j1", "j3"]);
-    let e = parse_urdf(&text, "arm.urdf", &UrdfOptions { tip: Some("nope".into()) }).unwrap_err().to_string();
+    let e = parse_urdf(&text, "arm.urdf", &UrdfOptions { tip: Some("nope".into()) })
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("'nope' does not exist"), "{e}");
 }
 
@@ -153,9 +165,11 @@ fn unreadable_file_names_the_path() {
 
 #[test]
 fn bad_drive_extension_is_reported() {
-    let text = variant("1.0", "0.01", "revolute", LIMIT).replace("</robot>", r#"<neuromotor joint="j2" stiffness="abc"/></robot>"#);
+    let text = variant("1.0", "0.01", "revolute", LIMIT)
+        .replace("</robot>", r#"<neuromotor joint="j2" stiffness="abc"/></robot>"#);
     let e = err_text(&text);
     assert!(e.contains("'j2'") && e.contains("not a number"), "{e}");
-    let text = variant("1.0", "0.01", "revolute", LIMIT).replace("</robot>", r#"<neuromotor joint="j2" stiffness="10"/></robot>"#);
+    let text = variant("1.0", "0.01", "revolute", LIMIT)
+        .replace("</robot>", r#"<neuromotor joint="j2" stiffness="10"/></robot>"#);
     assert!(err_text(&text).contains("needs both motor_inertia and stiffness"));
 }

@@ -1,0 +1,5 @@
+//! One module per subcommand.
+
+pub(crate) mod dynamics;
+pub(crate) mod models;
+pub(crate) mod reproduce;

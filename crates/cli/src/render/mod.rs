@@ -1,0 +1,86 @@
+//! Rendering a report: Markdown, HTML, PNG/SVG plots, CSV of every table and series, JSON of
+//! the typed results. Every file is written atomically.
+
+use std::path::Path;
+
+use anyhow::Context as _;
+use neuromotor_experiments::{Block, Figure, Outcome, Table};
+
+use crate::output::write_atomic;
+
+pub(crate) mod html;
+pub(crate) mod markdown;
+pub(crate) mod plot;
+pub(crate) mod text;
+
+/// CSV of a table: header row, full precision.
+pub(crate) fn table_csv(t: &Table) -> anyhow::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&t.columns)?;
+    for r in &t.rows {
+        w.write_record(r.iter().map(|c| c.csv()))?;
+    }
+    Ok(w.into_inner()?)
+}
+
+/// CSV of a figure's series, long form: `series,x,y`.
+pub(crate) fn figure_csv(f: &Figure) -> anyhow::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["series", f.x_label.as_str(), f.y_label.as_str()])?;
+    for s in &f.series {
+        for (x, y) in &s.points {
+            w.write_record([s.label.clone(), x.to_string(), y.to_string()])?;
+        }
+    }
+    Ok(w.into_inner()?)
+}
+
+/// Writes one experiment's directory: `results.json`, tables and series as CSV, plots as PNG
+/// and SVG, `report.md` and `report.html`.
+pub(crate) fn write_experiment(out: &Path, o: &Outcome) -> anyhow::Result<()> {
+    let dir = out.join(&o.report.name);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_atomic(&dir.join("results.json"), serde_json::to_string_pretty(&o.results)?.as_bytes())?;
+    for s in &o.report.sections {
+        for b in &s.blocks {
+            match b {
+                Block::Table(t) => {
+                    write_atomic(&dir.join(format!("{}.csv", t.name)), &table_csv(t)?)?
+                }
+                Block::Figure(f) => {
+                    write_atomic(&dir.join(format!("{}.csv", f.name)), &figure_csv(f)?)?;
+                    plot::write_svg(&dir.join(format!("{}.svg", f.name)), f)?;
+                    plot::write_png(&dir.join(format!("{}.png", f.name)), f)?;
+                }
+                Block::Text(_) => {}
+            }
+        }
+    }
+    write_atomic(&dir.join("report.md"), markdown::report(&o.report).as_bytes())?;
+    write_atomic(&dir.join("report.html"), html::report(&o.report).as_bytes())?;
+    Ok(())
+}
+
+/// Rewrites `index.md` and `index.html`, listing every experiment directory present.
+pub(crate) fn write_index(out: &Path) -> anyhow::Result<()> {
+    let mut entries = Vec::new();
+    for e in neuromotor_experiments::EXPERIMENTS {
+        let md = out.join(e.name).join("report.md");
+        if md.exists() {
+            entries.push((e.name, e.title));
+        }
+    }
+    let mut md = String::from("# neuromotor report\n\n");
+    let mut html = String::from("<h1>neuromotor report</h1>\n<ul>\n");
+    for (name, title) in &entries {
+        md.push_str(&format!("- [{name}]({name}/report.md): {title}\n"));
+        html.push_str(&format!(
+            "<li><a href=\"{name}/report.html\">{name}</a>: {}</li>\n",
+            html::escape(title)
+        ));
+    }
+    html.push_str("</ul>\n");
+    write_atomic(&out.join("index.md"), md.as_bytes())?;
+    write_atomic(&out.join("index.html"), html::page("neuromotor report", &html).as_bytes())?;
+    Ok(())
+}
