@@ -189,6 +189,16 @@ pub struct Chain {
     tool: Isometry3<f64>,
     origins: Vec<Xform>,
     inertias: Vec<RigidInertia>,
+    axes: Vec<AxisKind>,
+}
+
+/// Joint axes along a coordinate axis get a cheaper rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AxisKind {
+    X,
+    Y,
+    Z,
+    General,
 }
 
 /// The serialised form of a [`Chain`].
@@ -380,6 +390,20 @@ impl Chain {
             .collect();
         let inertias =
             links.iter().map(|l| RigidInertia::from_com(l.mass, &l.com, &l.inertia)).collect();
+        let axes = joints
+            .iter()
+            .map(|j| {
+                if j.axis == Vector3::x() {
+                    AxisKind::X
+                } else if j.axis == Vector3::y() {
+                    AxisKind::Y
+                } else if j.axis == Vector3::z() {
+                    AxisKind::Z
+                } else {
+                    AxisKind::General
+                }
+            })
+            .collect();
         Ok(Chain {
             name: name.to_string(),
             base: base.to_string(),
@@ -388,6 +412,7 @@ impl Chain {
             tool: Isometry3::identity(),
             origins,
             inertias,
+            axes,
         })
     }
 
@@ -493,24 +518,32 @@ impl Chain {
         let o = &self.origins[i];
         match j.kind {
             JointKind::Revolute | JointKind::Continuous => {
-                Xform { rot: o.rot * axis_rotation(&j.axis, q), pos: o.pos }
+                let (s, c) = q.sin_cos();
+                let (c0, c1, c2) = (o.rot.column(0), o.rot.column(1), o.rot.column(2));
+                let rot = match self.axes[i] {
+                    AxisKind::X => {
+                        Matrix3::from_columns(&[c0.into(), c1 * c + c2 * s, c2 * c - c1 * s])
+                    }
+                    AxisKind::Y => {
+                        Matrix3::from_columns(&[c0 * c - c2 * s, c1.into(), c0 * s + c2 * c])
+                    }
+                    AxisKind::Z => {
+                        Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2.into()])
+                    }
+                    AxisKind::General => o.rot * axis_rotation(&j.axis, q),
+                };
+                Xform { rot, pos: o.pos }
             }
             JointKind::Prismatic => Xform { rot: o.rot, pos: o.pos + o.rot * (j.axis * q) },
         }
     }
 }
 
-/// Rotation matrix about a unit axis (Rodrigues), specialised for the coordinate axes.
+/// Rotation matrix about a unit axis (Rodrigues).
 #[inline]
 pub(crate) fn axis_rotation(a: &Vector3<f64>, q: f64) -> Matrix3<f64> {
     let (s, c) = q.sin_cos();
-    if a.x == 1.0 {
-        Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
-    } else if a.y == 1.0 {
-        Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
-    } else if a.z == 1.0 {
-        Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
-    } else {
+    {
         let t = 1.0 - c;
         let (x, y, z) = (a.x, a.y, a.z);
         Matrix3::new(

@@ -5,11 +5,11 @@
 //! library: `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`. Friction, joint flexibility and rotor inertia
 //! are added by the plants ([`crate::plant`]) and by [`crate::friction_torque`].
 
-use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
+use nalgebra::{DMatrix, Vector3};
 
 use crate::chain::Chain;
 use crate::error::Result;
-use crate::spatial::{Force, Motion, RigidInertia, Xform};
+use crate::spatial::{ArtInertia, Force, Motion, RigidInertia, Xform};
 
 /// Scratch memory for the dynamics algorithms of one chain, sized once.
 ///
@@ -24,12 +24,12 @@ pub struct Workspace {
     pub(crate) force: Vec<Force>,
     pub(crate) composite: Vec<RigidInertia>,
     pub(crate) world: Vec<Xform>,
-    art: Vec<Matrix6<f64>>,
-    bias: Vec<Vector6<f64>>,
-    u_vec: Vec<Vector6<f64>>,
+    art: Vec<ArtInertia>,
+    bias: Vec<Force>,
+    u_vec: Vec<Force>,
     d: Vec<f64>,
     u: Vec<f64>,
-    c: Vec<Vector6<f64>>,
+    c: Vec<Motion>,
 }
 
 impl Workspace {
@@ -44,12 +44,12 @@ impl Workspace {
             force: vec![Force::ZERO; n],
             composite: vec![RigidInertia::ZERO; n],
             world: vec![Xform::default(); n],
-            art: vec![Matrix6::zeros(); n],
-            bias: vec![Vector6::zeros(); n],
-            u_vec: vec![Vector6::zeros(); n],
+            art: vec![ArtInertia::from_rigid(&RigidInertia::ZERO); n],
+            bias: vec![Force::ZERO; n],
+            u_vec: vec![Force::ZERO; n],
             d: vec![0.0; n],
             u: vec![0.0; n],
-            c: vec![Vector6::zeros(); n],
+            c: vec![Motion::ZERO; n],
         }
     }
 
@@ -207,24 +207,34 @@ pub(crate) fn mass_matrix_unchecked(
     q: &[f64],
     m: &mut DMatrix<f64>,
 ) {
+    // In world coordinates (as Pinocchio does): composite inertias then add without
+    // transforms, and M_ij = S_jᵀ (Ic_i S_i) is a 6-vector dot product.
     let n = chain.dof();
+    let mut w = Xform::default();
     for i in 0..n {
-        ws.xf[i] = chain.joint_xform(i, q[i]);
-        ws.composite[i] = *chain.rigid_inertia(i);
+        w = w.then(&chain.joint_xform(i, q[i]));
+        ws.world[i] = w;
+        ws.composite[i] = chain.rigid_inertia(i).in_parent(&w);
+        let j = &chain.joints()[i];
+        let a = w.rot * j.axis;
+        ws.vel[i] = if j.kind.is_rotational() {
+            Motion { ang: a, lin: w.pos.cross(&a) }
+        } else {
+            Motion { ang: Vector3::zeros(), lin: a }
+        };
     }
+    // Column-major storage: entry (r, c) at r + c n. Both triangles are filled.
+    let data = m.as_mut_slice();
     for i in (0..n).rev() {
-        if i > 0 {
-            let p = ws.composite[i].in_parent(&ws.xf[i]);
-            ws.composite[i - 1] = ws.composite[i - 1].add(&p);
+        if i + 1 < n {
+            let next = ws.composite[i + 1];
+            ws.composite[i] = ws.composite[i].add(&next);
         }
-        let si = joint_motion(chain, i);
-        let mut f = ws.composite[i].mul_motion(&si);
-        m[(i, i)] = si.dot_force(&f);
-        for j in (0..i).rev() {
-            f = ws.xf[j + 1].apply_force_inv(&f);
-            let v = joint_motion(chain, j).dot_force(&f);
-            m[(i, j)] = v;
-            m[(j, i)] = v;
+        let f = ws.composite[i].mul_motion(&ws.vel[i]);
+        for (j, s) in ws.vel[..=i].iter().enumerate() {
+            let v = s.dot_force(&f);
+            data[i + j * n] = v;
+            data[j + i * n] = v;
         }
     }
 }
@@ -264,37 +274,41 @@ pub(crate) fn aba_unchecked(
         let vj = s.scaled(qd[i]);
         let v = x.apply_motion(&v_p).add(&vj);
         ws.xf[i] = x;
-        ws.vel[i] = v;
-        ws.c[i] = v.cross_motion(&vj).to_vec6();
+        ws.c[i] = v.cross_motion(&vj);
         let inertia = chain.rigid_inertia(i);
-        ws.art[i] = inertia.matrix();
-        ws.bias[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
+        ws.art[i] = ArtInertia::from_rigid(inertia);
+        ws.bias[i] = v.cross_force(&inertia.mul_motion(&v));
         v_p = v;
     }
     for i in (0..n).rev() {
-        let s = joint_motion(chain, i).to_vec6();
-        let u_vec = ws.art[i] * s;
-        let d = s.dot(&u_vec) + armature.map_or(0.0, |a| a[i]);
-        let u = tau[i] - s.dot(&ws.bias[i]);
+        let s = joint_motion(chain, i);
+        let u_vec = ws.art[i].mul_motion(&s);
+        let d = s.dot_force(&u_vec) + armature.map_or(0.0, |a| a[i]);
+        let u = tau[i] - s.dot_force(&ws.bias[i]);
         ws.u_vec[i] = u_vec;
         ws.d[i] = d;
         ws.u[i] = u;
         if i > 0 {
-            let ia = ws.art[i] - u_vec * (u_vec.transpose() / d);
-            let pa = ws.bias[i] + ia * ws.c[i] + u_vec * (u / d);
-            let xm = ws.xf[i].motion_matrix();
-            let xt = xm.transpose();
-            ws.art[i - 1] += xt * ia * xm;
-            ws.bias[i - 1] += xt * pa;
+            let ia = ws.art[i].sub_outer(&u_vec, d);
+            let ic = ia.mul_motion(&ws.c[i]);
+            let k = u / d;
+            let pa = Force {
+                ang: ws.bias[i].ang + ic.ang + u_vec.ang * k,
+                lin: ws.bias[i].lin + ic.lin + u_vec.lin * k,
+            };
+            let x = ws.xf[i];
+            let ip = ia.in_parent(&x);
+            ws.art[i - 1].add_assign(&ip);
+            let fp = x.apply_force_inv(&pa);
+            ws.bias[i - 1] = ws.bias[i - 1].add(&fp);
         }
     }
-    let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity }.to_vec6();
+    let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity };
     for i in 0..n {
-        let s = joint_motion(chain, i).to_vec6();
-        let a = Motion::from_vec6(&a_p);
-        let a = ws.xf[i].apply_motion(&a).to_vec6() + ws.c[i];
-        qdd[i] = (ws.u[i] - ws.u_vec[i].dot(&a)) / ws.d[i];
-        a_p = a + s * qdd[i];
+        let s = joint_motion(chain, i);
+        let a = ws.xf[i].apply_motion(&a_p).add(&ws.c[i]);
+        qdd[i] = (ws.u[i] - a.dot_force(&ws.u_vec[i])) / ws.d[i];
+        a_p = a.add(&s.scaled(qdd[i]));
     }
 }
 

@@ -268,8 +268,8 @@ pub fn reach5() -> Model {
     }
 }
 
-/// A 7-DOF arm with the Franka Panda's kinematics (joint origins of its public URDF) and
-/// illustrative inertias: the benchmark chain.
+/// A 7-DOF arm with the Franka Panda's kinematics (joint origins of its public URDF),
+/// illustrative link inertias and 100:1 gears (armature 0.1 kg·m² per joint): the benchmark chain.
 pub fn seven_dof() -> Model {
     let h = FRAC_PI_2;
     let origins = [
@@ -312,6 +312,9 @@ pub fn seven_dof() -> Model {
                 lim(lo, hi, 87.0, 2.2),
             );
             j.kind = JointKind::Revolute;
+            // Geared like the Panda: the reflected rotor inertia (armature) is part of each joint.
+            j.gear_ratio = 100.0;
+            j.rotor_inertia = 1.0e-5;
             j
         })
         .collect();

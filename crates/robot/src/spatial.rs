@@ -5,7 +5,9 @@
 //! [`Xform`] from frame *p* to frame *c* is stored as the rotation `rot = ᵖR_c` (columns: c's
 //! axes in p) and the position `pos` of c's origin in p coordinates.
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3};
+#[cfg(test)]
+use nalgebra::{Matrix6, Vector6};
 
 /// A spatial motion vector `(ω, v)`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -52,14 +54,9 @@ impl Motion {
         self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
     }
 
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn to_vec6(self) -> Vector6<f64> {
         Vector6::new(self.ang.x, self.ang.y, self.ang.z, self.lin.x, self.lin.y, self.lin.z)
-    }
-
-    #[inline]
-    pub(crate) fn from_vec6(v: &Vector6<f64>) -> Motion {
-        Motion { ang: Vector3::new(v[0], v[1], v[2]), lin: Vector3::new(v[3], v[4], v[5]) }
     }
 }
 
@@ -72,7 +69,7 @@ impl Force {
         Force { ang: self.ang + o.ang, lin: self.lin + o.lin }
     }
 
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn to_vec6(self) -> Vector6<f64> {
         Vector6::new(self.ang.x, self.ang.y, self.ang.z, self.lin.x, self.lin.y, self.lin.z)
     }
@@ -97,8 +94,10 @@ impl Xform {
     /// Parent-coordinates motion to child coordinates.
     #[inline]
     pub(crate) fn apply_motion(&self, m: &Motion) -> Motion {
-        let rt = self.rot.transpose();
-        Motion { ang: rt * m.ang, lin: rt * (m.lin + m.ang.cross(&self.pos)) }
+        Motion {
+            ang: self.rot.tr_mul(&m.ang),
+            lin: self.rot.tr_mul(&(m.lin + m.ang.cross(&self.pos))),
+        }
     }
 
     /// Child-coordinates force to parent coordinates (`Xᵀ f`).
@@ -109,6 +108,7 @@ impl Xform {
     }
 
     /// The 6×6 motion transform matrix (angular rows first).
+    #[cfg(test)]
     pub(crate) fn motion_matrix(&self) -> Matrix6<f64> {
         let e = self.rot.transpose();
         let mut x = Matrix6::zeros();
@@ -172,20 +172,30 @@ impl RigidInertia {
     }
 
     /// This inertia (in child coordinates) expressed in the parent frame of `x` (`Xᵀ I X`).
+    ///
+    /// Uses `[a]×[b]× = b aᵀ − (a·b) 1`, so the shift costs a few outer products.
     pub(crate) fn in_parent(&self, x: &Xform) -> RigidInertia {
         let r = &x.rot;
+        let p = &x.pos;
         let hr = r * self.h;
-        let ir = r * self.inertia * r.transpose();
-        let sp = skew(&x.pos);
-        let sh = skew(&hr);
+        let ri = r * self.inertia;
+        let m = self.mass;
+        let diag = 2.0 * hr.dot(p) + m * p.dot(p);
+        // Only the upper triangle of R I Rᵀ − (p hᵀ + h pᵀ) − m p pᵀ + diag·1: it is symmetric.
+        let e = |a: usize, b: usize| {
+            ri.row(a).dot(&r.row(b)) - p[a] * hr[b] - hr[a] * p[b] - m * p[a] * p[b]
+                + if a == b { diag } else { 0.0 }
+        };
+        let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
         RigidInertia {
-            mass: self.mass,
-            h: hr + x.pos * self.mass,
-            inertia: ir - (sh * sp + sp * sh) - sp * sp * self.mass,
+            mass: m,
+            h: hr + p * m,
+            inertia: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
 
     /// The 6×6 matrix (angular rows first).
+    #[cfg(test)]
     pub(crate) fn matrix(&self) -> Matrix6<f64> {
         let sh = skew(&self.h);
         let mut m = Matrix6::zeros();
@@ -193,6 +203,66 @@ impl RigidInertia {
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&sh);
         m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-sh));
         m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * self.mass));
+        m
+    }
+}
+
+/// An articulated-body inertia: a symmetric 6×6 `[[a, b], [bᵀ, c]]` acting on `(ω, v)`,
+/// kept as three 3×3 blocks so that transforms cost a third of the dense form.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ArtInertia {
+    pub(crate) a: Matrix3<f64>,
+    pub(crate) b: Matrix3<f64>,
+    pub(crate) c: Matrix3<f64>,
+}
+
+impl ArtInertia {
+    pub(crate) fn from_rigid(r: &RigidInertia) -> Self {
+        ArtInertia { a: r.inertia, b: skew(&r.h), c: Matrix3::identity() * r.mass }
+    }
+
+    #[inline]
+    pub(crate) fn mul_motion(&self, m: &Motion) -> Force {
+        Force { ang: self.a * m.ang + self.b * m.lin, lin: self.b.tr_mul(&m.ang) + self.c * m.lin }
+    }
+
+    /// `self − u uᵀ / d`.
+    #[inline]
+    pub(crate) fn sub_outer(&self, u: &Force, d: f64) -> Self {
+        let inv = 1.0 / d;
+        ArtInertia {
+            a: self.a - u.ang * (u.ang.transpose() * inv),
+            b: self.b - u.ang * (u.lin.transpose() * inv),
+            c: self.c - u.lin * (u.lin.transpose() * inv),
+        }
+    }
+
+    #[inline]
+    pub(crate) fn add_assign(&mut self, o: &ArtInertia) {
+        self.a += o.a;
+        self.b += o.b;
+        self.c += o.c;
+    }
+
+    /// `Xᵀ I X`: this inertia (child coordinates) in the parent frame of `x`.
+    pub(crate) fn in_parent(&self, x: &Xform) -> Self {
+        let r = &x.rot;
+        let a = r * self.a * r.transpose();
+        let b = r * self.b * r.transpose();
+        let c = r * self.c * r.transpose();
+        let p = skew(&x.pos);
+        let pc = p * c;
+        let bp = b * p;
+        ArtInertia { a: a - bp.transpose() - bp - pc * p, b: b + pc, c }
+    }
+
+    #[cfg(test)]
+    pub(crate) fn matrix(&self) -> Matrix6<f64> {
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a);
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.b);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&self.b.transpose());
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.c);
         m
     }
 }
@@ -220,6 +290,24 @@ mod tests {
         let expected = xm.transpose() * i.matrix() * xm;
         let got = i.in_parent(&x).matrix();
         assert!((expected - got).norm() < 1e-12, "{expected} vs {got}");
+    }
+
+    #[test]
+    fn articulated_inertia_transform_matches_matrix_form() {
+        let x = sample_x();
+        let r = RigidInertia::from_com(
+            1.5,
+            &Vector3::new(0.1, -0.2, 0.3),
+            &Matrix3::new(0.2, 0.01, 0.0, 0.01, 0.3, 0.02, 0.0, 0.02, 0.25),
+        );
+        let u = Force { ang: Vector3::new(0.1, 0.2, -0.3), lin: Vector3::new(0.5, -0.1, 0.2) };
+        let ia = ArtInertia::from_rigid(&r).sub_outer(&u, 2.0);
+        let m = r.matrix() - u.to_vec6() * u.to_vec6().transpose() / 2.0;
+        assert!((ia.matrix() - m).norm() < 1e-14);
+        let xm = x.motion_matrix();
+        assert!((ia.in_parent(&x).matrix() - xm.transpose() * m * xm).norm() < 1e-12);
+        let v = Motion { ang: Vector3::new(0.3, 0.1, -0.2), lin: Vector3::new(1.0, 0.0, 2.0) };
+        assert!((ia.mul_motion(&v).to_vec6() - m * v.to_vec6()).norm() < 1e-14);
     }
 
     #[test]

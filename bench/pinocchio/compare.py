@@ -1,0 +1,26 @@
+"""Reads the JSON lines of neuromotor's time_dynamics and pin_bench, checks the results agree,
+prints the timings side by side as ratios (ours / Pinocchio; below 1 means we are faster)."""
+import json
+import sys
+
+def load(path):
+    rows = [json.loads(l) for l in open(path) if l.strip()]
+    timing = next(r for r in rows if "lib" in r)
+    check = next(r for r in rows if "check" in r)
+    return timing, check
+
+ours, ours_check = load(sys.argv[1])
+pin, pin_check = load(sys.argv[2])
+for key in ("rnea", "aba", "mass"):
+    diff = max(abs(a - b) for a, b in zip(ours_check[key], pin_check[key]))
+    scale = max(abs(b) for b in pin_check[key])
+    print(f"check {key:5s}: max |ours - pinocchio| = {diff:.3e} (largest value {scale:.3e})")
+    if diff > 1e-8 * max(1.0, scale):
+        print(f"MISMATCH in {key}", file=sys.stderr)
+        sys.exit(1)
+goals = {"rnea": 0.6, "aba": 0.8, "crba": 0.6}
+print(f"\n{ours['dof']}-DOF arm, {ours['states']} states, per call, minimum over repetitions, one core")
+print(f"{'algorithm':10s} {'neuromotor (ns)':>16s} {'pinocchio (ns)':>15s} {'ratio':>7s} {'goal':>6s}")
+for algo, goal in goals.items():
+    a, b = ours[f"{algo}_ns"], pin[f"{algo}_ns"]
+    print(f"{algo:10s} {a:16.1f} {b:15.1f} {a / b:7.2f} {'<= ' + str(goal):>6s}  {'met' if a / b <= goal else 'NOT met'}")

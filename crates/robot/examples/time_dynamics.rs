@@ -1,0 +1,77 @@
+//! Times RNEA, ABA and CRBA of a URDF arm over a CSV of states (header row, then q, q̇, q̈ per
+//! row), per call, minimum over repetitions: the protocol of `bench/pinocchio/pin_bench.cpp`,
+//! so the two print comparable JSON. Also prints our results on the first state.
+//!
+//! `cargo run --release -p neuromotor-robot --example time_dynamics -- ARM.urdf STATES.csv REPS`
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use nalgebra::{DMatrix, Vector3};
+use neuromotor_robot::{aba, load_urdf, mass_matrix, rnea, Workspace};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 4 {
+        return Err("usage: time_dynamics ARM.urdf STATES.csv REPS".into());
+    }
+    let chain = load_urdf(&args[1])?;
+    let n = chain.dof();
+    let text = std::fs::read_to_string(&args[2])?;
+    let mut states = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let row: Vec<f64> = line.split(',').map(|c| c.trim().parse()).collect::<Result<_, _>>()?;
+        if row.len() != 3 * n {
+            return Err(format!("{}:{}: expected {} columns", args[2], i + 1, 3 * n).into());
+        }
+        states.push(row);
+    }
+    let reps: usize = args[3].parse()?;
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let mut ws = Workspace::new(&chain);
+    let mut out = vec![0.0; n];
+    let mut m = DMatrix::zeros(n, n);
+    let mut sink = 0.0;
+    let mut time = |f: &mut dyn FnMut(&[f64]) -> f64| {
+        let mut best = f64::INFINITY;
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            for s in &states {
+                sink += f(black_box(s));
+            }
+            best = best.min(t0.elapsed().as_secs_f64() * 1e9 / states.len() as f64);
+        }
+        best
+    };
+    let t_rnea = time(&mut |s| {
+        rnea(&chain, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut out).unwrap();
+        out[0]
+    });
+    let t_aba = time(&mut |s| {
+        aba(&chain, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut out).unwrap();
+        out[0]
+    });
+    let t_crba = time(&mut |s| {
+        mass_matrix(&chain, &mut ws, &s[..n], &mut m).unwrap();
+        m[(0, n - 1)]
+    });
+    println!(
+        "{{\"lib\":\"neuromotor\",\"dof\":{n},\"states\":{},\"rnea_ns\":{t_rnea:.2},\"aba_ns\":{t_aba:.2},\"crba_ns\":{t_crba:.2},\"sink\":{sink}}}",
+        states.len()
+    );
+    let s = &states[0];
+    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+    let mut tau = vec![0.0; n];
+    let mut qdd = vec![0.0; n];
+    rnea(&chain, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut tau)?;
+    aba(&chain, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut qdd)?;
+    mass_matrix(&chain, &mut ws, &s[..n], &mut m)?;
+    let mass: Vec<f64> = m.transpose().iter().copied().collect();
+    println!(
+        "{{\"check\":\"neuromotor\",\"rnea\":[{}],\"aba\":[{}],\"mass\":[{}]}}",
+        fmt(&tau),
+        fmt(&qdd),
+        fmt(&mass)
+    );
+    Ok(())
+}
