@@ -89,7 +89,7 @@ impl Cell {
             Cell::Text(s) => s.clone(),
             Cell::Int(i) => i.to_string(),
             Cell::Empty => String::new(),
-            Cell::Num(v, _) => v.to_string(),
+            Cell::Num(v, _) => format!("{v:?}"),
         }
     }
 }

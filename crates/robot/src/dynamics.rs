@@ -207,32 +207,26 @@ pub(crate) fn mass_matrix_unchecked(
     q: &[f64],
     m: &mut DMatrix<f64>,
 ) {
-    // In world coordinates (as Pinocchio does): composite inertias then add without
-    // transforms, and M_ij = S_jᵀ (Ic_i S_i) is a 6-vector dot product.
+    // Featherstone's CRBA in link coordinates. (A world-frame variant, as in Pinocchio, measured
+    // no faster on 7 DOF and slower on 2–3 DOF.)
     let n = chain.dof();
-    let mut w = Xform::default();
     for i in 0..n {
-        w = w.then(&chain.joint_xform(i, q[i]));
-        ws.world[i] = w;
-        ws.composite[i] = chain.rigid_inertia(i).in_parent(&w);
-        let j = &chain.joints()[i];
-        let a = w.rot * j.axis;
-        ws.vel[i] = if j.kind.is_rotational() {
-            Motion { ang: a, lin: w.pos.cross(&a) }
-        } else {
-            Motion { ang: Vector3::zeros(), lin: a }
-        };
+        ws.xf[i] = chain.joint_xform(i, q[i]);
+        ws.composite[i] = *chain.rigid_inertia(i);
     }
     // Column-major storage: entry (r, c) at r + c n. Both triangles are filled.
     let data = m.as_mut_slice();
     for i in (0..n).rev() {
-        if i + 1 < n {
-            let next = ws.composite[i + 1];
-            ws.composite[i] = ws.composite[i].add(&next);
+        if i > 0 {
+            let p = ws.composite[i].in_parent(&ws.xf[i]);
+            ws.composite[i - 1] = ws.composite[i - 1].add(&p);
         }
-        let f = ws.composite[i].mul_motion(&ws.vel[i]);
-        for (j, s) in ws.vel[..=i].iter().enumerate() {
-            let v = s.dot_force(&f);
+        let si = joint_motion(chain, i);
+        let mut f = ws.composite[i].mul_motion(&si);
+        data[i + i * n] = si.dot_force(&f);
+        for j in (0..i).rev() {
+            f = ws.xf[j + 1].apply_force_inv(&f);
+            let v = joint_motion(chain, j).dot_force(&f);
             data[i + j * n] = v;
             data[j + i * n] = v;
         }

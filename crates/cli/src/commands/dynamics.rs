@@ -128,7 +128,7 @@ pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
                 y.transpose().iter().copied().collect()
             }
         };
-        lines.push(values.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","));
+        lines.push(values.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(","));
     }
     for l in lines {
         writeln!(out, "{l}")?;

@@ -29,7 +29,7 @@ pub(crate) fn figure_csv(f: &Figure) -> anyhow::Result<Vec<u8>> {
     w.write_record(["series", f.x_label.as_str(), f.y_label.as_str()])?;
     for s in &f.series {
         for (x, y) in &s.points {
-            w.write_record([s.label.clone(), x.to_string(), y.to_string()])?;
+            w.write_record([s.label.clone(), format!("{x:?}"), format!("{y:?}")])?;
         }
     }
     Ok(w.into_inner()?)
