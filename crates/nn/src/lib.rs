@@ -1,9 +1,59 @@
 //! # neuromotor-nn
 //!
-//! Small allocation-free neural networks for learning control: dense layers, known-function
-//! (preorganized) units, product units, temporal filters, exact backpropagation and the
-//! optimizers of the papers (delta-bar-delta, Adam, Levenberg–Marquardt).
+//! Small, allocation-free neural networks for learning control: a [`Network`] is a static graph
+//! over buffers allocated once — dense layers (sigmoid, tanh, linear; biases optional),
+//! *known-function* (preorganized) units, product units, embedded sub-networks and temporal
+//! filters — described by a serialisable [`NetworkSpec`] (built with [`NetworkBuilder`]), with
+//! exact backpropagation. [`Optimizer`]s keep explicit state: [`Sgd`], [`Momentum`],
+//! [`DeltaBarDelta`], [`Adam`]; [`LevenbergMarquardt`] solves small full-batch problems.
+//! [`Trainer`] runs full-batch or on-line training and returns a [`History`].
 //!
-//! This crate is empty for now: the network engine is the subject of its own issue. Nothing
-//! here pretends to work yet.
+//! Why a hand-written engine: the control loop needs a forward + backward + update of a
+//! 5 → 13 → 20 → 1 network in well under a microsecond with no allocation, and the papers'
+//! graphs (known-function units, product units, filters) are not what general tensor libraries
+//! are built for.
+//!
+//! ```
+//! use neuromotor_nn::*;
+//!
+//! // Tsuji & Ito's type C network: sin, cos and x² units, no hidden layer, no biases.
+//! let mut b = NetworkBuilder::new(2);
+//! let pre = b.known(&[Source::AllInputs], vec![Function::Sin, Function::Cos, Function::Square]);
+//! let out = b.dense(&[Source::Node(pre)], 1, Activation::Linear);
+//! b.output(Source::Node(out));
+//! let mut net = Network::new(&b.build(), Init::Uniform { limit: 1.0 }, 7).unwrap();
+//!
+//! // Learn t = sin(x1 + x2) on nine points.
+//! let mut xs = Vec::new();
+//! let mut ts = Vec::new();
+//! for a in [-1.0, 0.0, 1.0] {
+//!     for c in [-1.0, 0.0, 1.0] {
+//!         xs.extend([a, c]);
+//!         ts.push(f64::sin(a + c));
+//!     }
+//! }
+//! let data = Dataset::new(2, 1, xs, ts).unwrap();
+//! let mut opt = LevenbergMarquardt::default();
+//! let cfg = TrainConfig { target_error: Some(1e-10), max_iterations: 200, ..TrainConfig::default() };
+//! let hist = opt.train(&mut net, &data, &cfg).unwrap();
+//! assert!(hist.error.last().unwrap() < &1e-6);
+//! ```
 #![deny(missing_docs)]
+
+mod error;
+mod function;
+mod lm;
+mod model;
+mod network;
+mod optim;
+mod spec;
+mod train;
+
+pub use error::{NnError, Result};
+pub use function::{Activation, Function, UserFunction};
+pub use lm::LevenbergMarquardt;
+pub use model::MODEL_FORMAT;
+pub use network::{Init, Network, Workspace};
+pub use optim::{Adam, DeltaBarDelta, Momentum, Optimizer, Sgd};
+pub use spec::{FilterKind, NetworkBuilder, NetworkSpec, NodeSpec, Source, SPEC_VERSION};
+pub use train::{sum_squared_error, Dataset, History, Mode, Stop, TrainConfig, Trainer};

@@ -1,0 +1,80 @@
+//! Forward, backward and every optimizer step allocate nothing after set-up (counting
+//! allocator, per thread).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use neuromotor_nn::*;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations(f: impl FnOnce()) -> usize {
+    let before = COUNT.with(|c| c.get());
+    f();
+    COUNT.with(|c| c.get()) - before
+}
+
+/// The Newton–Xu per-joint network with the recurrent copy of Experiment II.
+fn newton_xu_net() -> Network {
+    let mut b = NetworkBuilder::new(5);
+    let h1 = b.dense(&[Source::AllInputs], 13, Activation::Tanh);
+    let f = b.filter(Source::Node(h1), FilterKind::DiffMovingAverage { b: 12, scale: 1.0 });
+    let h2 = b.dense(&[Source::Node(h1), Source::Node(f)], 20, Activation::Tanh);
+    let k = b.known(&[Source::AllInputs], vec![Function::Sin, Function::Square]);
+    let p = b.product(vec![vec![Source::Input(0), Source::Input(1)]]);
+    let o = b.dense(&[Source::Node(h2), Source::Node(k), Source::Node(p)], 1, Activation::Linear);
+    b.with_bias(o);
+    b.output(Source::Node(o));
+    Network::new(&b.build(), Init::Xavier, 1).unwrap()
+}
+
+#[test]
+fn forward_backward_and_updates_allocate_nothing() {
+    let mut net = newton_xu_net();
+    let n = net.params().len();
+    let mut ws = net.workspace();
+    let mut grad = vec![0.0; n];
+    let mut y = [0.0];
+    let mut opts: Vec<Box<dyn Optimizer>> = vec![
+        Box::new(Sgd::new(0.01).unwrap()),
+        Box::new(Momentum::new(n, 0.01, 0.9).unwrap()),
+        Box::new(DeltaBarDelta::new(n, 0.01, 0.001, 0.1, 0.7).unwrap()),
+        Box::new(Adam::new(n, 0.001).unwrap()),
+    ];
+    let mut trainer = Trainer::new(&net);
+    let count = allocations(|| {
+        for t in 0..200 {
+            let x = [0.1 * (t as f64).sin(), 0.2, -0.3, 0.4, 0.5];
+            net.forward(&mut ws, &x, &mut y).unwrap();
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            net.backward(&mut ws, &[y[0] - 1.0], &mut grad).unwrap();
+            for o in opts.iter_mut() {
+                let (p, m) = net.params_and_mask();
+                o.step(p, &grad, m);
+            }
+            trainer.online_step(&mut net, opts[0].as_mut(), &x, &[0.5]).unwrap();
+        }
+    });
+    assert_eq!(count, 0, "{count} allocations");
+}
