@@ -17,6 +17,7 @@
 pub mod dynamics;
 mod registry;
 mod report;
+pub mod tsuji_table1;
 
 pub use registry::{find, Context, Entry, NoProgress, Outcome, Progress, EXPERIMENTS};
 pub use report::{format_sig, Block, Cell, Figure, Report, Section, Series, Style, Table};
@@ -28,6 +29,9 @@ pub enum ExperimentError {
     /// From the arm models and dynamics.
     #[error(transparent)]
     Robot(#[from] neuromotor_robot::RobotError),
+    /// From the network engine.
+    #[error(transparent)]
+    Nn(#[from] neuromotor_nn::NnError),
     /// Results could not be serialised.
     #[error("serialising results: {0}")]
     Json(#[from] serde_json::Error),

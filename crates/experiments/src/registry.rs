@@ -1,7 +1,7 @@
 //! The table of experiments the CLI lists and runs.
 
 use crate::report::Report;
-use crate::{dynamics, Result};
+use crate::{dynamics, tsuji_table1, Result};
 
 /// Reports progress of a long run (the CLI draws a bar).
 pub trait Progress: Sync {
@@ -55,8 +55,10 @@ pub struct Entry {
 }
 
 /// Every experiment, in report order.
-pub const EXPERIMENTS: &[Entry] =
-    &[Entry { name: dynamics::NAME, title: dynamics::TITLE, run: dynamics::outcome }];
+pub const EXPERIMENTS: &[Entry] = &[
+    Entry { name: dynamics::NAME, title: dynamics::TITLE, run: dynamics::outcome },
+    Entry { name: tsuji_table1::NAME, title: tsuji_table1::TITLE, run: tsuji_table1::outcome },
+];
 
 /// The experiment called `name`.
 pub fn find(name: &str) -> Option<&'static Entry> {

@@ -38,3 +38,52 @@ fn dynamics_report_backs_its_claims() {
         r.sm2.modes_stretched_hz
     );
 }
+
+mod tsuji_table1 {
+    use neuromotor_experiments::tsuji_table1::*;
+    use neuromotor_experiments::NoProgress;
+
+    #[test]
+    fn parallel_rows_give_the_same_results_as_serial() {
+        let a = all_runs(3, 200, true, &NoProgress).unwrap();
+        let b = all_runs(3, 200, false, &NoProgress).unwrap();
+        assert_eq!(serde_json::to_value(&a).unwrap(), serde_json::to_value(&b).unwrap());
+    }
+
+    #[test]
+    fn bias_free_type_d_with_one_hidden_layer_never_fits_eq5() {
+        let rows = rows();
+        let d1 = rows.iter().position(|r| r.kind == 'D' && r.hidden_layers == 1).unwrap();
+        for k in 0..10 {
+            let (run, _) =
+                train_one(&rows[d1], d1, Method::DeltaBarDelta, k, 1, MAX_ITERATIONS, DBD).unwrap();
+            assert!(!run.converged, "trial {k} converged with E = {}", run.final_error);
+            // Not a matter of iterations: the symmetry y(x) + y(−x) = 2 y(0) bounds E from below.
+            assert!(run.final_error > 1e-2, "{}", run.final_error);
+        }
+    }
+
+    #[test]
+    fn preorganized_type_c_fits_and_interpolates_better_than_sigmoid_only() {
+        let rows = rows();
+        let c = rows.iter().position(|r| r.kind == 'C' && r.functions.len() == 6).unwrap();
+        let d2 = rows.iter().position(|r| r.kind == 'D' && r.hidden_layers == 2).unwrap();
+        let mut c_rms = Vec::new();
+        let mut d_rms = Vec::new();
+        for k in 0..5 {
+            let (rc, _) =
+                train_one(&rows[c], c, Method::LevenbergMarquardt, k, 1, 200, DBD).unwrap();
+            let (rd, _) =
+                train_one(&rows[d2], d2, Method::LevenbergMarquardt, k, 1, 200, DBD).unwrap();
+            if rc.converged {
+                c_rms.push(rc.grid_rms);
+            }
+            if rd.converged {
+                d_rms.push(rd.grid_rms);
+            }
+        }
+        assert!(c_rms.len() >= 3 && d_rms.len() >= 3, "{c_rms:?} {d_rms:?}");
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        assert!(mean(&c_rms) < mean(&d_rms), "C {c_rms:?} vs D {d_rms:?}");
+    }
+}

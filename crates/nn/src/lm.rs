@@ -28,7 +28,9 @@ impl Default for LevenbergMarquardt {
 
 impl LevenbergMarquardt {
     /// Minimises `E = Σ (t − y)²` over the trainable parameters: each iteration solves
-    /// `(JᵀJ + λ I) δ = Jᵀ r` with `J = ∂y/∂θ` and retries with a larger λ until `E` falls.
+    /// `(JᵀJ + λ D) δ = Jᵀ r` with `J = ∂y/∂θ`, `D = 1 + diag(JᵀJ)` (or, with fewer residuals
+    /// than parameters, the equivalent `δ = Jᵀ (J Jᵀ + λ I)⁻¹ r`) and retries with a larger λ
+    /// until `E` falls.
     /// Allocates its matrices once per call (not for a real-time loop). An iteration is one
     /// accepted (or final rejected) step.
     pub fn train(&self, net: &mut Network, data: &Dataset, cfg: &TrainConfig) -> Result<History> {
@@ -82,17 +84,24 @@ impl LevenbergMarquardt {
                     }
                 }
             }
-            let jtj = jac.transpose() * &jac;
-            let jtr = jac.transpose() * &r;
+            // With fewer residuals than parameters, solve in residual space:
+            // (JᵀJ + λI)⁻¹ Jᵀ r = Jᵀ (J Jᵀ + λI)⁻¹ r.
+            let wide = n * o < p;
+            let (normal, rhs) = if wide {
+                (&jac * jac.transpose(), r.clone())
+            } else {
+                (jac.transpose() * &jac, jac.transpose() * &r)
+            };
             let saved = net.params().to_vec();
             let mut accepted = false;
             while lambda <= self.max_lambda {
-                let mut a = jtj.clone();
-                for d in 0..p {
-                    a[(d, d)] += lambda * (1.0 + jtj[(d, d)]);
+                let mut a = normal.clone();
+                for d in 0..a.nrows() {
+                    a[(d, d)] += if wide { lambda } else { lambda * (1.0 + normal[(d, d)]) };
                 }
                 if let Some(ch) = a.cholesky() {
-                    let delta = ch.solve(&jtr);
+                    let solved = ch.solve(&rhs);
+                    let delta = if wide { jac.transpose() * solved } else { solved };
                     for (c, &i) in free.iter().enumerate() {
                         net.params_mut()[i] = saved[i] + delta[c];
                     }

@@ -140,6 +140,7 @@ where
             .configure_mesh()
             .x_desc(&f.x_label)
             .y_desc(&f.y_label)
+            .light_line_style(RGBColor(238, 238, 238))
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()
             .map_err(|e| anyhow!("plot: {e}"))?;
@@ -151,6 +152,7 @@ where
             .configure_mesh()
             .x_desc(&f.x_label)
             .y_desc(&f.y_label)
+            .light_line_style(RGBColor(238, 238, 238))
             .draw()
             .map_err(|e| anyhow!("plot: {e}"))?;
         draw_series!(chart, f);
