@@ -50,7 +50,7 @@ mod spec;
 mod train;
 
 pub use error::{NnError, Result};
-pub use function::{Activation, Function, UserFunction};
+pub use function::{tanh, Activation, Function, UserFunction};
 pub use lm::LevenbergMarquardt;
 pub use model::MODEL_FORMAT;
 pub use network::{Init, Network, Workspace};

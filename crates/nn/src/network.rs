@@ -637,15 +637,15 @@ impl Network {
                         };
                         let base = *w + u * stride;
                         let grow = &mut grad[base..base + stride];
-                        for k in 0..n_in {
-                            grow[k] += dz * xs[k];
+                        let row = &p[base..base + n_in];
+                        for (((gk, &xk), dk), &wk) in
+                            grow[..n_in].iter_mut().zip(xs).zip(dxs.iter_mut()).zip(row)
+                        {
+                            *gk += dz * xk;
+                            *dk += dz * wk;
                         }
                         if *bias {
                             grow[n_in] += dz;
-                        }
-                        let row = &p[base..base + n_in];
-                        for k in 0..n_in {
-                            dxs[k] += dz * row[k];
                         }
                     }
                     for (k, &i) in inputs.iter().enumerate() {

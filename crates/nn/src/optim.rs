@@ -40,10 +40,10 @@ impl Sgd {
 
 impl Optimizer for Sgd {
     fn step(&mut self, params: &mut [f64], grad: &[f64], trainable: &[bool]) {
+        // A select rather than a branch, so the loop vectorises.
         for ((p, g), &t) in params.iter_mut().zip(grad).zip(trainable) {
-            if t {
-                *p -= self.lr * g;
-            }
+            let next = *p - self.lr * g;
+            *p = if t { next } else { *p };
         }
     }
     fn reset(&mut self) {}
