@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# neuromotor vs PyTorch: one on-line update (forward + backward + SGD step, one sample) of the
+# Newton–Xu per-joint network, both on one core, in one run. Installs PyTorch from PyPI into
+# bench/pytorch/.venv (the PyPI wheel brings CUDA libraries; only the CPU is used).
+#
+#   bench/pytorch/run.sh [UPDATES] [REPS]
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+updates=${1:-20000}
+reps=${2:-5}
+venv=$here/.venv
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/python" -c "import torch" 2>/dev/null || "$venv/bin/pip" install -q torch
+cd "$root"
+cargo build --release -q -p neuromotor-nn --example time_online
+pin=(taskset -c 0)
+command -v taskset >/dev/null || pin=()
+ours=$("${pin[@]}" ./target/release/examples/time_online "$updates" "$((reps * 4))")
+theirs=$("${pin[@]}" "$venv/bin/python" "$here/online_update.py" "$updates" "$reps")
+python3 - "$ours" "$theirs" <<'PY'
+import json, sys
+ours, theirs = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+ratio = theirs["update_ns"] / ours["update_ns"]
+print("on-line update of a 5-13-20-1 tanh network, one sample, float64, one core")
+print(f"  neuromotor : {ours['update_ns']:9.1f} ns")
+print(f"  PyTorch {theirs['version']}: {theirs['update_ns']:9.1f} ns")
+print(f"  PyTorch / neuromotor = {ratio:.0f}x   (goal >= 50x: {'met' if ratio >= 50 else 'NOT met'})")
+print(f"  {ours['flops']:.0f} flop per update; at the measured scalar rate of {ours['scalar_flops_per_s'] / 1e9:.2f} Gflop/s "
+      f"that is {ours['ideal_ns']:.0f} ns, so neuromotor runs at {ours['ratio_to_ideal']:.2f}x that (goal <= 3x: "
+      f"{'met' if ours['ratio_to_ideal'] <= 3 else 'NOT met'})")
+PY
