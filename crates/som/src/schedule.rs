@@ -1,0 +1,136 @@
+//! Gain and neighbourhood schedules, and neighbourhood functions.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{config, Result};
+
+/// A value that changes over `total` trials (or epochs), evaluated at trial `t` (0-based).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Schedule {
+    /// The same value throughout.
+    Constant(f64),
+    /// `(from_trial, value)` pairs in increasing order: each value holds from its trial on
+    /// (Sayers' Fig. 3.4: `[(0, 0.1), (20000, 0.01)]`).
+    Stepped(Vec<(usize, f64)>),
+    /// Linear from `from` (at t = 0) to `to` (at the last trial).
+    Linear {
+        /// Start value.
+        from: f64,
+        /// End value.
+        to: f64,
+    },
+    /// Exponential from `from` to `to`: `from · (to/from)^(t / (total − 1))`.
+    Exponential {
+        /// Start value (> 0).
+        from: f64,
+        /// End value (> 0).
+        to: f64,
+    },
+    /// Inverse time `from / (1 + t / (total / 2))` (MiniSom's "asymptotic decay").
+    InverseTime {
+        /// Start value.
+        from: f64,
+    },
+    /// A user function of `(t, total)` (not serialisable).
+    #[serde(skip)]
+    Custom(fn(usize, usize) -> f64),
+}
+
+impl Schedule {
+    /// The value at trial `t` of `total`.
+    #[inline]
+    pub fn value(&self, t: usize, total: usize) -> f64 {
+        let frac = if total > 1 { t as f64 / (total - 1) as f64 } else { 0.0 };
+        match self {
+            Schedule::Constant(v) => *v,
+            Schedule::Stepped(steps) => steps
+                .iter()
+                .take_while(|(from, _)| *from <= t)
+                .last()
+                .map_or(steps.first().map_or(0.0, |s| s.1), |s| s.1),
+            Schedule::Linear { from, to } => from + (to - from) * frac,
+            Schedule::Exponential { from, to } => from * (to / from).powf(frac),
+            Schedule::InverseTime { from } => from / (1.0 + t as f64 / (total as f64 / 2.0)),
+            Schedule::Custom(f) => f(t, total),
+        }
+    }
+
+    /// Checks the schedule's constants; `field` names it in errors.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        let finite = |v: f64| v.is_finite();
+        let ok = match self {
+            Schedule::Constant(v) => finite(*v),
+            Schedule::Stepped(s) => {
+                !s.is_empty()
+                    && s.iter().all(|(_, v)| finite(*v))
+                    && s.windows(2).all(|w| w[0].0 < w[1].0)
+            }
+            Schedule::Linear { from, to } => finite(*from) && finite(*to),
+            Schedule::Exponential { from, to } => {
+                *from > 0.0 && *to > 0.0 && finite(*from) && finite(*to)
+            }
+            Schedule::InverseTime { from } => finite(*from),
+            Schedule::Custom(_) => true,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(config(field, format!("{self:?} is not a valid schedule (finite values; exponential needs positive ends; steps in increasing order)")))
+        }
+    }
+}
+
+/// The shape of the neighbourhood around the winner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// Every neuron within `size` steps (square: Chebyshev; hexagonal: hex steps) gets the
+    /// full gain: the paper's 7 × 7 square is `size = 3`. `size` is rounded.
+    Bubble,
+    /// Gain scaled by `exp(−d² / (2 size²))` with `d` the Euclidean lattice distance, cut at
+    /// `d > 4 size` (factor < 3.4e-4).
+    Gaussian,
+    /// Gain scaled by `max(0, 1 − d / size)`.
+    Triangle,
+}
+
+/// A neighbourhood: its shape and how its size (half-width, σ or radius) changes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Neighbourhood {
+    /// Shape.
+    pub shape: Shape,
+    /// Size over training.
+    pub size: Schedule,
+}
+
+impl Neighbourhood {
+    /// The paper's square: from `(2 from + 1)²` to `(2 to + 1)²` linearly (7 × 7 → 3 × 3 is
+    /// `square(3, 1)`).
+    pub fn square(from: usize, to: usize) -> Self {
+        Neighbourhood {
+            shape: Shape::Bubble,
+            size: Schedule::Linear { from: from as f64, to: to as f64 },
+        }
+    }
+
+    /// A fixed square of half-width `h`.
+    pub fn fixed_square(h: usize) -> Self {
+        Neighbourhood { shape: Shape::Bubble, size: Schedule::Constant(h as f64) }
+    }
+
+    /// Window radius (in integer steps) and the weight function for size `s`.
+    #[inline]
+    pub(crate) fn radius(&self, s: f64) -> usize {
+        match self.shape {
+            Shape::Bubble => s.round().max(0.0) as usize,
+            Shape::Gaussian => (4.0 * s).ceil().max(0.0) as usize,
+            Shape::Triangle => s.ceil().max(0.0) as usize,
+        }
+    }
+
+    /// Checks the size schedule.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        self.size.validate(&format!("{field}.size"))
+    }
+}
