@@ -20,6 +20,125 @@ pub(crate) enum Command {
     Dynamics(DynamicsArgs),
     /// Run experiments and write the report (all of them into ./report/ by default).
     Reproduce(ReproduceArgs),
+    /// Train a self-organizing map: the motion map of a 2-link arm.
+    Som(SomArgs),
+    /// Plan a path around obstacles on a motion map (Saxon & Mukerjee, Sayers Fig. 5.2).
+    Plan(PlanArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct SomArgs {
+    #[command(subcommand)]
+    pub(crate) action: SomAction,
+}
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum SomAction {
+    /// Train the motion map (θ1, θ2, x, y) of a planar 2-link arm (Sayers' Fig. 5.3 settings).
+    MotionMap {
+        /// Built-in arm (2-link planar).
+        #[arg(long, default_value = "sayers", conflicts_with = "urdf")]
+        model: String,
+        /// Or a URDF arm with two joints moving in the x–y plane.
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Lattice rows × columns.
+        #[arg(long, default_value = "20x20", value_parser = parse_size)]
+        size: (usize, usize),
+        /// Training trials.
+        #[arg(long, default_value_t = 60_000)]
+        trials: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output map file (JSON, written atomically).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn parse_size(s: &str) -> Result<(usize, usize), String> {
+    let (a, b) =
+        s.split_once(['x', 'X', '×']).ok_or_else(|| format!("expected ROWSxCOLS, got '{s}'"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("'{v}' is not a positive integer"))
+            .and_then(|n| if n > 0 { Ok(n) } else { Err("sizes must be positive".into()) })
+    };
+    Ok((p(a)?, p(b)?))
+}
+
+/// An obstacle given on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum ObstacleArg {
+    Circle([f64; 3]),
+    Box([f64; 4]),
+}
+
+fn parse_obstacle(s: &str) -> Result<ObstacleArg, String> {
+    let (kind, rest) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected circle:x,y,r or box:x0,y0,x1,y1, got '{s}'"))?;
+    let nums: Vec<f64> = rest
+        .split(',')
+        .map(|v| v.trim().parse::<f64>().map_err(|_| format!("'{v}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    if nums.iter().any(|v| !v.is_finite()) {
+        return Err("obstacle values must be finite".into());
+    }
+    match (kind, nums.as_slice()) {
+        ("circle", &[x, y, r]) if r > 0.0 => Ok(ObstacleArg::Circle([x, y, r])),
+        ("circle", &[_, _, _]) => Err("a circle needs a positive radius".into()),
+        ("box", &[x0, y0, x1, y1]) if x0 < x1 && y0 < y1 => Ok(ObstacleArg::Box([x0, y0, x1, y1])),
+        ("box", &[_, _, _, _]) => Err("a box needs x0 < x1 and y0 < y1".into()),
+        ("circle", _) => Err(format!("circle needs x,y,r (3 numbers), got {}", nums.len())),
+        ("box", _) => Err(format!("box needs x0,y0,x1,y1 (4 numbers), got {}", nums.len())),
+        (k, _) => Err(format!("unknown obstacle kind '{k}' (circle or box)")),
+    }
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 2 {
+        return Err(format!("expected two comma-separated numbers, got '{s}'"));
+    }
+    let mut v = [0.0f64; 2];
+    for (o, p) in v.iter_mut().zip(parts) {
+        *o = p.trim().parse().map_err(|_| format!("'{p}' is not a number"))?;
+        if !o.is_finite() {
+            return Err(format!("'{p}' is not finite"));
+        }
+    }
+    Ok(v)
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct PlanArgs {
+    /// Motion map file (from `neuromotor som motion-map` or `report/sayers/motion_map.json`).
+    #[arg(long)]
+    pub(crate) map: PathBuf,
+    /// The arm: a built-in 2-link model.
+    #[arg(long, default_value = "sayers")]
+    pub(crate) model: String,
+    /// Start posture θ1,θ2 (rad).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub(crate) from: [f64; 2],
+    /// Goal point x,y of the end effector.
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub(crate) to: [f64; 2],
+    /// Obstacles: circle:x,y,r or box:x0,y0,x1,y1 (repeatable).
+    #[arg(long = "obstacle", value_parser = parse_obstacle, allow_hyphen_values = true)]
+    pub(crate) obstacles: Vec<ObstacleArg>,
+    /// Search: the wavefront of Fig. 5.2, or a shortest path on the lattice.
+    #[arg(long, default_value = "wavefront")]
+    pub(crate) search: String,
+    /// Plot of the plan (PNG, or SVG by extension).
+    #[arg(long)]
+    pub(crate) plot: Option<PathBuf>,
+    /// Write the plan as JSON here.
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -34,5 +34,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Models(a) => commands::models::run(a),
         args::Command::Dynamics(a) => commands::dynamics::run(a),
         args::Command::Reproduce(a) => commands::reproduce::run(a),
+        args::Command::Som(a) => commands::som::run(a),
+        args::Command::Plan(a) => commands::plan::run(a),
     }
 }

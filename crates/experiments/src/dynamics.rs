@@ -426,5 +426,5 @@ pub fn report(r: &DynamicsResults) -> Report {
 /// Registry entry point.
 pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
     let r = run(ctx)?;
-    Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)? })
+    Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)?, artifacts: vec![] })
 }

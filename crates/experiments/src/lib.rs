@@ -17,6 +17,7 @@
 pub mod dynamics;
 mod registry;
 mod report;
+pub mod sayers;
 pub mod tsuji_table1;
 
 pub use registry::{find, Context, Entry, NoProgress, Outcome, Progress, EXPERIMENTS};
@@ -32,6 +33,9 @@ pub enum ExperimentError {
     /// From the network engine.
     #[error(transparent)]
     Nn(#[from] neuromotor_nn::NnError),
+    /// From the maps.
+    #[error(transparent)]
+    Som(#[from] neuromotor_som::SomError),
     /// Results could not be serialised.
     #[error("serialising results: {0}")]
     Json(#[from] serde_json::Error),

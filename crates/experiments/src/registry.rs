@@ -1,7 +1,7 @@
 //! The table of experiments the CLI lists and runs.
 
 use crate::report::Report;
-use crate::{dynamics, tsuji_table1, Result};
+use crate::{dynamics, sayers, tsuji_table1, Result};
 
 /// Reports progress of a long run (the CLI draws a bar).
 pub trait Progress: Sync {
@@ -41,6 +41,8 @@ pub struct Outcome {
     pub results: serde_json::Value,
     /// The report to render.
     pub report: Report,
+    /// Extra files to write beside the report: (file name, contents), e.g. a trained map.
+    pub artifacts: Vec<(String, String)>,
 }
 
 /// One registered experiment.
@@ -58,6 +60,7 @@ pub struct Entry {
 pub const EXPERIMENTS: &[Entry] = &[
     Entry { name: dynamics::NAME, title: dynamics::TITLE, run: dynamics::outcome },
     Entry { name: tsuji_table1::NAME, title: tsuji_table1::TITLE, run: tsuji_table1::outcome },
+    Entry { name: sayers::NAME, title: sayers::TITLE, run: sayers::outcome },
 ];
 
 /// The experiment called `name`.

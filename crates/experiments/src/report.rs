@@ -140,6 +140,10 @@ pub enum Style {
     Dashed,
     /// Separate points.
     Points,
+    /// A thin dark line without a legend entry (map meshes, arm drawings).
+    Mesh,
+    /// A thick red line without a legend entry (obstacles).
+    Obstacle,
 }
 
 /// One named series of `(x, y)` points.

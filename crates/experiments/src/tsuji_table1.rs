@@ -617,5 +617,5 @@ fn sensitivity_text(r: &Table1Results) -> String {
 /// Registry entry point.
 pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
     let r = run(ctx)?;
-    Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)? })
+    Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)?, artifacts: vec![] })
 }

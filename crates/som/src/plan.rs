@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, SomError};
 use crate::lattice::Connectivity;
 use crate::map::Som;
-use crate::motion::{CARTESIAN, JOINTS};
+use crate::motion::CARTESIAN;
 
 /// An obstacle in the arm's plane.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -170,10 +170,10 @@ impl ArmGeometry {
         }
     }
 
-    /// Base, joints and tip at configuration `q`.
+    /// Joint origins and the tip at configuration `q` (the arm drawn as segments).
     pub fn points(&mut self, q: &[f64]) -> Vec<P2> {
         joint_positions(&self.chain, &mut self.ws, q, &mut self.pts).expect("dof matches");
-        std::iter::once([0.0, 0.0]).chain(self.pts.iter().map(|p| [p.x, p.y])).collect()
+        self.pts.iter().map(|p| [p.x, p.y]).collect()
     }
 
     /// Smallest clearance between any arm segment and any obstacle (∞ without obstacles).
@@ -363,21 +363,57 @@ pub fn plan(
             enabled[i] = false;
         }
     }
-    let start = map
-        .winner_among(&[from[0], from[1], f64::NAN, f64::NAN], &JOINTS, &enabled)
-        .ok_or_else(|| SomError::Plan("the obstacles disable every neuron of the map".into()))?;
-    let goal = map
-        .winner_among(&[f64::NAN, f64::NAN, to[0], to[1]], &CARTESIAN, &enabled)
-        .expect("a neuron is enabled");
-    let neurons = match cfg.search {
-        Search::Wavefront => wavefront(map, &enabled, start, goal, cfg.connectivity)?,
-        Search::ShortestPath => dijkstra(map, &enabled, start, goal, cfg.connectivity)?,
+    // Edges of the lattice are usable only if the straight joint-space move between the two
+    // neurons' postures is clear: what the path follows is then clear by construction.
+    let posture = |i: usize| [map.weight(i)[0], map.weight(i)[1]];
+    let mut edge_ok = |a: [f64; 2], b: [f64; 2]| {
+        path_clearance(&mut arm, &[a, b], obstacles, cfg.check_step) > 0.0
     };
-    let gw = map.weight(goal);
-    let goal_posture = *free_sols
-        .iter()
-        .min_by(|a, b| norm(sub(**a, [gw[0], gw[1]])).total_cmp(&norm(sub(**b, [gw[0], gw[1]]))))
-        .expect("non-empty");
+    // The start neuron: the nearest enabled posture (the map's joint-space lookup) that the arm
+    // can move to in a straight line.
+    let mut by_joint: Vec<usize> = (0..n).filter(|&i| enabled[i]).collect();
+    if by_joint.is_empty() {
+        return Err(SomError::Plan("the obstacles disable every neuron of the map".into()));
+    }
+    by_joint.sort_by(|&a, &b| norm(sub(posture(a), from)).total_cmp(&norm(sub(posture(b), from))));
+    let start =
+        *by_joint.iter().take(64).find(|&&i| edge_ok(from, posture(i))).ok_or_else(|| {
+            SomError::Plan(
+                "no neuron near the start can be reached without touching an obstacle".into(),
+            )
+        })?;
+    // Goal neurons in order of their Cartesian distance to the goal (the map's Cartesian
+    // lookup first), each tried until one joins the start.
+    let mut by_cart: Vec<usize> = (0..n).filter(|&i| enabled[i]).collect();
+    let cart = |i: usize| [map.weight(i)[2], map.weight(i)[3]];
+    by_cart.sort_by(|&a, &b| norm(sub(cart(a), to)).total_cmp(&norm(sub(cart(b), to))));
+    let mut found = None;
+    for &goal in by_cart.iter().take(16) {
+        let gw = posture(goal);
+        let Some(goal_posture) = free_sols
+            .iter()
+            .copied()
+            .filter(|g| edge_ok(gw, *g))
+            .min_by(|a, b| norm(sub(*a, gw)).total_cmp(&norm(sub(*b, gw))))
+        else {
+            continue;
+        };
+        let path = match cfg.search {
+            Search::Wavefront => {
+                wavefront(map, &enabled, start, goal, cfg.connectivity, &mut edge_ok)
+            }
+            Search::ShortestPath => {
+                dijkstra(map, &enabled, start, goal, cfg.connectivity, &mut edge_ok)
+            }
+        };
+        if let Ok(p) = path {
+            found = Some((p, goal_posture));
+            break;
+        }
+    }
+    let (neurons, goal_posture) = found.ok_or_else(|| {
+        SomError::Plan("the obstacles separate the start from the goal on the map".into())
+    })?;
     let mut raw = vec![from];
     raw.extend(neurons.iter().map(|&i| [map.weight(i)[0], map.weight(i)[1]]));
     raw.push(goal_posture);
@@ -454,16 +490,18 @@ pub fn wavefront_distances(
     enabled: &[bool],
     goal: usize,
     conn: Connectivity,
+    edge_ok: &mut dyn FnMut([f64; 2], [f64; 2]) -> bool,
 ) -> Vec<usize> {
     let mut dist = vec![usize::MAX; map.len()];
     let mut q = VecDeque::new();
     dist[goal] = 0;
     q.push_back(goal);
     let mut nb = Vec::new();
+    let posture = |i: usize| [map.weight(i)[0], map.weight(i)[1]];
     while let Some(i) = q.pop_front() {
         map.lattice().neighbours(i, conn, &mut nb);
         for &j in &nb {
-            if enabled[j] && dist[j] == usize::MAX {
+            if enabled[j] && dist[j] == usize::MAX && edge_ok(posture(i), posture(j)) {
                 dist[j] = dist[i] + 1;
                 q.push_back(j);
             }
@@ -478,8 +516,9 @@ fn wavefront(
     start: usize,
     goal: usize,
     conn: Connectivity,
+    edge_ok: &mut dyn FnMut([f64; 2], [f64; 2]) -> bool,
 ) -> Result<Vec<usize>> {
-    let dist = wavefront_distances(map, enabled, goal, conn);
+    let dist = wavefront_distances(map, enabled, goal, conn, edge_ok);
     if dist[start] == usize::MAX {
         return Err(SomError::Plan(
             "the obstacles separate the start from the goal on the map".into(),
@@ -495,7 +534,8 @@ fn wavefront(
         let next = nb
             .iter()
             .copied()
-            .filter(|&j| dist[j] < dist[cur])
+            .filter(|&j| dist[j] == dist[cur] - 1 && dist[j] != usize::MAX)
+            .filter(|&j| edge_ok([w[0], w[1]], [map.weight(j)[0], map.weight(j)[1]]))
             .min_by(|&a, &b| {
                 let da = (dist[a], posture_distance(w, map.weight(a)));
                 let db = (dist[b], posture_distance(w, map.weight(b)));
@@ -532,6 +572,7 @@ fn dijkstra(
     start: usize,
     goal: usize,
     conn: Connectivity,
+    edge_ok: &mut dyn FnMut([f64; 2], [f64; 2]) -> bool,
 ) -> Result<Vec<usize>> {
     let n = map.len();
     let mut dist = vec![f64::INFINITY; n];
@@ -553,6 +594,14 @@ fn dijkstra(
                 continue;
             }
             let nd = d + posture_distance(map.weight(i), map.weight(j));
+            if nd < dist[j]
+                && !edge_ok(
+                    [map.weight(i)[0], map.weight(i)[1]],
+                    [map.weight(j)[0], map.weight(j)[1]],
+                )
+            {
+                continue;
+            }
             if nd < dist[j] {
                 dist[j] = nd;
                 prev[j] = i;

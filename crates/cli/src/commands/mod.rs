@@ -2,4 +2,6 @@
 
 pub(crate) mod dynamics;
 pub(crate) mod models;
+pub(crate) mod plan;
 pub(crate) mod reproduce;
+pub(crate) mod som;

@@ -41,6 +41,9 @@ pub(crate) fn write_experiment(out: &Path, o: &Outcome) -> anyhow::Result<()> {
     let dir = out.join(&o.report.name);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     write_atomic(&dir.join("results.json"), serde_json::to_string_pretty(&o.results)?.as_bytes())?;
+    for (name, text) in &o.artifacts {
+        write_atomic(&dir.join(name), text.as_bytes())?;
+    }
     for s in &o.report.sections {
         for b in &s.blocks {
             match b {

@@ -89,26 +89,34 @@ macro_rules! draw_series {
                 .copied()
                 .filter(|(x, y)| x.is_finite() && y.is_finite() && (!$f.log_y || *y > 0.0))
                 .collect();
-            let anno = match s.style {
-                Style::Line => $chart.draw_series(LineSeries::new(pts, color.stroke_width(2))),
-                Style::Dashed => $chart.draw_series(DashedLineSeries::new(
-                    pts,
-                    6,
-                    4,
-                    color.stroke_width(2).into(),
-                )),
-                Style::Points => {
-                    $chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+            let anno =
+                match s.style {
+                    Style::Line => $chart.draw_series(LineSeries::new(pts, color.stroke_width(2))),
+                    Style::Dashed => $chart.draw_series(DashedLineSeries::new(
+                        pts,
+                        6,
+                        4,
+                        color.stroke_width(2).into(),
+                    )),
+                    Style::Points => $chart
+                        .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled()))),
+                    Style::Mesh => $chart
+                        .draw_series(LineSeries::new(pts, RGBColor(60, 60, 90).stroke_width(1))),
+                    Style::Obstacle => $chart
+                        .draw_series(LineSeries::new(pts, RGBColor(200, 30, 30).stroke_width(3))),
                 }
-            }
-            .map_err(|e| anyhow!("plot: {e}"))?;
-            if !s.label.is_empty() {
+                .map_err(|e| anyhow!("plot: {e}"))?;
+            if !s.label.is_empty() && !matches!(s.style, Style::Mesh | Style::Obstacle) {
                 anno.label(s.label.clone()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
                 });
             }
         }
-        if $f.series.iter().any(|s| !s.label.is_empty()) {
+        if $f
+            .series
+            .iter()
+            .any(|s| !s.label.is_empty() && !matches!(s.style, Style::Mesh | Style::Obstacle))
+        {
             $chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))

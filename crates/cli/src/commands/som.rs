@@ -1,0 +1,46 @@
+//! `neuromotor som motion-map`: train the motion map of a 2-link arm.
+
+use anyhow::Context as _;
+use neuromotor_robot::{load_urdf, models};
+use neuromotor_som::motion::{MotionSampler, LABELS};
+use neuromotor_som::{metrics, Connectivity, Init, Lattice, Som};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::args::{SomAction, SomArgs};
+
+pub(crate) fn run(a: SomArgs) -> anyhow::Result<()> {
+    let SomAction::MotionMap { model, urdf, size, trials, seed, out } = a.action;
+    let chain = match urdf {
+        Some(p) => load_urdf(&p)?,
+        None => models::by_name(&model)?.chain,
+    };
+    let mut sampler = MotionSampler::new(&chain)?;
+    let mut som = Som::new(
+        Lattice::grid(size.0, size.1)?,
+        4,
+        &Init::Random { low: -0.05, high: 0.05 },
+        None,
+        seed,
+    )?
+    .with_labels(&LABELS);
+    let sched = neuromotor_experiments::sayers::motion_schedule();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(17));
+    for t in 0..trials {
+        let x = sampler.sample(&mut rng);
+        som.step(&x, t, trials, &sched);
+    }
+    let mut trng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(3));
+    let test: Vec<f64> = (0..4000).flat_map(|_| sampler.sample(&mut trng)).collect();
+    som.save(&out).with_context(|| format!("writing {}", out.display()))?;
+    println!(
+        "trained a {}×{} motion map of '{}' over {trials} trials: quantization error {:.4}, topographic error {:.4}; wrote {}",
+        size.0,
+        size.1,
+        chain.name(),
+        metrics::quantization_error(&som, &test),
+        metrics::topographic_error(&som, &test, Connectivity::Eight),
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,722 @@
+//! `sayers`: Sayers' Figs. 3.2–3.4 (a map learning the unit square under three gain
+//! schedules), Fig. 5.3 (the motion map of a unit 2-link arm), Fig. 5.4 (a prior-knowledge
+//! start), Figs. 5.5–5.6 (plasticity), and path planning on the motion map around obstacles,
+//! measured over 100 random problems against a fine joint-space grid search.
+
+use std::time::Instant;
+
+use neuromotor_robot::models;
+use neuromotor_som::motion::{MotionSampler, LABELS};
+use neuromotor_som::plan::{grid_optimum, plan, ArmGeometry, Obstacle, PlanConfig, Search};
+use neuromotor_som::{
+    metrics, ComponentInit, Connectivity, Init, Lattice, Neighbourhood, Schedule, Som, SomError,
+    TrainSchedule,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::registry::{Context, Outcome};
+use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::Result;
+
+/// Registry name.
+pub const NAME: &str = "sayers";
+/// Registry title.
+pub const TITLE: &str = "Sayers, Figs. 3.2–3.4 and 5.3–5.6: Kohonen maps, the motion map of a 2-link arm, path planning";
+
+/// Side of the unit-square map (Figs. 3.x).
+pub const SQUARE_MAP: usize = 10;
+/// Side of the motion map (Figs. 5.x).
+pub const MOTION_MAP: usize = 20;
+/// Trials of the motion map.
+pub const MOTION_TRIALS: usize = 60_000;
+
+fn som_err(e: SomError) -> crate::ExperimentError {
+    crate::ExperimentError::Som(e)
+}
+
+/// Quality over training: (trial, quantization error, topographic error).
+pub type Curve = Vec<(usize, f64, f64)>;
+
+/// A map's weights at one moment.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Trials done.
+    pub trial: usize,
+    /// Weights (neurons × dim).
+    pub weights: Vec<f64>,
+}
+
+/// One training run with snapshots and a quality curve.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MapRun {
+    /// What it is.
+    pub label: String,
+    /// Snapshots.
+    pub snapshots: Vec<Snapshot>,
+    /// Quality over training, on a fixed test set.
+    pub curve: Curve,
+}
+
+/// Path planning over random problems.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlanningStats {
+    /// Problems posed.
+    pub problems: usize,
+    /// Problems the grid search proves solvable.
+    pub solvable: usize,
+    /// Solved by the map planner (wavefront).
+    pub solved: usize,
+    /// Of those, collision-free by the exact check.
+    pub collision_free: usize,
+    /// Path length / grid optimum, per solved problem (wavefront).
+    pub length_ratios: Vec<f64>,
+    /// Same for the shortest-path search on the map.
+    pub length_ratios_shortest: Vec<f64>,
+    /// Solved by the shortest-path search.
+    pub solved_shortest: usize,
+    /// Collision-free among those.
+    pub collision_free_shortest: usize,
+    /// Mean planning time, ms (wavefront).
+    pub mean_plan_ms: f64,
+    /// Failure messages (wavefront), counted.
+    pub failures: Vec<(String, usize)>,
+}
+
+/// Everything measured.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SayersResults {
+    /// Figs. 3.2, 3.3, 3.4.
+    pub square: Vec<MapRun>,
+    /// Fig. 5.3 (random start) and Fig. 5.4 (prior-knowledge start).
+    pub motion: Vec<MapRun>,
+    /// Trials each start needed to reach within 5 % of the random start's final quantization error.
+    pub trials_to_quality: Vec<(String, Option<usize>)>,
+    /// Figs. 5.5 and 5.6.
+    pub plasticity: Vec<MapRun>,
+    /// Share of the motion map's neurons whose tip lies in y > 0, before and after Fig. 5.5's training.
+    pub upper_half_share: (f64, f64),
+    /// Mean joint-space distance of neurons to the line θ1 = θ2 (0 < θ1 < π/3), before and after Fig. 5.6.
+    pub line_density: (usize, usize),
+    /// Planning.
+    pub planning: PlanningStats,
+    /// An example plan for the figure: obstacles, waypoints, disabled neurons.
+    pub example: Option<(Vec<Obstacle>, Vec<[f64; 2]>, Vec<bool>)>,
+}
+
+fn quality(som: &Som, test: &[f64], t: usize) -> (usize, f64, f64) {
+    (
+        t,
+        metrics::quantization_error(som, test),
+        metrics::topographic_error(som, test, Connectivity::Eight),
+    )
+}
+
+fn square_runs(seed: u64) -> Result<Vec<MapRun>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let test: Vec<f64> = (0..4000).map(|_| rng.random_range(0.0..1.0)).collect();
+    let schedules = [
+        ("Fig. 3.2: gain 0.01", Schedule::Constant(0.01)),
+        ("Fig. 3.3: gain 0.1", Schedule::Constant(0.1)),
+        (
+            "Fig. 3.4: gain 0.1, then 0.01 from trial 20,000",
+            Schedule::Stepped(vec![(0, 0.1), (20_000, 0.01)]),
+        ),
+    ];
+    let total = 40_000;
+    let mut out = Vec::new();
+    for (label, gain) in schedules {
+        let mut som = Som::new(
+            Lattice::grid(SQUARE_MAP, SQUARE_MAP).map_err(som_err)?,
+            2,
+            &Init::Random { low: 0.0, high: 0.05 },
+            None,
+            seed,
+        )
+        .map_err(som_err)?;
+        let sched = TrainSchedule { gain, neighbourhood: Neighbourhood::square(3, 1) };
+        let mut r = ChaCha8Rng::seed_from_u64(seed + 1);
+        let mut snapshots = Vec::new();
+        let mut curve = vec![quality(&som, &test, 0)];
+        for t in 0..total {
+            let x = [r.random_range(0.0..1.0), r.random_range(0.0..1.0)];
+            som.step(&x, t, total, &sched);
+            if (t + 1) % 10_000 == 0 {
+                snapshots.push(Snapshot { trial: t + 1, weights: som.weights().to_vec() });
+            }
+            if (t + 1) % 1000 == 0 {
+                curve.push(quality(&som, &test, t + 1));
+            }
+        }
+        out.push(MapRun { label: label.into(), snapshots, curve });
+    }
+    Ok(out)
+}
+
+/// The schedule of Fig. 5.3: gain 0.5 → 0.001 exponential, 7 × 7 → 3 × 3 linear.
+pub fn motion_schedule() -> TrainSchedule {
+    TrainSchedule {
+        gain: Schedule::Exponential { from: 0.5, to: 0.001 },
+        neighbourhood: Neighbourhood::square(3, 1),
+    }
+}
+
+/// Trains the Fig. 5.3 motion map (random start) or the Fig. 5.4 one (prior knowledge: joint
+/// weights on an even grid over the joint limits, frozen for the first half).
+pub fn motion_map(seed: u64, prior: bool, snaps: &[usize], test: &[f64]) -> Result<(Som, MapRun)> {
+    let arm = models::sayers();
+    let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
+    let lim = sampler.limits();
+    let init = if prior {
+        Init::PerComponent(vec![
+            ComponentInit::Grid { axis: 0, low: lim[0].0, high: lim[0].1 },
+            ComponentInit::Grid { axis: 1, low: lim[1].0, high: lim[1].1 },
+            ComponentInit::Random { low: -0.05, high: 0.05 },
+            ComponentInit::Random { low: -0.05, high: 0.05 },
+        ])
+    } else {
+        Init::Random { low: -0.05, high: 0.05 }
+    };
+    let lattice = Lattice::grid(MOTION_MAP, MOTION_MAP).map_err(som_err)?;
+    let mut som = Som::new(lattice, 4, &init, None, seed).map_err(som_err)?.with_labels(&LABELS);
+    if prior {
+        som.set_learning(&[false, false, true, true]).map_err(som_err)?;
+    }
+    let sched = motion_schedule();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 17);
+    let mut snapshots = Vec::new();
+    let mut curve = vec![quality(&som, test, 0)];
+    for t in 0..MOTION_TRIALS {
+        if prior && t == MOTION_TRIALS / 2 {
+            som.set_learning(&[true; 4]).map_err(som_err)?;
+        }
+        let x = sampler.sample(&mut rng);
+        som.step(&x, t, MOTION_TRIALS, &sched);
+        if snaps.contains(&(t + 1)) {
+            snapshots.push(Snapshot { trial: t + 1, weights: som.weights().to_vec() });
+        }
+        if (t + 1) % 1000 == 0 {
+            curve.push(quality(&som, test, t + 1));
+        }
+    }
+    let label = if prior {
+        "Fig. 5.4: prior-knowledge start (joint weights on a grid, frozen to 30,000)"
+    } else {
+        "Fig. 5.3: random start"
+    };
+    Ok((som, MapRun { label: label.into(), snapshots, curve }))
+}
+
+fn plasticity(
+    base: &Som,
+    seed: u64,
+    test: &[f64],
+) -> Result<(Vec<MapRun>, (f64, f64), (usize, usize))> {
+    let arm = models::sayers();
+    let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
+    let upper = |som: &Som| {
+        (0..som.len()).filter(|&i| som.weight(i)[3] > 0.0).count() as f64 / som.len() as f64
+    };
+    let near_line = |som: &Som| {
+        (0..som.len())
+            .filter(|&i| {
+                let w = som.weight(i);
+                (w[0] - w[1]).abs() < 0.1 && w[0] > 0.0 && w[0] < std::f64::consts::FRAC_PI_3
+            })
+            .count()
+    };
+    // Fig. 5.5: motion restricted to y > 0, gain 0.005, 3 × 3, 400,000 trials.
+    let mut a = base.clone();
+    let sched = TrainSchedule {
+        gain: Schedule::Constant(0.005),
+        neighbourhood: Neighbourhood::fixed_square(1),
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 55);
+    let trials = 400_000;
+    let mut curve = vec![quality(&a, test, 0)];
+    for t in 0..trials {
+        let x = loop {
+            let x = sampler.sample(&mut rng);
+            if x[3] > 0.0 {
+                break x;
+            }
+        };
+        a.step(&x, t, trials, &sched);
+        if (t + 1) % 20_000 == 0 {
+            curve.push(quality(&a, test, t + 1));
+        }
+    }
+    let run55 = MapRun {
+        label: "Fig. 5.5: continued with motion restricted to y > 0 (gain 0.005, 3 × 3, 400,000 trials)".into(),
+        snapshots: vec![Snapshot { trial: 0, weights: base.weights().to_vec() }, Snapshot { trial: trials, weights: a.weights().to_vec() }],
+        curve,
+    };
+    // Fig. 5.6: every tenth sample on θ1 = θ2, 0 < θ1 < π/3; gain 0.002, 3 × 3, 20,000 trials.
+    let mut b = base.clone();
+    let sched = TrainSchedule {
+        gain: Schedule::Constant(0.002),
+        neighbourhood: Neighbourhood::fixed_square(1),
+    };
+    let trials = 20_000;
+    let mut curve = vec![quality(&b, test, 0)];
+    for t in 0..trials {
+        let x = if t % 10 == 9 {
+            let th = rng.random_range(0.0..std::f64::consts::FRAC_PI_3);
+            sampler.input([th, th])
+        } else {
+            sampler.sample(&mut rng)
+        };
+        b.step(&x, t, trials, &sched);
+        if (t + 1) % 1000 == 0 {
+            curve.push(quality(&b, test, t + 1));
+        }
+    }
+    let run56 = MapRun {
+        label: "Fig. 5.6: every tenth sample on θ1 = θ2, 0 < θ1 < π/3 (gain 0.002, 3 × 3, 20,000 trials)".into(),
+        snapshots: vec![Snapshot { trial: 0, weights: base.weights().to_vec() }, Snapshot { trial: trials, weights: b.weights().to_vec() }],
+        curve,
+    };
+    Ok((vec![run55, run56], (upper(base), upper(&a)), (near_line(base), near_line(&b))))
+}
+
+fn random_obstacle(rng: &mut ChaCha8Rng) -> Obstacle {
+    let (r, a) = (rng.random_range(0.6..1.8), rng.random_range(-1.4..1.6));
+    let c = [r * f64::cos(a), r * f64::sin(a)];
+    if rng.random_bool(0.5) {
+        Obstacle::Circle { center: c, radius: rng.random_range(0.08..0.25) }
+    } else {
+        let (w, h) = (rng.random_range(0.1..0.4), rng.random_range(0.1..0.4));
+        Obstacle::Box {
+            min: [c[0] - w / 2.0, c[1] - h / 2.0],
+            max: [c[0] + w / 2.0, c[1] + h / 2.0],
+        }
+    }
+}
+
+type Example = Option<(Vec<Obstacle>, Vec<[f64; 2]>, Vec<bool>)>;
+
+fn planning(map: &Som, seed: u64, problems: usize) -> Result<(PlanningStats, Example)> {
+    let arm = models::sayers();
+    let sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
+    let mut geo = ArmGeometry::new(&arm.chain);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 99);
+    let mut st = PlanningStats {
+        problems,
+        solvable: 0,
+        solved: 0,
+        collision_free: 0,
+        length_ratios: vec![],
+        length_ratios_shortest: vec![],
+        solved_shortest: 0,
+        collision_free_shortest: 0,
+        mean_plan_ms: 0.0,
+        failures: vec![],
+    };
+    let mut example = None;
+    let mut total_ms = 0.0;
+    let mut posed = 0;
+    while posed < problems {
+        let k = rng.random_range(1..=3);
+        let obstacles: Vec<Obstacle> = (0..k).map(|_| random_obstacle(&mut rng)).collect();
+        let from = sampler.random_posture(&mut rng);
+        let goal_q = sampler.random_posture(&mut rng);
+        let to = *geo.points(&goal_q).last().expect("tip");
+        // Pose only problems whose start and goal are themselves clear.
+        if geo.clearance(&from, &obstacles) <= 0.0 || geo.clearance(&goal_q, &obstacles) <= 0.0 {
+            continue;
+        }
+        posed += 1;
+        let optimum = grid_optimum(&arm.chain, from, to, &obstacles, 241);
+        if optimum.is_some() {
+            st.solvable += 1;
+        }
+        let t0 = Instant::now();
+        let res = plan(map, &arm.chain, from, to, &obstacles, &PlanConfig::default());
+        total_ms += t0.elapsed().as_secs_f64() * 1e3;
+        match res {
+            Ok(p) => {
+                st.solved += 1;
+                if p.collision_free {
+                    st.collision_free += 1;
+                }
+                if let Some(o) = optimum {
+                    st.length_ratios.push(p.length / o.max(1e-9));
+                }
+                if example.is_none() && p.neurons.len() > 8 {
+                    example = Some((obstacles.clone(), p.waypoints.clone(), p.disabled.clone()));
+                }
+            }
+            Err(SomError::Plan(m)) => match st.failures.iter_mut().find(|f| f.0 == m) {
+                Some(f) => f.1 += 1,
+                None => st.failures.push((m, 1)),
+            },
+            Err(e) => return Err(som_err(e)),
+        }
+        let cfg = PlanConfig { search: Search::ShortestPath, ..PlanConfig::default() };
+        if let Ok(p) = plan(map, &arm.chain, from, to, &obstacles, &cfg) {
+            st.solved_shortest += 1;
+            if p.collision_free {
+                st.collision_free_shortest += 1;
+            }
+            if let Some(o) = optimum {
+                st.length_ratios_shortest.push(p.length / o.max(1e-9));
+            }
+        }
+    }
+    st.mean_plan_ms = total_ms / problems as f64;
+    Ok((st, example))
+}
+
+/// Runs the experiment.
+pub fn run(ctx: &Context<'_>) -> Result<SayersResults> {
+    ctx.progress.stage("sayers: maps and planning", 6);
+    let square = square_runs(ctx.seed)?;
+    ctx.progress.advance(1);
+    let arm = models::sayers();
+    let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
+    let mut trng = ChaCha8Rng::seed_from_u64(ctx.seed + 3);
+    let test: Vec<f64> = (0..4000).flat_map(|_| sampler.sample(&mut trng)).collect();
+    let snaps = [200, 20_000, 40_000, 60_000];
+    let (base, run53) = motion_map(ctx.seed, false, &snaps, &test)?;
+    ctx.progress.advance(1);
+    let (_, run54) = motion_map(ctx.seed, true, &snaps, &test)?;
+    ctx.progress.advance(1);
+    let final_qe = run53.curve.last().map_or(f64::NAN, |c| c.1);
+    let reach = |r: &MapRun| r.curve.iter().find(|c| c.1 <= 1.05 * final_qe).map(|c| c.0);
+    let trials_to_quality =
+        vec![(run53.label.clone(), reach(&run53)), (run54.label.clone(), reach(&run54))];
+    let (plasticity, upper_half_share, line_density) = plasticity(&base, ctx.seed, &test)?;
+    ctx.progress.advance(1);
+    let (planning, example) = planning(&base, ctx.seed, 100)?;
+    ctx.progress.advance(2);
+    Ok(SayersResults {
+        square,
+        motion: vec![run53, run54],
+        trials_to_quality,
+        plasticity,
+        upper_half_share,
+        line_density,
+        planning,
+        example,
+    })
+}
+
+/// A mesh figure of components `(a, b)` of a map's weights on a rows × cols lattice.
+fn mesh(
+    name: &str,
+    caption: &str,
+    w: &[f64],
+    dim: usize,
+    side: usize,
+    (a, b): (usize, usize),
+    labels: (&str, &str),
+) -> Figure {
+    let at = |r: usize, c: usize| {
+        let i = r * side + c;
+        (w[i * dim + a], w[i * dim + b])
+    };
+    let mut series = Vec::new();
+    for r in 0..side {
+        series.push(Series {
+            label: String::new(),
+            style: Style::Mesh,
+            points: (0..side).map(|c| at(r, c)).collect(),
+        });
+    }
+    for c in 0..side {
+        series.push(Series {
+            label: String::new(),
+            style: Style::Mesh,
+            points: (0..side).map(|r| at(r, c)).collect(),
+        });
+    }
+    Figure {
+        name: name.into(),
+        caption: caption.into(),
+        x_label: labels.0.into(),
+        y_label: labels.1.into(),
+        equal_axes: true,
+        series,
+        ..Figure::default()
+    }
+}
+
+fn curve_figs(name: &str, runs: &[MapRun]) -> Vec<Block> {
+    let qe = Figure {
+        name: format!("{name}_qe"),
+        caption: "Quantization error over training (fixed test set)".into(),
+        x_label: "trial".into(),
+        y_label: "quantization error".into(),
+        series: runs
+            .iter()
+            .map(|r| Series::line(&r.label, r.curve.iter().map(|c| (c.0 as f64, c.1)).collect()))
+            .collect(),
+        ..Figure::default()
+    };
+    let te = Figure {
+        name: format!("{name}_te"),
+        caption: "Topographic error over training (8-neighbour)".into(),
+        x_label: "trial".into(),
+        y_label: "topographic error".into(),
+        series: runs
+            .iter()
+            .map(|r| Series::line(&r.label, r.curve.iter().map(|c| (c.0 as f64, c.2)).collect()))
+            .collect(),
+        ..Figure::default()
+    };
+    vec![Block::Figure(qe), Block::Figure(te)]
+}
+
+fn final_table(name: &str, runs: &[MapRun]) -> Table {
+    Table {
+        name: name.into(),
+        caption: "Final quality".into(),
+        columns: vec![
+            "run".into(),
+            "trials".into(),
+            "quantization error".into(),
+            "topographic error".into(),
+        ],
+        rows: runs
+            .iter()
+            .map(|r| {
+                let c = r.curve.last().copied().unwrap_or((0, f64::NAN, f64::NAN));
+                vec![
+                    Cell::text(&r.label),
+                    Cell::Int(c.0 as i64),
+                    Cell::Num(c.1, 3),
+                    Cell::Num(c.2, 3),
+                ]
+            })
+            .collect(),
+    }
+}
+
+fn circle_points(o: &Obstacle) -> Vec<(f64, f64)> {
+    match *o {
+        Obstacle::Circle { center, radius } => (0..=48)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 48.0;
+                (center[0] + radius * a.cos(), center[1] + radius * a.sin())
+            })
+            .collect(),
+        Obstacle::Box { min, max } => vec![
+            (min[0], min[1]),
+            (max[0], min[1]),
+            (max[0], max[1]),
+            (min[0], max[1]),
+            (min[0], min[1]),
+        ],
+    }
+}
+
+/// Turns the results into a report.
+pub fn report(r: &SayersResults) -> Report {
+    let mut sq_blocks = vec![Block::Text(format!(
+        "A {SQUARE_MAP} × {SQUARE_MAP} map, weights started at small random values (uniform in [0, 0.05)), learns inputs uniform on \
+         the unit square; square neighbourhood 7 × 7 → 3 × 3 (linear). Each panel shows the point each neuron responds to most, \
+         joined to its lattice neighbours. Paper: with gain 0.01 the grid unfolds smoothly but slowly; with 0.1 it is square \
+         within 20,000 trials but uneven; 0.1 then 0.01 gives the best of both."
+    ))];
+    for (k, run) in r.square.iter().enumerate() {
+        for s in &run.snapshots {
+            sq_blocks.push(Block::Figure(mesh(
+                &format!("fig3_{}_{}k", k + 2, s.trial / 1000),
+                &format!("{} — after {} trials", run.label, s.trial),
+                &s.weights,
+                2,
+                SQUARE_MAP,
+                (0, 1),
+                ("input 1", "input 2"),
+            )));
+        }
+    }
+    sq_blocks.push(Block::Table(final_table("square_final", &r.square)));
+    sq_blocks.extend(curve_figs("square", &r.square));
+
+    let mut mm = vec![Block::Text(format!(
+        "A {MOTION_MAP} × {MOTION_MAP} map over (θ1, θ2, x, y) of random postures of Sayers' unit 2-link arm (θ1 ∈ [−π/2, π/2], \
+         θ2 ∈ [−π/6, 5π/6]); gain 0.5 → 0.001 exponential, neighbourhood 7 × 7 → 3 × 3 linear, {MOTION_TRIALS} trials. Each \
+         snapshot in joint space (θ1, θ2 weights) and Cartesian space (x, y weights)."
+    ))];
+    for run in &r.motion {
+        for s in &run.snapshots {
+            let tag = if run.label.starts_with("Fig. 5.4") { "fig5_4" } else { "fig5_3" };
+            mm.push(Block::Figure(mesh(
+                &format!("{tag}_joint_{}", s.trial),
+                &format!("{} — joint space, {} trials", run.label, s.trial),
+                &s.weights,
+                4,
+                MOTION_MAP,
+                (0, 1),
+                ("θ1 (rad)", "θ2 (rad)"),
+            )));
+            mm.push(Block::Figure(mesh(
+                &format!("{tag}_cart_{}", s.trial),
+                &format!("{} — Cartesian space, {} trials", run.label, s.trial),
+                &s.weights,
+                4,
+                MOTION_MAP,
+                (2, 3),
+                ("x", "y"),
+            )));
+        }
+    }
+    mm.push(Block::Table(final_table("motion_final", &r.motion)));
+    mm.push(Block::Table(Table {
+        name: "prior_knowledge".into(),
+        caption: "Trials to reach within 5 % of the random start's final quantization error".into(),
+        columns: vec!["start".into(), "trials".into()],
+        rows: r
+            .trials_to_quality
+            .iter()
+            .map(|(l, t)| vec![Cell::text(l), t.map_or(Cell::Empty, |v| Cell::Int(v as i64))])
+            .collect(),
+    }));
+    mm.extend(curve_figs("motion", &r.motion));
+
+    let mut pl = vec![Block::Text(format!(
+        "Plasticity, continuing from the Fig. 5.3 map. Restricting motion to y > 0 moves neurons into the upper half: the share \
+         of neurons whose Cartesian weights lie at y > 0 goes from {:.2} to {:.2}. Presenting every tenth sample on θ1 = θ2 \
+         draws neurons to that line: neurons within 0.1 rad of it (0 < θ1 < π/3) go from {} to {}. Paper: both adapt the map \
+         while it stays ordered.",
+        r.upper_half_share.0, r.upper_half_share.1, r.line_density.0, r.line_density.1
+    ))];
+    for (k, run) in r.plasticity.iter().enumerate() {
+        let tag = if k == 0 { "fig5_5" } else { "fig5_6" };
+        for s in &run.snapshots {
+            let when = if s.trial == 0 {
+                "before".to_string()
+            } else {
+                format!("after {} trials", s.trial)
+            };
+            pl.push(Block::Figure(mesh(
+                &format!("{tag}_joint_{}", s.trial),
+                &format!("{} — joint space, {when}", run.label),
+                &s.weights,
+                4,
+                MOTION_MAP,
+                (0, 1),
+                ("θ1 (rad)", "θ2 (rad)"),
+            )));
+            pl.push(Block::Figure(mesh(
+                &format!("{tag}_cart_{}", s.trial),
+                &format!("{} — Cartesian space, {when}", run.label),
+                &s.weights,
+                4,
+                MOTION_MAP,
+                (2, 3),
+                ("x", "y"),
+            )));
+        }
+    }
+    pl.push(Block::Table(final_table("plasticity_final", &r.plasticity)));
+
+    let p = &r.planning;
+    let stats = |v: &[f64]| {
+        let mut s = v.to_vec();
+        s.sort_by(|a, b| a.total_cmp(b));
+        let mean = s.iter().sum::<f64>() / s.len().max(1) as f64;
+        (
+            mean,
+            s.get(s.len() / 2).copied().unwrap_or(f64::NAN),
+            s.last().copied().unwrap_or(f64::NAN),
+        )
+    };
+    let (wm, wmed, wmax) = stats(&p.length_ratios);
+    let (sm, smed, smax) = stats(&p.length_ratios_shortest);
+    let mut plan_blocks = vec![
+        Block::Text(format!(
+            "On the Fig. 5.3 map: {} random problems (1–3 circles or boxes, random start posture and reachable goal point, both \
+             clear), each also solved by Dijkstra over a 241 × 241 grid of the joint limits for the optimum. Neurons are disabled \
+             where obstacle points win with the Cartesian components, and where the neuron's own posture comes within 2 cm of an \
+             obstacle; a lattice move counts only if the straight joint-space move between the two postures is clear. The exact \
+             check samples every path every 0.002 rad and tests both arm segments against every obstacle.",
+            p.problems
+        )),
+        Block::Table(Table {
+            name: "planning".into(),
+            caption: "Path planning on the motion map".into(),
+            columns: vec!["search".into(), "solved".into(), "solvable (grid)".into(), "collision-free".into(), "length / optimum (mean)".into(), "median".into(), "max".into()],
+            rows: vec![
+                vec![Cell::text("wavefront (Fig. 5.2)"), Cell::Int(p.solved as i64), Cell::Int(p.solvable as i64), Cell::Int(p.collision_free as i64), Cell::Num(wm, 3), Cell::Num(wmed, 3), Cell::Num(wmax, 3)],
+                vec![Cell::text("shortest path on the lattice"), Cell::Int(p.solved_shortest as i64), Cell::Int(p.solvable as i64), Cell::Int(p.collision_free_shortest as i64), Cell::Num(sm, 3), Cell::Num(smed, 3), Cell::Num(smax, 3)],
+            ],
+        }),
+        Block::Text(format!(
+            "Mean planning time {:.2} ms (wavefront, including the obstacle lookup and the exact check). Failures: {}.",
+            p.mean_plan_ms,
+            if p.failures.is_empty() { "none".to_string() } else { p.failures.iter().map(|(m, c)| format!("{c} × “{m}”")).collect::<Vec<_>>().join("; ") }
+        )),
+    ];
+    if let Some((obs, wps, _)) = &r.example {
+        let arm = models::sayers();
+        let mut geo = ArmGeometry::new(&arm.chain);
+        let mut series: Vec<Series> = obs
+            .iter()
+            .map(|o| Series {
+                label: String::new(),
+                style: Style::Obstacle,
+                points: circle_points(o),
+            })
+            .collect();
+        let step = (wps.len() / 12).max(1);
+        for w in wps.iter().step_by(step).chain(wps.last()) {
+            series.push(Series {
+                label: String::new(),
+                style: Style::Mesh,
+                points: geo.points(w).iter().map(|p| (p[0], p[1])).collect(),
+            });
+        }
+        series.push(Series::line(
+            "tip path",
+            wps.iter().map(|w| *geo.points(w).last().expect("tip")).map(|p| (p[0], p[1])).collect(),
+        ));
+        plan_blocks.push(Block::Figure(Figure {
+            name: "plan_example".into(),
+            caption:
+                "An example plan: the arm along the path (thin), obstacles (red), the tip's path"
+                    .into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            equal_axes: true,
+            series,
+            ..Figure::default()
+        }));
+    }
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "Kohonen maps as Sayers describes them, his Figs. 3.2–3.4 and 5.3–5.6 reproduced with the stated gains and \
+                  neighbourhoods, and path planning around obstacles on the motion map, checked against the arm's true geometry. \
+                  The paper shows these qualitatively; here each comes with quantization and topographic error."
+            .into(),
+        sections: vec![
+            Section { heading: "Figs. 3.2–3.4: learning the unit square".into(), blocks: sq_blocks },
+            Section { heading: "Figs. 5.3–5.4: the motion map".into(), blocks: mm },
+            Section { heading: "Figs. 5.5–5.6: plasticity".into(), blocks: pl },
+            Section { heading: "Path planning on the motion map (Fig. 5.2)".into(), blocks: plan_blocks },
+        ],
+    }
+}
+
+/// Registry entry point; also writes the trained motion map as `motion_map.json` for
+/// `neuromotor plan`.
+pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
+    let r = run(ctx)?;
+    let map = {
+        let w = r.motion[0].snapshots.last().map(|s| s.weights.clone()).unwrap_or_default();
+        Som::new(
+            Lattice::grid(MOTION_MAP, MOTION_MAP).map_err(som_err)?,
+            4,
+            &Init::Given(w),
+            None,
+            0,
+        )
+        .map_err(som_err)?
+        .with_labels(&LABELS)
+    };
+    let artifacts = vec![("motion_map.json".to_string(), map.to_json().map_err(som_err)?)];
+    Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)?, artifacts })
+}
