@@ -102,7 +102,7 @@ pub struct SayersResults {
     /// Planning.
     pub planning: PlanningStats,
     /// An example plan for the figure: obstacles, waypoints, disabled neurons.
-    pub example: Option<(Vec<Obstacle>, Vec<[f64; 2]>, Vec<bool>)>,
+    pub example: Example,
 }
 
 fn quality(som: &Som, test: &[f64], t: usize) -> (usize, f64, f64) {
@@ -212,7 +212,7 @@ fn plasticity(
     base: &Som,
     seed: u64,
     test: &[f64],
-) -> Result<(Vec<MapRun>, (f64, f64), (usize, usize))> {
+) -> Result<Plasticity> {
     let arm = models::sayers();
     let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
     let upper = |som: &Som| {
@@ -294,7 +294,11 @@ fn random_obstacle(rng: &mut ChaCha8Rng) -> Obstacle {
     }
 }
 
-type Example = Option<(Vec<Obstacle>, Vec<[f64; 2]>, Vec<bool>)>;
+/// An example plan: obstacles, joint-space waypoints, disabled neurons.
+pub type Example = Option<(Vec<Obstacle>, Vec<[f64; 2]>, Vec<bool>)>;
+
+/// Plasticity runs, the upper-half share before/after, and the line density before/after.
+type Plasticity = (Vec<MapRun>, (f64, f64), (usize, usize));
 
 fn planning(map: &Som, seed: u64, problems: usize) -> Result<(PlanningStats, Example)> {
     let arm = models::sayers();
