@@ -208,11 +208,7 @@ pub fn motion_map(seed: u64, prior: bool, snaps: &[usize], test: &[f64]) -> Resu
     Ok((som, MapRun { label: label.into(), snapshots, curve }))
 }
 
-fn plasticity(
-    base: &Som,
-    seed: u64,
-    test: &[f64],
-) -> Result<Plasticity> {
+fn plasticity(base: &Som, seed: u64, test: &[f64]) -> Result<Plasticity> {
     let arm = models::sayers();
     let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
     let upper = |som: &Som| {

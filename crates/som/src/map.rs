@@ -353,9 +353,39 @@ impl Som {
         (b, s)
     }
 
-    /// Tight loop: every component, no NaN.
+    /// Tight loop: every component, no NaN; fixed-size loops for small dimensions.
     #[inline]
     fn winner_full(&self, x: &[f64]) -> usize {
+        match self.dim {
+            2 => self.winner_fixed::<2>(x),
+            3 => self.winner_fixed::<3>(x),
+            4 => self.winner_fixed::<4>(x),
+            _ => self.winner_dyn(x),
+        }
+    }
+
+    #[inline]
+    fn winner_fixed<const D: usize>(&self, x: &[f64]) -> usize {
+        let x: &[f64; D] = x.try_into().expect("dim checked");
+        let mut best = 0;
+        let mut bv = f64::INFINITY;
+        for (i, w) in self.weights.chunks_exact(D).enumerate() {
+            let w: &[f64; D] = w.try_into().expect("chunks of D");
+            let mut s = 0.0;
+            for k in 0..D {
+                let e = w[k] - x[k];
+                s += e * e;
+            }
+            if s < bv {
+                bv = s;
+                best = i;
+            }
+        }
+        best
+    }
+
+    #[inline]
+    fn winner_dyn(&self, x: &[f64]) -> usize {
         let d = self.dim;
         let mut best = 0;
         let mut bv = f64::INFINITY;
@@ -415,8 +445,23 @@ impl Som {
         size: f64,
     ) {
         let radius = neighbourhood.radius(size);
+        if self.update_square(x, c, gain, neighbourhood.shape, size, radius) {
+            return;
+        }
+        self.update_general(x, c, gain, neighbourhood.shape, size, radius);
+    }
+
+    /// The update for any lattice, mask and response.
+    fn update_general(
+        &mut self,
+        x: &[f64],
+        c: usize,
+        gain: f64,
+        shape: Shape,
+        size: f64,
+        radius: usize,
+    ) {
         let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
-        let shape = neighbourhood.shape;
         let dot = self.response == Response::DotProduct;
         lat.window(c, radius, |i| {
             let h = match shape {
@@ -425,10 +470,10 @@ impl Som {
                     if size <= 0.0 {
                         (i == c) as u8 as f64
                     } else {
-                        let dist = lat.distance(c, i);
-                        if dist > 4.0 * size {
+                        if lat.steps(c, i) > radius {
                             0.0
                         } else {
+                            let dist = lat.distance(c, i);
                             (-dist * dist / (2.0 * size * size)).exp()
                         }
                     }
@@ -454,6 +499,142 @@ impl Som {
                 }
             }
         });
+    }
+
+    /// The common case, fast: a 2-D square lattice, Euclidean response, every component learning,
+    /// no NaN. The Gaussian is separable on a square lattice, `exp(−(dr² + dc²)/2σ²) =
+    /// exp(−dr²/2σ²) · exp(−dc²/2σ²)`, so a window of (2r + 1)² neurons needs 2(2r + 1)
+    /// exponentials. Same result as the general path; returns false when it does not apply.
+    fn update_square(
+        &mut self,
+        x: &[f64],
+        c: usize,
+        gain: f64,
+        shape: Shape,
+        size: f64,
+        radius: usize,
+    ) -> bool {
+        const MAX: usize = 65;
+        let dims = self.lattice.dims();
+        if dims.len() != 2
+            || self.lattice.kind() != crate::lattice::LatticeKind::Square
+            || self.response != Response::Euclidean
+            || shape == Shape::Triangle
+            || (shape == Shape::Gaussian && size <= 0.0)
+            || 2 * radius + 1 > MAX
+            || !self.learning.iter().all(|&l| l)
+            || x.iter().any(|v| v.is_nan())
+        {
+            return false;
+        }
+        let (rows, cols) = (dims[0], dims[1]);
+        let toroidal = self.lattice.is_toroidal();
+        let (r0, c0) = (c / cols, c % cols);
+        let (mut ri, mut ro, mut ci, mut co) =
+            ([0usize; MAX], [0usize; MAX], [0usize; MAX], [0usize; MAX]);
+        let nr = axis_window(rows, r0, radius, toroidal, &mut ri, &mut ro);
+        let nc = axis_window(cols, c0, radius, toroidal, &mut ci, &mut co);
+        let mut fr = [0.0f64; MAX];
+        let mut fc = [0.0f64; MAX];
+        let inv = if shape == Shape::Gaussian { 1.0 / (2.0 * size * size) } else { 0.0 };
+        for k in 0..nr {
+            fr[k] = if shape == Shape::Gaussian {
+                (-((ro[k] * ro[k]) as f64) * inv).exp()
+            } else {
+                (ro[k] <= radius) as u8 as f64
+            };
+        }
+        for k in 0..nc {
+            fc[k] = if shape == Shape::Gaussian {
+                (-((co[k] * co[k]) as f64) * inv).exp()
+            } else {
+                (co[k] <= radius) as u8 as f64
+            };
+        }
+        let d = self.dim;
+        for a in 0..nr {
+            let row = ri[a] * cols;
+            for b in 0..nc {
+                let g = gain * fr[a] * fc[b];
+                if g == 0.0 {
+                    continue;
+                }
+                let i = row + ci[b];
+                let wi = &mut self.weights[i * d..(i + 1) * d];
+                for (wk, &xk) in wi.iter_mut().zip(x) {
+                    *wk += g * (xk - *wk);
+                }
+            }
+        }
+        true
+    }
+
+    /// Winners of every row of `data` for batch training: exact, pruned by the triangle
+    /// inequality on weight norms (`‖x − w‖ ≥ |‖x‖ − ‖w‖|`), starting from each sample's
+    /// previous winner; ties go to the lower index, as in the plain search.
+    fn batch_winners(&self, data: &[f64], prev: &[usize]) -> Vec<usize> {
+        let d = self.dim;
+        let rows = data.len() / d;
+        if self.response != Response::Euclidean || !self.matching.iter().all(|&m| m) {
+            return (0..rows)
+                .into_par_iter()
+                .with_min_len(256)
+                .map(|r| self.winner(&data[r * d..(r + 1) * d]))
+                .collect();
+        }
+        let mut norms: Vec<(f64, usize)> = (0..self.len())
+            .map(|i| (self.weight(i).iter().map(|v| v * v).sum::<f64>().sqrt(), i))
+            .collect();
+        norms.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let dist = |x: &[f64], i: usize| -> f64 {
+            let mut s = 0.0;
+            for (a, b) in self.weight(i).iter().zip(x) {
+                let e = a - b;
+                s += e * e;
+            }
+            s
+        };
+        (0..rows)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|r| {
+                let x = &data[r * d..(r + 1) * d];
+                if x.iter().any(|v| v.is_nan()) {
+                    return self.winner(x);
+                }
+                let xn = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let mut best_i = prev[r];
+                let mut best = dist(x, best_i);
+                let slack = |b: f64| b * (1.0 + 1e-12) + 1e-300;
+                let start = norms.partition_point(|&(nv, _)| nv < xn);
+                let consider = |i: usize, best: &mut f64, best_i: &mut usize| {
+                    let v = dist(x, i);
+                    if v < *best || (v == *best && i < *best_i) {
+                        *best = v;
+                        *best_i = i;
+                    }
+                };
+                let mut up = start;
+                while up < norms.len() {
+                    let (nv, i) = norms[up];
+                    if (nv - xn) * (nv - xn) > slack(best) {
+                        break;
+                    }
+                    consider(i, &mut best, &mut best_i);
+                    up += 1;
+                }
+                let mut down = start;
+                while down > 0 {
+                    let (nv, i) = norms[down - 1];
+                    if (nv - xn) * (nv - xn) > slack(best) {
+                        break;
+                    }
+                    consider(i, &mut best, &mut best_i);
+                    down -= 1;
+                }
+                best_i
+            })
+            .collect()
     }
 
     /// One trial of on-line training at trial `t` of `total`: winner, then update. Returns the
@@ -524,13 +705,10 @@ impl Som {
         let (n, d) = (self.len(), self.dim);
         let mut sums = vec![0.0; n * d];
         let mut counts = vec![0.0; n * d];
+        let mut winners = vec![0usize; rows];
         for e in 0..epochs {
             let size = neighbourhood.size.value(e, epochs);
-            let winners: Vec<usize> = (0..rows)
-                .into_par_iter()
-                .with_min_len(256)
-                .map(|r| self.winner(&data[r * d..(r + 1) * d]))
-                .collect();
+            winners = self.batch_winners(data, &winners);
             sums.iter_mut().for_each(|s| *s = 0.0);
             counts.iter_mut().for_each(|s| *s = 0.0);
             for (r, &c) in winners.iter().enumerate() {
@@ -543,8 +721,35 @@ impl Som {
                 }
             }
             let radius = neighbourhood.radius(size);
-            let lat = &self.lattice;
             let shape = neighbourhood.shape;
+            let dims = self.lattice.dims().to_vec();
+            if dims.len() == 2
+                && self.lattice.kind() == crate::lattice::LatticeKind::Square
+                && (shape == Shape::Bubble || (shape == Shape::Gaussian && size > 0.0))
+            {
+                let inv = if shape == Shape::Gaussian { 1.0 / (2.0 * size * size) } else { 0.0 };
+                let f = |o: usize| {
+                    if shape == Shape::Gaussian {
+                        (-((o * o) as f64) * inv).exp()
+                    } else {
+                        1.0
+                    }
+                };
+                let mut num = vec![0.0; n * d];
+                let mut den = vec![0.0; n * d];
+                let tor = self.lattice.is_toroidal();
+                smooth_square(dims[0], dims[1], tor, radius, &f, &sums, d, &mut num);
+                smooth_square(dims[0], dims[1], tor, radius, &f, &counts, d, &mut den);
+                for i in 0..n {
+                    for k in 0..d {
+                        if self.learning[k] && den[i * d + k] > 0.0 {
+                            self.weights[i * d + k] = num[i * d + k] / den[i * d + k];
+                        }
+                    }
+                }
+                continue;
+            }
+            let lat = &self.lattice;
             let new: Vec<Option<Vec<f64>>> = (0..n)
                 .into_par_iter()
                 .with_min_len(64)
@@ -555,10 +760,10 @@ impl Som {
                         let h = match shape {
                             Shape::Bubble => (lat.steps(c, i) <= radius) as u8 as f64,
                             Shape::Gaussian if size > 0.0 => {
-                                let dist = lat.distance(c, i);
-                                if dist > 4.0 * size {
+                                if lat.steps(c, i) > radius {
                                     0.0
                                 } else {
+                                    let dist = lat.distance(c, i);
                                     (-dist * dist / (2.0 * size * size)).exp()
                                 }
                             }
@@ -683,6 +888,84 @@ impl Som {
     }
 }
 
+/// Window positions along one lattice axis of `n`, centred at `at`, as `Lattice::window`
+/// visits them: indices into `idx`, step offsets from `at` into `off`; returns the count.
+fn axis_window(
+    n: usize,
+    at: usize,
+    radius: usize,
+    toroidal: bool,
+    idx: &mut [usize],
+    off: &mut [usize],
+) -> usize {
+    let mut k = 0;
+    if toroidal && 2 * radius + 1 < n {
+        for j in 0..2 * radius + 1 {
+            idx[k] = (at + n - radius % n + j) % n;
+            off[k] = j.abs_diff(radius);
+            k += 1;
+        }
+    } else {
+        let (lo, hi) = if toroidal {
+            (0, n - 1)
+        } else {
+            (at.saturating_sub(radius), (at + radius).min(n - 1))
+        };
+        for i in lo..=hi {
+            let dlt = i.abs_diff(at);
+            idx[k] = i;
+            off[k] = if toroidal { dlt.min(n - dlt) } else { dlt };
+            k += 1;
+        }
+    }
+    k
+}
+
+/// Separable neighbourhood smoothing on a 2-D square lattice: `out_i = Σ_c h(c, i) v_c` with
+/// `h = f(dr) f(dc)`, as two one-dimensional passes.
+fn smooth_square(
+    rows: usize,
+    cols: usize,
+    toroidal: bool,
+    radius: usize,
+    f: &dyn Fn(usize) -> f64,
+    v: &[f64],
+    d: usize,
+    out: &mut [f64],
+) {
+    let m = 2 * radius + 1;
+    let (mut idx, mut off) =
+        (vec![0usize; m.max(rows).max(cols)], vec![0usize; m.max(rows).max(cols)]);
+    let mut tmp = vec![0.0; v.len()];
+    for c in 0..cols {
+        let k = axis_window(cols, c, radius, toroidal, &mut idx, &mut off);
+        for r in 0..rows {
+            let o = &mut tmp[(r * cols + c) * d..(r * cols + c + 1) * d];
+            for j in 0..k {
+                let w = f(off[j]);
+                let src = &v[(r * cols + idx[j]) * d..(r * cols + idx[j] + 1) * d];
+                for q in 0..d {
+                    o[q] += w * src[q];
+                }
+            }
+        }
+    }
+    out.iter_mut().for_each(|x| *x = 0.0);
+    for r in 0..rows {
+        let k = axis_window(rows, r, radius, toroidal, &mut idx, &mut off);
+        for c in 0..cols {
+            let o = &mut out[(r * cols + c) * d..(r * cols + c + 1) * d];
+            for j in 0..k {
+                let w = f(off[j]);
+                let src = &tmp[(idx[j] * cols + c) * d..(idx[j] * cols + c + 1) * d];
+                for q in 0..d {
+                    o[q] += w * src[q];
+                }
+            }
+        }
+    }
+}
+
 fn check_range(field: &str, low: f64, high: f64) -> Result<()> {
     if !(low.is_finite() && high.is_finite() && low <= high) {
         return Err(config(field, format!("needs finite low ≤ high, got [{low}, {high}]")));
@@ -735,4 +1018,90 @@ fn pca_init(lattice: &Lattice, dim: usize, data: &[f64], weights: &mut [f64]) ->
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::LatticeKind;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_square_fast_path_equals_the_general_update() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for case in 0..200 {
+            let (rows, cols) = (rng.random_range(1..12), rng.random_range(1..12));
+            let toroidal = rng.random_bool(0.5);
+            let lat = Lattice::new(&[rows, cols], LatticeKind::Square, toroidal).unwrap();
+            let som = Som::new(lat, 3, &Init::Random { low: -1.0, high: 1.0 }, None, case).unwrap();
+            let shape = if rng.random_bool(0.5) { Shape::Gaussian } else { Shape::Bubble };
+            let size = rng.random_range(0.3..4.0);
+            let radius = Neighbourhood { shape, size: Schedule::Constant(size) }.radius(size);
+            let c = rng.random_range(0..som.len());
+            let x = [
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ];
+            let (mut a, mut b) = (som.clone(), som.clone());
+            assert!(a.update_square(&x, c, 0.3, shape, size, radius));
+            b.update_general(&x, c, 0.3, shape, size, radius);
+            for (u, v) in a.weights().iter().zip(b.weights()) {
+                assert!((u - v).abs() < 1e-14, "case {case}: {u} vs {v} ({rows}×{cols}, toroidal {toroidal}, {shape:?} {size})");
+            }
+        }
+    }
+
+    #[test]
+    fn separable_batch_smoothing_equals_the_general_sum() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for case in 0..40 {
+            let (rows, cols) = (rng.random_range(1..10), rng.random_range(1..10));
+            let tor = rng.random_bool(0.5);
+            let lat = Lattice::new(&[rows, cols], LatticeKind::Square, tor).unwrap();
+            let d = 2;
+            let v: Vec<f64> = (0..rows * cols * d).map(|_| rng.random_range(0.0..1.0)).collect();
+            let size = rng.random_range(0.3..3.0);
+            let nb = Neighbourhood { shape: Shape::Gaussian, size: Schedule::Constant(size) };
+            let radius = nb.radius(size);
+            let f = |o: usize| (-((o * o) as f64) / (2.0 * size * size)).exp();
+            let mut out = vec![0.0; v.len()];
+            smooth_square(rows, cols, tor, radius, &f, &v, d, &mut out);
+            for i in 0..lat.len() {
+                let mut e = [0.0; 2];
+                lat.window(i, radius, |c| {
+                    let dist = lat.distance(c, i);
+                    let h = if lat.steps(c, i) > radius {
+                        0.0
+                    } else {
+                        (-dist * dist / (2.0 * size * size)).exp()
+                    };
+                    for k in 0..d {
+                        e[k] += h * v[c * d + k];
+                    }
+                });
+                for k in 0..d {
+                    assert!((out[i * d + k] - e[k]).abs() < 1e-12, "case {case} neuron {i}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pruned_batch_winners_equal_the_plain_search() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let data: Vec<f64> = (0..3000).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let som = Som::new(
+            Lattice::grid(9, 7).unwrap(),
+            3,
+            &Init::Random { low: -1.0, high: 1.0 },
+            None,
+            2,
+        )
+        .unwrap();
+        let prev: Vec<usize> = (0..1000).map(|i| (i * 7) % som.len()).collect();
+        let fast = som.batch_winners(&data, &prev);
+        let plain: Vec<usize> = (0..1000).map(|r| som.winner(&data[3 * r..3 * r + 3])).collect();
+        assert_eq!(fast, plain);
+    }
 }

@@ -88,8 +88,8 @@ pub enum Shape {
     /// Every neuron within `size` steps (square: Chebyshev; hexagonal: hex steps) gets the
     /// full gain: the paper's 7 × 7 square is `size = 3`. `size` is rounded.
     Bubble,
-    /// Gain scaled by `exp(−d² / (2 size²))` with `d` the Euclidean lattice distance, cut at
-    /// `d > 4 size` (factor < 3.4e-4).
+    /// Gain scaled by `exp(−d² / (2 size²))` with `d` the Euclidean lattice distance, cut
+    /// beyond ⌈4 size⌉ steps (square: Chebyshev; factor < 3.4e-4 there).
     Gaussian,
     /// Gain scaled by `max(0, 1 − d / size)`.
     Triangle,
