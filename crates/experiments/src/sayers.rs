@@ -533,6 +533,19 @@ pub fn report(r: &SayersResults) -> Report {
         }
     }
     sq_blocks.push(Block::Table(final_table("square_final", &r.square)));
+    let at = |k: usize, t: usize| {
+        r.square
+            .get(k)
+            .and_then(|run| run.curve.iter().find(|c| c.0 == t))
+            .map_or((f64::NAN, f64::NAN), |c| (c.1, c.2))
+    };
+    sq_blocks.push(Block::Text(format!(
+        "Where ours differs: with the neighbourhood shrinking as in Sayers' Fig. 5.3, all three gains end at about the same \
+         quantization error ({:.3}, {:.3}, {:.3} at 40,000 trials), because the neighbourhood, not the gain, sets the final spread. \
+         The paper's contrast shows in the ordering: after 10,000 trials gain 0.1 leaves a topographic error of {:.3} against {:.3} \
+         for gain 0.01 — the faster, less even unfolding it describes.",
+        at(0, 40_000).0, at(1, 40_000).0, at(2, 40_000).0, at(1, 10_000).1, at(0, 10_000).1
+    )));
     sq_blocks.extend(curve_figs("square", &r.square));
 
     let mut mm = vec![Block::Text(format!(

@@ -87,3 +87,30 @@ mod tsuji_table1 {
         assert!(mean(&c_rms) < mean(&d_rms), "C {c_rms:?} vs D {d_rms:?}");
     }
 }
+
+mod sayers {
+    use neuromotor_experiments::sayers::*;
+    use neuromotor_robot::models;
+    use neuromotor_som::motion::MotionSampler;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_prior_knowledge_start_reaches_the_same_quality_sooner() {
+        let arm = models::sayers();
+        let mut s = MotionSampler::new(&arm.chain).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let test: Vec<f64> = (0..500).flat_map(|_| s.sample(&mut rng)).collect();
+        let (_, random) = motion_map(1, false, &[], &test).unwrap();
+        let (_, prior) = motion_map(1, true, &[], &test).unwrap();
+        let target = 1.05 * random.curve.last().unwrap().1;
+        let reach = |c: &Curve| c.iter().find(|x| x.1 <= target).map(|x| x.0).unwrap();
+        assert!(
+            reach(&prior.curve) < reach(&random.curve),
+            "prior {} vs random {}",
+            reach(&prior.curve),
+            reach(&random.curve)
+        );
+        // Both maps order themselves.
+        assert!(random.curve.last().unwrap().2 < 0.05 && prior.curve.last().unwrap().2 < 0.05);
+    }
+}
