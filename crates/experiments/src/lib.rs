@@ -15,6 +15,7 @@
 #![deny(missing_docs)]
 
 pub mod dynamics;
+pub mod newton_xu;
 mod registry;
 mod report;
 pub mod sayers;
@@ -33,6 +34,9 @@ pub enum ExperimentError {
     /// From the network engine.
     #[error(transparent)]
     Nn(#[from] neuromotor_nn::NnError),
+    /// From the controllers.
+    #[error(transparent)]
+    Control(#[from] neuromotor_control::ControlError),
     /// From the maps.
     #[error(transparent)]
     Som(#[from] neuromotor_som::SomError),

@@ -114,3 +114,31 @@ mod sayers {
         assert!(random.curve.last().unwrap().2 < 0.05 && prior.curve.last().unwrap().2 < 0.05);
     }
 }
+
+mod newton_xu {
+    use neuromotor_experiments::newton_xu::*;
+
+    #[test]
+    fn feedback_error_learning_beats_pid_on_the_rigid_arm() {
+        let r = tsuji_arm(1, 300.0).unwrap();
+        let (pid, nn) = (&r.mse[1].1, &r.mse[2].1);
+        // Stated margin: at least five times lower on every joint.
+        for j in 0..2 {
+            assert!(nn[j] < 0.2 * pid[j], "joint {j}: NN {} vs PID {}", nn[j], pid[j]);
+        }
+    }
+
+    #[test]
+    fn feedback_error_learning_beats_pid_on_the_flexible_arm() {
+        let s = Sm2Setup::default();
+        let pid = sm2_controller("PID", &s, 1, 1).unwrap();
+        let nn = sm2_controller("PID + NN", &s, 2, 1).unwrap();
+        let (a, b): (f64, f64) = (pid.mse.iter().sum(), nn.mse.iter().sum());
+        // Stated margin: at least half the PID's test MSE gone, and the learning curve falls.
+        assert!(b < 0.5 * a, "NN {b} vs PID {a}");
+        let first: f64 = nn.learning_curve.first().unwrap().1.iter().sum();
+        let last: f64 = nn.learning_curve.last().unwrap().1.iter().sum();
+        assert!(last < first, "{first} → {last}");
+        assert!(!nn.diverged);
+    }
+}

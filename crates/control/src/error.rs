@@ -1,0 +1,41 @@
+//! The one error type of `neuromotor-control`.
+
+/// What can go wrong in a controller, a trajectory or a run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// A setting is out of range.
+    #[error("invalid setting '{field}': {message}")]
+    Config {
+        /// The setting.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A slice has the wrong length.
+    #[error("{what}: expected length {expected}, got {got}")]
+    Dimension {
+        /// Which argument.
+        what: &'static str,
+        /// Expected.
+        expected: usize,
+        /// Given.
+        got: usize,
+    },
+    /// A trajectory could not be generated (an unreachable endpoint, no valid endpoint found).
+    #[error("trajectory: {0}")]
+    Trajectory(String),
+    /// From the plant or the arm model.
+    #[error(transparent)]
+    Robot(#[from] neuromotor_robot::RobotError),
+    /// From the networks.
+    #[error(transparent)]
+    Nn(#[from] neuromotor_nn::NnError),
+}
+
+/// `Result` with [`ControlError`].
+pub type Result<T, E = ControlError> = std::result::Result<T, E>;
+
+pub(crate) fn config(field: impl Into<String>, message: impl Into<String>) -> ControlError {
+    ControlError::Config { field: field.into(), message: message.into() }
+}

@@ -1,0 +1,347 @@
+//! Feedback-error learning (Kawato; Newton & Xu's Eq. 1): `τ = τ_net + u`, each joint's network
+//! trained on-line after every control cycle toward `τ̂ = τ_net + s`, where `s` is the feedback
+//! teaching signal (the PD part of the PID output, as Newton & Xu recommend, or all of it).
+
+use neuromotor_nn::{
+    Activation, FilterKind, Init, Network, NetworkBuilder, Source, Workspace as NetWs,
+};
+
+use crate::controller::{check, Controller, Pid, Reference, State, TermBuf, Terms};
+use crate::error::{config, Result};
+use crate::features::FeatureEvaluator;
+
+/// The hidden architecture of each joint's network.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Architecture {
+    /// Experiment I: inputs → 13 tanh → 20 tanh → 1 linear.
+    Standard,
+    /// Experiment II: the first hidden layer's activations, and a filtered copy of them, feed
+    /// the second layer.
+    Recurrent(FilterKind),
+}
+
+/// Which feedback signal teaches the networks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Teach {
+    /// The PD part of the PID output (Newton & Xu's choice: the integral makes the networks
+    /// overshoot trajectory endpoints).
+    Pd,
+    /// The whole feedback output.
+    Full,
+}
+
+/// Settings of a feedback-error-learning controller.
+#[derive(Debug, Clone)]
+pub struct FelConfig {
+    /// Network architecture.
+    pub architecture: Architecture,
+    /// Hidden layer sizes (13 and 20 in the paper).
+    pub hidden: [usize; 2],
+    /// Initial weights uniform in ±this (the paper: small, |w| < 0.05).
+    pub init_limit: f64,
+    /// Learning rate of the output layer.
+    pub learning_rate: f64,
+    /// The hidden layers learn at this fraction of the output rate (the paper lowers them to
+    /// avoid saturating the hidden units).
+    pub hidden_rate_ratio: f64,
+    /// The learning rate is multiplied by `shock.0` for the first `shock.1` seconds (the paper: ×5
+    /// for 20 s).
+    pub shock: (f64, f64),
+    /// Teaching signal.
+    pub teach: Teach,
+    /// A network output above this (N·m) counts as divergence: learning freezes and the
+    /// network is switched off.
+    pub max_network_torque: Vec<f64>,
+    /// Output saturation, N·m.
+    pub torque_limit: Vec<f64>,
+    /// Seed of the initial weights.
+    pub seed: u64,
+}
+
+/// What the divergence guard has seen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FelStatus {
+    /// Learning is frozen (by the operator or the guard).
+    pub frozen: bool,
+    /// When (controller time, s) the guard tripped, and on which joint.
+    pub diverged: Option<(f64, usize)>,
+    /// Updates done.
+    pub updates: u64,
+}
+
+/// A feedback controller (PID) plus per-joint networks learning the feedforward torque.
+#[derive(Debug, Clone)]
+pub struct Fel {
+    pid: Pid,
+    cfg: FelConfig,
+    eval: FeatureEvaluator,
+    nets: Vec<Network>,
+    initial: Vec<Vec<f64>>,
+    ws: Vec<NetWs>,
+    grads: Vec<Vec<f64>>,
+    rates: Vec<Vec<f64>>,
+    scales: Vec<Vec<f64>>,
+    x: Vec<Vec<f64>>,
+    teach: Vec<f64>,
+    lr: f64,
+    time: f64,
+    status: FelStatus,
+    terms: TermBuf,
+}
+
+fn joint_network(inputs: usize, cfg: &FelConfig) -> Result<Network> {
+    let mut b = NetworkBuilder::new(inputs);
+    let h1 = b.dense(&[Source::AllInputs], cfg.hidden[0], Activation::Tanh);
+    b.with_bias(h1);
+    let h2_inputs = match cfg.architecture {
+        Architecture::Standard => vec![Source::Node(h1)],
+        Architecture::Recurrent(f) => {
+            let copy = b.filter(Source::Node(h1), f);
+            vec![Source::Node(h1), Source::Node(copy)]
+        }
+    };
+    let h2 = b.dense(&h2_inputs, cfg.hidden[1], Activation::Tanh);
+    b.with_bias(h2);
+    let o = b.dense(&[Source::Node(h2)], 1, Activation::Linear);
+    b.with_bias(o);
+    b.output(Source::Node(o));
+    Ok(Network::new(&b.build(), Init::Uniform { limit: cfg.init_limit }, cfg.seed)?)
+}
+
+impl Fel {
+    /// A controller: `pid` for feedback, one network per joint over `features`.
+    pub fn new(pid: Pid, features: FeatureEvaluator, cfg: FelConfig) -> Result<Self> {
+        let n = pid.dof();
+        if features.features().len() != n {
+            return Err(config(
+                "fel.features",
+                format!("{} feature lists for {n} joints", features.features().len()),
+            ));
+        }
+        if cfg.max_network_torque.len() != n || cfg.torque_limit.len() != n {
+            return Err(config("fel.max_network_torque", format!("needs {n} entries")));
+        }
+        if !(cfg.learning_rate >= 0.0
+            && cfg.learning_rate.is_finite()
+            && cfg.hidden_rate_ratio >= 0.0
+            && cfg.init_limit >= 0.0)
+        {
+            return Err(config(
+                "fel.learning_rate",
+                "rates and the initial-weight bound must be finite and ≥ 0",
+            ));
+        }
+        let mut nets = Vec::new();
+        let mut rates = Vec::new();
+        for (j, f) in features.features().iter().enumerate() {
+            if f.is_empty() {
+                return Err(config(
+                    format!("fel.features[{j}]"),
+                    "a joint needs at least one input",
+                ));
+            }
+            let mut c = cfg.clone();
+            c.seed = cfg.seed.wrapping_add(j as u64);
+            let net = joint_network(f.len(), &c)?;
+            let out = net.spec().nodes.len() - 1;
+            let out_range = net.node_params(out);
+            rates.push(
+                (0..net.params().len())
+                    .map(|i| if out_range.contains(&i) { 1.0 } else { cfg.hidden_rate_ratio })
+                    .collect(),
+            );
+            nets.push(net);
+        }
+        let ws = nets.iter().map(|n| n.workspace()).collect();
+        let grads = nets.iter().map(|n| vec![0.0; n.params().len()]).collect();
+        let scales = features.features().iter().map(|f| vec![1.0; f.len()]).collect();
+        let x = features.features().iter().map(|f| vec![0.0; f.len()]).collect();
+        let initial = nets.iter().map(|n| n.params().to_vec()).collect();
+        Ok(Fel {
+            lr: cfg.learning_rate,
+            pid,
+            eval: features,
+            nets,
+            initial,
+            ws,
+            grads,
+            rates,
+            scales,
+            x,
+            teach: vec![0.0; n],
+            time: 0.0,
+            status: FelStatus { frozen: false, diverged: None, updates: 0 },
+            terms: TermBuf::new(n),
+            cfg,
+        })
+    }
+
+    /// Sets the input scales from an exploratory motion: each feature divided by 1.1 × its
+    /// largest magnitude along `samples` of `(q, q̇, q̈)`, so that |x| < 1.
+    pub fn calibrate<'a>(
+        &mut self,
+        samples: impl IntoIterator<Item = (&'a [f64], &'a [f64], &'a [f64])>,
+    ) {
+        let mut peak: Vec<Vec<f64>> = self.scales.iter().map(|s| vec![0.0; s.len()]).collect();
+        for (q, qd, qdd) in samples {
+            self.eval.prepare(q, qd, qdd);
+            for (j, p) in peak.iter_mut().enumerate() {
+                for (k, pk) in p.iter_mut().enumerate() {
+                    *pk = pk.max(self.eval.value(j, k, q, qd, qdd).abs());
+                }
+            }
+        }
+        for (s, p) in self.scales.iter_mut().zip(&peak) {
+            for (sk, &pk) in s.iter_mut().zip(p) {
+                *sk = if pk > 1e-12 { 1.0 / (1.1 * pk) } else { 1.0 };
+            }
+        }
+    }
+
+    /// The input scales.
+    pub fn scales(&self) -> &[Vec<f64>] {
+        &self.scales
+    }
+
+    /// Changes the learning rate (the operator's setting; any tick).
+    pub fn set_learning_rate(&mut self, lr: f64) {
+        self.lr = if lr.is_finite() { lr.max(0.0) } else { 0.0 };
+    }
+
+    /// The learning rate.
+    pub fn learning_rate(&self) -> f64 {
+        self.lr
+    }
+
+    /// Freezes (true) or resumes (false) learning. Resuming after the divergence guard tripped
+    /// requires [`Fel::reset_weights`].
+    pub fn freeze(&mut self, frozen: bool) {
+        self.status.frozen = frozen || self.status.diverged.is_some();
+    }
+
+    /// Restores the initial weights and clears the guard.
+    pub fn reset_weights(&mut self) {
+        for (n, w) in self.nets.iter_mut().zip(&self.initial) {
+            n.params_mut().copy_from_slice(w);
+        }
+        for w in &mut self.ws {
+            w.reset();
+        }
+        self.status = FelStatus { frozen: false, diverged: None, updates: 0 };
+        self.time = 0.0;
+    }
+
+    /// The guard's and learner's state.
+    pub fn status(&self) -> FelStatus {
+        self.status
+    }
+
+    /// The networks.
+    pub fn networks(&self) -> &[Network] {
+        &self.nets
+    }
+
+    /// The feedback controller.
+    pub fn feedback(&self) -> &Pid {
+        &self.pid
+    }
+
+    fn trip(&mut self, joint: usize) {
+        if self.status.diverged.is_none() {
+            self.status.diverged = Some((self.time, joint));
+        }
+        self.status.frozen = true;
+    }
+}
+
+impl Controller for Fel {
+    fn dof(&self) -> usize {
+        self.pid.dof()
+    }
+
+    fn control(
+        &mut self,
+        m: &State<'_>,
+        r: &Reference<'_>,
+        dt: f64,
+        tau: &mut [f64],
+    ) -> Result<()> {
+        let n = self.pid.dof();
+        check(n, m, r, tau)?;
+        self.pid.control(m, r, dt, tau)?;
+        match self.cfg.teach {
+            Teach::Pd => self.pid.pd_part(&mut self.teach),
+            Teach::Full => self.teach.copy_from_slice(self.pid.terms().feedback),
+        }
+        self.eval.prepare(r.q, r.qd, r.qdd);
+        let shock = if self.time < self.cfg.shock.1 { self.cfg.shock.0 } else { 1.0 };
+        let lr = self.lr * shock;
+        let mut y = [0.0];
+        for j in 0..n {
+            for k in 0..self.x[j].len() {
+                self.x[j][k] = self.eval.value(j, k, r.q, r.qd, r.qdd) * self.scales[j][k];
+            }
+            let net_on = self.status.diverged.is_none();
+            let mut tn = 0.0;
+            if net_on {
+                self.nets[j].forward(&mut self.ws[j], &self.x[j], &mut y)?;
+                tn = y[0];
+                if !tn.is_finite() || tn.abs() > self.cfg.max_network_torque[j] {
+                    self.trip(j);
+                    tn = 0.0;
+                }
+            }
+            let u = self.pid.terms().feedback[j];
+            let total = (tn + u).clamp(-self.cfg.torque_limit[j], self.cfg.torque_limit[j]);
+            tau[j] = if total.is_finite() {
+                total
+            } else {
+                u.clamp(-self.cfg.torque_limit[j], self.cfg.torque_limit[j])
+            };
+            self.terms.p[j] = self.pid.terms().p[j];
+            self.terms.i[j] = self.pid.terms().i[j];
+            self.terms.d[j] = self.pid.terms().d[j];
+            self.terms.feedback[j] = u;
+            self.terms.network[j] = tn;
+            self.terms.total[j] = tau[j];
+            // Learn from this cycle: toward τ̂ = τ_net + s, i.e. dL/dy = −s.
+            if net_on && !self.status.frozen && lr > 0.0 && self.status.diverged.is_none() {
+                let g = &mut self.grads[j];
+                g.iter_mut().for_each(|v| *v = 0.0);
+                self.nets[j].backward(&mut self.ws[j], &[-self.teach[j]], g)?;
+                let (p, mask) = self.nets[j].params_and_mask();
+                let mut finite = true;
+                for ((pi, (&gi, &ri)), &t) in
+                    p.iter_mut().zip(g.iter().zip(&self.rates[j])).zip(mask)
+                {
+                    if t {
+                        *pi -= lr * ri * gi;
+                        finite &= pi.is_finite();
+                    }
+                }
+                if !finite {
+                    let init = &self.initial[j];
+                    p.copy_from_slice(init);
+                    self.trip(j);
+                }
+            }
+        }
+        if !self.status.frozen {
+            self.status.updates += 1;
+        }
+        self.time += dt;
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.pid.reset();
+        for w in &mut self.ws {
+            w.reset();
+        }
+        self.terms.clear();
+    }
+
+    fn terms(&self) -> Terms<'_> {
+        self.terms.view()
+    }
+}

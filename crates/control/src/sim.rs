@@ -1,0 +1,244 @@
+//! Running a controller on a plant: a simulation runner (plant at its fine step, controller at
+//! the control rate, the sensor chain between them, every term logged), a real-time runner that
+//! holds a fixed period on the wall clock, and a libfranka-style callback API.
+
+use std::time::{Duration, Instant};
+
+use neuromotor_robot::{Plant, SensorConfig, Sensors};
+
+use crate::controller::{Controller, Reference, State};
+use crate::error::{config, Result};
+use crate::trajectory::Trajectory;
+
+/// Settings of a run.
+#[derive(Debug, Clone, Copy)]
+pub struct RunConfig {
+    /// Control period, s (0.04 for 25 Hz).
+    pub dt: f64,
+    /// Duration, s (a finite trajectory may end sooner).
+    pub duration: f64,
+    /// The sensor chain between plant and controller.
+    pub sensors: SensorConfig,
+    /// Keep the per-tick log.
+    pub log: bool,
+}
+
+/// Per-tick log, each field `ticks × dof` row-major.
+#[derive(Debug, Clone, Default)]
+pub struct Log {
+    /// Time of each tick, s.
+    pub t: Vec<f64>,
+    /// Reference positions.
+    pub q_ref: Vec<f64>,
+    /// True link positions.
+    pub q: Vec<f64>,
+    /// Measured (filtered) positions.
+    pub q_measured: Vec<f64>,
+    /// Feedback torque.
+    pub feedback: Vec<f64>,
+    /// Network torque.
+    pub network: Vec<f64>,
+    /// Torque sent.
+    pub total: Vec<f64>,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// Mean squared tracking error per joint (reference − true link position), rad².
+    pub mse: Vec<f64>,
+    /// Mean absolute feedback torque per joint, N·m.
+    pub mean_feedback: Vec<f64>,
+    /// Ticks run.
+    pub ticks: usize,
+    /// Simulated seconds.
+    pub sim_time: f64,
+    /// Wall-clock seconds.
+    pub wall_time: f64,
+    /// The log (empty unless asked for).
+    pub log: Log,
+}
+
+/// Runs `controller` on `plant` along `trajectory` in simulated time.
+pub fn simulate(
+    plant: &mut dyn Plant,
+    controller: &mut dyn Controller,
+    trajectory: &mut dyn Trajectory,
+    cfg: &RunConfig,
+) -> Result<RunResult> {
+    let n = plant.dof();
+    if controller.dof() != n || trajectory.dof() != n {
+        return Err(config(
+            "run",
+            format!(
+                "plant has {n} joints, controller {}, trajectory {}",
+                controller.dof(),
+                trajectory.dof()
+            ),
+        ));
+    }
+    if !(cfg.dt > 0.0 && cfg.dt.is_finite() && cfg.duration >= 0.0) {
+        return Err(config("run.dt", "control period must be positive and the duration ≥ 0"));
+    }
+    let mut sensors = Sensors::new(cfg.sensors, n)?;
+    let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut qm, mut qdm, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut se = vec![0.0; n];
+    let mut fb = vec![0.0; n];
+    let ticks = (cfg.duration / cfg.dt).round() as usize;
+    let mut log = Log::default();
+    let wall = Instant::now();
+    let mut done = 0;
+    for k in 0..ticks {
+        let t = k as f64 * cfg.dt;
+        let more = trajectory.sample(t, &mut qr, &mut qdr, &mut qddr);
+        sensors.measure(plant.q(), plant.qd(), cfg.dt, &mut qm, &mut qdm);
+        controller.control(
+            &State { q: &qm, qd: &qdm },
+            &Reference { q: &qr, qd: &qdr, qdd: &qddr },
+            cfg.dt,
+            &mut tau,
+        )?;
+        for j in 0..n {
+            let e = qr[j] - plant.q()[j];
+            se[j] += e * e;
+            fb[j] += controller.terms().feedback[j].abs();
+        }
+        if cfg.log {
+            let terms = controller.terms();
+            log.t.push(t);
+            log.q_ref.extend_from_slice(&qr);
+            log.q.extend_from_slice(plant.q());
+            log.q_measured.extend_from_slice(&qm);
+            log.feedback.extend_from_slice(terms.feedback);
+            log.network.extend_from_slice(terms.network);
+            log.total.extend_from_slice(terms.total);
+        }
+        plant.step(&tau, cfg.dt)?;
+        done += 1;
+        if !more {
+            break;
+        }
+    }
+    let d = done.max(1) as f64;
+    Ok(RunResult {
+        mse: se.iter().map(|s| s / d).collect(),
+        mean_feedback: fb.iter().map(|s| s / d).collect(),
+        ticks: done,
+        sim_time: done as f64 * cfg.dt,
+        wall_time: wall.elapsed().as_secs_f64(),
+        log,
+    })
+}
+
+/// What a real-time run measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RealtimeStats {
+    /// Ticks run.
+    pub ticks: usize,
+    /// Ticks whose work ended after their deadline.
+    pub missed: usize,
+    /// Largest lateness, s.
+    pub worst_lateness: f64,
+}
+
+/// Runs the loop against the wall clock: each tick starts at `k · dt` and must finish before
+/// `(k + 1) · dt`; late ticks are counted, not skipped. The plant is simulated in the tick.
+pub fn run_realtime(
+    plant: &mut dyn Plant,
+    controller: &mut dyn Controller,
+    trajectory: &mut dyn Trajectory,
+    cfg: &RunConfig,
+) -> Result<RealtimeStats> {
+    let n = plant.dof();
+    let mut sensors = Sensors::new(cfg.sensors, n)?;
+    let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut qm, mut qdm, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let ticks = (cfg.duration / cfg.dt).round() as usize;
+    let period = Duration::from_secs_f64(cfg.dt);
+    let start = Instant::now();
+    let mut stats = RealtimeStats { ticks: 0, missed: 0, worst_lateness: 0.0 };
+    for k in 0..ticks {
+        let t = k as f64 * cfg.dt;
+        let more = trajectory.sample(t, &mut qr, &mut qdr, &mut qddr);
+        sensors.measure(plant.q(), plant.qd(), cfg.dt, &mut qm, &mut qdm);
+        controller.control(
+            &State { q: &qm, qd: &qdm },
+            &Reference { q: &qr, qd: &qdr, qdd: &qddr },
+            cfg.dt,
+            &mut tau,
+        )?;
+        plant.step(&tau, cfg.dt)?;
+        stats.ticks += 1;
+        let deadline = period * (k as u32 + 1);
+        let now = start.elapsed();
+        if now > deadline {
+            stats.missed += 1;
+            stats.worst_lateness = stats.worst_lateness.max((now - deadline).as_secs_f64());
+        } else {
+            std::thread::sleep(deadline - now);
+        }
+        if !more {
+            break;
+        }
+    }
+    Ok(stats)
+}
+
+/// The robot state handed to a callback.
+#[derive(Debug, Clone, Copy)]
+pub struct RobotState<'a> {
+    /// Measured joint positions.
+    pub q: &'a [f64],
+    /// Measured joint velocities.
+    pub qd: &'a [f64],
+    /// Time since the start, s.
+    pub time: f64,
+}
+
+/// Torques returned by a callback (up to 8 joints, no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Torques {
+    values: [f64; 8],
+    len: usize,
+}
+
+impl Torques {
+    /// From a slice (at most 8 values).
+    pub fn new(v: &[f64]) -> Self {
+        let mut values = [0.0; 8];
+        let len = v.len().min(8);
+        values[..len].copy_from_slice(&v[..len]);
+        Torques { values, len }
+    }
+
+    /// The values.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+}
+
+/// libfranka-style control: `callback(&state, dt) -> torques` every `cfg.dt` for
+/// `cfg.duration` seconds of simulated time.
+pub fn run_callback(
+    plant: &mut dyn Plant,
+    cfg: &RunConfig,
+    mut callback: impl FnMut(&RobotState<'_>, f64) -> Torques,
+) -> Result<usize> {
+    let n = plant.dof();
+    if n > 8 {
+        return Err(config("plant", "the callback API handles up to 8 joints"));
+    }
+    let mut sensors = Sensors::new(cfg.sensors, n)?;
+    let (mut qm, mut qdm) = (vec![0.0; n], vec![0.0; n]);
+    let ticks = (cfg.duration / cfg.dt).round() as usize;
+    for k in 0..ticks {
+        sensors.measure(plant.q(), plant.qd(), cfg.dt, &mut qm, &mut qdm);
+        let tau = callback(&RobotState { q: &qm, qd: &qdm, time: k as f64 * cfg.dt }, cfg.dt);
+        if tau.len != n {
+            return Err(config("callback", format!("returned {} torques for {n} joints", tau.len)));
+        }
+        plant.step(tau.as_slice(), cfg.dt)?;
+    }
+    Ok(ticks)
+}

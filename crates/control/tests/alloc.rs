@@ -1,0 +1,110 @@
+//! The control step — PID + three learning networks (forward, backward, update) + plant
+//! substeps — allocates nothing after set-up.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use neuromotor_control::*;
+use neuromotor_robot::{models, FlexibleArm, Plant, PlantConfig, SensorConfig, Sensors};
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn the_control_step_allocates_nothing() {
+    let m = models::sm2();
+    let mut plant = FlexibleArm::new(
+        m.chain.clone(),
+        PlantConfig { gravity: m.gravity, max_step: 1e-3, ..PlantConfig::default() },
+    )
+    .unwrap();
+    plant.reset(&[0.0, -0.4, 0.9], &[0.0; 3]).unwrap();
+    let pid = Pid::new(PidGains {
+        kp: vec![40.0, 40.0, 20.0],
+        ki: vec![40.0, 40.0, 20.0],
+        kd: vec![15.0, 15.0, 6.0],
+        window: 25,
+        integral_limit: vec![15.0; 3],
+        torque_limit: vec![60.0, 60.0, 40.0],
+    })
+    .unwrap();
+    let cfg = FelConfig {
+        architecture: Architecture::Recurrent(neuromotor_nn::FilterKind::DiffMovingAverage {
+            b: 12,
+            scale: 1.0,
+        }),
+        hidden: [13, 20],
+        init_limit: 0.05,
+        learning_rate: 0.01,
+        hidden_rate_ratio: 0.2,
+        shock: (5.0, 20.0),
+        teach: Teach::Pd,
+        max_network_torque: vec![100.0; 3],
+        torque_limit: vec![60.0; 3],
+        seed: 1,
+    };
+    let mut f =
+        Fel::new(pid, FeatureEvaluator::new(newton_xu_features(), None).unwrap(), cfg).unwrap();
+    let mut sensors = Sensors::new(
+        SensorConfig {
+            lowpass_cutoff_hz: Some(4.0),
+            position_noise: 1e-4,
+            ..SensorConfig::default()
+        },
+        3,
+    )
+    .unwrap();
+    let c = Cycloid::between(&[0.0, -0.4, 0.9], &[0.5, 0.0, 0.4], &[0.35; 3]).unwrap();
+    let (mut qr, mut qdr, mut qddr) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let (mut qm, mut qdm, mut tau) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let samples: Vec<([f64; 3], [f64; 3], [f64; 3])> = (0..200)
+        .map(|k| {
+            let (mut a, mut b, mut d) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+            c.at(k as f64 * 0.04, &mut a, &mut b, &mut d);
+            (a, b, d)
+        })
+        .collect();
+    f.calibrate(samples.iter().map(|(a, b, d)| (&a[..], &b[..], &d[..])));
+    let before = COUNT.with(|c| c.get());
+    for k in 0..200 {
+        c.at(k as f64 * 0.04, &mut qr, &mut qdr, &mut qddr);
+        sensors.measure(plant.q(), plant.qd(), 0.04, &mut qm, &mut qdm);
+        f.control(
+            &State { q: &qm, qd: &qdm },
+            &Reference { q: &qr, qd: &qdr, qdd: &qddr },
+            0.04,
+            &mut tau,
+        )
+        .unwrap();
+        plant.step(&tau, 0.04).unwrap();
+    }
+    let count = COUNT.with(|c| c.get()) - before;
+    assert_eq!(count, 0, "{count} allocations in 200 control steps");
+    assert!(
+        f.status().updates > 0 && f.status().diverged.is_none(),
+        "{:?} {:?} {:?}",
+        f.status(),
+        f.terms().network,
+        f.terms().feedback
+    );
+}

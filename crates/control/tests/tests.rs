@@ -1,0 +1,244 @@
+//! Integration tests of neuromotor-control.
+
+use neuromotor_control::*;
+use neuromotor_robot::{models, Plant, PlantConfig, RigidArm, SensorConfig};
+
+fn st<'a>(q: &'a [f64], qd: &'a [f64]) -> State<'a> {
+    State { q, qd }
+}
+
+#[test]
+fn pid_moving_sum_forgets_errors_older_than_its_window() {
+    let g = PidGains {
+        kp: vec![0.0],
+        ki: vec![1.0],
+        kd: vec![0.0],
+        window: 5,
+        integral_limit: vec![100.0],
+        torque_limit: vec![f64::INFINITY],
+    };
+    let mut pid = Pid::new(g).unwrap();
+    let mut tau = [0.0];
+    let r = Reference { q: &[1.0], qd: &[0.0], qdd: &[0.0] };
+    let mut seen = vec![];
+    for k in 0..10 {
+        let q = if k < 3 { [0.0] } else { [1.0] };
+        pid.control(&st(&q, &[0.0]), &r, 0.1, &mut tau).unwrap();
+        seen.push(tau[0]);
+    }
+    // Three ticks of unit error, then none: the sum holds 0.3 while all three are in the
+    // five-tick window, then lets them go one by one.
+    assert!((2..=4).all(|k| (seen[k] - 0.3).abs() < 1e-12), "{seen:?}");
+    assert!((seen[5] - 0.2).abs() < 1e-12 && (seen[6] - 0.1).abs() < 1e-12, "{seen:?}");
+    assert!(seen[7..].iter().all(|v| v.abs() < 1e-12), "forgotten after the window: {seen:?}");
+}
+
+#[test]
+fn pid_anti_windup_clamps_the_integral_term() {
+    let g = PidGains {
+        kp: vec![1.0],
+        ki: vec![10.0],
+        kd: vec![0.5],
+        window: 1000,
+        integral_limit: vec![2.0],
+        torque_limit: vec![5.0],
+    };
+    let mut pid = Pid::new(g).unwrap();
+    let mut tau = [0.0];
+    for _ in 0..100 {
+        pid.control(
+            &st(&[0.0], &[0.0]),
+            &Reference { q: &[1.0], qd: &[0.0], qdd: &[0.0] },
+            0.1,
+            &mut tau,
+        )
+        .unwrap();
+    }
+    let t = pid.terms();
+    assert_eq!(t.i[0], 2.0);
+    assert_eq!(tau[0], 3.0);
+    assert!(Pid::new(PidGains { window: 0, ..PidGains::pd(&[1.0], &[1.0]) }).is_err());
+    assert!(Pid::new(PidGains::pd(&[-1.0], &[1.0])).unwrap_err().to_string().contains("pid.kp[0]"));
+}
+
+#[test]
+fn cycloids_start_and_end_at_rest_and_respect_the_velocity_bound() {
+    let c = Cycloid::between(&[0.0, 1.0], &[1.0, 0.5], &[0.5, 2.0]).unwrap();
+    assert!((c.period - 4.0).abs() < 1e-12, "slowest joint sets the period: {}", c.period);
+    let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    c.at(0.0, &mut q, &mut qd, &mut qdd);
+    assert_eq!(q, [0.0, 1.0]);
+    assert!(qd.iter().all(|v| v.abs() < 1e-12));
+    c.at(4.0, &mut q, &mut qd, &mut qdd);
+    assert!(
+        (q[0] - 1.0).abs() < 1e-12
+            && (q[1] - 0.5).abs() < 1e-12
+            && qd.iter().all(|v| v.abs() < 1e-12)
+    );
+    let mut peak: f64 = 0.0;
+    for k in 0..=400 {
+        c.at(k as f64 * 0.01, &mut q, &mut qd, &mut qdd);
+        peak = peak.max(qd[0].abs());
+    }
+    assert!((peak - 0.5).abs() < 1e-3, "peak velocity {peak}");
+}
+
+#[test]
+fn stochastic_moves_pass_the_critical_difference_and_reach_the_workspace() {
+    let m = models::sm2();
+    let ws = PolarWorkspace {
+        theta: (-1.0, 1.0),
+        phi: (-0.5, 0.5),
+        radius: (0.6, 1.25),
+        center: [0.0, 0.0, 0.3],
+    };
+    let q0 = [0.0, -0.4, 0.9];
+    let mut s =
+        Stochastic::new(&m.chain, ws, &[0.35; 3], &[0.35, 0.35, 0.45], 1.0, &q0, 3).unwrap();
+    let mut q = q0.to_vec();
+    for _ in 0..50 {
+        let mv = s.next_move(&q).unwrap();
+        assert!(mv.dq.iter().any(|d| d.abs() > 0.35), "{:?}", mv.dq);
+        q = mv.q0.iter().zip(&mv.dq).map(|(a, b)| a + b).collect();
+        let lim = m.chain.position_limits();
+        assert!(q.iter().zip(&lim).all(|(v, l)| *v >= l.0 - 1e-9 && *v <= l.1 + 1e-9));
+    }
+    let a = Stochastic::new(&m.chain, ws, &[0.35; 3], &[0.35, 0.35, 0.45], 1.0, &q0, 3)
+        .unwrap()
+        .test_sequence(&q0, 5, 9)
+        .unwrap();
+    let b = Stochastic::new(&m.chain, ws, &[0.35; 3], &[0.35, 0.35, 0.45], 1.0, &q0, 4)
+        .unwrap()
+        .test_sequence(&q0, 5, 9)
+        .unwrap();
+    assert_eq!(a.moves(), b.moves(), "the test sequence depends on its own seed only");
+}
+
+fn tsuji_plant() -> RigidArm {
+    let m = models::tsuji_ito();
+    let mut p =
+        RigidArm::new(m.chain, PlantConfig { gravity: m.gravity, ..PlantConfig::default() })
+            .unwrap();
+    p.reset(&[0.0, 0.5], &[0.0; 2]).unwrap();
+    p
+}
+
+#[test]
+fn computed_torque_with_the_true_model_tracks_closely() {
+    let m = models::tsuji_ito();
+    let mut ct =
+        ComputedTorque::new(m.chain.clone(), m.gravity, &[2500.0, 2500.0], &[100.0, 100.0])
+            .unwrap();
+    let mut pd = Pid::new(PidGains::pd(&[60.0, 20.0], &[4.0, 1.5])).unwrap();
+    let seq = || {
+        Sequence::new(vec![Cycloid::between(&[0.0, 0.5], &[1.0, -0.5], &[2.0, 2.0]).unwrap()], 0.2)
+    };
+    let cfg = RunConfig { dt: 1e-3, duration: 2.0, sensors: SensorConfig::default(), log: false };
+    let a = simulate(&mut tsuji_plant(), &mut ct, &mut seq(), &cfg).unwrap();
+    let b = simulate(&mut tsuji_plant(), &mut pd, &mut seq(), &cfg).unwrap();
+    // The unmodelled friction remains, so not zero; but at least five times below PD.
+    assert!(a.mse[0] < 0.2 * b.mse[0] && a.mse[1] < 0.2 * b.mse[1], "{:?} vs {:?}", a.mse, b.mse);
+}
+
+fn tsuji_fel(lr: f64) -> Fel {
+    let pid = Pid::new(PidGains {
+        kp: vec![60.0, 20.0],
+        ki: vec![0.0; 2],
+        kd: vec![4.0, 1.5],
+        window: 1,
+        integral_limit: vec![0.0; 2],
+        torque_limit: vec![60.0, 20.0],
+    })
+    .unwrap();
+    let cfg = FelConfig {
+        architecture: Architecture::Recurrent(neuromotor_nn::FilterKind::DiffMovingAverage {
+            b: 12,
+            scale: 1.0,
+        }),
+        hidden: [13, 20],
+        init_limit: 0.05,
+        learning_rate: lr,
+        hidden_rate_ratio: 0.2,
+        shock: (5.0, 1.0),
+        teach: Teach::Pd,
+        max_network_torque: vec![100.0, 40.0],
+        torque_limit: vec![60.0, 20.0],
+        seed: 1,
+    };
+    Fel::new(pid, FeatureEvaluator::new(two_link_features(), None).unwrap(), cfg).unwrap()
+}
+
+#[test]
+fn a_run_with_learning_off_changes_no_weight() {
+    let mut f = tsuji_fel(0.01);
+    let mut seq =
+        Sequence::new(vec![Cycloid::between(&[0.0, 0.5], &[1.0, -0.5], &[2.0, 2.0]).unwrap()], 0.2);
+    let cfg = RunConfig { dt: 1e-3, duration: 1.0, sensors: SensorConfig::default(), log: true };
+    simulate(&mut tsuji_plant(), &mut f, &mut seq.clone(), &cfg).unwrap();
+    let learned: Vec<Vec<f64>> = f.networks().iter().map(|n| n.params().to_vec()).collect();
+    f.freeze(true);
+    let r = simulate(&mut tsuji_plant(), &mut f, &mut seq, &cfg).unwrap();
+    for (n, w) in f.networks().iter().zip(&learned) {
+        assert_eq!(n.params(), &w[..]);
+    }
+    // Every term was logged: total = network + feedback (no saturation here).
+    for k in 0..r.log.t.len() * 2 {
+        assert!((r.log.total[k] - r.log.network[k] - r.log.feedback[k]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn the_divergence_guard_freezes_learning_and_never_sends_nan() {
+    let mut f = tsuji_fel(1e6);
+    let mut seq =
+        Sequence::new(vec![Cycloid::between(&[0.0, 0.5], &[1.0, -0.5], &[2.0, 2.0]).unwrap()], 0.2);
+    let cfg = RunConfig { dt: 1e-3, duration: 1.5, sensors: SensorConfig::default(), log: true };
+    let r = simulate(&mut tsuji_plant(), &mut f, &mut seq, &cfg).unwrap();
+    let s = f.status();
+    assert!(s.diverged.is_some() && s.frozen, "{s:?}");
+    assert!(r.log.total.iter().all(|t| t.is_finite()));
+    f.reset_weights();
+    assert_eq!(f.status().diverged, None);
+}
+
+#[test]
+fn the_learning_rate_can_change_at_any_tick() {
+    let mut f = tsuji_fel(0.01);
+    f.set_learning_rate(0.5);
+    assert_eq!(f.learning_rate(), 0.5);
+    f.set_learning_rate(f64::NAN);
+    assert_eq!(f.learning_rate(), 0.0);
+}
+
+#[test]
+fn regressor_features_exist_for_any_chain() {
+    let m = models::reach5();
+    let f = regressor_features(&m.chain, &m.gravity);
+    assert_eq!(f.len(), 5);
+    assert!(f.iter().all(|l| l.len() > 3));
+    let mut ev = FeatureEvaluator::new(f, Some((&m.chain, m.gravity))).unwrap();
+    let (q, qd, qdd) = ([0.1; 5], [0.2; 5], [0.3; 5]);
+    ev.prepare(&q, &qd, &qdd);
+    assert!(ev.value(0, 3, &q, &qd, &qdd).is_finite());
+    assert!(FeatureEvaluator::new(regressor_features(&m.chain, &m.gravity), None).is_err());
+}
+
+#[test]
+fn realtime_and_callback_runners_run_their_ticks() {
+    let mut pd = Pid::new(PidGains::pd(&[60.0, 20.0], &[4.0, 1.5])).unwrap();
+    let mut seq =
+        Sequence::new(vec![Cycloid::between(&[0.0, 0.5], &[0.2, 0.4], &[2.0, 2.0]).unwrap()], 1.0);
+    let cfg = RunConfig { dt: 0.01, duration: 0.2, sensors: SensorConfig::default(), log: false };
+    let s = run_realtime(&mut tsuji_plant(), &mut pd, &mut seq, &cfg).unwrap();
+    assert_eq!(s.ticks, 20);
+    assert!(s.missed <= s.ticks);
+    let mut plant = tsuji_plant();
+    let n = run_callback(&mut plant, &cfg, |state, _dt| {
+        Torques::new(&[-5.0 * state.q[0], 20.0 * (0.5 - state.q[1])])
+    })
+    .unwrap();
+    assert_eq!(n, 20);
+    assert!(plant.q().iter().all(|v| v.is_finite()));
+    let e = run_callback(&mut tsuji_plant(), &cfg, |_, _| Torques::new(&[0.0])).unwrap_err();
+    assert!(e.to_string().contains("1 torques for 2 joints"), "{e}");
+}

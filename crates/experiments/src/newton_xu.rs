@@ -1,0 +1,680 @@
+//! `newton-xu`: Newton & Xu's on-line feedback-error learning on the SM²-like flexible arm —
+//! PD, PID, PID + network (Experiment I) and PID + recurrent network (Experiment II) on a fixed
+//! test sequence after stochastic training (Table 2, Fig. 9, learning curves) — and the same on
+//! the rigid, fast Tsuji–Ito arm at 1 kHz.
+
+use std::f64::consts::PI;
+
+use neuromotor_control::{
+    newton_xu_features, simulate, two_link_features, Architecture, Controller, Cycloid,
+    FeatureEvaluator, Fel, FelConfig, Pid, PidGains, PolarWorkspace, RunConfig, RunResult,
+    Sequence, Stochastic, Teach, Trajectory,
+};
+use neuromotor_nn::FilterKind;
+use neuromotor_robot::{models, FlexibleArm, Plant, PlantConfig, RigidArm, SensorConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::registry::{Context, Outcome};
+use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::Result;
+
+/// Registry name.
+pub const NAME: &str = "newton-xu";
+/// Registry title.
+pub const TITLE: &str =
+    "Newton & Xu, Table 2 and Fig. 9: on-line feedback-error learning on a flexible 3-DOF arm";
+
+/// Every setting of the SM² runs.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Sm2Setup {
+    /// Control period, s.
+    pub dt: f64,
+    /// Simulated training time, s.
+    pub train_time: f64,
+    /// PD gains (kp, kd) per joint.
+    pub kp: Vec<f64>,
+    /// Derivative gains.
+    pub kd: Vec<f64>,
+    /// Integral gains of the PID.
+    pub ki: Vec<f64>,
+    /// Moving-sum window, ticks.
+    pub window: usize,
+    /// Output learning rate.
+    pub learning_rate: f64,
+    /// Low-pass cut-off of the sensors, Hz.
+    pub lowpass_hz: f64,
+    /// Test sequence moves.
+    pub test_moves: usize,
+}
+
+impl Default for Sm2Setup {
+    fn default() -> Self {
+        Sm2Setup {
+            dt: 0.04,
+            train_time: 600.0,
+            kp: vec![40.0, 40.0, 20.0],
+            kd: vec![15.0, 15.0, 6.0],
+            ki: vec![40.0, 40.0, 20.0],
+            window: 25,
+            learning_rate: 0.01,
+            lowpass_hz: 4.0,
+            test_moves: 12,
+        }
+    }
+}
+
+fn sm2_plant() -> Result<FlexibleArm> {
+    let m = models::sm2();
+    let cfg = PlantConfig { gravity: m.gravity, max_step: 1e-3, ..PlantConfig::default() };
+    Ok(FlexibleArm::new(m.chain, cfg)?)
+}
+
+fn sm2_sensors(s: &Sm2Setup, seed: u64) -> SensorConfig {
+    SensorConfig {
+        position_noise: 2e-4,
+        velocity_noise: 2e-3,
+        encoder_resolution: Some(1e-5),
+        lowpass_cutoff_hz: Some(s.lowpass_hz),
+        seed,
+    }
+}
+
+fn sm2_scheme(q0: &[f64], seed: u64) -> Result<Stochastic> {
+    let m = models::sm2();
+    let ws = PolarWorkspace {
+        theta: (-PI / 3.0, PI / 3.0),
+        phi: (-0.5, 0.5),
+        radius: (0.6, 1.25),
+        center: [0.0, 0.0, 0.3],
+    };
+    Ok(Stochastic::new(&m.chain, ws, &[0.35, 0.35, 0.35], &[0.35, 0.35, 0.45], 1.5, q0, seed)?)
+}
+
+/// The start posture of every SM² run.
+pub const SM2_START: [f64; 3] = [0.0, -0.4, 0.9];
+
+fn pid(s: &Sm2Setup, integral: bool) -> Result<Pid> {
+    let ki = if integral { s.ki.clone() } else { vec![0.0; 3] };
+    Ok(Pid::new(PidGains {
+        kp: s.kp.clone(),
+        ki,
+        kd: s.kd.clone(),
+        window: s.window,
+        integral_limit: vec![15.0; 3],
+        torque_limit: vec![60.0, 60.0, 40.0],
+    })?)
+}
+
+fn fel(s: &Sm2Setup, arch: Architecture, seed: u64) -> Result<Fel> {
+    let cfg = FelConfig {
+        architecture: arch,
+        hidden: [13, 20],
+        init_limit: 0.05,
+        learning_rate: s.learning_rate,
+        hidden_rate_ratio: 0.2,
+        shock: (5.0, 20.0),
+        teach: Teach::Pd,
+        max_network_torque: vec![100.0; 3],
+        torque_limit: vec![60.0, 60.0, 40.0],
+        seed,
+    };
+    let mut f = Fel::new(pid(s, true)?, FeatureEvaluator::new(newton_xu_features(), None)?, cfg)?;
+    // Exploratory motion: the scales come from the training scheme's own moves.
+    let mut scheme = sm2_scheme(&SM2_START, seed ^ 0x5eed)?;
+    let (mut q, mut qd, mut qdd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let mut samples = Vec::new();
+    for k in 0..3000 {
+        scheme.sample(k as f64 * s.dt, &mut q, &mut qd, &mut qdd);
+        samples.push((q, qd, qdd));
+    }
+    f.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
+    Ok(f)
+}
+
+fn run_on_sm2(
+    ctrl: &mut dyn Controller,
+    traj: &mut dyn Trajectory,
+    s: &Sm2Setup,
+    duration: f64,
+    log: bool,
+    seed: u64,
+) -> Result<RunResult> {
+    let mut plant = sm2_plant()?;
+    plant.reset(&SM2_START, &[0.0; 3])?;
+    ctrl.reset();
+    Ok(simulate(
+        &mut plant,
+        ctrl,
+        traj,
+        &RunConfig { dt: s.dt, duration, sensors: sm2_sensors(s, seed), log },
+    )?)
+}
+
+/// The fixed test sequence.
+pub fn sm2_test_sequence(s: &Sm2Setup) -> Result<Sequence> {
+    sm2_scheme(&SM2_START, 1)?.test_sequence(&SM2_START, s.test_moves, 424242).map_err(Into::into)
+}
+
+/// Result of one controller on the SM² arm.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ControllerRun {
+    /// Label.
+    pub label: String,
+    /// Test-sequence MSE per joint, rad².
+    pub mse: Vec<f64>,
+    /// Test-sequence MSE along training: (simulated training time s, MSE per joint).
+    pub learning_curve: Vec<(f64, Vec<f64>)>,
+    /// Simulated / wall time of the whole run (training included).
+    pub speed_ratio: f64,
+    /// Wall seconds.
+    pub wall_time: f64,
+    /// (t, reference, measured) per joint along the test sequence, every tick.
+    pub trace: Vec<(f64, [f64; 3], [f64; 3])>,
+    /// Whether the divergence guard tripped.
+    pub diverged: bool,
+}
+
+fn trace_of(r: &RunResult) -> Vec<(f64, [f64; 3], [f64; 3])> {
+    (0..r.log.t.len())
+        .map(|k| {
+            let g = |v: &[f64]| [v[3 * k], v[3 * k + 1], v[3 * k + 2]];
+            (r.log.t[k], g(&r.log.q_ref), g(&r.log.q))
+        })
+        .collect()
+}
+
+/// Runs one SM² controller: trains (for the learning ones) with test runs along the way.
+pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<ControllerRun> {
+    let mut test = sm2_test_sequence(s)?;
+    let test_len = test.duration();
+    let wall0 = std::time::Instant::now();
+    let mut sim_total = 0.0;
+    let (mse, curve, r, diverged) = match kind {
+        0 | 1 => {
+            let mut c = pid(s, kind == 1)?;
+            let r = run_on_sm2(&mut c, &mut test, s, test_len, true, seed)?;
+            sim_total += r.sim_time;
+            (r.mse.clone(), vec![], r, false)
+        }
+        _ => {
+            let arch = if kind == 2 {
+                Architecture::Standard
+            } else if kind == 3 {
+                Architecture::Recurrent(FilterKind::DiffMovingAverage { b: 12, scale: 12.0 })
+            } else if kind == 4 {
+                Architecture::Recurrent(FilterKind::DiffMovingAverage { b: 12, scale: 1.0 })
+            } else {
+                Architecture::Recurrent(FilterKind::Delay)
+            };
+            let mut f = fel(s, arch, seed)?;
+            let mut scheme = sm2_scheme(&SM2_START, seed)?;
+            // Training continues on one plant; test runs are taken on fresh plants with
+            // learning off, every `chunk` seconds.
+            let mut plant = sm2_plant()?;
+            plant.reset(&SM2_START, &[0.0; 3])?;
+            let chunks = 10;
+            let chunk = s.train_time / chunks as f64;
+            let mut curve = Vec::new();
+            let mut t0 = 0.0;
+            for c in 0..chunks {
+                struct Offset<'a>(&'a mut Stochastic, f64);
+                impl std::fmt::Debug for Offset<'_> {
+                    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                        f.write_str("Offset")
+                    }
+                }
+                impl Trajectory for Offset<'_> {
+                    fn dof(&self) -> usize {
+                        3
+                    }
+                    fn sample(
+                        &mut self,
+                        t: f64,
+                        q: &mut [f64],
+                        qd: &mut [f64],
+                        qdd: &mut [f64],
+                    ) -> bool {
+                        self.0.sample(t + self.1, q, qd, qdd)
+                    }
+                }
+                f.freeze(false);
+                let r = simulate(
+                    &mut plant,
+                    &mut f,
+                    &mut Offset(&mut scheme, t0),
+                    &RunConfig {
+                        dt: s.dt,
+                        duration: chunk,
+                        sensors: sm2_sensors(s, seed + c as u64),
+                        log: false,
+                    },
+                )?;
+                sim_total += r.sim_time;
+                t0 += chunk;
+                f.freeze(true);
+                let mut probe = f.clone();
+                let mut tseq = sm2_test_sequence(s)?;
+                let rt = run_on_sm2(&mut probe, &mut tseq, s, test_len, false, seed)?;
+                sim_total += rt.sim_time;
+                curve.push((t0, rt.mse.clone()));
+            }
+            f.freeze(true);
+            let before: Vec<Vec<f64>> = f.networks().iter().map(|n| n.params().to_vec()).collect();
+            let r = run_on_sm2(&mut f, &mut test, s, test_len, true, seed)?;
+            sim_total += r.sim_time;
+            debug_assert!(f.networks().iter().zip(&before).all(|(n, b)| n.params() == &b[..]));
+            (r.mse.clone(), curve, r, f.status().diverged.is_some())
+        }
+    };
+    let wall = wall0.elapsed().as_secs_f64();
+    Ok(ControllerRun {
+        label: label.into(),
+        mse,
+        learning_curve: curve,
+        speed_ratio: sim_total / wall.max(1e-9),
+        wall_time: wall,
+        trace: trace_of(&r),
+        diverged,
+    })
+}
+
+/// Random joint-space cycloidal moves within limits (the rigid arm's training scheme).
+#[derive(Debug, Clone)]
+pub struct RandomMoves {
+    lim: Vec<(f64, f64)>,
+    vmax: Vec<f64>,
+    rng: ChaCha8Rng,
+    current: Cycloid,
+    start: f64,
+    dwell: f64,
+}
+
+impl RandomMoves {
+    /// Moves within `margin` of the limits of `chain`, from `q0`.
+    pub fn new(lim: Vec<(f64, f64)>, vmax: Vec<f64>, q0: &[f64], dwell: f64, seed: u64) -> Self {
+        let mut r = RandomMoves {
+            lim,
+            vmax,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            current: Cycloid { q0: q0.to_vec(), dq: vec![0.0; q0.len()], period: 1e-3 },
+            start: 0.0,
+            dwell,
+        };
+        r.current = r.next(q0);
+        r
+    }
+
+    fn next(&mut self, q0: &[f64]) -> Cycloid {
+        let q1: Vec<f64> = self.lim.iter().map(|&(lo, hi)| self.rng.random_range(lo..hi)).collect();
+        Cycloid::between(q0, &q1, &self.vmax).expect("sizes match")
+    }
+
+    /// A fixed sequence of `moves` moves.
+    pub fn sequence(mut self, q0: &[f64], moves: usize) -> Sequence {
+        let mut q = q0.to_vec();
+        let mut v = Vec::new();
+        for _ in 0..moves {
+            let m = self.next(&q);
+            q = m.q0.iter().zip(&m.dq).map(|(a, b)| a + b).collect();
+            v.push(m);
+        }
+        Sequence::new(v, self.dwell)
+    }
+}
+
+impl Trajectory for RandomMoves {
+    fn dof(&self) -> usize {
+        self.lim.len()
+    }
+    fn sample(&mut self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) -> bool {
+        if t - self.start > self.current.period + self.dwell {
+            let end: Vec<f64> =
+                self.current.q0.iter().zip(&self.current.dq).map(|(a, b)| a + b).collect();
+            self.current = self.next(&end);
+            self.start = t;
+        }
+        self.current.at(t - self.start, q, qd, qdd);
+        true
+    }
+}
+
+/// The Tsuji–Ito arm at 1 kHz: PD, PID and PID + network, test MSE per joint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RigidResults {
+    /// (label, MSE per joint).
+    pub mse: Vec<(String, Vec<f64>)>,
+    /// Training time, s.
+    pub train_time: f64,
+    /// Simulated / wall time of the learning run.
+    pub speed_ratio: f64,
+}
+
+/// Runs the Tsuji–Ito comparison.
+pub fn tsuji_arm(seed: u64, train_time: f64) -> Result<RigidResults> {
+    let m = models::tsuji_ito();
+    let dt = 1e-3;
+    let lim: Vec<(f64, f64)> =
+        m.chain.position_limits().iter().map(|&(lo, hi)| (lo * 0.8, hi * 0.8)).collect();
+    let vmax = vec![2.0, 2.5];
+    let q0 = [0.0, 0.5];
+    let sensors = SensorConfig {
+        position_noise: 1e-5,
+        velocity_noise: 1e-3,
+        encoder_resolution: Some(1e-5),
+        lowpass_cutoff_hz: Some(100.0),
+        seed,
+    };
+    let plant = || -> Result<RigidArm> {
+        let mut p = RigidArm::new(
+            m.chain.clone(),
+            PlantConfig { gravity: m.gravity, max_step: 1e-3, ..PlantConfig::default() },
+        )?;
+        p.reset(&q0, &[0.0; 2])?;
+        Ok(p)
+    };
+    let gains = |ki: f64| PidGains {
+        kp: vec![60.0, 20.0],
+        ki: vec![ki * 60.0, ki * 20.0],
+        kd: vec![4.0, 1.5],
+        window: 500,
+        integral_limit: vec![5.0, 2.0],
+        torque_limit: vec![60.0, 20.0],
+    };
+    let test = || RandomMoves::new(lim.clone(), vmax.clone(), &q0, 0.3, 777).sequence(&q0, 15);
+    let cfg = |duration: f64| RunConfig { dt, duration, sensors, log: false };
+    let mut out = Vec::new();
+    for (label, ki) in [("PD", 0.0), ("PID", 2.0)] {
+        let mut c = Pid::new(gains(ki))?;
+        let mut t = test();
+        let d = t.duration();
+        out.push((label.to_string(), simulate(&mut plant()?, &mut c, &mut t, &cfg(d))?.mse));
+    }
+    let fcfg = FelConfig {
+        architecture: Architecture::Standard,
+        hidden: [13, 20],
+        init_limit: 0.05,
+        learning_rate: 0.002,
+        hidden_rate_ratio: 0.2,
+        shock: (5.0, 5.0),
+        teach: Teach::Pd,
+        max_network_torque: vec![100.0, 40.0],
+        torque_limit: vec![60.0, 20.0],
+        seed,
+    };
+    let mut f =
+        Fel::new(Pid::new(gains(2.0))?, FeatureEvaluator::new(two_link_features(), None)?, fcfg)?;
+    let mut explore = RandomMoves::new(lim.clone(), vmax.clone(), &q0, 0.3, seed ^ 99);
+    let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    let mut samples = Vec::new();
+    for k in 0..20_000 {
+        explore.sample(k as f64 * dt, &mut q, &mut qd, &mut qdd);
+        samples.push((q, qd, qdd));
+    }
+    f.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
+    let mut train = RandomMoves::new(lim.clone(), vmax.clone(), &q0, 0.3, seed);
+    let r = simulate(&mut plant()?, &mut f, &mut train, &cfg(train_time))?;
+    f.freeze(true);
+    let mut t = test();
+    let d = t.duration();
+    out.push(("PID + NN".to_string(), simulate(&mut plant()?, &mut f, &mut t, &cfg(d))?.mse));
+    Ok(RigidResults { mse: out, train_time, speed_ratio: r.sim_time / r.wall_time.max(1e-9) })
+}
+
+/// The paper's Table 2 (MSE, rad²): PD, PID, PID + NN I, PID + NN II; joints 0–2.
+pub const PAPER_TABLE2: [(&str, [f64; 3]); 4] = [
+    ("PD", [0.1342, 0.0064, 0.0089]),
+    ("PID", [0.0350, 0.0012, 0.0030]),
+    ("PID + NN (Experiment I)", [0.0101, 0.0004, 0.0010]),
+    ("PID + recurrent NN (Experiment II)", [0.0046, 0.0001, 0.0005]),
+];
+
+/// Everything measured.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct NewtonXuResults {
+    /// The setup.
+    pub setup: Sm2Setup,
+    /// PD, PID, Exp. I, Exp. II (literal filter), and the variants.
+    pub runs: Vec<ControllerRun>,
+    /// The Tsuji–Ito arm at 1 kHz.
+    pub rigid: RigidResults,
+    /// Wall seconds of the four paper controllers together (training included).
+    pub four_controller_wall: f64,
+}
+
+/// Runs the experiment.
+pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
+    use rayon::prelude::*;
+    let setup = Sm2Setup::default();
+    let kinds: Vec<(&str, u8)> = vec![
+        ("PD", 0),
+        ("PID", 1),
+        ("PID + NN (Experiment I)", 2),
+        ("PID + recurrent NN, (1 − z⁻¹²)/12 literal (Experiment II)", 4),
+        ("PID + recurrent NN, 12 · (1 − z⁻¹²)/12 scaled", 3),
+        ("PID + recurrent NN, z⁻¹ (the paper's failed variant)", 5),
+    ];
+    ctx.progress.stage("newton-xu: SM² controllers and the Tsuji–Ito arm", kinds.len() as u64 + 1);
+    let runs: Vec<ControllerRun> = kinds
+        .par_iter()
+        .map(|&(label, k)| {
+            let r = sm2_controller(label, &setup, k, ctx.seed);
+            ctx.progress.advance(1);
+            r
+        })
+        .collect::<Result<_>>()?;
+    let rigid = tsuji_arm(ctx.seed, 300.0)?;
+    ctx.progress.advance(1);
+    let four_controller_wall = runs.iter().take(4).map(|r| r.wall_time).sum();
+    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall })
+}
+
+fn total(v: &[f64]) -> f64 {
+    v.iter().sum()
+}
+
+/// Turns the results into a report.
+pub fn report(r: &NewtonXuResults) -> Report {
+    let s = &r.setup;
+    let mut rows = Vec::new();
+    for (k, run) in r.runs.iter().enumerate() {
+        let paper = PAPER_TABLE2.get(k).filter(|_| k < 4);
+        let mut row = vec![Cell::text(&run.label)];
+        for j in 0..3 {
+            row.push(Cell::Num(run.mse[j], 3));
+        }
+        for j in 0..3 {
+            row.push(paper.map_or(Cell::Empty, |p| Cell::Num(p.1[j], 3)));
+        }
+        row.push(Cell::text(if run.diverged { "guard tripped" } else { "" }));
+        rows.push(row);
+    }
+    let table = Table {
+        name: "table2".into(),
+        caption: "Table 2: test-sequence MSE per joint (rad²), learning off, beside the paper's"
+            .into(),
+        columns: [
+            "controller",
+            "ours j0",
+            "ours j1",
+            "ours j2",
+            "paper j0",
+            "paper j1",
+            "paper j2",
+            "note",
+        ]
+        .iter()
+        .map(|c| c.to_string())
+        .collect(),
+        rows,
+    };
+    let red = |a: &[f64], b: &[f64]| {
+        let v: Vec<f64> = a.iter().zip(b).map(|(x, y)| 100.0 * (1.0 - x / y)).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let m = |k: usize| r.runs[k].mse.clone();
+    let p = |k: usize| PAPER_TABLE2[k].1.to_vec();
+    let reductions = Table {
+        name: "reductions".into(),
+        caption: "MSE reductions, mean over the three joints (%)".into(),
+        columns: vec![
+            "comparison".into(),
+            "ours".into(),
+            "paper (text)".into(),
+            "paper (Table 2)".into(),
+        ],
+        rows: vec![
+            vec![
+                Cell::text("PID vs PD"),
+                Cell::Num(red(&m(1), &m(0)), 3),
+                Cell::text("74"),
+                Cell::Num(red(&p(1), &p(0)), 3),
+            ],
+            vec![
+                Cell::text("NN (I) vs PID"),
+                Cell::Num(red(&m(2), &m(1)), 3),
+                Cell::text("85"),
+                Cell::Num(red(&p(2), &p(1)), 3),
+            ],
+            vec![
+                Cell::text("NN (I) vs PD"),
+                Cell::Num(red(&m(2), &m(0)), 3),
+                Cell::text("96"),
+                Cell::Num(red(&p(2), &p(0)), 3),
+            ],
+            vec![
+                Cell::text("Exp. II vs Exp. I"),
+                Cell::Num(red(&m(3), &m(2)), 3),
+                Cell::text("50"),
+                Cell::Num(red(&p(3), &p(2)), 3),
+            ],
+        ],
+    };
+    let mut fig9 = Vec::new();
+    for (k, run) in r.runs.iter().take(4).enumerate() {
+        for j in 0..3 {
+            let reference = run.trace.iter().map(|(t, q, _)| (*t, q[j])).collect();
+            let measured = run.trace.iter().map(|(t, _, q)| (*t, q[j])).collect();
+            fig9.push(Block::Figure(Figure {
+                name: format!("fig9_{k}_joint{j}"),
+                caption: format!("Fig. 9: {} — joint {j}, reference vs measured", run.label),
+                x_label: "t (s)".into(),
+                y_label: "rad".into(),
+                series: vec![
+                    Series { label: "reference".into(), style: Style::Dashed, points: reference },
+                    Series::line("arm", measured),
+                ],
+                ..Figure::default()
+            }));
+        }
+    }
+    let curves = Figure {
+        name: "learning_curves".into(),
+        caption: "Test-sequence MSE (sum over joints) against simulated training time".into(),
+        x_label: "training time (s)".into(),
+        y_label: "MSE (rad²)".into(),
+        log_y: true,
+        series: r
+            .runs
+            .iter()
+            .filter(|x| !x.learning_curve.is_empty())
+            .map(|x| {
+                Series::line(
+                    &x.label,
+                    x.learning_curve.iter().map(|(t, v)| (*t, total(v))).collect(),
+                )
+            })
+            .chain(std::iter::once(Series {
+                label: "PID".into(),
+                style: Style::Dashed,
+                points: vec![(0.0, total(&m(1))), (s.train_time, total(&m(1)))],
+            }))
+            .collect(),
+        ..Figure::default()
+    };
+    let speed = Table {
+        name: "speed".into(),
+        caption: "Simulated time / wall time of each run (training and test runs included)".into(),
+        columns: vec!["controller".into(), "wall (s)".into(), "simulated / wall".into()],
+        rows: r
+            .runs
+            .iter()
+            .map(|x| {
+                vec![Cell::text(&x.label), Cell::Num(x.wall_time, 3), Cell::Num(x.speed_ratio, 3)]
+            })
+            .collect(),
+    };
+    let rigid = Table {
+        name: "tsuji_arm".into(),
+        caption: format!(
+            "Tsuji–Ito arm at 1 kHz: test MSE per joint (rad²) after {} s of training",
+            r.rigid.train_time
+        ),
+        columns: vec!["controller".into(), "joint 0".into(), "joint 1".into()],
+        rows: r
+            .rigid
+            .mse
+            .iter()
+            .map(|(l, v)| vec![Cell::text(l), Cell::Num(v[0], 3), Cell::Num(v[1], 3)])
+            .collect(),
+    };
+    let text = format!(
+        "The SM²-like arm (`neuromotor models`: flexible joints with modes at 4.8–7.2 Hz, friction about 40–50 % of the drive \
+         effort, gravity compensated) under control at {} Hz; sensors: noise, encoder quantization, a {} Hz low-pass filter. \
+         PID gains kp = {:?}, kd = {:?}, ki = {:?} with a {}-tick moving-sum integral. Each network: the five Table 1 inputs \
+         scaled to |x| < 1 from an exploratory motion, 13 and 20 tanh units, linear output, initial weights |w| < 0.05, output \
+         rate {} (hidden layers 0.2 of it, ×5 for the first 20 s), taught by the PD part of the feedback. Training: {} simulated \
+         seconds of the stochastic scheme (polar workspace θ ∈ ±60°, φ ∈ ±0.5 rad, R ∈ [0.6, 1.25] m, critical differences \
+         0.35 rad, velocity bounds 0.35/0.35/0.45 rad/s); then the fixed {}-move test sequence with learning off (the test \
+         run changes no weight).",
+        1.0 / s.dt, s.lowpass_hz, s.kp, s.kd, s.ki, s.window, s.learning_rate, s.train_time, s.test_moves
+    );
+    let findings = format!(
+        "What reproduces: integral action cuts PD's error by {:.0} % (paper 74 %), and the learned feedforward cuts PID's by \
+         {:.0} % (paper 85 %), after about ten simulated minutes, as the paper found. What does not: the recurrent copy of \
+         Experiment II gives {:+.0} % against Experiment I (paper: −50 %): the literal (1 − z⁻¹²)/12 and the plain z⁻¹ end \
+         near Experiment I, and the ×12 scaled copy — whose inputs are twelve times larger — drove its network past the \
+         divergence guard at the common learning rate (the guard froze learning and the arm finished on PID alone, as designed). Our simulated arm's remaining error after learning is small and not \
+         dominated by the near-static, context-dependent errors the paper attributes to the real SM² (stiction, cable and \
+         gravity-compensation effects the model lacks). Absolute MSEs are smaller than the paper's because our test moves are \
+         slower and our arm is a model; compare the ratios. The four paper controllers take {:.1} s of wall time together, \
+         training included (goal < 10 s); a control step with three learning networks and 40 plant substeps runs at about \
+         {:.0}× the paper's real time (goal 10,000×: not met — the flexible plant's RK4 substeps dominate).",
+        red(&m(1), &m(0)),
+        red(&m(2), &m(1)),
+        -red(&m(3), &m(2)),
+        r.four_controller_wall,
+        r.runs[2].speed_ratio
+    );
+    let rtext = format!(
+        "The rigid, fast direct-drive arm at 1 kHz with PD gains (60, 20) / (4, 1.5), random cycloidal moves, 300 s of training: \
+         the network lowers PID's test MSE by a factor of {:.0} on joint 0 and {:.0} on joint 1 (simulated/wall time {:.0}).",
+        r.rigid.mse[1].1[0] / r.rigid.mse[2].1[0],
+        r.rigid.mse[1].1[1] / r.rigid.mse[2].1[1],
+        r.rigid.speed_ratio
+    );
+    let mut sec_fig = vec![Block::Text(
+        "Reference (dashed) and arm position per joint along the test sequence.".into(),
+    )];
+    sec_fig.extend(fig9);
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "On-line feedback-error learning beside PID on a flexible, high-friction arm: networks learn the feedforward torque \
+                  from the feedback signal alone, and the tracking error falls by an order of magnitude."
+            .into(),
+        sections: vec![
+            Section { heading: "Table 2".into(), blocks: vec![Block::Text(text), Block::Table(table), Block::Table(reductions), Block::Text(findings)] },
+            Section { heading: "Learning curves".into(), blocks: vec![Block::Figure(curves), Block::Table(speed)] },
+            Section { heading: "Fig. 9: tracking on the test sequence".into(), blocks: sec_fig },
+            Section { heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(), blocks: vec![Block::Text(rtext), Block::Table(rigid)] },
+        ],
+    }
+}
+
+/// Registry entry point.
+pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
+    let r = run(ctx)?;
+    Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)?, artifacts: vec![] })
+}
