@@ -493,24 +493,6 @@ fn final_table(name: &str, runs: &[MapRun]) -> Table {
     }
 }
 
-fn circle_points(o: &Obstacle) -> Vec<(f64, f64)> {
-    match *o {
-        Obstacle::Circle { center, radius } => (0..=48)
-            .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / 48.0;
-                (center[0] + radius * a.cos(), center[1] + radius * a.sin())
-            })
-            .collect(),
-        Obstacle::Box { min, max } => vec![
-            (min[0], min[1]),
-            (max[0], min[1]),
-            (max[0], max[1]),
-            (min[0], max[1]),
-            (min[0], min[1]),
-        ],
-    }
-}
-
 /// Turns the results into a report.
 pub fn report(r: &SayersResults) -> Report {
     let mut sq_blocks = vec![Block::Text(format!(
@@ -668,11 +650,7 @@ pub fn report(r: &SayersResults) -> Report {
         let mut geo = ArmGeometry::new(&arm.chain);
         let mut series: Vec<Series> = obs
             .iter()
-            .map(|o| Series {
-                label: String::new(),
-                style: Style::Obstacle,
-                points: circle_points(o),
-            })
+            .map(|o| Series { label: String::new(), style: Style::Obstacle, points: o.outline(48) })
             .collect();
         let step = (wps.len() / 12).max(1);
         for w in wps.iter().step_by(step).chain(wps.last()) {

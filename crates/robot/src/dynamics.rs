@@ -59,8 +59,9 @@ impl Workspace {
     }
 }
 
+/// The joint's motion subspace `S` (unit axis, angular for rotational joints).
 #[inline]
-fn joint_motion(chain: &Chain, i: usize) -> Motion {
+pub(crate) fn joint_motion(chain: &Chain, i: usize) -> Motion {
     let j = &chain.joints()[i];
     if j.kind.is_rotational() {
         Motion { ang: j.axis, lin: Vector3::zeros() }

@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::chain::Chain;
-use crate::dynamics::Workspace;
+use crate::dynamics::{joint_motion, Workspace};
 use crate::error::{Result, RobotError};
 use crate::spatial::{Force, Motion};
 
@@ -86,16 +86,6 @@ pub fn regressor(
         }
     }
     Ok(())
-}
-
-#[inline]
-fn joint_motion(chain: &Chain, i: usize) -> Motion {
-    let j = &chain.joints()[i];
-    if j.kind.is_rotational() {
-        Motion { ang: j.axis, lin: Vector3::zeros() }
-    } else {
-        Motion { ang: Vector3::zeros(), lin: j.axis }
-    }
 }
 
 /// The base parameters of a chain: which standard-parameter columns of `Y` are independent,

@@ -115,6 +115,25 @@ impl Obstacle {
         }
     }
 
+    /// The outline as a closed polyline (a circle with `segments` sides), for drawing.
+    pub fn outline(&self, segments: usize) -> Vec<(f64, f64)> {
+        match *self {
+            Obstacle::Circle { center, radius } => (0..=segments.max(3))
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / segments.max(3) as f64;
+                    (center[0] + radius * a.cos(), center[1] + radius * a.sin())
+                })
+                .collect(),
+            Obstacle::Box { min, max } => vec![
+                (min[0], min[1]),
+                (max[0], min[1]),
+                (max[0], max[1]),
+                (min[0], max[1]),
+                (min[0], min[1]),
+            ],
+        }
+    }
+
     /// Points covering the obstacle (boundary and interior) at about `spacing` apart.
     pub fn sample_points(&self, spacing: f64) -> Vec<P2> {
         let mut out = Vec::new();

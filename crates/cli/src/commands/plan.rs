@@ -46,21 +46,7 @@ pub(crate) fn run(a: PlanArgs) -> anyhow::Result<()> {
         let mut geo = ArmGeometry::new(&arm.chain);
         let mut series: Vec<Series> = Vec::new();
         for o in &obstacles {
-            let pts = match *o {
-                Obstacle::Circle { center, radius } => (0..=48)
-                    .map(|k| {
-                        let t = std::f64::consts::TAU * k as f64 / 48.0;
-                        (center[0] + radius * t.cos(), center[1] + radius * t.sin())
-                    })
-                    .collect(),
-                Obstacle::Box { min, max } => vec![
-                    (min[0], min[1]),
-                    (max[0], min[1]),
-                    (max[0], max[1]),
-                    (min[0], max[1]),
-                    (min[0], min[1]),
-                ],
-            };
+            let pts = o.outline(48);
             series.push(Series { label: String::new(), style: Style::Obstacle, points: pts });
         }
         let step = (p.waypoints.len() / 15).max(1);
