@@ -19,6 +19,7 @@ pub mod newton_xu;
 mod registry;
 mod report;
 pub mod sayers;
+pub mod tsuji_arm;
 pub mod tsuji_table1;
 
 pub use registry::{find, Context, Entry, NoProgress, Outcome, Progress, EXPERIMENTS};

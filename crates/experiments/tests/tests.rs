@@ -142,3 +142,53 @@ mod newton_xu {
         assert!(!nn.diverged);
     }
 }
+
+mod tsuji_arm {
+    use neuromotor_experiments::tsuji_arm::*;
+    use neuromotor_nn::{LevenbergMarquardt, TrainConfig};
+
+    #[test]
+    fn least_squares_recovers_the_true_parameters_on_noise_free_data() {
+        let data = arm_data_with(3, false, false);
+        let ls = least_squares(&data);
+        let truth: Vec<f64> = true_weights().iter().flatten().filter_map(|v| *v).collect();
+        for (a, b) in ls.iter().zip(&truth) {
+            assert!((a - b).abs() < 1e-10, "{ls:?} vs {truth:?}");
+        }
+        // Training the ten output weights of the Fig. 4 network finds the same solution.
+        let (mut net, out) = preorganized(1, false).unwrap();
+        let inputs = data.inputs.clone();
+        let d = neuromotor_nn::Dataset::new(6, 2, inputs, data.targets.clone()).unwrap();
+        LevenbergMarquardt::default()
+            .train(&mut net, &d, &TrainConfig { max_iterations: 50, ..TrainConfig::default() })
+            .unwrap();
+        for (a, b) in output_weights(&net, &out, false).iter().zip(&truth) {
+            assert!((a - b).abs() < 1e-8, "{a} vs {b}");
+        }
+        assert!(normalized_error(&net, &data) < 1e-16);
+    }
+
+    #[test]
+    fn the_sigmoid_baseline_has_105_weights_and_the_preorganized_layer_ten() {
+        assert_eq!(sigmoid_only(1).unwrap().n_trainable(), 105);
+        assert_eq!(preorganized(1, false).unwrap().0.n_trainable(), 10);
+        assert_eq!(preorganized(1, true).unwrap().0.n_trainable(), 10 + 14 + 91);
+    }
+
+    #[test]
+    fn g_on_unseen_data_and_stage_one_behave_as_stated() {
+        let teach = arm_data(11);
+        let val = arm_data(12);
+        let (mut net, out) = preorganized(2, true).unwrap();
+        let (h, _) = train(&mut net, &teach, &val, 300, Some(&out)).unwrap();
+        // Stage 1 is least squares: delta-bar-delta on the ten weights converges to the closed form.
+        let (mut s1, o1) = preorganized(2, false).unwrap();
+        train(&mut s1, &teach, &val, 2000, None).unwrap();
+        for (a, b) in output_weights(&s1, &o1, false).iter().zip(least_squares(&teach)) {
+            assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+        // The training error falls once the hidden layer joins.
+        assert!(h.train[299] < h.train[STAGE2_AT - 1]);
+        assert_eq!(h.g.len(), 300);
+    }
+}
