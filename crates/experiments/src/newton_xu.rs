@@ -157,6 +157,19 @@ pub fn sm2_test_sequence(s: &Sm2Setup) -> Result<Sequence> {
     sm2_scheme(&SM2_START, 1)?.test_sequence(&SM2_START, s.test_moves, 424242).map_err(Into::into)
 }
 
+/// A trajectory continued from time `offset` of another (training in chunks).
+#[derive(Debug)]
+struct Offset<'a>(&'a mut Stochastic, f64);
+
+impl Trajectory for Offset<'_> {
+    fn dof(&self) -> usize {
+        self.0.dof()
+    }
+    fn sample(&mut self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) -> bool {
+        self.0.sample(t + self.1, q, qd, qdd)
+    }
+}
+
 /// Result of one controller on the SM² arm.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerRun {
@@ -219,26 +232,6 @@ pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<
             let mut curve = Vec::new();
             let mut t0 = 0.0;
             for c in 0..chunks {
-                struct Offset<'a>(&'a mut Stochastic, f64);
-                impl std::fmt::Debug for Offset<'_> {
-                    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                        f.write_str("Offset")
-                    }
-                }
-                impl Trajectory for Offset<'_> {
-                    fn dof(&self) -> usize {
-                        3
-                    }
-                    fn sample(
-                        &mut self,
-                        t: f64,
-                        q: &mut [f64],
-                        qd: &mut [f64],
-                        qdd: &mut [f64],
-                    ) -> bool {
-                        self.0.sample(t + self.1, q, qd, qdd)
-                    }
-                }
                 f.freeze(false);
                 let r = simulate(
                     &mut plant,
