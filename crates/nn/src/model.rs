@@ -113,7 +113,7 @@ impl Network {
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let text = self.to_json()?;
-        let io = |source| NnError::Io { path: path.to_path_buf(), source };
+        let io = |cause| NnError::Io { path: path.to_path_buf(), cause };
         let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         let tmp = dir.join(format!(
             ".{}.tmp{}",
@@ -130,7 +130,7 @@ impl Network {
     pub fn load(path: impl AsRef<Path>, functions: &[UserFunction]) -> Result<Network> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path)
-            .map_err(|source| NnError::Io { path: path.to_path_buf(), source })?;
+            .map_err(|cause| NnError::Io { path: path.to_path_buf(), cause })?;
         Network::from_json(&text, &path.display().to_string(), functions)
     }
 }

@@ -40,7 +40,7 @@ pub fn load_urdf(path: impl AsRef<Path>) -> Result<Chain> {
 pub fn load_urdf_with(path: impl AsRef<Path>, opt: &UrdfOptions) -> Result<Chain> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path)
-        .map_err(|source| RobotError::Io { path: path.to_path_buf(), source })?;
+        .map_err(|cause| RobotError::Io { path: path.to_path_buf(), cause })?;
     parse_urdf(&text, &path.display().to_string(), opt)
 }
 

@@ -41,12 +41,12 @@ pub enum SomError {
         supported: u32,
     },
     /// File I/O.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// Path.
         path: std::path::PathBuf,
         /// Error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Planning failed; the message says why (unreachable goal, start inside an obstacle…).
     #[error("planning: {0}")]

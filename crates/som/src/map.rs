@@ -868,7 +868,7 @@ impl Som {
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let text = self.to_json()?;
-        let io = |source| SomError::Io { path: path.to_path_buf(), source };
+        let io = |cause| SomError::Io { path: path.to_path_buf(), cause };
         let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         let tmp = dir.join(format!(
             ".{}.tmp{}",
@@ -883,7 +883,7 @@ impl Som {
     pub fn load(path: impl AsRef<Path>) -> Result<Som> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path)
-            .map_err(|source| SomError::Io { path: path.to_path_buf(), source })?;
+            .map_err(|cause| SomError::Io { path: path.to_path_buf(), cause })?;
         Som::from_json(&text, &path.display().to_string())
     }
 }

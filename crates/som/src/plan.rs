@@ -322,6 +322,13 @@ pub fn plan(
             map.dim()
         )));
     }
+    if chain.dof() != 2 {
+        return Err(SomError::Plan(format!(
+            "planning on a motion map needs a 2-joint planar arm; '{}' has {} joints",
+            chain.name(),
+            chain.dof()
+        )));
+    }
     for o in obstacles {
         o.validate()?;
     }

@@ -437,3 +437,22 @@ mod planning {
         assert!((c.clearance([-2.0, 2.0], [2.0, 2.0]) - 1.0).abs() < 1e-12);
     }
 }
+
+#[test]
+fn planning_with_an_arm_that_is_not_2_link_is_an_error_not_a_panic() {
+    let som =
+        Som::new(Lattice::grid(3, 3).unwrap(), 4, &Init::Random { low: 0.0, high: 1.0 }, None, 1)
+            .unwrap();
+    let arm = neuromotor_robot::models::seven_dof();
+    let e = neuromotor_som::plan::plan(
+        &som,
+        &arm.chain,
+        [0.0, 0.0],
+        [1.0, 1.0],
+        &[],
+        &Default::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("2-joint planar arm"), "{e}");
+}
