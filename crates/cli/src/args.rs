@@ -24,6 +24,55 @@ pub(crate) enum Command {
     Som(SomArgs),
     /// Plan a path around obstacles on a motion map (Saxon & Mukerjee, Sayers Fig. 5.2).
     Plan(PlanArgs),
+    /// Fit inverse-dynamics models to a log (CSV with q…, qd…, qdd…, tau… columns) and compare them.
+    Fit(FitArgs),
+    /// Predict torques with a fitted model.
+    Predict(PredictArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct FitArgs {
+    /// The log: a CSV with a header naming q1…qn, qd1…qdn, qdd1…qdn (optional, see --dt) and tau1….
+    #[arg(long)]
+    pub(crate) data: PathBuf,
+    /// The arm, for the rigid-body model and the preorganized layer (without it, the generic layer).
+    #[arg(long)]
+    pub(crate) urdf: Option<PathBuf>,
+    /// Gravity for the URDF arm, m/s².
+    #[arg(long, default_value = "0,0,-9.81", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub(crate) gravity: [f64; 3],
+    /// rigid-body, mlp, preorganized or all.
+    #[arg(long, default_value = "all")]
+    pub(crate) method: String,
+    /// Held-out part: blocks:FRACTION (the first FRACTION of rows trains) or trajectory-column:NAME
+    /// (whole trajectories; the last 30 % of them are held out).
+    #[arg(long, default_value = "blocks:0.7")]
+    pub(crate) split: String,
+    /// When qdd columns are absent: derive them from qd by central differences with this step (s).
+    #[arg(long)]
+    pub(crate) dt: Option<f64>,
+    /// Network training iterations (full-batch Adam).
+    #[arg(long, default_value_t = 3000)]
+    pub(crate) iterations: usize,
+    /// Hidden units per layer.
+    #[arg(long, default_value_t = 32)]
+    pub(crate) hidden: usize,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Where to save the best model (by held-out nMSE), JSON, written atomically.
+    #[arg(long)]
+    pub(crate) out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct PredictArgs {
+    /// Model file from `neuromotor fit`.
+    #[arg(long)]
+    pub(crate) model: PathBuf,
+    /// CSV with the q…, qd…, qdd… columns.
+    #[arg(long)]
+    pub(crate) data: PathBuf,
 }
 
 #[derive(Debug, Args)]

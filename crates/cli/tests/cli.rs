@@ -198,3 +198,110 @@ fn reproduce_writes_the_whole_report() {
     let o = neuromotor(&["reproduce", "nope", "--out", dir.to_str().unwrap()]);
     assert!(!o.status.success() && stderr(&o).contains("no experiment named 'nope'"));
 }
+
+fn tsuji_log(dir: &Path, friction: bool) -> PathBuf {
+    // A log of the Tsuji–Ito arm: rigid-body torques (plus the model's friction if asked).
+    let m = models::tsuji_ito();
+    let mut ws = Workspace::new(&m.chain);
+    let mut s = String::from("t,traj,q1,q2,qd1,qd2,qdd1,qdd2,tau1,tau2\n");
+    for k in 0..400 {
+        let t = k as f64 * 0.01;
+        let q = [0.8 * (0.7 * t).sin(), 0.6 * (1.3 * t + 0.4).cos()];
+        let qd = [0.56 * (0.7 * t).cos(), -0.78 * (1.3 * t + 0.4).sin()];
+        let qdd = [-0.392 * (0.7 * t).sin(), -1.014 * (1.3 * t + 0.4).cos()];
+        let mut tau = [0.0; 2];
+        rnea(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut tau).unwrap();
+        if friction {
+            for j in 0..2 {
+                tau[j] +=
+                    neuromotor_robot::friction_torque(&m.chain.joints()[j].friction, qd[j], 0.01);
+            }
+        }
+        s.push_str(&format!(
+            "{t},{},{},{},{},{},{},{},{},{}\n",
+            k / 100,
+            q[0],
+            q[1],
+            qd[0],
+            qd[1],
+            qdd[0],
+            qdd[1],
+            tau[0],
+            tau[1]
+        ));
+    }
+    let p = dir.join("log.csv");
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+#[test]
+fn fit_identifies_a_urdf_arm_and_predict_reproduces_it() {
+    let dir = tmpdir("fit");
+    let urdf = export(&dir, "tsuji-ito");
+    let log = tsuji_log(&dir, true);
+    let model = dir.join("model.json");
+    let o = neuromotor(&[
+        "fit",
+        "--data",
+        log.to_str().unwrap(),
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--method",
+        "rigid-body",
+        "--split",
+        "trajectory-column:traj",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = stdout(&o).lines().find(|l| l.starts_with("rigid-body")).unwrap().to_string();
+    let nmse: Vec<f64> =
+        line.split_whitespace().rev().take(2).map(|v| v.parse().unwrap()).collect();
+    assert!(nmse.iter().all(|v| *v < 1e-6), "rigid body + friction columns fit the log: {line}");
+    let o = neuromotor(&[
+        "predict",
+        "--model",
+        model.to_str().unwrap(),
+        "--data",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().next().unwrap(), "tau1_pred,tau2_pred");
+    assert_eq!(stdout(&o).lines().count(), 401);
+}
+
+#[test]
+fn fit_rejects_bad_logs_with_the_line_or_column() {
+    let dir = tmpdir("fitbad");
+    let log = tsuji_log(&dir, false);
+    let model = dir.join("m.json");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let bad = dir.join("bad.csv");
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[2].split(',').map(str::to_string).collect();
+    cells[2] = "abc".into();
+    lines[2] = cells.join(",");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let o = neuromotor(&["fit", "--data", bad.to_str().unwrap(), "--out", model.to_str().unwrap()]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("bad.csv:3: column 'q1': 'abc' is not a number"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(&bad, text.replace("tau1,tau2", "f1,f2")).unwrap();
+    let o = neuromotor(&["fit", "--data", bad.to_str().unwrap(), "--out", model.to_str().unwrap()]);
+    assert!(stderr(&o).contains("no tau1, tau2"), "{}", stderr(&o));
+    let urdf = export(&dir, "sm2");
+    let o = neuromotor(&[
+        "fit",
+        "--data",
+        log.to_str().unwrap(),
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(stderr(&o).contains("the arm has 3 joints"), "{}", stderr(&o));
+    assert!(!model.exists(), "nothing written on error");
+}

@@ -24,6 +24,7 @@ mod controller;
 mod error;
 mod features;
 mod fel;
+pub mod inverse_dynamics;
 mod sim;
 mod trajectory;
 
