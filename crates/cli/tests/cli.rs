@@ -269,6 +269,11 @@ fn fit_identifies_a_urdf_arm_and_predict_reproduces_it() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(stdout(&o).lines().next().unwrap(), "tau1_pred,tau2_pred");
     assert_eq!(stdout(&o).lines().count(), 401);
+    let cmp = std::fs::read_to_string(dir.join("model.comparison.csv")).unwrap();
+    assert!(
+        cmp.starts_with("method,fit_s,predict_us_per_sample,mse,nmse_1,nmse_2\nrigid-body,"),
+        "{cmp}"
+    );
 }
 
 #[test]

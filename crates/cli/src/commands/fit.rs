@@ -234,6 +234,10 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
         "method", "fit (s)", "predict (µs)", "MSE"
     );
     let mut best: Option<(f64, String, Model)> = None;
+    let mut table = format!(
+        "method,fit_s,predict_us_per_sample,mse,{}\n",
+        (1..=s.outputs).map(|k| format!("nmse_{k}")).collect::<Vec<_>>().join(",")
+    );
     for m in methods {
         let t0 = Instant::now();
         let model = match m {
@@ -261,6 +265,10 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
             "{m:<16} {fit_s:>10.3} {per:>14.2} {mse:>10.3e}  {}",
             e.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
         );
+        table.push_str(&format!(
+            "{m},{fit_s:?},{per:?},{mse:?},{}\n",
+            e.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",")
+        ));
         let score = e.iter().sum::<f64>();
         if best.as_ref().is_none_or(|b| score < b.0) {
             best = Some((score, m.to_string(), model));
@@ -276,7 +284,13 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
         model,
     };
     write_atomic(&a.out, serde_json::to_string(&file)?.as_bytes())?;
-    eprintln!("saved the {method} model to {}", a.out.display());
+    let cmp = a.out.with_extension("comparison.csv");
+    write_atomic(&cmp, table.as_bytes())?;
+    eprintln!(
+        "saved the {method} model to {} and the comparison to {}",
+        a.out.display(),
+        cmp.display()
+    );
     Ok(())
 }
 
