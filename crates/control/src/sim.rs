@@ -59,6 +59,73 @@ pub struct RunResult {
     pub log: Log,
 }
 
+/// The buffers and sensor chain of one loop, and the part of a tick both runners share:
+/// sample the reference, measure, run the controller.
+struct Loop {
+    sensors: Sensors,
+    qr: Vec<f64>,
+    qdr: Vec<f64>,
+    qddr: Vec<f64>,
+    qm: Vec<f64>,
+    qdm: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+impl Loop {
+    fn new(
+        plant: &dyn Plant,
+        controller: &dyn Controller,
+        trajectory: &dyn Trajectory,
+        cfg: &RunConfig,
+    ) -> Result<Self> {
+        let n = plant.dof();
+        if controller.dof() != n || trajectory.dof() != n {
+            return Err(config(
+                "run",
+                format!(
+                    "plant has {n} joints, controller {}, trajectory {}",
+                    controller.dof(),
+                    trajectory.dof()
+                ),
+            ));
+        }
+        if !(cfg.dt > 0.0 && cfg.dt.is_finite() && cfg.duration >= 0.0) {
+            return Err(config("run.dt", "control period must be positive and the duration ≥ 0"));
+        }
+        let z = || vec![0.0; n];
+        Ok(Loop {
+            sensors: Sensors::new(cfg.sensors, n)?,
+            qr: z(),
+            qdr: z(),
+            qddr: z(),
+            qm: z(),
+            qdm: z(),
+            tau: z(),
+        })
+    }
+
+    /// Reference, measurement and control for the tick at `t`; the torques are in `self.tau`.
+    /// Returns whether the trajectory goes on.
+    fn control(
+        &mut self,
+        plant: &dyn Plant,
+        controller: &mut dyn Controller,
+        trajectory: &mut dyn Trajectory,
+        t: f64,
+        dt: f64,
+    ) -> Result<bool> {
+        let more = trajectory.sample(t, &mut self.qr, &mut self.qdr, &mut self.qddr);
+        self.sensors.measure(plant.q(), plant.qd(), dt, &mut self.qm, &mut self.qdm);
+        controller.control(
+            &State { q: &self.qm, qd: &self.qdm },
+            &Reference { q: &self.qr, qd: &self.qdr, qdd: &self.qddr },
+            dt,
+            &mut self.tau,
+        )?;
+        Ok(more)
+    }
+}
+
 /// Runs `controller` on `plant` along `trajectory` in simulated time.
 pub fn simulate(
     plant: &mut dyn Plant,
@@ -67,22 +134,7 @@ pub fn simulate(
     cfg: &RunConfig,
 ) -> Result<RunResult> {
     let n = plant.dof();
-    if controller.dof() != n || trajectory.dof() != n {
-        return Err(config(
-            "run",
-            format!(
-                "plant has {n} joints, controller {}, trajectory {}",
-                controller.dof(),
-                trajectory.dof()
-            ),
-        ));
-    }
-    if !(cfg.dt > 0.0 && cfg.dt.is_finite() && cfg.duration >= 0.0) {
-        return Err(config("run.dt", "control period must be positive and the duration ≥ 0"));
-    }
-    let mut sensors = Sensors::new(cfg.sensors, n)?;
-    let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut qm, mut qdm, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut lp = Loop::new(plant, controller, trajectory, cfg)?;
     let mut se = vec![0.0; n];
     let mut fb = vec![0.0; n];
     let ticks = (cfg.duration / cfg.dt).round() as usize;
@@ -91,30 +143,23 @@ pub fn simulate(
     let mut done = 0;
     for k in 0..ticks {
         let t = k as f64 * cfg.dt;
-        let more = trajectory.sample(t, &mut qr, &mut qdr, &mut qddr);
-        sensors.measure(plant.q(), plant.qd(), cfg.dt, &mut qm, &mut qdm);
-        controller.control(
-            &State { q: &qm, qd: &qdm },
-            &Reference { q: &qr, qd: &qdr, qdd: &qddr },
-            cfg.dt,
-            &mut tau,
-        )?;
+        let more = lp.control(plant, controller, trajectory, t, cfg.dt)?;
         for j in 0..n {
-            let e = qr[j] - plant.q()[j];
+            let e = lp.qr[j] - plant.q()[j];
             se[j] += e * e;
             fb[j] += controller.terms().feedback[j].abs();
         }
         if cfg.log {
             let terms = controller.terms();
             log.t.push(t);
-            log.q_ref.extend_from_slice(&qr);
+            log.q_ref.extend_from_slice(&lp.qr);
             log.q.extend_from_slice(plant.q());
-            log.q_measured.extend_from_slice(&qm);
+            log.q_measured.extend_from_slice(&lp.qm);
             log.feedback.extend_from_slice(terms.feedback);
             log.network.extend_from_slice(terms.network);
             log.total.extend_from_slice(terms.total);
         }
-        plant.step(&tau, cfg.dt)?;
+        plant.step(&lp.tau, cfg.dt)?;
         done += 1;
         if !more {
             break;
@@ -150,25 +195,14 @@ pub fn run_realtime(
     trajectory: &mut dyn Trajectory,
     cfg: &RunConfig,
 ) -> Result<RealtimeStats> {
-    let n = plant.dof();
-    let mut sensors = Sensors::new(cfg.sensors, n)?;
-    let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut qm, mut qdm, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut lp = Loop::new(plant, controller, trajectory, cfg)?;
     let ticks = (cfg.duration / cfg.dt).round() as usize;
     let period = Duration::from_secs_f64(cfg.dt);
     let start = Instant::now();
     let mut stats = RealtimeStats { ticks: 0, missed: 0, worst_lateness: 0.0 };
     for k in 0..ticks {
-        let t = k as f64 * cfg.dt;
-        let more = trajectory.sample(t, &mut qr, &mut qdr, &mut qddr);
-        sensors.measure(plant.q(), plant.qd(), cfg.dt, &mut qm, &mut qdm);
-        controller.control(
-            &State { q: &qm, qd: &qdm },
-            &Reference { q: &qr, qd: &qdr, qdd: &qddr },
-            cfg.dt,
-            &mut tau,
-        )?;
-        plant.step(&tau, cfg.dt)?;
+        let more = lp.control(plant, controller, trajectory, k as f64 * cfg.dt, cfg.dt)?;
+        plant.step(&lp.tau, cfg.dt)?;
         stats.ticks += 1;
         let deadline = period * (k as u32 + 1);
         let now = start.elapsed();

@@ -165,35 +165,40 @@ pub fn sigmoid_only(seed: u64) -> Result<Network> {
     Ok(Network::new(&b.build(), Init::Uniform { limit: 1.0 }, seed)?)
 }
 
-/// Eq. 12: `Σ‖t − y‖² / Σ‖t‖²`.
-pub fn normalized_error(net: &Network, data: &ArmData) -> f64 {
-    let mut ws = net.workspace();
+/// Per-output sums of squared errors and of squared targets over `data`: what Eq. 12 and
+/// Eq. 18 are both made of, from one pass.
+fn error_sums(net: &Network, ws: &mut neuromotor_nn::Workspace, data: &ArmData) -> ([f64; 2], f64) {
     let mut y = [0.0; 2];
-    let (mut e, mut t2) = (0.0, 0.0);
+    let (mut e, mut t2) = ([0.0; 2], 0.0);
     for s in 0..SET_SIZE {
-        net.evaluate(&mut ws, &data.inputs[6 * s..6 * s + 6], &mut y).expect("sizes match");
+        net.evaluate(ws, &data.inputs[6 * s..6 * s + 6], &mut y).expect("sizes match");
         for j in 0..2 {
             let t = data.targets[2 * s + j];
-            e += (t - y[j]).powi(2);
+            e[j] += (t - y[j]).powi(2);
             t2 += t * t;
         }
     }
-    e / t2
+    (e, t2)
+}
+
+fn normalized(sums: &([f64; 2], f64)) -> f64 {
+    (sums.0[0] + sums.0[1]) / sums.1
+}
+
+fn g_index(sums: &([f64; 2], f64)) -> f64 {
+    let n = SET_SIZE as f64;
+    (n / 2.0) * sums.0.iter().map(|v| (std::f64::consts::TAU * v / n).ln()).sum::<f64>()
+        + n * 2.0 / 2.0
+}
+
+/// Eq. 12: `Σ‖t − y‖² / Σ‖t‖²`.
+pub fn normalized_error(net: &Network, data: &ArmData) -> f64 {
+    normalized(&error_sums(net, &mut net.workspace(), data))
 }
 
 /// Eq. 18: `G = (N/2) Σ_j log(2π (1/N) Σ_i e_ij²) + N L / 2` on `data`.
 pub fn generalization_index(net: &Network, data: &ArmData) -> f64 {
-    let mut ws = net.workspace();
-    let mut y = [0.0; 2];
-    let mut s2 = [0.0; 2];
-    for s in 0..SET_SIZE {
-        net.evaluate(&mut ws, &data.inputs[6 * s..6 * s + 6], &mut y).expect("sizes match");
-        for j in 0..2 {
-            s2[j] += (data.targets[2 * s + j] - y[j]).powi(2);
-        }
-    }
-    let n = SET_SIZE as f64;
-    (n / 2.0) * s2.iter().map(|v| (std::f64::consts::TAU * v / n).ln()).sum::<f64>() + n * 2.0 / 2.0
+    g_index(&error_sums(net, &mut net.workspace(), data))
 }
 
 /// The closed-form least-squares solution for the ten output weights of Fig. 4.
@@ -278,6 +283,7 @@ pub fn train(
     let mut h = History { train: vec![], g: vec![], validation: vec![], to_005: None };
     let mut best = (f64::INFINITY, net.params().to_vec());
     let cfg = TrainConfig { max_iterations: 1, ..TrainConfig::default() };
+    let mut ws = net.workspace();
     for it in 0..iterations {
         if stage2.is_some() && it == STAGE2_AT {
             for (i, &t) in saved_hidden.iter().enumerate() {
@@ -285,11 +291,12 @@ pub fn train(
             }
             opt.reset();
         }
-        let e = normalized_error(net, train);
-        let g = generalization_index(net, validation);
+        let e = normalized(&error_sums(net, &mut ws, train));
+        let v = error_sums(net, &mut ws, validation);
+        let g = g_index(&v);
         h.train.push(e);
         h.g.push(g);
-        h.validation.push(normalized_error(net, validation));
+        h.validation.push(normalized(&v));
         if e < 0.05 && h.to_005.is_none() {
             h.to_005 = Some(it);
         }
