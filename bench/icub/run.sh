@@ -3,11 +3,11 @@
 # the project): converts the whitespace-separated files (degrees) to one CSV with a header (rad),
 # training file first, then fits on the training rows and reports nMSE on the test file's rows.
 #
-#   bench/icub/run.sh [DATA_DIR]
+#   [ICUB_DATA=DIR] bench/icub/run.sh [FIT OPTIONS…]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-data=${1:-$root/../shared/data/icub-arm-dynamics}
+data=${ICUB_DATA:-$root/../shared/data/icub-arm-dynamics}
 build=$here/build
 mkdir -p "$build"
 python3 - "$data" "$build/icub.csv" <<'PY'

@@ -25,42 +25,106 @@ pub(crate) enum Command {
     /// Plan a path around obstacles on a motion map (Saxon & Mukerjee, Sayers Fig. 5.2).
     Plan(PlanArgs),
     /// Fit inverse-dynamics models to a log (CSV with q…, qd…, qdd…, tau… columns) and compare them.
-    Fit(FitArgs),
+    Fit(Box<FitArgs>),
     /// Predict torques with a fitted model.
     Predict(PredictArgs),
 }
 
 #[derive(Debug, Args)]
 pub(crate) struct FitArgs {
-    /// The log: a CSV with a header naming q1…qn, qd1…qdn, qdd1…qdn (optional, see --dt) and tau1….
+    /// The log: a CSV with a header naming the joint positions, velocities, accelerations and
+    /// targets (q1…, qd1…, qdd1…, tau1… unless --columns says otherwise).
     #[arg(long)]
     pub(crate) data: PathBuf,
-    /// The arm, for the rigid-body model and the preorganized layer (without it, the generic layer).
+    /// Column names: ROLE=PREFIX* or ROLE=NAME,NAME… for the roles q, qd, qdd, tau, separated by
+    /// ';' (e.g. "q=pos*;qd=vel*;tau=effort1,effort2"). Missing roles keep q*, qd*, qdd*, tau*.
+    #[arg(long)]
+    pub(crate) columns: Option<String>,
+    /// The arm, for the rigid-body model and the preorganized layer (without it, the generic
+    /// layer of sin/cos terms).
     #[arg(long)]
     pub(crate) urdf: Option<PathBuf>,
     /// Gravity for the URDF arm, m/s².
     #[arg(long, default_value = "0,0,-9.81", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub(crate) gravity: [f64; 3],
-    /// rigid-body, mlp, preorganized or all.
+    /// Methods, comma-separated: rigid-body (or known-functions), mlp, preorganized, features,
+    /// features-online, or all (the first three and features).
     #[arg(long, default_value = "all")]
     pub(crate) method: String,
     /// Held-out part: blocks:FRACTION (the first FRACTION of rows trains) or trajectory-column:NAME
     /// (whole trajectories; the last 30 % of them are held out).
     #[arg(long, default_value = "blocks:0.7")]
     pub(crate) split: String,
-    /// When qdd columns are absent: derive them from qd by central differences with this step (s).
+    /// Fraction of the training part (its last rows or trajectories) kept aside for early
+    /// stopping and hyper-parameters.
+    #[arg(long, default_value_t = 0.2)]
+    pub(crate) validation: f64,
+    /// Sample step (s), to derive absent qd (from q) or qdd (from qd, or q) columns.
     #[arg(long)]
     pub(crate) dt: Option<f64>,
-    /// Network training iterations (full-batch Adam).
+    /// The derivative filter: central or savgol:WINDOW[:ORDER].
+    #[arg(long, default_value = "central")]
+    pub(crate) filter: String,
+    /// Derive qdd from q (twice) even when qd columns exist.
+    #[arg(long)]
+    pub(crate) qdd_from_q: bool,
+    /// How the known layer's weights are tied: free (one per unit and joint, as Tsuji & Ito's
+    /// Fig. 4), base (the base parameters), physical (the links' standard parameters) or
+    /// consistent (physical, kept physically consistent). Default: base with --urdf, else free.
+    #[arg(long)]
+    pub(crate) tying: Option<String>,
+    /// Per-joint friction columns: none, viscous, coulomb or both (viscous,coulomb).
+    #[arg(long, default_value = "viscous,coulomb")]
+    pub(crate) friction: String,
+    /// The Coulomb column: sign, or tanh:EPSILON (rad/s).
+    #[arg(long, default_value = "tanh:0.01")]
+    pub(crate) coulomb: String,
+    /// No armature (reflected rotor inertia) column per joint.
+    #[arg(long)]
+    pub(crate) no_armature: bool,
+    /// Keep only the parameters the URDF has: those zero in it (a centre of mass on an axis)
+    /// are taken as structurally zero.
+    #[arg(long)]
+    pub(crate) prune_zero: bool,
+    /// Optimizer of the network and joint training: adam, sgd, momentum or dbd.
+    #[arg(long, default_value = "adam")]
+    pub(crate) optimizer: String,
+    /// Learning rate (default: the optimizer's own).
+    #[arg(long)]
+    pub(crate) lr: Option<f64>,
+    /// Full-batch training iterations.
     #[arg(long, default_value_t = 3000)]
     pub(crate) iterations: usize,
-    /// Hidden units per layer.
-    #[arg(long, default_value_t = 32)]
-    pub(crate) hidden: usize,
+    /// Early stopping on the validation rows: g-index (Tsuji & Ito's generalization index),
+    /// held-out (their nMSE) or none.
+    #[arg(long, default_value = "held-out")]
+    pub(crate) stop: String,
+    /// Iterations without a new validation minimum before stopping.
+    #[arg(long, default_value_t = 500)]
+    pub(crate) patience: usize,
+    /// Only the network learns in the joint stage; the known weights stay at least squares.
+    #[arg(long)]
+    pub(crate) freeze_known: bool,
+    /// Hidden layer widths, comma-separated.
+    #[arg(long, default_value = "32,32")]
+    pub(crate) hidden: String,
+    /// Hidden activation: tanh or sigmoid.
+    #[arg(long, default_value = "tanh")]
+    pub(crate) activation: String,
+    /// Random Fourier features.
+    #[arg(long, default_value_t = 500)]
+    pub(crate) features: usize,
+    /// Their kernel length scale in standardised units, or auto (chosen on the validation rows).
+    #[arg(long, default_value = "auto")]
+    pub(crate) length_scale: String,
+    /// Their ridge.
+    #[arg(long, default_value_t = 1e-3)]
+    pub(crate) ridge: f64,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
-    /// Where to save the best model (by held-out nMSE), JSON, written atomically.
+    /// Where to save the best model (by held-out nMSE), JSON, written atomically; beside it
+    /// MODEL.comparison.csv and, for a known layer, MODEL.parameters.csv.
     #[arg(long)]
     pub(crate) out: PathBuf,
 }
@@ -70,9 +134,21 @@ pub(crate) struct PredictArgs {
     /// Model file from `neuromotor fit`.
     #[arg(long)]
     pub(crate) model: PathBuf,
-    /// CSV with the q…, qd…, qdd… columns.
+    /// CSV with the joint columns (as for fit).
     #[arg(long)]
     pub(crate) data: PathBuf,
+    /// Column names, as for fit.
+    #[arg(long)]
+    pub(crate) columns: Option<String>,
+    /// Sample step (s), to derive absent qd or qdd columns.
+    #[arg(long)]
+    pub(crate) dt: Option<f64>,
+    /// The derivative filter: central or savgol:WINDOW[:ORDER].
+    #[arg(long, default_value = "central")]
+    pub(crate) filter: String,
+    /// Where to write the predictions (CSV; default standard output), atomically.
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -36,7 +36,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Reproduce(a) => commands::reproduce::run(a),
         args::Command::Som(a) => commands::som::run(a),
         args::Command::Plan(a) => commands::plan::run(a),
-        args::Command::Fit(a) => commands::fit::run(a),
+        args::Command::Fit(a) => commands::fit::run(*a),
         args::Command::Predict(a) => commands::fit::predict(a),
     }
 }

@@ -277,6 +277,76 @@ fn fit_identifies_a_urdf_arm_and_predict_reproduces_it() {
 }
 
 #[test]
+fn fit_reads_renamed_columns_derives_accelerations_and_reports_physical_parameters() {
+    let dir = tmpdir("fitphys");
+    let urdf = export(&dir, "tsuji-ito");
+    let log = tsuji_log(&dir, true);
+    // The user's names, and no acceleration columns: q̈ comes from q̇ by a Savitzky–Golay filter.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let renamed: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            let c: Vec<&str> = l.split(',').collect();
+            let keep = [c[0], c[1], c[2], c[3], c[4], c[5], c[8], c[9]].join(",");
+            if i == 0 {
+                "t,run,pos1,pos2,vel1,vel2,effort_a,effort_b\n".to_string()
+            } else {
+                keep + "\n"
+            }
+        })
+        .collect();
+    let data = dir.join("renamed.csv");
+    std::fs::write(&data, renamed).unwrap();
+    let model = dir.join("m.json");
+    let o = neuromotor(&[
+        "fit",
+        "--data",
+        data.to_str().unwrap(),
+        "--columns",
+        "q=pos*;qd=vel*;tau=effort_a,effort_b",
+        "--dt",
+        "0.01",
+        "--filter",
+        "savgol:7:3",
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--tying",
+        "physical",
+        "--method",
+        "rigid-body,preorganized,features-online",
+        "--iterations",
+        "40",
+        "--hidden",
+        "8",
+        "--stop",
+        "g-index",
+        "--features",
+        "40",
+        "--split",
+        "trajectory-column:run",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("derived qdd from qd (Savitzky–Golay, window 7, order 3)"));
+    let out = stdout(&o);
+    for m in ["rigid-body", "preorganized", "features-online"] {
+        assert!(out.lines().any(|l| l.starts_with(m)), "{m}: {out}");
+    }
+    let line = out.lines().find(|l| l.starts_with("rigid-body")).unwrap();
+    let nmse: Vec<f64> =
+        line.split_whitespace().rev().take(2).map(|v| v.parse().unwrap()).collect();
+    assert!(nmse.iter().all(|v| *v < 1e-4), "{line}");
+    // The identified standard parameters beside the URDF's: the friction is recovered.
+    let params = std::fs::read_to_string(dir.join("m.parameters.csv")).unwrap();
+    assert!(params.starts_with("name,value,model\n"), "{params}");
+    let row = params.lines().find(|l| l.starts_with("\"shoulder.viscous\"")).unwrap();
+    let v: Vec<f64> = row.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+    assert!((v[0] - v[1]).abs() < 0.02 * v[1].abs(), "{row}");
+}
+
+#[test]
 fn fit_rejects_bad_logs_with_the_line_or_column() {
     let dir = tmpdir("fitbad");
     let log = tsuji_log(&dir, false);
@@ -296,7 +366,20 @@ fn fit_rejects_bad_logs_with_the_line_or_column() {
     );
     std::fs::write(&bad, text.replace("tau1,tau2", "f1,f2")).unwrap();
     let o = neuromotor(&["fit", "--data", bad.to_str().unwrap(), "--out", model.to_str().unwrap()]);
-    assert!(stderr(&o).contains("no tau1, tau2"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no target columns (tau1, tau2, …)"), "{}", stderr(&o));
+    for (args, want) in [
+        (&["--tying", "base"][..], "needs --urdf"),
+        (&["--columns", "x=foo*"][..], "unknown role 'x'"),
+        (&["--method", "magic"][..], "unknown method 'magic'"),
+        (&["--stop", "never"][..], "--stop must be"),
+        (&["--filter", "savgol:4"][..], "odd WINDOW"),
+    ] {
+        let mut all =
+            vec!["fit", "--data", log.to_str().unwrap(), "--out", model.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let o = neuromotor(&all);
+        assert!(!o.status.success() && stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
+    }
     let urdf = export(&dir, "sm2");
     let o = neuromotor(&[
         "fit",

@@ -25,6 +25,9 @@ pub enum ControlError {
     /// A trajectory could not be generated (an unreachable endpoint, no valid endpoint found).
     #[error("trajectory: {0}")]
     Trajectory(String),
+    /// A data file is malformed; the message names the file, line and column.
+    #[error("{0}")]
+    Data(String),
     /// From the plant or the arm model.
     #[error(transparent)]
     Robot(#[from] neuromotor_robot::RobotError),

@@ -1,5 +1,7 @@
 //! Integration tests of neuromotor-control.
 
+mod inverse_dynamics;
+
 use neuromotor_control::*;
 use neuromotor_robot::{models, Plant, PlantConfig, RigidArm, SensorConfig};
 
@@ -241,34 +243,4 @@ fn realtime_and_callback_runners_run_their_ticks() {
     assert!(plant.q().iter().all(|v| v.is_finite()));
     let e = run_callback(&mut tsuji_plant(), &cfg, |_, _| Torques::new(&[0.0])).unwrap_err();
     assert!(e.to_string().contains("1 torques for 2 joints"), "{e}");
-}
-
-#[test]
-fn least_squares_reports_parameters_the_data_do_not_excite() {
-    use neuromotor_control::inverse_dynamics::*;
-    let m = models::tsuji_ito();
-    // The elbow never moves: its parameters cannot be told apart from the shoulder's.
-    let mut x = Vec::new();
-    let mut y = Vec::new();
-    let mut ws = neuromotor_robot::Workspace::new(&m.chain);
-    for k in 0..200 {
-        let t = k as f64 * 0.05;
-        let (q, qd, qdd) = ([t.sin(), 0.3], [t.cos(), 0.0], [-t.sin(), 0.0]);
-        let mut tau = [0.0; 2];
-        neuromotor_robot::rnea(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut tau).unwrap();
-        x.extend(q.iter().chain(&qd).chain(&qdd));
-        y.extend(tau);
-    }
-    let data = Samples { dof: 2, outputs: 2, x, y };
-    let e = LinearModel::fit(
-        Basis::RigidBody {
-            chain: Box::new(m.chain.clone()),
-            gravity: [0.0, 0.0, -9.81],
-            smoothing: 0.01,
-        },
-        &data,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("not identifiable"), "{e}");
 }

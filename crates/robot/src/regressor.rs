@@ -231,6 +231,20 @@ impl BaseParameters {
             .collect()
     }
 
+    /// The map `K` (count × standard) with `π_b = K π`: 1 at each independent column, `β` at the
+    /// dependent ones.
+    pub fn matrix(&self) -> DMatrix<f64> {
+        let p = self.independent.len() + self.dependent.len();
+        let mut k = DMatrix::zeros(self.count(), p);
+        for (r, &i) in self.independent.iter().enumerate() {
+            k[(r, i)] = 1.0;
+            for (c, &d) in self.dependent.iter().enumerate() {
+                k[(r, d)] = self.beta[(r, c)];
+            }
+        }
+        k
+    }
+
     /// Copies the independent columns of a full regressor `y` into `out` (rows × count).
     pub fn reduce(&self, y: &DMatrix<f64>, out: &mut DMatrix<f64>) {
         for (c, &i) in self.independent.iter().enumerate() {

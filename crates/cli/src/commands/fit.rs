@@ -1,11 +1,17 @@
 //! `neuromotor fit` and `neuromotor predict`: inverse-dynamics models from the user's logs.
 
-use std::collections::HashMap;
-use std::io::Write;
-use std::time::Instant;
+use std::fmt::Write as _;
 
 use anyhow::{bail, Context as _};
-use neuromotor_control::inverse_dynamics::{nmse, Basis, LinearModel, Mlp, Model, Samples};
+use neuromotor_control::inverse_dynamics::compare::{evaluate, Method, Settings};
+use neuromotor_control::inverse_dynamics::log::{
+    read_csv, validation_rows, ColumnMap, Derivative, ReadOptions, Split,
+};
+use neuromotor_control::inverse_dynamics::{
+    Coulomb, FeatureSpec, LayerSource, LayerSpec, Model, OptimizerKind, ResidualSpec, Stopping,
+    Terms, TrainSpec, Tying,
+};
+use neuromotor_nn::Activation;
 use neuromotor_robot::load_urdf;
 use serde::{Deserialize, Serialize};
 
@@ -13,6 +19,7 @@ use crate::args::{FitArgs, PredictArgs};
 use crate::output::write_atomic;
 
 const FORMAT: &str = "neuromotor-inverse-dynamics";
+const VERSION: u32 = 2;
 
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -25,259 +32,206 @@ struct ModelFile {
     model: Model,
 }
 
-/// A log read by header names.
-struct Log {
-    samples: Samples,
-    groups: Option<Vec<String>>,
+fn terms(a: &FitArgs) -> anyhow::Result<Terms> {
+    let coulomb = match a.coulomb.as_str() {
+        "sign" => Coulomb::Sign,
+        s => match s.strip_prefix("tanh:").and_then(|v| v.parse::<f64>().ok()) {
+            Some(eps) if eps > 0.0 && eps.is_finite() => Coulomb::Tanh { smoothing: eps },
+            _ => bail!("--coulomb must be sign or tanh:EPSILON with EPSILON > 0, got '{s}'"),
+        },
+    };
+    let parts: Vec<&str> = a.friction.split(',').map(str::trim).collect();
+    for p in &parts {
+        if !matches!(*p, "none" | "viscous" | "coulomb") {
+            bail!("--friction takes none, viscous, coulomb or viscous,coulomb, got '{p}'");
+        }
+    }
+    Ok(Terms {
+        viscous: parts.contains(&"viscous"),
+        coulomb: if parts.contains(&"coulomb") { coulomb } else { Coulomb::Off },
+        armature: !a.no_armature,
+    })
 }
 
-fn read_log(
-    path: &std::path::Path,
-    dt: Option<f64>,
-    group_col: Option<&str>,
-    need_tau: bool,
-) -> anyhow::Result<Log> {
-    let file =
-        std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
-    let header: Vec<String> = rdr
-        .headers()
-        .with_context(|| format!("{}: cannot read the header", path.display()))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    let find = |prefix: &str| -> Vec<usize> {
-        let mut v: Vec<(usize, usize)> = header
-            .iter()
-            .enumerate()
-            .filter_map(|(c, h)| {
-                h.strip_prefix(prefix).and_then(|rest| rest.parse::<usize>().ok()).map(|k| (k, c))
-            })
-            .collect();
-        v.sort();
-        v.into_iter().map(|x| x.1).collect()
+fn train_spec(a: &FitArgs) -> anyhow::Result<TrainSpec> {
+    let mut optimizer = OptimizerKind::parse(&a.optimizer).map_err(anyhow::Error::msg)?;
+    if let Some(lr) = a.lr {
+        if !(lr > 0.0 && lr.is_finite()) {
+            bail!("--lr must be > 0, got {lr}");
+        }
+        match &mut optimizer {
+            OptimizerKind::Sgd { lr: r }
+            | OptimizerKind::Momentum { lr: r, .. }
+            | OptimizerKind::Adam { lr: r } => *r = lr,
+            OptimizerKind::DeltaBarDelta { rate, .. } => *rate = lr,
+        }
+    }
+    let stopping = match a.stop.as_str() {
+        "g-index" => Stopping::GeneralizationIndex { patience: a.patience },
+        "held-out" => Stopping::HeldOut { patience: a.patience },
+        "none" => Stopping::Iterations,
+        s => bail!("--stop must be g-index, held-out or none, got '{s}'"),
     };
-    let (q, qd, qdd, tau) = (find("q"), find("qd"), find("qdd"), find("tau"));
-    let n = q.len();
-    if n == 0 {
-        bail!("{}:1: no q1, q2, … columns in the header ({})", path.display(), header.join(","));
-    }
-    if qd.len() != n {
-        bail!("{}:1: {} q columns but {} qd columns", path.display(), n, qd.len());
-    }
-    if !qdd.is_empty() && qdd.len() != n {
-        bail!("{}:1: {} q columns but {} qdd columns", path.display(), n, qdd.len());
-    }
-    if qdd.is_empty() && dt.is_none() {
-        bail!(
-            "{}:1: no qdd columns; give --dt to derive them from qd by central differences",
-            path.display()
-        );
-    }
-    if need_tau && tau.is_empty() {
-        bail!("{}:1: no tau1, tau2, … columns", path.display());
-    }
-    let gcol = match group_col {
-        Some(name) => Some(
-            header
-                .iter()
-                .position(|h| h == name)
-                .with_context(|| format!("{}:1: no column named '{name}'", path.display()))?,
-        ),
-        None => None,
+    Ok(TrainSpec {
+        optimizer,
+        iterations: a.iterations,
+        stopping,
+        train_known: !a.freeze_known,
+        seed: a.seed,
+    })
+}
+
+fn residual(a: &FitArgs) -> anyhow::Result<ResidualSpec> {
+    let hidden: Vec<usize> = a
+        .hidden
+        .split(',')
+        .map(|v| v.trim().parse::<usize>().ok().filter(|h| *h > 0))
+        .collect::<Option<_>>()
+        .with_context(|| format!("--hidden takes widths like 32,32, got '{}'", a.hidden))?;
+    let activation = match a.activation.as_str() {
+        "tanh" => Activation::Tanh,
+        "sigmoid" => Activation::Sigmoid,
+        s => bail!("--activation must be tanh or sigmoid, got '{s}'"),
     };
-    let (mut x, mut y, mut groups) = (Vec::new(), Vec::new(), Vec::new());
-    let mut qd_rows: Vec<Vec<f64>> = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.with_context(|| format!("{}: malformed CSV", path.display()))?;
-        let line = rec.position().map_or(0, |p| p.line());
-        if rec.len() != header.len() {
-            bail!(
-                "{}:{line}: {} columns, but the header has {}",
-                path.display(),
-                rec.len(),
-                header.len()
-            );
-        }
-        let num = |c: usize| -> anyhow::Result<f64> {
-            let cell = &rec[c];
-            let v: f64 = cell.parse().map_err(|_| {
-                anyhow::anyhow!(
-                    "{}:{line}: column '{}': '{cell}' is not a number",
-                    path.display(),
-                    header[c]
-                )
-            })?;
-            if !v.is_finite() {
-                bail!("{}:{line}: column '{}': '{cell}' is not finite", path.display(), header[c]);
-            }
-            Ok(v)
-        };
-        for &c in q.iter().chain(&qd) {
-            x.push(num(c)?);
-        }
-        if qdd.is_empty() {
-            qd_rows.push(qd.iter().map(|&c| num(c)).collect::<anyhow::Result<_>>()?);
-            x.extend(std::iter::repeat_n(0.0, n));
-        } else {
-            for &c in &qdd {
-                x.push(num(c)?);
-            }
-        }
-        for &c in &tau {
-            y.push(num(c)?);
-        }
-        if let Some(g) = gcol {
-            groups.push(rec[g].to_string());
-        }
-    }
-    let rows = x.len() / (3 * n);
-    if rows < 3 {
-        bail!("{}: {rows} data rows are too few", path.display());
-    }
-    if let (true, Some(dt)) = (qdd.is_empty(), dt) {
-        // Central differences of qd, within each trajectory (one-sided at its ends).
-        for r in 0..rows {
-            let same = |a: usize| groups.is_empty() || groups[a] == groups[r];
-            let prev = if r > 0 && same(r - 1) { r - 1 } else { r };
-            let next = if r + 1 < rows && same(r + 1) { r + 1 } else { r };
-            let span = (next - prev) as f64 * dt;
-            for j in 0..n {
-                x[r * 3 * n + 2 * n + j] =
-                    if span > 0.0 { (qd_rows[next][j] - qd_rows[prev][j]) / span } else { 0.0 };
-            }
-        }
-    }
-    Ok(Log { samples: Samples { dof: n, outputs: tau.len(), x, y }, groups: gcol.map(|_| groups) })
+    Ok(ResidualSpec { hidden, activation })
 }
 
 pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
-    let (group, frac) = match a.split.split_once(':') {
-        Some(("blocks", f)) => (
-            None,
-            f.parse::<f64>().ok().filter(|v| *v > 0.0 && *v < 1.0).with_context(|| {
-                format!("--split blocks:FRACTION needs 0 < FRACTION < 1, got '{f}'")
-            })?,
-        ),
-        Some(("trajectory-column", name)) => (Some(name.to_string()), 0.7),
-        _ => bail!("--split must be blocks:FRACTION or trajectory-column:NAME, got '{}'", a.split),
+    let split = Split::parse(&a.split)?;
+    if !(a.validation > 0.0 && a.validation < 1.0) {
+        bail!("--validation must be a fraction in (0, 1), got {}", a.validation);
+    }
+    let opts = ReadOptions {
+        columns: match &a.columns {
+            Some(c) => ColumnMap::parse(c)?,
+            None => ColumnMap::default(),
+        },
+        dt: a.dt,
+        derivative: Derivative::parse(&a.filter)?,
+        qdd_from_q: a.qdd_from_q,
+        group: split.column().map(str::to_string),
+        need_targets: true,
     };
-    let log = read_log(&a.data, a.dt, group.as_deref(), true)?;
-    let s = &log.samples;
-    let rows = s.len();
-    let (train_rows, test_rows): (Vec<usize>, Vec<usize>) = match &log.groups {
-        Some(g) => {
-            let mut order: Vec<&String> = Vec::new();
-            for v in g {
-                if !order.contains(&v) {
-                    order.push(v);
-                }
-            }
-            if order.len() < 2 {
-                bail!(
-                    "{}: the trajectory column has one value; nothing to hold out",
-                    a.data.display()
-                );
-            }
-            let cut = ((order.len() as f64 * 0.7).round() as usize).clamp(1, order.len() - 1);
-            let held: HashMap<&String, bool> =
-                order.iter().enumerate().map(|(i, v)| (*v, i >= cut)).collect();
-            (0..rows).partition(|&r| !held[&g[r]])
-        }
-        None => {
-            let cut = ((rows as f64 * frac).round() as usize).clamp(1, rows - 1);
-            ((0..cut).collect(), (cut..rows).collect())
-        }
+    let terms = terms(&a)?;
+    let train_spec = train_spec(&a)?;
+    let residual = residual(&a)?;
+    let length_scale = match a.length_scale.as_str() {
+        "auto" => 0.0,
+        s => s.parse::<f64>().ok().filter(|v| *v > 0.0).with_context(|| {
+            format!("--length-scale must be auto or a positive number, got '{s}'")
+        })?,
     };
-    let train = s.select(&train_rows);
-    let test = s.select(&test_rows);
+    if a.features == 0 || !(a.ridge > 0.0) {
+        bail!("--features must be ≥ 1 and --ridge > 0");
+    }
     let chain = a.urdf.as_ref().map(load_urdf).transpose()?;
+    let log = read_csv(&a.data, &opts)?;
+    let s = &log.samples;
     if let Some(c) = &chain {
         if c.dof() != s.dof {
             bail!(
-                "{}: the arm has {} joints but {} has {} q columns",
+                "{}: the arm has {} joints but {} has {} position columns",
                 a.urdf.as_ref().expect("some").display(),
                 c.dof(),
                 a.data.display(),
                 s.dof
             );
         }
+        if s.outputs != s.dof {
+            bail!(
+                "{}: {} target columns for {} joints; the rigid-body layer predicts joint \
+                 torques (leave out --urdf for other outputs)",
+                a.data.display(),
+                s.outputs,
+                s.dof
+            );
+        }
     }
-    let basis = match &chain {
-        Some(c) if s.outputs == s.dof => {
-            Basis::RigidBody { chain: Box::new(c.clone()), gravity: a.gravity, smoothing: 0.01 }
-        }
-        _ => Basis::Generic { dof: s.dof, smoothing: 0.01 },
+    let tying: Tying = match &a.tying {
+        Some(t) => t.parse().map_err(anyhow::Error::msg)?,
+        None if chain.is_some() => Tying::Base,
+        None => Tying::Free,
     };
-    let methods: Vec<&str> = match a.method.as_str() {
-        "all" => {
-            if matches!(basis, Basis::RigidBody { .. }) {
-                vec!["rigid-body", "mlp", "preorganized"]
-            } else {
-                vec!["known-functions", "mlp", "preorganized"]
-            }
-        }
-        "rigid-body" if chain.is_none() => bail!("--method rigid-body needs --urdf"),
-        m @ ("rigid-body" | "mlp" | "preorganized") => vec![m],
-        other => bail!("unknown method '{other}' (rigid-body, mlp, preorganized, all)"),
+    if chain.is_none() && tying != Tying::Free {
+        bail!("--tying {} ties weights to an arm's parameters and needs --urdf", tying.name());
+    }
+    let layer = chain.as_ref().map(|c| LayerSpec {
+        source: LayerSource::RigidBody { chain: Box::new(c.clone()), gravity: a.gravity },
+        terms,
+        tying,
+        seed: a.seed,
+        prune_zero: a.prune_zero,
+    });
+    let rigid = layer.is_some();
+    let methods: Vec<Method> = if a.method == "all" {
+        vec![Method::Known, Method::Mlp, Method::Preorganized, Method::Features]
+    } else {
+        a.method
+            .split(',')
+            .map(|m| Method::parse(m.trim()).map_err(anyhow::Error::msg))
+            .collect::<anyhow::Result<_>>()?
     };
+    let (train_rows, test_rows) = split.rows(&log)?;
+    let (fit_rows, val_rows) = validation_rows(&train_rows, log.groups.as_deref(), a.validation);
+    let (fit, test) = (s.select(&fit_rows), s.select(&test_rows));
+    let val = (!val_rows.is_empty()).then(|| s.select(&val_rows));
+    let settings = Settings {
+        layer,
+        terms,
+        residual,
+        train: train_spec,
+        features: FeatureSpec { features: a.features, length_scale, ridge: a.ridge, seed: a.seed },
+    };
+    for d in &log.derived {
+        eprintln!("derived {d}");
+    }
     println!(
-        "{} rows ({} training, {} held out), {} joints, {} outputs",
-        rows,
-        train.len(),
+        "{} rows: {} fit, {} validation, {} held out; {} joints, {} outputs",
+        s.len(),
+        fit.len(),
+        val.as_ref().map_or(0, |v| v.len()),
         test.len(),
         s.dof,
         s.outputs
     );
     println!(
-        "{:<16} {:>10} {:>14} {:>10}  nMSE per output (held out)",
+        "{:<16} {:>9} {:>13} {:>10}  nMSE per output (held out)",
         "method", "fit (s)", "predict (µs)", "MSE"
     );
-    let mut best: Option<(f64, String, Model)> = None;
     let mut table = format!(
         "method,fit_s,predict_us_per_sample,mse,{}\n",
         (1..=s.outputs).map(|k| format!("nmse_{k}")).collect::<Vec<_>>().join(",")
     );
+    let mut best: Option<(f64, String, Model)> = None;
     for m in methods {
-        let t0 = Instant::now();
-        let model = match m {
-            "rigid-body" | "known-functions" => {
-                Model::Linear(LinearModel::fit(basis.clone(), &train)?)
-            }
-            "mlp" => Model::Mlp(Mlp::fit(
-                3 * s.dof,
-                s.outputs,
-                &train.x,
-                &train.y,
-                a.hidden,
-                a.iterations,
-                a.seed,
-            )?),
-            _ => Model::fit_preorganized(basis.clone(), &train, a.hidden, a.iterations, a.seed)?,
-        };
-        let fit_s = t0.elapsed().as_secs_f64();
-        let t1 = Instant::now();
-        let pred = model.predict(s.dof, s.outputs, &test.x)?;
-        let per = t1.elapsed().as_secs_f64() * 1e6 / test.len().max(1) as f64;
-        let e = nmse(&test.y, &pred, s.outputs);
-        let mse = neuromotor_control::inverse_dynamics::mse(&test.y, &pred);
+        let name = m.name(rigid);
+        let o = evaluate(m, &settings, &fit, val.as_ref(), &test)
+            .with_context(|| format!("{name} on {}", a.data.display()))?;
         println!(
-            "{m:<16} {fit_s:>10.3} {per:>14.2} {mse:>10.3e}  {}",
-            e.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
+            "{name:<16} {:>9.3} {:>13.2} {:>10.3e}  {}",
+            o.fit_seconds,
+            o.predict_micros,
+            o.mse,
+            o.nmse.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
         );
-        table.push_str(&format!(
-            "{m},{fit_s:?},{per:?},{mse:?},{}\n",
-            e.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",")
-        ));
-        let score = e.iter().sum::<f64>();
+        writeln!(
+            table,
+            "{name},{:?},{:?},{:?},{}",
+            o.fit_seconds,
+            o.predict_micros,
+            o.mse,
+            o.nmse.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",")
+        )?;
+        let score = o.nmse.iter().sum::<f64>();
         if best.as_ref().is_none_or(|b| score < b.0) {
-            best = Some((score, m.to_string(), model));
+            best = Some((score, name.to_string(), o.model));
         }
     }
-    let (_, method, model) = best.expect("at least one method");
+    let (_, method, model) = best.context("no method given")?;
+    let params = parameter_table(&model);
     let file = ModelFile {
         format: FORMAT.into(),
-        version: 1,
+        version: VERSION,
         dof: s.dof,
         outputs: s.outputs,
         method: method.clone(),
@@ -286,29 +240,64 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     write_atomic(&a.out, serde_json::to_string(&file)?.as_bytes())?;
     let cmp = a.out.with_extension("comparison.csv");
     write_atomic(&cmp, table.as_bytes())?;
-    eprintln!(
-        "saved the {method} model to {} and the comparison to {}",
-        a.out.display(),
-        cmp.display()
-    );
+    let mut saved = format!("the comparison to {}", cmp.display());
+    if let Some(t) = params {
+        let p = a.out.with_extension("parameters.csv");
+        write_atomic(&p, t.as_bytes())?;
+        saved.push_str(&format!(" and the known layer's parameters to {}", p.display()));
+    }
+    eprintln!("saved the {method} model to {}, {saved}", a.out.display());
     Ok(())
+}
+
+/// `name,value,model` rows of the known layer's parameters (with the URDF's own values).
+fn parameter_table(model: &Model) -> Option<String> {
+    let Model::Preorganized(m) = model else { return None };
+    let layer = m.layer()?;
+    let theta = m.parameters()?;
+    let (values, nominal) = match m.standard_parameters() {
+        Some(phi) => (phi, layer.nominal_standard().map(<[f64]>::to_vec)),
+        None => (theta.to_vec(), layer.nominal_weights()),
+    };
+    let names = layer.parameter_names();
+    let mut t = String::from("name,value,model\n");
+    for (k, (n, v)) in names.iter().zip(&values).enumerate() {
+        let nom = nominal.as_ref().map_or(String::new(), |x| format!("{:?}", x[k]));
+        t.push_str(&format!("\"{}\",{v:?},{nom}\n", n.replace('"', "'")));
+    }
+    Some(t)
 }
 
 pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&a.model)
         .with_context(|| format!("{}: cannot read", a.model.display()))?;
-    let f: ModelFile = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a model file", a.model.display()))?;
-    if f.format != FORMAT || f.version > 1 {
+    let head: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", a.model.display()))?;
+    let (format, version) = (
+        head.get("format").and_then(|v| v.as_str()).unwrap_or(""),
+        head.get("version").and_then(|v| v.as_u64()).unwrap_or(0),
+    );
+    if format != FORMAT || version != u64::from(VERSION) {
         bail!(
-            "{}: format '{}' version {} is not a model this build reads",
-            a.model.display(),
-            f.format,
-            f.version
+            "{}: format '{format}' version {version} is not a model this build reads ({FORMAT} \
+             version {VERSION})",
+            a.model.display()
         );
     }
-    let log = read_log(&a.data, None, None, false)?;
-    if log.samples.dof != f.dof {
+    let f: ModelFile = serde_json::from_value(head)
+        .with_context(|| format!("{}: not a valid model file", a.model.display()))?;
+    let opts = ReadOptions {
+        columns: match &a.columns {
+            Some(c) => ColumnMap::parse(c)?,
+            None => ColumnMap::default(),
+        },
+        dt: a.dt,
+        derivative: Derivative::parse(&a.filter)?,
+        need_targets: false,
+        ..ReadOptions::default()
+    };
+    let log = read_csv(&a.data, &opts)?;
+    if log.samples.dof != f.dof || f.model.dof() != f.dof {
         bail!(
             "{}: the model has {} joints; {} has {}",
             a.model.display(),
@@ -317,8 +306,8 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
             log.samples.dof
         );
     }
-    let pred = f.model.predict(f.dof, f.outputs, &log.samples.x)?;
-    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let pred = f.model.predict(&log.samples.x)?;
+    let mut out = String::new();
     writeln!(
         out,
         "{}",
@@ -326,6 +315,13 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     )?;
     for r in pred.chunks(f.outputs) {
         writeln!(out, "{}", r.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(","))?;
+    }
+    match &a.out {
+        Some(p) => write_atomic(p, out.as_bytes())?,
+        None => {
+            use std::io::Write;
+            std::io::stdout().lock().write_all(out.as_bytes())?;
+        }
     }
     Ok(())
 }
