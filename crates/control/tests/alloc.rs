@@ -108,3 +108,55 @@ fn the_control_step_allocates_nothing() {
         f.terms().feedback
     );
 }
+
+#[test]
+fn a_learned_inverse_dynamics_prediction_allocates_nothing() {
+    use neuromotor_control::inverse_dynamics::*;
+    use rand::{Rng, SeedableRng};
+    for (m, tying) in [
+        (models::sm2(), Tying::Free),
+        (models::seven_dof(), Tying::Base),
+        (models::seven_dof(), Tying::Consistent),
+    ] {
+        let n = m.chain.dof();
+        // Torques of the model at random states, plus a small extra term for the residual.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut ws = neuromotor_robot::Workspace::new(&m.chain);
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        let mut tau = vec![0.0; n];
+        for _ in 0..600 {
+            let row: Vec<f64> = (0..3 * n).map(|_| rng.random_range(-1.5..1.5)).collect();
+            let (q, rest) = row.split_at(n);
+            let (qd, qdd) = rest.split_at(n);
+            neuromotor_robot::rnea(&m.chain, &mut ws, q, qd, qdd, &m.gravity, &mut tau).unwrap();
+            x.extend_from_slice(&row);
+            y.extend(tau.iter().enumerate().map(|(i, v)| v + 0.1 * (row[i] * 2.0).sin()));
+        }
+        let data = Samples { dof: n, outputs: n, x, y };
+        let spec =
+            TrainSpec { iterations: 3, stopping: Stopping::Iterations, ..TrainSpec::default() };
+        let residual =
+            ResidualSpec { hidden: vec![8], activation: neuromotor_nn::Activation::Tanh };
+        let layer = KnownLayer::new(LayerSpec {
+            source: LayerSource::RigidBody {
+                chain: Box::new(m.chain.clone()),
+                gravity: [m.gravity.x, m.gravity.y, m.gravity.z],
+            },
+            terms: Terms::NONE,
+            tying,
+            seed: 1,
+            prune_zero: false,
+        })
+        .unwrap();
+        let model = Preorganized::fit(Some(layer), Some(&residual), &data, None, &spec).unwrap();
+        let mut pws = model.workspace();
+        let mut out = vec![0.0; n];
+        model.predict_into(&mut pws, data.row(0), &mut out).unwrap();
+        let before = COUNT.with(|c| c.get());
+        for r in 0..50 {
+            model.predict_into(&mut pws, data.row(r), &mut out).unwrap();
+        }
+        assert_eq!(COUNT.with(|c| c.get()) - before, 0, "{} {tying:?}", m.name);
+        assert!(out.iter().all(|v| v.is_finite()));
+    }
+}

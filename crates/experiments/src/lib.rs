@@ -15,6 +15,7 @@
 #![deny(missing_docs)]
 
 pub mod dynamics;
+pub mod inverse_dynamics;
 pub mod newton_xu;
 mod registry;
 mod report;

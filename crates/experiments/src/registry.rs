@@ -1,7 +1,7 @@
 //! The table of experiments the CLI lists and runs.
 
 use crate::report::Report;
-use crate::{dynamics, newton_xu, sayers, tsuji_arm, tsuji_table1, Result};
+use crate::{dynamics, inverse_dynamics, newton_xu, sayers, tsuji_arm, tsuji_table1, Result};
 
 /// Reports progress of a long run (the CLI draws a bar).
 pub trait Progress: Sync {
@@ -61,6 +61,11 @@ pub const EXPERIMENTS: &[Entry] = &[
     Entry { name: dynamics::NAME, title: dynamics::TITLE, run: dynamics::outcome },
     Entry { name: tsuji_table1::NAME, title: tsuji_table1::TITLE, run: tsuji_table1::outcome },
     Entry { name: tsuji_arm::NAME, title: tsuji_arm::TITLE, run: tsuji_arm::outcome },
+    Entry {
+        name: inverse_dynamics::NAME,
+        title: inverse_dynamics::TITLE,
+        run: inverse_dynamics::outcome,
+    },
     Entry { name: newton_xu::NAME, title: newton_xu::TITLE, run: newton_xu::outcome },
     Entry { name: sayers::NAME, title: sayers::TITLE, run: sayers::outcome },
 ];

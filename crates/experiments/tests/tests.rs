@@ -192,3 +192,45 @@ mod tsuji_arm {
         assert_eq!(h.g.len(), 300);
     }
 }
+
+mod inverse_dynamics {
+    use neuromotor_experiments::inverse_dynamics::*;
+    use neuromotor_experiments::tsuji_arm::arm_data;
+    use neuromotor_experiments::{Context, NoProgress};
+
+    #[test]
+    fn the_automatic_layer_is_fig_4_with_the_papers_weights() {
+        let (units, ranks, unpruned) = automatic_layer(&arm_data(1001)).unwrap();
+        assert_eq!(units.len(), 10);
+        assert_eq!(ranks, vec![(6, 6, 6), (4, 4, 4)]);
+        assert!(unpruned > units.len());
+        for u in &units {
+            let paper = u.paper_weight.unwrap_or_else(|| panic!("{} matches no unit", u.name));
+            assert!(
+                (u.model_weight - paper).abs() < 1e-12,
+                "{}: {} vs {paper}",
+                u.name,
+                u.model_weight
+            );
+        }
+    }
+
+    #[test]
+    fn friction_columns_and_the_residual_network_each_beat_the_rigid_body_layer() {
+        let t = tyings(&Context { progress: &NoProgress, seed: 1 }).unwrap();
+        let e = |label: &str| t.iter().find(|r| r.label.starts_with(label)).unwrap();
+        let rigid = e("base, rigid body only").held_out_error;
+        assert!(e("base + friction").held_out_error < 0.2 * rigid, "{t:?}");
+        assert!(e("preorganized: base").held_out_error < 0.6 * rigid, "{t:?}");
+        assert_eq!(e("consistent").consistent, Some(true));
+    }
+
+    #[test]
+    fn delan_characters_are_fitted_far_below_delans_error() {
+        let (_, runs) = delan(&Context { progress: &NoProgress, seed: 1 }).unwrap().unwrap();
+        let known = runs.iter().find(|r| r.method == "known-functions").unwrap();
+        assert!(known.mse < 1e-6 * DELAN_MSE, "{known:?}");
+        let mlp = runs.iter().find(|r| r.method == "mlp").unwrap();
+        assert!(mlp.mse < 20.0 * DELAN_MSE, "{mlp:?}");
+    }
+}

@@ -1,0 +1,579 @@
+//! `inverse-dynamics`: the preorganized layer generalised — built automatically from the
+//! Tsuji–Ito arm's model and compared with the paper's hand-built one; the weight tyings and
+//! joint training on the paper's data; and the methods on real data nobody here generated
+//! (the DeLaN characters, shipped in `data/`, and the iCub arm, read from `../shared/data`
+//! when present).
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::DMatrix;
+use neuromotor_control::inverse_dynamics::compare::{evaluate, Method, Settings};
+use neuromotor_control::inverse_dynamics::log::{read_csv, validation_rows, ReadOptions, Split};
+use neuromotor_control::inverse_dynamics::{
+    is_physically_consistent, Coulomb, FeatureSpec, KnownLayer, LayerSource, LayerSpec,
+    OptimizerKind, Preorganized, ResidualSpec, Samples, Stopping, Terms, TrainSpec, Tying,
+};
+use neuromotor_nn::Activation;
+use neuromotor_robot::models;
+use serde::{Deserialize, Serialize};
+
+use crate::registry::{Context, Outcome};
+use crate::report::{Block, Cell, Report, Section, Table};
+use crate::tsuji_arm::{arm_data, true_weights, ArmData, UNITS};
+use crate::Result;
+
+/// Registry name.
+pub const NAME: &str = "inverse-dynamics";
+/// Registry title.
+pub const TITLE: &str =
+    "Preorganized layers from any arm's model; tyings, joint training; DeLaN and iCub data";
+
+/// DeLaN's published torque MSE on the character data.
+pub const DELAN_MSE: f64 = 4.327e-4;
+/// The iCub reference range of nMSE (incremental sparse-spectrum GP, predict then update).
+pub const ICUB_REFERENCE: (f64, f64) = (0.020, 0.034);
+
+/// One unit of the automatic layer for the Tsuji–Ito arm.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct AutoUnit {
+    /// Output (1 or 2).
+    pub joint: usize,
+    /// The layer's own name (`tauJ:MONOMIAL:BASE-COLUMN`).
+    pub name: String,
+    /// The hand-built unit it equals up to a constant factor, if any.
+    pub hand_built: Option<String>,
+    /// That factor `c` (unit = c × hand-built unit).
+    pub factor: f64,
+    /// Its weight implied by the arm's model, in the paper's units (× factor).
+    pub model_weight: f64,
+    /// Least squares on the paper's noisy training set, in the paper's units.
+    pub fitted_weight: f64,
+    /// The paper's p1, p2, p3 combination for the hand-built unit.
+    pub paper_weight: Option<f64>,
+}
+
+/// One method on the paper's data.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TyingRun {
+    /// What was fitted.
+    pub label: String,
+    /// Trainable parameters of the known layer.
+    pub parameters: usize,
+    /// Mean normalized error (Eq. 12) over the nine held-out sets.
+    pub held_out_error: f64,
+    /// Whether every link's identified parameters are physically consistent (physical tyings).
+    pub consistent: Option<bool>,
+}
+
+/// One method on one real data set.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DataRun {
+    /// Method name.
+    pub method: String,
+    /// Held-out MSE (all outputs).
+    pub mse: f64,
+    /// Held-out nMSE per output.
+    pub nmse: Vec<f64>,
+    /// Fitting time, s.
+    pub fit_seconds: f64,
+    /// Prediction time per held-out row, µs.
+    pub predict_micros: f64,
+}
+
+/// Everything the experiment measured.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct InverseDynamicsResults {
+    /// The automatic layer's units.
+    pub units: Vec<AutoUnit>,
+    /// Rank of (automatic units, hand-built units, both) per joint on random states.
+    pub span_ranks: Vec<(usize, usize, usize)>,
+    /// Units of the layer without the on-axis assumption.
+    pub unpruned_units: usize,
+    /// Tyings and joint training on the paper's data.
+    pub tyings: Vec<TyingRun>,
+    /// DeLaN characters: rows (train, validation, held out) and the methods.
+    pub delan: Option<((usize, usize, usize), Vec<DataRun>)>,
+    /// iCub: the methods, or why not run.
+    pub icub: std::result::Result<Vec<DataRun>, String>,
+}
+
+fn samples_of(sets: &[&ArmData]) -> Samples {
+    let mut s = Samples { dof: 2, outputs: 2, x: vec![], y: vec![] };
+    for d in sets {
+        s.x.extend_from_slice(&d.inputs);
+        s.y.extend_from_slice(&d.targets);
+    }
+    s
+}
+
+fn tsuji_layer(terms: Terms, tying: Tying, prune_zero: bool) -> Result<KnownLayer> {
+    let arm = models::tsuji_ito();
+    Ok(KnownLayer::new(LayerSpec {
+        source: LayerSource::RigidBody {
+            chain: Box::new(arm.chain.clone()),
+            gravity: [arm.gravity.x, arm.gravity.y, arm.gravity.z],
+        },
+        terms,
+        tying,
+        seed: 1,
+        prune_zero,
+    })?)
+}
+
+/// Eq. 12, `Σ‖t − y‖² / Σ‖t‖²`.
+fn normalized_error(y: &[f64], pred: &[f64]) -> f64 {
+    let num: f64 = y.iter().zip(pred).map(|(a, b)| (a - b).powi(2)).sum();
+    num / y.iter().map(|v| v * v).sum::<f64>()
+}
+
+/// The hand-built unit a design column equals: its values at `states` against those of the
+/// seven units of Fig. 4, by least squares; `Some((index, factor))` when one unit explains it.
+fn match_unit(values: &[f64], states: &[[f64; 6]]) -> Option<(usize, f64)> {
+    let unit = |k: usize, x: &[f64; 6]| -> f64 {
+        let (c2, s2) = (x[1].cos(), x[1].sin());
+        [x[4], x[5], c2 * x[4], c2 * x[5], s2 * x[2] * x[2], s2 * x[3] * x[3], s2 * x[2] * x[3]][k]
+    };
+    let norm: f64 = values.iter().map(|v| v * v).sum::<f64>().sqrt();
+    (0..7).find_map(|k| {
+        let u: Vec<f64> = states.iter().map(|x| unit(k, x)).collect();
+        let uu: f64 = u.iter().map(|v| v * v).sum();
+        let c = values.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>() / uu;
+        let r: f64 = values.iter().zip(&u).map(|(a, b)| (a - c * b).powi(2)).sum::<f64>().sqrt();
+        (r < 1e-9 * norm).then_some((k, c))
+    })
+}
+
+fn rank(m: &DMatrix<f64>) -> usize {
+    let sv = m.clone().svd(false, false).singular_values;
+    let max = sv.max();
+    sv.iter().filter(|&&s| s > 1e-9 * max).count()
+}
+
+/// The automatic layer of the Tsuji–Ito arm beside the hand-built one: its units, the span
+/// check's ranks per joint, and the unit count without the on-axis assumption.
+pub fn automatic_layer(
+    teach: &ArmData,
+) -> Result<(Vec<AutoUnit>, Vec<(usize, usize, usize)>, usize)> {
+    let layer = tsuji_layer(Terms::NONE, Tying::Free, true)?;
+    let names = layer.names();
+    // Random states to identify each unit's function.
+    let mut states = Vec::new();
+    for k in 0..60 {
+        let t = k as f64;
+        states.push([
+            (1.7 * t).sin() * 2.0,
+            (0.9 * t + 0.3).cos() * 2.5,
+            (2.3 * t).sin() * 2.0,
+            (1.1 * t + 1.0).cos() * 2.0,
+            (0.7 * t + 2.0).sin() * 3.0,
+            (1.9 * t).cos() * 3.0,
+        ]);
+    }
+    let mut lw = layer.workspace();
+    let mut d = vec![0.0; layer.design_len()];
+    let mut cols = vec![vec![0.0; states.len()]; layer.width()];
+    for (r, x) in states.iter().enumerate() {
+        layer.design(&mut lw, x, &mut d);
+        for (u, col) in cols.iter_mut().enumerate() {
+            col[r] = d[u];
+        }
+    }
+    let model = layer.nominal_weights().expect("rigid body");
+    let fitted = layer.least_squares(&samples_of(&[teach]))?;
+    let tw = true_weights();
+    let units = names
+        .iter()
+        .enumerate()
+        .map(|(u, name)| {
+            let joint = if name.starts_with("tau1:") { 1 } else { 2 };
+            let m = match_unit(&cols[u], &states);
+            let factor = m.map_or(1.0, |(_, c)| c);
+            AutoUnit {
+                joint,
+                name: name.clone(),
+                hand_built: m.map(|(k, _)| UNITS[k].to_string()),
+                factor,
+                model_weight: model[u] * factor,
+                fitted_weight: fitted[u] * factor,
+                paper_weight: m.and_then(|(k, _)| tw[joint - 1][k]),
+            }
+        })
+        .collect();
+    // The span check on the random states.
+    let mut ranks = Vec::new();
+    for j in 0..2 {
+        let us: Vec<usize> =
+            (0..names.len()).filter(|&u| names[u].starts_with(&format!("tau{}:", j + 1))).collect();
+        let hand: Vec<usize> = (0..7).filter(|&k| tw[j][k].is_some()).collect();
+        let n = states.len();
+        let mut both = DMatrix::zeros(n, us.len() + hand.len());
+        for (r, x) in states.iter().enumerate() {
+            for (c, &u) in us.iter().enumerate() {
+                both[(r, c)] = cols[u][r];
+            }
+            for (c, &k) in hand.iter().enumerate() {
+                let (c2, s2) = (x[1].cos(), x[1].sin());
+                both[(r, us.len() + c)] = [
+                    x[4],
+                    x[5],
+                    c2 * x[4],
+                    c2 * x[5],
+                    s2 * x[2] * x[2],
+                    s2 * x[3] * x[3],
+                    s2 * x[2] * x[3],
+                ][k];
+            }
+        }
+        let a = both.columns(0, us.len()).into_owned();
+        let h = both.columns(us.len(), hand.len()).into_owned();
+        ranks.push((rank(&a), rank(&h), rank(&both)));
+    }
+    let unpruned = tsuji_layer(Terms::NONE, Tying::Free, false)?.width();
+    Ok((units, ranks, unpruned))
+}
+
+/// The tyings and joint training on the tsuji-arm experiment's data.
+pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
+    let s = ctx.seed;
+    // The tsuji-arm experiment's sets: one to teach, one to validate, nine held out.
+    let teach = arm_data(s * 1000 + 1);
+    let val = arm_data(s * 1000 + 2);
+    let held: Vec<ArmData> = (0..9).map(|k| arm_data(s * 1000 + 10 + k)).collect();
+    let (train, validation) = (samples_of(&[&teach]), samples_of(&[&val]));
+    let friction = Terms { coulomb: Coulomb::Tanh { smoothing: 0.01 }, ..Terms::default() };
+    let spec = TrainSpec {
+        optimizer: OptimizerKind::Adam { lr: 3e-3 },
+        iterations: 2000,
+        stopping: Stopping::GeneralizationIndex { patience: 300 },
+        train_known: true,
+        seed: s,
+    };
+    let residual = ResidualSpec { hidden: vec![7, 7], activation: Activation::Sigmoid };
+    let cases: Vec<(&str, Option<KnownLayer>, bool)> = vec![
+        (
+            "free (Fig. 4 units), rigid body only",
+            Some(tsuji_layer(Terms::NONE, Tying::Free, true)?),
+            false,
+        ),
+        ("base, rigid body only", Some(tsuji_layer(Terms::NONE, Tying::Base, false)?), false),
+        (
+            "base + friction and armature columns",
+            Some(tsuji_layer(friction, Tying::Base, false)?),
+            false,
+        ),
+        (
+            "physical + friction and armature",
+            Some(tsuji_layer(friction, Tying::Physical, false)?),
+            false,
+        ),
+        (
+            "consistent + friction and armature",
+            Some(tsuji_layer(friction, Tying::Consistent, false)?),
+            false,
+        ),
+        (
+            "preorganized: free units + 7×2 sigmoid residual, G(k) stop",
+            Some(tsuji_layer(Terms::NONE, Tying::Free, true)?),
+            true,
+        ),
+        (
+            "preorganized: base + 7×2 sigmoid residual, G(k) stop",
+            Some(tsuji_layer(Terms::NONE, Tying::Base, false)?),
+            true,
+        ),
+        ("sigmoid network alone (7×2), G(k) stop", None, true),
+    ];
+    ctx.progress.stage("inverse-dynamics: tyings", cases.len() as u64);
+    let mut out = Vec::new();
+    for (label, layer, net) in cases {
+        let parameters = layer.as_ref().map_or(0, |l| l.n_params());
+        let m =
+            Preorganized::fit(layer, net.then_some(&residual), &train, Some(&validation), &spec)?;
+        let mut e = 0.0;
+        for h in &held {
+            let p = m.predict(&h.inputs)?;
+            e += normalized_error(&h.targets, &p) / held.len() as f64;
+        }
+        let consistent = m
+            .standard_parameters()
+            .map(|phi| (0..2).all(|l| is_physically_consistent(&phi[10 * l..10 * l + 10], 1e-9)));
+        out.push(TyingRun { label: label.into(), parameters, held_out_error: e, consistent });
+        ctx.progress.advance(1);
+    }
+    Ok(out)
+}
+
+fn settings(seed: u64, features: usize) -> Settings {
+    Settings {
+        layer: None,
+        terms: Terms { coulomb: Coulomb::Tanh { smoothing: 0.01 }, ..Terms::default() },
+        residual: ResidualSpec { hidden: vec![32, 32], activation: Activation::Tanh },
+        train: TrainSpec {
+            optimizer: OptimizerKind::Adam { lr: 3e-3 },
+            iterations: 2000,
+            stopping: Stopping::HeldOut { patience: 400 },
+            train_known: true,
+            seed,
+        },
+        features: FeatureSpec { features, length_scale: 0.0, ridge: 1e-3, seed },
+    }
+}
+
+fn run_methods(
+    methods: &[Method],
+    settings: &Settings,
+    fit: &Samples,
+    val: Option<&Samples>,
+    test: &Samples,
+    ctx: &Context<'_>,
+) -> Result<Vec<DataRun>> {
+    let mut runs = Vec::new();
+    for &m in methods {
+        let o = evaluate(m, settings, fit, val, test)?;
+        runs.push(DataRun {
+            method: m.name(false).into(),
+            mse: o.mse,
+            nmse: o.nmse,
+            fit_seconds: o.fit_seconds,
+            predict_micros: o.predict_micros,
+        });
+        ctx.progress.advance(1);
+    }
+    Ok(runs)
+}
+
+/// The project's copy of the DeLaN character data.
+pub fn delan_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/delan-character-2link.csv")
+}
+
+/// The methods on the DeLaN characters (`None` without the project's copy).
+pub fn delan(ctx: &Context<'_>) -> Result<Option<((usize, usize, usize), Vec<DataRun>)>> {
+    let path = delan_path();
+    if !path.exists() {
+        return Ok(None);
+    }
+    let opts = ReadOptions { group: Some("trajectory".into()), ..ReadOptions::default() };
+    let log = read_csv(&path, &opts)?;
+    let split = Split::Trajectories { column: "trajectory".into(), held_out: 0.3 };
+    let (train, test) = split.rows(&log)?;
+    let (fit, val) = validation_rows(&train, log.groups.as_deref(), 0.2);
+    let s = &log.samples;
+    let (f, v, t) = (s.select(&fit), s.select(&val), s.select(&test));
+    let methods = [Method::Known, Method::Mlp, Method::Preorganized, Method::Features];
+    ctx.progress.stage("inverse-dynamics: DeLaN characters", methods.len() as u64);
+    let runs = run_methods(&methods, &settings(ctx.seed, 500), &f, Some(&v), &t, ctx)?;
+    Ok(Some(((f.len(), v.len(), t.len()), runs)))
+}
+
+/// Reads the iCub files (whitespace-separated, degrees) into samples (radians).
+pub fn read_icub(path: &Path) -> std::result::Result<Samples, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut s = Samples { dof: 4, outputs: 6, x: vec![], y: vec![] };
+    for (i, line) in text.lines().enumerate() {
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|c| c.parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|e| format!("{}:{}: {e}", path.display(), i + 1))?;
+        if v.is_empty() {
+            continue;
+        }
+        if v.len() != 18 || v.iter().any(|x| !x.is_finite()) {
+            return Err(format!("{}:{}: expected 18 finite numbers", path.display(), i + 1));
+        }
+        s.x.extend(v[..12].iter().map(|d| d.to_radians()));
+        s.y.extend_from_slice(&v[12..]);
+    }
+    Ok(s)
+}
+
+/// Where the iCub data are looked for.
+pub fn icub_dir() -> PathBuf {
+    std::env::var_os("NEUROMOTOR_ICUB_DATA").map(PathBuf::from).unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/icub-arm-dynamics")
+    })
+}
+
+fn icub(ctx: &Context<'_>) -> Result<std::result::Result<Vec<DataRun>, String>> {
+    let dir = icub_dir();
+    let (train, test) =
+        match (read_icub(&dir.join("icubdyn_train.dat")), read_icub(&dir.join("icubdyn_test.dat")))
+        {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(e), _) | (_, Err(e)) => return Ok(Err(e)),
+        };
+    let rows: Vec<usize> = (0..train.len()).collect();
+    let (fit, val) = validation_rows(&rows, None, 0.2);
+    let (f, v) = (train.select(&fit), train.select(&val));
+    let methods = [Method::Known, Method::Mlp, Method::Features, Method::FeaturesOnline];
+    ctx.progress.stage("inverse-dynamics: iCub", methods.len() as u64);
+    Ok(Ok(run_methods(&methods, &settings(ctx.seed, 1000), &f, Some(&v), &test, ctx)?))
+}
+
+/// Runs every part.
+pub fn run(ctx: &Context<'_>) -> Result<InverseDynamicsResults> {
+    let teach = arm_data(ctx.seed * 1000 + 1);
+    let (units, span_ranks, unpruned_units) = automatic_layer(&teach)?;
+    Ok(InverseDynamicsResults {
+        units,
+        span_ranks,
+        unpruned_units,
+        tyings: tyings(ctx)?,
+        delan: delan(ctx)?,
+        icub: icub(ctx)?,
+    })
+}
+
+fn data_table(name: &str, caption: &str, runs: &[DataRun], outputs: usize) -> Table {
+    let mut columns: Vec<String> =
+        ["method", "held-out MSE", "fit (s)", "predict (µs/row)"].map(String::from).to_vec();
+    columns.extend((1..=outputs).map(|k| format!("nMSE {k}")));
+    Table {
+        name: name.into(),
+        caption: caption.into(),
+        columns,
+        rows: runs
+            .iter()
+            .map(|r| {
+                let mut row = vec![
+                    Cell::text(&r.method),
+                    Cell::Num(r.mse, 3),
+                    Cell::Num(r.fit_seconds, 3),
+                    Cell::Num(r.predict_micros, 3),
+                ];
+                row.extend(r.nmse.iter().map(|v| Cell::Num(*v, 3)));
+                row
+            })
+            .collect(),
+    }
+}
+
+/// The report.
+pub fn report(r: &InverseDynamicsResults) -> Report {
+    let units = Table {
+        name: "automatic_layer".into(),
+        caption: "The layer built from the Tsuji–Ito arm's model (free tying, only the parameters \
+                  the model has), unit by unit beside the paper's hand-built unit; weights in \
+                  the paper's units (our unit = factor × theirs)"
+            .into(),
+        columns: [
+            "output",
+            "automatic unit",
+            "hand-built unit",
+            "factor",
+            "weight from the model",
+            "least squares (noisy, friction)",
+            "paper's p-combination",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: r
+            .units
+            .iter()
+            .map(|u| {
+                vec![
+                    Cell::text(format!("τ{}", u.joint)),
+                    Cell::text(&u.name),
+                    u.hand_built.as_ref().map_or(Cell::Empty, Cell::text),
+                    Cell::Num(u.factor, 4),
+                    Cell::Num(u.model_weight, 4),
+                    Cell::Num(u.fitted_weight, 4),
+                    u.paper_weight.map_or(Cell::Empty, |v| Cell::Num(v, 4)),
+                ]
+            })
+            .collect(),
+    };
+    let span = format!(
+        "Span check on 60 random states: ranks (automatic units, hand-built units, both) = \
+         {:?} for τ1 and {:?} for τ2 — equal ranks mean the same function space. Without the \
+         on-axis assumption (a centre of mass anywhere in the plane, i.e. `--prune-zero` off) the \
+         layer has {} units: sin q2 joins cos q2 in each product, a superset of the paper's.",
+        r.span_ranks[0], r.span_ranks[1], r.unpruned_units
+    );
+    let tyings = Table {
+        name: "tyings".into(),
+        caption: "On the tsuji-arm experiment's data (one noisy training set of 100 samples with \
+                  the arm's friction, one validation set, nine held-out sets): mean normalized \
+                  error (Eq. 12) over the held-out sets"
+            .into(),
+        columns: ["fit", "known-layer parameters", "held-out E", "physically consistent"]
+            .map(String::from)
+            .to_vec(),
+        rows: r
+            .tyings
+            .iter()
+            .map(|t| {
+                vec![
+                    Cell::text(&t.label),
+                    Cell::Int(t.parameters as i64),
+                    Cell::Num(t.held_out_error, 3),
+                    t.consistent.map_or(Cell::Empty, |c| Cell::text(if c { "yes" } else { "no" })),
+                ]
+            })
+            .collect(),
+    };
+    let mut real = Vec::new();
+    match &r.delan {
+        Some(((f, v, t), runs)) => {
+            let best = runs.iter().map(|x| x.mse).fold(f64::INFINITY, f64::min);
+            real.push(Block::Text(format!(
+                "DeLaN characters (`data/delan-character-2link.csv`, MIT, from the Deep \
+                 Lagrangian Networks repository): whole characters held out — {f} rows fit, {v} \
+                 validate, {t} held out. DeLaN's published torque MSE is {DELAN_MSE:.3e}; our \
+                 best here is {best:.3e}. The data are an exact rigid-body simulation, so the \
+                 generic known-function layer (no URDF) fits them to rounding error."
+            )));
+            real.push(Block::Table(data_table(
+                "delan",
+                "DeLaN characters, held-out characters",
+                runs,
+                2,
+            )));
+        }
+        None => real.push(Block::Text("DeLaN data not found in data/; skipped.".into())),
+    }
+    match &r.icub {
+        Ok(runs) => {
+            real.push(Block::Text(format!(
+                "iCub arm (`../shared/data/icub-arm-dynamics`, read in place, not copied): 4 \
+                 joints, 6 force/torque outputs; trained on the 2,000-row training file (its \
+                 last 20 % validate), scored on the 5,000-row test file. The reference, \
+                 incremental sparse-spectrum GP predicting then updating over the test stream, \
+                 reaches nMSE {:.3}–{:.3}; `features-online` (1,000 random Fourier features, \
+                 recursive least squares) follows the same protocol.",
+                ICUB_REFERENCE.0, ICUB_REFERENCE.1
+            )));
+            real.push(Block::Table(data_table("icub", "iCub arm, test file", runs, 6)));
+        }
+        Err(e) => real.push(Block::Text(format!("iCub data not available ({e}); skipped."))),
+    }
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "The preorganized layer is derived from the arm's dynamics regressor: for the \
+                  Tsuji–Ito arm it is exactly the paper's Fig. 4 layer, with weights that are the \
+                  paper's p1, p2, p3 combinations. Tying the weights to the base, standard or \
+                  physically consistent parameters, adding friction columns, and training jointly \
+                  with a residual network are compared on the paper's data; then the methods run \
+                  on two real data sets."
+            .into(),
+        sections: vec![
+            Section {
+                heading: "The automatic layer of the Tsuji–Ito arm".into(),
+                blocks: vec![Block::Table(units), Block::Text(span)],
+            },
+            Section {
+                heading: "Tyings and joint training".into(),
+                blocks: vec![Block::Table(tyings)],
+            },
+            Section { heading: "Real data".into(), blocks: real },
+        ],
+    }
+}
+
+/// Registry entry point.
+pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
+    let r = run(ctx)?;
+    Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)?, artifacts: vec![] })
+}
