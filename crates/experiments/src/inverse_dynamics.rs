@@ -52,6 +52,13 @@ pub struct AutoUnit {
     pub paper_weight: Option<f64>,
 }
 
+/// Rank of (automatic units, hand-built units, both), per joint.
+pub type SpanRanks = Vec<(usize, usize, usize)>;
+/// What [`automatic_layer`] returns: units, span ranks, unit count without pruning.
+pub type AutomaticLayer = (Vec<AutoUnit>, SpanRanks, usize);
+/// Rows (fit, validation, held out) and the methods' results on one data set.
+pub type DataSetRuns = ((usize, usize, usize), Vec<DataRun>);
+
 /// One method on the paper's data.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TyingRun {
@@ -86,13 +93,13 @@ pub struct InverseDynamicsResults {
     /// The automatic layer's units.
     pub units: Vec<AutoUnit>,
     /// Rank of (automatic units, hand-built units, both) per joint on random states.
-    pub span_ranks: Vec<(usize, usize, usize)>,
+    pub span_ranks: SpanRanks,
     /// Units of the layer without the on-axis assumption.
     pub unpruned_units: usize,
     /// Tyings and joint training on the paper's data.
     pub tyings: Vec<TyingRun>,
     /// DeLaN characters: rows (train, validation, held out) and the methods.
-    pub delan: Option<((usize, usize, usize), Vec<DataRun>)>,
+    pub delan: Option<DataSetRuns>,
     /// iCub: the methods, or why not run.
     pub icub: std::result::Result<Vec<DataRun>, String>,
 }
@@ -151,9 +158,7 @@ fn rank(m: &DMatrix<f64>) -> usize {
 
 /// The automatic layer of the Tsuji–Ito arm beside the hand-built one: its units, the span
 /// check's ranks per joint, and the unit count without the on-axis assumption.
-pub fn automatic_layer(
-    teach: &ArmData,
-) -> Result<(Vec<AutoUnit>, Vec<(usize, usize, usize)>, usize)> {
+pub fn automatic_layer(teach: &ArmData) -> Result<AutomaticLayer> {
     let layer = tsuji_layer(Terms::NONE, Tying::Free, true)?;
     let names = layer.names();
     // Random states to identify each unit's function.
@@ -348,7 +353,7 @@ pub fn delan_path() -> PathBuf {
 }
 
 /// The methods on the DeLaN characters (`None` without the project's copy).
-pub fn delan(ctx: &Context<'_>) -> Result<Option<((usize, usize, usize), Vec<DataRun>)>> {
+pub fn delan(ctx: &Context<'_>) -> Result<Option<DataSetRuns>> {
     let path = delan_path();
     if !path.exists() {
         return Ok(None);
