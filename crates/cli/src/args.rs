@@ -62,7 +62,7 @@ pub(crate) struct FitArgs {
     /// Sample step (s), to derive absent qd (from q) or qdd (from qd, or q) columns.
     #[arg(long)]
     pub(crate) dt: Option<f64>,
-    /// The derivative filter: central or savgol:WINDOW[:ORDER].
+    /// The derivative filter: central, savgol:WINDOW or savgol:WINDOW:ORDER.
     #[arg(long, default_value = "central")]
     pub(crate) filter: String,
     /// Derive qdd from q (twice) even when qd columns exist.
@@ -143,7 +143,7 @@ pub(crate) struct PredictArgs {
     /// Sample step (s), to derive absent qd or qdd columns.
     #[arg(long)]
     pub(crate) dt: Option<f64>,
-    /// The derivative filter: central or savgol:WINDOW[:ORDER].
+    /// The derivative filter: central, savgol:WINDOW or savgol:WINDOW:ORDER.
     #[arg(long, default_value = "central")]
     pub(crate) filter: String,
     /// Where to write the predictions (CSV; default standard output), atomically.
