@@ -36,6 +36,7 @@
 //!     terms: Terms::NONE,
 //!     tying: Tying::Base,
 //!     seed: 1,
+//!     prune_zero: false,
 //! })
 //! .unwrap();
 //! let theta = layer.least_squares(&data).unwrap();
