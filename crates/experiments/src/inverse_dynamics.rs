@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::registry::{Context, Outcome};
 use crate::report::{Block, Cell, Report, Section, Table};
-use crate::tsuji_arm::{arm_data, true_weights, ArmData, UNITS};
+use crate::tsuji_arm::{arm_data, true_weights, unit_values, ArmData, UNITS};
 use crate::Result;
 
 /// Registry name.
@@ -136,10 +136,7 @@ fn normalized_error(y: &[f64], pred: &[f64]) -> f64 {
 /// The hand-built unit a design column equals: its values at `states` against those of the
 /// seven units of Fig. 4, by least squares; `Some((index, factor))` when one unit explains it.
 fn match_unit(values: &[f64], states: &[[f64; 6]]) -> Option<(usize, f64)> {
-    let unit = |k: usize, x: &[f64; 6]| -> f64 {
-        let (c2, s2) = (x[1].cos(), x[1].sin());
-        [x[4], x[5], c2 * x[4], c2 * x[5], s2 * x[2] * x[2], s2 * x[3] * x[3], s2 * x[2] * x[3]][k]
-    };
+    let unit = |k: usize, x: &[f64; 6]| unit_values(x)[k];
     let norm: f64 = values.iter().map(|v| v * v).sum::<f64>().sqrt();
     (0..7).find_map(|k| {
         let u: Vec<f64> = states.iter().map(|x| unit(k, x)).collect();
@@ -217,16 +214,7 @@ pub fn automatic_layer(teach: &ArmData) -> Result<AutomaticLayer> {
                 both[(r, c)] = cols[u][r];
             }
             for (c, &k) in hand.iter().enumerate() {
-                let (c2, s2) = (x[1].cos(), x[1].sin());
-                both[(r, us.len() + c)] = [
-                    x[4],
-                    x[5],
-                    c2 * x[4],
-                    c2 * x[5],
-                    s2 * x[2] * x[2],
-                    s2 * x[3] * x[3],
-                    s2 * x[2] * x[3],
-                ][k];
+                both[(r, us.len() + c)] = unit_values(x)[k];
             }
         }
         let a = both.columns(0, us.len()).into_owned();

@@ -201,6 +201,12 @@ pub fn generalization_index(net: &Network, data: &ArmData) -> f64 {
     g_index(&error_sums(net, &mut net.workspace(), data))
 }
 
+/// The seven units of [`UNITS`] at `x = (q1, q2, q̇1, q̇2, q̈1, q̈2)`.
+pub fn unit_values(x: &[f64]) -> [f64; 7] {
+    let (c2, s2) = (x[1].cos(), x[1].sin());
+    [x[4], x[5], c2 * x[4], c2 * x[5], s2 * x[2] * x[2], s2 * x[3] * x[3], s2 * x[2] * x[3]]
+}
+
 /// The closed-form least-squares solution for the ten output weights of Fig. 4.
 pub fn least_squares(data: &ArmData) -> Vec<f64> {
     let tw = true_weights();
@@ -210,17 +216,7 @@ pub fn least_squares(data: &ArmData) -> Vec<f64> {
     let mut a = DMatrix::zeros(2 * SET_SIZE, cols.len());
     let mut b = DVector::zeros(2 * SET_SIZE);
     for s in 0..SET_SIZE {
-        let x = &data.inputs[6 * s..6 * s + 6];
-        let (c2, s2) = (x[1].cos(), x[1].sin());
-        let u = [
-            x[4],
-            x[5],
-            c2 * x[4],
-            c2 * x[5],
-            s2 * x[2] * x[2],
-            s2 * x[3] * x[3],
-            s2 * x[2] * x[3],
-        ];
+        let u = unit_values(&data.inputs[6 * s..6 * s + 6]);
         for (k, &(r, c)) in cols.iter().enumerate() {
             a[(2 * s + r, k)] = u[c];
         }

@@ -32,6 +32,13 @@ struct ModelFile {
     model: Model,
 }
 
+fn column_map(spec: Option<&str>) -> anyhow::Result<ColumnMap> {
+    Ok(match spec {
+        Some(c) => ColumnMap::parse(c)?,
+        None => ColumnMap::default(),
+    })
+}
+
 fn terms(a: &FitArgs) -> anyhow::Result<Terms> {
     let coulomb = match a.coulomb.as_str() {
         "sign" => Coulomb::Sign,
@@ -102,10 +109,7 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
         bail!("--validation must be a fraction in (0, 1), got {}", a.validation);
     }
     let opts = ReadOptions {
-        columns: match &a.columns {
-            Some(c) => ColumnMap::parse(c)?,
-            None => ColumnMap::default(),
-        },
+        columns: column_map(a.columns.as_deref())?,
         dt: a.dt,
         derivative: Derivative::parse(&a.filter)?,
         qdd_from_q: a.qdd_from_q,
@@ -287,10 +291,7 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let f: ModelFile = serde_json::from_value(head)
         .with_context(|| format!("{}: not a valid model file", a.model.display()))?;
     let opts = ReadOptions {
-        columns: match &a.columns {
-            Some(c) => ColumnMap::parse(c)?,
-            None => ColumnMap::default(),
-        },
+        columns: column_map(a.columns.as_deref())?,
         dt: a.dt,
         derivative: Derivative::parse(&a.filter)?,
         need_targets: false,

@@ -127,8 +127,8 @@ impl FeatureRegression {
             return Err(config("data", "no rows to fit"));
         }
         let din = 3 * data.dof;
-        let (x_mean, x_scale) = moments(&data.x, din);
-        let (y_mean, _) = moments(&data.y, data.outputs);
+        let (x_mean, x_scale) = super::column_moments(&data.x, din);
+        let (y_mean, _) = super::column_moments(&data.y, data.outputs);
         let mut m = FeatureRegression {
             dof: data.dof,
             outputs: data.outputs,
@@ -310,21 +310,4 @@ impl FeatureRegression {
         let nmse = super::nmse(&data.y, &predictions, self.outputs);
         Ok(StreamReport { predictions, nmse })
     }
-}
-
-fn moments(v: &[f64], w: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = (v.len() / w.max(1)).max(1) as f64;
-    let mean: Vec<f64> = (0..w).map(|k| v.iter().skip(k).step_by(w).sum::<f64>() / n).collect();
-    let sd = (0..w)
-        .map(|k| {
-            let s = (v.iter().skip(k).step_by(w).map(|x| (x - mean[k]).powi(2)).sum::<f64>() / n)
-                .sqrt();
-            if s > 1e-12 {
-                s
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    (mean, sd)
 }

@@ -164,3 +164,22 @@ pub fn nmse(y: &[f64], pred: &[f64], outputs: usize) -> Vec<f64> {
 pub fn mse(y: &[f64], pred: &[f64]) -> f64 {
     y.iter().zip(pred).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / y.len().max(1) as f64
 }
+
+/// Per-column mean and standard deviation of a row-major block `w` wide (a constant column
+/// gets scale 1, so standardising it cannot divide by zero).
+pub(crate) fn column_moments(v: &[f64], w: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = (v.len() / w.max(1)).max(1) as f64;
+    let mean: Vec<f64> = (0..w).map(|k| v.iter().skip(k).step_by(w).sum::<f64>() / n).collect();
+    let sd = (0..w)
+        .map(|k| {
+            let s = (v.iter().skip(k).step_by(w).map(|x| (x - mean[k]).powi(2)).sum::<f64>() / n)
+                .sqrt();
+            if s > 1e-12 {
+                s
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    (mean, sd)
+}

@@ -223,21 +223,76 @@ pub fn generalization_index(sse: &[f64], n: usize) -> f64 {
         + nf * sse.len() as f64 / 2.0
 }
 
-fn standardisation(v: &[f64], w: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = (v.len() / w.max(1)).max(1) as f64;
-    let mean: Vec<f64> = (0..w).map(|k| v.iter().skip(k).step_by(w).sum::<f64>() / n).collect();
-    let sd: Vec<f64> = (0..w)
-        .map(|k| {
-            let s = (v.iter().skip(k).step_by(w).map(|x| (x - mean[k]).powi(2)).sum::<f64>() / n)
-                .sqrt();
-            if s > 1e-12 {
-                s
-            } else {
-                1.0
+/// Scratch of one pass over a data set.
+struct PassBuffers {
+    net_ws: neuromotor_nn::Workspace,
+    g_psi: Vec<f64>,
+    tau_k: Vec<f64>,
+    y: Vec<f64>,
+    dy: Vec<f64>,
+    /// Per-output sum of squared errors, in units of σ².
+    sse: Vec<f64>,
+}
+
+/// What a pass needs of the model being trained.
+struct Pass<'a> {
+    known: Option<&'a Known>,
+    sigma: &'a [f64],
+    din: usize,
+    n_out: usize,
+    kp: usize,
+}
+
+impl Pass<'_> {
+    /// One pass over a data set, filling `buf.sse`; with `grad`, also accumulates the
+    /// gradient of the mean normalised squared error (known part into `buf.g_psi`, network
+    /// part into `grad[kp..]`).
+    fn run(
+        &self,
+        c: &Cached<'_>,
+        mut grad: Option<&mut [f64]>,
+        res: &Residual,
+        psi: &[f64],
+        buf: &mut PassBuffers,
+    ) -> Result<()> {
+        let (n_out, din, net) = (self.n_out, self.din, &res.network);
+        buf.sse.iter_mut().for_each(|v| *v = 0.0);
+        let rows = c.data.len();
+        let inv = 1.0 / rows as f64;
+        for r in 0..rows {
+            match self.known {
+                Some(k) => {
+                    let dl = k.layer.design_len();
+                    k.layer.apply(&c.design[r * dl..(r + 1) * dl], psi, &mut buf.tau_k);
+                }
+                None => buf.tau_k.iter_mut().for_each(|v| *v = 0.0),
             }
-        })
-        .collect();
-    (mean, sd)
+            let xr = &c.xs[r * din..(r + 1) * din];
+            if grad.is_some() {
+                net.forward(&mut buf.net_ws, xr, &mut buf.y)?;
+            } else {
+                net.evaluate(&mut buf.net_ws, xr, &mut buf.y)?;
+            }
+            let t = c.data.target(r);
+            for o in 0..n_out {
+                let pred = buf.tau_k[o] + res.y_scale[o] * buf.y[o];
+                let e = (pred - t[o]) / self.sigma[o];
+                buf.sse[o] += e * e;
+                buf.dy[o] = 2.0 * e * inv / self.sigma[o];
+            }
+            if let Some(g) = grad.as_deref_mut() {
+                if let Some(k) = self.known {
+                    let dl = k.layer.design_len();
+                    k.layer.add_gradient(&c.design[r * dl..(r + 1) * dl], &buf.dy, &mut buf.g_psi);
+                }
+                for o in 0..n_out {
+                    buf.dy[o] *= res.y_scale[o];
+                }
+                net.backward(&mut buf.net_ws, &buf.dy, &mut g[self.kp..])?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Cached designs of a data set.
@@ -295,8 +350,8 @@ impl Preorganized {
                 if r.hidden.is_empty() || r.hidden.contains(&0) {
                     return Err(config("hidden", "at least one hidden layer of ≥ 1 unit"));
                 }
-                let (x_mean, x_scale) = standardisation(&train.x, 3 * dof);
-                let (_, y_scale) = standardisation(&train.y, outputs);
+                let (x_mean, x_scale) = super::column_moments(&train.x, 3 * dof);
+                let (_, y_scale) = super::column_moments(&train.y, outputs);
                 let mut b = NetworkBuilder::new(3 * dof);
                 let mut prev = Source::AllInputs;
                 for &h in &r.hidden {
@@ -360,7 +415,7 @@ impl Preorganized {
         let (n_out, din) = (self.outputs, 3 * self.dof);
         let tc = self.cache(train);
         let vc = validation.map(|v| self.cache(v));
-        let (_, sigma) = standardisation(&train.y, n_out);
+        let (_, sigma) = super::column_moments(&train.y, n_out);
         let kp = self.known.as_ref().map_or(0, |k| k.theta.len());
         let res = self.residual.as_mut().expect("checked");
         let np = res.network.params().len();
@@ -433,67 +488,19 @@ impl Preorganized {
         let mut best_score = f64::INFINITY;
         let mut kept = 0;
         let mut since = 0usize;
-        let mut net_ws = res.network.workspace();
         let w = self.known.as_ref().map_or(0, |k| k.layer.width());
-        let (mut psi, mut g_psi) = (vec![0.0; w], vec![0.0; w]);
-        let (mut theta, mut g_theta) = (vec![0.0; kp], vec![0.0; kp]);
-        let (mut tau_k, mut y, mut dy) = (vec![0.0; n_out], vec![0.0; n_out], vec![0.0; n_out]);
-        let mut sse = vec![0.0; n_out];
+        let (mut psi, mut theta, mut g_theta) = (vec![0.0; w], vec![0.0; kp], vec![0.0; kp]);
+        let mut buf = PassBuffers {
+            net_ws: res.network.workspace(),
+            g_psi: vec![0.0; w],
+            tau_k: vec![0.0; n_out],
+            y: vec![0.0; n_out],
+            dy: vec![0.0; n_out],
+            sse: vec![0.0; n_out],
+        };
         let first_error = std::cell::Cell::new(f64::NAN);
         let known = self.known.as_ref();
-        // One pass over a data set: returns the per-output SSE in units of σ²; with `learn`,
-        // accumulates the gradient of the mean normalised squared error.
-        #[allow(clippy::too_many_arguments)]
-        let pass = |c: &Cached<'_>,
-                    learn: bool,
-                    net: &Network,
-                    net_ws: &mut neuromotor_nn::Workspace,
-                    psi: &[f64],
-                    g_psi: &mut [f64],
-                    grad: &mut [f64],
-                    tau_k: &mut [f64],
-                    y: &mut [f64],
-                    dy: &mut [f64],
-                    sse: &mut [f64],
-                    res: &Residual|
-         -> Result<()> {
-            sse.iter_mut().for_each(|v| *v = 0.0);
-            let rows = c.data.len();
-            let inv = 1.0 / rows as f64;
-            for r in 0..rows {
-                match known {
-                    Some(k) => {
-                        let dl = k.layer.design_len();
-                        k.layer.apply(&c.design[r * dl..(r + 1) * dl], psi, tau_k);
-                    }
-                    None => tau_k.iter_mut().for_each(|v| *v = 0.0),
-                }
-                let xr = &c.xs[r * din..(r + 1) * din];
-                if learn {
-                    net.forward(net_ws, xr, y)?;
-                } else {
-                    net.evaluate(net_ws, xr, y)?;
-                }
-                let t = c.data.target(r);
-                for o in 0..n_out {
-                    let pred = tau_k[o] + res.y_scale[o] * y[o];
-                    let e = (pred - t[o]) / sigma[o];
-                    sse[o] += e * e;
-                    dy[o] = 2.0 * e * inv / sigma[o];
-                }
-                if learn {
-                    if let Some(k) = known {
-                        let dl = k.layer.design_len();
-                        k.layer.add_gradient(&c.design[r * dl..(r + 1) * dl], dy, g_psi);
-                    }
-                    for o in 0..n_out {
-                        dy[o] *= res.y_scale[o];
-                    }
-                    net.backward(net_ws, dy, &mut grad[kp..])?;
-                }
-            }
-            Ok(())
-        };
+        let pass = Pass { known, sigma: &sigma, din, n_out, kp };
         let mut history = Vec::new();
         for it in 0..spec.iterations {
             for c in 0..kp {
@@ -503,22 +510,9 @@ impl Preorganized {
                 k.layer.weights(&theta, &mut psi);
             }
             grad.iter_mut().for_each(|g| *g = 0.0);
-            g_psi.iter_mut().for_each(|g| *g = 0.0);
-            pass(
-                &tc,
-                true,
-                &res.network,
-                &mut net_ws,
-                &psi,
-                &mut g_psi,
-                &mut grad,
-                &mut tau_k,
-                &mut y,
-                &mut dy,
-                &mut sse,
-                res,
-            )?;
-            let e_train = sse.iter().sum::<f64>() / (train.len() * n_out) as f64;
+            buf.g_psi.iter_mut().for_each(|g| *g = 0.0);
+            pass.run(&tc, Some(&mut grad), res, &psi, &mut buf)?;
+            let e_train = buf.sse.iter().sum::<f64>() / (train.len() * n_out) as f64;
             if it == 0 {
                 first_error.set(e_train);
             }
@@ -535,23 +529,10 @@ impl Preorganized {
             }
             let (mut e_val, mut g_val) = (f64::NAN, f64::NAN);
             if let Some(vc) = &vc {
-                pass(
-                    vc,
-                    false,
-                    &res.network,
-                    &mut net_ws,
-                    &psi,
-                    &mut g_psi,
-                    &mut grad,
-                    &mut tau_k,
-                    &mut y,
-                    &mut dy,
-                    &mut sse,
-                    res,
-                )?;
+                pass.run(vc, None, res, &psi, &mut buf)?;
                 let nv = vc.data.len();
-                e_val = sse.iter().sum::<f64>() / (nv * n_out) as f64;
-                let raw: Vec<f64> = sse.iter().zip(&sigma).map(|(v, sg)| v * sg * sg).collect();
+                e_val = buf.sse.iter().sum::<f64>() / (nv * n_out) as f64;
+                let raw: Vec<f64> = buf.sse.iter().zip(&sigma).map(|(v, sg)| v * sg * sg).collect();
                 g_val = generalization_index(&raw, nv);
             }
             history.push(Epoch { train: e_train, validation: e_val, g_index: g_val });
@@ -578,7 +559,7 @@ impl Preorganized {
                 break;
             }
             if let Some(k) = known {
-                k.layer.weights_vjp(&theta, &g_psi, &mut g_theta);
+                k.layer.weights_vjp(&theta, &buf.g_psi, &mut g_theta);
                 for c in 0..kp {
                     grad[c] = g_theta[c] * s[c];
                 }
