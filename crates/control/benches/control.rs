@@ -79,5 +79,63 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// Learned inverse dynamics: one prediction of the preorganized model (known layer + residual
+/// network) per tying, and one predict-then-update of the on-line random features.
+fn inverse_dynamics(c: &mut Criterion) {
+    use neuromotor_control::inverse_dynamics::*;
+    use rand::{Rng, SeedableRng};
+    for (m, tying) in [
+        (neuromotor_robot::models::tsuji_ito(), Tying::Free),
+        (neuromotor_robot::models::tsuji_ito(), Tying::Base),
+        (neuromotor_robot::models::seven_dof(), Tying::Base),
+        (neuromotor_robot::models::seven_dof(), Tying::Consistent),
+    ] {
+        let n = m.chain.dof();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut ws = neuromotor_robot::Workspace::new(&m.chain);
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        let mut tau = vec![0.0; n];
+        for _ in 0..600 {
+            let row: Vec<f64> = (0..3 * n).map(|_| rng.random_range(-1.5..1.5)).collect();
+            let (q, rest) = row.split_at(n);
+            let (qd, qdd) = rest.split_at(n);
+            neuromotor_robot::rnea(&m.chain, &mut ws, q, qd, qdd, &m.gravity, &mut tau).unwrap();
+            x.extend_from_slice(&row);
+            y.extend_from_slice(&tau);
+        }
+        let data = Samples { dof: n, outputs: n, x, y };
+        let layer = KnownLayer::new(LayerSpec {
+            source: LayerSource::RigidBody {
+                chain: Box::new(m.chain.clone()),
+                gravity: [m.gravity.x, m.gravity.y, m.gravity.z],
+            },
+            terms: Terms::default(),
+            tying,
+            seed: 1,
+            prune_zero: false,
+        })
+        .unwrap();
+        let spec =
+            TrainSpec { iterations: 1, stopping: Stopping::Iterations, ..TrainSpec::default() };
+        let model =
+            Preorganized::fit(Some(layer), Some(&ResidualSpec::default()), &data, None, &spec)
+                .unwrap();
+        let mut pws = model.workspace();
+        let mut out = vec![0.0; n];
+        c.bench_function(&format!("preorganized predict {} {}", m.name, tying.name()), |b| {
+            b.iter(|| model.predict_into(&mut pws, data.row(7), &mut out).unwrap())
+        });
+    }
+    let rows: Vec<f64> = (0..9 * 400).map(|i| ((i as f64) * 0.37).sin()).collect();
+    let data = Samples { dof: 3, outputs: 3, y: rows[..3 * 400].to_vec(), x: rows };
+    let f = FeatureRegression::fit(FeatureSpec { features: 1000, ..FeatureSpec::default() }, &data)
+        .unwrap();
+    let one = data.select(&[5]);
+    c.bench_function("random features (1000) predict and update", |b| {
+        let mut g = f.clone();
+        b.iter(|| g.stream(&one).unwrap())
+    });
+}
+
+criterion_group!(benches, bench, inverse_dynamics);
 criterion_main!(benches);
