@@ -427,6 +427,16 @@ fn models_survive_a_round_trip_through_json_bit_for_bit() {
         let x = samples(&arm.chain, &arm.gravity, 20, 15, &none).x;
         assert_eq!(model.predict(&x).unwrap(), back.predict(&x).unwrap(), "{tying:?}");
     }
+    // A damaged file is an error, not a panic at prediction.
+    let (m, _) = fit_arm(Tying::Base, None, &spec);
+    let good = serde_json::to_value(Model::Preorganized(Box::new(m))).unwrap();
+    let mut bad = good.clone();
+    bad["preorganized"]["known"]["theta"] = serde_json::json!([1.0]);
+    let e = serde_json::from_value::<Model>(bad).unwrap_err().to_string();
+    assert!(e.contains("known parameters"), "{e}");
+    let mut bad = good;
+    bad["preorganized"]["outputs"] = serde_json::json!(3);
+    assert!(serde_json::from_value::<Model>(bad).is_err());
     let arm = models::tsuji_ito();
     let data = samples(&arm.chain, &arm.gravity, 100, 16, &none);
     let f = FeatureRegression::fit(FeatureSpec { features: 50, ..FeatureSpec::default() }, &data)

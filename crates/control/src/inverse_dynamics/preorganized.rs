@@ -195,6 +195,7 @@ struct Known {
 
 /// A preorganized inverse-dynamics model: `τ = D(q, q̇, q̈) ψ(θ) + s ⊙ N(standardised x)`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "PreorganizedFile")]
 pub struct Preorganized {
     dof: usize,
     outputs: usize,
@@ -202,6 +203,58 @@ pub struct Preorganized {
     residual: Option<Residual>,
     /// What fitting did.
     pub report: FitReport,
+}
+
+/// A model file's contents, checked before use.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PreorganizedFile {
+    dof: usize,
+    outputs: usize,
+    known: Option<Known>,
+    residual: Option<Residual>,
+    report: FitReport,
+}
+
+impl TryFrom<PreorganizedFile> for Preorganized {
+    type Error = String;
+    fn try_from(f: PreorganizedFile) -> std::result::Result<Self, String> {
+        if f.dof == 0 || f.outputs == 0 || (f.known.is_none() && f.residual.is_none()) {
+            return Err("preorganized model: no joints, no outputs, or no parts".into());
+        }
+        if let Some(k) = &f.known {
+            if k.layer.dof() != f.dof || k.layer.outputs() != f.outputs {
+                return Err("preorganized model: the known layer has other sizes".into());
+            }
+            if k.theta.len() != k.layer.n_params() || k.theta.iter().any(|v| !v.is_finite()) {
+                return Err(format!(
+                    "preorganized model: {} known parameters, the layer needs {} finite ones",
+                    k.theta.len(),
+                    k.layer.n_params()
+                ));
+            }
+        }
+        if let Some(r) = &f.residual {
+            let din = 3 * f.dof;
+            let ok = r.network.n_inputs() == din
+                && r.network.n_outputs() == f.outputs
+                && r.x_mean.len() == din
+                && r.x_scale.len() == din
+                && r.y_scale.len() == f.outputs
+                && r.x_mean.iter().chain(&r.x_scale).chain(&r.y_scale).all(|v| v.is_finite())
+                && r.x_scale.iter().all(|v| *v != 0.0);
+            if !ok {
+                return Err("preorganized model: the residual network has other sizes".into());
+            }
+        }
+        Ok(Preorganized {
+            dof: f.dof,
+            outputs: f.outputs,
+            known: f.known,
+            residual: f.residual,
+            report: f.report,
+        })
+    }
 }
 
 /// Buffers for [`Preorganized::predict_into`], sized once.
