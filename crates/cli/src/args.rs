@@ -86,10 +86,11 @@ pub(crate) struct FitArgs {
     /// are taken as structurally zero.
     #[arg(long)]
     pub(crate) prune_zero: bool,
-    /// Optimizer of the network and joint training: adam, sgd, momentum or dbd.
+    /// Optimizer of the network and joint training: adam, sgd, momentum, dbd (delta-bar-delta)
+    /// or lm (Levenberg–Marquardt, for small problems).
     #[arg(long, default_value = "adam")]
     pub(crate) optimizer: String,
-    /// Learning rate (default: the optimizer's own).
+    /// Learning rate, or for lm the initial damping (default: the optimizer's own).
     #[arg(long)]
     pub(crate) lr: Option<f64>,
     /// Full-batch training iterations.

@@ -302,7 +302,7 @@ fn joint_training_learns_what_the_model_lacks_from_the_least_squares_start() {
 
 #[test]
 fn every_optimizer_trains_the_joint_model() {
-    for opt in ["adam", "sgd", "momentum", "dbd"] {
+    for opt in ["adam", "sgd", "momentum", "dbd", "lm"] {
         let spec = TrainSpec {
             optimizer: OptimizerKind::parse(opt).unwrap(),
             iterations: 150,
@@ -318,6 +318,29 @@ fn every_optimizer_trains_the_joint_model() {
             h.last().unwrap().train
         );
     }
+}
+
+#[test]
+fn levenberg_marquardt_trains_known_weights_and_network_together_in_few_steps() {
+    let run = |opt: &str| {
+        let spec = TrainSpec {
+            optimizer: OptimizerKind::parse(opt).unwrap(),
+            iterations: 25,
+            stopping: Stopping::Iterations,
+            ..TrainSpec::default()
+        };
+        let (m, e) = fit_arm(Tying::Consistent, Some(&small()), &spec);
+        (m.report.history.last().unwrap().train, e, m)
+    };
+    let (lm_train, lm_test, m) = run("lm");
+    let (adam_train, _, _) = run("adam");
+    // Second order: in 25 steps it goes far below where Adam gets, and every step it takes
+    // lowers the error (a rejected step is never kept).
+    assert!(lm_train < 0.2 * adam_train, "LM {lm_train} vs Adam {adam_train}");
+    assert!(m.report.history.windows(2).all(|w| w[1].train < w[0].train));
+    assert!(lm_test.is_finite());
+    let phi = m.standard_parameters().unwrap();
+    assert!((0..2).all(|l| is_physically_consistent(&phi[10 * l..10 * l + 10], 1e-9)));
 }
 
 #[test]

@@ -242,46 +242,76 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
         seed: s,
     };
     let residual = ResidualSpec { hidden: vec![7, 7], activation: Activation::Sigmoid };
-    let cases: Vec<(&str, Option<KnownLayer>, bool)> = vec![
+    let lm = TrainSpec {
+        optimizer: OptimizerKind::LevenbergMarquardt { lambda: 1e-3 },
+        iterations: 200,
+        stopping: Stopping::GeneralizationIndex { patience: 30 },
+        ..spec.clone()
+    };
+    let dbd = TrainSpec { optimizer: OptimizerKind::parse("dbd").expect("known"), ..spec.clone() };
+    let cases: Vec<(&str, Option<KnownLayer>, bool, &TrainSpec)> = vec![
         (
             "free (Fig. 4 units), rigid body only",
             Some(tsuji_layer(Terms::NONE, Tying::Free, true)?),
             false,
+            &spec,
         ),
-        ("base, rigid body only", Some(tsuji_layer(Terms::NONE, Tying::Base, false)?), false),
+        (
+            "base, rigid body only",
+            Some(tsuji_layer(Terms::NONE, Tying::Base, false)?),
+            false,
+            &spec,
+        ),
         (
             "base + friction and armature columns",
             Some(tsuji_layer(friction, Tying::Base, false)?),
             false,
+            &spec,
         ),
         (
             "physical + friction and armature",
             Some(tsuji_layer(friction, Tying::Physical, false)?),
             false,
+            &spec,
         ),
         (
             "consistent + friction and armature",
             Some(tsuji_layer(friction, Tying::Consistent, false)?),
             false,
+            &spec,
         ),
         (
             "preorganized: free units + 7×2 sigmoid residual, G(k) stop",
             Some(tsuji_layer(Terms::NONE, Tying::Free, true)?),
             true,
+            &spec,
         ),
         (
             "preorganized: base + 7×2 sigmoid residual, G(k) stop",
             Some(tsuji_layer(Terms::NONE, Tying::Base, false)?),
             true,
+            &spec,
         ),
-        ("sigmoid network alone (7×2), G(k) stop", None, true),
+        (
+            "preorganized: base + 7×2 sigmoid residual, delta-bar-delta, G(k) stop",
+            Some(tsuji_layer(Terms::NONE, Tying::Base, false)?),
+            true,
+            &dbd,
+        ),
+        (
+            "preorganized: consistent + friction + 7×2 residual, Levenberg–Marquardt, G(k) stop",
+            Some(tsuji_layer(friction, Tying::Consistent, false)?),
+            true,
+            &lm,
+        ),
+        ("sigmoid network alone (7×2), G(k) stop", None, true, &spec),
     ];
     ctx.progress.stage("inverse-dynamics: tyings", cases.len() as u64);
     let mut out = Vec::new();
-    for (label, layer, net) in cases {
+    for (label, layer, net, spec) in cases {
         let parameters = layer.as_ref().map_or(0, |l| l.n_params());
         let m =
-            Preorganized::fit(layer, net.then_some(&residual), &train, Some(&validation), &spec)?;
+            Preorganized::fit(layer, net.then_some(&residual), &train, Some(&validation), spec)?;
         let mut e = 0.0;
         for h in &held {
             let p = m.predict(&h.inputs)?;
@@ -488,7 +518,8 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
         name: "tyings".into(),
         caption: "On the tsuji-arm experiment's data (one noisy training set of 100 samples with \
                   the arm's friction, one validation set, nine held-out sets): mean normalized \
-                  error (Eq. 12) over the held-out sets"
+                  error (Eq. 12) over the held-out sets. Joint training: Adam (rate 0.003) \
+                  unless named, at most 2,000 iterations (Levenberg–Marquardt 200)"
             .into(),
         columns: ["fit", "known-layer parameters", "held-out E", "physically consistent"]
             .map(String::from)

@@ -71,6 +71,7 @@ fn train_spec(a: &FitArgs) -> anyhow::Result<TrainSpec> {
             | OptimizerKind::Momentum { lr: r, .. }
             | OptimizerKind::Adam { lr: r } => *r = lr,
             OptimizerKind::DeltaBarDelta { rate, .. } => *rate = lr,
+            OptimizerKind::LevenbergMarquardt { lambda } => *lambda = lr,
         }
     }
     let stopping = match a.stop.as_str() {

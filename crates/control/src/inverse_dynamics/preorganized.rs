@@ -1,5 +1,6 @@
 //! The preorganized model: a known-function layer beside a residual network, trained jointly.
 
+use nalgebra::{DMatrix, DVector};
 use neuromotor_nn::{
     Activation, Adam, DeltaBarDelta, Init, Momentum, Network, NetworkBuilder, Optimizer, Sgd,
     Source,
@@ -58,6 +59,13 @@ pub enum OptimizerKind {
         /// Learning rate.
         lr: f64,
     },
+    /// Levenberg–Marquardt on the whole parameter vector (known weights and network): each
+    /// iteration solves `(JᵀJ + λ D) δ = Jᵀ r`, `D = 1 + diag(JᵀJ)`, retrying with a larger λ
+    /// until the error falls. For small problems (it forms J, rows × parameters).
+    LevenbergMarquardt {
+        /// Initial damping λ (divided by 10 on success, multiplied by 10 on failure).
+        lambda: f64,
+    },
 }
 
 impl OptimizerKind {
@@ -69,21 +77,25 @@ impl OptimizerKind {
                 Box::new(DeltaBarDelta::new(n, rate, kappa, phi, theta)?)
             }
             OptimizerKind::Adam { lr } => Box::new(Adam::new(n, lr)?),
+            OptimizerKind::LevenbergMarquardt { .. } => {
+                return Err(config("optimizer", "Levenberg–Marquardt is not a first-order step"))
+            }
         })
     }
 
-    /// Parses `adam`, `sgd`, `momentum`, `dbd` with this crate's default settings (the loss
+    /// Parses `adam`, `sgd`, `momentum`, `dbd`, `lm` with this crate's default settings (the loss
     /// is the mean normalised squared error, and the known weights are scaled to unit
     /// curvature, so the defaults suit any data).
     pub fn parse(s: &str) -> std::result::Result<Self, String> {
         Ok(match s {
             "adam" => OptimizerKind::Adam { lr: 3e-3 },
+            "lm" | "levenberg-marquardt" => OptimizerKind::LevenbergMarquardt { lambda: 1e-3 },
             "sgd" => OptimizerKind::Sgd { lr: 0.05 },
             "momentum" => OptimizerKind::Momentum { lr: 0.02, beta: 0.9 },
             "dbd" | "delta-bar-delta" => {
                 OptimizerKind::DeltaBarDelta { rate: 0.02, kappa: 0.002, phi: 0.2, theta: 0.7 }
             }
-            _ => return Err(format!("'{s}' is not an optimizer (adam, sgd, momentum, dbd)")),
+            _ => return Err(format!("'{s}' is not an optimizer (adam, sgd, momentum, dbd, lm)")),
         })
     }
 }
@@ -348,6 +360,64 @@ impl Pass<'_> {
     }
 }
 
+impl Pass<'_> {
+    /// The Jacobian of the normalised residuals `r = (τ̂ − t) / (σ √(N L))` with respect to
+    /// the parameters listed in `cols` (known θ' first, then the network's), and `r`.
+    #[allow(clippy::too_many_arguments)]
+    fn jacobian(
+        &self,
+        c: &Cached<'_>,
+        res: &Residual,
+        psi: &[f64],
+        theta: &[f64],
+        s: &[f64],
+        cols: &[usize],
+        buf: &mut PassBuffers,
+        net_grad: &mut [f64],
+    ) -> Result<(DMatrix<f64>, DVector<f64>)> {
+        let (n_out, din, kp) = (self.n_out, self.din, self.kp);
+        let rows = c.data.len();
+        let norm = 1.0 / ((rows * n_out) as f64).sqrt();
+        let mut jac = DMatrix::zeros(rows * n_out, cols.len());
+        let mut r = DVector::zeros(rows * n_out);
+        let mut g_theta = vec![0.0; kp];
+        let mut unit = vec![0.0; n_out];
+        for row in 0..rows {
+            let design = self.known.map(|k| {
+                let dl = k.layer.design_len();
+                &c.design[row * dl..(row + 1) * dl]
+            });
+            match (self.known, design) {
+                (Some(k), Some(d)) => k.layer.apply(d, psi, &mut buf.tau_k),
+                _ => buf.tau_k.iter_mut().for_each(|v| *v = 0.0),
+            }
+            res.network.forward(&mut buf.net_ws, &c.xs[row * din..(row + 1) * din], &mut buf.y)?;
+            let t = c.data.target(row);
+            for o in 0..n_out {
+                let i = row * n_out + o;
+                let scale = norm / self.sigma[o];
+                r[i] = (buf.tau_k[o] + res.y_scale[o] * buf.y[o] - t[o]) * scale;
+                if let (Some(k), Some(d)) = (self.known, design) {
+                    unit.iter_mut().for_each(|v| *v = 0.0);
+                    unit[o] = 1.0;
+                    buf.g_psi.iter_mut().for_each(|v| *v = 0.0);
+                    k.layer.add_gradient(d, &unit, &mut buf.g_psi);
+                    k.layer.weights_vjp(theta, &buf.g_psi, &mut g_theta);
+                }
+                unit.iter_mut().for_each(|v| *v = 0.0);
+                unit[o] = res.y_scale[o];
+                net_grad.iter_mut().for_each(|v| *v = 0.0);
+                res.network.backward(&mut buf.net_ws, &unit, net_grad)?;
+                for (j, &col) in cols.iter().enumerate() {
+                    jac[(i, j)] =
+                        scale * if col < kp { g_theta[col] * s[col] } else { net_grad[col - kp] };
+                }
+            }
+        }
+        Ok((jac, r))
+    }
+}
+
 /// Cached designs of a data set.
 struct Cached<'a> {
     data: &'a Samples,
@@ -535,7 +605,32 @@ impl Preorganized {
         all[kp..].copy_from_slice(res.network.params());
         let mut mask = vec![spec.train_known; kp];
         mask.extend_from_slice(res.network.trainable());
-        let mut opt = spec.optimizer.build(kp + np)?;
+        let mut lm_lambda = match spec.optimizer {
+            OptimizerKind::LevenbergMarquardt { lambda } if lambda > 0.0 && lambda.is_finite() => {
+                Some(lambda)
+            }
+            OptimizerKind::LevenbergMarquardt { lambda } => {
+                return Err(config("lambda", format!("must be > 0, got {lambda}")))
+            }
+            _ => None,
+        };
+        let mut opt = match lm_lambda {
+            Some(_) => None,
+            None => Some(spec.optimizer.build(kp + np)?),
+        };
+        let cols: Vec<usize> = (0..kp + np).filter(|&c| mask[c]).collect();
+        if lm_lambda.is_some() && cols.len() > 4000 {
+            return Err(config(
+                "optimizer",
+                format!(
+                    "Levenberg–Marquardt forms a {} × {} Jacobian; use a first-order optimizer \
+                     for this many parameters",
+                    train.len() * n_out,
+                    cols.len()
+                ),
+            ));
+        }
+        let mut net_grad = vec![0.0; np];
         let mut grad = vec![0.0; kp + np];
         let mut best = all.clone();
         let mut best_score = f64::INFINITY;
@@ -611,14 +706,58 @@ impl Preorganized {
             if since > patience {
                 break;
             }
-            if let Some(k) = known {
-                k.layer.weights_vjp(&theta, &buf.g_psi, &mut g_theta);
-                for c in 0..kp {
-                    grad[c] = g_theta[c] * s[c];
+            if let Some(opt) = opt.as_mut() {
+                if let Some(k) = known {
+                    k.layer.weights_vjp(&theta, &buf.g_psi, &mut g_theta);
+                    for c in 0..kp {
+                        grad[c] = g_theta[c] * s[c];
+                    }
+                }
+                opt.step(&mut all, &grad, &mask);
+                res.network.params_mut().copy_from_slice(&all[kp..]);
+            } else if let Some(lambda) = lm_lambda.as_mut() {
+                let (jac, r) =
+                    pass.jacobian(&tc, res, &psi, &theta, &s, &cols, &mut buf, &mut net_grad)?;
+                let jtj = jac.tr_mul(&jac);
+                let g = jac.tr_mul(&r);
+                let mut accepted = false;
+                let mut cand = all.clone();
+                while *lambda < 1e10 {
+                    let mut a = jtj.clone();
+                    for i in 0..cols.len() {
+                        a[(i, i)] += *lambda * (1.0 + jtj[(i, i)]);
+                    }
+                    if let Some(ch) = a.cholesky() {
+                        let delta = ch.solve(&g);
+                        cand.copy_from_slice(&all);
+                        for (i, &c) in cols.iter().enumerate() {
+                            cand[c] -= delta[i];
+                        }
+                        for c in 0..kp {
+                            theta[c] = cand[c] * s[c];
+                        }
+                        if let Some(k) = known {
+                            k.layer.weights(&theta, &mut psi);
+                        }
+                        res.network.params_mut().copy_from_slice(&cand[kp..]);
+                        pass.run(&tc, None, res, &psi, &mut buf)?;
+                        let e = buf.sse.iter().sum::<f64>() / (train.len() * n_out) as f64;
+                        if e.is_finite() && e < e_train {
+                            *lambda /= 10.0;
+                            accepted = true;
+                            break;
+                        }
+                    }
+                    *lambda *= 10.0;
+                }
+                if accepted {
+                    all.copy_from_slice(&cand);
+                }
+                res.network.params_mut().copy_from_slice(&all[kp..]);
+                if !accepted {
+                    break;
                 }
             }
-            opt.step(&mut all, &grad, &mask);
-            res.network.params_mut().copy_from_slice(&all[kp..]);
             if !all.iter().all(|v| v.is_finite()) {
                 return Err(config("training", format!("diverged at iteration {it}")));
             }
