@@ -83,7 +83,6 @@ fn bench(c: &mut Criterion) {
 /// network) per tying, and one predict-then-update of the on-line random features.
 fn inverse_dynamics(c: &mut Criterion) {
     use neuromotor_control::inverse_dynamics::*;
-    use rand::{Rng, SeedableRng};
     for (m, tying) in [
         (neuromotor_robot::models::tsuji_ito(), Tying::Free),
         (neuromotor_robot::models::tsuji_ito(), Tying::Base),
@@ -91,19 +90,7 @@ fn inverse_dynamics(c: &mut Criterion) {
         (neuromotor_robot::models::seven_dof(), Tying::Consistent),
     ] {
         let n = m.chain.dof();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let mut ws = neuromotor_robot::Workspace::new(&m.chain);
-        let (mut x, mut y) = (Vec::new(), Vec::new());
-        let mut tau = vec![0.0; n];
-        for _ in 0..600 {
-            let row: Vec<f64> = (0..3 * n).map(|_| rng.random_range(-1.5..1.5)).collect();
-            let (q, rest) = row.split_at(n);
-            let (qd, qdd) = rest.split_at(n);
-            neuromotor_robot::rnea(&m.chain, &mut ws, q, qd, qdd, &m.gravity, &mut tau).unwrap();
-            x.extend_from_slice(&row);
-            y.extend_from_slice(&tau);
-        }
-        let data = Samples { dof: n, outputs: n, x, y };
+        let data = Samples::random_states(&m.chain, &m.gravity, 600, 1.5, 1).unwrap();
         let layer = KnownLayer::new(LayerSpec {
             source: LayerSource::RigidBody {
                 chain: Box::new(m.chain.clone()),

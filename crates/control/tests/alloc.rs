@@ -112,7 +112,6 @@ fn the_control_step_allocates_nothing() {
 #[test]
 fn a_learned_inverse_dynamics_prediction_allocates_nothing() {
     use neuromotor_control::inverse_dynamics::*;
-    use rand::{Rng, SeedableRng};
     for (m, tying) in [
         (models::sm2(), Tying::Free),
         (models::seven_dof(), Tying::Base),
@@ -120,19 +119,11 @@ fn a_learned_inverse_dynamics_prediction_allocates_nothing() {
     ] {
         let n = m.chain.dof();
         // Torques of the model at random states, plus a small extra term for the residual.
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let mut ws = neuromotor_robot::Workspace::new(&m.chain);
-        let (mut x, mut y) = (Vec::new(), Vec::new());
-        let mut tau = vec![0.0; n];
-        for _ in 0..600 {
-            let row: Vec<f64> = (0..3 * n).map(|_| rng.random_range(-1.5..1.5)).collect();
-            let (q, rest) = row.split_at(n);
-            let (qd, qdd) = rest.split_at(n);
-            neuromotor_robot::rnea(&m.chain, &mut ws, q, qd, qdd, &m.gravity, &mut tau).unwrap();
-            x.extend_from_slice(&row);
-            y.extend(tau.iter().enumerate().map(|(i, v)| v + 0.1 * (row[i] * 2.0).sin()));
+        let mut data = Samples::random_states(&m.chain, &m.gravity, 600, 1.5, 1).unwrap();
+        for r in 0..data.len() {
+            let extra: Vec<f64> = (0..n).map(|i| 0.1 * (data.row(r)[i] * 2.0).sin()).collect();
+            data.y[r * n..(r + 1) * n].iter_mut().zip(extra).for_each(|(v, e)| *v += e);
         }
-        let data = Samples { dof: n, outputs: n, x, y };
         let spec =
             TrainSpec { iterations: 3, stopping: Stopping::Iterations, ..TrainSpec::default() };
         let residual =

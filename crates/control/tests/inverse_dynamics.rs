@@ -201,6 +201,21 @@ fn least_squares_recovers_every_built_in_arms_parameters_on_noise_free_data() {
 }
 
 #[test]
+fn random_state_samples_are_seeded_and_are_the_models_torques() {
+    let m = models::seven_dof();
+    let a = Samples::random_states(&m.chain, &m.gravity, 50, 1.5, 3).unwrap();
+    assert_eq!(a, Samples::random_states(&m.chain, &m.gravity, 50, 1.5, 3).unwrap());
+    assert_ne!(a, Samples::random_states(&m.chain, &m.gravity, 50, 1.5, 4).unwrap());
+    assert_eq!((a.len(), a.dof, a.outputs), (50, 7, 7));
+    assert!(a.x.iter().all(|v| v.abs() <= 1.5));
+    let mut ws = Workspace::new(&m.chain);
+    let mut tau = [0.0; 7];
+    let r = a.row(17);
+    rnea(&m.chain, &mut ws, &r[..7], &r[7..14], &r[14..], &m.gravity, &mut tau).unwrap();
+    assert_eq!(&tau[..], a.target(17));
+}
+
+#[test]
 fn a_generic_layer_fits_a_planar_arm_under_gravity_exactly() {
     let arm = models::tsuji_ito();
     let g = Vector3::new(0.0, -9.81, 0.0); // in the plane of motion

@@ -94,6 +94,36 @@ impl Samples {
     pub fn target(&self, r: usize) -> &[f64] {
         &self.y[r * self.outputs..(r + 1) * self.outputs]
     }
+    /// `rows` samples of a model's own torques at states drawn uniformly from
+    /// `[-bound, bound]` in every coordinate of `(q, q̇, q̈)`: noise-free identification data.
+    ///
+    /// # Errors
+    /// The chain's dynamics failing (it cannot for a valid chain).
+    pub fn random_states(
+        chain: &neuromotor_robot::Chain,
+        gravity: &nalgebra::Vector3<f64>,
+        rows: usize,
+        bound: f64,
+        seed: u64,
+    ) -> Result<Samples> {
+        use rand::{Rng, SeedableRng};
+        let n = chain.dof();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut ws = neuromotor_robot::Workspace::new(chain);
+        let (mut x, mut y) = (Vec::with_capacity(rows * 3 * n), Vec::with_capacity(rows * n));
+        let mut row = vec![0.0; 3 * n];
+        let mut tau = vec![0.0; n];
+        for _ in 0..rows {
+            row.iter_mut().for_each(|v| *v = rng.random_range(-bound..=bound));
+            let (q, rest) = row.split_at(n);
+            let (qd, qdd) = rest.split_at(n);
+            neuromotor_robot::rnea(chain, &mut ws, q, qd, qdd, gravity, &mut tau)?;
+            x.extend_from_slice(&row);
+            y.extend_from_slice(&tau);
+        }
+        Ok(Samples { dof: n, outputs: n, x, y })
+    }
+
     /// The rows listed.
     pub fn select(&self, rows: &[usize]) -> Samples {
         let (a, b) = (3 * self.dof, self.outputs);
