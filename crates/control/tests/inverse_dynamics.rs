@@ -605,3 +605,18 @@ fn held_out_parts_are_blocks_or_whole_trajectories() {
         assert!(Split::parse(bad).is_err(), "{bad}");
     }
 }
+
+#[test]
+fn a_learning_rate_that_diverges_is_an_error_naming_the_iteration() {
+    let arm = models::tsuji_ito();
+    let train = samples(&arm.chain, &arm.gravity, 300, 6, &unmodelled);
+    let spec = TrainSpec {
+        optimizer: OptimizerKind::Sgd { lr: 1e6 },
+        iterations: 200,
+        stopping: Stopping::Iterations,
+        ..TrainSpec::default()
+    };
+    let l = layer(&arm.chain, &arm.gravity, Terms::NONE, Tying::Free);
+    let e = Preorganized::fit(Some(l), Some(&small()), &train, None, &spec).unwrap_err();
+    assert!(e.to_string().contains("diverged at iteration"), "{e}");
+}
