@@ -326,6 +326,8 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
     Ok(out)
 }
 
+/// The settings of `neuromotor fit` with its defaults (so that the command gives the report's
+/// numbers).
 fn settings(seed: u64, features: usize) -> Settings {
     Settings {
         layer: None,
@@ -333,8 +335,8 @@ fn settings(seed: u64, features: usize) -> Settings {
         residual: ResidualSpec { hidden: vec![32, 32], activation: Activation::Tanh },
         train: TrainSpec {
             optimizer: OptimizerKind::Adam { lr: 3e-3 },
-            iterations: 2000,
-            stopping: Stopping::HeldOut { patience: 400 },
+            iterations: 3000,
+            stopping: Stopping::HeldOut { patience: 500 },
             train_known: true,
             seed,
         },
