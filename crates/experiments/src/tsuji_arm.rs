@@ -311,6 +311,9 @@ pub struct TsujiArmResults {
     pub history: (History, History),
     /// Iterations to E < 0.05 over ten seeds: (mean, std, reached) for preorganized, sigmoid-only.
     pub to_005: [(f64, f64, usize); 2],
+    /// The same on data without the unmodelled friction (noise only): how much of the
+    /// preorganized network's lead the friction takes away.
+    pub to_005_frictionless: [(f64, f64, usize); 2],
     /// Iteration of the minimum of G, and of the minimum validation error (preorganized, sigmoid-only).
     pub minima: [(usize, usize); 2],
     /// Normalized error on the teaching set and the nine held-out sets at the G-chosen stop.
@@ -337,27 +340,35 @@ pub fn run(ctx: &Context<'_>) -> Result<(TsujiArmResults, Vec<(String, ArmData)>
     let teach = arm_data(s * 1000 + 1);
     let validation = arm_data(s * 1000 + 2);
     let held: Vec<ArmData> = (0..9).map(|k| arm_data(s * 1000 + 10 + k)).collect();
-    ctx.progress.stage("tsuji-arm: 2 networks × 10 seeds", 20);
-    let runs: Vec<SeedRun> = (0..10u64)
-        .into_par_iter()
-        .map(|k| -> Result<_> {
-            let (mut pre, out) = preorganized(s + k, true)?;
-            let (hp, bp) = train(&mut pre, &teach, &validation, ITERATIONS, Some(&out))?;
-            ctx.progress.advance(1);
-            let mut sig = sigmoid_only(s + k)?;
-            let (hs, bs) = train(&mut sig, &teach, &validation, ITERATIONS, None)?;
-            ctx.progress.advance(1);
-            Ok((hp, bp, pre, hs, bs, sig))
-        })
-        .collect::<Result<_>>()?;
-    let stats = |f: &dyn Fn(&SeedRun) -> Option<usize>| {
+    ctx.progress.stage("tsuji-arm: 2 networks × 10 seeds, with and without friction", 40);
+    let seeds = |teach: &ArmData, validation: &ArmData| -> Result<Vec<SeedRun>> {
+        (0..10u64)
+            .into_par_iter()
+            .map(|k| -> Result<_> {
+                let (mut pre, out) = preorganized(s + k, true)?;
+                let (hp, bp) = train(&mut pre, teach, validation, ITERATIONS, Some(&out))?;
+                ctx.progress.advance(1);
+                let mut sig = sigmoid_only(s + k)?;
+                let (hs, bs) = train(&mut sig, teach, validation, ITERATIONS, None)?;
+                ctx.progress.advance(1);
+                Ok((hp, bp, pre, hs, bs, sig))
+            })
+            .collect()
+    };
+    let runs = seeds(&teach, &validation)?;
+    let stats = |runs: &[SeedRun], f: &dyn Fn(&SeedRun) -> Option<usize>| {
         let v: Vec<f64> = runs.iter().filter_map(f).map(|x| x as f64).collect();
         let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
         let sd =
             (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64).sqrt();
         (m, sd, v.len())
     };
-    let to_005 = [stats(&|r| r.0.to_005), stats(&|r| r.3.to_005)];
+    let to_005 = [stats(&runs, &|r| r.0.to_005), stats(&runs, &|r| r.3.to_005)];
+    let clean = seeds(
+        &arm_data_with(s * 1000 + 1, true, false),
+        &arm_data_with(s * 1000 + 2, true, false),
+    )?;
+    let to_005_frictionless = [stats(&clean, &|r| r.0.to_005), stats(&clean, &|r| r.3.to_005)];
     let argmin =
         |v: &[f64]| v.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).map_or(0, |x| x.0);
     let r0 = &runs[0];
@@ -412,6 +423,7 @@ pub fn run(ctx: &Context<'_>) -> Result<(TsujiArmResults, Vec<(String, ArmData)>
         TsujiArmResults {
             history: (r0.0.clone(), r0.3.clone()),
             to_005,
+            to_005_frictionless,
             minima,
             table3,
             weights: (dbd_w, ls, final_w, truth),
@@ -540,6 +552,22 @@ pub fn report(r: &TsujiArmResults) -> Report {
                 Cell::Num(599.8, 4),
                 Cell::Num(161.7, 3),
             ],
+            vec![
+                Cell::text("preorganized, data without friction"),
+                Cell::Num(r.to_005_frictionless[0].0, 4),
+                Cell::Num(r.to_005_frictionless[0].1, 3),
+                Cell::Int(r.to_005_frictionless[0].2 as i64),
+                Cell::text("–"),
+                Cell::text("–"),
+            ],
+            vec![
+                Cell::text("sigmoid-only 7×2, data without friction"),
+                Cell::Num(r.to_005_frictionless[1].0, 4),
+                Cell::Num(r.to_005_frictionless[1].1, 3),
+                Cell::Int(r.to_005_frictionless[1].2 as i64),
+                Cell::text("–"),
+                Cell::text("–"),
+            ],
         ],
     };
     let fig7 = |j: usize| Figure {
@@ -579,14 +607,21 @@ pub fn report(r: &TsujiArmResults) -> Report {
         "What reproduces: the ten output weights of the preorganized layer are least-squares identification (to {max_ls:.1e}); \
          the preorganized network generalizes better than the sigmoid-only one (mean held-out normalized error {:.2} against \
          {:.2}; paper 0.07 against 0.24), and G(k) on unseen data stops training near the held-out minimum. What does not: \
-         learning speed — ours needs {:.0} iterations to E < 0.05 against the sigmoid network's {:.0} (paper: 191 against \
-         600). After stage 1 our error sits at the level the rigid-body model cannot explain (the friction we added is large \
-         beside this light arm's torques), so the hidden layer has to learn most of the remaining 0.2 on its own; and the \
-         learned inertial weights are pulled away from the true p1, p2, p3 by that unmodelled friction and by the noise.",
+         learning speed on these data — ours needs {:.0} iterations to E < 0.05 against the sigmoid network's {:.0} \
+         (paper: 191 against 600). After stage 1 our error sits at the level the rigid-body model cannot explain (the \
+         friction we added is large beside this light arm's torques), so the hidden layer has to learn most of the \
+         remaining 0.2 on its own; and the learned inertial weights are pulled away from the true p1, p2, p3 by that \
+         unmodelled friction and by the noise. On the same arm's data without the friction (noise only) the lead is \
+         there and larger than the paper's: {:.0} iterations against {:.0}. The share of the torque the known units \
+         cannot express decides the speed-up; by its numbers the paper's real arm lies between the two. (With friction \
+         columns in the known layer, least squares alone reaches a held-out E of 0.01 on these data: the \
+         inverse-dynamics experiment.)",
         mean(&r.table3[0]),
         mean(&r.table3[1]),
         r.to_005[0].0,
-        r.to_005[1].0
+        r.to_005[1].0,
+        r.to_005_frictionless[0].0,
+        r.to_005_frictionless[1].0
     );
     Report {
         name: NAME.into(),

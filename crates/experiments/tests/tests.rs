@@ -191,6 +191,17 @@ mod tsuji_arm {
         assert!(h.train[299] < h.train[STAGE2_AT - 1]);
         assert_eq!(h.g.len(), 300);
     }
+
+    #[test]
+    fn without_unmodelled_friction_the_preorganized_network_learns_far_faster() {
+        let (teach, val) = (arm_data_with(21, true, false), arm_data_with(22, true, false));
+        let (mut pre, out) = preorganized(3, true).unwrap();
+        let (hp, _) = train(&mut pre, &teach, &val, 400, Some(&out)).unwrap();
+        let mut sig = sigmoid_only(3).unwrap();
+        let (hs, _) = train(&mut sig, &teach, &val, 400, None).unwrap();
+        let (p, s) = (hp.to_005.unwrap(), hs.to_005.unwrap_or(400));
+        assert!(3 * p < s, "preorganized {p} vs sigmoid-only {s} iterations to E < 0.05");
+    }
 }
 
 mod inverse_dynamics {
