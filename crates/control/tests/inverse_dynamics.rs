@@ -307,10 +307,11 @@ fn joint_training_learns_what_the_model_lacks_from_the_least_squares_start() {
     };
     let (ls, e_ls) = fit_arm(Tying::Base, None, &spec);
     let (m, e) = fit_arm(Tying::Base, Some(&small()), &spec);
-    // The joint stage starts exactly where least squares ends (zero output weights).
+    // The joint stage starts where least squares ends, plus the mean of what it leaves (zero
+    // output weights, the output bias at that mean): no worse, and only by an offset.
     let start = m.report.history[0].train;
     let ls_train = ls.report.least_squares_train.unwrap();
-    assert!((start - ls_train).abs() < 1e-9 * ls_train, "{start} vs {ls_train}");
+    assert!(start <= ls_train && start > 0.95 * ls_train, "{start} vs {ls_train}");
     // The residual network takes at least half of what the model misses, held out.
     assert!(e < 0.5 * e_ls, "preorganized {e} vs least squares {e_ls}");
 }
@@ -619,4 +620,20 @@ fn a_learning_rate_that_diverges_is_an_error_naming_the_iteration() {
     let l = layer(&arm.chain, &arm.gravity, Terms::NONE, Tying::Free);
     let e = Preorganized::fit(Some(l), Some(&small()), &train, None, &spec).unwrap_err();
     assert!(e.to_string().contains("diverged at iteration"), "{e}");
+}
+
+#[test]
+fn an_untrained_network_predicts_the_targets_mean() {
+    let arm = models::tsuji_ito();
+    let data = samples(&arm.chain, &arm.gravity, 200, 9, &unmodelled);
+    let spec = TrainSpec { iterations: 0, stopping: Stopping::Iterations, ..TrainSpec::default() };
+    let m = Preorganized::fit(None, Some(&small()), &data, None, &spec).unwrap();
+    let p = m.predict(&data.x).unwrap();
+    for o in 0..2 {
+        let mean = data.y.iter().skip(o).step_by(2).sum::<f64>() / 200.0;
+        assert!(mean.abs() > 1e-3, "a target with an offset");
+        for v in p.iter().skip(o).step_by(2) {
+            assert!((v - mean).abs() < 1e-12 * mean.abs().max(1.0), "{v} vs {mean}");
+        }
+    }
 }

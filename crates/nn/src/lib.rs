@@ -6,7 +6,10 @@
 //! filters — described by a serialisable [`NetworkSpec`] (built with [`NetworkBuilder`]), with
 //! exact backpropagation. [`Optimizer`]s keep explicit state: [`Sgd`], [`Momentum`],
 //! [`DeltaBarDelta`], [`Adam`]; [`LevenbergMarquardt`] solves small full-batch problems.
-//! [`Trainer`] runs full-batch or on-line training and returns a [`History`].
+//! [`Trainer`] runs full-batch or on-line training and returns a [`History`]. For full-batch
+//! work over many rows, [`Network::batch_forward`] / [`Network::batch_backward`] run a block
+//! of rows at once, one matrix product per layer (the `matrixmultiply` kernels, SIMD chosen at
+//! run time), equal to the per-row passes up to rounding.
 //!
 //! Why a hand-written engine: the control loop needs a forward + backward + update of a
 //! 5 → 13 → 20 → 1 network in well under a microsecond with no allocation, and the papers'
@@ -40,6 +43,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod batch;
 mod error;
 mod function;
 mod lm;
@@ -49,6 +53,7 @@ mod optim;
 mod spec;
 mod train;
 
+pub use batch::BatchWorkspace;
 pub use error::{NnError, Result};
 pub use function::{tanh, Activation, Function, UserFunction};
 pub use lm::LevenbergMarquardt;

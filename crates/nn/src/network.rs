@@ -25,13 +25,13 @@ pub enum Init {
 }
 
 #[derive(Debug, Clone)]
-enum Affine {
+pub(crate) enum Affine {
     Dense(Activation),
     Known(Vec<Resolved>),
 }
 
 #[derive(Debug, Clone)]
-enum Op {
+pub(crate) enum Op {
     Affine {
         kind: Affine,
         inputs: Vec<usize>,
@@ -91,15 +91,15 @@ impl Workspace {
 #[derive(Debug, Clone)]
 pub struct Network {
     spec: NetworkSpec,
-    ops: Vec<Op>,
-    n_inputs: usize,
-    outputs: Vec<usize>,
-    act_len: usize,
-    pre_len: usize,
-    x_len: usize,
+    pub(crate) ops: Vec<Op>,
+    pub(crate) n_inputs: usize,
+    pub(crate) outputs: Vec<usize>,
+    pub(crate) act_len: usize,
+    pub(crate) pre_len: usize,
+    pub(crate) x_len: usize,
     hist_len: usize,
-    n_filters: usize,
-    params: Vec<f64>,
+    pub(crate) n_filters: usize,
+    pub(crate) params: Vec<f64>,
     trainable: Vec<bool>,
     /// The mask the spec itself gives (fixed weights, frozen subnets).
     spec_trainable: Vec<bool>,

@@ -78,3 +78,35 @@ fn forward_backward_and_updates_allocate_nothing() {
     });
     assert_eq!(count, 0, "{count} allocations");
 }
+
+#[test]
+fn passes_over_blocks_of_rows_allocate_only_the_kernels_packing_buffers() {
+    // The same graph without the filter (blocks refuse temporal state).
+    let mut b = NetworkBuilder::new(5);
+    let h1 = b.dense(&[Source::AllInputs], 13, Activation::Tanh);
+    b.with_bias(h1);
+    let h2 = b.dense(&[Source::Node(h1)], 20, Activation::Tanh);
+    let k = b.known(&[Source::AllInputs], vec![Function::Sin, Function::Square]);
+    let p = b.product(vec![vec![Source::Input(0), Source::Input(1)]]);
+    let o = b.dense(&[Source::Node(h2), Source::Node(k), Source::Node(p)], 1, Activation::Linear);
+    b.with_bias(o);
+    b.output(Source::Node(o));
+    let net = Network::new(&b.build(), Init::Xavier, 1).unwrap();
+    let mut ws = net.batch_workspace(64).unwrap();
+    let x: Vec<f64> = (0..64 * 5).map(|i| (i as f64 * 0.37).sin()).collect();
+    let (mut y, dy) = (vec![0.0; 64], vec![0.1; 64]);
+    let mut grad = vec![0.0; net.params().len()];
+    // The matrix kernel takes its packing buffers from the heap, a few per product; nothing
+    // else allocates, so the count does not grow with the rows.
+    let mut pass = |rows: usize| {
+        allocations(|| {
+            net.batch_forward(&mut ws, &x[..rows * 5], &mut y[..rows]).unwrap();
+            net.batch_backward(&mut ws, &dy[..rows], &mut grad).unwrap();
+        })
+    };
+    let counts = [pass(64), pass(17), pass(2)];
+    eprintln!("allocations per forward + backward pass: {counts:?}");
+    // 3 dense layers: 3 products forward, 6 backward.
+    assert!(counts.iter().all(|&c| c <= 2 * 9), "{counts:?}");
+    assert!(counts[0] == counts[1] && counts[1] == counts[2], "{counts:?}");
+}

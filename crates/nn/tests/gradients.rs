@@ -163,6 +163,65 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_block_of_rows_gives_what_the_rows_give_one_by_one(
+        n_inputs in 1usize..4,
+        picks in prop::collection::vec(arb_pick(), 1..6),
+        seed in 0u64..1000,
+        rows in 1usize..9,
+        xs in prop::collection::vec(-1.0f64..1.0, 24),
+        dys in prop::collection::vec(-1.0f64..1.0, 16),
+    ) {
+        let picks: Vec<Pick> = picks.into_iter().filter(|p| !matches!(p, Pick::Filter(..))).collect();
+        prop_assume!(!picks.is_empty());
+        let spec = build(n_inputs, &picks, seed);
+        let net = Network::new(&spec, Init::Uniform { limit: 0.8 }, seed).unwrap();
+        let mut bws = net.batch_workspace(8).unwrap();
+        let x = &xs[..rows * n_inputs];
+        let dy = &dys[..rows * 2];
+        let mut y = vec![0.0; rows * 2];
+        net.batch_forward(&mut bws, x, &mut y).unwrap();
+        let mut grad = vec![0.0; net.params().len()];
+        net.batch_backward(&mut bws, dy, &mut grad).unwrap();
+        let mut ws = net.workspace();
+        let mut want = vec![0.0; net.params().len()];
+        let mut yr = vec![0.0; 2];
+        for r in 0..rows {
+            net.evaluate(&mut ws, &x[r * n_inputs..(r + 1) * n_inputs], &mut yr).unwrap();
+            for o in 0..2 {
+                prop_assert!((yr[o] - y[2 * r + o]).abs() <= 1e-12 * (1.0 + yr[o].abs()), "row {} output {}: {} vs {}", r, o, y[2 * r + o], yr[o]);
+            }
+            net.backward(&mut ws, &dy[2 * r..2 * r + 2], &mut want).unwrap();
+        }
+        for (i, (a, b)) in grad.iter().zip(&want).enumerate() {
+            prop_assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "param {}: block {} vs rows {}\n{:?}", i, a, b, spec);
+        }
+    }
+}
+
+#[test]
+fn blocks_refuse_filters_and_wrong_sizes() {
+    let mut b = NetworkBuilder::new(1);
+    let f = b.filter(Source::Input(0), FilterKind::DiffMovingAverage { b: 3, scale: 1.0 });
+    b.output(Source::Node(f));
+    let net = Network::new(&b.build(), Init::Xavier, 0).unwrap();
+    assert!(net.batch_workspace(4).is_err());
+    let mut b = NetworkBuilder::new(2);
+    let h = b.dense(&[Source::AllInputs], 3, Activation::Tanh);
+    b.output(Source::Node(h));
+    let net = Network::new(&b.build(), Init::Xavier, 0).unwrap();
+    let mut ws = net.batch_workspace(2).unwrap();
+    let mut y = vec![0.0; 9];
+    assert!(net.batch_forward(&mut ws, &[0.0; 6], &mut y).is_err(), "3 rows > capacity 2");
+    assert!(net.batch_forward(&mut ws, &[0.0; 3], &mut y[..3]).is_err(), "not whole rows");
+    net.batch_forward(&mut ws, &[0.0; 4], &mut y[..6]).unwrap();
+    let mut g = vec![0.0; net.params().len()];
+    assert!(net.batch_backward(&mut ws, &[0.0; 3], &mut g).is_err(), "dy of other rows");
+}
+
 #[test]
 fn bias_free_single_hidden_layer_is_point_symmetric() {
     // y(x) + y(−x) = 2 y(0) for a bias-free sigmoid net: why Tsuji–Ito's type D 10×1 fails.

@@ -288,13 +288,20 @@ pub fn generalization_index(sse: &[f64], n: usize) -> f64 {
         + nf * sse.len() as f64 / 2.0
 }
 
+/// Rows per block of the network's batched passes: large enough for the matrix kernels,
+/// small enough that a block's activations stay in cache.
+const BLOCK: usize = 256;
+
 /// Scratch of one pass over a data set.
 struct PassBuffers {
     net_ws: neuromotor_nn::Workspace,
+    /// The network over blocks of rows, and the block's outputs and output gradients.
+    batch: neuromotor_nn::BatchWorkspace,
+    yb: Vec<f64>,
+    dyb: Vec<f64>,
     g_psi: Vec<f64>,
     tau_k: Vec<f64>,
     y: Vec<f64>,
-    dy: Vec<f64>,
     /// Per-output sum of squared errors, in units of σ².
     sse: Vec<f64>,
 }
@@ -324,36 +331,41 @@ impl Pass<'_> {
         buf.sse.iter_mut().for_each(|v| *v = 0.0);
         let rows = c.data.len();
         let inv = 1.0 / rows as f64;
-        for r in 0..rows {
-            match self.known {
-                Some(k) => {
+        // The network runs a block of rows at a time (one matrix product per layer).
+        let block = buf.batch.capacity();
+        for start in (0..rows).step_by(block) {
+            let nb = block.min(rows - start);
+            let (yb, dyb) = (&mut buf.yb[..nb * n_out], &mut buf.dyb[..nb * n_out]);
+            net.batch_forward(&mut buf.batch, &c.xs[start * din..(start + nb) * din], yb)?;
+            for i in 0..nb {
+                let r = start + i;
+                let design = self.known.map(|k| {
                     let dl = k.layer.design_len();
-                    k.layer.apply(&c.design[r * dl..(r + 1) * dl], psi, &mut buf.tau_k);
+                    (k, &c.design[r * dl..(r + 1) * dl])
+                });
+                match design {
+                    Some((k, d)) => k.layer.apply(d, psi, &mut buf.tau_k),
+                    None => buf.tau_k.iter_mut().for_each(|v| *v = 0.0),
                 }
-                None => buf.tau_k.iter_mut().for_each(|v| *v = 0.0),
-            }
-            let xr = &c.xs[r * din..(r + 1) * din];
-            if grad.is_some() {
-                net.forward(&mut buf.net_ws, xr, &mut buf.y)?;
-            } else {
-                net.evaluate(&mut buf.net_ws, xr, &mut buf.y)?;
-            }
-            let t = c.data.target(r);
-            for o in 0..n_out {
-                let pred = buf.tau_k[o] + res.y_scale[o] * buf.y[o];
-                let e = (pred - t[o]) / self.sigma[o];
-                buf.sse[o] += e * e;
-                buf.dy[o] = 2.0 * e * inv / self.sigma[o];
+                let t = c.data.target(r);
+                let dy = &mut dyb[i * n_out..(i + 1) * n_out];
+                for o in 0..n_out {
+                    let pred = buf.tau_k[o] + res.y_scale[o] * yb[i * n_out + o];
+                    let e = (pred - t[o]) / self.sigma[o];
+                    buf.sse[o] += e * e;
+                    dy[o] = 2.0 * e * inv / self.sigma[o];
+                }
+                if grad.is_some() {
+                    if let Some((k, d)) = design {
+                        k.layer.add_gradient(d, dy, &mut buf.g_psi);
+                    }
+                    for o in 0..n_out {
+                        dy[o] *= res.y_scale[o];
+                    }
+                }
             }
             if let Some(g) = grad.as_deref_mut() {
-                if let Some(k) = self.known {
-                    let dl = k.layer.design_len();
-                    k.layer.add_gradient(&c.design[r * dl..(r + 1) * dl], &buf.dy, &mut buf.g_psi);
-                }
-                for o in 0..n_out {
-                    buf.dy[o] *= res.y_scale[o];
-                }
-                net.backward(&mut buf.net_ws, &buf.dy, &mut g[self.kp..])?;
+                net.batch_backward(&mut buf.batch, dyb, &mut g[self.kp..])?;
             }
         }
         Ok(())
@@ -468,6 +480,7 @@ impl Preorganized {
             }
             None => None,
         };
+        let mut output_range = 0..0;
         let residual = match residual {
             Some(r) => {
                 if r.hidden.is_empty() || r.hidden.contains(&0) {
@@ -487,7 +500,8 @@ impl Preorganized {
                 b.output(Source::Node(o));
                 let mut network = Network::new(&b.build(), Init::Xavier, spec.seed)?;
                 let range = network.node_params(o);
-                network.params_mut()[range].iter_mut().for_each(|p| *p = 0.0);
+                network.params_mut()[range.clone()].iter_mut().for_each(|p| *p = 0.0);
+                output_range = range;
                 Some(Residual { network, x_mean, x_scale, y_scale })
             }
             None => None,
@@ -499,9 +513,22 @@ impl Preorganized {
             residual,
             report: FitReport { least_squares_train: None, history: vec![], kept_iteration: 0 },
         };
+        // The output layer is zero, so this is the known layer's prediction (zero without one).
+        let p = model.predict(&train.x)?;
         if model.known.is_some() {
-            let p = model.predict(&train.x)?;
             model.report.least_squares_train = Some(mean_nmse(&train.y, &p, outputs));
+        }
+        // The network starts at the mean of what is left, so that it learns the shape of the
+        // residual, not its offset (for an MLP: the targets' mean, e.g. gravity).
+        if let Some(res) = model.residual.as_mut() {
+            let rows = train.len() as f64;
+            let stride = output_range.len() / outputs;
+            let params = &mut res.network.params_mut()[output_range];
+            for o in 0..outputs {
+                let left: f64 =
+                    train.y.iter().zip(&p).skip(o).step_by(outputs).map(|(t, k)| t - k).sum();
+                params[o * stride + stride - 1] = left / rows / res.y_scale[o];
+            }
         }
         if model.residual.is_some() && spec.iterations > 0 {
             model.train_jointly(train, validation, spec)?;
@@ -640,10 +667,12 @@ impl Preorganized {
         let (mut psi, mut theta, mut g_theta) = (vec![0.0; w], vec![0.0; kp], vec![0.0; kp]);
         let mut buf = PassBuffers {
             net_ws: res.network.workspace(),
+            batch: res.network.batch_workspace(BLOCK)?,
+            yb: vec![0.0; BLOCK * n_out],
+            dyb: vec![0.0; BLOCK * n_out],
             g_psi: vec![0.0; w],
             tau_k: vec![0.0; n_out],
             y: vec![0.0; n_out],
-            dy: vec![0.0; n_out],
             sse: vec![0.0; n_out],
         };
         let first_error = std::cell::Cell::new(f64::NAN);
