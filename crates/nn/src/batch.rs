@@ -7,7 +7,7 @@
 //! Networks with temporal filters have state across rows and are refused.
 
 use crate::error::{NnError, Result};
-use crate::network::{Affine, Network, Op};
+use crate::network::{product_backward, product_forward, Affine, Network, Op};
 
 /// Scratch for [`Network::batch_forward`] and [`Network::batch_backward`] on up to
 /// `capacity` rows. Allocated once by [`Network::batch_workspace`]; nothing allocates after.
@@ -206,10 +206,7 @@ impl Network {
                 }
                 Op::Product { factors, out } => {
                     for r in 0..rows {
-                        let act = &mut ws.act[r * al..(r + 1) * al];
-                        for (u, f) in factors.iter().enumerate() {
-                            act[out + u] = f.iter().map(|&i| act[i]).product();
-                        }
+                        product_forward(factors, *out, &mut ws.act[r * al..(r + 1) * al]);
                     }
                 }
                 Op::Filter { .. } => unreachable!("refused by batch_workspace"),
@@ -337,23 +334,9 @@ impl Network {
                 }
                 Op::Product { factors, out } => {
                     for r in 0..rows {
-                        let act = &ws.act[r * al..(r + 1) * al];
-                        let dact = &mut ws.dact[r * al..(r + 1) * al];
-                        for (u, f) in factors.iter().enumerate() {
-                            let g = dact[out + u];
-                            if g == 0.0 {
-                                continue;
-                            }
-                            for (a, &i) in f.iter().enumerate() {
-                                let mut others = g;
-                                for (b, &j) in f.iter().enumerate() {
-                                    if a != b {
-                                        others *= act[j];
-                                    }
-                                }
-                                dact[i] += others;
-                            }
-                        }
+                        let (act, dact) =
+                            (&ws.act[r * al..(r + 1) * al], &mut ws.dact[r * al..(r + 1) * al]);
+                        product_backward(factors, *out, act, dact);
                     }
                 }
                 Op::Filter { .. } => unreachable!("refused by batch_workspace"),

@@ -561,11 +561,7 @@ impl Network {
                         };
                     }
                 }
-                Op::Product { factors, out } => {
-                    for (u, f) in factors.iter().enumerate() {
-                        ws.act[*out + u] = f.iter().map(|&i| ws.act[i]).product();
-                    }
-                }
+                Op::Product { factors, out } => product_forward(factors, *out, &mut ws.act),
                 Op::Filter { inputs, out, hist, window, gain, delay, slot } => {
                     let pos = ws.pos[*slot];
                     for (k, &i) in inputs.iter().enumerate() {
@@ -653,21 +649,7 @@ impl Network {
                     }
                 }
                 Op::Product { factors, out } => {
-                    for (u, f) in factors.iter().enumerate() {
-                        let g = ws.dact[*out + u];
-                        if g == 0.0 {
-                            continue;
-                        }
-                        for (a, &i) in f.iter().enumerate() {
-                            let mut others = g;
-                            for (b, &j) in f.iter().enumerate() {
-                                if a != b {
-                                    others *= ws.act[j];
-                                }
-                            }
-                            ws.dact[i] += others;
-                        }
-                    }
+                    product_backward(factors, *out, &ws.act, &mut ws.dact)
                 }
                 Op::Filter { inputs, out, gain, delay, .. } => {
                     if !*delay {
@@ -684,6 +666,32 @@ impl Network {
     /// `true` when every parameter is finite.
     pub fn is_finite(&self) -> bool {
         self.params.iter().all(|p| p.is_finite())
+    }
+}
+
+/// Product units of one sample: `act[out + u] = Π act[factors[u]]`.
+pub(crate) fn product_forward(factors: &[Vec<usize>], out: usize, act: &mut [f64]) {
+    for (u, f) in factors.iter().enumerate() {
+        act[out + u] = f.iter().map(|&i| act[i]).product();
+    }
+}
+
+/// Their backward pass: adds each factor's share of `dact[out + u]` into its gradient.
+pub(crate) fn product_backward(factors: &[Vec<usize>], out: usize, act: &[f64], dact: &mut [f64]) {
+    for (u, f) in factors.iter().enumerate() {
+        let g = dact[out + u];
+        if g == 0.0 {
+            continue;
+        }
+        for (a, &i) in f.iter().enumerate() {
+            let mut others = g;
+            for (b, &j) in f.iter().enumerate() {
+                if a != b {
+                    others *= act[j];
+                }
+            }
+            dact[i] += others;
+        }
     }
 }
 
