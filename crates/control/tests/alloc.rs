@@ -1,34 +1,9 @@
 //! The control step — PID + three learning networks (forward, backward, update) + plant
 //! substeps — allocates nothing after set-up.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use neuromotor_control::*;
 use neuromotor_robot::{models, FlexibleArm, Plant, PlantConfig, SensorConfig, Sensors};
-
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use neuromotor_testkit::allocations;
 
 #[test]
 fn the_control_step_allocates_nothing() {
@@ -85,20 +60,20 @@ fn the_control_step_allocates_nothing() {
         })
         .collect();
     f.calibrate(samples.iter().map(|(a, b, d)| (&a[..], &b[..], &d[..])));
-    let before = COUNT.with(|c| c.get());
-    for k in 0..200 {
-        c.at(k as f64 * 0.04, &mut qr, &mut qdr, &mut qddr);
-        sensors.measure(plant.q(), plant.qd(), 0.04, &mut qm, &mut qdm);
-        f.control(
-            &State { q: &qm, qd: &qdm },
-            &Reference { q: &qr, qd: &qdr, qdd: &qddr },
-            0.04,
-            &mut tau,
-        )
-        .unwrap();
-        plant.step(&tau, 0.04).unwrap();
-    }
-    let count = COUNT.with(|c| c.get()) - before;
+    let count = allocations(|| {
+        for k in 0..200 {
+            c.at(k as f64 * 0.04, &mut qr, &mut qdr, &mut qddr);
+            sensors.measure(plant.q(), plant.qd(), 0.04, &mut qm, &mut qdm);
+            f.control(
+                &State { q: &qm, qd: &qdm },
+                &Reference { q: &qr, qd: &qdr, qdd: &qddr },
+                0.04,
+                &mut tau,
+            )
+            .unwrap();
+            plant.step(&tau, 0.04).unwrap();
+        }
+    });
     assert_eq!(count, 0, "{count} allocations in 200 control steps");
     assert!(
         f.status().updates > 0 && f.status().diverged.is_none(),
@@ -143,11 +118,12 @@ fn a_learned_inverse_dynamics_prediction_allocates_nothing() {
         let mut pws = model.workspace();
         let mut out = vec![0.0; n];
         model.predict_into(&mut pws, data.row(0), &mut out).unwrap();
-        let before = COUNT.with(|c| c.get());
-        for r in 0..50 {
-            model.predict_into(&mut pws, data.row(r), &mut out).unwrap();
-        }
-        assert_eq!(COUNT.with(|c| c.get()) - before, 0, "{} {tying:?}", m.name);
+        let count = allocations(|| {
+            for r in 0..50 {
+                model.predict_into(&mut pws, data.row(r), &mut out).unwrap();
+            }
+        });
+        assert_eq!(count, 0, "{} {tying:?}", m.name);
         assert!(out.iter().all(|v| v.is_finite()));
     }
 }
