@@ -102,16 +102,12 @@ fn dynamics_command_names_the_bad_line_and_writes_nothing() {
     let dir = tmpdir("bad");
     let urdf = export(&dir, "tsuji-ito");
     let csv = dir.join("bad.csv");
+    let dynamics = |urdf: &Path, quantity: &str| {
+        let (u, c) = (urdf.to_str().unwrap(), csv.to_str().unwrap());
+        neuromotor(&["dynamics", "--urdf", u, "--quantity", quantity, "--input", c])
+    };
     std::fs::write(&csv, "q1,q2,qd1,qd2,qdd1,qdd2\n0,0,0,0,0,0\n0,0,x,0,0,0\n").unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--quantity",
-        "rnea",
-        "--input",
-        csv.to_str().unwrap(),
-    ]);
+    let o = dynamics(&urdf, "rnea");
     assert!(!o.status.success());
     assert!(
         stderr(&o).contains("bad.csv:3") && stderr(&o).contains("'x' is not a number"),
@@ -120,37 +116,13 @@ fn dynamics_command_names_the_bad_line_and_writes_nothing() {
     );
     assert!(stdout(&o).is_empty(), "nothing written on error");
     std::fs::write(&csv, "q1,q2,qd1,qd2\n0,0,0,0\n").unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--quantity",
-        "rnea",
-        "--input",
-        csv.to_str().unwrap(),
-    ]);
+    let o = dynamics(&urdf, "rnea");
     assert!(stderr(&o).contains("header has 4 columns; expected 6"), "{}", stderr(&o));
     std::fs::write(&csv, "q1,q2,qd1,qd2,qdd1,qdd2\n0,0,0,0,0,0\n0,0,0,0,0\n").unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--quantity",
-        "aba",
-        "--input",
-        csv.to_str().unwrap(),
-    ]);
+    let o = dynamics(&urdf, "aba");
     assert!(stderr(&o).contains("bad.csv:3: 5 columns"), "{}", stderr(&o));
     std::fs::write(&csv, "q1,q2,qd1,qd2,qdd1,qdd2\nNaN,0,0,0,0,0\n").unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--quantity",
-        "rnea",
-        "--input",
-        csv.to_str().unwrap(),
-    ]);
+    let o = dynamics(&urdf, "rnea");
     assert!(
         stderr(&o).contains("bad.csv:2") && stderr(&o).contains("not finite"),
         "{}",
@@ -158,15 +130,7 @@ fn dynamics_command_names_the_bad_line_and_writes_nothing() {
     );
     let bad_urdf = dir.join("broken.urdf");
     std::fs::write(&bad_urdf, "<robot name='x'><link name='a'>").unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        bad_urdf.to_str().unwrap(),
-        "--quantity",
-        "rnea",
-        "--input",
-        csv.to_str().unwrap(),
-    ]);
+    let o = dynamics(&bad_urdf, "rnea");
     assert!(!o.status.success() && stderr(&o).contains("broken.urdf"), "{}", stderr(&o));
 }
 
@@ -235,6 +199,14 @@ fn tsuji_log(dir: &Path, friction: bool) -> PathBuf {
     p
 }
 
+/// The comparison row of `method` in `fit`'s output, and its two per-output nMSE (the last
+/// two columns).
+fn nmse_of(out: &str, method: &str) -> (String, Vec<f64>) {
+    let line = out.lines().find(|l| l.starts_with(method)).unwrap().to_string();
+    let nmse = line.split_whitespace().rev().take(2).map(|v| v.parse().unwrap()).collect();
+    (line, nmse)
+}
+
 #[test]
 fn fit_identifies_a_urdf_arm_and_predict_reproduces_it() {
     let dir = tmpdir("fit");
@@ -255,9 +227,7 @@ fn fit_identifies_a_urdf_arm_and_predict_reproduces_it() {
         model.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let line = stdout(&o).lines().find(|l| l.starts_with("rigid-body")).unwrap().to_string();
-    let nmse: Vec<f64> =
-        line.split_whitespace().rev().take(2).map(|v| v.parse().unwrap()).collect();
+    let (line, nmse) = nmse_of(&stdout(&o), "rigid-body");
     assert!(nmse.iter().all(|v| *v < 1e-6), "rigid body + friction columns fit the log: {line}");
     let o = neuromotor(&[
         "predict",
@@ -334,9 +304,7 @@ fn fit_reads_renamed_columns_derives_accelerations_and_reports_physical_paramete
     for m in ["rigid-body", "preorganized", "features-online"] {
         assert!(out.lines().any(|l| l.starts_with(m)), "{m}: {out}");
     }
-    let line = out.lines().find(|l| l.starts_with("rigid-body")).unwrap();
-    let nmse: Vec<f64> =
-        line.split_whitespace().rev().take(2).map(|v| v.parse().unwrap()).collect();
+    let (line, nmse) = nmse_of(&out, "rigid-body");
     assert!(nmse.iter().all(|v| *v < 1e-4), "{line}");
     // The identified standard parameters beside the URDF's: the friction is recovered.
     let params = std::fs::read_to_string(dir.join("m.parameters.csv")).unwrap();
