@@ -6,7 +6,7 @@
 //! Row-major blocks: row `i` of the block holds what [`crate::Workspace`] holds for one sample.
 //! Networks with temporal filters have state across rows and are refused.
 
-use crate::error::{NnError, Result};
+use crate::error::{check_len, NnError, Result};
 use crate::network::{product_backward, product_forward, Affine, Network, Op};
 
 /// Scratch for [`Network::batch_forward`] and [`Network::batch_backward`] on up to
@@ -151,13 +151,7 @@ impl Network {
                 got: x.len(),
             });
         }
-        if y.len() != rows * n_out {
-            return Err(NnError::Dimension {
-                what: "batch output",
-                expected: rows * n_out,
-                got: y.len(),
-            });
-        }
+        check_len("batch output", rows * n_out, y.len())?;
         ws.rows = rows;
         let (al, pl, xl) = (ws.act_len, ws.pre_len, ws.x_len);
         for r in 0..rows {
@@ -234,20 +228,8 @@ impl Network {
     ) -> Result<()> {
         self.check_batch(ws)?;
         let (rows, n_out) = (ws.rows, self.outputs.len());
-        if dy.len() != rows * n_out {
-            return Err(NnError::Dimension {
-                what: "batch output gradient",
-                expected: rows * n_out,
-                got: dy.len(),
-            });
-        }
-        if grad.len() != self.params.len() {
-            return Err(NnError::Dimension {
-                what: "parameter gradient",
-                expected: self.params.len(),
-                got: grad.len(),
-            });
-        }
+        check_len("batch output gradient", rows * n_out, dy.len())?;
+        check_len("parameter gradient", self.params.len(), grad.len())?;
         let (al, pl, xl) = (ws.act_len, ws.pre_len, ws.x_len);
         ws.dact[..rows * al].iter_mut().for_each(|d| *d = 0.0);
         for r in 0..rows {

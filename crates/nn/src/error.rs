@@ -80,3 +80,12 @@ pub enum NnError {
 
 /// `Result` with [`NnError`].
 pub type Result<T, E = NnError> = std::result::Result<T, E>;
+
+/// `Err(Dimension)` unless `got == expected`.
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(NnError::Dimension { what, expected, got })
+    }
+}

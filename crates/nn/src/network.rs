@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{NnError, Result};
+use crate::error::{check_len, NnError, Result};
 use crate::function::{Activation, Function, Resolved, UserFunction};
 use crate::spec::{FilterKind, NetworkSpec, NodeSpec, Source, SPEC_VERSION};
 
@@ -522,20 +522,8 @@ impl Network {
 
     /// Forward pass without advancing the filters (evaluating the same tick again).
     pub fn evaluate(&self, ws: &mut Workspace, x: &[f64], y: &mut [f64]) -> Result<()> {
-        if x.len() != self.n_inputs {
-            return Err(NnError::Dimension {
-                what: "network input",
-                expected: self.n_inputs,
-                got: x.len(),
-            });
-        }
-        if y.len() != self.outputs.len() {
-            return Err(NnError::Dimension {
-                what: "network output",
-                expected: self.outputs.len(),
-                got: y.len(),
-            });
-        }
+        check_len("network input", self.n_inputs, x.len())?;
+        check_len("network output", self.outputs.len(), y.len())?;
         self.check_ws(ws)?;
         ws.act[..self.n_inputs].copy_from_slice(x);
         let p = &self.params;
@@ -594,20 +582,8 @@ impl Network {
     /// [`Workspace::input_gradient`]. Temporal filters pass the gradient of their current input
     /// only (their history is held fixed: one-step truncated backpropagation through time).
     pub fn backward(&self, ws: &mut Workspace, dy: &[f64], grad: &mut [f64]) -> Result<()> {
-        if dy.len() != self.outputs.len() {
-            return Err(NnError::Dimension {
-                what: "output gradient",
-                expected: self.outputs.len(),
-                got: dy.len(),
-            });
-        }
-        if grad.len() != self.params.len() {
-            return Err(NnError::Dimension {
-                what: "parameter gradient",
-                expected: self.params.len(),
-                got: grad.len(),
-            });
-        }
+        check_len("output gradient", self.outputs.len(), dy.len())?;
+        check_len("parameter gradient", self.params.len(), grad.len())?;
         self.check_ws(ws)?;
         ws.dact.iter_mut().for_each(|d| *d = 0.0);
         for (&i, &g) in self.outputs.iter().zip(dy) {

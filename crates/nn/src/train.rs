@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{NnError, Result};
+use crate::error::{check_len, NnError, Result};
 use crate::network::{Network, Workspace};
 use crate::optim::Optimizer;
 
@@ -35,13 +35,7 @@ impl Dataset {
             });
         }
         let n = inputs.len() / n_inputs;
-        if targets.len() != n * n_targets {
-            return Err(NnError::Dimension {
-                what: "dataset targets",
-                expected: n * n_targets,
-                got: targets.len(),
-            });
-        }
+        check_len("dataset targets", n * n_targets, targets.len())?;
         for (what, v, w) in [("input", &inputs, n_inputs), ("target", &targets, n_targets)] {
             if let Some(k) = v.iter().position(|x| !x.is_finite()) {
                 return Err(NnError::NonFiniteData {
