@@ -96,27 +96,6 @@ pub enum Function {
 }
 
 /// A function resolved for evaluation (custom ones bound to their code).
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn fast_tanh_is_within_two_ulp_of_libm() {
-        let mut worst: f64 = 0.0;
-        for i in 0..=400_000 {
-            let x = -25.0 + 50.0 * i as f64 / 400_000.0;
-            let t = x.tanh();
-            if t != 0.0 {
-                worst = worst.max(((super::tanh(x) - t) / t).abs());
-            }
-        }
-        for x in [1e-300, 1e-12, 1e-6, 0.3, 0.625, 0.6250001, 21.9, 22.1, 1e3] {
-            worst = worst.max(((super::tanh(x) - x.tanh()) / x.tanh()).abs());
-            assert_eq!(super::tanh(-x), -super::tanh(x));
-        }
-        assert!(worst < 5e-16, "{worst:e}");
-        assert!(super::tanh(f64::NAN).is_nan());
-    }
-}
-
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Resolved {
     Sin,
@@ -164,5 +143,26 @@ impl Resolved {
             }
             Resolved::User(u) => (u.df)(z),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn fast_tanh_is_within_two_ulp_of_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=400_000 {
+            let x = -25.0 + 50.0 * i as f64 / 400_000.0;
+            let t = x.tanh();
+            if t != 0.0 {
+                worst = worst.max(((super::tanh(x) - t) / t).abs());
+            }
+        }
+        for x in [1e-300, 1e-12, 1e-6, 0.3, 0.625, 0.6250001, 21.9, 22.1, 1e3] {
+            worst = worst.max(((super::tanh(x) - x.tanh()) / x.tanh()).abs());
+            assert_eq!(super::tanh(-x), -super::tanh(x));
+        }
+        assert!(worst < 5e-16, "{worst:e}");
+        assert!(super::tanh(f64::NAN).is_nan());
     }
 }
