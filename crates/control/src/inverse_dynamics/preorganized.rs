@@ -385,15 +385,12 @@ impl Pass<'_> {
         s: &[f64],
         cols: &[usize],
         buf: &mut PassBuffers,
-        net_grad: &mut [f64],
-    ) -> Result<(DMatrix<f64>, DVector<f64>)> {
+        lm: &mut LmBuffers,
+    ) -> Result<()> {
         let (n_out, din, kp) = (self.n_out, self.din, self.kp);
         let rows = c.data.len();
         let norm = 1.0 / ((rows * n_out) as f64).sqrt();
-        let mut jac = DMatrix::zeros(rows * n_out, cols.len());
-        let mut r = DVector::zeros(rows * n_out);
-        let mut g_theta = vec![0.0; kp];
-        let mut unit = vec![0.0; n_out];
+        let LmBuffers { jac, r, unit, g_theta, net_grad, .. } = lm;
         for row in 0..rows {
             let design = self.known.map(|k| {
                 let dl = k.layer.design_len();
@@ -413,21 +410,35 @@ impl Pass<'_> {
                     unit.iter_mut().for_each(|v| *v = 0.0);
                     unit[o] = 1.0;
                     buf.g_psi.iter_mut().for_each(|v| *v = 0.0);
-                    k.layer.add_gradient(d, &unit, &mut buf.g_psi);
-                    k.layer.weights_vjp(theta, &buf.g_psi, &mut g_theta);
+                    k.layer.add_gradient(d, unit, &mut buf.g_psi);
+                    k.layer.weights_vjp(theta, &buf.g_psi, g_theta);
                 }
                 unit.iter_mut().for_each(|v| *v = 0.0);
                 unit[o] = res.y_scale[o];
                 net_grad.iter_mut().for_each(|v| *v = 0.0);
-                res.network.backward(&mut buf.net_ws, &unit, net_grad)?;
+                res.network.backward(&mut buf.net_ws, unit, net_grad)?;
                 for (j, &col) in cols.iter().enumerate() {
                     jac[(i, j)] =
                         scale * if col < kp { g_theta[col] * s[col] } else { net_grad[col - kp] };
                 }
             }
         }
-        Ok((jac, r))
+        Ok(())
     }
+}
+
+/// Levenberg–Marquardt's matrices, sized once per fit: the Jacobian of the normalised
+/// residuals and the residuals, the normal equations, the candidate step, and the per-row
+/// gradient scratch of [`Pass::jacobian`].
+struct LmBuffers {
+    jac: DMatrix<f64>,
+    r: DVector<f64>,
+    jtj: DMatrix<f64>,
+    g: DVector<f64>,
+    cand: Vec<f64>,
+    unit: Vec<f64>,
+    g_theta: Vec<f64>,
+    net_grad: Vec<f64>,
 }
 
 /// Cached designs of a data set.
@@ -657,7 +668,16 @@ impl Preorganized {
                 ),
             ));
         }
-        let mut net_grad = vec![0.0; np];
+        let mut lm = lm_lambda.map(|_| LmBuffers {
+            jac: DMatrix::zeros(train.len() * n_out, cols.len()),
+            r: DVector::zeros(train.len() * n_out),
+            jtj: DMatrix::zeros(cols.len(), cols.len()),
+            g: DVector::zeros(cols.len()),
+            cand: vec![0.0; kp + np],
+            unit: vec![0.0; n_out],
+            g_theta: vec![0.0; kp],
+            net_grad: vec![0.0; np],
+        });
         let mut grad = vec![0.0; kp + np];
         let mut best = all.clone();
         let mut best_score = f64::INFINITY;
@@ -709,8 +729,9 @@ impl Preorganized {
                 pass.run(vc, None, res, &psi, &mut buf)?;
                 let nv = vc.data.len();
                 e_val = buf.sse.iter().sum::<f64>() / (nv * n_out) as f64;
-                let raw: Vec<f64> = buf.sse.iter().zip(&sigma).map(|(v, sg)| v * sg * sg).collect();
-                g_val = generalization_index(&raw, nv);
+                // G(k) of the errors in the targets' own units.
+                buf.sse.iter_mut().zip(&sigma).for_each(|(v, sg)| *v *= sg * sg);
+                g_val = generalization_index(&buf.sse, nv);
             }
             history.push(Epoch { train: e_train, validation: e_val, g_index: g_val });
             let score = match spec.stopping {
@@ -744,20 +765,20 @@ impl Preorganized {
                 }
                 opt.step(&mut all, &grad, &mask);
                 res.network.params_mut().copy_from_slice(&all[kp..]);
-            } else if let Some(lambda) = lm_lambda.as_mut() {
-                let (jac, r) =
-                    pass.jacobian(&tc, res, &psi, &theta, &s, &cols, &mut buf, &mut net_grad)?;
-                let jtj = jac.tr_mul(&jac);
-                let g = jac.tr_mul(&r);
+            } else if let (Some(lambda), Some(lm)) = (lm_lambda.as_mut(), lm.as_mut()) {
+                pass.jacobian(&tc, res, &psi, &theta, &s, &cols, &mut buf, lm)?;
+                lm.jac.tr_mul_to(&lm.jac, &mut lm.jtj);
+                lm.jac.tr_mul_to(&lm.r, &mut lm.g);
+                let (jtj, g, cand) = (&lm.jtj, &lm.g, &mut lm.cand);
                 let mut accepted = false;
-                let mut cand = all.clone();
                 while *lambda < 1e10 {
+                    // Cholesky takes the damped matrix by value: one copy per trial damping.
                     let mut a = jtj.clone();
                     for i in 0..cols.len() {
                         a[(i, i)] += *lambda * (1.0 + jtj[(i, i)]);
                     }
                     if let Some(ch) = a.cholesky() {
-                        let delta = ch.solve(&g);
+                        let delta = ch.solve(g);
                         cand.copy_from_slice(&all);
                         for (i, &c) in cols.iter().enumerate() {
                             cand[c] -= delta[i];
@@ -780,7 +801,7 @@ impl Preorganized {
                     *lambda *= 10.0;
                 }
                 if accepted {
-                    all.copy_from_slice(&cand);
+                    all.copy_from_slice(cand);
                 }
                 res.network.params_mut().copy_from_slice(&all[kp..]);
                 if !accepted {
