@@ -27,11 +27,46 @@ impl Default for LevenbergMarquardt {
 }
 
 impl LevenbergMarquardt {
+    /// One step search: for the damping `λ`, `up·λ`, … up to `max_lambda`, solves
+    /// `(N + λ D) δ = rhs` — `D = I + diag(N)` (Marquardt's scaling) or, with `scaled` false,
+    /// `D = I` — and offers `δ` to `try_step`, which applies it and says whether the error
+    /// fell (and undoes it if not). On the first acceptance `λ` is divided by `down` (floor
+    /// 1e-12) and the result is `true`; `false` when `λ` passed `max_lambda` first. A damped
+    /// matrix that is not positive definite counts as a rejection.
+    ///
+    /// # Errors
+    /// Whatever `try_step` returns.
+    pub fn damped_step<E>(
+        &self,
+        normal: &DMatrix<f64>,
+        rhs: &DVector<f64>,
+        scaled: bool,
+        lambda: &mut f64,
+        mut try_step: impl FnMut(&DVector<f64>) -> std::result::Result<bool, E>,
+    ) -> std::result::Result<bool, E> {
+        while *lambda <= self.max_lambda {
+            // Cholesky takes the damped matrix by value: one copy per trial damping.
+            let mut a = normal.clone();
+            for d in 0..a.nrows() {
+                a[(d, d)] += if scaled { *lambda * (1.0 + normal[(d, d)]) } else { *lambda };
+            }
+            if let Some(ch) = a.cholesky() {
+                if try_step(&ch.solve(rhs))? {
+                    *lambda = (*lambda / self.down).max(1e-12);
+                    return Ok(true);
+                }
+            }
+            *lambda *= self.up;
+        }
+        Ok(false)
+    }
+
     /// Minimises `E = Σ (t − y)²` over the trainable parameters: each iteration solves
     /// `(JᵀJ + λ D) δ = Jᵀ r` with `J = ∂y/∂θ`, `D = 1 + diag(JᵀJ)` (or, with fewer residuals
     /// than parameters, the equivalent `δ = Jᵀ (J Jᵀ + λ I)⁻¹ r`) and retries with a larger λ
     /// until `E` falls.
-    /// Allocates its matrices once per call (not for a real-time loop). An iteration is one
+    /// Allocates the Jacobian once per call and the normal equations per iteration (not for a
+    /// real-time loop). An iteration is one
     /// accepted (or final rejected) step.
     pub fn train(&self, net: &mut Network, data: &Dataset, cfg: &TrainConfig) -> Result<History> {
         if data.n_inputs() != net.n_inputs() || data.n_targets() != net.n_outputs() {
@@ -93,29 +128,20 @@ impl LevenbergMarquardt {
                 (jac.transpose() * &jac, jac.transpose() * &r)
             };
             let saved = net.params().to_vec();
-            let mut accepted = false;
-            while lambda <= self.max_lambda {
-                let mut a = normal.clone();
-                for d in 0..a.nrows() {
-                    a[(d, d)] += if wide { lambda } else { lambda * (1.0 + normal[(d, d)]) };
+            let accepted = self.damped_step(&normal, &rhs, !wide, &mut lambda, |solved| {
+                let mapped = wide.then(|| jac.transpose() * solved);
+                let delta = mapped.as_ref().unwrap_or(solved);
+                for (c, &i) in free.iter().enumerate() {
+                    net.params_mut()[i] = saved[i] + delta[c];
                 }
-                if let Some(ch) = a.cholesky() {
-                    let solved = ch.solve(&rhs);
-                    let delta = if wide { jac.transpose() * solved } else { solved };
-                    for (c, &i) in free.iter().enumerate() {
-                        net.params_mut()[i] = saved[i] + delta[c];
-                    }
-                    let e_new = error(net, &mut ws, &mut y)?;
-                    if e_new.is_finite() && e_new < e {
-                        e = e_new;
-                        lambda = (lambda / self.down).max(1e-12);
-                        accepted = true;
-                        break;
-                    }
+                let e_new = error(net, &mut ws, &mut y)?;
+                if e_new.is_finite() && e_new < e {
+                    e = e_new;
+                    return Ok(true);
                 }
                 net.params_mut().copy_from_slice(&saved);
-                lambda *= self.up;
-            }
+                Ok(false)
+            })?;
             if !accepted {
                 hist.iterations = it + 1;
                 return Ok(hist);

@@ -2,8 +2,8 @@
 
 use nalgebra::{DMatrix, DVector};
 use neuromotor_nn::{
-    Activation, Adam, DeltaBarDelta, Init, Momentum, Network, NetworkBuilder, Optimizer, Sgd,
-    Source,
+    Activation, Adam, DeltaBarDelta, Init, LevenbergMarquardt, Momentum, Network, NetworkBuilder,
+    Optimizer, Sgd, Source,
 };
 use serde::{Deserialize, Serialize};
 
@@ -770,15 +770,9 @@ impl Preorganized {
                 lm.jac.tr_mul_to(&lm.jac, &mut lm.jtj);
                 lm.jac.tr_mul_to(&lm.r, &mut lm.g);
                 let (jtj, g, cand) = (&lm.jtj, &lm.g, &mut lm.cand);
-                let mut accepted = false;
-                while *lambda < 1e10 {
-                    // Cholesky takes the damped matrix by value: one copy per trial damping.
-                    let mut a = jtj.clone();
-                    for i in 0..cols.len() {
-                        a[(i, i)] += *lambda * (1.0 + jtj[(i, i)]);
-                    }
-                    if let Some(ch) = a.cholesky() {
-                        let delta = ch.solve(g);
+                // λ ×10 on rejection, ÷10 on acceptance, give up past 1e10.
+                let accepted =
+                    LevenbergMarquardt::default().damped_step(jtj, g, true, lambda, |delta| {
                         cand.copy_from_slice(&all);
                         for (i, &c) in cols.iter().enumerate() {
                             cand[c] -= delta[i];
@@ -792,14 +786,8 @@ impl Preorganized {
                         res.network.params_mut().copy_from_slice(&cand[kp..]);
                         pass.run(&tc, None, res, &psi, &mut buf)?;
                         let e = buf.sse.iter().sum::<f64>() / (train.len() * n_out) as f64;
-                        if e.is_finite() && e < e_train {
-                            *lambda /= 10.0;
-                            accepted = true;
-                            break;
-                        }
-                    }
-                    *lambda *= 10.0;
-                }
+                        Ok::<_, ControlError>(e.is_finite() && e < e_train)
+                    })?;
                 if accepted {
                     all.copy_from_slice(cand);
                 }
