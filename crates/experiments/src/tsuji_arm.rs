@@ -186,9 +186,7 @@ fn normalized(sums: &([f64; 2], f64)) -> f64 {
 }
 
 fn g_index(sums: &([f64; 2], f64)) -> f64 {
-    let n = SET_SIZE as f64;
-    (n / 2.0) * sums.0.iter().map(|v| (std::f64::consts::TAU * v / n).ln()).sum::<f64>()
-        + n * 2.0 / 2.0
+    neuromotor_control::inverse_dynamics::generalization_index(&sums.0, SET_SIZE)
 }
 
 /// Eq. 12: `Σ‖t − y‖² / Σ‖t‖²`.
@@ -588,17 +586,17 @@ pub fn report(r: &TsujiArmResults) -> Report {
     };
     let max_ls = dbd.iter().zip(ls).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let text = format!(
-        "Data: the built-in Tsuji–Ito arm (p1 = {:.4}, p2 = {:.4}, p3 = {:.4} kg·m²) along random cycloidal moves, sampled every \\
-         125 ms; torques are the rigid-body model plus the arm's viscous and Coulomb friction (which the preorganized layer does \\
-         not model), with Gaussian noise of {:?} on q, q̇, q̈, τ. A teaching set, a validation set for G(k), and nine held-out sets \\
-         of 100 samples each (CSV beside this report). Training: full-batch delta-bar-delta η₀ = {}, κ = {}, φ = {}, θ = {}, \\
-         {ITERATIONS} iterations; the preorganized network trains only its ten output weights for the first {STAGE2_AT} \\
-         (least-squares identification: after those 100 iterations the weights are within {max_ls:.2e} of the closed-form \\
+        "Data: the built-in Tsuji–Ito arm (p1 = {:.4}, p2 = {:.4}, p3 = {:.4} kg·m²) along random cycloidal moves, sampled every \
+         125 ms; torques are the rigid-body model plus the arm's viscous and Coulomb friction (which the preorganized layer does \
+         not model), with Gaussian noise of {:?} on q, q̇, q̈, τ. A teaching set, a validation set for G(k), and nine held-out sets \
+         of 100 samples each (CSV beside this report). Training: full-batch delta-bar-delta η₀ = {}, κ = {}, φ = {}, θ = {}, \
+         {ITERATIONS} iterations; the preorganized network trains only its ten output weights for the first {STAGE2_AT} \
+         (least-squares identification: after those 100 iterations the weights are within {max_ls:.2e} of the closed-form \
          least-squares solution), then its 7 × 2 sigmoid hidden layer joins (115 trainable weights against the baseline's 105).",
         tp::P1, tp::P2, tp::P3, NOISE, DBD.0, DBD.1, DBD.2, DBD.3
     );
     let mins = format!(
-        "Minimum of G(k) at iteration {} and of the validation error at {} for the preorganized network; {} and {} for the \\
+        "Minimum of G(k) at iteration {} and of the validation error at {} for the preorganized network; {} and {} for the \
          sigmoid-only one. G(k) on data not used for the gradient tracks the held-out error, so its minimum is a stopping rule.",
         r.minima[0].0, r.minima[0].1, r.minima[1].0, r.minima[1].1
     );
@@ -626,8 +624,9 @@ pub fn report(r: &TsujiArmResults) -> Report {
     Report {
         name: NAME.into(),
         title: TITLE.into(),
-        summary: "The preorganized layer of Fig. 4 learns the arm's dynamics as least-squares identification, and with a hidden \\
-                  layer beside it learns faster and generalizes better than a sigmoid network of about the same size."
+        summary: "The preorganized layer of Fig. 4 learns the arm's dynamics as least-squares identification; with a hidden \
+                  layer beside it, it generalizes better than a sigmoid network of about the same size, and learns faster \
+                  where the known functions explain most of the torque."
             .into(),
         sections: vec![
             Section { heading: "Set-up".into(), blocks: vec![Block::Text(text)] },
