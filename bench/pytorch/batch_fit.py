@@ -1,6 +1,6 @@
 """PyTorch side of bench/pytorch/fit.sh: full-batch training of the inverse-dynamics MLP of
 `neuromotor fit --method mlp` on every row of a log, the protocol of
-crates/control/examples/time_fit.rs: inputs q, qd, qdd standardised per column, targets divided
+crates/invdyn/examples/time_fit.rs: inputs q, qd, qdd standardised per column, targets divided
 by their standard deviation, 3 dof -> 32 -> 32 tanh -> outputs with biases, Xavier-uniform
 hidden weights, zero output layer, Adam at 0.003, float64, one thread. Prints JSON with the time
 per iteration (minimum over repetitions) and the normalised training error after training.

@@ -16,7 +16,7 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -c "import torch" 2>/dev/null || "$venv/bin/pip" install -q torch
 cd "$root"
-cargo build --release -q -p neuromotor-control --example time_fit
+cargo build --release -q -p neuromotor-invdyn --example time_fit
 pin=(taskset -c 0)
 command -v taskset >/dev/null || pin=()
 ours=$("${pin[@]}" ./target/release/examples/time_fit "$log" "$iterations" "$reps")

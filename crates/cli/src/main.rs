@@ -17,6 +17,7 @@ mod commands;
 mod output;
 mod progress;
 mod render;
+mod values;
 
 fn main() -> ExitCode {
     let cli = args::Cli::parse();

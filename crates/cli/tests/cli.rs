@@ -338,8 +338,10 @@ fn fit_rejects_bad_logs_with_the_line_or_column() {
     for (args, want) in [
         (&["--tying", "base"][..], "needs --urdf"),
         (&["--columns", "x=foo*"][..], "unknown role 'x'"),
-        (&["--method", "magic"][..], "unknown method 'magic'"),
-        (&["--stop", "never"][..], "--stop must be"),
+        (&["--method", "magic"][..], "possible values: rigid-body, mlp"),
+        (&["--stop", "never"][..], "possible values: g-index, held-out, none"),
+        (&["--coulomb", "tanh:-1"][..], "must be > 0"),
+        (&["--hidden", "32,0"][..], "whole number ≥ 1"),
         (&["--filter", "savgol:4"][..], "odd WINDOW"),
     ] {
         let mut all =

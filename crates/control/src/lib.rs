@@ -24,7 +24,6 @@ mod controller;
 mod error;
 mod features;
 mod fel;
-pub mod inverse_dynamics;
 mod sim;
 mod trajectory;
 

@@ -1,7 +1,5 @@
 //! Integration tests of neuromotor-control.
 
-mod inverse_dynamics;
-
 use neuromotor_control::*;
 use neuromotor_robot::{models, Plant, PlantConfig, RigidArm, SensorConfig};
 

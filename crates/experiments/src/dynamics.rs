@@ -12,7 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::registry::{Context, Outcome};
+use crate::context::{Context, Outcome};
 use crate::report::{Block, Cell, Figure, Report, Section, Series, Table};
 use crate::Result;
 

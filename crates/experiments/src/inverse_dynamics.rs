@@ -4,12 +4,12 @@
 //! (the DeLaN characters, shipped in `data/`, and the iCub arm, read from `../shared/data`
 //! when present).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::DMatrix;
-use neuromotor_control::inverse_dynamics::compare::{evaluate, Method, Settings};
-use neuromotor_control::inverse_dynamics::log::{read_csv, validation_rows, ReadOptions, Split};
-use neuromotor_control::inverse_dynamics::{
+use neuromotor_invdyn::compare::{evaluate, Method, Settings};
+use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
+use neuromotor_invdyn::{
     is_physically_consistent, Coulomb, FeatureSpec, KnownLayer, LayerSource, LayerSpec,
     OptimizerKind, Preorganized, ResidualSpec, Samples, Stopping, Terms, TrainSpec, Tying,
 };
@@ -17,10 +17,10 @@ use neuromotor_nn::Activation;
 use neuromotor_robot::models;
 use serde::{Deserialize, Serialize};
 
-use crate::registry::{Context, Outcome};
+use crate::context::{Context, Outcome};
 use crate::report::{Block, Cell, Report, Section, Table};
 use crate::tsuji_arm::{arm_data, true_weights, unit_values, ArmData, UNITS};
-use crate::Result;
+use crate::{ExperimentError, Result};
 
 /// Registry name.
 pub const NAME: &str = "inverse-dynamics";
@@ -87,6 +87,18 @@ pub struct DataRun {
     pub predict_micros: f64,
 }
 
+/// A part of the experiment that reads a data set the project does not ship. Serialised as
+/// `{"Ok": …}` or `{"Err": "why"}`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub enum Availability<T> {
+    /// It ran.
+    #[serde(rename = "Ok")]
+    Ran(T),
+    /// The data were not found or not readable: why (for the report).
+    #[serde(rename = "Err")]
+    Skipped(String),
+}
+
 /// Everything the experiment measured.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InverseDynamicsResults {
@@ -101,7 +113,7 @@ pub struct InverseDynamicsResults {
     /// DeLaN characters: rows (train, validation, held out) and the methods.
     pub delan: Option<DataSetRuns>,
     /// iCub: the methods, or why not run.
-    pub icub: std::result::Result<Vec<DataRun>, String>,
+    pub icub: Availability<Vec<DataRun>>,
 }
 
 fn samples_of(sets: &[&ArmData]) -> Samples {
@@ -248,7 +260,7 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
         stopping: Stopping::GeneralizationIndex { patience: 30 },
         ..spec.clone()
     };
-    let dbd = TrainSpec { optimizer: OptimizerKind::parse("dbd").expect("known"), ..spec.clone() };
+    let dbd = TrainSpec { optimizer: OptimizerKind::DELTA_BAR_DELTA, ..spec.clone() };
     let cases: Vec<(&str, Option<KnownLayer>, bool, &TrainSpec)> = vec![
         (
             "free (Fig. 4 units), rigid body only",
@@ -367,17 +379,18 @@ fn run_methods(
     Ok(runs)
 }
 
-/// The project's copy of the DeLaN character data.
-pub fn delan_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/delan-character-2link.csv")
-}
+/// The file name of the project's copy of the DeLaN character data (in `data/`).
+pub const DELAN_FILE: &str = "delan-character-2link.csv";
 
-/// The methods on the DeLaN characters (`None` without the project's copy).
+/// The folder of the iCub logs in a data folder.
+pub const ICUB_DIR: &str = "icub-arm-dynamics";
+
+/// The methods on the DeLaN characters (`None` when no data folder of the context holds the
+/// project's copy).
 pub fn delan(ctx: &Context<'_>) -> Result<Option<DataSetRuns>> {
-    let path = delan_path();
-    if !path.exists() {
+    let Some(path) = ctx.find_data(DELAN_FILE) else {
         return Ok(None);
-    }
+    };
     let opts = ReadOptions { group: Some("trajectory".into()), ..ReadOptions::default() };
     let log = read_csv(&path, &opts)?;
     let split = Split::Trajectories { column: "trajectory".into(), held_out: 0.3 };
@@ -392,20 +405,28 @@ pub fn delan(ctx: &Context<'_>) -> Result<Option<DataSetRuns>> {
 }
 
 /// Reads the iCub files (whitespace-separated, degrees) into samples (radians).
-pub fn read_icub(path: &Path) -> std::result::Result<Samples, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+///
+/// # Errors
+/// A missing file, or a line that is not 18 finite numbers (naming file and line).
+pub fn read_icub(path: &Path) -> Result<Samples> {
+    let bad = |line: usize, message: String| ExperimentError::Data {
+        file: path.to_path_buf(),
+        line,
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(0, e.to_string()))?;
     let mut s = Samples { dof: 4, outputs: 6, x: vec![], y: vec![] };
     for (i, line) in text.lines().enumerate() {
         let v: Vec<f64> = line
             .split_whitespace()
             .map(|c| c.parse::<f64>())
             .collect::<std::result::Result<_, _>>()
-            .map_err(|e| format!("{}:{}: {e}", path.display(), i + 1))?;
+            .map_err(|e| bad(i + 1, e.to_string()))?;
         if v.is_empty() {
             continue;
         }
         if v.len() != 18 || v.iter().any(|x| !x.is_finite()) {
-            return Err(format!("{}:{}: expected 18 finite numbers", path.display(), i + 1));
+            return Err(bad(i + 1, "expected 18 finite numbers".into()));
         }
         s.x.extend(v[..12].iter().map(|d| d.to_radians()));
         s.y.extend_from_slice(&v[12..]);
@@ -413,27 +434,32 @@ pub fn read_icub(path: &Path) -> std::result::Result<Samples, String> {
     Ok(s)
 }
 
-/// Where the iCub data are looked for.
-pub fn icub_dir() -> PathBuf {
-    std::env::var_os("NEUROMOTOR_ICUB_DATA").map(PathBuf::from).unwrap_or_else(|| {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/icub-arm-dynamics")
-    })
-}
-
-fn icub(ctx: &Context<'_>) -> Result<std::result::Result<Vec<DataRun>, String>> {
-    let dir = icub_dir();
+fn icub(ctx: &Context<'_>) -> Result<Availability<Vec<DataRun>>> {
+    let Some(dir) = ctx.find_data(ICUB_DIR) else {
+        return Ok(Availability::Skipped(format!(
+            "no {ICUB_DIR}/ in the data folders {:?}",
+            ctx.data_dirs
+        )));
+    };
     let (train, test) =
         match (read_icub(&dir.join("icubdyn_train.dat")), read_icub(&dir.join("icubdyn_test.dat")))
         {
             (Ok(a), Ok(b)) => (a, b),
-            (Err(e), _) | (_, Err(e)) => return Ok(Err(e)),
+            (Err(e), _) | (_, Err(e)) => return Ok(Availability::Skipped(e.to_string())),
         };
     let rows: Vec<usize> = (0..train.len()).collect();
     let (fit, val) = validation_rows(&rows, None, 0.2);
     let (f, v) = (train.select(&fit), train.select(&val));
     let methods = [Method::Known, Method::Mlp, Method::Features, Method::FeaturesOnline];
     ctx.progress.stage("inverse-dynamics: iCub", methods.len() as u64);
-    Ok(Ok(run_methods(&methods, &settings(ctx.seed, 1000), &f, Some(&v), &test, ctx)?))
+    Ok(Availability::Ran(run_methods(
+        &methods,
+        &settings(ctx.seed, 1000),
+        &f,
+        Some(&v),
+        &test,
+        ctx,
+    )?))
 }
 
 /// Runs every part.
@@ -560,7 +586,7 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
         None => real.push(Block::Text("DeLaN data not found in data/; skipped.".into())),
     }
     match &r.icub {
-        Ok(runs) => {
+        Availability::Ran(runs) => {
             real.push(Block::Text(format!(
                 "iCub arm (`../shared/data/icub-arm-dynamics`, read in place, not copied): 4 \
                  joints, 6 force/torque outputs; trained on the 2,000-row training file (its \
@@ -572,7 +598,9 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
             )));
             real.push(Block::Table(data_table("icub", "iCub arm, test file", runs, 6)));
         }
-        Err(e) => real.push(Block::Text(format!("iCub data not available ({e}); skipped."))),
+        Availability::Skipped(e) => {
+            real.push(Block::Text(format!("iCub data not available ({e}); skipped.")))
+        }
     }
     Report {
         name: NAME.into(),

@@ -8,12 +8,13 @@
 //! use neuromotor_experiments::{find, Context, NoProgress};
 //!
 //! let entry = find("dynamics").unwrap();
-//! let out = (entry.run)(&Context { progress: &NoProgress, seed: 1 }).unwrap();
+//! let out = (entry.run)(&Context::new(&NoProgress, 1)).unwrap();
 //! assert_eq!(out.report.name, "dynamics");
 //! assert!(!out.report.sections.is_empty());
 //! ```
 #![deny(missing_docs)]
 
+mod context;
 pub mod dynamics;
 pub mod inverse_dynamics;
 pub mod newton_xu;
@@ -23,7 +24,8 @@ pub mod sayers;
 pub mod tsuji_arm;
 pub mod tsuji_table1;
 
-pub use registry::{find, Context, Entry, NoProgress, Outcome, Progress, EXPERIMENTS};
+pub use context::{Context, NoProgress, Outcome, Progress};
+pub use registry::{find, Entry, EXPERIMENTS};
 pub use report::{format_sig, Block, Cell, Figure, Report, Section, Series, Style, Table};
 
 /// Errors of an experiment run.
@@ -39,9 +41,22 @@ pub enum ExperimentError {
     /// From the controllers.
     #[error(transparent)]
     Control(#[from] neuromotor_control::ControlError),
+    /// From learned inverse dynamics.
+    #[error(transparent)]
+    Invdyn(#[from] neuromotor_invdyn::InvdynError),
     /// From the maps.
     #[error(transparent)]
     Som(#[from] neuromotor_som::SomError),
+    /// A data file an experiment reads is malformed (`line` 0: the file as a whole).
+    #[error("{}{}: {message}", .file.display(), if *.line > 0 { format!(":{}", .line) } else { String::new() })]
+    Data {
+        /// The file.
+        file: std::path::PathBuf,
+        /// The 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// Results could not be serialised.
     #[error("serialising results: {0}")]
     Json(#[from] serde_json::Error),

@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::registry::{Context, Outcome};
+use crate::context::{Context, Outcome};
 use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 

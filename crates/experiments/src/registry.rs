@@ -1,49 +1,7 @@
 //! The table of experiments the CLI lists and runs.
 
-use crate::report::Report;
+use crate::context::{Context, Outcome};
 use crate::{dynamics, inverse_dynamics, newton_xu, sayers, tsuji_arm, tsuji_table1, Result};
-
-/// Reports progress of a long run (the CLI draws a bar).
-pub trait Progress: Sync {
-    /// A new stage with `total` steps.
-    fn stage(&self, label: &str, total: u64);
-    /// `n` more steps done.
-    fn advance(&self, n: u64);
-}
-
-/// Progress that goes nowhere.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoProgress;
-
-impl Progress for NoProgress {
-    fn stage(&self, _: &str, _: u64) {}
-    fn advance(&self, _: u64) {}
-}
-
-/// What an experiment run gets.
-pub struct Context<'a> {
-    /// Progress sink.
-    pub progress: &'a dyn Progress,
-    /// Base seed of every random thing in the run.
-    pub seed: u64,
-}
-
-impl std::fmt::Debug for Context<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Context").field("seed", &self.seed).finish_non_exhaustive()
-    }
-}
-
-/// A finished run: the typed results (as JSON, for `results.json`) and the report.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    /// The experiment's typed results, serialised.
-    pub results: serde_json::Value,
-    /// The report to render.
-    pub report: Report,
-    /// Extra files to write beside the report: (file name, contents), e.g. a trained map.
-    pub artifacts: Vec<(String, String)>,
-}
 
 /// One registered experiment.
 #[derive(Debug, Clone, Copy)]

@@ -17,8 +17,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use crate::context::{Context, Outcome};
 use crate::newton_xu::RandomMoves;
-use crate::registry::{Context, Outcome};
 use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
@@ -186,7 +186,7 @@ fn normalized(sums: &([f64; 2], f64)) -> f64 {
 }
 
 fn g_index(sums: &([f64; 2], f64)) -> f64 {
-    neuromotor_control::inverse_dynamics::generalization_index(&sums.0, SET_SIZE)
+    neuromotor_nn::generalization_index(&sums.0, SET_SIZE)
 }
 
 /// Eq. 12: `Σ‖t − y‖² / Σ‖t‖²`.

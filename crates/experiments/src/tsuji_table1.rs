@@ -14,7 +14,7 @@ use neuromotor_nn::{
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::registry::{Context, Outcome};
+use crate::context::{Context, Outcome};
 use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
@@ -330,7 +330,7 @@ pub fn all_runs(
     base_seed: u64,
     cap: usize,
     parallel: bool,
-    progress: &dyn crate::Progress,
+    progress: &dyn crate::context::Progress,
 ) -> Result<Vec<Run>> {
     let rows = rows();
     let jobs: Vec<(usize, Method, usize)> = (0..rows.len())

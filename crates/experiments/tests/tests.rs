@@ -4,7 +4,7 @@ use neuromotor_experiments::{dynamics, find, Context, NoProgress, EXPERIMENTS};
 
 #[test]
 fn same_seed_same_results() {
-    let ctx = Context { progress: &NoProgress, seed: 7 };
+    let ctx = Context::new(&NoProgress, 7);
     let a = (find("dynamics").unwrap().run)(&ctx).unwrap();
     let b = (find("dynamics").unwrap().run)(&ctx).unwrap();
     assert_eq!(a.results, b.results);
@@ -20,7 +20,7 @@ fn registry_names_are_unique_and_found() {
 
 #[test]
 fn dynamics_report_backs_its_claims() {
-    let r = dynamics::run(&Context { progress: &NoProgress, seed: 1 }).unwrap();
+    let r = dynamics::run(&Context::new(&NoProgress, 1)).unwrap();
     assert!(r.closed_form.max_abs_error < 1e-12);
     for e in r.energy.iter().filter(|e| e.integrator == neuromotor_robot::Integrator::Rk4) {
         assert!(e.max_relative_drift < 1e-6, "{} {}: {}", e.arm, e.plant, e.max_relative_drift);
@@ -228,7 +228,7 @@ mod inverse_dynamics {
 
     #[test]
     fn friction_columns_and_the_residual_network_each_beat_the_rigid_body_layer() {
-        let t = tyings(&Context { progress: &NoProgress, seed: 1 }).unwrap();
+        let t = tyings(&Context::new(&NoProgress, 1)).unwrap();
         let e = |label: &str| t.iter().find(|r| r.label.starts_with(label)).unwrap();
         let rigid = e("base, rigid body only").held_out_error;
         assert!(e("base + friction").held_out_error < 0.2 * rigid, "{t:?}");
@@ -238,7 +238,9 @@ mod inverse_dynamics {
 
     #[test]
     fn delan_characters_are_fitted_far_below_delans_error() {
-        let (_, runs) = delan(&Context { progress: &NoProgress, seed: 1 }).unwrap().unwrap();
+        let dirs = [std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))];
+        let ctx = Context { data_dirs: &dirs, ..Context::new(&NoProgress, 1) };
+        let (_, runs) = delan(&ctx).unwrap().unwrap();
         let known = runs.iter().find(|r| r.method == "known-functions").unwrap();
         assert!(known.mse < 1e-6 * DELAN_MSE, "{known:?}");
         let mlp = runs.iter().find(|r| r.method == "mlp").unwrap();

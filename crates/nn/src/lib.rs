@@ -6,7 +6,9 @@
 //! filters — described by a serialisable [`NetworkSpec`] (built with [`NetworkBuilder`]), with
 //! exact backpropagation. [`Optimizer`]s keep explicit state: [`Sgd`], [`Momentum`],
 //! [`DeltaBarDelta`], [`Adam`]; [`LevenbergMarquardt`] solves small full-batch problems.
-//! [`Trainer`] runs full-batch or on-line training and returns a [`History`]. For full-batch
+//! [`Trainer`] runs full-batch or on-line training and returns a [`History`]; every training
+//! loop of the workspace stops early by one rule, [`EarlyStopping`], on the held-out error or
+//! Tsuji & Ito's [`generalization_index`]. For full-batch
 //! work over many rows, [`Network::batch_forward`] / [`Network::batch_backward`] run a block
 //! of rows at once, one matrix product per layer (the `matrixmultiply` kernels, SIMD chosen at
 //! run time), equal to the per-row passes up to rounding.
@@ -51,6 +53,7 @@ mod model;
 mod network;
 mod optim;
 mod spec;
+mod stopping;
 mod train;
 
 pub use batch::BatchWorkspace;
@@ -61,4 +64,5 @@ pub use model::MODEL_FORMAT;
 pub use network::{Init, Network, Workspace};
 pub use optim::{Adam, DeltaBarDelta, Momentum, Optimizer, Sgd};
 pub use spec::{FilterKind, NetworkBuilder, NetworkSpec, NodeSpec, Source, SPEC_VERSION};
+pub use stopping::{generalization_index, EarlyStopping, Verdict};
 pub use train::{sum_squared_error, Dataset, History, Mode, Stop, TrainConfig, Trainer};

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{check_len, NnError, Result};
 use crate::network::{Network, Workspace};
 use crate::optim::Optimizer;
+use crate::stopping::{EarlyStopping, Verdict};
 
 /// Input/target pairs, row-major.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -99,8 +100,8 @@ pub struct TrainConfig {
     pub max_iterations: usize,
     /// Stop once the training error `E = Σ (t − y)²` is below this.
     pub target_error: Option<f64>,
-    /// With a held-out set: stop when its error has not improved for this many iterations,
-    /// and restore the weights of its minimum.
+    /// With a held-out set: stop when its error has not improved for more than this many
+    /// iterations ([`crate::EarlyStopping`]), and restore the weights of its minimum.
     pub patience: Option<usize>,
     /// An error above this counts as divergence.
     pub divergence_limit: f64,
@@ -247,8 +248,7 @@ impl Trainer {
             stop: Stop::IterationCap,
             best_iteration: None,
         };
-        let mut best_err = f64::INFINITY;
-        let mut since_best = 0usize;
+        let mut stopping = EarlyStopping::new(cfg.patience.unwrap_or(usize::MAX));
         self.last_good.copy_from_slice(net.params());
         for it in 0..cfg.max_iterations {
             let e = match cfg.mode {
@@ -276,15 +276,12 @@ impl Trainer {
             if let Some(h) = held_out {
                 let he = sum_squared_error(net, &mut self.ws, h, &mut self.y)?;
                 hist.held_out.push(he);
-                if he < best_err {
-                    best_err = he;
-                    since_best = 0;
+                let verdict = stopping.observe(it, he);
+                if verdict == Verdict::Improved {
                     hist.best_iteration = Some(it);
                     self.best.copy_from_slice(net.params());
-                } else {
-                    since_best += 1;
                 }
-                if cfg.patience.is_some_and(|p| since_best >= p) {
+                if verdict == Verdict::Stop {
                     net.params_mut().copy_from_slice(&self.best);
                     hist.iterations = it;
                     hist.stop = Stop::HeldOut;

@@ -3,20 +3,18 @@
 use std::fmt::Write as _;
 
 use anyhow::{bail, Context as _};
-use neuromotor_control::inverse_dynamics::compare::{evaluate, Method, Settings};
-use neuromotor_control::inverse_dynamics::log::{
-    read_csv, validation_rows, ColumnMap, Derivative, ReadOptions, Split,
+use neuromotor_invdyn::compare::{evaluate, Method, Outcome, Settings};
+use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
+use neuromotor_invdyn::{
+    Coulomb, FeatureSpec, LayerSource, LayerSpec, Model, ResidualSpec, Samples, Stopping, Terms,
+    TrainSpec, Tying,
 };
-use neuromotor_control::inverse_dynamics::{
-    Coulomb, FeatureSpec, LayerSource, LayerSpec, Model, OptimizerKind, ResidualSpec, Stopping,
-    Terms, TrainSpec, Tying,
-};
-use neuromotor_nn::Activation;
-use neuromotor_robot::load_urdf;
+use neuromotor_robot::{load_urdf, Chain};
 use serde::{Deserialize, Serialize};
 
 use crate::args::{FitArgs, PredictArgs};
 use crate::output::write_atomic;
+use crate::values::{FrictionArg, MethodArg, StopArg};
 
 const FORMAT: &str = "neuromotor-inverse-dynamics";
 const VERSION: u32 = 2;
@@ -32,107 +30,95 @@ struct ModelFile {
     model: Model,
 }
 
-fn column_map(spec: Option<&str>) -> anyhow::Result<ColumnMap> {
-    Ok(match spec {
-        Some(c) => ColumnMap::parse(c)?,
-        None => ColumnMap::default(),
-    })
+/// What `fit` will do, validated: how to read the log, how to split it, the methods and
+/// their settings.
+struct FitPlan {
+    read: ReadOptions,
+    split: Split,
+    chain: Option<Chain>,
+    methods: Vec<Method>,
+    settings: Settings,
 }
 
-fn terms(a: &FitArgs) -> anyhow::Result<Terms> {
-    let coulomb = match a.coulomb.as_str() {
-        "sign" => Coulomb::Sign,
-        s => match s.strip_prefix("tanh:").and_then(|v| v.parse::<f64>().ok()) {
-            Some(eps) if eps > 0.0 && eps.is_finite() => Coulomb::Tanh { smoothing: eps },
-            _ => bail!("--coulomb must be sign or tanh:EPSILON with EPSILON > 0, got '{s}'"),
+/// The log, split: the rows that fit, validate (early stopping, hyper-parameters) and score.
+struct Parts {
+    all: Samples,
+    fit: Samples,
+    validation: Option<Samples>,
+    test: Samples,
+}
+
+/// One method's outcome, named.
+struct Scored {
+    name: &'static str,
+    outcome: Outcome,
+}
+
+fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
+    let terms = Terms {
+        viscous: a.friction.contains(&FrictionArg::Viscous),
+        coulomb: if a.friction.contains(&FrictionArg::Coulomb) { a.coulomb } else { Coulomb::Off },
+        armature: !a.no_armature,
+    };
+    let chain = a.urdf.as_ref().map(load_urdf).transpose()?;
+    let tying: Tying = match a.tying {
+        Some(t) => t.into(),
+        None if chain.is_some() => Tying::Base,
+        None => Tying::Free,
+    };
+    if chain.is_none() && tying != Tying::Free {
+        bail!("--tying {} ties weights to an arm's parameters and needs --urdf", tying.name());
+    }
+    let layer = chain.as_ref().map(|c| LayerSpec {
+        source: LayerSource::RigidBody { chain: Box::new(c.clone()), gravity: a.gravity },
+        terms,
+        tying,
+        seed: a.seed,
+        prune_zero: a.prune_zero,
+    });
+    let stopping = match a.stop {
+        StopArg::GIndex => Stopping::GeneralizationIndex { patience: a.patience },
+        StopArg::HeldOut => Stopping::HeldOut { patience: a.patience },
+        StopArg::None => Stopping::Iterations,
+    };
+    let settings = Settings {
+        layer,
+        terms,
+        residual: ResidualSpec { hidden: a.hidden.clone(), activation: a.activation.into() },
+        train: TrainSpec {
+            optimizer: a.optimizer.kind(a.lr),
+            iterations: a.iterations,
+            stopping,
+            train_known: !a.freeze_known,
+            seed: a.seed,
+        },
+        features: FeatureSpec {
+            features: a.features,
+            length_scale: a.length_scale.value(),
+            ridge: a.ridge,
+            seed: a.seed,
         },
     };
-    let parts: Vec<&str> = a.friction.split(',').map(str::trim).collect();
-    for p in &parts {
-        if !matches!(*p, "none" | "viscous" | "coulomb") {
-            bail!("--friction takes none, viscous, coulomb or viscous,coulomb, got '{p}'");
-        }
-    }
-    Ok(Terms {
-        viscous: parts.contains(&"viscous"),
-        coulomb: if parts.contains(&"coulomb") { coulomb } else { Coulomb::Off },
-        armature: !a.no_armature,
-    })
-}
-
-fn train_spec(a: &FitArgs) -> anyhow::Result<TrainSpec> {
-    let mut optimizer = OptimizerKind::parse(&a.optimizer).map_err(anyhow::Error::msg)?;
-    if let Some(lr) = a.lr {
-        if !(lr > 0.0 && lr.is_finite()) {
-            bail!("--lr must be > 0, got {lr}");
-        }
-        match &mut optimizer {
-            OptimizerKind::Sgd { lr: r }
-            | OptimizerKind::Momentum { lr: r, .. }
-            | OptimizerKind::Adam { lr: r } => *r = lr,
-            OptimizerKind::DeltaBarDelta { rate, .. } => *rate = lr,
-            OptimizerKind::LevenbergMarquardt { lambda } => *lambda = lr,
-        }
-    }
-    let stopping = match a.stop.as_str() {
-        "g-index" => Stopping::GeneralizationIndex { patience: a.patience },
-        "held-out" => Stopping::HeldOut { patience: a.patience },
-        "none" => Stopping::Iterations,
-        s => bail!("--stop must be g-index, held-out or none, got '{s}'"),
-    };
-    Ok(TrainSpec {
-        optimizer,
-        iterations: a.iterations,
-        stopping,
-        train_known: !a.freeze_known,
-        seed: a.seed,
-    })
-}
-
-fn residual(a: &FitArgs) -> anyhow::Result<ResidualSpec> {
-    let hidden: Vec<usize> = a
-        .hidden
-        .split(',')
-        .map(|v| v.trim().parse::<usize>().ok().filter(|h| *h > 0))
-        .collect::<Option<_>>()
-        .with_context(|| format!("--hidden takes widths like 32,32, got '{}'", a.hidden))?;
-    let activation = match a.activation.as_str() {
-        "tanh" => Activation::Tanh,
-        "sigmoid" => Activation::Sigmoid,
-        s => bail!("--activation must be tanh or sigmoid, got '{s}'"),
-    };
-    Ok(ResidualSpec { hidden, activation })
-}
-
-pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
-    let split = Split::parse(&a.split)?;
-    if !(a.validation > 0.0 && a.validation < 1.0) {
-        bail!("--validation must be a fraction in (0, 1), got {}", a.validation);
-    }
-    let opts = ReadOptions {
-        columns: column_map(a.columns.as_deref())?,
+    let read = ReadOptions {
+        columns: a.columns.clone().unwrap_or_default(),
         dt: a.dt,
-        derivative: Derivative::parse(&a.filter)?,
+        derivative: a.filter,
         qdd_from_q: a.qdd_from_q,
-        group: split.column().map(str::to_string),
+        group: a.split.column().map(str::to_string),
         need_targets: true,
     };
-    let terms = terms(&a)?;
-    let train_spec = train_spec(&a)?;
-    let residual = residual(&a)?;
-    let length_scale = match a.length_scale.as_str() {
-        "auto" => 0.0,
-        s => s.parse::<f64>().ok().filter(|v| *v > 0.0).with_context(|| {
-            format!("--length-scale must be auto or a positive number, got '{s}'")
-        })?,
-    };
-    if a.features == 0 || !(a.ridge > 0.0) {
-        bail!("--features must be ≥ 1 and --ridge > 0");
+    let methods = MethodArg::methods(&a.method);
+    Ok(FitPlan { read, split: a.split.clone(), chain, methods, settings })
+}
+
+/// Reads the log, checks it against the arm, and splits it.
+fn load(a: &FitArgs, plan: &FitPlan) -> anyhow::Result<Parts> {
+    let log = read_csv(&a.data, &plan.read)?;
+    for d in &log.derived {
+        eprintln!("derived {d}");
     }
-    let chain = a.urdf.as_ref().map(load_urdf).transpose()?;
-    let log = read_csv(&a.data, &opts)?;
     let s = &log.samples;
-    if let Some(c) = &chain {
+    if let Some(c) = &plan.chain {
         if c.dof() != s.dof {
             bail!(
                 "{}: the arm has {} joints but {} has {} position columns",
@@ -152,50 +138,40 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let tying: Tying = match &a.tying {
-        Some(t) => t.parse().map_err(anyhow::Error::msg)?,
-        None if chain.is_some() => Tying::Base,
-        None => Tying::Free,
-    };
-    if chain.is_none() && tying != Tying::Free {
-        bail!("--tying {} ties weights to an arm's parameters and needs --urdf", tying.name());
-    }
-    let layer = chain.as_ref().map(|c| LayerSpec {
-        source: LayerSource::RigidBody { chain: Box::new(c.clone()), gravity: a.gravity },
-        terms,
-        tying,
-        seed: a.seed,
-        prune_zero: a.prune_zero,
-    });
-    let rigid = layer.is_some();
-    let methods: Vec<Method> = if a.method == "all" {
-        vec![Method::Known, Method::Mlp, Method::Preorganized, Method::Features]
-    } else {
-        a.method
-            .split(',')
-            .map(|m| Method::parse(m.trim()).map_err(anyhow::Error::msg))
-            .collect::<anyhow::Result<_>>()?
-    };
-    let (train_rows, test_rows) = split.rows(&log)?;
+    let (train_rows, test_rows) = plan.split.rows(&log)?;
     let (fit_rows, val_rows) = validation_rows(&train_rows, log.groups.as_deref(), a.validation);
-    let (fit, test) = (s.select(&fit_rows), s.select(&test_rows));
-    let val = (!val_rows.is_empty()).then(|| s.select(&val_rows));
-    let settings = Settings {
-        layer,
-        terms,
-        residual,
-        train: train_spec,
-        features: FeatureSpec { features: a.features, length_scale, ridge: a.ridge, seed: a.seed },
-    };
-    for d in &log.derived {
-        eprintln!("derived {d}");
-    }
+    Ok(Parts {
+        fit: s.select(&fit_rows),
+        validation: (!val_rows.is_empty()).then(|| s.select(&val_rows)),
+        test: s.select(&test_rows),
+        all: log.samples,
+    })
+}
+
+/// Fits and scores every method of the plan.
+fn fit_all(a: &FitArgs, plan: &FitPlan, parts: &Parts) -> anyhow::Result<Vec<Scored>> {
+    let rigid = plan.chain.is_some();
+    plan.methods
+        .iter()
+        .map(|&m| {
+            let name = m.name(rigid);
+            let outcome =
+                evaluate(m, &plan.settings, &parts.fit, parts.validation.as_ref(), &parts.test)
+                    .with_context(|| format!("{name} on {}", a.data.display()))?;
+            print_row(name, &outcome);
+            Ok(Scored { name, outcome })
+        })
+        .collect()
+}
+
+fn print_header(parts: &Parts) {
+    let s = &parts.all;
     println!(
         "{} rows: {} fit, {} validation, {} held out; {} joints, {} outputs",
         s.len(),
-        fit.len(),
-        val.as_ref().map_or(0, |v| v.len()),
-        test.len(),
+        parts.fit.len(),
+        parts.validation.as_ref().map_or(0, |v| v.len()),
+        parts.test.len(),
         s.dof,
         s.outputs
     );
@@ -203,22 +179,25 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
         "{:<16} {:>9} {:>13} {:>10}  nMSE per output (held out)",
         "method", "fit (s)", "predict (µs)", "MSE"
     );
+}
+
+fn print_row(name: &str, o: &Outcome) {
+    println!(
+        "{name:<16} {:>9.3} {:>13.2} {:>10.3e}  {}",
+        o.fit_seconds,
+        o.predict_micros,
+        o.mse,
+        o.nmse.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
+    );
+}
+
+/// The comparison as CSV, one row per method.
+fn comparison_csv(outputs: usize, scored: &[Scored]) -> anyhow::Result<String> {
     let mut table = format!(
         "method,fit_s,predict_us_per_sample,mse,{}\n",
-        (1..=s.outputs).map(|k| format!("nmse_{k}")).collect::<Vec<_>>().join(",")
+        (1..=outputs).map(|k| format!("nmse_{k}")).collect::<Vec<_>>().join(",")
     );
-    let mut best: Option<(f64, String, Model)> = None;
-    for m in methods {
-        let name = m.name(rigid);
-        let o = evaluate(m, &settings, &fit, val.as_ref(), &test)
-            .with_context(|| format!("{name} on {}", a.data.display()))?;
-        println!(
-            "{name:<16} {:>9.3} {:>13.2} {:>10.3e}  {}",
-            o.fit_seconds,
-            o.predict_micros,
-            o.mse,
-            o.nmse.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
-        );
+    for Scored { name, outcome: o } in scored {
         writeln!(
             table,
             "{name},{:?},{:?},{:?},{}",
@@ -227,18 +206,27 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
             o.mse,
             o.nmse.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",")
         )?;
-        let score = o.nmse.iter().sum::<f64>();
-        if best.as_ref().is_none_or(|b| score < b.0) {
-            best = Some((score, name.to_string(), o.model));
-        }
     }
-    let (_, method, model) = best.context("no method given")?;
+    Ok(table)
+}
+
+/// Saves the model with the lowest summed nMSE, the comparison and the known layer's
+/// parameters, each atomically.
+fn write_outputs(a: &FitArgs, parts: &Parts, scored: Vec<Scored>) -> anyhow::Result<()> {
+    let table = comparison_csv(parts.all.outputs, &scored)?;
+    let best = scored
+        .into_iter()
+        .map(|s| (s.outcome.nmse.iter().sum::<f64>(), s))
+        .reduce(|b, c| if c.0 < b.0 { c } else { b })
+        .map(|(_, s)| s)
+        .context("no method given")?;
+    let (method, model) = (best.name.to_string(), best.outcome.model);
     let params = parameter_table(&model);
     let file = ModelFile {
         format: FORMAT.into(),
         version: VERSION,
-        dof: s.dof,
-        outputs: s.outputs,
+        dof: parts.all.dof,
+        outputs: parts.all.outputs,
         method: method.clone(),
         model,
     };
@@ -253,6 +241,14 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     }
     eprintln!("saved the {method} model to {}, {saved}", a.out.display());
     Ok(())
+}
+
+pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
+    let plan = plan(&a)?;
+    let parts = load(&a, &plan)?;
+    print_header(&parts);
+    let scored = fit_all(&a, &plan, &parts)?;
+    write_outputs(&a, &parts, scored)
 }
 
 /// `name,value,model` rows of the known layer's parameters (with the URDF's own values).
@@ -292,9 +288,9 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let f: ModelFile = serde_json::from_value(head)
         .with_context(|| format!("{}: not a valid model file", a.model.display()))?;
     let opts = ReadOptions {
-        columns: column_map(a.columns.as_deref())?,
+        columns: a.columns.clone().unwrap_or_default(),
         dt: a.dt,
-        derivative: Derivative::parse(&a.filter)?,
+        derivative: a.filter,
         need_targets: false,
         ..ReadOptions::default()
     };

@@ -17,9 +17,8 @@ pub(crate) fn run(a: ModelsArgs) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Some(ModelsAction::Export { name, out }) => {
-            let m = models::by_name(&name)?;
-            let text = to_urdf(&m.chain);
+        Some(ModelsAction::Export { model, out }) => {
+            let text = to_urdf(&model.chain);
             match out {
                 Some(path) => {
                     write_atomic(&path, text.as_bytes())?;

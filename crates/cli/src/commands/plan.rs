@@ -1,18 +1,17 @@
 //! `neuromotor plan`: a path around obstacles on a motion map.
 
-use anyhow::bail;
 use neuromotor_experiments::{Figure, Series, Style};
-use neuromotor_robot::models;
-use neuromotor_som::plan::{plan, ArmGeometry, Obstacle, PlanConfig, Search};
+use neuromotor_som::plan::{plan, ArmGeometry, Obstacle, PlanConfig};
 use neuromotor_som::Som;
 
-use crate::args::{ObstacleArg, PlanArgs};
+use crate::args::PlanArgs;
 use crate::output::write_atomic;
 use crate::render::plot;
+use crate::values::ObstacleArg;
 
 pub(crate) fn run(a: PlanArgs) -> anyhow::Result<()> {
     let map = Som::load(&a.map)?;
-    let arm = models::by_name(&a.model)?;
+    let arm = &a.model;
     let obstacles: Vec<Obstacle> = a
         .obstacles
         .iter()
@@ -21,12 +20,7 @@ pub(crate) fn run(a: PlanArgs) -> anyhow::Result<()> {
             ObstacleArg::Box([x0, y0, x1, y1]) => Obstacle::Box { min: [x0, y0], max: [x1, y1] },
         })
         .collect();
-    let search = match a.search.as_str() {
-        "wavefront" => Search::Wavefront,
-        "shortest" | "shortest-path" => Search::ShortestPath,
-        other => bail!("unknown search '{other}' (wavefront or shortest-path)"),
-    };
-    let cfg = PlanConfig { search, ..PlanConfig::default() };
+    let cfg = PlanConfig { search: a.search.into(), ..PlanConfig::default() };
     let p = plan(&map, &arm.chain, a.from, a.to, &obstacles, &cfg)?;
     println!("# {} waypoints through {} neurons; joint-space length {:.4} rad; duration {:.3} s at {} rad/s", p.waypoints.len(), p.neurons.len(), p.length, p.times.last().copied().unwrap_or(0.0), cfg.speed);
     println!(

@@ -2,12 +2,12 @@
 
 use std::path::Path;
 
-use anyhow::bail;
-use neuromotor_experiments::{find, Context, Entry, EXPERIMENTS};
+use neuromotor_experiments::{Context, Entry, EXPERIMENTS};
 
 use crate::args::ReproduceArgs;
 use crate::progress::Bars;
 use crate::render;
+use crate::values::ExperimentArg;
 
 pub(crate) fn run(a: ReproduceArgs) -> anyhow::Result<()> {
     if a.list {
@@ -16,25 +16,19 @@ pub(crate) fn run(a: ReproduceArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let entries: Vec<&Entry> = if a.names.is_empty() || a.names.iter().any(|n| n == "all") {
-        EXPERIMENTS.iter().collect()
-    } else {
-        let mut v = Vec::new();
-        for n in &a.names {
-            match find(n) {
-                Some(e) => v.push(e),
-                None => bail!(
-                    "no experiment named '{n}' (known: {})",
-                    EXPERIMENTS.iter().map(|e| e.name).collect::<Vec<_>>().join(", ")
-                ),
-            }
-        }
-        v
-    };
+    let entries: Vec<&Entry> =
+        if a.names.is_empty() || a.names.iter().any(|n| matches!(n, ExperimentArg::All)) {
+            EXPERIMENTS.iter().collect()
+        } else {
+            a.names
+                .iter()
+                .filter_map(|n| if let ExperimentArg::One(e) = n { Some(*e) } else { None })
+                .collect()
+        };
     let bars = Bars::new(a.quiet);
     for e in entries {
         let start = std::time::Instant::now();
-        let outcome = (e.run)(&Context { progress: &bars, seed: a.seed });
+        let outcome = (e.run)(&Context { progress: &bars, seed: a.seed, data_dirs: &a.data_dirs });
         bars.finish();
         let outcome = outcome.map_err(|err| anyhow::anyhow!("experiment '{}': {err}", e.name))?;
         render::write_experiment(&a.out, &outcome)?;

@@ -1,7 +1,7 @@
 //! `neuromotor som motion-map`: train the motion map of a 2-link arm.
 
 use anyhow::Context as _;
-use neuromotor_robot::{load_urdf, models};
+use neuromotor_robot::load_urdf;
 use neuromotor_som::motion::{MotionSampler, LABELS};
 use neuromotor_som::{metrics, Connectivity, Init, Lattice, Som};
 use rand::SeedableRng;
@@ -13,7 +13,7 @@ pub(crate) fn run(a: SomArgs) -> anyhow::Result<()> {
     let SomAction::MotionMap { model, urdf, size, trials, seed, out } = a.action;
     let chain = match urdf {
         Some(p) => load_urdf(&p)?,
-        None => models::by_name(&model)?.chain,
+        None => model.chain,
     };
     let mut sampler = MotionSampler::new(&chain)?;
     let mut som = Som::new(

@@ -4,11 +4,11 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::{
+use crate::error::{InvdynError, Result};
+use crate::{
     nmse, FeatureRegression, FeatureSpec, KnownLayer, LayerSource, LayerSpec, Model, Preorganized,
     ResidualSpec, Samples, Terms, TrainSpec, Tying,
 };
-use crate::error::{config, Result};
 
 /// A way to learn inverse dynamics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -38,23 +38,6 @@ impl Method {
             Method::Features => "features",
             Method::FeaturesOnline => "features-online",
         }
-    }
-
-    /// Parses one name (`rigid-body` and `known-functions` are the same method).
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        Ok(match s {
-            "rigid-body" | "known-functions" | "known" => Method::Known,
-            "mlp" => Method::Mlp,
-            "preorganized" => Method::Preorganized,
-            "features" => Method::Features,
-            "features-online" => Method::FeaturesOnline,
-            _ => {
-                return Err(format!(
-                    "unknown method '{s}' (rigid-body, known-functions, mlp, preorganized, \
-                     features, features-online, all)"
-                ))
-            }
-        })
     }
 }
 
@@ -126,7 +109,10 @@ pub fn evaluate(
     test: &Samples,
 ) -> Result<Outcome> {
     if test.is_empty() {
-        return Err(config("data", "no held-out rows"));
+        return Err(InvdynError::TooFewRows {
+            rows: 0,
+            needed: "no held-out rows to score".into(),
+        });
     }
     let t0 = Instant::now();
     let mut stream_predictions = None;
@@ -189,7 +175,7 @@ pub fn evaluate(
         fit_seconds,
         predict_micros,
         nmse: e,
-        mse: super::mse(&test.y, &predictions),
+        mse: crate::mse(&test.y, &predictions),
         predictions,
     })
 }

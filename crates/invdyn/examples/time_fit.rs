@@ -3,13 +3,13 @@
 //! a log, the protocol of `bench/pytorch/batch_fit.py`: time per iteration (minimum over
 //! repetitions), and the normalised training error after the iterations. Prints JSON.
 //!
-//! `cargo run --release -p neuromotor-control --example time_fit -- [LOG.csv] [ITERATIONS] [REPS]`
+//! `cargo run --release -p neuromotor-invdyn --example time_fit -- [LOG.csv] [ITERATIONS] [REPS]`
 
 use std::path::PathBuf;
 use std::time::Instant;
 
-use neuromotor_control::inverse_dynamics::log::{read_csv, ReadOptions};
-use neuromotor_control::inverse_dynamics::*;
+use neuromotor_invdyn::log::{read_csv, ReadOptions};
+use neuromotor_invdyn::*;
 use neuromotor_nn::Activation;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

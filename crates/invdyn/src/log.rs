@@ -6,11 +6,15 @@ use std::path::Path;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::Samples;
-use crate::error::{ControlError, Result};
+use crate::error::{InvdynError, Result};
+use crate::Samples;
 
-fn data_error(msg: String) -> ControlError {
-    ControlError::Data(msg)
+fn log_error(file: &Path, line: u64, message: String) -> InvdynError {
+    InvdynError::Log { file: file.to_path_buf(), line, message }
+}
+
+fn syntax(what: &'static str, message: String) -> InvdynError {
+    InvdynError::Syntax { what, message }
 }
 
 /// Which header names hold q, q̇, q̈ and τ.
@@ -47,22 +51,24 @@ impl Default for ColumnMap {
     }
 }
 
-impl ColumnMap {
+impl std::str::FromStr for ColumnMap {
+    type Err = InvdynError;
+
     /// Parses `ROLE=SPEC;ROLE=SPEC…` with roles `q`, `qd`, `qdd`, `tau` and each `SPEC` either
     /// `PREFIX*` (the prefix followed by a number) or names separated by `,`
     /// (e.g. `q=pos*;qd=vel*;tau=effort_a,effort_b`). Roles not given keep their defaults.
     ///
     /// # Errors
     /// An unknown role or an empty spec.
-    pub fn parse(s: &str) -> Result<Self> {
+    fn from_str(s: &str) -> Result<Self> {
         let mut m = ColumnMap::default();
         for part in s.split(';').map(str::trim).filter(|p| !p.is_empty()) {
             let (role, spec) = part.split_once('=').ok_or_else(|| {
-                data_error(format!("--columns: '{part}' is not ROLE=PREFIX* or ROLE=NAME,NAME…"))
+                syntax("--columns", format!("'{part}' is not ROLE=PREFIX* or ROLE=NAME,NAME…"))
             })?;
             let spec = spec.trim();
             if spec.is_empty() || spec == "*" {
-                return Err(data_error(format!("--columns: '{part}' names no columns")));
+                return Err(syntax("--columns", format!("'{part}' names no columns")));
             }
             let sel = match spec.strip_suffix('*') {
                 Some(prefix) => Selector::Prefix(prefix.to_string()),
@@ -74,9 +80,10 @@ impl ColumnMap {
                 "qdd" => m.qdd = sel,
                 "tau" => m.tau = sel,
                 other => {
-                    return Err(data_error(format!(
-                        "--columns: unknown role '{other}' (q, qd, qdd, tau)"
-                    )))
+                    return Err(syntax(
+                        "--columns",
+                        format!("unknown role '{other}' (q, qd, qdd, tau)"),
+                    ))
                 }
             }
         }
@@ -86,7 +93,7 @@ impl ColumnMap {
 
 impl Selector {
     /// Column indices in `header`, or an error naming the missing ones.
-    fn find(&self, header: &[String], file: &str) -> Result<Vec<usize>> {
+    fn find(&self, header: &[String], path: &Path) -> Result<Vec<usize>> {
         match self {
             Selector::Prefix(p) => {
                 let mut v: Vec<(usize, usize)> = header
@@ -108,10 +115,11 @@ impl Selector {
                 .iter()
                 .map(|n| {
                     header.iter().position(|h| h == n).ok_or_else(|| {
-                        data_error(format!(
-                            "{file}:1: no column named '{n}' (the header has {})",
-                            header.join(",")
-                        ))
+                        log_error(
+                            path,
+                            1,
+                            format!("no column named '{n}' (the header has {})", header.join(",")),
+                        )
                     })
                 })
                 .collect(),
@@ -142,16 +150,19 @@ pub enum Derivative {
     },
 }
 
-impl Derivative {
+impl std::str::FromStr for Derivative {
+    type Err = InvdynError;
+
     /// Parses `central` or `savgol:WINDOW:ORDER` (`savgol:WINDOW` has order 3).
     ///
     /// # Errors
     /// Anything else, an even window, or an order the window cannot hold.
-    pub fn parse(s: &str) -> Result<Self> {
+    fn from_str(s: &str) -> Result<Self> {
         let bad = || {
-            data_error(format!(
-                "--filter: '{s}' is not 'central' or 'savgol:WINDOW[:ORDER]' (odd WINDOW > ORDER)"
-            ))
+            syntax(
+                "--filter",
+                format!("'{s}' is not 'central' or 'savgol:WINDOW[:ORDER]' (odd WINDOW > ORDER)"),
+            )
         };
         if s == "central" {
             return Ok(Derivative::Central);
@@ -168,7 +179,9 @@ impl Derivative {
         }
         Ok(Derivative::SavitzkyGolay { window, order })
     }
+}
 
+impl Derivative {
     /// The `k`-th derivative (1 or 2) of `v` sampled at step `dt`, into `out`.
     fn apply(self, v: &[f64], dt: f64, k: usize, out: &mut [f64]) {
         let n = v.len();
@@ -265,66 +278,78 @@ pub struct Log {
 /// A missing file, missing or mismatched columns, a row of the wrong width, a non-numeric or
 /// non-finite cell (naming file, line and column), derivatives without `dt`, too few rows.
 pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Log> {
-    let file = path.display().to_string();
     let handle =
-        std::fs::File::open(path).map_err(|e| data_error(format!("{file}: cannot open: {e}")))?;
+        std::fs::File::open(path).map_err(|e| log_error(path, 0, format!("cannot open: {e}")))?;
     let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).flexible(true).from_reader(handle);
     let header: Vec<String> = rdr
         .headers()
-        .map_err(|e| data_error(format!("{file}:1: cannot read the header: {e}")))?
+        .map_err(|e| log_error(path, 1, format!("cannot read the header: {e}")))?
         .iter()
         .map(str::to_string)
         .collect();
     let cm = &opts.columns;
-    let q = cm.q.find(&header, &file)?;
-    let qd = cm.qd.find(&header, &file)?;
-    let qdd = cm.qdd.find(&header, &file)?;
+    let q = cm.q.find(&header, path)?;
+    let qd = cm.qd.find(&header, path)?;
+    let qdd = cm.qdd.find(&header, path)?;
     let tau = if opts.need_targets || matches!(cm.tau, Selector::Names(_)) {
-        cm.tau.find(&header, &file)?
+        cm.tau.find(&header, path)?
     } else {
-        cm.tau.find(&header, &file).unwrap_or_default()
+        cm.tau.find(&header, path).unwrap_or_default()
     };
     let n = q.len();
     if n == 0 {
-        return Err(data_error(format!(
-            "{file}:1: no joint-position columns ({}) in the header ({})",
-            cm.q.describe(),
-            header.join(",")
-        )));
+        return Err(log_error(
+            path,
+            1,
+            format!(
+                "no joint-position columns ({}) in the header ({})",
+                cm.q.describe(),
+                header.join(",")
+            ),
+        ));
     }
     for (what, cols, sel) in [("velocity", &qd, &cm.qd), ("acceleration", &qdd, &cm.qdd)] {
         if !cols.is_empty() && cols.len() != n {
-            return Err(data_error(format!(
-                "{file}:1: {n} position columns but {} {what} columns ({})",
-                cols.len(),
-                sel.describe()
-            )));
+            return Err(log_error(
+                path,
+                1,
+                format!(
+                    "{n} position columns but {} {what} columns ({})",
+                    cols.len(),
+                    sel.describe()
+                ),
+            ));
         }
     }
     let derive_qd = qd.is_empty();
     let derive_qdd = qdd.is_empty() || opts.qdd_from_q;
     if (derive_qd || derive_qdd) && opts.dt.is_none() {
         let what = if derive_qd { "velocity" } else { "acceleration" };
-        return Err(data_error(format!(
-            "{file}:1: no {what} columns ({}); give the sample step (--dt) to derive them \
+        return Err(log_error(
+            path,
+            1,
+            format!(
+                "no {what} columns ({}); give the sample step (--dt) to derive them \
              with a filter",
-            if derive_qd { cm.qd.describe() } else { cm.qdd.describe() }
-        )));
+                if derive_qd { cm.qd.describe() } else { cm.qdd.describe() }
+            ),
+        ));
     }
     if let Some(dt) = opts.dt {
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(data_error(format!("--dt must be a positive step in seconds, got {dt}")));
+            return Err(syntax("--dt", format!("must be a positive step in seconds, got {dt}")));
         }
     }
     if opts.need_targets && tau.is_empty() {
-        return Err(data_error(format!(
-            "{file}:1: no target columns ({}) in the header",
-            cm.tau.describe()
-        )));
+        return Err(log_error(
+            path,
+            1,
+            format!("no target columns ({}) in the header", cm.tau.describe()),
+        ));
     }
     let gcol = match &opts.group {
         Some(name) => Some(header.iter().position(|h| h == name).ok_or_else(|| {
-            data_error(format!("{file}:1: no column named '{name}' (the trajectory column)"))
+            log_error(path, 1, format!("no column named '{name}' (the trajectory column)"))
         })?),
         None => None,
     };
@@ -333,29 +358,27 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Log> {
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
             let line = e.position().map_or(0, |p| p.line());
-            data_error(format!("{file}:{line}: malformed CSV: {e}"))
+            log_error(path, line, format!("malformed CSV: {e}"))
         })?;
         let line = rec.position().map_or(0, |p| p.line());
         if rec.len() != header.len() {
-            return Err(data_error(format!(
-                "{file}:{line}: {} columns, but the header has {}",
-                rec.len(),
-                header.len()
-            )));
+            return Err(log_error(
+                path,
+                line,
+                format!("{} columns, but the header has {}", rec.len(), header.len()),
+            ));
         }
         let num = |c: usize| -> Result<f64> {
             let cell = &rec[c];
             let v: f64 = cell.parse().map_err(|_| {
-                data_error(format!(
-                    "{file}:{line}: column '{}': '{cell}' is not a number",
-                    header[c]
-                ))
+                log_error(path, line, format!("column '{}': '{cell}' is not a number", header[c]))
             })?;
             if !v.is_finite() {
-                return Err(data_error(format!(
-                    "{file}:{line}: column '{}': '{cell}' is not finite",
-                    header[c]
-                )));
+                return Err(log_error(
+                    path,
+                    line,
+                    format!("column '{}': '{cell}' is not finite", header[c]),
+                ));
             }
             Ok(v)
         };
@@ -379,7 +402,7 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Log> {
     }
     let rows = pos.len() / n;
     if rows < 3 {
-        return Err(data_error(format!("{file}: {rows} data rows are too few")));
+        return Err(log_error(path, 0, format!("{rows} data rows are too few")));
     }
     let mut derived = Vec::new();
     let filter_name = match opts.derivative {
@@ -459,31 +482,37 @@ pub enum Split {
     },
 }
 
-impl Split {
+impl std::str::FromStr for Split {
+    type Err = InvdynError;
+
     /// Parses `blocks:FRACTION` or `trajectory-column:NAME`.
     ///
     /// # Errors
     /// Anything else, or a fraction outside (0, 1).
-    pub fn parse(s: &str) -> Result<Self> {
+    fn from_str(s: &str) -> Result<Self> {
         match s.split_once(':') {
             Some(("blocks", f)) => {
                 let v =
                     f.parse::<f64>().ok().filter(|v| *v > 0.0 && *v < 1.0).ok_or_else(|| {
-                        data_error(format!(
-                            "--split blocks:FRACTION needs 0 < FRACTION < 1, got '{f}'"
-                        ))
+                        syntax(
+                            "--split",
+                            format!("blocks:FRACTION needs 0 < FRACTION < 1, got '{f}'"),
+                        )
                     })?;
                 Ok(Split::Blocks { train: v })
             }
             Some(("trajectory-column", name)) if !name.is_empty() => {
                 Ok(Split::Trajectories { column: name.to_string(), held_out: 0.3 })
             }
-            _ => Err(data_error(format!(
-                "--split must be blocks:FRACTION or trajectory-column:NAME, got '{s}'"
-            ))),
+            _ => Err(syntax(
+                "--split",
+                format!("must be blocks:FRACTION or trajectory-column:NAME, got '{s}'"),
+            )),
         }
     }
+}
 
+impl Split {
     /// The trajectory column, if any.
     pub fn column(&self) -> Option<&str> {
         match self {
@@ -502,9 +531,10 @@ impl Split {
             (Split::Trajectories { held_out, .. }, Some(g)) => {
                 let order = group_order(g);
                 if order.len() < 2 {
-                    return Err(data_error(
-                        "the trajectory column has one value; nothing to hold out".into(),
-                    ));
+                    return Err(InvdynError::TooFewRows {
+                        rows,
+                        needed: "the trajectory column has one value; nothing to hold out".into(),
+                    });
                 }
                 let cut = ((order.len() as f64 * (1.0 - held_out)).round() as usize)
                     .clamp(1, order.len() - 1);
@@ -516,9 +546,10 @@ impl Split {
                 let cut = ((rows as f64 * train).round() as usize).clamp(1, rows - 1);
                 Ok(((0..cut).collect(), (cut..rows).collect()))
             }
-            (Split::Trajectories { column, .. }, None) => Err(data_error(format!(
-                "the log was read without its trajectory column '{column}'"
-            ))),
+            (Split::Trajectories { column, .. }, None) => Err(InvdynError::Mismatch {
+                what: "split",
+                message: format!("the log was read without its trajectory column '{column}'"),
+            }),
         }
     }
 }

@@ -7,8 +7,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::Samples;
-use crate::error::{config, ControlError, Result};
+use crate::error::{config, InvdynError, Result};
+use crate::Samples;
 
 /// Settings of a random-feature regression.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -77,8 +77,9 @@ struct FeatureFile {
 }
 
 impl TryFrom<FeatureFile> for FeatureRegression {
-    type Error = String;
-    fn try_from(f: FeatureFile) -> std::result::Result<Self, String> {
+    type Error = InvdynError;
+    fn try_from(f: FeatureFile) -> Result<Self> {
+        let bad = |message: String| InvdynError::InvalidModel { kind: "random-feature", message };
         let din = 3 * f.dof;
         if f.dof == 0
             || f.spec.features == 0
@@ -88,11 +89,11 @@ impl TryFrom<FeatureFile> for FeatureRegression {
             || f.y_mean.len() != f.outputs
             || f.weights.len() != f.spec.features * f.outputs
         {
-            return Err("random-feature model: sizes do not match its settings".into());
+            return Err(bad("sizes do not match its settings".into()));
         }
         let all = f.x_mean.iter().chain(&f.x_scale).chain(&f.y_mean).chain(&f.weights);
         if let Some(v) = all.clone().find(|v| !v.is_finite()) {
-            return Err(format!("random-feature model: a non-finite value ({v})"));
+            return Err(bad(format!("a non-finite value ({v})")));
         }
         let mut m = FeatureRegression {
             dof: f.dof,
@@ -124,11 +125,11 @@ impl FeatureRegression {
             ));
         }
         if data.is_empty() {
-            return Err(config("data", "no rows to fit"));
+            return Err(InvdynError::TooFewRows { rows: 0, needed: "no rows to fit".into() });
         }
         let din = 3 * data.dof;
-        let (x_mean, x_scale) = super::column_moments(&data.x, din);
-        let (y_mean, _) = super::column_moments(&data.y, data.outputs);
+        let (x_mean, x_scale) = crate::column_moments(&data.x, din);
+        let (y_mean, _) = crate::column_moments(&data.y, data.outputs);
         let mut m = FeatureRegression {
             dof: data.dof,
             outputs: data.outputs,
@@ -153,7 +154,10 @@ impl FeatureRegression {
     /// Data with other columns.
     pub fn refit(&self, data: &Samples) -> Result<Self> {
         if data.dof != self.dof || data.outputs != self.outputs {
-            return Err(config("data", "the data have other columns than the model"));
+            return Err(InvdynError::Mismatch {
+                what: "data",
+                message: "the data have other columns than the model".into(),
+            });
         }
         let mut m = self.clone();
         m.solve(data)?;
@@ -177,9 +181,10 @@ impl FeatureRegression {
         }
         let a = zm.tr_mul(&zm) + DMatrix::<f64>::identity(d, d) * self.spec.ridge;
         let b = zm.tr_mul(&t);
-        let chol = a
-            .cholesky()
-            .ok_or_else(|| config("features", "the feature covariance is not positive definite"))?;
+        let chol = a.cholesky().ok_or_else(|| InvdynError::Numerical {
+            what: "random features",
+            message: "the feature covariance is not positive definite".into(),
+        })?;
         let w = chol.solve(&b);
         for k in 0..d {
             for o in 0..data.outputs {
@@ -235,7 +240,7 @@ impl FeatureRegression {
         let me = self;
         let din = 3 * self.dof;
         if x.len() % din != 0 {
-            return Err(ControlError::Dimension {
+            return Err(InvdynError::Dimension {
                 what: "inputs",
                 expected: din,
                 got: x.len() % din,
@@ -295,7 +300,10 @@ impl FeatureRegression {
     /// Data with other columns.
     pub fn stream(&mut self, data: &Samples) -> Result<StreamReport> {
         if data.dof != self.dof || data.outputs != self.outputs {
-            return Err(config("data", "the stream has other columns than the model"));
+            return Err(InvdynError::Mismatch {
+                what: "stream",
+                message: "the stream has other columns than the model".into(),
+            });
         }
         let d = self.spec.features;
         let (mut z, mut pz) = (vec![0.0; d], vec![0.0; d]);
@@ -307,7 +315,7 @@ impl FeatureRegression {
             predictions.extend_from_slice(&pred);
             self.update(&z, data.target(r), &mut pz, &mut pred);
         }
-        let nmse = super::nmse(&data.y, &predictions, self.outputs);
+        let nmse = crate::nmse(&data.y, &predictions, self.outputs);
         Ok(StreamReport { predictions, nmse })
     }
 }

@@ -19,8 +19,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::Samples;
-use crate::error::{config, ControlError, Result};
+use crate::error::{config, InvdynError, Result};
+use crate::Samples;
 
 /// The shape of the Coulomb friction column.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -106,19 +106,6 @@ impl Tying {
             Tying::Physical => "physical",
             Tying::Consistent => "consistent",
         }
-    }
-}
-
-impl std::str::FromStr for Tying {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        Ok(match s {
-            "free" => Tying::Free,
-            "base" => Tying::Base,
-            "physical" => Tying::Physical,
-            "consistent" => Tying::Consistent,
-            _ => return Err(format!("'{s}' is not a tying (free, base, physical, consistent)")),
-        })
     }
 }
 
@@ -266,7 +253,7 @@ impl From<KnownLayer> for LayerSpec {
 }
 
 impl TryFrom<LayerSpec> for KnownLayer {
-    type Error = ControlError;
+    type Error = InvdynError;
     fn try_from(spec: LayerSpec) -> Result<Self> {
         KnownLayer::new(spec)
     }
@@ -584,9 +571,9 @@ impl KnownLayer {
     /// (naming the weights that cannot be identified).
     pub fn least_squares(&self, data: &Samples) -> Result<Vec<f64>> {
         if data.dof != self.dof() || data.outputs != self.outputs() {
-            return Err(config(
-                "data",
-                format!(
+            return Err(InvdynError::Mismatch {
+                what: "data",
+                message: format!(
                     "the layer is for {} joints and {} outputs; the data have {} joints and {} \
                      outputs",
                     self.dof(),
@@ -594,7 +581,7 @@ impl KnownLayer {
                     data.dof,
                     data.outputs
                 ),
-            ));
+            });
         }
         let rows = data.len();
         let (w, nout, dl) = (self.width(), self.outputs(), self.design_len());
@@ -620,14 +607,10 @@ impl KnownLayer {
                     continue;
                 }
                 if rows < g.len() {
-                    return Err(config(
-                        "data",
-                        format!(
-                            "{rows} rows are too few for {} weights of output {}",
-                            g.len(),
-                            o + 1
-                        ),
-                    ));
+                    return Err(InvdynError::TooFewRows {
+                        rows,
+                        needed: format!("{} weights of output {}", g.len(), o + 1),
+                    });
                 }
                 let b = DVector::from_iterator(rows, (0..rows).map(|r| data.y[r * nout + o]));
                 let gn: Vec<String> = g.iter().map(|&u| names[u].clone()).collect();
@@ -639,13 +622,10 @@ impl KnownLayer {
             psi
         } else {
             if rows * nout < w {
-                return Err(config(
-                    "data",
-                    format!(
-                        "{rows} rows ({} equations) are too few for {w} parameters",
-                        rows * nout
-                    ),
-                ));
+                return Err(InvdynError::TooFewRows {
+                    rows,
+                    needed: format!("{} equations for {w} parameters", rows * nout),
+                });
             }
             let mut a = DMatrix::zeros(rows * nout, w);
             let mut b = DVector::zeros(rows * nout);
@@ -1175,10 +1155,7 @@ pub(crate) fn solve_least_squares(
     let scale: Vec<f64> = (0..w).map(|k| a.column(k).norm()).collect();
     let zero: Vec<String> = (0..w).filter(|&k| scale[k] == 0.0).map(|k| names[k].clone()).collect();
     if !zero.is_empty() {
-        return Err(config(
-            "data",
-            format!("the data never excite (all zero): {}; not identifiable", zero.join(", ")),
-        ));
+        return Err(InvdynError::NotIdentifiable { parameters: zero, never_excited: true });
     }
     let mut an = a;
     for k in 0..w {
@@ -1199,11 +1176,10 @@ pub(crate) fn solve_least_squares(
         }
         bad.sort();
         bad.dedup();
-        return Err(config(
-            "data",
-            format!("the data do not excite every parameter; not identifiable: {}", bad.join(", ")),
-        ));
+        return Err(InvdynError::NotIdentifiable { parameters: bad, never_excited: false });
     }
-    let sol = svd.solve(&b, 0.0).map_err(|e| config("data", e.to_string()))?;
+    let sol = svd
+        .solve(&b, 0.0)
+        .map_err(|e| InvdynError::Numerical { what: "least squares", message: e.to_string() })?;
     Ok((0..w).map(|k| sol[k] / scale[k]).collect())
 }

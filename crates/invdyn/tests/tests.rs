@@ -2,11 +2,13 @@
 //! random features and log reading.
 
 use nalgebra::{DMatrix, Vector3};
-use neuromotor_control::inverse_dynamics::log::{
+use neuromotor_invdyn::log::{
     read_csv, validation_rows, ColumnMap, Derivative, ReadOptions, Split,
 };
-use neuromotor_control::inverse_dynamics::*;
-use neuromotor_nn::Activation;
+use neuromotor_invdyn::*;
+use std::str::FromStr;
+
+use neuromotor_nn::{generalization_index, Activation};
 use neuromotor_robot::{models, rnea, Chain, Workspace};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -316,11 +318,23 @@ fn joint_training_learns_what_the_model_lacks_from_the_least_squares_start() {
     assert!(e < 0.5 * e_ls, "preorganized {e} vs least squares {e_ls}");
 }
 
+/// The optimizer of `fit --optimizer NAME`.
+fn optimizer(name: &str) -> OptimizerKind {
+    match name {
+        "adam" => OptimizerKind::ADAM,
+        "sgd" => OptimizerKind::SGD,
+        "momentum" => OptimizerKind::MOMENTUM,
+        "dbd" => OptimizerKind::DELTA_BAR_DELTA,
+        "lm" => OptimizerKind::LEVENBERG_MARQUARDT,
+        _ => panic!("{name}"),
+    }
+}
+
 #[test]
 fn every_optimizer_trains_the_joint_model() {
     for opt in ["adam", "sgd", "momentum", "dbd", "lm"] {
         let spec = TrainSpec {
-            optimizer: OptimizerKind::parse(opt).unwrap(),
+            optimizer: optimizer(opt),
             iterations: 150,
             stopping: Stopping::Iterations,
             ..TrainSpec::default()
@@ -340,7 +354,7 @@ fn every_optimizer_trains_the_joint_model() {
 fn levenberg_marquardt_trains_known_weights_and_network_together_in_few_steps() {
     let run = |opt: &str| {
         let spec = TrainSpec {
-            optimizer: OptimizerKind::parse(opt).unwrap(),
+            optimizer: optimizer(opt),
             iterations: 25,
             stopping: Stopping::Iterations,
             ..TrainSpec::default()
@@ -522,7 +536,7 @@ fn write(name: &str, text: &str) -> std::path::PathBuf {
 fn logs_are_read_by_header_name_and_bad_cells_are_named() {
     let p = write("named.csv", "t,pos1,pos2,vel1,vel2,acc1,acc2,eff1,eff2\n0,1,2,3,4,5,6,7,8\n1,1,2,3,4,5,6,7,8\n2,1,2,3,4,5,6,7,8\n");
     let opts = ReadOptions {
-        columns: ColumnMap::parse("q=pos*;qd=vel*;qdd=acc*;tau=eff2,eff1").unwrap(),
+        columns: ColumnMap::from_str("q=pos*;qd=vel*;qdd=acc*;tau=eff2,eff1").unwrap(),
         ..ReadOptions::default()
     };
     let log = read_csv(&p, &opts).unwrap();
@@ -544,7 +558,7 @@ fn logs_are_read_by_header_name_and_bad_cells_are_named() {
         assert!(e.contains(want) && e.contains(&format!("bad{i}.csv")), "{e} (wanted '{want}')");
     }
     for bad in ["q", "x=a*", "q=*"] {
-        assert!(ColumnMap::parse(bad).is_err(), "{bad}");
+        assert!(ColumnMap::from_str(bad).is_err(), "{bad}");
     }
 }
 
@@ -567,7 +581,7 @@ fn accelerations_are_derived_from_positions_or_velocities_by_a_named_filter() {
     ] {
         let opts = ReadOptions {
             dt: Some(dt),
-            derivative: Derivative::parse(filter).unwrap(),
+            derivative: Derivative::from_str(filter).unwrap(),
             qdd_from_q: from_q,
             group: Some("traj".into()),
             ..ReadOptions::default()
@@ -583,7 +597,7 @@ fn accelerations_are_derived_from_positions_or_velocities_by_a_named_filter() {
         assert!(worst < tol, "{filter} from q {from_q}: {worst}");
     }
     for bad in ["savgol:8:3", "savgol:5:5", "smooth", "savgol:x"] {
-        assert!(Derivative::parse(bad).is_err(), "{bad}");
+        assert!(Derivative::from_str(bad).is_err(), "{bad}");
     }
 }
 
@@ -595,15 +609,15 @@ fn held_out_parts_are_blocks_or_whole_trajectories() {
     let p = write("split.csv", &text);
     let opts = ReadOptions { group: Some("traj".into()), ..ReadOptions::default() };
     let log = read_csv(&p, &opts).unwrap();
-    let (tr, te) = Split::parse("trajectory-column:traj").unwrap().rows(&log).unwrap();
+    let (tr, te) = Split::from_str("trajectory-column:traj").unwrap().rows(&log).unwrap();
     assert_eq!((tr.len(), te.len()), (70, 30));
     assert_eq!(te[0], 70);
     let (fit, val) = validation_rows(&tr, log.groups.as_deref(), 0.2);
     assert_eq!((fit.len(), val.len(), val[0]), (60, 10, 60));
-    let (tr, te) = Split::parse("blocks:0.8").unwrap().rows(&log).unwrap();
+    let (tr, te) = Split::from_str("blocks:0.8").unwrap().rows(&log).unwrap();
     assert_eq!((tr.len(), te[0]), (80, 80));
     for bad in ["blocks:1.5", "random:0.5", "trajectory-column:"] {
-        assert!(Split::parse(bad).is_err(), "{bad}");
+        assert!(Split::from_str(bad).is_err(), "{bad}");
     }
 }
 
