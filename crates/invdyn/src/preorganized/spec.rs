@@ -112,7 +112,7 @@ pub enum Stopping {
     },
 }
 
-/// How [`Preorganized::fit`] trains.
+/// How [`Preorganized::fit`](crate::Preorganized::fit) trains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainSpec {
     /// The optimizer of the joint stage.
