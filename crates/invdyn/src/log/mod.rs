@@ -1,0 +1,307 @@
+//! The user's logs: CSV files with a header, columns found by name, missing derivatives
+//! derived by a named filter, and held-out parts that are contiguous blocks or whole
+//! trajectories (neighbouring rows of a log are near-copies, so random rows would leak).
+
+use std::path::Path;
+
+use crate::error::{InvdynError, Result};
+use crate::Samples;
+
+fn log_error(file: &Path, line: u64, message: String) -> InvdynError {
+    InvdynError::Log { file: file.to_path_buf(), line, message }
+}
+
+fn syntax(what: &'static str, message: String) -> InvdynError {
+    InvdynError::Syntax { what, message }
+}
+
+mod columns;
+mod derivative;
+mod split;
+
+pub use columns::{ColumnMap, Selector};
+pub use derivative::Derivative;
+pub use split::{group_order, validation_rows, Split};
+
+/// How to read a log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadOptions {
+    /// Column names.
+    pub columns: ColumnMap,
+    /// Sample step, s: needed when q̇ or q̈ columns are absent.
+    pub dt: Option<f64>,
+    /// The filter deriving missing q̇ (from q) and q̈ (from q̇, or from q with `from_q`).
+    pub derivative: Derivative,
+    /// Derive q̈ from q even when q̇ columns exist.
+    pub qdd_from_q: bool,
+    /// A column naming each row's trajectory (derivatives never cross trajectories).
+    pub group: Option<String>,
+    /// Whether target columns are required (fitting) or ignored (prediction).
+    pub need_targets: bool,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            columns: ColumnMap::default(),
+            dt: None,
+            derivative: Derivative::Central,
+            qdd_from_q: false,
+            group: None,
+            need_targets: true,
+        }
+    }
+}
+
+/// A log read into samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Log {
+    /// The samples (targets empty when not required and absent).
+    pub samples: Samples,
+    /// Each row's trajectory, when a group column was named.
+    pub groups: Option<Vec<String>>,
+    /// What was derived, e.g. `qdd from qd (central)`.
+    pub derived: Vec<String>,
+}
+
+/// Reads a CSV log with a header.
+///
+/// # Errors
+/// A missing file, missing or mismatched columns, a row of the wrong width, a non-numeric or
+/// non-finite cell (naming file, line and column), derivatives without `dt`, too few rows.
+pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Log> {
+    let handle =
+        std::fs::File::open(path).map_err(|e| log_error(path, 0, format!("cannot open: {e}")))?;
+    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).flexible(true).from_reader(handle);
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(|e| log_error(path, 1, format!("cannot read the header: {e}")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let cols = Columns::find(path, &header, opts)?;
+    let mut raw = read_rows(path, &header, &cols, opts, rdr.records())?;
+    let (n, rows) = (cols.q.len(), raw.pos.len() / cols.q.len());
+    if rows < 3 {
+        return Err(log_error(path, 0, format!("{rows} data rows are too few")));
+    }
+    let derived = derive_missing(&mut raw, &cols, opts, n);
+    let mut x = Vec::with_capacity(rows * 3 * n);
+    for r in 0..rows {
+        x.extend_from_slice(&raw.pos[r * n..(r + 1) * n]);
+        x.extend_from_slice(&raw.vel[r * n..(r + 1) * n]);
+        x.extend_from_slice(&raw.acc[r * n..(r + 1) * n]);
+    }
+    Ok(Log {
+        samples: Samples { dof: n, outputs: cols.tau.len(), x, y: raw.y },
+        groups: cols.group.map(|_| raw.groups),
+        derived,
+    })
+}
+
+/// The header's column indices of each role, checked against each other and the options.
+struct Columns {
+    q: Vec<usize>,
+    qd: Vec<usize>,
+    qdd: Vec<usize>,
+    tau: Vec<usize>,
+    group: Option<usize>,
+    derive_qd: bool,
+    derive_qdd: bool,
+}
+
+impl Columns {
+    fn find(path: &Path, header: &[String], opts: &ReadOptions) -> Result<Columns> {
+        let cm = &opts.columns;
+        let q = cm.q.find(header, path)?;
+        let qd = cm.qd.find(header, path)?;
+        let qdd = cm.qdd.find(header, path)?;
+        let tau = if opts.need_targets || matches!(cm.tau, Selector::Names(_)) {
+            cm.tau.find(header, path)?
+        } else {
+            cm.tau.find(header, path).unwrap_or_default()
+        };
+        let n = q.len();
+        if n == 0 {
+            return Err(log_error(
+                path,
+                1,
+                format!(
+                    "no joint-position columns ({}) in the header ({})",
+                    cm.q.describe(),
+                    header.join(",")
+                ),
+            ));
+        }
+        for (what, cols, sel) in [("velocity", &qd, &cm.qd), ("acceleration", &qdd, &cm.qdd)] {
+            if !cols.is_empty() && cols.len() != n {
+                return Err(log_error(
+                    path,
+                    1,
+                    format!(
+                        "{n} position columns but {} {what} columns ({})",
+                        cols.len(),
+                        sel.describe()
+                    ),
+                ));
+            }
+        }
+        let derive_qd = qd.is_empty();
+        let derive_qdd = qdd.is_empty() || opts.qdd_from_q;
+        if (derive_qd || derive_qdd) && opts.dt.is_none() {
+            let what = if derive_qd { "velocity" } else { "acceleration" };
+            return Err(log_error(
+                path,
+                1,
+                format!(
+                    "no {what} columns ({}); give the sample step (--dt) to derive them with a \
+                     filter",
+                    if derive_qd { cm.qd.describe() } else { cm.qdd.describe() }
+                ),
+            ));
+        }
+        if let Some(dt) = opts.dt {
+            if !(dt > 0.0 && dt.is_finite()) {
+                return Err(syntax(
+                    "--dt",
+                    format!("must be a positive step in seconds, got {dt}"),
+                ));
+            }
+        }
+        if opts.need_targets && tau.is_empty() {
+            return Err(log_error(
+                path,
+                1,
+                format!("no target columns ({}) in the header", cm.tau.describe()),
+            ));
+        }
+        let group = match &opts.group {
+            Some(name) => Some(header.iter().position(|h| h == name).ok_or_else(|| {
+                log_error(path, 1, format!("no column named '{name}' (the trajectory column)"))
+            })?),
+            None => None,
+        };
+        Ok(Columns { q, qd, qdd, tau, group, derive_qd, derive_qdd })
+    }
+}
+
+/// The cells of a log, per role, row-major.
+struct Raw {
+    pos: Vec<f64>,
+    vel: Vec<f64>,
+    acc: Vec<f64>,
+    y: Vec<f64>,
+    groups: Vec<String>,
+}
+
+/// Reads every record: a row of the wrong width, or a cell that is not a finite number, is
+/// an error naming its line and column.
+fn read_rows<R: std::io::Read>(
+    path: &Path,
+    header: &[String],
+    cols: &Columns,
+    opts: &ReadOptions,
+    records: csv::StringRecordsIter<'_, R>,
+) -> Result<Raw> {
+    let mut raw = Raw {
+        pos: Vec::new(),
+        vel: Vec::new(),
+        acc: Vec::new(),
+        y: Vec::new(),
+        groups: Vec::new(),
+    };
+    for rec in records {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            log_error(path, line, format!("malformed CSV: {e}"))
+        })?;
+        let line = rec.position().map_or(0, |p| p.line());
+        if rec.len() != header.len() {
+            return Err(log_error(
+                path,
+                line,
+                format!("{} columns, but the header has {}", rec.len(), header.len()),
+            ));
+        }
+        let num = |c: usize| -> Result<f64> {
+            let cell = &rec[c];
+            let v: f64 = cell.parse().map_err(|_| {
+                log_error(path, line, format!("column '{}': '{cell}' is not a number", header[c]))
+            })?;
+            if !v.is_finite() {
+                return Err(log_error(
+                    path,
+                    line,
+                    format!("column '{}': '{cell}' is not finite", header[c]),
+                ));
+            }
+            Ok(v)
+        };
+        let qdd: &[usize] = if opts.qdd_from_q { &[] } else { &cols.qdd };
+        for (cs, out) in [
+            (&cols.q[..], &mut raw.pos),
+            (&cols.qd[..], &mut raw.vel),
+            (qdd, &mut raw.acc),
+            (&cols.tau[..], &mut raw.y),
+        ] {
+            for &c in cs {
+                out.push(num(c)?);
+            }
+        }
+        if let Some(g) = cols.group {
+            raw.groups.push(rec[g].to_string());
+        }
+    }
+    Ok(raw)
+}
+
+/// Derives the missing q̇ and q̈ within each trajectory; what was derived, for the user.
+fn derive_missing(raw: &mut Raw, cols: &Columns, opts: &ReadOptions, n: usize) -> Vec<String> {
+    let rows = raw.pos.len() / n;
+    let filter_name = match opts.derivative {
+        Derivative::Central => "central differences".to_string(),
+        Derivative::SavitzkyGolay { window, order } => {
+            format!("Savitzky–Golay, window {window}, order {order}")
+        }
+    };
+    let dt = opts.dt.unwrap_or(1.0);
+    // Trajectory boundaries: derivatives are taken within each run of equal group values.
+    let groups = &raw.groups;
+    let mut runs = Vec::new();
+    let mut start = 0;
+    for r in 1..=rows {
+        if r == rows || (!groups.is_empty() && groups[r] != groups[r - 1]) {
+            runs.push((start, r));
+            start = r;
+        }
+    }
+    let derive = |src: &[f64], k: usize| -> Vec<f64> {
+        let mut out = vec![0.0; rows * n];
+        for &(a, b) in &runs {
+            for j in 0..n {
+                let col: Vec<f64> = (a..b).map(|r| src[r * n + j]).collect();
+                let mut d = vec![0.0; b - a];
+                opts.derivative.apply(&col, dt, k, &mut d);
+                for (i, r) in (a..b).enumerate() {
+                    out[r * n + j] = d[i];
+                }
+            }
+        }
+        out
+    };
+    let mut derived = Vec::new();
+    if cols.derive_qd {
+        raw.vel = derive(&raw.pos, 1);
+        derived.push(format!("qd from q ({filter_name})"));
+    }
+    if cols.derive_qdd {
+        if opts.qdd_from_q || cols.derive_qd {
+            raw.acc = derive(&raw.pos, 2);
+            derived.push(format!("qdd from q ({filter_name})"));
+        } else {
+            raw.acc = derive(&raw.vel, 1);
+            derived.push(format!("qdd from qd ({filter_name})"));
+        }
+    }
+    derived
+}
