@@ -22,12 +22,12 @@ pub enum ControlError {
         /// Given.
         got: usize,
     },
-    /// A trajectory could not be generated (an unreachable endpoint, no valid endpoint found).
-    #[error("trajectory: {0}")]
-    Trajectory(String),
-    /// A data file is malformed; the message names the file, line and column.
-    #[error("{0}")]
-    Data(String),
+    /// No endpoint of a random trajectory was accepted.
+    #[error("trajectory: no endpoint passed the acceptance test (e.g. the critical differences) in {draws} draws")]
+    NoEndpoint {
+        /// Draws tried.
+        draws: usize,
+    },
     /// From the plant or the arm model.
     #[error(transparent)]
     Robot(#[from] neuromotor_robot::RobotError),

@@ -8,7 +8,7 @@ use neuromotor_nn::{
 
 use crate::controller::{check, Controller, Pid, Reference, State, TermBuf, Terms};
 use crate::error::{config, Result};
-use crate::features::FeatureEvaluator;
+use crate::inputs::FeatureEvaluator;
 
 /// The hidden architecture of each joint's network.
 #[derive(Debug, Clone, Copy, PartialEq)]

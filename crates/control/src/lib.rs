@@ -5,8 +5,8 @@
 //! fix); [`ComputedTorque`] from a model; and feedback-error learning ([`Fel`]): `τ = τ_net + u`
 //! with per-joint networks trained on-line toward `τ_net + u` (Newton & Xu's Eq. 1), a learning
 //! rate that may change at any tick, a freeze switch, a weight reset and a divergence guard.
-//! Trajectories: cycloidal moves ([`Cycloid`]), [`Sequence`]s and the [`Stochastic`] training
-//! scheme. Runners: [`simulate`], [`run_realtime`], [`run_callback`].
+//! Trajectories: cycloidal moves ([`Cycloid`]), [`Sequence`]s, and random [`Moves`] between
+//! endpoints: uniform in joint space ([`RandomMoves`]) or Newton & Xu's [`Stochastic`] scheme. Runners: [`simulate`], [`run_realtime`], [`run_callback`].
 //!
 //! ```
 //! use neuromotor_control::*;
@@ -22,14 +22,14 @@
 
 mod controller;
 mod error;
-mod features;
+mod inputs;
 mod fel;
 mod sim;
 mod trajectory;
 
 pub use controller::{ComputedTorque, Controller, Pid, PidGains, Reference, State, Terms};
 pub use error::{ControlError, Result};
-pub use features::{
+pub use inputs::{
     newton_xu_features, regressor_features, two_link_features, Feature, FeatureEvaluator,
 };
 pub use fel::{Architecture, Fel, FelConfig, FelStatus, Teach};
@@ -37,4 +37,7 @@ pub use sim::{
     run_callback, run_realtime, simulate, Log, RealtimeStats, RobotState, RunConfig, RunResult,
     Torques,
 };
-pub use trajectory::{Cycloid, PolarWorkspace, Sequence, Stochastic, Trajectory};
+pub use trajectory::{
+    Cycloid, Endpoints, JointBox, Moves, PolarEndpoints, PolarWorkspace, RandomMoves, Sequence,
+    Stochastic, Trajectory, MAX_DRAWS,
+};

@@ -124,14 +124,85 @@ pub struct PolarWorkspace {
     pub center: [f64; 3],
 }
 
-/// Newton & Xu's stochastic scheme: random endpoints in a polar workspace, mapped to joints by
-/// inverse kinematics (the solution nearest the present posture), accepted only when some joint
-/// moves more than its critical difference; cycloidal moves between them.
+/// Where random moves go: candidate endpoints drawn from a posture, one draw at a time.
+pub trait Endpoints: Send + std::fmt::Debug {
+    /// Joints.
+    fn dof(&self) -> usize;
+    /// A candidate endpoint from `from`, or `None` to reject this draw.
+    fn draw(&self, rng: &mut ChaCha8Rng, from: &[f64]) -> Option<Vec<f64>>;
+}
+
+/// Uniform endpoints in a box of joint positions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointBox {
+    /// `(low, high)` per joint, rad.
+    pub limits: Vec<(f64, f64)>,
+}
+
+impl Endpoints for JointBox {
+    fn dof(&self) -> usize {
+        self.limits.len()
+    }
+    fn draw(&self, rng: &mut ChaCha8Rng, _from: &[f64]) -> Option<Vec<f64>> {
+        Some(self.limits.iter().map(|&(lo, hi)| rng.random_range(lo..hi)).collect())
+    }
+}
+
+/// Newton & Xu's endpoints (their Section 3.3, `docs/papers.md`): random points of a polar
+/// workspace, mapped to joints by inverse kinematics (the solution nearest the present
+/// posture), accepted only when some joint moves more than its critical difference.
 #[derive(Debug, Clone)]
-pub struct Stochastic {
+pub struct PolarEndpoints {
     ik: YawPitchPitchIk,
     ws: PolarWorkspace,
     critical: Vec<f64>,
+}
+
+impl PolarEndpoints {
+    /// For a yaw–pitch–pitch arm.
+    ///
+    /// # Errors
+    /// The chain is not yaw–pitch–pitch.
+    pub fn new(chain: &Chain, ws: PolarWorkspace, critical: &[f64]) -> Result<Self> {
+        Ok(PolarEndpoints {
+            ik: YawPitchPitchIk::from_chain(chain)?,
+            ws,
+            critical: critical.to_vec(),
+        })
+    }
+}
+
+impl Endpoints for PolarEndpoints {
+    fn dof(&self) -> usize {
+        self.critical.len()
+    }
+    fn draw(&self, rng: &mut ChaCha8Rng, q: &[f64]) -> Option<Vec<f64>> {
+        let th = rng.random_range(self.ws.theta.0..=self.ws.theta.1);
+        let ph = rng.random_range(self.ws.phi.0..=self.ws.phi.1);
+        let r = rng.random_range(self.ws.radius.0..=self.ws.radius.1);
+        let c = self.ws.center;
+        let p = Vector3::new(
+            c[0] + r * ph.cos() * th.cos(),
+            c[1] + r * ph.cos() * th.sin(),
+            c[2] + r * ph.sin(),
+        );
+        let q1 = self.ik.solve(&p).choose(IkChoice::Closest(q))?;
+        q1.iter()
+            .zip(q)
+            .zip(&self.critical)
+            .any(|((a, b), c)| (a - b).abs() > *c)
+            .then(|| q1.to_vec())
+    }
+}
+
+/// Draws before [`Moves::next_move`] gives up.
+pub const MAX_DRAWS: usize = 10_000;
+
+/// Cycloidal moves between random endpoints, each followed by a dwell: the training
+/// trajectories of the experiments. Seeded; the same seed gives the same moves.
+#[derive(Debug, Clone)]
+pub struct Moves<E> {
+    endpoints: E,
     vmax: Vec<f64>,
     dwell: f64,
     rng: ChaCha8Rng,
@@ -139,23 +210,22 @@ pub struct Stochastic {
     start: f64,
 }
 
-impl Stochastic {
-    /// For a yaw–pitch–pitch arm starting at `q0`.
-    pub fn new(
-        chain: &Chain,
-        ws: PolarWorkspace,
-        critical: &[f64],
-        vmax: &[f64],
-        dwell: f64,
-        q0: &[f64],
-        seed: u64,
-    ) -> Result<Self> {
-        let ik = YawPitchPitchIk::from_chain(chain)?;
+/// Newton & Xu's stochastic training scheme: moves between [`PolarEndpoints`].
+pub type Stochastic = Moves<PolarEndpoints>;
+
+/// Moves between uniform endpoints in a box of joint positions.
+pub type RandomMoves = Moves<JointBox>;
+
+impl<E: Endpoints> Moves<E> {
+    /// Moves from `q0` between endpoints of `endpoints`, each at the joints' velocity bounds
+    /// `vmax` (rad/s) and followed by `dwell` seconds at rest.
+    ///
+    /// # Errors
+    /// Sizes that do not match, or no endpoint accepted in [`MAX_DRAWS`] draws.
+    pub fn new(endpoints: E, vmax: &[f64], dwell: f64, q0: &[f64], seed: u64) -> Result<Self> {
         let current = Cycloid { q0: q0.to_vec(), dq: vec![0.0; q0.len()], period: 1e-3 };
-        let mut s = Stochastic {
-            ik,
-            ws,
-            critical: critical.to_vec(),
+        let mut s = Moves {
+            endpoints,
             vmax: vmax.to_vec(),
             dwell,
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -167,31 +237,23 @@ impl Stochastic {
     }
 
     /// The next accepted move from `q`.
+    ///
+    /// # Errors
+    /// No endpoint accepted in [`MAX_DRAWS`] draws.
     pub fn next_move(&mut self, q: &[f64]) -> Result<Cycloid> {
-        for _ in 0..10_000 {
-            let th = self.rng.random_range(self.ws.theta.0..=self.ws.theta.1);
-            let ph = self.rng.random_range(self.ws.phi.0..=self.ws.phi.1);
-            let r = self.rng.random_range(self.ws.radius.0..=self.ws.radius.1);
-            let c = self.ws.center;
-            let p = Vector3::new(
-                c[0] + r * ph.cos() * th.cos(),
-                c[1] + r * ph.cos() * th.sin(),
-                c[2] + r * ph.sin(),
-            );
-            let Some(q1) = self.ik.solve(&p).choose(IkChoice::Closest(q)) else { continue };
-            if q1.iter().zip(q).zip(&self.critical).any(|((a, b), c)| (a - b).abs() > *c) {
+        for _ in 0..MAX_DRAWS {
+            if let Some(q1) = self.endpoints.draw(&mut self.rng, q) {
                 return Cycloid::between(q, &q1, &self.vmax);
             }
         }
-        Err(ControlError::Trajectory(
-            "no endpoint of the polar workspace passed the critical differences in 10,000 draws"
-                .into(),
-        ))
+        Err(ControlError::NoEndpoint { draws: MAX_DRAWS })
     }
 
-    /// A fixed test sequence of `moves` moves from `q0` (same scheme, its own seed).
-    pub fn test_sequence(mut self, q0: &[f64], moves: usize, seed: u64) -> Result<Sequence> {
-        self.rng = ChaCha8Rng::seed_from_u64(seed);
+    /// A fixed sequence of the next `moves` moves from `q0`.
+    ///
+    /// # Errors
+    /// As [`Moves::next_move`].
+    pub fn sequence(mut self, q0: &[f64], moves: usize) -> Result<Sequence> {
         let mut q = q0.to_vec();
         let mut v = Vec::with_capacity(moves);
         for _ in 0..moves {
@@ -201,16 +263,26 @@ impl Stochastic {
         }
         Ok(Sequence::new(v, self.dwell))
     }
+
+    /// A fixed test sequence of `moves` moves from `q0`: the same scheme with its own seed.
+    ///
+    /// # Errors
+    /// As [`Moves::next_move`].
+    pub fn test_sequence(mut self, q0: &[f64], moves: usize, seed: u64) -> Result<Sequence> {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.sequence(q0, moves)
+    }
 }
 
-impl Trajectory for Stochastic {
+impl<E: Endpoints> Trajectory for Moves<E> {
     fn dof(&self) -> usize {
-        self.current.q0.len()
+        self.endpoints.dof()
     }
     fn sample(&mut self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) -> bool {
         if t - self.start > self.current.period + self.dwell {
             let end: Vec<f64> =
                 self.current.q0.iter().zip(&self.current.dq).map(|(a, b)| a + b).collect();
+            // Should no endpoint be found, the arm stays at the last one.
             if let Ok(m) = self.next_move(&end) {
                 self.current = m;
                 self.start = t;

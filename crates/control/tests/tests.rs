@@ -93,8 +93,14 @@ fn stochastic_moves_pass_the_critical_difference_and_reach_the_workspace() {
         center: [0.0, 0.0, 0.3],
     };
     let q0 = [0.0, -0.4, 0.9];
-    let mut s =
-        Stochastic::new(&m.chain, ws, &[0.35; 3], &[0.35, 0.35, 0.45], 1.0, &q0, 3).unwrap();
+    let mut s = Stochastic::new(
+        PolarEndpoints::new(&m.chain, ws, &[0.35; 3]).unwrap(),
+        &[0.35, 0.35, 0.45],
+        1.0,
+        &q0,
+        3,
+    )
+    .unwrap();
     let mut q = q0.to_vec();
     for _ in 0..50 {
         let mv = s.next_move(&q).unwrap();
@@ -103,14 +109,26 @@ fn stochastic_moves_pass_the_critical_difference_and_reach_the_workspace() {
         let lim = m.chain.position_limits();
         assert!(q.iter().zip(&lim).all(|(v, l)| *v >= l.0 - 1e-9 && *v <= l.1 + 1e-9));
     }
-    let a = Stochastic::new(&m.chain, ws, &[0.35; 3], &[0.35, 0.35, 0.45], 1.0, &q0, 3)
-        .unwrap()
-        .test_sequence(&q0, 5, 9)
-        .unwrap();
-    let b = Stochastic::new(&m.chain, ws, &[0.35; 3], &[0.35, 0.35, 0.45], 1.0, &q0, 4)
-        .unwrap()
-        .test_sequence(&q0, 5, 9)
-        .unwrap();
+    let a = Stochastic::new(
+        PolarEndpoints::new(&m.chain, ws, &[0.35; 3]).unwrap(),
+        &[0.35, 0.35, 0.45],
+        1.0,
+        &q0,
+        3,
+    )
+    .unwrap()
+    .test_sequence(&q0, 5, 9)
+    .unwrap();
+    let b = Stochastic::new(
+        PolarEndpoints::new(&m.chain, ws, &[0.35; 3]).unwrap(),
+        &[0.35, 0.35, 0.45],
+        1.0,
+        &q0,
+        4,
+    )
+    .unwrap()
+    .test_sequence(&q0, 5, 9)
+    .unwrap();
     assert_eq!(a.moves(), b.moves(), "the test sequence depends on its own seed only");
 }
 

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
 use crate::report::{Block, Cell, Report, Section, Table};
-use crate::tsuji_arm::{arm_data, true_weights, unit_values, ArmData, UNITS};
+use crate::tsuji_ito::{arm_data, true_weights, unit_values, ArmData, UNITS};
 use crate::{ExperimentError, Result};
 
 /// Registry name.

@@ -22,6 +22,7 @@ mod registry;
 mod report;
 pub mod sayers;
 pub mod tsuji_arm;
+pub mod tsuji_ito;
 pub mod tsuji_table1;
 
 pub use context::{Context, NoProgress, Outcome, Progress};

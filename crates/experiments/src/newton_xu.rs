@@ -6,14 +6,12 @@
 use std::f64::consts::PI;
 
 use neuromotor_control::{
-    newton_xu_features, simulate, two_link_features, Architecture, Controller, Cycloid,
-    FeatureEvaluator, Fel, FelConfig, Pid, PidGains, PolarWorkspace, RunConfig, RunResult,
-    Sequence, Stochastic, Teach, Trajectory,
+    newton_xu_features, simulate, two_link_features, Architecture, Controller, FeatureEvaluator,
+    Fel, FelConfig, JointBox, Pid, PidGains, PolarEndpoints, PolarWorkspace, RandomMoves,
+    RunConfig, RunResult, Sequence, Stochastic, Teach, Trajectory,
 };
 use neuromotor_nn::FilterKind;
 use neuromotor_robot::{models, FlexibleArm, Plant, PlantConfig, RigidArm, SensorConfig};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
@@ -89,7 +87,8 @@ fn sm2_scheme(q0: &[f64], seed: u64) -> Result<Stochastic> {
         radius: (0.6, 1.25),
         center: [0.0, 0.0, 0.3],
     };
-    Ok(Stochastic::new(&m.chain, ws, &[0.35, 0.35, 0.35], &[0.35, 0.35, 0.45], 1.5, q0, seed)?)
+    let ends = PolarEndpoints::new(&m.chain, ws, &[0.35, 0.35, 0.35])?;
+    Ok(Stochastic::new(ends, &[0.35, 0.35, 0.45], 1.5, q0, seed)?)
 }
 
 /// The start posture of every SM² run.
@@ -273,66 +272,6 @@ pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<
     })
 }
 
-/// Random joint-space cycloidal moves within limits (the rigid arm's training scheme).
-#[derive(Debug, Clone)]
-pub struct RandomMoves {
-    lim: Vec<(f64, f64)>,
-    vmax: Vec<f64>,
-    rng: ChaCha8Rng,
-    current: Cycloid,
-    start: f64,
-    dwell: f64,
-}
-
-impl RandomMoves {
-    /// Moves within `margin` of the limits of `chain`, from `q0`.
-    pub fn new(lim: Vec<(f64, f64)>, vmax: Vec<f64>, q0: &[f64], dwell: f64, seed: u64) -> Self {
-        let mut r = RandomMoves {
-            lim,
-            vmax,
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            current: Cycloid { q0: q0.to_vec(), dq: vec![0.0; q0.len()], period: 1e-3 },
-            start: 0.0,
-            dwell,
-        };
-        r.current = r.next(q0);
-        r
-    }
-
-    fn next(&mut self, q0: &[f64]) -> Cycloid {
-        let q1: Vec<f64> = self.lim.iter().map(|&(lo, hi)| self.rng.random_range(lo..hi)).collect();
-        Cycloid::between(q0, &q1, &self.vmax).expect("sizes match")
-    }
-
-    /// A fixed sequence of `moves` moves.
-    pub fn sequence(mut self, q0: &[f64], moves: usize) -> Sequence {
-        let mut q = q0.to_vec();
-        let mut v = Vec::new();
-        for _ in 0..moves {
-            let m = self.next(&q);
-            q = m.q0.iter().zip(&m.dq).map(|(a, b)| a + b).collect();
-            v.push(m);
-        }
-        Sequence::new(v, self.dwell)
-    }
-}
-
-impl Trajectory for RandomMoves {
-    fn dof(&self) -> usize {
-        self.lim.len()
-    }
-    fn sample(&mut self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) -> bool {
-        if t - self.start > self.current.period + self.dwell {
-            let end: Vec<f64> =
-                self.current.q0.iter().zip(&self.current.dq).map(|(a, b)| a + b).collect();
-            self.current = self.next(&end);
-            self.start = t;
-        }
-        self.current.at(t - self.start, q, qd, qdd);
-        true
-    }
-}
-
 /// The Tsuji–Ito arm at 1 kHz: PD, PID and PID + network, test MSE per joint.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RigidResults {
@@ -375,12 +314,13 @@ pub fn tsuji_arm(seed: u64, train_time: f64) -> Result<RigidResults> {
         integral_limit: vec![5.0, 2.0],
         torque_limit: vec![60.0, 20.0],
     };
-    let test = || RandomMoves::new(lim.clone(), vmax.clone(), &q0, 0.3, 777).sequence(&q0, 15);
+    let boxed = || JointBox { limits: lim.clone() };
+    let test = || RandomMoves::new(boxed(), &vmax, 0.3, &q0, 777)?.sequence(&q0, 15);
     let cfg = |duration: f64| RunConfig { dt, duration, sensors, log: false };
     let mut out = Vec::new();
     for (label, ki) in [("PD", 0.0), ("PID", 2.0)] {
         let mut c = Pid::new(gains(ki))?;
-        let mut t = test();
+        let mut t = test()?;
         let d = t.duration();
         out.push((label.to_string(), simulate(&mut plant()?, &mut c, &mut t, &cfg(d))?.mse));
     }
@@ -398,7 +338,7 @@ pub fn tsuji_arm(seed: u64, train_time: f64) -> Result<RigidResults> {
     };
     let mut f =
         Fel::new(Pid::new(gains(2.0))?, FeatureEvaluator::new(two_link_features(), None)?, fcfg)?;
-    let mut explore = RandomMoves::new(lim.clone(), vmax.clone(), &q0, 0.3, seed ^ 99);
+    let mut explore = RandomMoves::new(boxed(), &vmax, 0.3, &q0, seed ^ 99)?;
     let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
     let mut samples = Vec::new();
     for k in 0..20_000 {
@@ -406,10 +346,10 @@ pub fn tsuji_arm(seed: u64, train_time: f64) -> Result<RigidResults> {
         samples.push((q, qd, qdd));
     }
     f.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
-    let mut train = RandomMoves::new(lim.clone(), vmax.clone(), &q0, 0.3, seed);
+    let mut train = RandomMoves::new(boxed(), &vmax, 0.3, &q0, seed)?;
     let r = simulate(&mut plant()?, &mut f, &mut train, &cfg(train_time))?;
     f.freeze(true);
-    let mut t = test();
+    let mut t = test()?;
     let d = t.duration();
     out.push(("PID + NN".to_string(), simulate(&mut plant()?, &mut f, &mut t, &cfg(d))?.mse));
     Ok(RigidResults { mse: out, train_time, speed_ratio: r.sim_time / r.wall_time.max(1e-9) })

@@ -6,11 +6,10 @@
 use std::time::Instant;
 
 use neuromotor_robot::models;
-use neuromotor_som::motion::{MotionSampler, LABELS};
+use neuromotor_som::motion::{self, MotionSampler};
 use neuromotor_som::plan::{grid_optimum, plan, ArmGeometry, Obstacle, PlanConfig, Search};
 use neuromotor_som::{
-    metrics, ComponentInit, Connectivity, Init, Lattice, Neighbourhood, Schedule, Som, SomError,
-    TrainSchedule,
+    metrics, Connectivity, Init, Lattice, Neighbourhood, Schedule, Som, SomError, TrainSchedule,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -154,52 +153,24 @@ fn square_runs(seed: u64) -> Result<Vec<MapRun>> {
     Ok(out)
 }
 
-/// The schedule of Fig. 5.3: gain 0.5 → 0.001 exponential, 7 × 7 → 3 × 3 linear.
-pub fn motion_schedule() -> TrainSchedule {
-    TrainSchedule {
-        gain: Schedule::Exponential { from: 0.5, to: 0.001 },
-        neighbourhood: Neighbourhood::square(3, 1),
-    }
-}
-
 /// Trains the Fig. 5.3 motion map (random start) or the Fig. 5.4 one (prior knowledge: joint
 /// weights on an even grid over the joint limits, frozen for the first half).
 pub fn motion_map(seed: u64, prior: bool, snaps: &[usize], test: &[f64]) -> Result<(Som, MapRun)> {
     let arm = models::sayers();
     let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
-    let lim = sampler.limits();
-    let init = if prior {
-        Init::PerComponent(vec![
-            ComponentInit::Grid { axis: 0, low: lim[0].0, high: lim[0].1 },
-            ComponentInit::Grid { axis: 1, low: lim[1].0, high: lim[1].1 },
-            ComponentInit::Random { low: -0.05, high: 0.05 },
-            ComponentInit::Random { low: -0.05, high: 0.05 },
-        ])
-    } else {
-        Init::Random { low: -0.05, high: 0.05 }
-    };
-    let lattice = Lattice::grid(MOTION_MAP, MOTION_MAP).map_err(som_err)?;
-    let mut som = Som::new(lattice, 4, &init, None, seed).map_err(som_err)?.with_labels(&LABELS);
-    if prior {
-        som.set_learning(&[false, false, true, true]).map_err(som_err)?;
-    }
-    let sched = motion_schedule();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed + 17);
+    let start = if prior { motion::Start::Prior } else { motion::Start::Random };
     let mut snapshots = Vec::new();
-    let mut curve = vec![quality(&som, test, 0)];
-    for t in 0..MOTION_TRIALS {
-        if prior && t == MOTION_TRIALS / 2 {
-            som.set_learning(&[true; 4]).map_err(som_err)?;
+    let mut curve = Vec::new();
+    let size = (MOTION_MAP, MOTION_MAP);
+    let som = motion::train(&mut sampler, size, MOTION_TRIALS, start, seed, |done, som| {
+        if snaps.contains(&done) {
+            snapshots.push(Snapshot { trial: done, weights: som.weights().to_vec() });
         }
-        let x = sampler.sample(&mut rng);
-        som.step(&x, t, MOTION_TRIALS, &sched);
-        if snaps.contains(&(t + 1)) {
-            snapshots.push(Snapshot { trial: t + 1, weights: som.weights().to_vec() });
+        if done % 1000 == 0 {
+            curve.push(quality(som, test, done));
         }
-        if (t + 1) % 1000 == 0 {
-            curve.push(quality(&som, test, t + 1));
-        }
-    }
+    })
+    .map_err(som_err)?;
     let label = if prior {
         "Fig. 5.4: prior-knowledge start (joint weights on a grid, frozen to 30,000)"
     } else {
@@ -706,7 +677,7 @@ pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
             0,
         )
         .map_err(som_err)?
-        .with_labels(&LABELS)
+        .with_labels(&motion::LABELS)
     };
     let artifacts = vec![("motion_map.json".to_string(), map.to_json().map_err(som_err)?)];
     Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)?, artifacts })

@@ -3,9 +3,11 @@
 //! positions they reach.
 
 use neuromotor_robot::{tool_position, Chain, Workspace};
-use rand::Rng;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use crate::error::{config, Result};
+use crate::{ComponentInit, Init, Lattice, Neighbourhood, Schedule, Som, TrainSchedule};
 
 /// Matching mask of the joint components.
 pub const JOINTS: [bool; 4] = [true, true, false, false];
@@ -80,4 +82,67 @@ impl MotionSampler {
         let q = self.random_posture(rng);
         self.input(q)
     }
+}
+
+/// The schedule of Sayers' Fig. 5.3: gain 0.5 → 0.001 exponential, neighbourhood 7 × 7 → 3 × 3
+/// linear.
+pub fn schedule() -> TrainSchedule {
+    TrainSchedule {
+        gain: Schedule::Exponential { from: 0.5, to: 0.001 },
+        neighbourhood: Neighbourhood::square(3, 1),
+    }
+}
+
+/// How a motion map starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    /// Every weight uniform in ±0.05 (Fig. 5.3).
+    Random,
+    /// Prior knowledge (Fig. 5.4): the joint weights on an even grid over the joint limits,
+    /// frozen for the first half of the trials while the Cartesian weights learn.
+    Prior,
+}
+
+/// Trains a `rows × cols` motion map over `trials` random postures of the sampler's arm with
+/// [`schedule`]; `observe(done, &map)` sees the map before the first trial (`done` = 0) and
+/// after each one. Seeded: the same seed gives the same map.
+///
+/// # Errors
+/// A lattice of zero size.
+pub fn train(
+    sampler: &mut MotionSampler,
+    (rows, cols): (usize, usize),
+    trials: usize,
+    start: Start,
+    seed: u64,
+    mut observe: impl FnMut(usize, &Som),
+) -> Result<Som> {
+    let lim = sampler.limits();
+    let prior = start == Start::Prior;
+    let init = if prior {
+        Init::PerComponent(vec![
+            ComponentInit::Grid { axis: 0, low: lim[0].0, high: lim[0].1 },
+            ComponentInit::Grid { axis: 1, low: lim[1].0, high: lim[1].1 },
+            ComponentInit::Random { low: -0.05, high: 0.05 },
+            ComponentInit::Random { low: -0.05, high: 0.05 },
+        ])
+    } else {
+        Init::Random { low: -0.05, high: 0.05 }
+    };
+    let mut som = Som::new(Lattice::grid(rows, cols)?, 4, &init, None, seed)?.with_labels(&LABELS);
+    if prior {
+        som.set_learning(&CARTESIAN)?;
+    }
+    let sched = schedule();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(17));
+    observe(0, &som);
+    for t in 0..trials {
+        if prior && t == trials / 2 {
+            som.set_learning(&[true; 4])?;
+        }
+        let x = sampler.sample(&mut rng);
+        som.step(&x, t, trials, &sched);
+        observe(t + 1, &som);
+    }
+    Ok(som)
 }

@@ -2,8 +2,8 @@
 
 use anyhow::Context as _;
 use neuromotor_robot::load_urdf;
-use neuromotor_som::motion::{MotionSampler, LABELS};
-use neuromotor_som::{metrics, Connectivity, Init, Lattice, Som};
+use neuromotor_som::motion::{self, MotionSampler};
+use neuromotor_som::{metrics, Connectivity};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -16,20 +16,7 @@ pub(crate) fn run(a: SomArgs) -> anyhow::Result<()> {
         None => model.chain,
     };
     let mut sampler = MotionSampler::new(&chain)?;
-    let mut som = Som::new(
-        Lattice::grid(size.0, size.1)?,
-        4,
-        &Init::Random { low: -0.05, high: 0.05 },
-        None,
-        seed,
-    )?
-    .with_labels(&LABELS);
-    let sched = neuromotor_experiments::sayers::motion_schedule();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(17));
-    for t in 0..trials {
-        let x = sampler.sample(&mut rng);
-        som.step(&x, t, trials, &sched);
-    }
+    let som = motion::train(&mut sampler, size, trials, motion::Start::Random, seed, |_, _| {})?;
     let mut trng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(3));
     let test: Vec<f64> = (0..4000).flat_map(|_| sampler.sample(&mut trng)).collect();
     som.save(&out).with_context(|| format!("writing {}", out.display()))?;

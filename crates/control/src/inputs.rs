@@ -1,5 +1,6 @@
-//! Network input features computed from the reference motion: the preprocessed inputs of
-//! Newton & Xu's Table 1, the Tsuji–Ito products, or terms of any arm's regressor.
+//! What a feedback-error-learning network sees: input features computed from the reference
+//! motion (the preprocessed inputs of Newton & Xu's Table 1, the Tsuji–Ito products, or terms
+//! of any arm's base regressor), evaluated each control tick without allocating.
 
 use nalgebra::{DMatrix, Vector3};
 use neuromotor_robot::{regressor, BaseParameters, Chain, Workspace};
