@@ -22,17 +22,17 @@
 
 mod controller;
 mod error;
-mod inputs;
 mod fel;
+mod inputs;
 mod sim;
 mod trajectory;
 
 pub use controller::{ComputedTorque, Controller, Pid, PidGains, Reference, State, Terms};
 pub use error::{ControlError, Result};
+pub use fel::{Architecture, Fel, FelConfig, FelStatus, Teach};
 pub use inputs::{
     newton_xu_features, regressor_features, two_link_features, Feature, FeatureEvaluator,
 };
-pub use fel::{Architecture, Fel, FelConfig, FelStatus, Teach};
 pub use sim::{
     run_callback, run_realtime, simulate, Log, RealtimeStats, RobotState, RunConfig, RunResult,
     Torques,

@@ -3,7 +3,7 @@
 use nalgebra::{Isometry3, Matrix3, SymmetricEigen, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Result, RobotError};
+use crate::error::{InertiaError, Result, RobotError};
 use crate::spatial::{RigidInertia, Xform};
 
 /// How a joint moves.
@@ -229,28 +229,22 @@ fn invalid(element: &'static str, name: &str, message: impl Into<String>) -> Rob
 }
 
 /// Checks an inertia tensor about the centre of mass: finite, symmetric, positive definite,
-/// principal moments obeying the triangle inequality. Returns a message on failure.
-pub(crate) fn check_inertia(i: &Matrix3<f64>) -> std::result::Result<(), String> {
+/// principal moments obeying the triangle inequality.
+pub(crate) fn check_inertia(i: &Matrix3<f64>) -> std::result::Result<(), InertiaError> {
     if i.iter().any(|v| !v.is_finite()) {
-        return Err("inertia has a non-finite entry".into());
+        return Err(InertiaError::NonFinite);
     }
     if (i - i.transpose()).norm() > 1e-12 * (1.0 + i.norm()) {
-        return Err("inertia is not symmetric".into());
+        return Err(InertiaError::NotSymmetric);
     }
     let eig = SymmetricEigen::new(*i).eigenvalues;
     let mut e = [eig[0], eig[1], eig[2]];
     e.sort_by(|a, b| a.total_cmp(b));
     if e[0] <= 0.0 {
-        return Err(format!(
-            "inertia is not positive definite (principal moments {:.3e}, {:.3e}, {:.3e})",
-            e[0], e[1], e[2]
-        ));
+        return Err(InertiaError::NotPositiveDefinite(e));
     }
     if e[0] + e[1] < e[2] * (1.0 - 1e-9) {
-        return Err(format!(
-            "principal moments {:.3e}, {:.3e}, {:.3e} break the triangle inequality (no real body has them)",
-            e[0], e[1], e[2]
-        ));
+        return Err(InertiaError::Triangle(e));
     }
     Ok(())
 }
@@ -379,7 +373,7 @@ impl Chain {
             if l.com.iter().any(|v| !v.is_finite()) {
                 return Err(invalid("link", &l.name, "centre of mass is not finite"));
             }
-            check_inertia(&l.inertia).map_err(|m| invalid("link", &l.name, m))?;
+            check_inertia(&l.inertia).map_err(|e| invalid("link", &l.name, e.to_string()))?;
         }
         let origins = joints
             .iter()

@@ -9,66 +9,8 @@ use nalgebra::{DMatrix, Vector3};
 
 use crate::chain::Chain;
 use crate::error::Result;
-use crate::spatial::{ArtInertia, Force, Motion, RigidInertia, Xform};
-
-/// Scratch memory for the dynamics algorithms of one chain, sized once.
-///
-/// Every function here takes a `&mut Workspace` and writes into caller-owned outputs: after
-/// [`Workspace::new`] nothing allocates.
-#[derive(Debug, Clone)]
-pub struct Workspace {
-    dof: usize,
-    pub(crate) xf: Vec<Xform>,
-    pub(crate) vel: Vec<Motion>,
-    pub(crate) acc: Vec<Motion>,
-    pub(crate) force: Vec<Force>,
-    pub(crate) composite: Vec<RigidInertia>,
-    pub(crate) world: Vec<Xform>,
-    art: Vec<ArtInertia>,
-    bias: Vec<Force>,
-    u_vec: Vec<Force>,
-    d: Vec<f64>,
-    u: Vec<f64>,
-    c: Vec<Motion>,
-}
-
-impl Workspace {
-    /// Scratch memory for `chain`.
-    pub fn new(chain: &Chain) -> Self {
-        let n = chain.dof();
-        Workspace {
-            dof: n,
-            xf: vec![Xform::default(); n],
-            vel: vec![Motion::ZERO; n],
-            acc: vec![Motion::ZERO; n],
-            force: vec![Force::ZERO; n],
-            composite: vec![RigidInertia::ZERO; n],
-            world: vec![Xform::default(); n],
-            art: vec![ArtInertia::from_rigid(&RigidInertia::ZERO); n],
-            bias: vec![Force::ZERO; n],
-            u_vec: vec![Force::ZERO; n],
-            d: vec![0.0; n],
-            u: vec![0.0; n],
-            c: vec![Motion::ZERO; n],
-        }
-    }
-
-    /// The DOF this workspace was sized for.
-    pub fn dof(&self) -> usize {
-        self.dof
-    }
-}
-
-/// The joint's motion subspace `S` (unit axis, angular for rotational joints).
-#[inline]
-pub(crate) fn joint_motion(chain: &Chain, i: usize) -> Motion {
-    let j = &chain.joints()[i];
-    if j.kind.is_rotational() {
-        Motion { ang: j.axis, lin: Vector3::zeros() }
-    } else {
-        Motion { ang: Vector3::zeros(), lin: j.axis }
-    }
-}
+use crate::spatial::{ArtInertia, Force, Motion};
+use crate::workspace::{joint_motion, update_world, Workspace};
 
 /// Checks the lengths of a state triple and of the output.
 fn check(
@@ -332,7 +274,7 @@ pub fn potential_energy(
     gravity: &Vector3<f64>,
 ) -> Result<f64> {
     chain.check_len("q", q)?;
-    crate::kinematics::update_world(chain, ws, q);
+    update_world(chain, ws, q);
     let mut e = 0.0;
     for i in 0..chain.dof() {
         let w = &ws.world[i];

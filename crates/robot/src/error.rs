@@ -74,9 +74,14 @@ pub enum RobotError {
         /// The names that exist.
         known: String,
     },
-    /// Inverse kinematics found no solution.
-    #[error("inverse kinematics: {0}")]
-    Ik(String),
+    /// The chain does not have the shape a closed-form inverse kinematics needs.
+    #[error("inverse kinematics: '{chain}': {shape}")]
+    IkShape {
+        /// The chain's name.
+        chain: String,
+        /// What is wrong with its shape.
+        shape: IkShape,
+    },
     /// A torque given to a plant is not finite.
     #[error("torque for joint {joint} is not finite ({value})")]
     NonFiniteTorque {
@@ -105,3 +110,45 @@ pub enum RobotError {
 
 /// `Result` with [`RobotError`].
 pub type Result<T, E = RobotError> = std::result::Result<T, E>;
+
+/// Why a chain does not have the shape a closed-form inverse kinematics needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IkShape {
+    /// Not this many rotational joints.
+    #[error("not a {0}-joint rotational chain")]
+    NotRotational(usize),
+    /// The two planar joints' axes are not parallel.
+    #[error("the two joint axes are not parallel")]
+    AxesNotParallel,
+    /// The two planar joints' axes point in opposite directions.
+    #[error("the joint axes point in opposite directions")]
+    AxesOpposed,
+    /// A link has no length in the plane of motion.
+    #[error("a link has zero length in the plane of motion")]
+    ZeroLength,
+    /// The second joint is not perpendicular to the first (yaw–pitch–pitch).
+    #[error("joint 1 is not perpendicular to joint 0")]
+    NotPerpendicular,
+    /// The arm does not lie in a plane through the first joint's axis.
+    #[error("the arm does not lie in a plane through joint 0's axis")]
+    NotPlanar,
+}
+
+/// Why an inertia tensor is not a real body's.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InertiaError {
+    /// An entry is NaN or infinite.
+    #[error("inertia has a non-finite entry")]
+    NonFinite,
+    /// `I ≠ Iᵀ`.
+    #[error("inertia is not symmetric")]
+    NotSymmetric,
+    /// A principal moment is not positive.
+    #[error("inertia is not positive definite (principal moments {:.3e}, {:.3e}, {:.3e})", .0[0], .0[1], .0[2])]
+    NotPositiveDefinite([f64; 3]),
+    /// The principal moments break the triangle inequality.
+    #[error("principal moments {:.3e}, {:.3e}, {:.3e} break the triangle inequality (no real body has them)", .0[0], .0[1], .0[2])]
+    Triangle([f64; 3]),
+}

@@ -4,17 +4,12 @@
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::chain::Chain;
-use crate::dynamics::Workspace;
-use crate::error::{Result, RobotError};
+use crate::error::{IkShape, Result, RobotError};
 use crate::spatial::Xform;
+use crate::workspace::{update_world, Workspace};
 
-/// Fills `ws.world[i]` with the world pose of link `i`.
-pub(crate) fn update_world(chain: &Chain, ws: &mut Workspace, q: &[f64]) {
-    let mut w = Xform::default();
-    for i in 0..chain.dof() {
-        w = w.then(&chain.joint_xform(i, q[i]));
-        ws.world[i] = w;
-    }
+fn ik_shape(chain: &Chain, shape: IkShape) -> RobotError {
+    RobotError::IkShape { chain: chain.name().to_string(), shape }
 }
 
 fn to_iso(x: &Xform) -> Isometry3<f64> {
@@ -234,10 +229,7 @@ impl PlanarTwoLinkIk {
     /// From a 2-DOF chain whose joints are rotational with parallel axes.
     pub fn from_chain(chain: &Chain) -> Result<Self> {
         if chain.dof() != 2 || !chain.joints().iter().all(|j| j.kind.is_rotational()) {
-            return Err(RobotError::Ik(format!(
-                "'{}' is not a 2-joint rotational chain",
-                chain.name()
-            )));
+            return Err(ik_shape(chain, IkShape::NotRotational(2)));
         }
         let mut ws = Workspace::new(chain);
         let mut pts = [Vector3::zeros(); 3];
@@ -255,16 +247,10 @@ impl PlanarTwoLinkIk {
         idx: [usize; 2],
     ) -> Result<Self> {
         if a0.cross(&a1).norm() > 1e-9 {
-            return Err(RobotError::Ik(format!(
-                "'{}': the two joint axes are not parallel",
-                chain.name()
-            )));
+            return Err(ik_shape(chain, IkShape::AxesNotParallel));
         }
         if a0.dot(&a1) < 0.0 {
-            return Err(RobotError::Ik(format!(
-                "'{}': the joint axes point in opposite directions",
-                chain.name()
-            )));
+            return Err(ik_shape(chain, IkShape::AxesOpposed));
         }
         let axis = a0;
         let mut e1 = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
@@ -276,10 +262,7 @@ impl PlanarTwoLinkIk {
         let l1 = x1.hypot(y1);
         let l2 = x2.hypot(y2);
         if l1 < 1e-9 || l2 < 1e-9 {
-            return Err(RobotError::Ik(format!(
-                "'{}': a link has zero length in the plane of motion",
-                chain.name()
-            )));
+            return Err(ik_shape(chain, IkShape::ZeroLength));
         }
         let phi1 = y1.atan2(x1);
         let phi2 = y2.atan2(x2) - phi1;
@@ -350,10 +333,7 @@ impl YawPitchPitchIk {
     /// From a 3-DOF rotational chain of that shape.
     pub fn from_chain(chain: &Chain) -> Result<Self> {
         if chain.dof() != 3 || !chain.joints().iter().all(|j| j.kind.is_rotational()) {
-            return Err(RobotError::Ik(format!(
-                "'{}' is not a 3-joint rotational chain",
-                chain.name()
-            )));
+            return Err(ik_shape(chain, IkShape::NotRotational(3)));
         }
         let mut ws = Workspace::new(chain);
         let mut pts = [Vector3::zeros(); 4];
@@ -361,10 +341,7 @@ impl YawPitchPitchIk {
         let a: Vec<Vector3<f64>> =
             (0..3).map(|i| ws.world[i].rot * chain.joints()[i].axis).collect();
         if a[0].dot(&a[1]).abs() > 1e-9 {
-            return Err(RobotError::Ik(format!(
-                "'{}': joint 1 is not perpendicular to joint 0",
-                chain.name()
-            )));
+            return Err(ik_shape(chain, IkShape::NotPerpendicular));
         }
         let o0 = pts[0];
         let h = pts[3] - o0;
@@ -376,10 +353,7 @@ impl YawPitchPitchIk {
         let normal = a[0].cross(&rho);
         for p in &pts[1..] {
             if (p - o0).dot(&normal).abs() > 1e-9 {
-                return Err(RobotError::Ik(format!(
-                    "'{}': the arm does not lie in a plane through joint 0's axis",
-                    chain.name()
-                )));
+                return Err(ik_shape(chain, IkShape::NotPlanar));
             }
         }
         let planar = PlanarTwoLinkIk::from_points(chain, &pts, a[1], a[2], [1, 2])?;

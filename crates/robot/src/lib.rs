@@ -37,13 +37,13 @@ mod plant;
 mod regressor;
 mod spatial;
 mod urdf;
+mod workspace;
 
 pub use chain::{pose, Chain, Flexibility, Friction, Joint, JointKind, Limits, Link, Stribeck};
 pub use dynamics::{
     aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea,
-    Workspace,
 };
-pub use error::{Result, RobotError};
+pub use error::{IkShape, InertiaError, Result, RobotError};
 pub use kinematics::{
     dls_ik, forward_kinematics, jacobian, joint_positions, tool_jacobian, tool_pose, tool_position,
     DlsOptions, DlsResult, IkChoice, PlanarTwoLinkIk, Solutions, YawPitchPitchIk,
@@ -53,5 +53,6 @@ pub use plant::{
 };
 pub use regressor::{regressor, BaseParameters};
 pub use urdf::{load_urdf, load_urdf_with, parse_urdf, to_urdf, UrdfOptions};
+pub use workspace::Workspace;
 
 pub use nalgebra;

@@ -13,9 +13,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::chain::Chain;
-use crate::dynamics::{joint_motion, Workspace};
 use crate::error::{Result, RobotError};
 use crate::spatial::{Force, Motion};
+use crate::workspace::{joint_motion, Workspace};
 
 /// The symmetric basis matrices of `Ixx, Ixy, Ixz, Iyy, Iyz, Izz`.
 const INERTIA_BASIS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
