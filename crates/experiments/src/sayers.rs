@@ -318,10 +318,12 @@ fn planning(map: &Som, seed: u64, problems: usize) -> Result<(PlanningStats, Exa
                     example = Some((obstacles.clone(), p.waypoints.clone(), p.disabled.clone()));
                 }
             }
-            Err(SomError::Plan(m)) => match st.failures.iter_mut().find(|f| f.0 == m) {
-                Some(f) => f.1 += 1,
-                None => st.failures.push((m, 1)),
-            },
+            Err(SomError::Plan(why)) => {
+                match st.failures.iter_mut().find(|f| f.0 == why.to_string()) {
+                    Some(f) => f.1 += 1,
+                    None => st.failures.push((why.to_string(), 1)),
+                }
+            }
             Err(e) => return Err(som_err(e)),
         }
         let cfg = PlanConfig { search: Search::ShortestPath, ..PlanConfig::default() };

@@ -48,12 +48,64 @@ pub enum SomError {
         /// Error.
         cause: std::io::Error,
     },
-    /// Planning failed; the message says why (unreachable goal, start inside an obstacle…).
+    /// Planning failed; the variant says why (unreachable goal, start inside an obstacle…).
     #[error("planning: {0}")]
-    Plan(String),
+    Plan(#[from] PlanError),
     /// From the arm model.
     #[error(transparent)]
     Robot(#[from] neuromotor_robot::RobotError),
+}
+
+/// Why a plan could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// An obstacle with non-finite values, a non-positive radius or `min ≥ max`.
+    #[error("invalid obstacle {0:?} (finite values, positive radius, min < max)")]
+    InvalidObstacle(crate::plan::Obstacle),
+    /// The map is not a motion map.
+    #[error("a motion map has 4 components (θ1, θ2, x, y); this one has {0}")]
+    NotAMotionMap(usize),
+    /// The arm is not a 2-joint planar arm.
+    #[error("planning on a motion map needs a 2-joint planar arm; '{chain}' has {dof} joints")]
+    NotTwoLink {
+        /// The chain's name.
+        chain: String,
+        /// Its joints.
+        dof: usize,
+    },
+    /// A start or goal coordinate is NaN or infinite.
+    #[error("start and goal must be finite")]
+    NonFinite,
+    /// The start posture is outside the joint limits.
+    #[error("start ({:.3}, {:.3}) is outside the joint limits", .0[0], .0[1])]
+    StartOutsideLimits([f64; 2]),
+    /// The arm at the start posture touches an obstacle.
+    #[error("the arm at the start ({:.3}, {:.3}) touches an obstacle", .0[0], .0[1])]
+    StartInObstacle([f64; 2]),
+    /// The goal point lies inside an obstacle.
+    #[error("the goal ({:.3}, {:.3}) lies inside obstacle {index}", .goal[0], .goal[1])]
+    GoalInObstacle {
+        /// The goal.
+        goal: [f64; 2],
+        /// The obstacle's index.
+        index: usize,
+    },
+    /// No posture within the limits reaches the goal.
+    #[error("the goal ({:.3}, {:.3}) is out of the arm's reach (or outside its joint limits)", .0[0], .0[1])]
+    Unreachable([f64; 2]),
+    /// Every posture reaching the goal touches an obstacle.
+    #[error("every arm posture reaching ({:.3}, {:.3}) touches an obstacle", .0[0], .0[1])]
+    GoalBlocked([f64; 2]),
+    /// No neuron is left enabled.
+    #[error("the obstacles disable every neuron of the map")]
+    AllDisabled,
+    /// No neuron near the start is reachable from it.
+    #[error("no neuron near the start can be reached without touching an obstacle")]
+    StartCutOff,
+    /// No lattice path joins start and goal.
+    #[error("the obstacles separate the start from the goal on the map")]
+    Separated,
 }
 
 /// `Result` with [`SomError`].

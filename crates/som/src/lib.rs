@@ -31,7 +31,7 @@ pub mod motion;
 pub mod plan;
 mod schedule;
 
-pub use error::{Result, SomError};
+pub use error::{PlanError, Result, SomError};
 pub use lattice::{Connectivity, Lattice, LatticeKind};
-pub use map::{ComponentInit, Init, Order, Response, Som, TrainSchedule, MAP_FORMAT, MAP_VERSION};
-pub use schedule::{Neighbourhood, Schedule, Shape};
+pub use map::{ComponentInit, Init, Order, Response, Som, MAP_FORMAT, MAP_VERSION};
+pub use schedule::{Neighbourhood, Schedule, Shape, TrainSchedule};

@@ -8,7 +8,7 @@ use std::collections::{BinaryHeap, VecDeque};
 use neuromotor_robot::{joint_positions, nalgebra::Vector3, Chain, PlanarTwoLinkIk, Workspace};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Result, SomError};
+use crate::error::{PlanError, Result, SomError};
 use crate::lattice::Connectivity;
 use crate::map::Som;
 use crate::motion::CARTESIAN;
@@ -73,9 +73,7 @@ impl Obstacle {
         if ok {
             Ok(())
         } else {
-            Err(SomError::Plan(format!(
-                "invalid obstacle {self:?} (finite values, positive radius, min < max)"
-            )))
+            Err(PlanError::InvalidObstacle(*self).into())
         }
     }
 
@@ -317,60 +315,40 @@ pub fn plan(
     cfg: &PlanConfig,
 ) -> Result<Plan> {
     if map.dim() != 4 {
-        return Err(SomError::Plan(format!(
-            "a motion map has 4 components (θ1, θ2, x, y); this one has {}",
-            map.dim()
-        )));
+        return Err(PlanError::NotAMotionMap(map.dim()).into());
     }
     if chain.dof() != 2 {
-        return Err(SomError::Plan(format!(
-            "planning on a motion map needs a 2-joint planar arm; '{}' has {} joints",
-            chain.name(),
-            chain.dof()
-        )));
+        return Err(
+            PlanError::NotTwoLink { chain: chain.name().to_string(), dof: chain.dof() }.into()
+        );
     }
     for o in obstacles {
         o.validate()?;
     }
     if !(from.iter().chain(&to).all(|v| v.is_finite())) {
-        return Err(SomError::Plan("start and goal must be finite".into()));
+        return Err(PlanError::NonFinite.into());
     }
     let mut arm = ArmGeometry::new(chain);
     let lim = chain.position_limits();
     if (0..2).any(|i| from[i] < lim[i].0 - 1e-9 || from[i] > lim[i].1 + 1e-9) {
-        return Err(SomError::Plan(format!(
-            "start ({:.3}, {:.3}) is outside the joint limits",
-            from[0], from[1]
-        )));
+        return Err(PlanError::StartOutsideLimits(from).into());
     }
     let c0 = arm.clearance(&from, obstacles);
     if c0 <= 0.0 {
-        return Err(SomError::Plan(format!(
-            "the arm at the start ({:.3}, {:.3}) touches an obstacle",
-            from[0], from[1]
-        )));
+        return Err(PlanError::StartInObstacle(from).into());
     }
     if let Some(k) = obstacles.iter().position(|o| o.contains(to)) {
-        return Err(SomError::Plan(format!(
-            "the goal ({:.3}, {:.3}) lies inside obstacle {k}",
-            to[0], to[1]
-        )));
+        return Err(PlanError::GoalInObstacle { goal: to, index: k }.into());
     }
     let ik = PlanarTwoLinkIk::from_chain(chain)?;
     let sols: Vec<[f64; 2]> = ik.solve_plane(to[0], to[1]).as_slice().to_vec();
     if sols.is_empty() {
-        return Err(SomError::Plan(format!(
-            "the goal ({:.3}, {:.3}) is out of the arm's reach (or outside its joint limits)",
-            to[0], to[1]
-        )));
+        return Err(PlanError::Unreachable(to).into());
     }
     let free_sols: Vec<[f64; 2]> =
         sols.iter().copied().filter(|q| arm.clearance(q, obstacles) > 0.0).collect();
     if free_sols.is_empty() {
-        return Err(SomError::Plan(format!(
-            "every arm posture reaching ({:.3}, {:.3}) touches an obstacle",
-            to[0], to[1]
-        )));
+        return Err(PlanError::GoalBlocked(to).into());
     }
     // Disable neurons: obstacle points looked up with the Cartesian components, and neurons
     // whose own posture would collide.
@@ -399,15 +377,14 @@ pub fn plan(
     // can move to in a straight line.
     let mut by_joint: Vec<usize> = (0..n).filter(|&i| enabled[i]).collect();
     if by_joint.is_empty() {
-        return Err(SomError::Plan("the obstacles disable every neuron of the map".into()));
+        return Err(PlanError::AllDisabled.into());
     }
     by_joint.sort_by(|&a, &b| norm(sub(posture(a), from)).total_cmp(&norm(sub(posture(b), from))));
-    let start =
-        *by_joint.iter().take(64).find(|&&i| edge_ok(from, posture(i))).ok_or_else(|| {
-            SomError::Plan(
-                "no neuron near the start can be reached without touching an obstacle".into(),
-            )
-        })?;
+    let start = *by_joint
+        .iter()
+        .take(64)
+        .find(|&&i| edge_ok(from, posture(i)))
+        .ok_or_else(|| SomError::from(PlanError::StartCutOff))?;
     // Goal neurons in order of their Cartesian distance to the goal (the map's Cartesian
     // lookup first), each tried until one joins the start.
     let mut by_cart: Vec<usize> = (0..n).filter(|&i| enabled[i]).collect();
@@ -437,9 +414,7 @@ pub fn plan(
             break;
         }
     }
-    let (neurons, goal_posture) = found.ok_or_else(|| {
-        SomError::Plan("the obstacles separate the start from the goal on the map".into())
-    })?;
+    let (neurons, goal_posture) = found.ok_or_else(|| SomError::from(PlanError::Separated))?;
     let mut raw = vec![from];
     raw.extend(neurons.iter().map(|&i| [map.weight(i)[0], map.weight(i)[1]]));
     raw.push(goal_posture);
@@ -546,9 +521,7 @@ fn wavefront(
 ) -> Result<Vec<usize>> {
     let dist = wavefront_distances(map, enabled, goal, conn, edge_ok);
     if dist[start] == usize::MAX {
-        return Err(SomError::Plan(
-            "the obstacles separate the start from the goal on the map".into(),
-        ));
+        return Err(PlanError::Separated.into());
     }
     let mut path = vec![start];
     let mut cur = start;
@@ -636,9 +609,7 @@ fn dijkstra(
         }
     }
     if !dist[goal].is_finite() {
-        return Err(SomError::Plan(
-            "the obstacles separate the start from the goal on the map".into(),
-        ));
+        return Err(PlanError::Separated.into());
     }
     let mut path = vec![goal];
     while *path.last().expect("non-empty") != start {

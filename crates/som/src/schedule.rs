@@ -134,3 +134,20 @@ impl Neighbourhood {
         self.size.validate(&format!("{field}.size"))
     }
 }
+
+/// Gain and neighbourhood schedules of on-line training.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrainSchedule {
+    /// Gain a(t).
+    pub gain: Schedule,
+    /// Neighbourhood and its size over time.
+    pub neighbourhood: Neighbourhood,
+}
+
+impl TrainSchedule {
+    /// Checks both schedules.
+    pub fn validate(&self) -> Result<()> {
+        self.gain.validate("gain")?;
+        self.neighbourhood.validate("neighbourhood")
+    }
+}

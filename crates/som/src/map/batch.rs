@@ -1,0 +1,250 @@
+//! Batch training: every sample's winner (the search pruned exactly by the triangle
+//! inequality on weight norms), then the weights as neighbourhood-weighted means, smoothed
+//! separably.
+
+use rayon::prelude::*;
+
+use super::update::axis_window;
+use super::{Response, Som};
+use crate::error::{config, Result, SomError};
+use crate::schedule::{Neighbourhood, Shape};
+
+impl Som {
+    pub(super) fn check_data(&self, data: &[f64]) -> Result<usize> {
+        if data.is_empty() || data.len() % self.dim != 0 {
+            return Err(SomError::Dimension {
+                what: "data (a multiple of dim)",
+                expected: self.dim,
+                got: data.len(),
+            });
+        }
+        if let Some(i) = data.iter().position(|v| v.is_infinite()) {
+            return Err(config(
+                "data",
+                format!("row {}, component {} is infinite", i / self.dim, i % self.dim),
+            ));
+        }
+        Ok(data.len() / self.dim)
+    }
+
+    /// Winners of every row of `data` for batch training: exact, pruned by the triangle
+    /// inequality on weight norms (`‖x − w‖ ≥ |‖x‖ − ‖w‖|`), starting from each sample's
+    /// previous winner; ties go to the lower index, as in the plain search.
+    pub(super) fn batch_winners(&self, data: &[f64], prev: &[usize]) -> Vec<usize> {
+        let d = self.dim;
+        let rows = data.len() / d;
+        if self.response != Response::Euclidean || !self.matching.iter().all(|&m| m) {
+            return (0..rows)
+                .into_par_iter()
+                .with_min_len(256)
+                .map(|r| self.winner(&data[r * d..(r + 1) * d]))
+                .collect();
+        }
+        let mut norms: Vec<(f64, usize)> = (0..self.len())
+            .map(|i| (self.weight(i).iter().map(|v| v * v).sum::<f64>().sqrt(), i))
+            .collect();
+        norms.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let dist = |x: &[f64], i: usize| -> f64 {
+            let mut s = 0.0;
+            for (a, b) in self.weight(i).iter().zip(x) {
+                let e = a - b;
+                s += e * e;
+            }
+            s
+        };
+        (0..rows)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|r| {
+                let x = &data[r * d..(r + 1) * d];
+                if x.iter().any(|v| v.is_nan()) {
+                    return self.winner(x);
+                }
+                let xn = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let mut best_i = prev[r];
+                let mut best = dist(x, best_i);
+                let slack = |b: f64| b * (1.0 + 1e-12) + 1e-300;
+                let start = norms.partition_point(|&(nv, _)| nv < xn);
+                let consider = |i: usize, best: &mut f64, best_i: &mut usize| {
+                    let v = dist(x, i);
+                    if v < *best || (v == *best && i < *best_i) {
+                        *best = v;
+                        *best_i = i;
+                    }
+                };
+                let mut up = start;
+                while up < norms.len() {
+                    let (nv, i) = norms[up];
+                    if (nv - xn) * (nv - xn) > slack(best) {
+                        break;
+                    }
+                    consider(i, &mut best, &mut best_i);
+                    up += 1;
+                }
+                let mut down = start;
+                while down > 0 {
+                    let (nv, i) = norms[down - 1];
+                    if (nv - xn) * (nv - xn) > slack(best) {
+                        break;
+                    }
+                    consider(i, &mut best, &mut best_i);
+                    down -= 1;
+                }
+                best_i
+            })
+            .collect()
+    }
+
+    /// Batch training (Kohonen's batch map): each epoch assigns every sample to its winner (in
+    /// parallel, deterministically) and sets each weight to the neighbourhood-weighted mean of
+    /// the samples; the neighbourhood size follows `neighbourhood.size` over the epochs.
+    pub fn train_batch(
+        &mut self,
+        data: &[f64],
+        epochs: usize,
+        neighbourhood: &Neighbourhood,
+    ) -> Result<()> {
+        neighbourhood.validate("neighbourhood")?;
+        let rows = self.check_data(data)?;
+        let (n, d) = (self.len(), self.dim);
+        let mut sums = vec![0.0; n * d];
+        let mut counts = vec![0.0; n * d];
+        let mut winners = vec![0usize; rows];
+        for e in 0..epochs {
+            let size = neighbourhood.size.value(e, epochs);
+            winners = self.batch_winners(data, &winners);
+            sums.iter_mut().for_each(|s| *s = 0.0);
+            counts.iter_mut().for_each(|s| *s = 0.0);
+            for (r, &c) in winners.iter().enumerate() {
+                for k in 0..d {
+                    let v = data[r * d + k];
+                    if !v.is_nan() {
+                        sums[c * d + k] += v;
+                        counts[c * d + k] += 1.0;
+                    }
+                }
+            }
+            let radius = neighbourhood.radius(size);
+            let shape = neighbourhood.shape;
+            let dims = self.lattice.dims().to_vec();
+            if dims.len() == 2
+                && self.lattice.kind() == crate::lattice::LatticeKind::Square
+                && (shape == Shape::Bubble || (shape == Shape::Gaussian && size > 0.0))
+            {
+                let inv = if shape == Shape::Gaussian { 1.0 / (2.0 * size * size) } else { 0.0 };
+                let f = |o: usize| {
+                    if shape == Shape::Gaussian {
+                        (-((o * o) as f64) * inv).exp()
+                    } else {
+                        1.0
+                    }
+                };
+                let mut num = vec![0.0; n * d];
+                let mut den = vec![0.0; n * d];
+                let tor = self.lattice.is_toroidal();
+                smooth_square(dims[0], dims[1], tor, radius, &f, &sums, d, &mut num);
+                smooth_square(dims[0], dims[1], tor, radius, &f, &counts, d, &mut den);
+                for i in 0..n {
+                    for k in 0..d {
+                        if self.learning[k] && den[i * d + k] > 0.0 {
+                            self.weights[i * d + k] = num[i * d + k] / den[i * d + k];
+                        }
+                    }
+                }
+                continue;
+            }
+            let lat = &self.lattice;
+            let new: Vec<Option<Vec<f64>>> = (0..n)
+                .into_par_iter()
+                .with_min_len(64)
+                .map(|i| {
+                    let mut num = vec![0.0; d];
+                    let mut den = vec![0.0; d];
+                    lat.window(i, radius, |c| {
+                        let h = match shape {
+                            Shape::Bubble => (lat.steps(c, i) <= radius) as u8 as f64,
+                            Shape::Gaussian if size > 0.0 => {
+                                if lat.steps(c, i) > radius {
+                                    0.0
+                                } else {
+                                    let dist = lat.distance(c, i);
+                                    (-dist * dist / (2.0 * size * size)).exp()
+                                }
+                            }
+                            Shape::Triangle if size > 0.0 => {
+                                (1.0 - lat.distance(c, i) / size).max(0.0)
+                            }
+                            _ => (c == i) as u8 as f64,
+                        };
+                        if h > 0.0 {
+                            for k in 0..d {
+                                num[k] += h * sums[c * d + k];
+                                den[k] += h * counts[c * d + k];
+                            }
+                        }
+                    });
+                    den.iter().any(|&x| x > 0.0).then(|| {
+                        (0..d)
+                            .map(|k| if den[k] > 0.0 { num[k] / den[k] } else { f64::NAN })
+                            .collect()
+                    })
+                })
+                .collect();
+            for (i, w) in new.into_iter().enumerate() {
+                if let Some(w) = w {
+                    for k in 0..d {
+                        if self.learning[k] && !w[k].is_nan() {
+                            self.weights[i * d + k] = w[k];
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Separable neighbourhood smoothing on a 2-D square lattice: `out_i = Σ_c h(c, i) v_c` with
+/// `h = f(dr) f(dc)`, as two one-dimensional passes.
+pub(super) fn smooth_square(
+    rows: usize,
+    cols: usize,
+    toroidal: bool,
+    radius: usize,
+    f: &dyn Fn(usize) -> f64,
+    v: &[f64],
+    d: usize,
+    out: &mut [f64],
+) {
+    let m = 2 * radius + 1;
+    let (mut idx, mut off) =
+        (vec![0usize; m.max(rows).max(cols)], vec![0usize; m.max(rows).max(cols)]);
+    let mut tmp = vec![0.0; v.len()];
+    for c in 0..cols {
+        let k = axis_window(cols, c, radius, toroidal, &mut idx, &mut off);
+        for r in 0..rows {
+            let o = &mut tmp[(r * cols + c) * d..(r * cols + c + 1) * d];
+            for j in 0..k {
+                let w = f(off[j]);
+                let src = &v[(r * cols + idx[j]) * d..(r * cols + idx[j] + 1) * d];
+                for q in 0..d {
+                    o[q] += w * src[q];
+                }
+            }
+        }
+    }
+    out.iter_mut().for_each(|x| *x = 0.0);
+    for r in 0..rows {
+        let k = axis_window(rows, r, radius, toroidal, &mut idx, &mut off);
+        for c in 0..cols {
+            let o = &mut out[(r * cols + c) * d..(r * cols + c + 1) * d];
+            for j in 0..k {
+                let w = f(off[j]);
+                let src = &tmp[(idx[j] * cols + c) * d..(idx[j] * cols + c + 1) * d];
+                for q in 0..d {
+                    o[q] += w * src[q];
+                }
+            }
+        }
+    }
+}

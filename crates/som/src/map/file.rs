@@ -1,0 +1,113 @@
+//! Map files: a map as versioned JSON, written atomically, checked when read.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::Som;
+use crate::error::{config, Result, SomError};
+use crate::lattice::Lattice;
+
+/// Version of the map file format.
+pub const MAP_VERSION: u32 = 1;
+
+/// Format tag of a map file.
+pub const MAP_FORMAT: &str = "neuromotor-som";
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapFile {
+    format: String,
+    version: u32,
+    map: Som,
+}
+
+impl Som {
+    /// The map as JSON.
+    pub fn to_json(&self) -> Result<String> {
+        if let Some(i) = self.weights.iter().position(|w| !w.is_finite()) {
+            return Err(config(format!("weights[{i}]"), "is not finite; refusing to save"));
+        }
+        let f = MapFile { format: MAP_FORMAT.into(), version: MAP_VERSION, map: self.clone() };
+        serde_json::to_string(&f)
+            .map_err(|e| SomError::Parse { file: "<map>".into(), message: e.to_string() })
+    }
+
+    /// Parses [`Som::to_json`]'s output; `file` names the source in errors.
+    pub fn from_json(text: &str, file: &str) -> Result<Som> {
+        let parse =
+            |e: serde_json::Error| SomError::Parse { file: file.into(), message: e.to_string() };
+        let v: serde_json::Value = serde_json::from_str(text).map_err(parse)?;
+        match v.get("version").and_then(|v| v.as_u64()) {
+            Some(found) if found > MAP_VERSION as u64 => {
+                return Err(SomError::Version {
+                    file: file.into(),
+                    found: found as u32,
+                    supported: MAP_VERSION,
+                })
+            }
+            Some(_) => {}
+            None => {
+                return Err(SomError::Parse {
+                    file: file.into(),
+                    message: "missing field `version`".into(),
+                })
+            }
+        }
+        let f: MapFile = serde_json::from_str(text).map_err(parse)?;
+        if f.format != MAP_FORMAT {
+            return Err(SomError::Parse {
+                file: file.into(),
+                message: format!("field `format` is '{}', not '{MAP_FORMAT}'", f.format),
+            });
+        }
+        let m = f.map;
+        let n = m.lattice.len();
+        // Re-validate what serde cannot: the lattice and the sizes.
+        Lattice::new(m.lattice.dims(), m.lattice.kind(), m.lattice.is_toroidal()).map_err(|e| {
+            SomError::Parse { file: file.into(), message: format!("map.lattice: {e}") }
+        })?;
+        if m.weights.len() != n * m.dim || m.matching.len() != m.dim || m.learning.len() != m.dim {
+            return Err(SomError::Parse {
+                file: file.into(),
+                message: format!(
+                    "map.weights has {} values; {} neurons × {} components need {}",
+                    m.weights.len(),
+                    n,
+                    m.dim,
+                    n * m.dim
+                ),
+            });
+        }
+        if let Some(i) = m.weights.iter().position(|w| !w.is_finite()) {
+            return Err(SomError::Parse {
+                file: file.into(),
+                message: format!("map.weights[{i}] is not finite"),
+            });
+        }
+        Ok(m)
+    }
+
+    /// Saves atomically (temporary file, then rename).
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let text = self.to_json()?;
+        let io = |cause| SomError::Io { path: path.to_path_buf(), cause };
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let tmp = dir.join(format!(
+            ".{}.tmp{}",
+            path.file_name().and_then(|n| n.to_str()).unwrap_or("map"),
+            std::process::id()
+        ));
+        std::fs::write(&tmp, text).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// Loads a map saved by [`Som::save`].
+    pub fn load(path: impl AsRef<Path>) -> Result<Som> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|cause| SomError::Io { path: path.to_path_buf(), cause })?;
+        Som::from_json(&text, &path.display().to_string())
+    }
+}

@@ -1,0 +1,229 @@
+//! On-line training: Kohonen's update of the winner's neighbourhood (a separable fast path
+//! for Gaussian and square neighbourhoods on square lattices), a step, a training loop.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::init::normalise;
+use super::{Response, Som};
+use crate::error::Result;
+use crate::schedule::{Neighbourhood, Shape, TrainSchedule};
+
+/// The order in which training samples are presented.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Order {
+    /// Sample `t mod n` at trial `t` (MiniSom's `random_order=False`).
+    Cyclic,
+    /// A uniformly random sample each trial, seeded.
+    Random(u64),
+}
+
+impl Som {
+    /// The Kohonen update around winner `c`: `wᵢ += gain · h(c, i) · (x − wᵢ)` for the neurons of
+    /// the neighbourhood of size `size`, on the learning components; NaN components skipped.
+    /// Touches only the neighbourhood's window. Allocation-free.
+    pub fn update(
+        &mut self,
+        x: &[f64],
+        c: usize,
+        gain: f64,
+        neighbourhood: &Neighbourhood,
+        size: f64,
+    ) {
+        let radius = neighbourhood.radius(size);
+        if self.update_square(x, c, gain, neighbourhood.shape, size, radius) {
+            return;
+        }
+        self.update_general(x, c, gain, neighbourhood.shape, size, radius);
+    }
+
+    /// The update for any lattice, mask and response.
+    pub(super) fn update_general(
+        &mut self,
+        x: &[f64],
+        c: usize,
+        gain: f64,
+        shape: Shape,
+        size: f64,
+        radius: usize,
+    ) {
+        let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
+        let dot = self.response == Response::DotProduct;
+        lat.window(c, radius, |i| {
+            let h = match shape {
+                Shape::Bubble => (lat.steps(c, i) <= radius) as u8 as f64,
+                Shape::Gaussian => {
+                    if size <= 0.0 {
+                        (i == c) as u8 as f64
+                    } else {
+                        if lat.steps(c, i) > radius {
+                            0.0
+                        } else {
+                            let dist = lat.distance(c, i);
+                            (-dist * dist / (2.0 * size * size)).exp()
+                        }
+                    }
+                }
+                Shape::Triangle => {
+                    if size <= 0.0 {
+                        (i == c) as u8 as f64
+                    } else {
+                        (1.0 - lat.distance(c, i) / size).max(0.0)
+                    }
+                }
+            };
+            if h > 0.0 {
+                let g = gain * h;
+                let wi = &mut w[i * d..(i + 1) * d];
+                for k in 0..d {
+                    if learn[k] && !x[k].is_nan() {
+                        wi[k] += g * (x[k] - wi[k]);
+                    }
+                }
+                if dot {
+                    normalise(wi);
+                }
+            }
+        });
+    }
+
+    /// The common case, fast: a 2-D square lattice, Euclidean response, every component learning,
+    /// no NaN. The Gaussian is separable on a square lattice, `exp(−(dr² + dc²)/2σ²) =
+    /// exp(−dr²/2σ²) · exp(−dc²/2σ²)`, so a window of (2r + 1)² neurons needs 2(2r + 1)
+    /// exponentials. Same result as the general path; returns false when it does not apply.
+    pub(super) fn update_square(
+        &mut self,
+        x: &[f64],
+        c: usize,
+        gain: f64,
+        shape: Shape,
+        size: f64,
+        radius: usize,
+    ) -> bool {
+        const MAX: usize = 65;
+        let dims = self.lattice.dims();
+        if dims.len() != 2
+            || self.lattice.kind() != crate::lattice::LatticeKind::Square
+            || self.response != Response::Euclidean
+            || shape == Shape::Triangle
+            || (shape == Shape::Gaussian && size <= 0.0)
+            || 2 * radius + 1 > MAX
+            || !self.learning.iter().all(|&l| l)
+            || x.iter().any(|v| v.is_nan())
+        {
+            return false;
+        }
+        let (rows, cols) = (dims[0], dims[1]);
+        let toroidal = self.lattice.is_toroidal();
+        let (r0, c0) = (c / cols, c % cols);
+        let (mut ri, mut ro, mut ci, mut co) =
+            ([0usize; MAX], [0usize; MAX], [0usize; MAX], [0usize; MAX]);
+        let nr = axis_window(rows, r0, radius, toroidal, &mut ri, &mut ro);
+        let nc = axis_window(cols, c0, radius, toroidal, &mut ci, &mut co);
+        let mut fr = [0.0f64; MAX];
+        let mut fc = [0.0f64; MAX];
+        let inv = if shape == Shape::Gaussian { 1.0 / (2.0 * size * size) } else { 0.0 };
+        for k in 0..nr {
+            fr[k] = if shape == Shape::Gaussian {
+                (-((ro[k] * ro[k]) as f64) * inv).exp()
+            } else {
+                (ro[k] <= radius) as u8 as f64
+            };
+        }
+        for k in 0..nc {
+            fc[k] = if shape == Shape::Gaussian {
+                (-((co[k] * co[k]) as f64) * inv).exp()
+            } else {
+                (co[k] <= radius) as u8 as f64
+            };
+        }
+        let d = self.dim;
+        for a in 0..nr {
+            let row = ri[a] * cols;
+            for b in 0..nc {
+                let g = gain * fr[a] * fc[b];
+                if g == 0.0 {
+                    continue;
+                }
+                let i = row + ci[b];
+                let wi = &mut self.weights[i * d..(i + 1) * d];
+                for (wk, &xk) in wi.iter_mut().zip(x) {
+                    *wk += g * (xk - *wk);
+                }
+            }
+        }
+        true
+    }
+
+    /// One trial of on-line training at trial `t` of `total`: winner, then update. Returns the
+    /// winner.
+    #[inline]
+    pub fn step(&mut self, x: &[f64], t: usize, total: usize, sched: &TrainSchedule) -> usize {
+        let c = self.winner(x);
+        let gain = sched.gain.value(t, total);
+        let size = sched.neighbourhood.size.value(t, total);
+        self.update(x, c, gain, &sched.neighbourhood, size);
+        c
+    }
+
+    /// On-line training on `data` (row-major `n × dim`) for `trials` trials: a loop over
+    /// [`Som::winner`] and [`Som::update`].
+    pub fn train(
+        &mut self,
+        data: &[f64],
+        trials: usize,
+        sched: &TrainSchedule,
+        order: Order,
+    ) -> Result<()> {
+        sched.validate()?;
+        let rows = self.check_data(data)?;
+        let mut rng = match order {
+            Order::Random(seed) => Some(ChaCha8Rng::seed_from_u64(seed)),
+            Order::Cyclic => None,
+        };
+        for t in 0..trials {
+            let r = match rng.as_mut() {
+                Some(g) => g.random_range(0..rows),
+                None => t % rows,
+            };
+            let x = &data[r * self.dim..(r + 1) * self.dim];
+            self.step(x, t, trials, sched);
+        }
+        Ok(())
+    }
+}
+
+/// Window positions along one lattice axis of `n`, centred at `at`, as `Lattice::window`
+/// visits them: indices into `idx`, step offsets from `at` into `off`; returns the count.
+pub(super) fn axis_window(
+    n: usize,
+    at: usize,
+    radius: usize,
+    toroidal: bool,
+    idx: &mut [usize],
+    off: &mut [usize],
+) -> usize {
+    let mut k = 0;
+    if toroidal && 2 * radius + 1 < n {
+        for j in 0..2 * radius + 1 {
+            idx[k] = (at + n - radius % n + j) % n;
+            off[k] = j.abs_diff(radius);
+            k += 1;
+        }
+    } else {
+        let (lo, hi) = if toroidal {
+            (0, n - 1)
+        } else {
+            (at.saturating_sub(radius), (at + radius).min(n - 1))
+        };
+        for i in lo..=hi {
+            let dlt = i.abs_diff(at);
+            idx[k] = i;
+            off[k] = if toroidal { dlt.min(n - dlt) } else { dlt };
+            k += 1;
+        }
+    }
+    k
+}
