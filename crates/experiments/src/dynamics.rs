@@ -306,8 +306,26 @@ pub fn run(ctx: &Context<'_>) -> Result<DynamicsResults> {
 
 /// Turns the results into a report.
 pub fn report(r: &DynamicsResults) -> Report {
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "Checks that the rigid-body algorithms mean what they mean elsewhere: RNEA equals the paper's closed form, \
+                  forward and inverse dynamics undo each other, the regressor reproduces RNEA, and energy is conserved \
+                  without friction. It also measures the SM²-like arm's structural modes and friction share."
+            .into(),
+        sections: vec![
+            closed_form_section(r),
+            energy_section(r),
+            round_trip_section(r),
+            sm2_section(r),
+        ],
+    }
+}
+
+/// RNEA against the closed-form model.
+fn closed_form_section(r: &DynamicsResults) -> Section {
     let cf = &r.closed_form;
-    let mut sections = vec![Section {
+    Section {
         heading: "RNEA against the closed-form Tsuji–Ito model".into(),
         blocks: vec![
             Block::Text(format!(
@@ -316,7 +334,11 @@ pub fn report(r: &DynamicsResults) -> Report {
                 cf.samples, tp::P1, tp::P2, tp::P3, cf.max_abs_error, cf.max_torque
             )),
         ],
-    }];
+    }
+}
+
+/// Energy drift over a frictionless swing, per arm and integrator.
+fn energy_section(r: &DynamicsResults) -> Section {
     let mut rows = Vec::new();
     for e in &r.energy {
         rows.push(vec![
@@ -335,7 +357,7 @@ pub fn report(r: &DynamicsResults) -> Report {
             e.drift.iter().skip(1).map(|&(t, d)| (t, d.max(1e-17))).collect(),
         ));
     }
-    sections.push(Section {
+    Section {
         heading: "Energy over a 10 s frictionless swing".into(),
         blocks: vec![
             Block::Text(
@@ -360,7 +382,11 @@ pub fn report(r: &DynamicsResults) -> Report {
                 ..Figure::default()
             }),
         ],
-    });
+    }
+}
+
+/// Forward/inverse dynamics and regressor round trips.
+fn round_trip_section(r: &DynamicsResults) -> Section {
     let rows = r
         .round_trips
         .iter()
@@ -376,7 +402,7 @@ pub fn report(r: &DynamicsResults) -> Report {
             ]
         })
         .collect();
-    sections.push(Section {
+    Section {
         heading: "Forward/inverse dynamics and regressor round trips".into(),
         blocks: vec![Block::Table(Table {
             name: "round_trips".into(),
@@ -392,10 +418,14 @@ pub fn report(r: &DynamicsResults) -> Report {
             ],
             rows,
         })],
-    });
+    }
+}
+
+/// The SM²-like arm's modes and friction share.
+fn sm2_section(r: &DynamicsResults) -> Section {
     let d = &r.sm2;
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ");
-    sections.push(Section {
+    Section {
         heading: "The SM²-like arm's drive".into(),
         blocks: vec![
             Block::Text(format!(
@@ -411,15 +441,6 @@ pub fn report(r: &DynamicsResults) -> Report {
                 rows: d.friction_share.iter().enumerate().map(|(i, s)| vec![Cell::Int(i as i64), Cell::Num(*s, 3), Cell::text("> 0.30")]).collect(),
             }),
         ],
-    });
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: "Checks that the rigid-body algorithms mean what they mean elsewhere: RNEA equals the paper's closed form, \
-                  forward and inverse dynamics undo each other, the regressor reproduces RNEA, and energy is conserved \
-                  without friction. It also measures the SM²-like arm's structural modes and friction share."
-            .into(),
-        sections,
     }
 }
 

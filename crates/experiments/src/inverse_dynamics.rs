@@ -502,7 +502,33 @@ fn data_table(name: &str, caption: &str, runs: &[DataRun], outputs: usize) -> Ta
 
 /// The report.
 pub fn report(r: &InverseDynamicsResults) -> Report {
-    let units = Table {
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "The preorganized layer is derived from the arm's dynamics regressor: for the \
+                  Tsuji–Ito arm it is exactly the paper's Fig. 4 layer, with weights that are the \
+                  paper's p1, p2, p3 combinations. Tying the weights to the base, standard or \
+                  physically consistent parameters, adding friction columns, and training jointly \
+                  with a residual network are compared on the paper's data; then the methods run \
+                  on two real data sets."
+            .into(),
+        sections: vec![
+            Section {
+                heading: "The automatic layer of the Tsuji–Ito arm".into(),
+                blocks: vec![Block::Table(units_table(r)), Block::Text(span_text(r))],
+            },
+            Section {
+                heading: "Tyings and joint training".into(),
+                blocks: vec![Block::Table(tyings_table(r))],
+            },
+            Section { heading: "Real data".into(), blocks: real_data_blocks(r) },
+        ],
+    }
+}
+
+/// The automatic layer's units beside the hand-built ones of Fig. 4.
+fn units_table(r: &InverseDynamicsResults) -> Table {
+    Table {
         name: "automatic_layer".into(),
         caption: "The layer built from the Tsuji–Ito arm's model (free tying, only the parameters \
                   the model has), unit by unit beside the paper's hand-built unit; weights in \
@@ -534,15 +560,23 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
                 ]
             })
             .collect(),
-    };
-    let span = format!(
+    }
+}
+
+/// The spans of the automatic and hand-built units.
+fn span_text(r: &InverseDynamicsResults) -> String {
+    format!(
         "Span check on 60 random states: ranks (automatic units, hand-built units, both) = \
          {:?} for τ1 and {:?} for τ2 — equal ranks mean the same function space. Without the \
          on-axis assumption (a centre of mass anywhere in the plane, i.e. `--prune-zero` off) the \
          layer has {} units: sin q2 joins cos q2 in each product, a superset of the paper's.",
         r.span_ranks[0], r.span_ranks[1], r.unpruned_units
-    );
-    let tyings = Table {
+    )
+}
+
+/// The tyings and joint training on the paper's data.
+fn tyings_table(r: &InverseDynamicsResults) -> Table {
+    Table {
         name: "tyings".into(),
         caption: "On the tsuji-arm experiment's data (one noisy training set of 100 samples with \
                   the arm's friction, one validation set, nine held-out sets): mean normalized \
@@ -564,7 +598,11 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
                 ]
             })
             .collect(),
-    };
+    }
+}
+
+/// The methods on logs nobody here generated (DeLaN, iCub).
+fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
     let mut real = Vec::new();
     match &r.delan {
         Some(((f, v, t), runs)) => {
@@ -602,28 +640,7 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
             real.push(Block::Text(format!("iCub data not available ({e}); skipped.")))
         }
     }
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: "The preorganized layer is derived from the arm's dynamics regressor: for the \
-                  Tsuji–Ito arm it is exactly the paper's Fig. 4 layer, with weights that are the \
-                  paper's p1, p2, p3 combinations. Tying the weights to the base, standard or \
-                  physically consistent parameters, adding friction columns, and training jointly \
-                  with a residual network are compared on the paper's data; then the methods run \
-                  on two real data sets."
-            .into(),
-        sections: vec![
-            Section {
-                heading: "The automatic layer of the Tsuji–Ito arm".into(),
-                blocks: vec![Block::Table(units), Block::Text(span)],
-            },
-            Section {
-                heading: "Tyings and joint training".into(),
-                blocks: vec![Block::Table(tyings)],
-            },
-            Section { heading: "Real data".into(), blocks: real },
-        ],
-    }
+    real
 }
 
 /// Registry entry point.

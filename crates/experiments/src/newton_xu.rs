@@ -409,7 +409,27 @@ fn total(v: &[f64]) -> f64 {
 
 /// Turns the results into a report.
 pub fn report(r: &NewtonXuResults) -> Report {
-    let s = &r.setup;
+    let mut sec_fig = vec![Block::Text(
+        "Reference (dashed) and arm position per joint along the test sequence.".into(),
+    )];
+    sec_fig.extend(fig9(r));
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "On-line feedback-error learning beside PID on a flexible, high-friction arm: networks learn the feedforward torque \
+                  from the feedback signal alone, and the tracking error falls by an order of magnitude."
+            .into(),
+        sections: vec![
+            Section { heading: "Table 2".into(), blocks: vec![Block::Text(setup_text(r)), Block::Table(table2(r)), Block::Table(reductions(r)), Block::Text(findings_text(r))] },
+            Section { heading: "Learning curves".into(), blocks: vec![Block::Figure(curves(r)), Block::Table(speed(r))] },
+            Section { heading: "Fig. 9: tracking on the test sequence".into(), blocks: sec_fig },
+            Section { heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(), blocks: vec![Block::Text(rigid_text(r)), Block::Table(rigid_table(r))] },
+        ],
+    }
+}
+
+/// Table 2: ours beside the paper's.
+fn table2(r: &NewtonXuResults) -> Table {
     let mut rows = Vec::new();
     for (k, run) in r.runs.iter().enumerate() {
         let paper = PAPER_TABLE2.get(k).filter(|_| k < 4);
@@ -423,7 +443,7 @@ pub fn report(r: &NewtonXuResults) -> Report {
         row.push(Cell::text(if run.diverged { "guard tripped" } else { "" }));
         rows.push(row);
     }
-    let table = Table {
+    Table {
         name: "table2".into(),
         caption: "Table 2: test-sequence MSE per joint (rad²), learning off, beside the paper's"
             .into(),
@@ -441,14 +461,28 @@ pub fn report(r: &NewtonXuResults) -> Report {
         .map(|c| c.to_string())
         .collect(),
         rows,
-    };
-    let red = |a: &[f64], b: &[f64]| {
-        let v: Vec<f64> = a.iter().zip(b).map(|(x, y)| 100.0 * (1.0 - x / y)).collect();
-        v.iter().sum::<f64>() / v.len() as f64
-    };
-    let m = |k: usize| r.runs[k].mse.clone();
-    let p = |k: usize| PAPER_TABLE2[k].1.to_vec();
-    let reductions = Table {
+    }
+}
+
+/// The mean over joints of the percentage by which `a` is below `b`.
+fn reduction(a: &[f64], b: &[f64]) -> f64 {
+    let v: Vec<f64> = a.iter().zip(b).map(|(x, y)| 100.0 * (1.0 - x / y)).collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Our test MSE per joint of run `k`.
+fn mse_of(r: &NewtonXuResults, k: usize) -> Vec<f64> {
+    r.runs[k].mse.clone()
+}
+
+/// The paper's Table 2 row `k`.
+fn paper_of(k: usize) -> Vec<f64> {
+    PAPER_TABLE2[k].1.to_vec()
+}
+
+/// The reductions the paper's text quotes.
+fn reductions(r: &NewtonXuResults) -> Table {
+    Table {
         name: "reductions".into(),
         caption: "MSE reductions, mean over the three joints (%)".into(),
         columns: vec![
@@ -460,30 +494,34 @@ pub fn report(r: &NewtonXuResults) -> Report {
         rows: vec![
             vec![
                 Cell::text("PID vs PD"),
-                Cell::Num(red(&m(1), &m(0)), 3),
+                Cell::Num(reduction(&mse_of(r, 1), &mse_of(r, 0)), 3),
                 Cell::text("74"),
-                Cell::Num(red(&p(1), &p(0)), 3),
+                Cell::Num(reduction(&paper_of(1), &paper_of(0)), 3),
             ],
             vec![
                 Cell::text("NN (I) vs PID"),
-                Cell::Num(red(&m(2), &m(1)), 3),
+                Cell::Num(reduction(&mse_of(r, 2), &mse_of(r, 1)), 3),
                 Cell::text("85"),
-                Cell::Num(red(&p(2), &p(1)), 3),
+                Cell::Num(reduction(&paper_of(2), &paper_of(1)), 3),
             ],
             vec![
                 Cell::text("NN (I) vs PD"),
-                Cell::Num(red(&m(2), &m(0)), 3),
+                Cell::Num(reduction(&mse_of(r, 2), &mse_of(r, 0)), 3),
                 Cell::text("96"),
-                Cell::Num(red(&p(2), &p(0)), 3),
+                Cell::Num(reduction(&paper_of(2), &paper_of(0)), 3),
             ],
             vec![
                 Cell::text("Exp. II vs Exp. I"),
-                Cell::Num(red(&m(3), &m(2)), 3),
+                Cell::Num(reduction(&mse_of(r, 3), &mse_of(r, 2)), 3),
                 Cell::text("50"),
-                Cell::Num(red(&p(3), &p(2)), 3),
+                Cell::Num(reduction(&paper_of(3), &paper_of(2)), 3),
             ],
         ],
-    };
+    }
+}
+
+/// Fig. 9: reference and measured position per joint on the test sequence.
+fn fig9(r: &NewtonXuResults) -> Vec<Block> {
     let mut fig9 = Vec::new();
     for (k, run) in r.runs.iter().take(4).enumerate() {
         for j in 0..3 {
@@ -502,7 +540,13 @@ pub fn report(r: &NewtonXuResults) -> Report {
             }));
         }
     }
-    let curves = Figure {
+    fig9
+}
+
+/// Test MSE against training time.
+fn curves(r: &NewtonXuResults) -> Figure {
+    let s = &r.setup;
+    Figure {
         name: "learning_curves".into(),
         caption: "Test-sequence MSE (sum over joints) against simulated training time".into(),
         x_label: "training time (s)".into(),
@@ -521,12 +565,16 @@ pub fn report(r: &NewtonXuResults) -> Report {
             .chain(std::iter::once(Series {
                 label: "PID".into(),
                 style: Style::Dashed,
-                points: vec![(0.0, total(&m(1))), (s.train_time, total(&m(1)))],
+                points: vec![(0.0, total(&mse_of(r, 1))), (s.train_time, total(&mse_of(r, 1)))],
             }))
             .collect(),
         ..Figure::default()
-    };
-    let speed = Table {
+    }
+}
+
+/// Simulated / wall time per run.
+fn speed(r: &NewtonXuResults) -> Table {
+    Table {
         name: "speed".into(),
         caption: "Simulated time / wall time of each run (training and test runs included)".into(),
         columns: vec!["controller".into(), "wall (s)".into(), "simulated / wall".into()],
@@ -537,8 +585,12 @@ pub fn report(r: &NewtonXuResults) -> Report {
                 vec![Cell::text(&x.label), Cell::Num(x.wall_time, 3), Cell::Num(x.speed_ratio, 3)]
             })
             .collect(),
-    };
-    let rigid = Table {
+    }
+}
+
+/// The Tsuji–Ito arm's MSE table.
+fn rigid_table(r: &NewtonXuResults) -> Table {
+    Table {
         name: "tsuji_arm".into(),
         caption: format!(
             "Tsuji–Ito arm at 1 kHz: test MSE per joint (rad²) after {} s of training",
@@ -551,8 +603,13 @@ pub fn report(r: &NewtonXuResults) -> Report {
             .iter()
             .map(|(l, v)| vec![Cell::text(l), Cell::Num(v[0], 3), Cell::Num(v[1], 3)])
             .collect(),
-    };
-    let text = format!(
+    }
+}
+
+/// The set-up.
+fn setup_text(r: &NewtonXuResults) -> String {
+    let s = &r.setup;
+    format!(
         "The SM²-like arm (`neuromotor models`: flexible joints with modes at 4.8–7.2 Hz, friction about 40–50 % of the drive \
          effort, gravity compensated) under control at {} Hz; sensors: noise, encoder quantization, a {} Hz low-pass filter. \
          PID gains kp = {:?}, kd = {:?}, ki = {:?} with a {}-tick moving-sum integral. Each network: the five Table 1 inputs \
@@ -562,8 +619,12 @@ pub fn report(r: &NewtonXuResults) -> Report {
          0.35 rad, velocity bounds 0.35/0.35/0.45 rad/s); then the fixed {}-move test sequence with learning off (the test \
          run changes no weight).",
         1.0 / s.dt, s.lowpass_hz, s.kp, s.kd, s.ki, s.window, s.learning_rate, s.train_time, s.test_moves
-    );
-    let findings = format!(
+    )
+}
+
+/// What reproduces and what does not.
+fn findings_text(r: &NewtonXuResults) -> String {
+    format!(
         "What reproduces: integral action cuts PD's error by {:.0} % (paper 74 %), and the learned feedforward cuts PID's by \
          {:.0} % (paper 85 %), after about ten simulated minutes, as the paper found. What does not: the recurrent copy of \
          Experiment II gives {:+.0} % against Experiment I (paper: −50 %): the literal (1 − z⁻¹²)/12 and the plain z⁻¹ end \
@@ -574,36 +635,23 @@ pub fn report(r: &NewtonXuResults) -> Report {
          slower and our arm is a model; compare the ratios. The four paper controllers take {:.1} s of wall time together, \
          training included (goal < 10 s); a control step with three learning networks and 40 plant substeps runs at about \
          {:.0}× the paper's real time (goal 10,000×: not met — the flexible plant's RK4 substeps dominate).",
-        red(&m(1), &m(0)),
-        red(&m(2), &m(1)),
-        -red(&m(3), &m(2)),
+        reduction(&mse_of(r, 1), &mse_of(r, 0)),
+        reduction(&mse_of(r, 2), &mse_of(r, 1)),
+        -reduction(&mse_of(r, 3), &mse_of(r, 2)),
         r.four_controller_wall,
         r.runs[2].speed_ratio
-    );
-    let rtext = format!(
+    )
+}
+
+/// The Tsuji–Ito arm's result.
+fn rigid_text(r: &NewtonXuResults) -> String {
+    format!(
         "The rigid, fast direct-drive arm at 1 kHz with PD gains (60, 20) / (4, 1.5), random cycloidal moves, 300 s of training: \
          the network lowers PID's test MSE by a factor of {:.0} on joint 0 and {:.0} on joint 1 (simulated/wall time {:.0}).",
         r.rigid.mse[1].1[0] / r.rigid.mse[2].1[0],
         r.rigid.mse[1].1[1] / r.rigid.mse[2].1[1],
         r.rigid.speed_ratio
-    );
-    let mut sec_fig = vec![Block::Text(
-        "Reference (dashed) and arm position per joint along the test sequence.".into(),
-    )];
-    sec_fig.extend(fig9);
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: "On-line feedback-error learning beside PID on a flexible, high-friction arm: networks learn the feedforward torque \
-                  from the feedback signal alone, and the tracking error falls by an order of magnitude."
-            .into(),
-        sections: vec![
-            Section { heading: "Table 2".into(), blocks: vec![Block::Text(text), Block::Table(table), Block::Table(reductions), Block::Text(findings)] },
-            Section { heading: "Learning curves".into(), blocks: vec![Block::Figure(curves), Block::Table(speed)] },
-            Section { heading: "Fig. 9: tracking on the test sequence".into(), blocks: sec_fig },
-            Section { heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(), blocks: vec![Block::Text(rtext), Block::Table(rigid)] },
-        ],
-    }
+    )
 }
 
 /// Registry entry point.

@@ -468,6 +468,24 @@ fn final_table(name: &str, runs: &[MapRun]) -> Table {
 
 /// Turns the results into a report.
 pub fn report(r: &SayersResults) -> Report {
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "Kohonen maps as Sayers describes them, his Figs. 3.2–3.4 and 5.3–5.6 reproduced with the stated gains and \
+                  neighbourhoods, and path planning around obstacles on the motion map, checked against the arm's true geometry. \
+                  The paper shows these qualitatively; here each comes with quantization and topographic error."
+            .into(),
+        sections: vec![
+            Section { heading: "Figs. 3.2–3.4: learning the unit square".into(), blocks: square_blocks(r) },
+            Section { heading: "Figs. 5.3–5.4: the motion map".into(), blocks: motion_blocks(r) },
+            Section { heading: "Figs. 5.5–5.6: plasticity".into(), blocks: plasticity_blocks(r) },
+            Section { heading: "Path planning on the motion map (Fig. 5.2)".into(), blocks: planning_blocks(r) },
+        ],
+    }
+}
+
+/// Figs. 3.2–3.4: the unit square learnt with three gains.
+fn square_blocks(r: &SayersResults) -> Vec<Block> {
     let mut sq_blocks = vec![Block::Text(format!(
         "A {SQUARE_MAP} × {SQUARE_MAP} map, weights started at small random values (uniform in [0, 0.05)), learns inputs uniform on \
          the unit square; square neighbourhood 7 × 7 → 3 × 3 (linear). Each panel shows the point each neuron responds to most, \
@@ -502,7 +520,11 @@ pub fn report(r: &SayersResults) -> Report {
         at(0, 40_000).0, at(1, 40_000).0, at(2, 40_000).0, at(1, 10_000).1, at(0, 10_000).1
     )));
     sq_blocks.extend(curve_figs("square", &r.square));
+    sq_blocks
+}
 
+/// Figs. 5.3–5.4: the motion map from a random and a prior-knowledge start.
+fn motion_blocks(r: &SayersResults) -> Vec<Block> {
     let mut mm = vec![Block::Text(format!(
         "A {MOTION_MAP} × {MOTION_MAP} map over (θ1, θ2, x, y) of random postures of Sayers' unit 2-link arm (θ1 ∈ [−π/2, π/2], \
          θ2 ∈ [−π/6, 5π/6]); gain 0.5 → 0.001 exponential, neighbourhood 7 × 7 → 3 × 3 linear, {MOTION_TRIALS} trials. Each \
@@ -543,7 +565,11 @@ pub fn report(r: &SayersResults) -> Report {
             .collect(),
     }));
     mm.extend(curve_figs("motion", &r.motion));
+    mm
+}
 
+/// Figs. 5.5–5.6: plasticity.
+fn plasticity_blocks(r: &SayersResults) -> Vec<Block> {
     let mut pl = vec![Block::Text(format!(
         "Plasticity, continuing from the Fig. 5.3 map. Restricting motion to y > 0 moves neurons into the upper half: the share \
          of neurons whose Cartesian weights lie at y > 0 goes from {:.2} to {:.2}. Presenting every tenth sample on θ1 = θ2 \
@@ -580,7 +606,11 @@ pub fn report(r: &SayersResults) -> Report {
         }
     }
     pl.push(Block::Table(final_table("plasticity_final", &r.plasticity)));
+    pl
+}
 
+/// Path planning on the motion map (Fig. 5.2), checked against the exact geometry.
+fn planning_blocks(r: &SayersResults) -> Vec<Block> {
     let p = &r.planning;
     let stats = |v: &[f64]| {
         let mut s = v.to_vec();
@@ -649,20 +679,7 @@ pub fn report(r: &SayersResults) -> Report {
             ..Figure::default()
         }));
     }
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: "Kohonen maps as Sayers describes them, his Figs. 3.2–3.4 and 5.3–5.6 reproduced with the stated gains and \
-                  neighbourhoods, and path planning around obstacles on the motion map, checked against the arm's true geometry. \
-                  The paper shows these qualitatively; here each comes with quantization and topographic error."
-            .into(),
-        sections: vec![
-            Section { heading: "Figs. 3.2–3.4: learning the unit square".into(), blocks: sq_blocks },
-            Section { heading: "Figs. 5.3–5.4: the motion map".into(), blocks: mm },
-            Section { heading: "Figs. 5.5–5.6: plasticity".into(), blocks: pl },
-            Section { heading: "Path planning on the motion map (Fig. 5.2)".into(), blocks: plan_blocks },
-        ],
-    }
+    plan_blocks
 }
 
 /// Registry entry point; also writes the trained motion map as `motion_map.json` for

@@ -371,7 +371,31 @@ fn csv_of(d: &ArmData) -> String {
 /// Turns the results into a report.
 pub fn report(r: &TsujiArmResults) -> Report {
     let (hp, hs) = &r.history;
-    let fig5 = Figure {
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "The preorganized layer of Fig. 4 learns the arm's dynamics as least-squares identification; with a hidden \
+                  layer beside it, it generalizes better than a sigmoid network of about the same size, and learns faster \
+                  where the known functions explain most of the torque."
+            .into(),
+        sections: vec![
+            Section { heading: "Set-up".into(), blocks: vec![Block::Text(setup_text(r))] },
+            Section { heading: "Fig. 5: learning history".into(), blocks: vec![Block::Figure(fig5(r)), Block::Table(iterations_table(r))] },
+            Section {
+                heading: "Fig. 6 and Table 3: generalization".into(),
+                blocks: vec![Block::Text(minima_text(r)), Block::Figure(fig6(hp, "fig6_preorganized", "preorganized")), Block::Figure(fig6(hs, "fig6_sigmoid", "sigmoid-only")), Block::Table(table3(r))],
+            },
+            Section { heading: "Fig. 8: the learned weights are the physical parameters".into(), blocks: vec![Block::Table(weights_table(r))] },
+            Section { heading: "Fig. 7: predicted torques".into(), blocks: vec![Block::Figure(fig7(r, 0)), Block::Figure(fig7(r, 1))] },
+            Section { heading: "Where ours differs".into(), blocks: vec![Block::Text(differs_text(r))] },
+        ],
+    }
+}
+
+/// Fig. 5: the normalized error on the teaching set.
+fn fig5(r: &TsujiArmResults) -> Figure {
+    let (hp, hs) = &r.history;
+    Figure {
         name: "fig5_learning".into(),
         caption: "Fig. 5: normalized error (Eq. 12) on the teaching set, first weight set".into(),
         x_label: "iteration".into(),
@@ -389,8 +413,12 @@ pub fn report(r: &TsujiArmResults) -> Report {
             },
         ],
         ..Figure::default()
-    };
-    let fig6 = |h: &History, name: &str, label: &str| {
+    }
+}
+
+/// Fig. 6: G(k) on the validation set beside its normalized error.
+fn fig6(h: &History, name: &str, label: &str) -> Figure {
+    {
         Figure {
         name: name.into(),
         caption: format!("Fig. 6: generalization index G(k) on the validation set and its normalized error — {label}"),
@@ -405,7 +433,11 @@ pub fn report(r: &TsujiArmResults) -> Report {
         },
         ..Figure::default()
     }
-    };
+    }
+}
+
+/// Fig. 8 / Table 2: the ten output weights.
+fn weights_table(r: &TsujiArmResults) -> Table {
     let names: Vec<String> = [
         "τ1: p1",
         "τ1: p2",
@@ -422,13 +454,17 @@ pub fn report(r: &TsujiArmResults) -> Report {
     .map(|s| s.to_string())
     .collect();
     let (dbd, ls, fin, truth) = &r.weights;
-    let weights = Table {
+    Table {
         name: "fig8_weights".into(),
         caption: "Fig. 8 / Table 2: the ten output weights — after 100 stage-1 iterations, closed-form least squares, after stage 2 (at min G), true".into(),
         columns: vec!["weight".into(), "stage 1 (DBD)".into(), "least squares".into(), "stage 2".into(), "true".into()],
         rows: (0..10).map(|k| vec![Cell::text(&names[k]), Cell::Num(dbd[k], 4), Cell::Num(ls[k], 4), Cell::Num(fin[k], 4), Cell::Num(truth[k], 4)]).collect(),
-    };
-    let t3 = Table {
+    }
+}
+
+/// Table 3 beside the paper's.
+fn table3(r: &TsujiArmResults) -> Table {
+    Table {
         name: "table3".into(),
         caption: "Table 3: normalized error at the G-chosen stop — teaching set and nine held-out sets, ours beside the paper's".into(),
         columns: std::iter::once("network".to_string()).chain(std::iter::once("teaching".to_string())).chain((1..=9).map(|k| format!("set {k}"))).chain(std::iter::once("mean (1–9)".to_string())).collect(),
@@ -444,8 +480,12 @@ pub fn report(r: &TsujiArmResults) -> Report {
                 ]
             })
             .collect(),
-    };
-    let iters = Table {
+    }
+}
+
+/// Iterations to E < 0.05.
+fn iterations_table(r: &TsujiArmResults) -> Table {
+    Table {
         name: "iterations".into(),
         caption: "Iterations to normalized error < 0.05 over ten weight sets".into(),
         columns: vec![
@@ -490,8 +530,12 @@ pub fn report(r: &TsujiArmResults) -> Report {
                 Cell::text("–"),
             ],
         ],
-    };
-    let fig7 = |j: usize| Figure {
+    }
+}
+
+/// Fig. 7: measured and predicted torque of joint `j`.
+fn fig7(r: &TsujiArmResults, j: usize) -> Figure {
+    Figure {
         name: format!("fig7_tau{}", j + 1),
         caption: format!("Fig. 7: torque τ{} on held-out set 1 — measured and predicted", j + 1),
         x_label: "t (s)".into(),
@@ -506,9 +550,14 @@ pub fn report(r: &TsujiArmResults) -> Report {
             Series::line("sigmoid-only", r.fig7.iter().map(|x| (x[0], x[3 + 3 * j])).collect()),
         ],
         ..Figure::default()
-    };
+    }
+}
+
+/// The set-up, with the stage-1 check.
+fn setup_text(r: &TsujiArmResults) -> String {
+    let (dbd, ls, _, _) = &r.weights;
     let max_ls = dbd.iter().zip(ls).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let text = format!(
+    format!(
         "Data: the built-in Tsuji–Ito arm (p1 = {:.4}, p2 = {:.4}, p3 = {:.4} kg·m²) along random cycloidal moves, sampled every \
          125 ms; torques are the rigid-body model plus the arm's viscous and Coulomb friction (which the preorganized layer does \
          not model), with Gaussian noise of {:?} on q, q̇, q̈, τ. A teaching set, a validation set for G(k), and nine held-out sets \
@@ -517,14 +566,24 @@ pub fn report(r: &TsujiArmResults) -> Report {
          (least-squares identification: after those 100 iterations the weights are within {max_ls:.2e} of the closed-form \
          least-squares solution), then its 7 × 2 sigmoid hidden layer joins (115 trainable weights against the baseline's 105).",
         tp::P1, tp::P2, tp::P3, NOISE, DBD.0, DBD.1, DBD.2, DBD.3
-    );
-    let mins = format!(
+    )
+}
+
+/// Where G(k) and the validation error are minimal.
+fn minima_text(r: &TsujiArmResults) -> String {
+    format!(
         "Minimum of G(k) at iteration {} and of the validation error at {} for the preorganized network; {} and {} for the \
          sigmoid-only one. G(k) on data not used for the gradient tracks the held-out error, so its minimum is a stopping rule.",
         r.minima[0].0, r.minima[0].1, r.minima[1].0, r.minima[1].1
-    );
+    )
+}
+
+/// What reproduces and what does not.
+fn differs_text(r: &TsujiArmResults) -> String {
+    let (dbd, ls, _, _) = &r.weights;
+    let max_ls = dbd.iter().zip(ls).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let mean = |v: &[f64]| v[1..].iter().sum::<f64>() / 9.0;
-    let differs = format!(
+    format!(
         "What reproduces: the ten output weights of the preorganized layer are least-squares identification (to {max_ls:.1e}); \
          the preorganized network generalizes better than the sigmoid-only one (mean held-out normalized error {:.2} against \
          {:.2}; paper 0.07 against 0.24), and G(k) on unseen data stops training near the held-out minimum. What does not: \
@@ -543,26 +602,7 @@ pub fn report(r: &TsujiArmResults) -> Report {
         r.to_005[1].0,
         r.to_005_frictionless[0].0,
         r.to_005_frictionless[1].0
-    );
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: "The preorganized layer of Fig. 4 learns the arm's dynamics as least-squares identification; with a hidden \
-                  layer beside it, it generalizes better than a sigmoid network of about the same size, and learns faster \
-                  where the known functions explain most of the torque."
-            .into(),
-        sections: vec![
-            Section { heading: "Set-up".into(), blocks: vec![Block::Text(text)] },
-            Section { heading: "Fig. 5: learning history".into(), blocks: vec![Block::Figure(fig5), Block::Table(iters)] },
-            Section {
-                heading: "Fig. 6 and Table 3: generalization".into(),
-                blocks: vec![Block::Text(mins), Block::Figure(fig6(hp, "fig6_preorganized", "preorganized")), Block::Figure(fig6(hs, "fig6_sigmoid", "sigmoid-only")), Block::Table(t3)],
-            },
-            Section { heading: "Fig. 8: the learned weights are the physical parameters".into(), blocks: vec![Block::Table(weights)] },
-            Section { heading: "Fig. 7: predicted torques".into(), blocks: vec![Block::Figure(fig7(0)), Block::Figure(fig7(1))] },
-            Section { heading: "Where ours differs".into(), blocks: vec![Block::Text(differs)] },
-        ],
-    }
+    )
 }
 
 /// Registry entry point; the data sets are written as CSV beside the report.

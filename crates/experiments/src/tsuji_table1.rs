@@ -445,6 +445,45 @@ fn opt_num(v: Option<f64>, digits: usize) -> Cell {
 
 /// Turns the results into a report.
 pub fn report(r: &Table1Results) -> Report {
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "Networks with known-function units (sin, cos, x²) learn Eq. 5 from nine points faster and interpolate it better \
+                  than a sigmoid-only network; the table sets our runs beside the paper's, with Adam and Levenberg–Marquardt as \
+                  extra columns."
+            .into(),
+        sections: vec![
+            Section { heading: "Table 1".into(), blocks: vec![Block::Text(settings_text()), Block::Table(table1(r)), Block::Text(remarks_text(r))] },
+            Section {
+                heading: "Fig. 2: interpolation".into(),
+                blocks: vec![
+                    Block::Text(
+                        "The paper's two networks (sigmoid-type 10×2 and preorganized type C), first converged delta-bar-delta run \
+                         of each, against Eq. 5 between and on the training points. The last table column is the RMS error over a \
+                         41 × 41 grid on [−1, 1]², averaged over each row's converged runs."
+                            .into(),
+                    ),
+                    Block::Figure(slice_fig(r, "x1, x2 = 0.5", "fig2_x1")),
+                    Block::Figure(slice_fig(r, "x2, x1 = 0", "fig2_x2")),
+                ],
+            },
+            Section {
+                heading: "How much the delta-bar-delta constants matter".into(),
+                blocks: vec![
+                    Block::Text(sensitivity_text(r)),
+                    Block::Table(sensitivity_table(r)),
+                ],
+            },
+            Section {
+                heading: "Learning curves".into(),
+                blocks: vec![Block::Figure(learning_curves(r))],
+            },
+        ],
+    }
+}
+
+/// Table 1: ours beside the paper's, one column pair per method.
+fn table1(r: &Table1Results) -> Table {
     let mut rows = Vec::new();
     for (i, spec) in r.rows.iter().enumerate() {
         let s = &r.stats[i];
@@ -472,26 +511,47 @@ pub fn report(r: &Table1Results) -> Report {
         columns.push(format!("{} MIN", m.label()));
     }
     columns.push("grid RMS (DBD, converged)".into());
-    let table = Table {
+    Table {
         name: "table1".into(),
         caption: format!(
             "Table 1: success rate within {MAX_ITERATIONS} iterations and mean iteration number (MIN) to E < {TARGET_ERROR:e}, 10 initial weight sets per row"
         ),
         columns,
         rows,
-    };
-    let mut curves = Vec::new();
-    for (i, spec) in r.rows.iter().enumerate() {
-        if let Some(run) =
-            r.runs.iter().find(|x| x.row == i && x.method == Method::DeltaBarDelta && x.trial == 0)
-        {
-            curves.push(Series::line(
-                format!("{} {} {}", spec.kind, spec.preorganized_label(), spec.hidden_label()),
-                run.curve.iter().map(|&(k, e)| (k as f64, e.max(1e-12))).collect(),
-            ));
-        }
     }
-    let slice_fig = |which: &str, name: &str| Figure {
+}
+
+/// What reproduces and what does not.
+fn remarks_text(r: &Table1Results) -> String {
+    let (d1, c2) = (&r.stats[10][0], &r.stats[8][0]);
+    format!(
+        "Type D 10×1 converges in {:.0} % of our runs (paper: 0 %): a bias-free one-hidden-layer sigmoid network obeys \
+         y(x) + y(−x) = 2 y(0), and Eq. 5's nine points break that symmetry, so no weights fit them. \
+         Type C (2+2+2) — exactly the units Eq. 5 is made of — converges in {:.0} % of runs with delta-bar-delta (paper: 60 %). \
+         Our sigmoid-only network D 10×2 needs {:.0} iterations on average against the paper's 4067, so the preorganized \
+         networks' lead is smaller here than in the paper (there about 10×, here {:.1}× over A (2+2) 10×2). Likely causes: \
+         the unstated delta-bar-delta constants (see the sensitivity table below), the OCR-garbled exponents of the \
+         threshold and cap (we read E < 10⁻³ and 10⁴), and whether the paper's E carries a factor ½.",
+        d1.success,
+        c2.success,
+        r.stats[11][0].mean_iterations.unwrap_or(f64::NAN),
+        r.stats[11][0].mean_iterations.unwrap_or(f64::NAN) / r.stats[1][0].mean_iterations.unwrap_or(f64::NAN),
+    )
+}
+
+/// The methods' settings.
+fn settings_text() -> String {
+    format!(
+        "Delta-bar-delta constants: η₀ = {}, κ = {}, φ = {}, θ = {} (full batch, gradient of E = Σ (t − y)²). \
+         Adam: learning rate {ADAM_LR}, β = (0.9, 0.999). Levenberg–Marquardt: λ₀ = 1e-3, ×10 / ÷10. \
+         The three methods start from the same ten weight sets per row.",
+        DBD.0, DBD.1, DBD.2, DBD.3
+    )
+}
+
+/// Fig. 2: the networks' output and Eq. 5 along a line.
+fn slice_fig(r: &Table1Results, which: &str, name: &str) -> Figure {
+    Figure {
         name: name.into(),
         caption: format!("Fig. 2: network output and target along {which}"),
         x_label: which.split(',').next().unwrap_or("x").into(),
@@ -507,88 +567,59 @@ pub fn report(r: &Table1Results) -> Report {
             })
             .collect(),
         ..Figure::default()
-    };
-    let (d1, c2) = (&r.stats[10][0], &r.stats[8][0]);
-    let text = format!(
-        "Delta-bar-delta constants: η₀ = {}, κ = {}, φ = {}, θ = {} (full batch, gradient of E = Σ (t − y)²). \
-         Adam: learning rate {ADAM_LR}, β = (0.9, 0.999). Levenberg–Marquardt: λ₀ = 1e-3, ×10 / ÷10. \
-         The three methods start from the same ten weight sets per row.",
-        DBD.0, DBD.1, DBD.2, DBD.3
-    );
-    let remarks = format!(
-        "Type D 10×1 converges in {:.0} % of our runs (paper: 0 %): a bias-free one-hidden-layer sigmoid network obeys \
-         y(x) + y(−x) = 2 y(0), and Eq. 5's nine points break that symmetry, so no weights fit them. \
-         Type C (2+2+2) — exactly the units Eq. 5 is made of — converges in {:.0} % of runs with delta-bar-delta (paper: 60 %). \
-         Our sigmoid-only network D 10×2 needs {:.0} iterations on average against the paper's 4067, so the preorganized \
-         networks' lead is smaller here than in the paper (there about 10×, here {:.1}× over A (2+2) 10×2). Likely causes: \
-         the unstated delta-bar-delta constants (see the sensitivity table below), the OCR-garbled exponents of the \
-         threshold and cap (we read E < 10⁻³ and 10⁴), and whether the paper's E carries a factor ½.",
-        d1.success,
-        c2.success,
-        r.stats[11][0].mean_iterations.unwrap_or(f64::NAN),
-        r.stats[11][0].mean_iterations.unwrap_or(f64::NAN) / r.stats[1][0].mean_iterations.unwrap_or(f64::NAN),
-    );
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: "Networks with known-function units (sin, cos, x²) learn Eq. 5 from nine points faster and interpolate it better \
-                  than a sigmoid-only network; the table sets our runs beside the paper's, with Adam and Levenberg–Marquardt as \
-                  extra columns."
-            .into(),
-        sections: vec![
-            Section { heading: "Table 1".into(), blocks: vec![Block::Text(text), Block::Table(table), Block::Text(remarks)] },
-            Section {
-                heading: "Fig. 2: interpolation".into(),
-                blocks: vec![
-                    Block::Text(
-                        "The paper's two networks (sigmoid-type 10×2 and preorganized type C), first converged delta-bar-delta run \
-                         of each, against Eq. 5 between and on the training points. The last table column is the RMS error over a \
-                         41 × 41 grid on [−1, 1]², averaged over each row's converged runs."
-                            .into(),
-                    ),
-                    Block::Figure(slice_fig("x1, x2 = 0.5", "fig2_x1")),
-                    Block::Figure(slice_fig("x2, x1 = 0", "fig2_x2")),
-                ],
-            },
-            Section {
-                heading: "How much the delta-bar-delta constants matter".into(),
-                blocks: vec![
-                    Block::Text(sensitivity_text(r)),
-                    Block::Table(Table {
-                        name: "dbd_sensitivity".into(),
-                        caption: "Success % and MIN under delta-bar-delta with different initial rates".into(),
-                        columns: std::iter::once("η₀".to_string())
-                            .chain(SENSITIVITY_ROWS.iter().flat_map(|&i| {
-                                let lab = format!("{} {} {}", r.rows[i].kind, r.rows[i].preorganized_label(), r.rows[i].hidden_label());
-                                [format!("{lab} success %"), format!("{lab} MIN")]
-                            }))
-                            .collect(),
-                        rows: SENSITIVITY_RATES
-                            .iter()
-                            .map(|&eta| {
-                                std::iter::once(Cell::Num(eta, 2))
-                                    .chain(r.sensitivity.iter().filter(|(e, _, _)| *e == eta).flat_map(|(_, _, st)| {
-                                        [Cell::Num(st.success, 3), opt_num(st.mean_iterations, 4)]
-                                    }))
-                                    .collect()
-                            })
-                            .collect(),
-                    }),
-                ],
-            },
-            Section {
-                heading: "Learning curves".into(),
-                blocks: vec![Block::Figure(Figure {
-                    name: "learning_curves".into(),
-                    caption: "E per iteration, delta-bar-delta, first weight set of each row".into(),
-                    x_label: "iteration".into(),
-                    y_label: "E = Σ (t − y)²".into(),
-                    log_y: true,
-                    series: curves,
-                    ..Figure::default()
-                })],
-            },
-        ],
+    }
+}
+
+/// Success and MIN under other initial delta-bar-delta rates.
+fn sensitivity_table(r: &Table1Results) -> Table {
+    Table {
+        name: "dbd_sensitivity".into(),
+        caption: "Success % and MIN under delta-bar-delta with different initial rates".into(),
+        columns: std::iter::once("η₀".to_string())
+            .chain(SENSITIVITY_ROWS.iter().flat_map(|&i| {
+                let lab = format!(
+                    "{} {} {}",
+                    r.rows[i].kind,
+                    r.rows[i].preorganized_label(),
+                    r.rows[i].hidden_label()
+                );
+                [format!("{lab} success %"), format!("{lab} MIN")]
+            }))
+            .collect(),
+        rows: SENSITIVITY_RATES
+            .iter()
+            .map(|&eta| {
+                std::iter::once(Cell::Num(eta, 2))
+                    .chain(r.sensitivity.iter().filter(|(e, _, _)| *e == eta).flat_map(
+                        |(_, _, st)| [Cell::Num(st.success, 3), opt_num(st.mean_iterations, 4)],
+                    ))
+                    .collect()
+            })
+            .collect(),
+    }
+}
+
+/// Learning curves, delta-bar-delta, first weight set of each row.
+fn learning_curves(r: &Table1Results) -> Figure {
+    let mut curves = Vec::new();
+    for (i, spec) in r.rows.iter().enumerate() {
+        if let Some(run) =
+            r.runs.iter().find(|x| x.row == i && x.method == Method::DeltaBarDelta && x.trial == 0)
+        {
+            curves.push(Series::line(
+                format!("{} {} {}", spec.kind, spec.preorganized_label(), spec.hidden_label()),
+                run.curve.iter().map(|&(k, e)| (k as f64, e.max(1e-12))).collect(),
+            ));
+        }
+    }
+    Figure {
+        name: "learning_curves".into(),
+        caption: "E per iteration, delta-bar-delta, first weight set of each row".into(),
+        x_label: "iteration".into(),
+        y_label: "E = Σ (t − y)²".into(),
+        log_y: true,
+        series: curves,
+        ..Figure::default()
     }
 }
 

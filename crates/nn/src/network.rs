@@ -125,6 +125,70 @@ struct Compiler<'a> {
     functions: &'a [UserFunction],
 }
 
+/// A spec's version and input count.
+fn check_header(spec: &NetworkSpec, inputs: usize, path: &str) -> Result<()> {
+    if spec.version > SPEC_VERSION {
+        return Err(spec_err(
+            format!("{path}version"),
+            format!("version {} is newer than the supported {SPEC_VERSION}", spec.version),
+        ));
+    }
+    if spec.version == 0 {
+        return Err(spec_err(format!("{path}version"), "version must be at least 1"));
+    }
+    if spec.inputs != inputs {
+        return Err(spec_err(
+            format!("{path}inputs"),
+            format!("declares {} inputs but is given {inputs}", spec.inputs),
+        ));
+    }
+    Ok(())
+}
+
+/// Where a (sub)network's sources live: its inputs' flat indices and each earlier node's
+/// outputs.
+struct Scope<'s> {
+    inputs: &'s [usize],
+    node_out: Vec<Vec<usize>>,
+}
+
+impl Scope<'_> {
+    fn resolve(&self, s: &Source, field: &str) -> Result<Vec<usize>> {
+        let inputs = self.inputs;
+        match *s {
+            Source::Input(i) => inputs.get(i).map(|&x| vec![x]).ok_or_else(|| {
+                spec_err(field, format!("input {i} does not exist ({} inputs)", inputs.len()))
+            }),
+            Source::AllInputs => Ok(inputs.to_vec()),
+            Source::Node(k) => self
+                .node_out
+                .get(k)
+                .cloned()
+                .ok_or_else(|| spec_err(field, format!("node {k} is not an earlier node"))),
+            Source::Unit(k, u) => {
+                let n = self
+                    .node_out
+                    .get(k)
+                    .ok_or_else(|| spec_err(field, format!("node {k} is not an earlier node")))?;
+                n.get(u).map(|&x| vec![x]).ok_or_else(|| {
+                    spec_err(field, format!("node {k} has {} units, not {}", n.len(), u + 1))
+                })
+            }
+        }
+    }
+
+    fn gather(&self, srcs: &[Source], field: String) -> Result<Vec<usize>> {
+        let mut v = Vec::new();
+        for (j, s) in srcs.iter().enumerate() {
+            v.extend(self.resolve(s, &format!("{field}[{j}]"))?);
+        }
+        if v.is_empty() {
+            return Err(spec_err(field, "no inputs"));
+        }
+        Ok(v)
+    }
+}
+
 impl Compiler<'_> {
     /// Compiles `spec` whose inputs live at flat indices `inputs`; returns the flat indices of
     /// its outputs and the parameter range of each of its nodes.
@@ -135,54 +199,9 @@ impl Compiler<'_> {
         path: &str,
         trainable: bool,
     ) -> Result<(Vec<usize>, Vec<Range<usize>>)> {
-        if spec.version > SPEC_VERSION {
-            return Err(spec_err(
-                format!("{path}version"),
-                format!("version {} is newer than the supported {SPEC_VERSION}", spec.version),
-            ));
-        }
-        if spec.version == 0 {
-            return Err(spec_err(format!("{path}version"), "version must be at least 1"));
-        }
-        if spec.inputs != inputs.len() {
-            return Err(spec_err(
-                format!("{path}inputs"),
-                format!("declares {} inputs but is given {}", spec.inputs, inputs.len()),
-            ));
-        }
-        let mut node_out: Vec<Vec<usize>> = Vec::with_capacity(spec.nodes.len());
+        check_header(spec, inputs.len(), path)?;
+        let mut scope = Scope { inputs, node_out: Vec::with_capacity(spec.nodes.len()) };
         let mut ranges = Vec::with_capacity(spec.nodes.len());
-        let resolve = |s: &Source, field: &str, node_out: &Vec<Vec<usize>>| -> Result<Vec<usize>> {
-            match *s {
-                Source::Input(i) => inputs.get(i).map(|&x| vec![x]).ok_or_else(|| {
-                    spec_err(field, format!("input {i} does not exist ({} inputs)", inputs.len()))
-                }),
-                Source::AllInputs => Ok(inputs.to_vec()),
-                Source::Node(k) => node_out
-                    .get(k)
-                    .cloned()
-                    .ok_or_else(|| spec_err(field, format!("node {k} is not an earlier node"))),
-                Source::Unit(k, u) => {
-                    let n = node_out.get(k).ok_or_else(|| {
-                        spec_err(field, format!("node {k} is not an earlier node"))
-                    })?;
-                    n.get(u).map(|&x| vec![x]).ok_or_else(|| {
-                        spec_err(field, format!("node {k} has {} units, not {}", n.len(), u + 1))
-                    })
-                }
-            }
-        };
-        let gather =
-            |srcs: &[Source], field: String, node_out: &Vec<Vec<usize>>| -> Result<Vec<usize>> {
-                let mut v = Vec::new();
-                for (j, s) in srcs.iter().enumerate() {
-                    v.extend(resolve(s, &format!("{field}[{j}]"), node_out)?);
-                }
-                if v.is_empty() {
-                    return Err(spec_err(field, "no inputs"));
-                }
-                Ok(v)
-            };
         for (i, node) in spec.nodes.iter().enumerate() {
             let field = format!("{path}nodes[{i}]");
             let p0 = self.params.len();
@@ -196,130 +215,131 @@ impl Compiler<'_> {
                     weights,
                     ..
                 } => {
-                    let idx = gather(srcs, format!("{field}.inputs"), &node_out)?;
-                    self.affine(
-                        Affine::Dense(*activation),
-                        idx,
-                        *units,
-                        *bias,
-                        weights.as_deref(),
-                        trainable && *tr,
-                        &field,
-                    )?
+                    let idx = scope.gather(srcs, format!("{field}.inputs"))?;
+                    let kind = Affine::Dense(*activation);
+                    let tr = trainable && *tr;
+                    self.affine(kind, idx, *units, *bias, weights.as_deref(), tr, &field)?
                 }
                 NodeSpec::Known {
                     inputs: srcs, functions, bias, trainable: tr, weights, ..
                 } => {
-                    let idx = gather(srcs, format!("{field}.inputs"), &node_out)?;
-                    let mut fs = Vec::with_capacity(functions.len());
-                    for (j, f) in functions.iter().enumerate() {
-                        fs.push(match f {
-                            Function::Sin => Resolved::Sin,
-                            Function::Cos => Resolved::Cos,
-                            Function::Square => Resolved::Square,
-                            Function::Identity => Resolved::Identity,
-                            Function::Sign => Resolved::Sign,
-                            Function::Tanh => Resolved::Tanh,
-                            Function::Custom(name) => Resolved::User(
-                                *self.functions.iter().find(|u| u.name == name).ok_or_else(
-                                    || {
-                                        spec_err(
-                                            format!("{field}.functions[{j}]"),
-                                            format!("custom function '{name}' is not registered"),
-                                        )
-                                    },
-                                )?,
-                            ),
-                        });
-                    }
+                    let idx = scope.gather(srcs, format!("{field}.inputs"))?;
+                    let fs = self.resolve_functions(functions, &field)?;
                     let units = fs.len();
-                    self.affine(
-                        Affine::Known(fs),
-                        idx,
-                        units,
-                        *bias,
-                        weights.as_deref(),
-                        trainable && *tr,
-                        &field,
-                    )?
+                    let (kind, tr) = (Affine::Known(fs), trainable && *tr);
+                    self.affine(kind, idx, units, *bias, weights.as_deref(), tr, &field)?
                 }
-                NodeSpec::Product { factors, .. } => {
-                    if factors.is_empty() {
-                        return Err(spec_err(format!("{field}.factors"), "no units"));
-                    }
-                    let mut fs = Vec::with_capacity(factors.len());
-                    for (u, f) in factors.iter().enumerate() {
-                        let idx = gather(f, format!("{field}.factors[{u}]"), &node_out)?;
-                        fs.push(idx);
-                    }
-                    let out = self.act_len;
-                    self.act_len += fs.len();
-                    let units = fs.len();
-                    self.ops.push(Op::Product { factors: fs, out });
-                    (out..out + units).collect()
-                }
+                NodeSpec::Product { factors, .. } => self.product(factors, &scope, &field)?,
                 NodeSpec::Filter { input, filter, .. } => {
-                    let idx = resolve(input, &format!("{field}.input"), &node_out)?;
-                    let (window, gain, delay) = match *filter {
-                        FilterKind::Delay => (1, 1.0, true),
-                        FilterKind::DiffMovingAverage { b, scale } => {
-                            if b == 0 {
-                                return Err(spec_err(
-                                    format!("{field}.filter.b"),
-                                    "window must be at least 1",
-                                ));
-                            }
-                            if !scale.is_finite() {
-                                return Err(spec_err(
-                                    format!("{field}.filter.scale"),
-                                    "must be finite",
-                                ));
-                            }
-                            (b, scale / b as f64, false)
-                        }
-                    };
-                    let out = self.act_len;
-                    let n = idx.len();
-                    self.act_len += n;
-                    let hist = self.hist_len;
-                    self.hist_len += n * window;
-                    let slot = self.n_filters;
-                    self.n_filters += 1;
-                    self.ops.push(Op::Filter { inputs: idx, out, hist, window, gain, delay, slot });
-                    (out..out + n).collect()
+                    let idx = scope.resolve(input, &format!("{field}.input"))?;
+                    self.filter(idx, *filter, &field)?
                 }
                 NodeSpec::Subnet { inputs: srcs, network, params, trainable: tr, .. } => {
-                    let idx = gather(srcs, format!("{field}.inputs"), &node_out)?;
-                    let (outs, _) = self.compile(
-                        network,
-                        &idx,
-                        &format!("{field}.network."),
-                        trainable && *tr,
-                    )?;
+                    let idx = scope.gather(srcs, format!("{field}.inputs"))?;
+                    let sub = format!("{field}.network.");
+                    let (outs, _) = self.compile(network, &idx, &sub, trainable && *tr)?;
                     if let Some(p) = params {
-                        let n = self.params.len() - p0;
-                        if p.len() != n {
-                            return Err(spec_err(
-                                format!("{field}.params"),
-                                format!("has {} values; the subnet has {n} parameters", p.len()),
-                            ));
-                        }
-                        if let Some(j) = p.iter().position(|v| !v.is_finite()) {
-                            return Err(spec_err(format!("{field}.params[{j}]"), "is not finite"));
-                        }
-                        self.params[p0..].copy_from_slice(p);
+                        self.set_subnet_params(p0, p, &field)?;
                     }
                     outs
                 }
             };
             ranges.push(p0..self.params.len());
-            node_out.push(outs);
+            scope.node_out.push(outs);
         }
         if spec.outputs.is_empty() {
             return Err(spec_err(format!("{path}outputs"), "a network needs at least one output"));
         }
-        let outs = gather(&spec.outputs, format!("{path}outputs"), &node_out)?;
+        let outs = scope.gather(&spec.outputs, format!("{path}outputs"))?;
         Ok((outs, ranges))
+    }
+
+    /// A known-function node's functions, the custom ones looked up by name.
+    fn resolve_functions(&self, functions: &[Function], field: &str) -> Result<Vec<Resolved>> {
+        functions
+            .iter()
+            .enumerate()
+            .map(|(j, f)| {
+                Ok(match f {
+                    Function::Sin => Resolved::Sin,
+                    Function::Cos => Resolved::Cos,
+                    Function::Square => Resolved::Square,
+                    Function::Identity => Resolved::Identity,
+                    Function::Sign => Resolved::Sign,
+                    Function::Tanh => Resolved::Tanh,
+                    Function::Custom(name) => Resolved::User(
+                        *self.functions.iter().find(|u| u.name == name).ok_or_else(|| {
+                            spec_err(
+                                format!("{field}.functions[{j}]"),
+                                format!("custom function '{name}' is not registered"),
+                            )
+                        })?,
+                    ),
+                })
+            })
+            .collect()
+    }
+
+    /// A product node: each unit the product of its factors.
+    fn product(
+        &mut self,
+        factors: &[Vec<Source>],
+        scope: &Scope<'_>,
+        field: &str,
+    ) -> Result<Vec<usize>> {
+        if factors.is_empty() {
+            return Err(spec_err(format!("{field}.factors"), "no units"));
+        }
+        let mut fs = Vec::with_capacity(factors.len());
+        for (u, f) in factors.iter().enumerate() {
+            fs.push(scope.gather(f, format!("{field}.factors[{u}]"))?);
+        }
+        let out = self.act_len;
+        self.act_len += fs.len();
+        let units = fs.len();
+        self.ops.push(Op::Product { factors: fs, out });
+        Ok((out..out + units).collect())
+    }
+
+    /// A temporal filter node over `idx`, with its history.
+    fn filter(&mut self, idx: Vec<usize>, filter: FilterKind, field: &str) -> Result<Vec<usize>> {
+        let (window, gain, delay) = match filter {
+            FilterKind::Delay => (1, 1.0, true),
+            FilterKind::DiffMovingAverage { b, scale } => {
+                if b == 0 {
+                    return Err(spec_err(format!("{field}.filter.b"), "window must be at least 1"));
+                }
+                if !scale.is_finite() {
+                    return Err(spec_err(format!("{field}.filter.scale"), "must be finite"));
+                }
+                (b, scale / b as f64, false)
+            }
+        };
+        let out = self.act_len;
+        let n = idx.len();
+        self.act_len += n;
+        let hist = self.hist_len;
+        self.hist_len += n * window;
+        let slot = self.n_filters;
+        self.n_filters += 1;
+        self.ops.push(Op::Filter { inputs: idx, out, hist, window, gain, delay, slot });
+        Ok((out..out + n).collect())
+    }
+
+    /// A subnet's parameters as its spec gives them (all of them, finite).
+    fn set_subnet_params(&mut self, p0: usize, p: &[f64], field: &str) -> Result<()> {
+        let n = self.params.len() - p0;
+        if p.len() != n {
+            return Err(spec_err(
+                format!("{field}.params"),
+                format!("has {} values; the subnet has {n} parameters", p.len()),
+            ));
+        }
+        if let Some(j) = p.iter().position(|v| !v.is_finite()) {
+            return Err(spec_err(format!("{field}.params[{j}]"), "is not finite"));
+        }
+        self.params[p0..].copy_from_slice(p);
+        Ok(())
     }
 
     fn affine(

@@ -249,6 +249,97 @@ pub(crate) fn check_inertia(i: &Matrix3<f64>) -> std::result::Result<(), Inertia
     Ok(())
 }
 
+/// Checks a joint (and normalises its axis): a finite non-zero axis and origin, limits where
+/// the kind needs them, non-negative friction, positive flexibility and gear parameters.
+fn check_joint(j: &mut Joint) -> Result<()> {
+    let n = j.axis.norm();
+    if !n.is_finite() || n < 1e-12 {
+        return Err(invalid("joint", &j.name, "axis is zero or not finite"));
+    }
+    j.axis /= n;
+    let o = &j.origin;
+    if o.translation.vector.iter().chain(o.rotation.coords.iter()).any(|v| !v.is_finite()) {
+        return Err(invalid("joint", &j.name, "origin is not finite"));
+    }
+    match (j.kind, &j.limits) {
+        (JointKind::Revolute | JointKind::Prismatic, None) => {
+            return Err(invalid("joint", &j.name, "a revolute or prismatic joint needs limits"))
+        }
+        (_, Some(l)) => {
+            if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
+                return Err(invalid(
+                    "joint",
+                    &j.name,
+                    format!("limits lower {} > upper {}", l.lower, l.upper),
+                ));
+            }
+            if !(l.effort > 0.0) || !(l.velocity > 0.0) {
+                return Err(invalid(
+                    "joint",
+                    &j.name,
+                    "limit effort and velocity must be positive (use infinity for none)",
+                ));
+            }
+        }
+        _ => {}
+    }
+    let f = &j.friction;
+    if !(f.viscous >= 0.0 && f.viscous.is_finite() && f.coulomb >= 0.0 && f.coulomb.is_finite()) {
+        return Err(invalid(
+            "joint",
+            &j.name,
+            "friction coefficients must be finite and non-negative",
+        ));
+    }
+    if let Some(s) = f.stribeck {
+        if !(s.static_friction >= f.coulomb
+            && s.static_friction.is_finite()
+            && s.velocity > 0.0
+            && s.velocity.is_finite())
+        {
+            return Err(invalid(
+                "joint",
+                &j.name,
+                "Stribeck: static friction must be ≥ Coulomb and the velocity positive",
+            ));
+        }
+    }
+    if let Some(fl) = j.flexibility {
+        if !(fl.motor_inertia > 0.0
+            && fl.motor_inertia.is_finite()
+            && fl.stiffness > 0.0
+            && fl.stiffness.is_finite()
+            && fl.damping >= 0.0
+            && fl.damping.is_finite())
+        {
+            return Err(invalid(
+                "joint",
+                &j.name,
+                "flexibility needs motor inertia > 0, stiffness > 0, damping ≥ 0",
+            ));
+        }
+    }
+    if !(j.gear_ratio > 0.0 && j.gear_ratio.is_finite()) {
+        return Err(invalid("joint", &j.name, "gear ratio must be positive"));
+    }
+    if !(j.rotor_inertia >= 0.0 && j.rotor_inertia.is_finite()) {
+        return Err(invalid("joint", &j.name, "rotor inertia must be non-negative"));
+    }
+    Ok(())
+}
+
+/// Checks a link: a positive mass, a finite centre of mass, a real body's inertia.
+fn check_link(l: &Link) -> Result<()> {
+    if !(l.mass > 0.0 && l.mass.is_finite()) {
+        return Err(invalid("link", &l.name, format!("mass must be positive, got {}", l.mass)));
+    }
+    if l.com.iter().any(|v| !v.is_finite()) {
+        return Err(invalid("link", &l.name, "centre of mass is not finite"));
+    }
+    check_inertia(&l.inertia).map_err(|e| invalid("link", &l.name, e.to_string()))?;
+    Ok(())
+}
+
 impl Chain {
     /// Builds and validates a chain: `joints[i]` moves `links[i]`.
     ///
@@ -277,103 +368,13 @@ impl Chain {
             if !names.insert(("j", j.name.clone())) {
                 return Err(invalid("joint", &j.name, "name used twice"));
             }
-            let n = j.axis.norm();
-            if !n.is_finite() || n < 1e-12 {
-                return Err(invalid("joint", &j.name, "axis is zero or not finite"));
-            }
-            j.axis /= n;
-            let o = &j.origin;
-            if o.translation.vector.iter().chain(o.rotation.coords.iter()).any(|v| !v.is_finite()) {
-                return Err(invalid("joint", &j.name, "origin is not finite"));
-            }
-            match (j.kind, &j.limits) {
-                (JointKind::Revolute | JointKind::Prismatic, None) => {
-                    return Err(invalid(
-                        "joint",
-                        &j.name,
-                        "a revolute or prismatic joint needs limits",
-                    ))
-                }
-                (_, Some(l)) => {
-                    if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
-                        return Err(invalid(
-                            "joint",
-                            &j.name,
-                            format!("limits lower {} > upper {}", l.lower, l.upper),
-                        ));
-                    }
-                    if !(l.effort > 0.0) || !(l.velocity > 0.0) {
-                        return Err(invalid(
-                            "joint",
-                            &j.name,
-                            "limit effort and velocity must be positive (use infinity for none)",
-                        ));
-                    }
-                }
-                _ => {}
-            }
-            let f = &j.friction;
-            if !(f.viscous >= 0.0
-                && f.viscous.is_finite()
-                && f.coulomb >= 0.0
-                && f.coulomb.is_finite())
-            {
-                return Err(invalid(
-                    "joint",
-                    &j.name,
-                    "friction coefficients must be finite and non-negative",
-                ));
-            }
-            if let Some(s) = f.stribeck {
-                if !(s.static_friction >= f.coulomb
-                    && s.static_friction.is_finite()
-                    && s.velocity > 0.0
-                    && s.velocity.is_finite())
-                {
-                    return Err(invalid(
-                        "joint",
-                        &j.name,
-                        "Stribeck: static friction must be ≥ Coulomb and the velocity positive",
-                    ));
-                }
-            }
-            if let Some(fl) = j.flexibility {
-                if !(fl.motor_inertia > 0.0
-                    && fl.motor_inertia.is_finite()
-                    && fl.stiffness > 0.0
-                    && fl.stiffness.is_finite()
-                    && fl.damping >= 0.0
-                    && fl.damping.is_finite())
-                {
-                    return Err(invalid(
-                        "joint",
-                        &j.name,
-                        "flexibility needs motor inertia > 0, stiffness > 0, damping ≥ 0",
-                    ));
-                }
-            }
-            if !(j.gear_ratio > 0.0 && j.gear_ratio.is_finite()) {
-                return Err(invalid("joint", &j.name, "gear ratio must be positive"));
-            }
-            if !(j.rotor_inertia >= 0.0 && j.rotor_inertia.is_finite()) {
-                return Err(invalid("joint", &j.name, "rotor inertia must be non-negative"));
-            }
+            check_joint(j)?;
         }
         for l in &links {
             if !names.insert(("l", l.name.clone())) {
                 return Err(invalid("link", &l.name, "name used twice"));
             }
-            if !(l.mass > 0.0 && l.mass.is_finite()) {
-                return Err(invalid(
-                    "link",
-                    &l.name,
-                    format!("mass must be positive, got {}", l.mass),
-                ));
-            }
-            if l.com.iter().any(|v| !v.is_finite()) {
-                return Err(invalid("link", &l.name, "centre of mass is not finite"));
-            }
-            check_inertia(&l.inertia).map_err(|e| invalid("link", &l.name, e.to_string()))?;
+            check_link(l)?;
         }
         let origins = joints
             .iter()
