@@ -238,6 +238,7 @@ pub fn automatic_layer(teach: &ArmData) -> Result<AutomaticLayer> {
 }
 
 /// The tyings and joint training on the tsuji-arm experiment's data.
+// Over 80 lines: a table of fits; each row's settings and its fit read together.
 pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
     let s = ctx.seed;
     // The tsuji-arm experiment's sets: one to teach, one to validate, nine held out.

@@ -255,6 +255,8 @@ pub const PAPER_TABLE3: [[f64; 10]; 2] = [
 type SeedRun = (History, Vec<f64>, Network, History, Vec<f64>, Network);
 
 /// Runs the experiment.
+// Over 80 lines: the paper's protocol in its order (data, ten seeds, minima, Table 3, weights,
+// Fig. 7), each step a few lines on the previous one's results.
 pub fn run(ctx: &Context<'_>) -> Result<(TsujiArmResults, Vec<(String, ArmData)>)> {
     use rayon::prelude::*;
     let s = ctx.seed;

@@ -349,6 +349,8 @@ pub fn all_runs(
 }
 
 /// Runs the experiment.
+// Over 80 lines: the table's protocol in its order (runs, statistics, Fig. 2 slices, the
+// sensitivity sweep), each step a few lines on the previous one's results.
 pub fn run(ctx: &Context<'_>) -> Result<Table1Results> {
     let rows = rows();
     ctx.progress.stage("tsuji-table1: 12 rows × 3 methods × 10 trials", (rows.len() * 30) as u64);

@@ -34,7 +34,7 @@ impl BatchWorkspace {
 }
 
 /// `C ← α A B + β C` for strided `A` (m × k), `B` (k × n), `C` (m × n), bounds checked.
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments)] // BLAS's dgemm signature: shape, α, A and its strides, B, β, C
 fn gemm(
     (m, k, n): (usize, usize, usize),
     a: &[f64],
@@ -220,6 +220,8 @@ impl Network {
     /// # Errors
     /// `dy` not of the forward pass's rows, `grad` not of the parameter count, or a workspace
     /// of another network.
+    // Over 80 lines: one reverse sweep over the compiled ops, each match arm one op's backward
+    // kernel over the block; the arms share the block's strided buffers.
     pub fn batch_backward(
         &self,
         ws: &mut BatchWorkspace,

@@ -68,6 +68,8 @@ impl LevenbergMarquardt {
     /// Allocates the Jacobian once per call and the normal equations per iteration (not for a
     /// real-time loop). An iteration is one
     /// accepted (or final rejected) step.
+    // Over 80 lines: the Jacobian, normal equations, damped retries and stopping rule share the
+    // iteration's matrices.
     pub fn train(&self, net: &mut Network, data: &Dataset, cfg: &TrainConfig) -> Result<History> {
         if data.n_inputs() != net.n_inputs() || data.n_targets() != net.n_outputs() {
             return Err(NnError::Dimension {

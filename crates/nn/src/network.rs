@@ -342,6 +342,7 @@ impl Compiler<'_> {
         Ok(())
     }
 
+    #[allow(clippy::too_many_arguments)] // one node spec's fields, unpacked by the caller's match
     fn affine(
         &mut self,
         kind: Affine,

@@ -221,6 +221,8 @@ impl Trainer {
     /// # Errors
     /// Size mismatches; [`NnError::Diverged`] when the error becomes non-finite or exceeds
     /// `cfg.divergence_limit` (the network keeps the last finite weights).
+    // Over 80 lines: one iteration's passes, divergence check, held-out score, stopping and step
+    // share the trainer's buffers; full batch and on-line differ in two places.
     pub fn train(
         &mut self,
         net: &mut Network,

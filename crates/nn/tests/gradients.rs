@@ -23,6 +23,7 @@ fn arb_pick() -> impl Strategy<Value = Pick> {
 }
 
 /// Builds a random valid spec from picks: every node draws its inputs from what exists.
+// Over 80 lines: one arm per node kind of the spec language.
 fn build(n_inputs: usize, picks: &[Pick], seed: u64) -> NetworkSpec {
     let mut b = NetworkBuilder::new(n_inputs);
     // Sizes of the scalar sources available so far: (source, width).

@@ -22,6 +22,7 @@ fn state(n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     (v(), v(), v())
 }
 
+// Over 80 lines: a listing of benches, one group per algorithm and arm.
 fn bench(c: &mut Criterion) {
     for m in arms() {
         let n = m.chain.dof();

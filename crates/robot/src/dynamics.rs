@@ -193,6 +193,7 @@ pub fn aba(
 
 /// ABA with an optional per-joint armature (reflected rotor inertia) added to the joint's
 /// own inertia.
+#[allow(clippy::too_many_arguments)] // the public `aba`'s arguments plus the armature
 pub(crate) fn aba_unchecked(
     chain: &Chain,
     ws: &mut Workspace,

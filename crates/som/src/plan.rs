@@ -314,59 +314,11 @@ pub fn plan(
     obstacles: &[Obstacle],
     cfg: &PlanConfig,
 ) -> Result<Plan> {
-    if map.dim() != 4 {
-        return Err(PlanError::NotAMotionMap(map.dim()).into());
-    }
-    if chain.dof() != 2 {
-        return Err(
-            PlanError::NotTwoLink { chain: chain.name().to_string(), dof: chain.dof() }.into()
-        );
-    }
-    for o in obstacles {
-        o.validate()?;
-    }
-    if !(from.iter().chain(&to).all(|v| v.is_finite())) {
-        return Err(PlanError::NonFinite.into());
-    }
     let mut arm = ArmGeometry::new(chain);
     let lim = chain.position_limits();
-    if (0..2).any(|i| from[i] < lim[i].0 - 1e-9 || from[i] > lim[i].1 + 1e-9) {
-        return Err(PlanError::StartOutsideLimits(from).into());
-    }
-    let c0 = arm.clearance(&from, obstacles);
-    if c0 <= 0.0 {
-        return Err(PlanError::StartInObstacle(from).into());
-    }
-    if let Some(k) = obstacles.iter().position(|o| o.contains(to)) {
-        return Err(PlanError::GoalInObstacle { goal: to, index: k }.into());
-    }
-    let ik = PlanarTwoLinkIk::from_chain(chain)?;
-    let sols: Vec<[f64; 2]> = ik.solve_plane(to[0], to[1]).as_slice().to_vec();
-    if sols.is_empty() {
-        return Err(PlanError::Unreachable(to).into());
-    }
-    let free_sols: Vec<[f64; 2]> =
-        sols.iter().copied().filter(|q| arm.clearance(q, obstacles) > 0.0).collect();
-    if free_sols.is_empty() {
-        return Err(PlanError::GoalBlocked(to).into());
-    }
-    // Disable neurons: obstacle points looked up with the Cartesian components, and neurons
-    // whose own posture would collide.
+    let free_sols = check_problem(map, chain, &mut arm, (from, to), obstacles)?;
+    let enabled = enabled_neurons(map, &mut arm, obstacles, cfg);
     let n = map.len();
-    let mut enabled = vec![true; n];
-    let spacing = cartesian_spacing(map, cfg.connectivity) / 2.0;
-    for o in obstacles {
-        for p in o.sample_points(spacing) {
-            let c = map.winner_masked(&[f64::NAN, f64::NAN, p[0], p[1]], &CARTESIAN);
-            enabled[c] = false;
-        }
-    }
-    for i in 0..n {
-        let w = map.weight(i);
-        if enabled[i] && arm.clearance(&[w[0], w[1]], obstacles) < cfg.margin {
-            enabled[i] = false;
-        }
-    }
     // Edges of the lattice are usable only if the straight joint-space move between the two
     // neurons' postures is clear: what the path follows is then clear by construction.
     let posture = |i: usize| [map.weight(i)[0], map.weight(i)[1]];
@@ -418,25 +370,8 @@ pub fn plan(
     let mut raw = vec![from];
     raw.extend(neurons.iter().map(|&i| [map.weight(i)[0], map.weight(i)[1]]));
     raw.push(goal_posture);
-    let clamp = |q: [f64; 2]| [q[0].clamp(lim[0].0, lim[0].1), q[1].clamp(lim[1].0, lim[1].1)];
-    let raw: Vec<[f64; 2]> = raw.into_iter().map(clamp).collect();
-    let raw_clear = path_clearance(&mut arm, &raw, obstacles, cfg.check_step);
-    let (waypoints, min_clearance, smoothed) = if cfg.smoothing > 1 && raw.len() > 2 {
-        let s = smooth(&raw, cfg.smoothing);
-        let sc = path_clearance(&mut arm, &s, obstacles, cfg.check_step);
-        if sc > 0.0 || sc >= raw_clear {
-            (s, sc, true)
-        } else {
-            (raw, raw_clear, false)
-        }
-    } else {
-        (raw, raw_clear, false)
-    };
-    let mut times = vec![0.0];
-    for w in waypoints.windows(2) {
-        let dt = (w[1][0] - w[0][0]).abs().max((w[1][1] - w[0][1]).abs()) / cfg.speed.max(1e-9);
-        times.push(times.last().expect("non-empty") + dt);
-    }
+    let (waypoints, min_clearance, smoothed) = waypoints(&mut arm, &lim, raw, obstacles, cfg);
+    let times = timestamps(&waypoints, cfg.speed);
     Ok(Plan {
         length: path_length(&waypoints),
         neurons,
@@ -448,6 +383,114 @@ pub fn plan(
         goal_posture,
         waypoints,
     })
+}
+
+/// When each waypoint is reached, every joint moving at most at `speed` (rad/s).
+fn timestamps(waypoints: &[[f64; 2]], speed: f64) -> Vec<f64> {
+    let mut times = vec![0.0];
+    for w in waypoints.windows(2) {
+        let dt = (w[1][0] - w[0][0]).abs().max((w[1][1] - w[0][1]).abs()) / speed.max(1e-9);
+        times.push(times.last().expect("non-empty") + dt);
+    }
+    times
+}
+
+/// The problem's checks that need no map search; the goal postures clear of the obstacles.
+fn check_problem(
+    map: &Som,
+    chain: &Chain,
+    arm: &mut ArmGeometry,
+    (from, to): ([f64; 2], [f64; 2]),
+    obstacles: &[Obstacle],
+) -> Result<Vec<[f64; 2]>> {
+    if map.dim() != 4 {
+        return Err(PlanError::NotAMotionMap(map.dim()).into());
+    }
+    if chain.dof() != 2 {
+        return Err(
+            PlanError::NotTwoLink { chain: chain.name().to_string(), dof: chain.dof() }.into()
+        );
+    }
+    for o in obstacles {
+        o.validate()?;
+    }
+    if !(from.iter().chain(&to).all(|v| v.is_finite())) {
+        return Err(PlanError::NonFinite.into());
+    }
+    let lim = chain.position_limits();
+    if (0..2).any(|i| from[i] < lim[i].0 - 1e-9 || from[i] > lim[i].1 + 1e-9) {
+        return Err(PlanError::StartOutsideLimits(from).into());
+    }
+    let c0 = arm.clearance(&from, obstacles);
+    if c0 <= 0.0 {
+        return Err(PlanError::StartInObstacle(from).into());
+    }
+    if let Some(k) = obstacles.iter().position(|o| o.contains(to)) {
+        return Err(PlanError::GoalInObstacle { goal: to, index: k }.into());
+    }
+    let ik = PlanarTwoLinkIk::from_chain(chain)?;
+    let sols: Vec<[f64; 2]> = ik.solve_plane(to[0], to[1]).as_slice().to_vec();
+    if sols.is_empty() {
+        return Err(PlanError::Unreachable(to).into());
+    }
+    let free_sols: Vec<[f64; 2]> =
+        sols.iter().copied().filter(|q| arm.clearance(q, obstacles) > 0.0).collect();
+    if free_sols.is_empty() {
+        return Err(PlanError::GoalBlocked(to).into());
+    }
+    Ok(free_sols)
+}
+
+/// Which neurons stay enabled: not the winners of obstacle points (looked up with the
+/// Cartesian components), nor those whose own posture comes within the margin of an obstacle.
+fn enabled_neurons(
+    map: &Som,
+    arm: &mut ArmGeometry,
+    obstacles: &[Obstacle],
+    cfg: &PlanConfig,
+) -> Vec<bool> {
+    let n = map.len();
+    let mut enabled = vec![true; n];
+    let spacing = cartesian_spacing(map, cfg.connectivity) / 2.0;
+    for o in obstacles {
+        for p in o.sample_points(spacing) {
+            let c = map.winner_masked(&[f64::NAN, f64::NAN, p[0], p[1]], &CARTESIAN);
+            enabled[c] = false;
+        }
+    }
+    for i in 0..n {
+        let w = map.weight(i);
+        if enabled[i] && arm.clearance(&[w[0], w[1]], obstacles) < cfg.margin {
+            enabled[i] = false;
+        }
+    }
+    enabled
+}
+
+/// The waypoints from the start through the neurons' postures to the goal posture, clamped to
+/// the limits and smoothed where smoothing keeps them clear; their smallest clearance, and
+/// whether they were smoothed.
+fn waypoints(
+    arm: &mut ArmGeometry,
+    lim: &[(f64, f64)],
+    raw: Vec<[f64; 2]>,
+    obstacles: &[Obstacle],
+    cfg: &PlanConfig,
+) -> (Vec<[f64; 2]>, f64, bool) {
+    let clamp = |q: [f64; 2]| [q[0].clamp(lim[0].0, lim[0].1), q[1].clamp(lim[1].0, lim[1].1)];
+    let raw: Vec<[f64; 2]> = raw.into_iter().map(clamp).collect();
+    let raw_clear = path_clearance(arm, &raw, obstacles, cfg.check_step);
+    if cfg.smoothing > 1 && raw.len() > 2 {
+        let s = smooth(&raw, cfg.smoothing);
+        let sc = path_clearance(arm, &s, obstacles, cfg.check_step);
+        if sc > 0.0 || sc >= raw_clear {
+            (s, sc, true)
+        } else {
+            (raw, raw_clear, false)
+        }
+    } else {
+        (raw, raw_clear, false)
+    }
 }
 
 /// Mean Cartesian distance between neighbouring neurons: the map's resolution.

@@ -11,6 +11,8 @@ use super::{Coulomb, Extra, LayerSpec, LayerWorkspace, Monomial, Rigid, Terms, T
 use crate::error::Result;
 
 impl Rigid {
+    // Over 80 lines: the reduction in its order (augmented regressor on seeded states, base
+    // parameters, K, product units), each step on the previous step's matrices.
     pub(super) fn new(chain: &Chain, gravity: Vector3<f64>, spec: &LayerSpec) -> Result<Self> {
         let n = chain.dof();
         let terms = spec.terms;
@@ -96,7 +98,7 @@ impl Rigid {
     }
 
     /// The augmented regressor `[Y | armature | viscous | Coulomb]` at one state.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)] // the state (q, q̇, q̈), the terms and three outputs
     pub(super) fn augmented(
         &self,
         ws: &mut Workspace,

@@ -112,6 +112,16 @@ pub enum Stopping {
     },
 }
 
+impl Stopping {
+    /// Non-improving iterations tolerated before stopping (`usize::MAX`: never stop early).
+    pub fn patience(self) -> usize {
+        match self {
+            Stopping::Iterations => usize::MAX,
+            Stopping::GeneralizationIndex { patience } | Stopping::HeldOut { patience } => patience,
+        }
+    }
+}
+
 /// How [`Preorganized::fit`](crate::Preorganized::fit) trains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainSpec {

@@ -94,6 +94,8 @@ impl Preorganized {
 
     /// The joint stage: `[θ/s | network parameters]` optimised as one vector, the weights of
     /// the stopping rule's minimum kept.
+    // Over 80 lines: one iteration's pass, divergence check, validation, stopping rule and step
+    // share the loop's state (the optimised vector, its best copy, the history).
     fn train_jointly(
         &mut self,
         train: &Samples,
@@ -119,32 +121,13 @@ impl Preorganized {
         mask.extend_from_slice(res.network.trainable());
         let mut step = Step::new(spec.optimizer, &mask, train.len(), n_out, kp)?;
         let known = self.known.as_ref();
-        let w = known.map_or(0, |k| k.layer.width());
-        let mut j = Joint {
-            pass: Pass { known, sigma: &sigma, din: 3 * self.dof, n_out, kp },
-            s: &s,
-            psi: vec![0.0; w],
-            theta: vec![0.0; kp],
-            buf: PassBuffers {
-                net_ws: res.network.workspace(),
-                batch: res.network.batch_workspace(BLOCK)?,
-                yb: vec![0.0; BLOCK * n_out],
-                dyb: vec![0.0; BLOCK * n_out],
-                g_psi: vec![0.0; w],
-                tau_k: vec![0.0; n_out],
-                y: vec![0.0; n_out],
-                sse: vec![0.0; n_out],
-            },
-        };
+        let pass = Pass { known, sigma: &sigma, din: 3 * self.dof, n_out, kp };
+        let mut j = Joint::new(pass, &s, &res.network)?;
         let mut grad = vec![0.0; kp + np];
         let mut g_theta = vec![0.0; kp];
         let mut best = all.clone();
         let mut kept = 0;
-        let patience = match spec.stopping {
-            Stopping::Iterations => usize::MAX,
-            Stopping::GeneralizationIndex { patience } | Stopping::HeldOut { patience } => patience,
-        };
-        let mut stopping = EarlyStopping::new(patience);
+        let mut stopping = EarlyStopping::new(spec.stopping.patience());
         let mut first_error = f64::NAN;
         let mut history = Vec::new();
         for it in 0..spec.iterations {
@@ -408,7 +391,29 @@ struct Joint<'a> {
     buf: PassBuffers,
 }
 
-impl Joint<'_> {
+impl<'a> Joint<'a> {
+    /// The pass's buffers for `network`, sized once.
+    fn new(pass: Pass<'a>, s: &'a [f64], network: &Network) -> Result<Self> {
+        let (n_out, kp) = (pass.n_out, pass.kp);
+        let w = pass.known.map_or(0, |k| k.layer.width());
+        Ok(Joint {
+            pass,
+            s,
+            psi: vec![0.0; w],
+            theta: vec![0.0; kp],
+            buf: PassBuffers {
+                net_ws: network.workspace(),
+                batch: network.batch_workspace(BLOCK)?,
+                yb: vec![0.0; BLOCK * n_out],
+                dyb: vec![0.0; BLOCK * n_out],
+                g_psi: vec![0.0; w],
+                tau_k: vec![0.0; n_out],
+                y: vec![0.0; n_out],
+                sse: vec![0.0; n_out],
+            },
+        })
+    }
+
     /// θ = s ⊙ θ' and ψ(θ) from the optimised vector.
     fn set_weights(&mut self, all: &[f64]) {
         for c in 0..self.pass.kp {

@@ -2,86 +2,28 @@
 //! has no element for.
 
 use nalgebra::Isometry3;
+use urdf_rs as u;
 
-use crate::chain::{Chain, JointKind};
+use crate::chain::{Chain, Joint, JointKind, Link};
 
 /// Writes a chain as URDF text (with `urdf-rs`), plus `<neuromotor>` elements for the drive data
 /// URDF has no element for. The tool frame becomes a massless link `<name>_tool` on a fixed joint.
 pub fn to_urdf(chain: &Chain) -> String {
-    use urdf_rs as u;
-    let to_pose = |iso: &Isometry3<f64>| {
-        let (r, p, y) = iso.rotation.euler_angles();
-        u::Pose { xyz: u::Vec3(iso.translation.vector.into()), rpy: u::Vec3([r, p, y]) }
-    };
-    let mut links = vec![u::Link {
-        name: chain.base_name().to_string(),
-        inertial: u::Inertial::default(),
-        visual: vec![],
-        collision: vec![],
-    }];
-    for l in chain.links() {
-        let i = &l.inertia;
-        links.push(u::Link {
-            name: l.name.clone(),
-            inertial: u::Inertial {
-                origin: u::Pose { xyz: u::Vec3(l.com.into()), rpy: u::Vec3([0.0; 3]) },
-                mass: u::Mass { value: l.mass },
-                inertia: u::Inertia {
-                    ixx: i[(0, 0)],
-                    ixy: i[(0, 1)],
-                    ixz: i[(0, 2)],
-                    iyy: i[(1, 1)],
-                    iyz: i[(1, 2)],
-                    izz: i[(2, 2)],
-                },
-            },
-            visual: vec![],
-            collision: vec![],
-        });
-    }
+    let mut links = vec![massless(chain.base_name())];
+    links.extend(chain.links().iter().map(link));
     let mut joints = Vec::new();
-    let mut parent = chain.base_name().to_string();
+    let mut parent = chain.base_name();
     for (j, l) in chain.joints().iter().zip(chain.links()) {
-        let limit = j.limits.map_or(u::JointLimit::default(), |lim| u::JointLimit {
-            lower: lim.lower,
-            upper: lim.upper,
-            effort: lim.effort,
-            velocity: lim.velocity,
-            ..u::JointLimit::default()
-        });
-        joints.push(u::Joint {
-            name: j.name.clone(),
-            joint_type: match j.kind {
-                JointKind::Revolute => u::JointType::Revolute,
-                JointKind::Continuous => u::JointType::Continuous,
-                JointKind::Prismatic => u::JointType::Prismatic,
-            },
-            origin: to_pose(&j.origin),
-            parent: u::LinkName { link: parent.clone() },
-            child: u::LinkName { link: l.name.clone() },
-            axis: u::Axis { xyz: u::Vec3(j.axis.into()) },
-            limit,
-            calibration: None,
-            dynamics: (!(j.friction.viscous == 0.0 && j.friction.coulomb == 0.0)).then_some(
-                u::Dynamics { damping: j.friction.viscous, friction: j.friction.coulomb },
-            ),
-            mimic: None,
-            safety_controller: None,
-        });
-        parent = l.name.clone();
+        joints.push(joint(j, parent, &l.name));
+        parent = &l.name;
     }
     let tool_name = format!("{}_tool", chain.name());
-    links.push(u::Link {
-        name: tool_name.clone(),
-        inertial: u::Inertial::default(),
-        visual: vec![],
-        collision: vec![],
-    });
+    links.push(massless(&tool_name));
     joints.push(u::Joint {
         name: format!("{}_tool_joint", chain.name()),
         joint_type: u::JointType::Fixed,
         origin: to_pose(chain.tool()),
-        parent: u::LinkName { link: parent },
+        parent: u::LinkName { link: parent.to_string() },
         child: u::LinkName { link: tool_name },
         axis: u::Axis::default(),
         limit: u::JointLimit::default(),
@@ -98,31 +40,7 @@ pub fn to_urdf(chain: &Chain) -> String {
         materials: vec![],
     };
     let mut text = u::write_to_string(&robot).expect("a chain always serialises");
-    let mut ext = String::new();
-    for j in chain.joints() {
-        let mut attrs = String::new();
-        if j.gear_ratio != 1.0 {
-            attrs.push_str(&format!(" gear_ratio=\"{:?}\"", j.gear_ratio));
-        }
-        if j.rotor_inertia != 0.0 {
-            attrs.push_str(&format!(" rotor_inertia=\"{:?}\"", j.rotor_inertia));
-        }
-        if let Some(f) = j.flexibility {
-            attrs.push_str(&format!(
-                " motor_inertia=\"{:?}\" stiffness=\"{:?}\" damping=\"{:?}\"",
-                f.motor_inertia, f.stiffness, f.damping
-            ));
-        }
-        if let Some(s) = j.friction.stribeck {
-            attrs.push_str(&format!(
-                " stribeck_static=\"{:?}\" stribeck_velocity=\"{:?}\"",
-                s.static_friction, s.velocity
-            ));
-        }
-        if !attrs.is_empty() {
-            ext.push_str(&format!("  <neuromotor joint=\"{}\"{attrs}/>\n", j.name));
-        }
-    }
+    let ext: String = chain.joints().iter().map(drive_element).collect();
     if let Some(pos) = text.rfind("</robot>") {
         text.insert_str(pos, &ext);
     }
@@ -130,4 +48,95 @@ pub fn to_urdf(chain: &Chain) -> String {
     out.push_str(&text);
     out.push('\n');
     out
+}
+
+fn to_pose(iso: &Isometry3<f64>) -> u::Pose {
+    let (r, p, y) = iso.rotation.euler_angles();
+    u::Pose { xyz: u::Vec3(iso.translation.vector.into()), rpy: u::Vec3([r, p, y]) }
+}
+
+fn massless(name: &str) -> u::Link {
+    u::Link {
+        name: name.to_string(),
+        inertial: u::Inertial::default(),
+        visual: vec![],
+        collision: vec![],
+    }
+}
+
+fn link(l: &Link) -> u::Link {
+    let i = &l.inertia;
+    u::Link {
+        name: l.name.clone(),
+        inertial: u::Inertial {
+            origin: u::Pose { xyz: u::Vec3(l.com.into()), rpy: u::Vec3([0.0; 3]) },
+            mass: u::Mass { value: l.mass },
+            inertia: u::Inertia {
+                ixx: i[(0, 0)],
+                ixy: i[(0, 1)],
+                ixz: i[(0, 2)],
+                iyy: i[(1, 1)],
+                iyz: i[(1, 2)],
+                izz: i[(2, 2)],
+            },
+        },
+        visual: vec![],
+        collision: vec![],
+    }
+}
+
+fn joint(j: &Joint, parent: &str, child: &str) -> u::Joint {
+    let limit = j.limits.map_or(u::JointLimit::default(), |lim| u::JointLimit {
+        lower: lim.lower,
+        upper: lim.upper,
+        effort: lim.effort,
+        velocity: lim.velocity,
+        ..u::JointLimit::default()
+    });
+    u::Joint {
+        name: j.name.clone(),
+        joint_type: match j.kind {
+            JointKind::Revolute => u::JointType::Revolute,
+            JointKind::Continuous => u::JointType::Continuous,
+            JointKind::Prismatic => u::JointType::Prismatic,
+        },
+        origin: to_pose(&j.origin),
+        parent: u::LinkName { link: parent.to_string() },
+        child: u::LinkName { link: child.to_string() },
+        axis: u::Axis { xyz: u::Vec3(j.axis.into()) },
+        limit,
+        calibration: None,
+        dynamics: (!(j.friction.viscous == 0.0 && j.friction.coulomb == 0.0))
+            .then_some(u::Dynamics { damping: j.friction.viscous, friction: j.friction.coulomb }),
+        mimic: None,
+        safety_controller: None,
+    }
+}
+
+/// The `<neuromotor>` element of a joint's drive data, or nothing when it has none.
+fn drive_element(j: &Joint) -> String {
+    let mut attrs = String::new();
+    if j.gear_ratio != 1.0 {
+        attrs.push_str(&format!(" gear_ratio=\"{:?}\"", j.gear_ratio));
+    }
+    if j.rotor_inertia != 0.0 {
+        attrs.push_str(&format!(" rotor_inertia=\"{:?}\"", j.rotor_inertia));
+    }
+    if let Some(f) = j.flexibility {
+        attrs.push_str(&format!(
+            " motor_inertia=\"{:?}\" stiffness=\"{:?}\" damping=\"{:?}\"",
+            f.motor_inertia, f.stiffness, f.damping
+        ));
+    }
+    if let Some(s) = j.friction.stribeck {
+        attrs.push_str(&format!(
+            " stribeck_static=\"{:?}\" stribeck_velocity=\"{:?}\"",
+            s.static_friction, s.velocity
+        ));
+    }
+    if attrs.is_empty() {
+        String::new()
+    } else {
+        format!("  <neuromotor joint=\"{}\"{attrs}/>\n", j.name)
+    }
 }

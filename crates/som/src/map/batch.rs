@@ -98,6 +98,8 @@ impl Som {
     /// Batch training (Kohonen's batch map): each epoch assigns every sample to its winner (in
     /// parallel, deterministically) and sets each weight to the neighbourhood-weighted mean of
     /// the samples; the neighbourhood size follows `neighbourhood.size` over the epochs.
+    // Over 80 lines: one epoch's winners, per-neuron sums, separable smoothing and update share
+    // the epoch's buffers.
     pub fn train_batch(
         &mut self,
         data: &[f64],
@@ -206,6 +208,7 @@ impl Som {
 
 /// Separable neighbourhood smoothing on a 2-D square lattice: `out_i = Σ_c h(c, i) v_c` with
 /// `h = f(dr) f(dc)`, as two one-dimensional passes.
+#[allow(clippy::too_many_arguments)] // the lattice's shape, the kernel, and the buffers
 pub(super) fn smooth_square(
     rows: usize,
     cols: usize,

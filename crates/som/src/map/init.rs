@@ -103,42 +103,7 @@ impl Som {
                 pca_init(&lattice, dim, d, &mut weights)?;
             }
             Init::PerComponent(rules) => {
-                if rules.len() != dim {
-                    return Err(SomError::Dimension {
-                        what: "init.per_component rules",
-                        expected: dim,
-                        got: rules.len(),
-                    });
-                }
-                for (k, rule) in rules.iter().enumerate() {
-                    for i in 0..n {
-                        weights[i * dim + k] = match *rule {
-                            ComponentInit::Random { low, high } => {
-                                check_range(&format!("init.per_component[{k}]"), low, high)?;
-                                if high > low {
-                                    rng.random_range(low..high)
-                                } else {
-                                    low
-                                }
-                            }
-                            ComponentInit::Grid { axis, low, high } => {
-                                let ext = *lattice.dims().get(axis).ok_or_else(|| {
-                                    config(
-                                        format!("init.per_component[{k}].axis"),
-                                        format!("lattice has {} axes", lattice.dims().len()),
-                                    )
-                                })?;
-                                let c = lattice.coords(i)[axis];
-                                if ext > 1 {
-                                    low + (high - low) * c as f64 / (ext - 1) as f64
-                                } else {
-                                    0.5 * (low + high)
-                                }
-                            }
-                            ComponentInit::Constant(v) => v,
-                        };
-                    }
-                }
+                per_component(&lattice, dim, rules, &mut rng, &mut weights)?
             }
             Init::Given(w) => {
                 if w.len() != n * dim {
@@ -164,6 +129,54 @@ impl Som {
             labels: vec![],
         })
     }
+}
+
+/// [`Init::PerComponent`]: each component by its own rule.
+fn per_component(
+    lattice: &Lattice,
+    dim: usize,
+    rules: &[ComponentInit],
+    rng: &mut ChaCha8Rng,
+    weights: &mut [f64],
+) -> Result<()> {
+    let n = lattice.len();
+    if rules.len() != dim {
+        return Err(SomError::Dimension {
+            what: "init.per_component rules",
+            expected: dim,
+            got: rules.len(),
+        });
+    }
+    for (k, rule) in rules.iter().enumerate() {
+        for i in 0..n {
+            weights[i * dim + k] = match *rule {
+                ComponentInit::Random { low, high } => {
+                    check_range(&format!("init.per_component[{k}]"), low, high)?;
+                    if high > low {
+                        rng.random_range(low..high)
+                    } else {
+                        low
+                    }
+                }
+                ComponentInit::Grid { axis, low, high } => {
+                    let ext = *lattice.dims().get(axis).ok_or_else(|| {
+                        config(
+                            format!("init.per_component[{k}].axis"),
+                            format!("lattice has {} axes", lattice.dims().len()),
+                        )
+                    })?;
+                    let c = lattice.coords(i)[axis];
+                    if ext > 1 {
+                        low + (high - low) * c as f64 / (ext - 1) as f64
+                    } else {
+                        0.5 * (low + high)
+                    }
+                }
+                ComponentInit::Constant(v) => v,
+            };
+        }
+    }
+    Ok(())
 }
 
 pub(super) fn check_range(field: &str, low: f64, high: f64) -> Result<()> {
