@@ -61,8 +61,11 @@ pub enum SomError {
 #[non_exhaustive]
 pub enum PlanError {
     /// An obstacle with non-finite values, a non-positive radius or `min ≥ max`.
-    #[error("invalid obstacle {0:?} (finite values, positive radius, min < max)")]
-    InvalidObstacle(crate::plan::Obstacle),
+    #[error("obstacle {index} is invalid (it needs finite values, a positive radius, min < max)")]
+    InvalidObstacle {
+        /// Its index in the list given.
+        index: usize,
+    },
     /// The map is not a motion map.
     #[error("a motion map has 4 components (θ1, θ2, x, y); this one has {0}")]
     NotAMotionMap(usize),

@@ -60,20 +60,15 @@ fn segments_intersect(a: P2, b: P2, c: P2, d: P2) -> bool {
 }
 
 impl Obstacle {
-    /// Checks the shape.
-    pub fn validate(&self) -> Result<()> {
-        let ok = match *self {
+    /// Whether the shape is valid: finite values, a positive radius, `min < max`.
+    pub fn is_valid(&self) -> bool {
+        match *self {
             Obstacle::Circle { center, radius } => {
                 center.iter().all(|v| v.is_finite()) && radius > 0.0 && radius.is_finite()
             }
             Obstacle::Box { min, max } => {
                 min.iter().chain(&max).all(|v| v.is_finite()) && min[0] < max[0] && min[1] < max[1]
             }
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err(PlanError::InvalidObstacle(*self).into())
         }
     }
 
@@ -411,8 +406,8 @@ fn check_problem(
             PlanError::NotTwoLink { chain: chain.name().to_string(), dof: chain.dof() }.into()
         );
     }
-    for o in obstacles {
-        o.validate()?;
+    if let Some(index) = obstacles.iter().position(|o| !o.is_valid()) {
+        return Err(PlanError::InvalidObstacle { index }.into());
     }
     if !(from.iter().chain(&to).all(|v| v.is_finite())) {
         return Err(PlanError::NonFinite.into());

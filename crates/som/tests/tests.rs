@@ -424,7 +424,7 @@ mod planning {
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("invalid obstacle"), "{e}");
+        assert!(e.contains("obstacle 0 is invalid"), "{e}");
     }
 
     #[test]
