@@ -1,6 +1,7 @@
 //! Feedback-error learning (Kawato; Newton & Xu's Eq. 1): `τ = τ_net + u`, each joint's network
 //! trained on-line after every control cycle toward `τ̂ = τ_net + s`, where `s` is the feedback
 //! teaching signal (the PD part of the PID output, as Newton & Xu recommend, or all of it).
+//! Our reading of the paper: docs/papers.md, Newton & Xu Eq. 1, "The networks".
 
 use neuromotor_nn::{
     Activation, FilterKind, Init, Network, NetworkBuilder, Source, Workspace as NetWs,

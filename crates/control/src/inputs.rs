@@ -1,6 +1,7 @@
 //! What a feedback-error-learning network sees: input features computed from the reference
 //! motion (the preprocessed inputs of Newton & Xu's Table 1, the Tsuji–Ito products, or terms
-//! of any arm's base regressor), evaluated each control tick without allocating.
+//! of any arm's base regressor), evaluated each control tick without allocating
+//! (docs/papers.md, Newton & Xu Table 1).
 
 use nalgebra::{DMatrix, Vector3};
 use neuromotor_robot::{regressor, BaseParameters, Chain, Workspace};

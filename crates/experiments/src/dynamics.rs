@@ -22,7 +22,7 @@ pub const NAME: &str = "dynamics";
 pub const TITLE: &str =
     "Rigid-body dynamics: closed form, energy conservation, round trips, SM² drive";
 
-/// RNEA against the closed-form Tsuji–Ito model (DESIGN.md).
+/// RNEA against the closed-form Tsuji–Ito model (docs/papers.md, Tsuji & Ito Eqs. 7–11).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ClosedForm {
     /// Random states compared.

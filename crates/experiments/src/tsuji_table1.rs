@@ -33,7 +33,7 @@ pub const DBD: (f64, f64, f64, f64) = (0.002, 0.0002, 0.2, 0.7);
 /// Adam's learning rate.
 pub const ADAM_LR: f64 = 0.01;
 
-/// Eq. 5 in our reading (DESIGN.md).
+/// Eq. 5 in our reading (docs/papers.md, Tsuji & Ito Eq. 5).
 pub fn eq5(x1: f64, x2: f64) -> f64 {
     2.0 * (x1 + x2).sin() - 2.0 * (x1 - 2.0 * x2).sin()
         + (2.0 * x1 - x2).cos()

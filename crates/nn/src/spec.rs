@@ -28,7 +28,7 @@ pub enum FilterKind {
     /// One-step delay `z⁻¹`.
     Delay,
     /// Differential moving average `scale · (1 − z⁻ᵇ) / b` (Newton & Xu's Experiment II with
-    /// `scale = 1`).
+    /// `scale = 1`; docs/papers.md, Newton & Xu Eq. 5).
     DiffMovingAverage {
         /// Window `b`, in ticks (≥ 1).
         b: usize,

@@ -4,7 +4,7 @@ use neuromotor_robot::*;
 
 use crate::common::*;
 
-/// The closed-form model of DESIGN.md for the Tsuji–Ito arm.
+/// The closed-form model of the Tsuji–Ito arm (docs/papers.md, Tsuji & Ito Eqs. 7–11).
 fn tsuji_closed_form(q: &[f64], qd: &[f64], qdd: &[f64]) -> [f64; 2] {
     let (c2, s2) = (q[1].cos(), q[1].sin());
     let m11 = p::P1 + 2.0 * p::P3 * c2;

@@ -1,6 +1,6 @@
 //! The motion map of a planar 2-link arm (Saxon & Mukerjee, reproduced by Sayers): a 2-D map
 //! over the 4-D input (θ1, θ2, x, y) of random joint configurations and the end-effector
-//! positions they reach.
+//! positions they reach (docs/papers.md, "The motion map").
 
 use neuromotor_robot::{tool_position, Chain, Workspace};
 use rand::{Rng, SeedableRng};

@@ -1,7 +1,8 @@
 //! Path planning on a motion map (Saxon & Mukerjee, Sayers Fig. 5.2): obstacles disable
 //! neurons, a wavefront from the goal neuron scores the rest, and the path follows rising
 //! scores from the start neuron. The result is turned into a timed joint trajectory and checked
-//! against the true arm geometry.
+//! against the true arm geometry. What we add to the paper's description: docs/papers.md,
+//! "Saxon & Mukerjee's planner".
 
 use std::collections::{BinaryHeap, VecDeque};
 

@@ -11,7 +11,8 @@
 //! joints so that they are the base parameters ([`Tying::Base`]), the standard per-link
 //! parameters ([`Tying::Physical`]), or standard parameters that stay physically consistent by
 //! construction ([`Tying::Consistent`]: each link's 4×4 pseudo-inertia is `L Lᵀ`, friction and
-//! armature are squares).
+//! armature are squares). The paper's layer and how we generalise it: docs/papers.md,
+//! Tsuji & Ito Fig. 4.
 
 use nalgebra::{DMatrix, Vector3};
 use neuromotor_robot::{BaseParameters, Chain, Workspace};

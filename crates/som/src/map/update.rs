@@ -1,5 +1,6 @@
 //! On-line training: Kohonen's update of the winner's neighbourhood (a separable fast path
-//! for Gaussian and square neighbourhoods on square lattices), a step, a training loop.
+//! for Gaussian and square neighbourhoods on square lattices), a step, a training loop
+//! (docs/papers.md, "Kohonen's rule and schedules").
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
