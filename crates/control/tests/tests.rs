@@ -142,6 +142,28 @@ fn tsuji_plant() -> RigidArm {
 }
 
 #[test]
+fn random_joint_moves_stay_in_their_box_and_repeat_with_their_seed() {
+    let limits = vec![(-1.0, 0.5), (0.2, 1.5)];
+    let moves = |seed| {
+        RandomMoves::new(JointBox { limits: limits.clone() }, &[1.0, 1.0], 0.2, &[0.0, 0.5], seed)
+            .unwrap()
+            .sequence(&[0.0, 0.5], 20)
+            .unwrap()
+    };
+    let (a, b, c) = (moves(3), moves(3), moves(4));
+    let ends = |s: &Sequence| -> Vec<Vec<f64>> {
+        s.moves().iter().map(|m| m.q0.iter().zip(&m.dq).map(|(x, d)| x + d).collect()).collect()
+    };
+    assert_eq!(ends(&a), ends(&b), "same seed, same moves");
+    assert_ne!(ends(&a), ends(&c), "another seed, other moves");
+    for e in ends(&a) {
+        for (v, (lo, hi)) in e.iter().zip(&limits) {
+            assert!(v >= lo && v < hi, "{v} outside [{lo}, {hi})");
+        }
+    }
+}
+
+#[test]
 fn computed_torque_with_the_true_model_tracks_closely() {
     let m = models::tsuji_ito();
     let mut ct =

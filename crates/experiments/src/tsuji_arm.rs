@@ -6,8 +6,8 @@
 
 use nalgebra::{DMatrix, DVector};
 use neuromotor_nn::{
-    Activation, Dataset, DeltaBarDelta, Function, Init, Network, NetworkBuilder, Optimizer, Source,
-    TrainConfig, Trainer,
+    Activation, Dataset, DeltaBarDelta, EarlyStopping, Function, Init, Network, NetworkBuilder,
+    Optimizer, Source, TrainConfig, Trainer, Verdict,
 };
 use neuromotor_robot::models::tsuji_ito_params as tp;
 use serde::{Deserialize, Serialize};
@@ -198,7 +198,9 @@ pub fn train(
         }
     }
     let mut h = History { train: vec![], g: vec![], validation: vec![], to_005: None };
-    let mut best = (f64::INFINITY, net.params().to_vec());
+    // Every iteration runs (Fig. 6 shows the whole curve); the rule only keeps the minimum of G.
+    let mut at_min_g = EarlyStopping::new(usize::MAX);
+    let mut best = net.params().to_vec();
     let cfg = TrainConfig { max_iterations: 1, ..TrainConfig::default() };
     let mut ws = net.workspace();
     for it in 0..iterations {
@@ -217,12 +219,12 @@ pub fn train(
         if e < 0.05 && h.to_005.is_none() {
             h.to_005 = Some(it);
         }
-        if g < best.0 {
-            best = (g, net.params().to_vec());
+        if at_min_g.observe(it, g) == Verdict::Improved {
+            best.copy_from_slice(net.params());
         }
         trainer.train(net, &mut opt as &mut dyn Optimizer, &data, None, &cfg)?;
     }
-    Ok((h, best.1))
+    Ok((h, best))
 }
 
 /// Everything measured.

@@ -3,6 +3,21 @@
 use neuromotor_experiments::{dynamics, find, Context, NoProgress, EXPERIMENTS};
 
 #[test]
+fn data_sets_are_found_in_the_context_s_folders_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    std::fs::create_dir_all(a.join("icub-arm-dynamics")).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    std::fs::write(b.join("x.csv"), "q1\n").unwrap();
+    let dirs = [a.clone(), b.clone()];
+    let ctx = Context { data_dirs: &dirs, ..Context::new(&NoProgress, 1) };
+    assert_eq!(ctx.find_data("icub-arm-dynamics"), Some(a.join("icub-arm-dynamics")));
+    assert_eq!(ctx.find_data("x.csv"), Some(b.join("x.csv")));
+    assert_eq!(ctx.find_data("missing.csv"), None);
+    assert_eq!(Context::new(&NoProgress, 1).find_data("x.csv"), None);
+}
+
+#[test]
 fn same_seed_same_results() {
     let ctx = Context::new(&NoProgress, 7);
     let a = (find("dynamics").unwrap().run)(&ctx).unwrap();

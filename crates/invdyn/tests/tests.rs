@@ -263,11 +263,11 @@ fn least_squares_reports_parameters_the_data_do_not_excite() {
     }
     let data = Samples { dof: 2, outputs: 2, x, y };
     for tying in [Tying::Base, Tying::Free] {
-        let e = layer(&m.chain, &m.gravity, Terms::NONE, tying)
-            .least_squares(&data)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("not identifiable"), "{e}");
+        let err = layer(&m.chain, &m.gravity, Terms::NONE, tying).least_squares(&data).unwrap_err();
+        // The error is typed: a caller gets the parameters it cannot identify, not a sentence.
+        let InvdynError::NotIdentifiable { parameters, .. } = &err else { panic!("{err}") };
+        assert!(!parameters.is_empty(), "{err}");
+        assert!(err.to_string().contains("not identifiable"), "{err}");
     }
     // Too few rows for the parameters.
     let few = data.select(&[0]);
