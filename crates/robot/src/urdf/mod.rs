@@ -47,10 +47,10 @@ pub fn load_urdf_with(path: impl AsRef<Path>, opt: &UrdfOptions) -> Result<Chain
 
 /// Parses URDF text; `file` names it in errors.
 ///
-/// Four stages: [`scan`] reads what `urdf-rs` does not keep (source lines, joint types, the
-/// `<neuromotor>` drive data) and refuses unsupported elements; `urdf-rs` reads the rest;
-/// [`tree::Tree`] finds the root and the path of joints to the tip; [`build`] turns the path
-/// into joints and links, lumping fixed children into their parent body.
+/// Four stages: an XML pass reads what `urdf-rs` does not keep (source lines, joint types,
+/// the `<neuromotor>` drive data) and refuses unsupported elements; `urdf-rs` reads the rest;
+/// the tree's root and the path of joints to the tip are found; the path becomes joints and
+/// links, fixed children lumped into their parent body.
 pub fn parse_urdf(text: &str, file: &str, opt: &UrdfOptions) -> Result<Chain> {
     let src = Source { file };
     let scan = scan::scan(text, &src)?;
