@@ -109,26 +109,12 @@ fn stochastic_moves_pass_the_critical_difference_and_reach_the_workspace() {
         let lim = m.chain.position_limits();
         assert!(q.iter().zip(&lim).all(|(v, l)| *v >= l.0 - 1e-9 && *v <= l.1 + 1e-9));
     }
-    let a = Stochastic::new(
-        PolarEndpoints::new(&m.chain, ws, &[0.35; 3]).unwrap(),
-        &[0.35, 0.35, 0.45],
-        1.0,
-        &q0,
-        3,
-    )
-    .unwrap()
-    .test_sequence(&q0, 5, 9)
-    .unwrap();
-    let b = Stochastic::new(
-        PolarEndpoints::new(&m.chain, ws, &[0.35; 3]).unwrap(),
-        &[0.35, 0.35, 0.45],
-        1.0,
-        &q0,
-        4,
-    )
-    .unwrap()
-    .test_sequence(&q0, 5, 9)
-    .unwrap();
+    let test_sequence = |seed| {
+        let ends = PolarEndpoints::new(&m.chain, ws, &[0.35; 3]).unwrap();
+        let s = Stochastic::new(ends, &[0.35, 0.35, 0.45], 1.0, &q0, seed).unwrap();
+        s.test_sequence(&q0, 5, 9).unwrap()
+    };
+    let (a, b) = (test_sequence(3), test_sequence(4));
     assert_eq!(a.moves(), b.moves(), "the test sequence depends on its own seed only");
 }
 
