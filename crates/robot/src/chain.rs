@@ -1,4 +1,6 @@
-//! The serial-chain model: joints, links, and the validated [`Chain`].
+//! The arm model: joints, links, and the validated [`Chain`] — a kinematic tree of bodies in
+//! depth-first order (each joint's parent body comes before it, Featherstone's λ(i) < i), of
+//! which a serial chain (λ(i) = i − 1) is the common case; plus named fixed frames.
 
 use nalgebra::{Isometry3, Matrix3, SymmetricEigen, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -186,10 +188,30 @@ pub struct Chain {
     base: String,
     joints: Vec<Joint>,
     links: Vec<Link>,
+    /// Featherstone's λ(i): the body joint i hangs from (`None`: the base), always `< i`.
+    parents: Vec<Option<usize>>,
+    /// Whether λ(i) = i − 1 for every joint.
+    serial: bool,
+    /// The body the tool frame is attached to.
+    tool_link: usize,
     tool: Isometry3<f64>,
+    /// Named fixed frames: links lumped into a moving body (or the base), a TCP.
+    frames: Vec<Frame>,
     origins: Vec<Xform>,
     inertias: Vec<RigidInertia>,
     axes: Vec<AxisKind>,
+}
+
+/// A named frame fixed to a body of the tree (or to the base): a link that a fixed joint
+/// lumped into its parent body, or a tool centre point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Frame {
+    /// Its name (the URDF link's name).
+    pub name: String,
+    /// The body it is fixed to (`None`: the base).
+    pub link: Option<usize>,
+    /// Its pose in that body's frame.
+    pub pose: Isometry3<f64>,
 }
 
 /// Joint axes along a coordinate axis get a cheaper rotation.
@@ -209,19 +231,45 @@ struct ChainSpec {
     joints: Vec<Joint>,
     links: Vec<Link>,
     tool: Isometry3<f64>,
+    /// λ(i) per joint; absent for a serial chain (files written before trees read as chains).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    parents: Option<Vec<Option<usize>>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    tool_link: Option<usize>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    frames: Vec<Frame>,
 }
 
 impl TryFrom<ChainSpec> for Chain {
     type Error = RobotError;
     fn try_from(s: ChainSpec) -> Result<Chain> {
-        Chain::new(&s.name, &s.base, s.joints, s.links)?.with_tool(s.tool)
+        let n = s.joints.len();
+        let parents = s.parents.unwrap_or_else(|| serial_parents(n));
+        let c = Chain::tree(&s.name, &s.base, s.joints, s.links, parents)?;
+        let tool_link = s.tool_link.unwrap_or(n.saturating_sub(1));
+        c.with_frames(s.frames)?.with_tool_at(tool_link, s.tool)
     }
 }
 
 impl From<Chain> for ChainSpec {
     fn from(c: Chain) -> ChainSpec {
-        ChainSpec { name: c.name, base: c.base, joints: c.joints, links: c.links, tool: c.tool }
+        let last = c.dof().saturating_sub(1);
+        ChainSpec {
+            parents: (!c.serial).then(|| c.parents.clone()),
+            tool_link: (c.tool_link != last).then_some(c.tool_link),
+            frames: c.frames,
+            name: c.name,
+            base: c.base,
+            joints: c.joints,
+            links: c.links,
+            tool: c.tool,
+        }
     }
+}
+
+/// λ(i) = i − 1: a serial chain of `n` joints.
+fn serial_parents(n: usize) -> Vec<Option<usize>> {
+    (0..n).map(|i| i.checked_sub(1)).collect()
 }
 
 fn invalid(element: &'static str, name: &str, message: impl Into<String>) -> RobotError {
@@ -348,7 +396,38 @@ impl Chain {
     /// non-finite axis, a revolute or prismatic joint without limits, `lower > upper`, negative
     /// friction, non-positive flexibility or gear parameters, a non-positive mass, an inertia
     /// that is not positive definite or breaks the triangle inequality, duplicate names.
-    pub fn new(name: &str, base: &str, mut joints: Vec<Joint>, links: Vec<Link>) -> Result<Chain> {
+    pub fn new(name: &str, base: &str, joints: Vec<Joint>, links: Vec<Link>) -> Result<Chain> {
+        let n = joints.len();
+        Chain::tree(name, base, joints, links, serial_parents(n))
+    }
+
+    /// Builds and validates a kinematic tree: `joints[i]` moves `links[i]` and hangs from body
+    /// `parents[i]` (`None`: the base), with `parents[i] < i` (depth-first order, as URDF
+    /// loaders and Pinocchio number joints).
+    ///
+    /// # Errors
+    /// As [`Chain::new`], and a parent that does not come before its joint.
+    pub fn tree(
+        name: &str,
+        base: &str,
+        mut joints: Vec<Joint>,
+        links: Vec<Link>,
+        parents: Vec<Option<usize>>,
+    ) -> Result<Chain> {
+        if parents.len() != joints.len() {
+            return Err(invalid(
+                "chain",
+                name,
+                format!("{} parents for {} joints", parents.len(), joints.len()),
+            ));
+        }
+        if let Some(i) = parents.iter().enumerate().position(|(i, p)| p.is_some_and(|p| p >= i)) {
+            return Err(invalid(
+                "joint",
+                &joints[i].name,
+                "its parent body must come before it (depth-first order)",
+            ));
+        }
         if joints.is_empty() {
             return Err(invalid("chain", name, "has no movable joint"));
         }
@@ -399,16 +478,111 @@ impl Chain {
                 }
             })
             .collect();
+        let serial = parents == serial_parents(joints.len());
         Ok(Chain {
             name: name.to_string(),
             base: base.to_string(),
+            tool_link: joints.len() - 1,
             joints,
             links,
+            parents,
+            serial,
             tool: Isometry3::identity(),
+            frames: Vec::new(),
             origins,
             inertias,
             axes,
         })
+    }
+
+    /// Sets the tool frame: a pose in body `link`'s frame.
+    ///
+    /// # Errors
+    /// A link index out of range, or a non-finite pose.
+    pub fn with_tool_at(mut self, link: usize, tool: Isometry3<f64>) -> Result<Chain> {
+        if link >= self.dof() {
+            return Err(RobotError::Dimension {
+                what: "tool link",
+                expected: self.dof(),
+                got: link,
+            });
+        }
+        self.tool_link = link;
+        self.with_tool(tool)
+    }
+
+    /// Adds named fixed frames.
+    ///
+    /// # Errors
+    /// A frame on a body that does not exist, a non-finite pose, or a name used twice.
+    pub fn with_frames(mut self, frames: Vec<Frame>) -> Result<Chain> {
+        for f in &frames {
+            if f.link.is_some_and(|l| l >= self.dof()) {
+                return Err(invalid("frame", &f.name, "is fixed to a body that does not exist"));
+            }
+            let p = &f.pose;
+            if p.translation.vector.iter().chain(p.rotation.coords.iter()).any(|v| !v.is_finite()) {
+                return Err(invalid("frame", &f.name, "pose is not finite"));
+            }
+            if self.frames.iter().any(|g| g.name == f.name) {
+                return Err(invalid("frame", &f.name, "name used twice"));
+            }
+            self.frames.push(f.clone());
+        }
+        Ok(self)
+    }
+
+    /// The body joint `i` hangs from (`None`: the base): Featherstone's λ(i).
+    #[inline]
+    pub fn parent(&self, i: usize) -> Option<usize> {
+        self.parents[i]
+    }
+
+    /// λ(i) for every joint.
+    pub fn parents(&self) -> &[Option<usize>] {
+        &self.parents
+    }
+
+    /// Whether the model is a serial chain (λ(i) = i − 1).
+    pub fn is_serial(&self) -> bool {
+        self.serial
+    }
+
+    /// The body the tool frame is attached to.
+    pub fn tool_link(&self) -> usize {
+        self.tool_link
+    }
+
+    /// The named fixed frames.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Where a named frame is: a moving link (its own frame) or a fixed frame, as (body,
+    /// pose in that body; body `None` is the base).
+    pub fn frame(&self, name: &str) -> Option<(Option<usize>, Isometry3<f64>)> {
+        if let Some(i) = self.links.iter().position(|l| l.name == name) {
+            return Some((Some(i), Isometry3::identity()));
+        }
+        if name == self.base {
+            return Some((None, Isometry3::identity()));
+        }
+        self.frames.iter().find(|f| f.name == name).map(|f| (f.link, f.pose))
+    }
+
+    /// An error unless the model is a serial chain (`what` needs one).
+    ///
+    /// # Errors
+    /// [`RobotError::NotSerialChain`] naming `what`.
+    pub fn require_serial(&self, what: &str) -> Result<()> {
+        if self.serial {
+            Ok(())
+        } else {
+            Err(RobotError::NotSerialChain {
+                file: self.name.clone(),
+                message: format!("{what} needs a serial chain; load the URDF with a tip link"),
+            })
+        }
     }
 
     /// Sets the tool frame: a pose in the last link's frame (the end effector).
@@ -463,7 +637,9 @@ impl Chain {
         let mut links = self.links.clone();
         links[i] = link;
         let c =
-            Chain::new(&self.name, &self.base, self.joints.clone(), links)?.with_tool(self.tool)?;
+            Chain::tree(&self.name, &self.base, self.joints.clone(), links, self.parents.clone())?
+                .with_frames(self.frames.clone())?
+                .with_tool_at(self.tool_link, self.tool)?;
         *self = c;
         Ok(())
     }

@@ -25,6 +25,11 @@ fn check(
     chain.check_len("qd", b)?;
     chain.check_len("qdd / tau", c)?;
     chain.check_len("output", out)?;
+    check_workspace(chain, ws)
+}
+
+/// The workspace was sized for this chain.
+fn check_workspace(chain: &Chain, ws: &Workspace) -> Result<()> {
     if ws.dof != chain.dof() {
         return Err(crate::RobotError::Dimension {
             what: "workspace",
@@ -66,9 +71,12 @@ pub(crate) fn rnea_unchecked(
     tau: &mut [f64],
 ) {
     let n = chain.dof();
-    let mut v_p = Motion::ZERO;
-    let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity };
+    let base_acc = Motion { ang: Vector3::zeros(), lin: -gravity };
     for i in 0..n {
+        let (v_p, a_p) = match chain.parent(i) {
+            Some(p) => (ws.vel[p], ws.acc[p]),
+            None => (Motion::ZERO, base_acc),
+        };
         let x = chain.joint_xform(i, q[i]);
         let s = joint_motion(chain, i);
         let vj = s.scaled(qd.map_or(0.0, |qd| qd[i]));
@@ -83,15 +91,13 @@ pub(crate) fn rnea_unchecked(
         ws.vel[i] = v;
         ws.acc[i] = a;
         ws.force[i] = f;
-        v_p = v;
-        a_p = a;
     }
     for i in (0..n).rev() {
         let s = joint_motion(chain, i);
         tau[i] = s.dot_force(&ws.force[i]);
-        if i > 0 {
+        if let Some(p) = chain.parent(i) {
             let fp = ws.xf[i].apply_force_inv(&ws.force[i]);
-            ws.force[i - 1] = ws.force[i - 1].add(&fp);
+            ws.force[p] = ws.force[p].add(&fp);
         }
     }
 }
@@ -132,6 +138,7 @@ pub fn mass_matrix(
     m: &mut DMatrix<f64>,
 ) -> Result<()> {
     chain.check_len("q", q)?;
+    check_workspace(chain, ws)?;
     let n = chain.dof();
     if m.nrows() != n || m.ncols() != n {
         return Err(crate::RobotError::Dimension {
@@ -157,21 +164,28 @@ pub(crate) fn mass_matrix_unchecked(
         ws.xf[i] = chain.joint_xform(i, q[i]);
         ws.composite[i] = *chain.rigid_inertia(i);
     }
-    // Column-major storage: entry (r, c) at r + c n. Both triangles are filled.
+    // Column-major storage: entry (r, c) at r + c n. Both triangles are filled. On a tree
+    // only the entries of a joint and its ancestors are non-zero (the branch sparsity): the
+    // inner loop walks the ancestors only.
     let data = m.as_mut_slice();
+    if !chain.is_serial() {
+        data.fill(0.0);
+    }
     for i in (0..n).rev() {
-        if i > 0 {
-            let p = ws.composite[i].in_parent(&ws.xf[i]);
-            ws.composite[i - 1] = ws.composite[i - 1].add(&p);
+        if let Some(p) = chain.parent(i) {
+            let c = ws.composite[i].in_parent(&ws.xf[i]);
+            ws.composite[p] = ws.composite[p].add(&c);
         }
         let si = joint_motion(chain, i);
         let mut f = ws.composite[i].mul_motion(&si);
         data[i + i * n] = si.dot_force(&f);
-        for j in (0..i).rev() {
-            f = ws.xf[j + 1].apply_force_inv(&f);
+        let mut k = i;
+        while let Some(j) = chain.parent(k) {
+            f = ws.xf[k].apply_force_inv(&f);
             let v = joint_motion(chain, j).dot_force(&f);
             data[i + j * n] = v;
             data[j + i * n] = v;
+            k = j;
         }
     }
 }
@@ -205,18 +219,18 @@ pub(crate) fn aba_unchecked(
     qdd: &mut [f64],
 ) {
     let n = chain.dof();
-    let mut v_p = Motion::ZERO;
     for i in 0..n {
+        let v_p = chain.parent(i).map_or(Motion::ZERO, |p| ws.vel[p]);
         let x = chain.joint_xform(i, q[i]);
         let s = joint_motion(chain, i);
         let vj = s.scaled(qd[i]);
         let v = x.apply_motion(&v_p).add(&vj);
         ws.xf[i] = x;
+        ws.vel[i] = v;
         ws.c[i] = v.cross_motion(&vj);
         let inertia = chain.rigid_inertia(i);
         ws.art[i] = ArtInertia::from_rigid(inertia);
         ws.bias[i] = v.cross_force(&inertia.mul_motion(&v));
-        v_p = v;
     }
     for i in (0..n).rev() {
         let s = joint_motion(chain, i);
@@ -226,7 +240,7 @@ pub(crate) fn aba_unchecked(
         ws.u_vec[i] = u_vec;
         ws.d[i] = d;
         ws.u[i] = u;
-        if i > 0 {
+        if let Some(p) = chain.parent(i) {
             let ia = ws.art[i].sub_outer(&u_vec, d);
             let ic = ia.mul_motion(&ws.c[i]);
             let k = u / d;
@@ -236,17 +250,18 @@ pub(crate) fn aba_unchecked(
             };
             let x = ws.xf[i];
             let ip = ia.in_parent(&x);
-            ws.art[i - 1].add_assign(&ip);
+            ws.art[p].add_assign(&ip);
             let fp = x.apply_force_inv(&pa);
-            ws.bias[i - 1] = ws.bias[i - 1].add(&fp);
+            ws.bias[p] = ws.bias[p].add(&fp);
         }
     }
-    let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity };
+    let base_acc = Motion { ang: Vector3::zeros(), lin: -gravity };
     for i in 0..n {
+        let a_p = chain.parent(i).map_or(base_acc, |p| ws.acc[p]);
         let s = joint_motion(chain, i);
         let a = ws.xf[i].apply_motion(&a_p).add(&ws.c[i]);
         qdd[i] = (ws.u[i] - a.dot_force(&ws.u_vec[i])) / ws.d[i];
-        a_p = a.add(&s.scaled(qdd[i]));
+        ws.acc[i] = a.add(&s.scaled(qdd[i]));
     }
 }
 
@@ -254,15 +269,15 @@ pub(crate) fn aba_unchecked(
 pub fn kinetic_energy(chain: &Chain, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<f64> {
     chain.check_len("q", q)?;
     chain.check_len("qd", qd)?;
-    let mut v_p = Motion::ZERO;
+    check_workspace(chain, ws)?;
     let mut e = 0.0;
     for i in 0..chain.dof() {
+        let v_p = chain.parent(i).map_or(Motion::ZERO, |p| ws.vel[p]);
         let x = chain.joint_xform(i, q[i]);
         let v = x.apply_motion(&v_p).add(&joint_motion(chain, i).scaled(qd[i]));
         e += 0.5 * v.dot_force(&chain.rigid_inertia(i).mul_motion(&v));
-        v_p = v;
+        ws.vel[i] = v;
     }
-    let _ = ws;
     Ok(e)
 }
 
@@ -275,6 +290,7 @@ pub fn potential_energy(
     gravity: &Vector3<f64>,
 ) -> Result<f64> {
     chain.check_len("q", q)?;
+    check_workspace(chain, ws)?;
     update_world(chain, ws, q);
     let mut e = 0.0;
     for i in 0..chain.dof() {

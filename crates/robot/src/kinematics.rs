@@ -43,14 +43,14 @@ pub fn forward_kinematics(
 pub fn tool_pose(chain: &Chain, ws: &mut Workspace, q: &[f64]) -> Result<Isometry3<f64>> {
     chain.check_len("q", q)?;
     update_world(chain, ws, q);
-    Ok(to_iso(&ws.world[chain.dof() - 1]) * chain.tool())
+    Ok(to_iso(&ws.world[chain.tool_link()]) * chain.tool())
 }
 
 /// World position of the tool point at `q` (allocation-free).
 pub fn tool_position(chain: &Chain, ws: &mut Workspace, q: &[f64]) -> Result<Vector3<f64>> {
     chain.check_len("q", q)?;
     update_world(chain, ws, q);
-    let w = &ws.world[chain.dof() - 1];
+    let w = &ws.world[chain.tool_link()];
     Ok(w.pos + w.rot * chain.tool().translation.vector)
 }
 
@@ -106,7 +106,10 @@ pub fn jacobian(
     let w = &ws.world[link];
     let p = w.pos + w.rot * point;
     jac.fill(0.0);
-    for j in 0..=link {
+    // Only the joints the link hangs from move it.
+    let mut next = Some(link);
+    while let Some(j) = next {
+        next = chain.parent(j);
         let wj = &ws.world[j];
         let joint = &chain.joints()[j];
         let z = wj.rot * joint.axis;
@@ -133,7 +136,7 @@ pub fn tool_jacobian(
     jac: &mut DMatrix<f64>,
 ) -> Result<()> {
     let p = chain.tool().translation.vector;
-    jacobian(chain, ws, q, chain.dof() - 1, &p, jac)
+    jacobian(chain, ws, q, chain.tool_link(), &p, jac)
 }
 
 /// Up to four inverse-kinematics solutions of an `N`-joint arm.
@@ -228,6 +231,7 @@ pub struct PlanarTwoLinkIk {
 impl PlanarTwoLinkIk {
     /// From a 2-DOF chain whose joints are rotational with parallel axes.
     pub fn from_chain(chain: &Chain) -> Result<Self> {
+        chain.require_serial("the planar 2-link inverse kinematics")?;
         if chain.dof() != 2 || !chain.joints().iter().all(|j| j.kind.is_rotational()) {
             return Err(ik_shape(chain, IkShape::NotRotational(2)));
         }
@@ -332,6 +336,7 @@ pub struct YawPitchPitchIk {
 impl YawPitchPitchIk {
     /// From a 3-DOF rotational chain of that shape.
     pub fn from_chain(chain: &Chain) -> Result<Self> {
+        chain.require_serial("the yaw–pitch–pitch inverse kinematics")?;
         if chain.dof() != 3 || !chain.joints().iter().all(|j| j.kind.is_rotational()) {
             return Err(ik_shape(chain, IkShape::NotRotational(3)));
         }

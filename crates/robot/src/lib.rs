@@ -39,7 +39,9 @@ mod spatial;
 mod urdf;
 mod workspace;
 
-pub use chain::{pose, Chain, Flexibility, Friction, Joint, JointKind, Limits, Link, Stribeck};
+pub use chain::{
+    pose, Chain, Flexibility, Frame, Friction, Joint, JointKind, Limits, Link, Stribeck,
+};
 pub use dynamics::{
     aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea,
 };

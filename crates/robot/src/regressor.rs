@@ -42,9 +42,12 @@ pub fn regressor(
             got: y.ncols(),
         });
     }
-    let mut v_p = Motion::ZERO;
-    let mut a_p = Motion { ang: Vector3::zeros(), lin: -gravity };
+    let base_acc = Motion { ang: Vector3::zeros(), lin: -gravity };
     for i in 0..n {
+        let (v_p, a_p) = match chain.parent(i) {
+            Some(p) => (ws.vel[p], ws.acc[p]),
+            None => (Motion::ZERO, base_acc),
+        };
         let x = chain.joint_xform(i, q[i]);
         let s = joint_motion(chain, i);
         let vj = s.scaled(qd[i]);
@@ -53,8 +56,6 @@ pub fn regressor(
         ws.xf[i] = x;
         ws.vel[i] = v;
         ws.acc[i] = a;
-        v_p = v;
-        a_p = a;
     }
     y.fill(0.0);
     for i in 0..n {
@@ -75,12 +76,15 @@ pub fn regressor(
             b[(c, r)] = 1.0;
             cols[4 + k] = Force { ang: b * aa + w.cross(&(b * w)), lin: Vector3::zeros() };
         }
-        for j in (0..=i).rev() {
-            let s = joint_motion(chain, j);
-            for (k, f) in cols.iter_mut().enumerate() {
-                y[(j, 10 * i + k)] = s.dot_force(f);
-                if j > 0 {
-                    *f = ws.xf[j].apply_force_inv(f);
+        // Body i's forces act on joint i and on every joint it hangs from.
+        let mut j = Some(i);
+        while let Some(k) = j {
+            let s = joint_motion(chain, k);
+            j = chain.parent(k);
+            for (c, f) in cols.iter_mut().enumerate() {
+                y[(k, 10 * i + c)] = s.dot_force(f);
+                if j.is_some() {
+                    *f = ws.xf[k].apply_force_inv(f);
                 }
             }
         }

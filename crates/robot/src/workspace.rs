@@ -67,9 +67,11 @@ pub(crate) fn joint_motion(chain: &Chain, i: usize) -> Motion {
 
 /// Fills `ws.world[i]` with the world pose of link `i`.
 pub(crate) fn update_world(chain: &Chain, ws: &mut Workspace, q: &[f64]) {
-    let mut w = Xform::default();
     for i in 0..chain.dof() {
-        w = w.then(&chain.joint_xform(i, q[i]));
-        ws.world[i] = w;
+        let x = chain.joint_xform(i, q[i]);
+        ws.world[i] = match chain.parent(i) {
+            Some(p) => ws.world[p].then(&x),
+            None => x,
+        };
     }
 }

@@ -53,6 +53,28 @@ fn arb_chain() -> impl Strategy<Value = Chain> {
     })
 }
 
+/// A random kinematic tree: each joint hangs from the base or from any earlier body.
+fn arb_tree() -> impl Strategy<Value = Chain> {
+    (2usize..8).prop_flat_map(|n| {
+        let joints: Vec<_> = (0..n).map(arb_joint).collect();
+        let links: Vec<_> = (0..n).map(arb_link).collect();
+        (joints, links, prop::collection::vec(any::<u32>(), n)).prop_map(move |(j, l, r)| {
+            let parents = (0..n)
+                .map(|i| match r[i] as usize % (i + 1) {
+                    k if k == i => None,
+                    k => Some(k),
+                })
+                .collect();
+            Chain::tree("random-tree", "base", j, l, parents).expect("valid by construction")
+        })
+    })
+}
+
+/// Either a serial chain or a tree.
+fn arb_model() -> impl Strategy<Value = Chain> {
+    prop_oneof![arb_chain(), arb_tree()]
+}
+
 fn arb_state(n: usize) -> impl Strategy<Value = (Vec<f64>, Vec<f64>, Vec<f64>)> {
     (
         prop::collection::vec(-3.0f64..3.0, n),
@@ -65,8 +87,8 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     #[test]
-    fn random_chains_obey_the_dynamics_identities(
-        (chain, (q, qd, qdd)) in arb_chain().prop_flat_map(|c| { let n = c.dof(); (Just(c), arb_state(n)) })
+    fn random_chains_and_trees_obey_the_dynamics_identities(
+        (chain, (q, qd, qdd)) in arb_model().prop_flat_map(|c| { let n = c.dof(); (Just(c), arb_state(n)) })
     ) {
         let n = chain.dof();
         let g = Vector3::new(0.3, -1.0, -9.81);
@@ -90,6 +112,22 @@ proptest! {
         aba(&chain, &mut ws, &q, &qd, &tau, &g, &mut back).unwrap();
         for i in 0..n {
             prop_assert!((back[i] - qdd[i]).abs() <= 1e-7 * (1.0 + qdd[i].abs()), "qdd {:?} vs {:?}", back, qdd);
+        }
+        // ½ q̇ᵀ M q̇ = the kinetic energy of the bodies' velocities.
+        let qdv = DVector::from_column_slice(&qd);
+        let t = kinetic_energy(&chain, &mut ws, &q, &qd).unwrap();
+        prop_assert!((0.5 * qdv.dot(&(&m * &qdv)) - t).abs() <= 1e-9 * (1.0 + t.abs()));
+        // On a tree, joints on different branches do not couple.
+        for i in 0..n {
+            for j in 0..i {
+                let mut k = Some(i);
+                while k.is_some_and(|k| k != j) {
+                    k = chain.parent(k.unwrap());
+                }
+                if k.is_none() {
+                    prop_assert!(m[(i, j)] == 0.0, "M[{i},{j}] = {} off the branch", m[(i, j)]);
+                }
+            }
         }
         // Y π = rnea.
         let mut y = DMatrix::zeros(n, 10 * n);

@@ -27,6 +27,7 @@ pub struct MotionSampler {
 impl MotionSampler {
     /// For a 2-joint chain moving in the x–y plane, joints within their limits.
     pub fn new(chain: &Chain) -> Result<Self> {
+        chain.require_serial("a motion map")?;
         if chain.dof() != 2 {
             return Err(config(
                 "chain",

@@ -402,6 +402,7 @@ fn check_problem(
     if map.dim() != 4 {
         return Err(PlanError::NotAMotionMap(map.dim()).into());
     }
+    chain.require_serial("planning on a motion map")?;
     if chain.dof() != 2 {
         return Err(
             PlanError::NotTwoLink { chain: chain.name().to_string(), dof: chain.dof() }.into()
