@@ -255,9 +255,14 @@ pub(crate) struct DynamicsArgs {
     /// The arm.
     #[arg(long)]
     pub(crate) urdf: PathBuf,
-    /// The tip link, when the URDF tree branches.
+    /// A tip link: keep only the joints on the way to it (the others locked at zero, their
+    /// bodies lumped, each reported).
     #[arg(long)]
     pub(crate) tip: Option<String>,
+    /// Hold a joint at a value and lump what it carries into its parent body
+    /// (JOINT=VALUE, rad or m; repeatable), e.g. a gripper's fingers.
+    #[arg(long = "lock", value_parser = values::lock)]
+    pub(crate) lock: Vec<(String, f64)>,
     /// What to compute.
     #[arg(long, value_enum)]
     pub(crate) quantity: Quantity,

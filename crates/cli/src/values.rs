@@ -108,6 +108,14 @@ pub(crate) fn count(s: &str) -> Result<usize, ValueError> {
     }
 }
 
+/// `JOINT=VALUE`.
+pub(crate) fn lock(s: &str) -> Result<(String, f64), ValueError> {
+    match s.split_once('=') {
+        Some((j, v)) if !j.trim().is_empty() => Ok((j.trim().to_string(), number(v)?)),
+        _ => Err(ValueError::Form { expected: "JOINT=VALUE", got: s.to_string() }),
+    }
+}
+
 /// `ROWSxCOLS`.
 pub(crate) fn size(s: &str) -> Result<(usize, usize), ValueError> {
     let (a, b) = s

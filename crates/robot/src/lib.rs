@@ -54,7 +54,10 @@ pub use plant::{
     friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig, Sensors,
 };
 pub use regressor::{regressor, BaseParameters};
-pub use urdf::{load_urdf, load_urdf_with, parse_urdf, to_urdf, UrdfOptions};
+pub use urdf::{
+    load_urdf, load_urdf_with, load_urdf_with_notes, parse_urdf, parse_urdf_with_notes, to_urdf,
+    UrdfNote, UrdfOptions,
+};
 pub use workspace::Workspace;
 
 pub use nalgebra;

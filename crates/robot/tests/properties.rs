@@ -140,16 +140,29 @@ proptest! {
 
     #[test]
     fn urdf_round_trip_keeps_dynamics(
-        (chain, (q, qd, qdd)) in arb_chain().prop_flat_map(|c| { let n = c.dof(); (Just(c), arb_state(n)) })
+        (chain, (q, qd, qdd)) in arb_model().prop_flat_map(|c| { let n = c.dof(); (Just(c), arb_state(n)) })
     ) {
         let text = to_urdf(&chain);
         let back = parse_urdf(&text, "<roundtrip>", &UrdfOptions::default()).unwrap();
         prop_assert_eq!(back.dof(), chain.dof());
         let n = chain.dof();
+        // The loader numbers a tree depth-first; map its joints back by name.
+        let of: Vec<usize> = back
+            .joints()
+            .iter()
+            .map(|j| chain.joints().iter().position(|c| c.name == j.name).unwrap())
+            .collect();
+        let name_of = |c: &Chain, p: Option<usize>| p.map(|p| c.links()[p].name.clone());
+        for (i, &k) in of.iter().enumerate() {
+            prop_assert_eq!(name_of(&back, back.parent(i)), name_of(&chain, chain.parent(k)));
+        }
+        let perm = |v: &[f64]| of.iter().map(|&k| v[k]).collect::<Vec<f64>>();
         let g = Vector3::new(0.0, 0.0, -9.81);
         let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
         rnea(&chain, &mut Workspace::new(&chain), &q, &qd, &qdd, &g, &mut a).unwrap();
-        rnea(&back, &mut Workspace::new(&back), &q, &qd, &qdd, &g, &mut b).unwrap();
+        rnea(&back, &mut Workspace::new(&back), &perm(&q), &perm(&qd), &perm(&qdd), &g, &mut b)
+            .unwrap();
+        let a = perm(&a);
         for i in 0..n {
             prop_assert!((a[i] - b[i]).abs() <= 1e-9 * (1.0 + a[i].abs()), "{:?} vs {:?}", a, b);
         }

@@ -140,20 +140,39 @@ fn inertia_breaking_the_triangle_inequality_names_the_link() {
 }
 
 #[test]
-fn a_branching_tree_needs_a_tip() {
+fn a_branching_tree_loads_whole_and_a_tip_locks_the_other_branch() {
     let text = variant("1.0", "0.01", "revolute", LIMIT).replace(
         "</robot>",
         r#"<link name="c"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
   <joint name="j3" type="revolute"><parent link="a"/><child link="c"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
 </robot>"#,
     );
-    let e = err_text(&text);
-    assert!(e.contains("not a serial chain") && e.contains("link 'a' branches"), "{e}");
-    let c = parse_urdf(&text, "arm.urdf", &UrdfOptions { tip: Some("c".into()) }).unwrap();
-    assert_eq!(c.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["j1", "j3"]);
-    let e = parse_urdf(&text, "arm.urdf", &UrdfOptions { tip: Some("nope".into()) })
-        .unwrap_err()
-        .to_string();
+    // The whole tree, depth-first: j2 and j3 both hang from a's body.
+    let (c, notes) = parse_urdf_with_notes(&text, "arm.urdf", &UrdfOptions::default()).unwrap();
+    assert_eq!(c.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["j1", "j2", "j3"]);
+    assert_eq!(c.parents(), [None, Some(0), Some(0)]);
+    assert!(!c.is_serial() && notes.is_empty());
+    // A tip keeps the joints on the way to it and locks the other branch, saying so; its mass
+    // stays in the model.
+    let tip = UrdfOptions { tip: Some("c".into()), ..UrdfOptions::default() };
+    let (t, notes) = parse_urdf_with_notes(&text, "arm.urdf", &tip).unwrap();
+    assert_eq!(t.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["j1", "j3"]);
+    assert!(t.is_serial());
+    let total = |c: &Chain| c.links().iter().map(|l| l.mass).sum::<f64>();
+    assert!((total(&t) - total(&c)).abs() < 1e-12, "no mass dropped");
+    let [UrdfNote::Locked { joint, value, into, mass }] = notes.as_slice() else {
+        panic!("{notes:?}")
+    };
+    assert_eq!((joint.as_str(), *value, into.as_deref()), ("j2", 0.0, Some("a")));
+    assert!((mass - c.links()[1].mass).abs() < 1e-12, "{mass}: all of what j2 carried");
+    // A lock does the same by name; locking a fixed or unknown joint is an error.
+    let lock = UrdfOptions { lock: vec![("j2".into(), 0.3)], ..UrdfOptions::default() };
+    let l = parse_urdf(&text, "arm.urdf", &lock).unwrap();
+    assert_eq!(l.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["j1", "j3"]);
+    let bad = UrdfOptions { lock: vec![("zz".into(), 0.0)], ..UrdfOptions::default() };
+    assert!(parse_urdf(&text, "arm.urdf", &bad).unwrap_err().to_string().contains("no such joint"));
+    let nope = UrdfOptions { tip: Some("nope".into()), ..UrdfOptions::default() };
+    let e = parse_urdf(&text, "arm.urdf", &nope).unwrap_err().to_string();
     assert!(e.contains("'nope' does not exist"), "{e}");
 }
 

@@ -5,8 +5,8 @@ use std::io::Write;
 use anyhow::{bail, Context as _};
 use nalgebra::{DMatrix, Vector3};
 use neuromotor_robot::{
-    aba, bias_forces, gravity_torque, load_urdf_with, mass_matrix, regressor, rnea, UrdfOptions,
-    Workspace,
+    aba, bias_forces, gravity_torque, load_urdf_with_notes, mass_matrix, regressor, rnea,
+    UrdfOptions, Workspace,
 };
 
 use crate::args::{DynamicsArgs, Quantity};
@@ -73,7 +73,11 @@ fn describe(allowed: &[usize]) -> String {
 }
 
 pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
-    let chain = load_urdf_with(&a.urdf, &UrdfOptions { tip: a.tip.clone() })?;
+    let opt = UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone() };
+    let (chain, notes) = load_urdf_with_notes(&a.urdf, &opt)?;
+    for n in &notes {
+        eprintln!("{}: {n}", a.urdf.display());
+    }
     let n = chain.dof();
     let g = Vector3::from(a.gravity);
     let allowed: Vec<usize> = match a.quantity {

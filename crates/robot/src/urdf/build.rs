@@ -2,7 +2,7 @@
 //! data; each moved link with the inertia of everything fixed to it (fixed joints lumped into
 //! their parent body).
 
-use std::collections::HashSet;
+use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
@@ -10,104 +10,282 @@ use super::scan::{Drive, Scan, XmlJoint};
 use super::tree::Tree;
 use super::Source;
 use crate::chain::{
-    check_inertia, pose, Chain, Flexibility, Friction, Joint, JointKind, Limits, Link, Stribeck,
+    check_inertia, pose, Chain, Flexibility, Frame, Friction, Joint, JointKind, Limits, Link,
+    Stribeck,
 };
 use crate::error::{Result, RobotError};
-use crate::spatial::{skew, RigidInertia, Xform};
+use crate::spatial::{skew, RigidInertia};
 
 fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
     pose(p.xyz.0, p.rpy.0)
 }
 
-/// The chain along `path`.
+/// What the loader did that the file does not say: bodies lumped into others, joints locked,
+/// mimic joints taken as independent.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum UrdfNote {
+    /// A movable joint held at a value (asked for with a lock, or off the path to the tip),
+    /// the bodies beyond it lumped into `into` (`None`: the base).
+    Locked {
+        /// The joint.
+        joint: String,
+        /// Its value, rad or m.
+        value: f64,
+        /// The body that carries what hangs from it.
+        into: Option<String>,
+        /// The mass lumped, kg.
+        mass: f64,
+    },
+    /// A `<mimic>` joint, kept as an independent coordinate: a model of one coordinate for
+    /// both would need a constrained dynamics no plant or controller here uses; set its value
+    /// (or lock it) as the mimic relation says.
+    Mimic {
+        /// The mimic joint.
+        joint: String,
+        /// The joint it follows in the file.
+        follows: String,
+        /// `q = multiplier · q_followed + offset`.
+        multiplier: f64,
+        /// See `multiplier`.
+        offset: f64,
+    },
+}
+
+impl std::fmt::Display for UrdfNote {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            UrdfNote::Locked { joint, value, into, mass } => write!(
+                f,
+                "joint '{joint}' locked at {value}: {mass:.4} kg lumped into {}",
+                into.as_deref().map_or("the base (it no longer moves)".to_string(), |b| {
+                    format!("link '{b}'")
+                })
+            ),
+            UrdfNote::Mimic { joint, follows, multiplier, offset } => write!(
+                f,
+                "joint '{joint}' mimics '{follows}' (× {multiplier} + {offset}) in the file; \
+                 here it is an independent coordinate"
+            ),
+        }
+    }
+}
+
+/// Which movable joints stay movable, and the value of the others.
+pub(super) struct Selection {
+    /// Locked joints and their values.
+    pub(super) locked: HashMap<String, f64>,
+    /// The link the tool frame is at (the tip), if one was named.
+    pub(super) tip: Option<String>,
+}
+
+/// The moving bodies so far, and what the traversal lumped.
+struct Bodies {
+    joints: Vec<Joint>,
+    parents: Vec<Option<usize>>,
+    links: Vec<String>,
+    inertias: Vec<RigidInertia>,
+    frames: Vec<Frame>,
+    notes: Vec<UrdfNote>,
+}
+
+/// The tree as a chain: every movable joint that is not locked is a joint, in depth-first
+/// order (children in the file's order, as urdfdom and Pinocchio number them); every link
+/// attached by a fixed or locked joint is lumped into the moving body above it and becomes a
+/// named frame.
 pub(super) fn chain(
     robot: &urdf_rs::Robot,
     scan: &Scan,
     tree: &Tree<'_>,
-    path: &[&str],
+    sel: &Selection,
     src: &Source<'_>,
-) -> Result<Chain> {
-    let on_path: HashSet<&str> = path.iter().copied().collect();
-    let mut joints = Vec::new();
-    let mut links = Vec::new();
-    let mut inertias: Vec<RigidInertia> = Vec::new();
-    let mut pending = Isometry3::identity();
-    for jn in path {
-        let uj = tree.joints[jn];
-        let child_inertia = lumped_inertia(&uj.child.link, scan, tree, &on_path, src)?;
-        if uj.joint_type == urdf_rs::JointType::Fixed {
-            pending *= iso(&uj.origin);
-            if let Some(last) = inertias.last_mut() {
-                let x = Xform {
-                    rot: *pending.rotation.to_rotation_matrix().matrix(),
-                    pos: pending.translation.vector,
-                };
-                *last = last.add(&child_inertia.in_parent(&x));
-            }
-            continue;
-        }
-        let mut j = joint(jn, uj, &scan.joints[*jn], scan, src)?;
-        j.origin = pending * iso(&uj.origin);
-        joints.push(j);
-        pending = Isometry3::identity();
-        inertias.push(child_inertia);
-        links.push(uj.child.link.clone());
-    }
-    if joints.is_empty() {
+) -> Result<(Chain, Vec<UrdfNote>)> {
+    let mut b = Bodies {
+        joints: Vec::new(),
+        parents: Vec::new(),
+        links: Vec::new(),
+        inertias: Vec::new(),
+        frames: Vec::new(),
+        notes: Vec::new(),
+    };
+    // The base's own inertia does not move and is not part of the model.
+    let mut base_sink = RigidInertia::ZERO;
+    visit(
+        tree.base,
+        None,
+        Isometry3::identity(),
+        &mut base_sink,
+        &mut b,
+        robot,
+        scan,
+        tree,
+        sel,
+        src,
+    )?;
+    if b.joints.is_empty() {
         return Err(src.not_serial("no movable joint between the root and the tip".into()));
     }
-    let out_links = moved_links(&links, &inertias, scan, src)?;
-    let chain = Chain::new(&robot.name, tree.base, joints, out_links).map_err(|e| match e {
-        RobotError::InvalidModel { element, name, message } => {
-            let line = if element == "joint" {
-                scan.joints.get(&name).map_or(0, |j| j.line)
-            } else {
-                scan.links.get(&name).map_or(0, |l| l.0)
-            };
-            src.urdf(line, element, &name, message)
-        }
-        other => other,
-    })?;
-    chain.with_tool(pending)
+    let out_links = moved_links(&b.links, &b.inertias, scan, src)?;
+    let n = b.joints.len();
+    let chain = Chain::tree(&robot.name, tree.base, b.joints, out_links, b.parents).map_err(
+        |e| match e {
+            RobotError::InvalidModel { element, name, message } => {
+                let line = if element == "joint" {
+                    scan.joints.get(&name).map_or(0, |j| j.line)
+                } else {
+                    scan.links.get(&name).map_or(0, |l| l.0)
+                };
+                src.urdf(line, element, &name, message)
+            }
+            other => other,
+        },
+    )?;
+    let (tool_link, tool) = tool_frame(&chain, &b.frames, sel, tree, n, src)?;
+    Ok((chain.with_frames(b.frames)?.with_tool_at(tool_link, tool)?, b.notes))
 }
 
-/// The rigid inertia of link `name` and of everything fixed to it off the path, in its frame.
-fn lumped_inertia(
-    name: &str,
+/// Depth-first from `link`, which sits at `pose` in body `body`'s frame (`None`: the base);
+/// `sink` collects the inertia of what is rigidly attached to that body.
+#[allow(clippy::too_many_arguments)] // the traversal's position, its outputs, and the file
+fn visit(
+    link: &str,
+    body: Option<usize>,
+    pose: Isometry3<f64>,
+    sink: &mut RigidInertia,
+    b: &mut Bodies,
+    robot: &urdf_rs::Robot,
     scan: &Scan,
     tree: &Tree<'_>,
-    on_path: &HashSet<&str>,
+    sel: &Selection,
     src: &Source<'_>,
-) -> Result<RigidInertia> {
-    let mut total = RigidInertia::ZERO;
-    let mut stack = vec![(name.to_string(), Isometry3::<f64>::identity())];
-    while let Some((ln, t)) = stack.pop() {
-        let ul = tree.links[ln.as_str()];
-        let (line, has_inertial) = scan.links.get(&ln).copied().unwrap_or((0, false));
-        if has_inertial {
-            let m = ul.inertial.mass.value;
-            if !m.is_finite() || m < 0.0 {
-                return Err(src.urdf(line, "link", &ln, format!("mass must be positive, got {m}")));
-            }
-            if m > 0.0 {
-                let i = &ul.inertial.inertia;
-                let ic =
-                    Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-                check_inertia(&ic).map_err(|e| src.urdf(line, "link", &ln, e.to_string()))?;
-                let o = t * iso(&ul.inertial.origin);
-                let r = o.rotation.to_rotation_matrix();
-                let ic_b = r.matrix() * ic * r.matrix().transpose();
-                total = total.add(&RigidInertia::from_com(m, &o.translation.vector, &ic_b));
+) -> Result<()> {
+    *sink = sink.add(&link_inertia(link, &pose, scan, tree, src)?);
+    for jn in tree.children.get(link).cloned().unwrap_or_default() {
+        let uj = tree.joints[jn];
+        let child = uj.child.link.as_str();
+        let movable = !tree.fixed(jn);
+        if let Some(m) = &uj.mimic {
+            if movable && !sel.locked.contains_key(jn) {
+                b.notes.push(UrdfNote::Mimic {
+                    joint: jn.to_string(),
+                    follows: m.joint.clone(),
+                    multiplier: m.multiplier.unwrap_or(1.0),
+                    offset: m.offset.unwrap_or(0.0),
+                });
             }
         }
-        for j in tree.children.get(ln.as_str()).into_iter().flatten() {
-            let uj = tree.joints[j];
-            if uj.joint_type == urdf_rs::JointType::Fixed && !on_path.contains(j) {
-                stack.push((uj.child.link.clone(), t * iso(&uj.origin)));
-            }
+        if movable && !sel.locked.contains_key(jn) {
+            let mut j = joint(jn, uj, &scan.joints[jn], scan, src)?;
+            j.origin = pose * iso(&uj.origin);
+            let k = b.joints.len();
+            b.joints.push(j);
+            b.parents.push(body);
+            b.links.push(child.to_string());
+            b.inertias.push(RigidInertia::ZERO);
+            let mut own = RigidInertia::ZERO;
+            visit(child, Some(k), Isometry3::identity(), &mut own, b, robot, scan, tree, sel, src)?;
+            b.inertias[k] = own;
+            continue;
+        }
+        // A fixed joint, or a movable one held at its locked value.
+        let value = sel.locked.get(jn).copied().unwrap_or(0.0);
+        let motion = if movable { joint_motion_pose(uj, value) } else { Isometry3::identity() };
+        let child_pose = pose * iso(&uj.origin) * motion;
+        b.frames.push(Frame { name: child.to_string(), link: body, pose: child_pose });
+        let before = sink.mass;
+        visit(child, body, child_pose, sink, b, robot, scan, tree, sel, src)?;
+        if movable {
+            b.notes.push(UrdfNote::Locked {
+                joint: jn.to_string(),
+                value,
+                into: body.map(|k| b.links[k].clone()),
+                mass: sink.mass - before,
+            });
         }
     }
-    Ok(total)
+    Ok(())
+}
+
+/// The pose a movable joint adds at `value` (rotation about, or translation along, its axis).
+fn joint_motion_pose(uj: &urdf_rs::Joint, value: f64) -> Isometry3<f64> {
+    let axis = Vector3::from(uj.axis.xyz.0);
+    let n = axis.norm();
+    if n == 0.0 || !n.is_finite() {
+        return Isometry3::identity();
+    }
+    let axis = axis / n;
+    match uj.joint_type {
+        urdf_rs::JointType::Prismatic => {
+            Isometry3::from_parts((axis * value).into(), nalgebra::UnitQuaternion::identity())
+        }
+        _ => Isometry3::from_parts(
+            Vector3::zeros().into(),
+            nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), value),
+        ),
+    }
+}
+
+/// The tool frame: at the tip when one is named; else, as for a serial chain, at the end of
+/// the single line of fixed links that follows the last joint (a TCP), or the last body itself.
+fn tool_frame(
+    chain: &Chain,
+    frames: &[Frame],
+    sel: &Selection,
+    tree: &Tree<'_>,
+    n: usize,
+    src: &Source<'_>,
+) -> Result<(usize, Isometry3<f64>)> {
+    if let Some(tip) = &sel.tip {
+        return match chain
+            .frame(tip)
+            .or_else(|| frames.iter().find(|f| &f.name == tip).map(|f| (f.link, f.pose)))
+        {
+            Some((Some(l), pose)) => Ok((l, pose)),
+            _ => Err(src.not_serial(format!("tip link '{tip}' does not move with any joint"))),
+        };
+    }
+    let last = n - 1;
+    let mut link = chain.links()[last].name.as_str();
+    let mut pose = Isometry3::identity();
+    while let Some(ch) = tree.children.get(link) {
+        let [only] = ch.as_slice() else { break };
+        if !tree.fixed(only) {
+            break;
+        }
+        let uj = tree.joints[only];
+        pose *= iso(&uj.origin);
+        link = &uj.child.link;
+    }
+    Ok((last, pose))
+}
+
+/// The rigid inertia of link `name` at `pose` in its body's frame.
+fn link_inertia(
+    name: &str,
+    pose: &Isometry3<f64>,
+    scan: &Scan,
+    tree: &Tree<'_>,
+    src: &Source<'_>,
+) -> Result<RigidInertia> {
+    let ul = tree.links[name];
+    let (line, has_inertial) = scan.links.get(name).copied().unwrap_or((0, false));
+    if !has_inertial {
+        return Ok(RigidInertia::ZERO);
+    }
+    let m = ul.inertial.mass.value;
+    if !m.is_finite() || m < 0.0 {
+        return Err(src.urdf(line, "link", name, format!("mass must be positive, got {m}")));
+    }
+    if m == 0.0 {
+        return Ok(RigidInertia::ZERO);
+    }
+    let i = &ul.inertial.inertia;
+    let ic = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    check_inertia(&ic).map_err(|e| src.urdf(line, "link", name, e.to_string()))?;
+    let o = pose * iso(&ul.inertial.origin);
+    let r = o.rotation.to_rotation_matrix();
+    let ic_b = r.matrix() * ic * r.matrix().transpose();
+    Ok(RigidInertia::from_com(m, &o.translation.vector, &ic_b))
 }
 
 /// A movable joint (its origin is set by the caller, after the fixed joints before it).

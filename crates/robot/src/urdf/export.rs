@@ -11,11 +11,15 @@ use crate::chain::{Chain, Joint, JointKind, Link};
 pub fn to_urdf(chain: &Chain) -> String {
     let mut links = vec![massless(chain.base_name())];
     links.extend(chain.links().iter().map(link));
+    let body = |p: Option<usize>| p.map_or(chain.base_name(), |p| chain.links()[p].name.as_str());
     let mut joints = Vec::new();
-    let mut parent = chain.base_name();
-    for (j, l) in chain.joints().iter().zip(chain.links()) {
-        joints.push(joint(j, parent, &l.name));
-        parent = &l.name;
+    for (i, (j, l)) in chain.joints().iter().zip(chain.links()).enumerate() {
+        joints.push(joint(j, body(chain.parent(i)), &l.name));
+    }
+    // Named fixed frames come back as massless links on fixed joints.
+    for f in chain.frames() {
+        links.push(massless(&f.name));
+        joints.push(fixed(&format!("{}_frame_joint", f.name), body(f.link), &f.name, &f.pose));
     }
     let tool_name = format!("{}_tool", chain.name());
     links.push(massless(&tool_name));
@@ -23,7 +27,7 @@ pub fn to_urdf(chain: &Chain) -> String {
         name: format!("{}_tool_joint", chain.name()),
         joint_type: u::JointType::Fixed,
         origin: to_pose(chain.tool()),
-        parent: u::LinkName { link: parent.to_string() },
+        parent: u::LinkName { link: body(Some(chain.tool_link())).to_string() },
         child: u::LinkName { link: tool_name },
         axis: u::Axis::default(),
         limit: u::JointLimit::default(),
@@ -53,6 +57,22 @@ pub fn to_urdf(chain: &Chain) -> String {
 fn to_pose(iso: &Isometry3<f64>) -> u::Pose {
     let (r, p, y) = iso.rotation.euler_angles();
     u::Pose { xyz: u::Vec3(iso.translation.vector.into()), rpy: u::Vec3([r, p, y]) }
+}
+
+fn fixed(name: &str, parent: &str, child: &str, pose: &Isometry3<f64>) -> u::Joint {
+    u::Joint {
+        name: name.to_string(),
+        joint_type: u::JointType::Fixed,
+        origin: to_pose(pose),
+        parent: u::LinkName { link: parent.to_string() },
+        child: u::LinkName { link: child.to_string() },
+        axis: u::Axis::default(),
+        limit: u::JointLimit::default(),
+        calibration: None,
+        dynamics: None,
+        mimic: None,
+        safety_controller: None,
+    }
 }
 
 fn massless(name: &str) -> u::Link {

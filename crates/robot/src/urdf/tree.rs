@@ -67,52 +67,26 @@ impl<'a> Tree<'a> {
         self.joints[joint].joint_type == urdf_rs::JointType::Fixed
     }
 
-    /// Whether the subtree below `link` holds a movable joint.
-    fn movable_below(&self, link: &str) -> bool {
-        self.children
-            .get(link)
-            .into_iter()
-            .flatten()
-            .any(|j| !self.is_fixed(j) || self.movable_below(&self.joints[j].child.link))
+    /// The joints from the root to `tip` (every joint on the way, fixed or not).
+    pub(super) fn path_to(&self, tip: &str, src: &Source<'_>) -> Result<Vec<&'a str>> {
+        if !self.links.contains_key(tip) {
+            return Err(src.not_serial(format!("tip link '{tip}' does not exist")));
+        }
+        let mut p = Vec::new();
+        let mut l = tip;
+        while let Some(j) = self.parent_joint.get(l) {
+            if p.len() > self.joints.len() {
+                return Err(src.not_serial(format!("the joints above '{tip}' form a loop")));
+            }
+            p.push(*j);
+            l = &self.joints[j].parent.link;
+        }
+        p.reverse();
+        Ok(p)
     }
 
-    /// The joints from the root to `tip`, or without a tip down the one branch that moves.
-    pub(super) fn path(&self, tip: Option<&str>, src: &Source<'_>) -> Result<Vec<&'a str>> {
-        let mut p = Vec::new();
-        if let Some(tip) = tip {
-            if !self.links.contains_key(tip) {
-                return Err(src.not_serial(format!("tip link '{tip}' does not exist")));
-            }
-            let mut l = tip;
-            while let Some(j) = self.parent_joint.get(l) {
-                p.push(*j);
-                l = &self.joints[j].parent.link;
-            }
-            p.reverse();
-            return Ok(p);
-        }
-        let mut l = self.base;
-        loop {
-            let ch = self.children.get(l).cloned().unwrap_or_default();
-            let moving: Vec<&str> = ch
-                .iter()
-                .copied()
-                .filter(|j| !self.is_fixed(j) || self.movable_below(&self.joints[j].child.link))
-                .collect();
-            let next = match moving.len() {
-                0 if ch.len() == 1 => ch[0],
-                0 => break,
-                1 => moving[0],
-                _ => {
-                    return Err(src.not_serial(format!(
-                        "link '{l}' branches into joints {}; name the tip link to choose a chain",
-                        moving.join(", ")
-                    )))
-                }
-            };
-            p.push(next);
-            l = &self.joints[next].child.link;
-        }
-        Ok(p)
+    /// Whether joint `j` is fixed in the file.
+    pub(super) fn fixed(&self, j: &str) -> bool {
+        self.is_fixed(j)
     }
 }
