@@ -5,4 +5,5 @@ mod dynamics_invariants;
 mod kinematics;
 mod plants;
 mod properties;
+mod real_arms;
 mod urdf_io;

@@ -91,7 +91,7 @@ pub fn parse_urdf_with_notes(
     opt: &UrdfOptions,
 ) -> Result<(Chain, Vec<UrdfNote>)> {
     let src = Source { file };
-    if text.contains("xmlns:xacro") || text.contains("<xacro:") {
+    if text.contains("<xacro:") {
         return Err(src.xml(
             "this is a xacro file, not URDF; expand it first (`xacro FILE.urdf.xacro > \
              FILE.urdf`, from ROS's xacro package)"
