@@ -74,7 +74,10 @@ fn check(table: &str) {
         aba(&chain, &mut ws, &q, &qd, &tin, &g, &mut acc).unwrap();
         worst[2] = worst[2].max(rel(&theirs(&acc), &floats(&s["aba"])));
     }
-    eprintln!("{table}: rnea / M / aba relative errors {:.1e} {:.1e} {:.1e}", worst[0], worst[1], worst[2]);
+    eprintln!(
+        "{table}: rnea / M / aba relative errors {:.1e} {:.1e} {:.1e}",
+        worst[0], worst[1], worst[2]
+    );
     assert!(worst.iter().all(|w| *w < 1e-9), "{table}: rnea / M / aba relative errors {worst:?}");
 }
 

@@ -153,7 +153,6 @@ fn visit(
     pose: Isometry3<f64>,
     sink: &mut RigidInertia,
     b: &mut Bodies,
-    robot: &urdf_rs::Robot,
     scan: &Scan,
     tree: &Tree<'_>,
     sel: &Selection,
@@ -183,7 +182,7 @@ fn visit(
             b.links.push(child.to_string());
             b.inertias.push(RigidInertia::ZERO);
             let mut own = RigidInertia::ZERO;
-            visit(child, Some(k), Isometry3::identity(), &mut own, b, robot, scan, tree, sel, src)?;
+            visit(child, Some(k), Isometry3::identity(), &mut own, b, scan, tree, sel, src)?;
             b.inertias[k] = own;
             continue;
         }
@@ -193,7 +192,7 @@ fn visit(
         let child_pose = pose * iso(&uj.origin) * motion;
         b.frames.push(Frame { name: child.to_string(), link: body, pose: child_pose });
         let before = sink.mass;
-        visit(child, body, child_pose, sink, b, robot, scan, tree, sel, src)?;
+        visit(child, body, child_pose, sink, b, scan, tree, sel, src)?;
         if movable {
             b.notes.push(UrdfNote::Locked {
                 joint: jn.to_string(),
