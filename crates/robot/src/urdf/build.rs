@@ -110,18 +110,7 @@ pub(super) fn chain(
     };
     // The base's own inertia does not move and is not part of the model.
     let mut base_sink = RigidInertia::ZERO;
-    visit(
-        tree.base,
-        None,
-        Isometry3::identity(),
-        &mut base_sink,
-        &mut b,
-        robot,
-        scan,
-        tree,
-        sel,
-        src,
-    )?;
+    visit(tree.base, None, Isometry3::identity(), &mut base_sink, &mut b, scan, tree, sel, src)?;
     if b.joints.is_empty() {
         return Err(src.not_serial("no movable joint between the root and the tip".into()));
     }
