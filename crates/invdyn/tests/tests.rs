@@ -651,3 +651,19 @@ fn an_untrained_network_predicts_the_targets_mean() {
         }
     }
 }
+
+#[test]
+fn a_known_layer_on_a_tree_fits_the_panda_with_its_fingers() {
+    // The Panda with both fingers (a kinematic tree): base parameters, least squares on the
+    // model's own torques, residual at rounding level.
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot/tests/data/urdf/panda.urdf");
+    let chain = neuromotor_robot::load_urdf(file).unwrap();
+    assert!(!chain.is_serial());
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let data = Samples::random_states(&chain, &g, 400, 1.0, 5).unwrap();
+    let layer = layer(&chain, &g, Terms::NONE, Tying::Base);
+    let theta = layer.least_squares(&data).unwrap();
+    let m = Preorganized::fit(Some(layer), None, &data, None, &TrainSpec::default()).unwrap();
+    let e = nmse(&data.y, &m.predict(&data.x).unwrap(), data.outputs);
+    assert!(e.iter().all(|v| *v < 1e-12), "{e:?} ({} parameters)", theta.len());
+}

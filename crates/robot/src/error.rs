@@ -82,6 +82,14 @@ pub enum RobotError {
         /// What is wrong with its shape.
         shape: IkShape,
     },
+    /// No link or frame of this name.
+    #[error("'{chain}' has no link or frame named '{name}'")]
+    UnknownFrame {
+        /// The chain's name.
+        chain: String,
+        /// The name asked for.
+        name: String,
+    },
     /// A torque given to a plant is not finite.
     #[error("torque for joint {joint} is not finite ({value})")]
     NonFiniteTorque {

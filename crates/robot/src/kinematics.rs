@@ -54,6 +54,60 @@ pub fn tool_position(chain: &Chain, ws: &mut Workspace, q: &[f64]) -> Result<Vec
     Ok(w.pos + w.rot * chain.tool().translation.vector)
 }
 
+/// The world pose at `q` of the frame called `name`: a moving link, a fixed frame (a link a
+/// fixed or locked joint lumped, a TCP), or the base.
+///
+/// # Errors
+/// A wrong length, or [`RobotError::UnknownFrame`].
+pub fn frame_pose(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    name: &str,
+) -> Result<Isometry3<f64>> {
+    chain.check_len("q", q)?;
+    let (link, pose) = frame_of(chain, name)?;
+    update_world(chain, ws, q);
+    Ok(link.map_or(pose, |l| to_iso(&ws.world[l]) * pose))
+}
+
+/// The geometric Jacobian (6 × DOF, linear rows first, world frame) of the origin of frame
+/// `name` at `q`; only the joints the frame hangs from have non-zero columns.
+///
+/// # Errors
+/// Wrong lengths, or [`RobotError::UnknownFrame`].
+pub fn frame_jacobian(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    name: &str,
+    jac: &mut DMatrix<f64>,
+) -> Result<()> {
+    let (link, pose) = frame_of(chain, name)?;
+    match link {
+        Some(l) => jacobian(chain, ws, q, l, &pose.translation.vector, jac),
+        None => {
+            chain.check_len("q", q)?;
+            if jac.nrows() != 6 || jac.ncols() != chain.dof() {
+                return Err(RobotError::Dimension {
+                    what: "jacobian columns (6 rows)",
+                    expected: chain.dof(),
+                    got: jac.ncols(),
+                });
+            }
+            jac.fill(0.0);
+            Ok(())
+        }
+    }
+}
+
+fn frame_of(chain: &Chain, name: &str) -> Result<(Option<usize>, Isometry3<f64>)> {
+    chain.frame(name).ok_or_else(|| RobotError::UnknownFrame {
+        chain: chain.name().to_string(),
+        name: name.to_string(),
+    })
+}
+
 /// World positions of every joint origin followed by the tool point, into `points`
 /// (length DOF + 1): the arm drawn as segments.
 pub fn joint_positions(

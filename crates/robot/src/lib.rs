@@ -47,8 +47,9 @@ pub use dynamics::{
 };
 pub use error::{IkShape, InertiaError, Result, RobotError};
 pub use kinematics::{
-    dls_ik, forward_kinematics, jacobian, joint_positions, tool_jacobian, tool_pose, tool_position,
-    DlsOptions, DlsResult, IkChoice, PlanarTwoLinkIk, Solutions, YawPitchPitchIk,
+    dls_ik, forward_kinematics, frame_jacobian, frame_pose, jacobian, joint_positions,
+    tool_jacobian, tool_pose, tool_position, DlsOptions, DlsResult, IkChoice, PlanarTwoLinkIk,
+    Solutions, YawPitchPitchIk,
 };
 pub use plant::{
     friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig, Sensors,

@@ -110,3 +110,42 @@ fn xarm7_equals_pinocchio() {
 fn z1_equals_pinocchio() {
     check("z1");
 }
+
+#[test]
+fn the_panda_s_fingers_and_tcp_are_frames_with_their_own_jacobians() {
+    let (chain, notes) =
+        load_urdf_with_notes(data("urdf/panda.urdf"), &UrdfOptions::default()).unwrap();
+    assert_eq!(chain.dof(), 9);
+    assert!(notes
+        .iter()
+        .any(|n| matches!(n, UrdfNote::Mimic { joint, .. } if joint == "panda_finger_joint2")));
+    assert!(notes.iter().any(|n| matches!(n, UrdfNote::Ignored { meshes, .. } if *meshes > 0)));
+    let n = chain.dof();
+    let mut ws = Workspace::new(&chain);
+    let q: Vec<f64> = (0..n).map(|i| 0.1 + 0.05 * i as f64).collect();
+    let f1 = chain.joints().iter().position(|j| j.name == "panda_finger_joint1").unwrap();
+    let f2 = chain.joints().iter().position(|j| j.name == "panda_finger_joint2").unwrap();
+    for (frame, other) in
+        [("panda_leftfinger", f2), ("panda_rightfinger", f1), ("panda_hand_tcp", f1)]
+    {
+        let mut jac = DMatrix::zeros(6, n);
+        frame_jacobian(&chain, &mut ws, &q, frame, &mut jac).unwrap();
+        // Linear rows against central differences of the frame's position.
+        let h = 1e-6;
+        for c in 0..n {
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[c] += h;
+            qm[c] -= h;
+            let dp = (frame_pose(&chain, &mut ws, &qp, frame).unwrap().translation.vector
+                - frame_pose(&chain, &mut ws, &qm, frame).unwrap().translation.vector)
+                / (2.0 * h);
+            for r in 0..3 {
+                assert!((jac[(r, c)] - dp[r]).abs() < 1e-6, "{frame} J[{r},{c}]");
+            }
+        }
+        // The other finger's joint does not move this frame.
+        assert!(jac.column(other).iter().all(|v| *v == 0.0), "{frame}");
+    }
+    let e = frame_pose(&chain, &mut ws, &q, "nope").unwrap_err().to_string();
+    assert!(e.contains("no link or frame named 'nope'"), "{e}");
+}

@@ -37,6 +37,13 @@ pub enum UrdfNote {
         /// The mass lumped, kg.
         mass: f64,
     },
+    /// Elements the file carries that take no part in the dynamics, ignored.
+    Ignored {
+        /// Top-level elements and their counts (`transmission`, `gazebo`…).
+        elements: Vec<(String, usize)>,
+        /// `<mesh>` references (visual and collision geometry).
+        meshes: usize,
+    },
     /// A `<mimic>` joint, kept as an independent coordinate: a model of one coordinate for
     /// both would need a constrained dynamics no plant or controller here uses; set its value
     /// (or lock it) as the mimic relation says.
@@ -62,6 +69,14 @@ impl std::fmt::Display for UrdfNote {
                     format!("link '{b}'")
                 })
             ),
+            UrdfNote::Ignored { elements, meshes } => {
+                let e: Vec<String> = elements.iter().map(|(t, n)| format!("{n} <{t}>")).collect();
+                write!(f, "ignored, no part of the dynamics: ")?;
+                if !e.is_empty() {
+                    write!(f, "{}; ", e.join(", "))?;
+                }
+                write!(f, "{meshes} mesh references (geometry)")
+            }
             UrdfNote::Mimic { joint, follows, multiplier, offset } => write!(
                 f,
                 "joint '{joint}' mimics '{follows}' (× {multiplier} + {offset}) in the file; \
@@ -130,6 +145,9 @@ pub(super) fn chain(
         },
     )?;
     let (tool_link, tool) = tool_frame(&chain, &b.frames, sel, tree, n, src)?;
+    if !scan.ignored.is_empty() || scan.meshes > 0 {
+        b.notes.push(UrdfNote::Ignored { elements: scan.ignored.clone(), meshes: scan.meshes });
+    }
     Ok((chain.with_frames(b.frames)?.with_tool_at(tool_link, tool)?, b.notes))
 }
 

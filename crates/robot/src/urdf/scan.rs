@@ -35,6 +35,11 @@ pub(super) struct Scan {
     pub(super) links: HashMap<String, (u32, bool)>,
     /// Per joint: the line of its `<neuromotor>` element and the drive data.
     pub(super) drives: HashMap<String, (u32, Drive)>,
+    /// Top-level elements that carry nothing for the dynamics (`<transmission>`, `<gazebo>`,
+    /// `<ros2_control>`…), with their counts, in order of first appearance.
+    pub(super) ignored: Vec<(String, usize)>,
+    /// `<mesh>` references (visual and collision geometry; no part of the dynamics).
+    pub(super) meshes: usize,
 }
 
 /// Reads the document's elements.
@@ -63,9 +68,14 @@ pub(super) fn scan(text: &str, src: &Source<'_>) -> Result<Scan> {
                 let (joint, d) = drive(&n, line, src)?;
                 out.drives.insert(joint, (line, d));
             }
-            _ => {}
+            "material" => {}
+            other => match out.ignored.iter_mut().find(|(t, _)| t == other) {
+                Some(e) => e.1 += 1,
+                None => out.ignored.push((other.to_string(), 1)),
+            },
         }
     }
+    out.meshes = root.descendants().filter(|n| n.has_tag_name("mesh")).count();
     Ok(out)
 }
 
