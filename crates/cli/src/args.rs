@@ -52,6 +52,12 @@ pub(crate) struct FitArgs {
     /// layer of sin/cos terms).
     #[arg(long)]
     pub(crate) urdf: Option<PathBuf>,
+    /// With --urdf: keep only the joints on the way to this link (the others locked at zero).
+    #[arg(long, requires = "urdf")]
+    pub(crate) tip: Option<String>,
+    /// With --urdf: hold a joint at a value, its bodies lumped (JOINT=VALUE; repeatable).
+    #[arg(long = "lock", value_parser = values::lock, requires = "urdf")]
+    pub(crate) lock: Vec<(String, f64)>,
     /// Gravity for the URDF arm, m/s².
     #[arg(long, default_value = "0,0,-9.81", value_parser = values::vec3, allow_hyphen_values = true)]
     pub(crate) gravity: [f64; 3],

@@ -9,7 +9,7 @@ use neuromotor_invdyn::{
     Coulomb, FeatureSpec, LayerSource, LayerSpec, Model, ResidualSpec, Samples, Stopping, Terms,
     TrainSpec, Tying,
 };
-use neuromotor_robot::{load_urdf, Chain};
+use neuromotor_robot::{load_urdf_with_notes, Chain, UrdfOptions};
 use serde::{Deserialize, Serialize};
 
 use crate::args::{FitArgs, PredictArgs};
@@ -60,7 +60,17 @@ fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
         coulomb: if a.friction.contains(&FrictionArg::Coulomb) { a.coulomb } else { Coulomb::Off },
         armature: !a.no_armature,
     };
-    let chain = a.urdf.as_ref().map(load_urdf).transpose()?;
+    let chain = match &a.urdf {
+        Some(path) => {
+            let opt = UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone() };
+            let (chain, notes) = load_urdf_with_notes(path, &opt)?;
+            for n in &notes {
+                eprintln!("{}: {n}", path.display());
+            }
+            Some(chain)
+        }
+        None => None,
+    };
     let tying: Tying = match a.tying {
         Some(t) => t.into(),
         None if chain.is_some() => Tying::Base,
