@@ -1,6 +1,7 @@
 """Pinocchio truth tables for the real arms in crates/robot/tests/data/urdf.
 
-For each file (and for the Panda with its fingers locked, Pinocchio's reduced model), 12 seeded
+For each file (and for the Panda and the UR5e with their fingers locked, Pinocchio's reduced
+model), 12 seeded
 random states: joint positions within the limits (±π where unbounded), velocities and
 accelerations in ±2, torques in ±5; Pinocchio's RNEA, CRBA (symmetrised) and ABA at each, with
 gravity (0, 0, −9.81). Written as JSON beside the files; the robot crate's tests compare ours to
@@ -21,6 +22,10 @@ CASES = [
     ("panda.urdf", []),
     ("panda.urdf", [("panda_finger_joint1", 0.01), ("panda_finger_joint2", 0.02)]),
     ("ur5_gripper.urdf", []),
+    ("ur5e_robotiq_2f85.urdf", []),
+    ("ur5e_robotiq_2f85.urdf", [(j, 0.0) for j in (
+        "finger_joint", "left_inner_finger_joint", "left_inner_knuckle_joint",
+        "right_outer_knuckle_joint", "right_inner_finger_joint", "right_inner_knuckle_joint")]),
     ("kinova.urdf", []),
     ("xarm7.urdf", []),
     ("z1.urdf", []),

@@ -97,6 +97,16 @@ fn ur5_with_gripper_equals_pinocchio() {
 }
 
 #[test]
+fn ur5e_with_a_robotiq_2f85_gripper_equals_pinocchio() {
+    check("ur5e_robotiq_2f85");
+}
+
+#[test]
+fn ur5e_with_the_robotiq_gripper_locked_equals_pinocchio_s_reduced_model() {
+    check("ur5e_robotiq_2f85_locked");
+}
+
+#[test]
 fn kinova_equals_pinocchio() {
     check("kinova");
 }
@@ -148,4 +158,38 @@ fn the_panda_s_fingers_and_tcp_are_frames_with_their_own_jacobians() {
     }
     let e = frame_pose(&chain, &mut ws, &q, "nope").unwrap_err().to_string();
     assert!(e.contains("no link or frame named 'nope'"), "{e}");
+}
+
+#[test]
+fn a_tip_before_the_gripper_keeps_its_mass_and_says_where_it_went() {
+    // The user's case of old: the tip at the gripper's base dropped its ~1 kg of fingers
+    // silently. Now they are locked at zero and lumped, and gravity torques at rest equal the
+    // full tree's with the gripper at zero.
+    let file = data("urdf/ur5e_robotiq_2f85.urdf");
+    let full = load_urdf(&file).unwrap();
+    let tip = UrdfOptions { tip: Some("gripper_base_link".into()), ..UrdfOptions::default() };
+    let (arm, notes) = load_urdf_with_notes(&file, &tip).unwrap();
+    assert_eq!((full.dof(), arm.dof()), (12, 6));
+    let locked: Vec<&UrdfNote> =
+        notes.iter().filter(|n| matches!(n, UrdfNote::Locked { .. })).collect();
+    assert_eq!(locked.len(), 6, "{notes:?}");
+    let lumped: f64 = locked
+        .iter()
+        .map(|n| if let UrdfNote::Locked { mass, .. } = n { *mass } else { 0.0 })
+        .sum();
+    let total = |c: &Chain| c.links().iter().map(|l| l.mass).sum::<f64>();
+    assert!((total(&arm) - total(&full)).abs() < 1e-12 && lumped > 0.1, "lumped {lumped} kg");
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let q: Vec<f64> = (0..12).map(|i| if i < 6 { 0.3 * i as f64 - 0.7 } else { 0.0 }).collect();
+    let (mut tf, mut ta) = (vec![0.0; 12], vec![0.0; 6]);
+    gravity_torque(&full, &mut Workspace::new(&full), &q, &g, &mut tf).unwrap();
+    gravity_torque(&arm, &mut Workspace::new(&arm), &q[..6], &g, &mut ta).unwrap();
+    for i in 0..6 {
+        assert!(
+            (tf[i] - ta[i]).abs() < 1e-10 * (1.0 + tf[i].abs()),
+            "joint {i}: {} vs {}",
+            tf[i],
+            ta[i]
+        );
+    }
 }
