@@ -58,6 +58,9 @@ pub(crate) struct FitArgs {
     /// With --urdf: hold a joint at a value, its bodies lumped (JOINT=VALUE; repeatable).
     #[arg(long = "lock", value_parser = values::lock, requires = "urdf")]
     pub(crate) lock: Vec<(String, f64)>,
+    /// With --tip: leave out the bodies off the path instead of lumping them (reported).
+    #[arg(long, requires = "tip")]
+    pub(crate) drop_branches: bool,
     /// Gravity for the URDF arm, m/s².
     #[arg(long, default_value = "0,0,-9.81", value_parser = values::vec3, allow_hyphen_values = true)]
     pub(crate) gravity: [f64; 3],
@@ -269,6 +272,9 @@ pub(crate) struct DynamicsArgs {
     /// (JOINT=VALUE, rad or m; repeatable), e.g. a gripper's fingers.
     #[arg(long = "lock", value_parser = values::lock)]
     pub(crate) lock: Vec<(String, f64)>,
+    /// With --tip: leave out the bodies off the path instead of lumping them (reported).
+    #[arg(long, requires = "tip")]
+    pub(crate) drop_branches: bool,
     /// What to compute.
     #[arg(long, value_enum)]
     pub(crate) quantity: Quantity,

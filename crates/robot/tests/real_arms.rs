@@ -179,6 +179,19 @@ fn a_tip_before_the_gripper_keeps_its_mass_and_says_where_it_went() {
         .sum();
     let total = |c: &Chain| c.links().iter().map(|l| l.mass).sum::<f64>();
     assert!((total(&arm) - total(&full)).abs() < 1e-12 && lumped > 0.1, "lumped {lumped} kg");
+    // Asked to, the tip leaves the gripper out instead, saying how much it left.
+    let drop = UrdfOptions { drop_branches: true, ..tip.clone() };
+    let (bare, notes) = load_urdf_with_notes(&file, &drop).unwrap();
+    let left: f64 = notes
+        .iter()
+        .map(|n| if let UrdfNote::Dropped { mass, .. } = n { *mass } else { 0.0 })
+        .sum();
+    assert!(
+        (total(&bare) + left - total(&full)).abs() < 1e-9,
+        "{} + {left} vs {}",
+        total(&bare),
+        total(&full)
+    );
     let g = Vector3::new(0.0, 0.0, -9.81);
     let q: Vec<f64> = (0..12).map(|i| if i < 6 { 0.3 * i as f64 - 0.7 } else { 0.0 }).collect();
     let (mut tf, mut ta) = (vec![0.0; 12], vec![0.0; 6]);

@@ -73,7 +73,8 @@ fn describe(allowed: &[usize]) -> String {
 }
 
 pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
-    let opt = UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone() };
+    let opt =
+        UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone(), drop_branches: a.drop_branches };
     let (chain, notes) = load_urdf_with_notes(&a.urdf, &opt)?;
     for n in &notes {
         eprintln!("{}: {n}", a.urdf.display());

@@ -62,7 +62,11 @@ fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
     };
     let chain = match &a.urdf {
         Some(path) => {
-            let opt = UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone() };
+            let opt = UrdfOptions {
+                tip: a.tip.clone(),
+                lock: a.lock.clone(),
+                drop_branches: a.drop_branches,
+            };
             let (chain, notes) = load_urdf_with_notes(path, &opt)?;
             for n in &notes {
                 eprintln!("{}: {n}", path.display());

@@ -44,6 +44,14 @@ pub enum UrdfNote {
         /// `<mesh>` references (visual and collision geometry).
         meshes: usize,
     },
+    /// A movable joint off the path to the tip, left out with everything beyond it (asked for
+    /// with `drop_branches`).
+    Dropped {
+        /// The joint.
+        joint: String,
+        /// The mass left out, kg.
+        mass: f64,
+    },
     /// A `<mimic>` joint, kept as an independent coordinate: a model of one coordinate for
     /// both would need a constrained dynamics no plant or controller here uses; set its value
     /// (or lock it) as the mimic relation says.
@@ -77,6 +85,9 @@ impl std::fmt::Display for UrdfNote {
                 }
                 write!(f, "{meshes} mesh references (geometry)")
             }
+            UrdfNote::Dropped { joint, mass } => {
+                write!(f, "joint '{joint}' and the {mass:.4} kg beyond it left out")
+            }
             UrdfNote::Mimic { joint, follows, multiplier, offset } => write!(
                 f,
                 "joint '{joint}' mimics '{follows}' (× {multiplier} + {offset}) in the file; \
@@ -90,6 +101,8 @@ impl std::fmt::Display for UrdfNote {
 pub(super) struct Selection {
     /// Locked joints and their values.
     pub(super) locked: HashMap<String, f64>,
+    /// Locked joints whose bodies are left out rather than lumped.
+    pub(super) dropped: std::collections::HashSet<String>,
     /// The link the tool frame is at (the tip), if one was named.
     pub(super) tip: Option<String>,
 }
@@ -198,6 +211,28 @@ fn visit(
         let motion = if movable { joint_motion_pose(uj, value) } else { Isometry3::identity() };
         let child_pose = pose * iso(&uj.origin) * motion;
         b.frames.push(Frame { name: child.to_string(), link: body, pose: child_pose });
+        if sel.dropped.contains(jn) {
+            // Walk the branch into a scratch model, to report its mass, and keep none of it.
+            let mut scratch = Bodies {
+                joints: Vec::new(),
+                parents: Vec::new(),
+                links: Vec::new(),
+                inertias: Vec::new(),
+                frames: Vec::new(),
+                notes: Vec::new(),
+            };
+            let mut lost = RigidInertia::ZERO;
+            visit(child, None, child_pose, &mut lost, &mut scratch, scan, tree, sel, src)?;
+            b.frames.pop();
+            let nested: f64 = scratch
+                .notes
+                .iter()
+                .map(|n| if let UrdfNote::Dropped { mass, .. } = n { *mass } else { 0.0 })
+                .sum();
+            let mass = lost.mass + scratch.inertias.iter().map(|i| i.mass).sum::<f64>() + nested;
+            b.notes.push(UrdfNote::Dropped { joint: jn.to_string(), mass });
+            continue;
+        }
         let before = sink.mass;
         visit(child, body, child_pose, sink, b, scan, tree, sel, src)?;
         if movable {

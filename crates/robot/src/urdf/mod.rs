@@ -32,6 +32,9 @@ pub struct UrdfOptions {
     /// Joints held at a value (rad or m), the bodies beyond them lumped into their parent
     /// body (Pinocchio's reduced model), e.g. a gripper's fingers.
     pub lock: Vec<(String, f64)>,
+    /// With a tip: leave out the bodies off the path to it instead of lumping them (each
+    /// reported with its mass).
+    pub drop_branches: bool,
 }
 
 /// Loads an arm (a kinematic tree, or the chain to a tip) from a URDF file.
@@ -130,15 +133,19 @@ fn selection(
         }
         locked.insert(name.clone(), *value);
     }
+    let mut dropped = std::collections::HashSet::new();
     if let Some(tip) = &opt.tip {
         let path: std::collections::HashSet<&str> = tree.path_to(tip, src)?.into_iter().collect();
         for name in tree.joints.keys() {
             if !tree.fixed(name) && !path.contains(name) {
                 locked.entry(name.to_string()).or_insert(0.0);
+                if opt.drop_branches {
+                    dropped.insert(name.to_string());
+                }
             }
         }
     }
-    Ok(build::Selection { locked, tip: opt.tip.clone() })
+    Ok(build::Selection { locked, dropped, tip: opt.tip.clone() })
 }
 
 /// The file being read, for errors.
