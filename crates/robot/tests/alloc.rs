@@ -8,7 +8,15 @@ use neuromotor_testkit::allocations;
 
 #[test]
 fn dynamics_and_plant_steps_allocate_nothing() {
-    for m in models::all() {
+    // The built-in chains, and a tree: the Panda with both fingers.
+    let panda = models::Model {
+        name: "panda (tree)",
+        description: "",
+        chain: load_urdf(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/urdf/panda.urdf"))
+            .unwrap(),
+        gravity: nalgebra::Vector3::new(0.0, 0.0, -9.81),
+    };
+    for m in models::all().into_iter().chain([panda]) {
         let chain = &m.chain;
         let n = chain.dof();
         let mut ws = Workspace::new(chain);
@@ -51,6 +59,7 @@ fn dynamics_and_plant_steps_allocate_nothing() {
                 regressor(chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut y).unwrap();
                 tool_jacobian(chain, &mut ws, &q, &mut jac).unwrap();
                 let _ = tool_position(chain, &mut ws, &q).unwrap();
+                frame_jacobian(chain, &mut ws, &q, &chain.links()[n - 1].name, &mut jac).unwrap();
                 rigid.step(&tau, 0.04).unwrap();
                 if let Some(f) = flexible.as_mut() {
                     f.step(&[0.1; 3][..n], 0.04).unwrap();
@@ -59,5 +68,6 @@ fn dynamics_and_plant_steps_allocate_nothing() {
             }
         });
         assert_eq!(count, 0, "{}: {count} allocations in the loop", m.name);
+        assert!(rigid.q().iter().all(|v| v.is_finite()), "{}: the plant stays finite", m.name);
     }
 }
