@@ -369,41 +369,23 @@ fn dynamics_of_an_arm_with_a_gripper_loads_the_tree_and_locks_on_request() {
     let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot/tests/data/urdf/panda.urdf");
     let dir = tempfile::tempdir().unwrap();
     let states = dir.path().join("s.csv");
-    let n = 9;
-    let header: Vec<String> = (0..3 * n).map(|k| format!("c{k}")).collect();
-    let row: Vec<String> = (0..3 * n).map(|k| format!("{}", 0.01 * k as f64)).collect();
-    std::fs::write(&states, format!("{}\n{}\n", header.join(","), row.join(","))).unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf,
-        "--quantity",
-        "rnea",
-        "--input",
-        states.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    // One state row of `n` joints (q, q̇, q̈), then rnea with `extra` options.
+    let run = |n: usize, extra: &[&str]| {
+        let header: Vec<String> = (0..3 * n).map(|k| format!("c{k}")).collect();
+        let row: Vec<String> = (0..3 * n).map(|k| format!("{}", 0.01 * k as f64)).collect();
+        std::fs::write(&states, format!("{}\n{}\n", header.join(","), row.join(","))).unwrap();
+        let mut args = vec!["dynamics", "--urdf", urdf, "--quantity", "rnea"];
+        args.extend(["--input", states.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        let o = neuromotor(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let o = run(9, &[]);
     assert_eq!(stdout(&o).lines().next().unwrap().split(',').count(), 9, "all nine joints");
     assert!(stderr(&o).contains("mimics 'panda_finger_joint1'"), "{}", stderr(&o));
     // Fingers locked: seven joints, the lumping reported.
-    let n = 7;
-    let header: Vec<String> = (0..3 * n).map(|k| format!("c{k}")).collect();
-    let row: Vec<String> = (0..3 * n).map(|k| format!("{}", 0.01 * k as f64)).collect();
-    std::fs::write(&states, format!("{}\n{}\n", header.join(","), row.join(","))).unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf,
-        "--quantity",
-        "rnea",
-        "--input",
-        states.to_str().unwrap(),
-        "--lock",
-        "panda_finger_joint1=0.01",
-        "--lock",
-        "panda_finger_joint2=0.01",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(7, &["--lock", "panda_finger_joint1=0.01", "--lock", "panda_finger_joint2=0.01"]);
     assert_eq!(stdout(&o).lines().next().unwrap().split(',').count(), 7);
     assert!(stderr(&o).contains("'panda_finger_joint1' locked at 0.01"), "{}", stderr(&o));
 }

@@ -108,6 +108,7 @@ pub(super) struct Selection {
 }
 
 /// The moving bodies so far, and what the traversal lumped.
+#[derive(Default)]
 struct Bodies {
     joints: Vec<Joint>,
     parents: Vec<Option<usize>>,
@@ -128,14 +129,7 @@ pub(super) fn chain(
     sel: &Selection,
     src: &Source<'_>,
 ) -> Result<(Chain, Vec<UrdfNote>)> {
-    let mut b = Bodies {
-        joints: Vec::new(),
-        parents: Vec::new(),
-        links: Vec::new(),
-        inertias: Vec::new(),
-        frames: Vec::new(),
-        notes: Vec::new(),
-    };
+    let mut b = Bodies::default();
     // The base's own inertia does not move and is not part of the model.
     let mut base_sink = RigidInertia::ZERO;
     visit(tree.base, None, Isometry3::identity(), &mut base_sink, &mut b, scan, tree, sel, src)?;
@@ -213,14 +207,7 @@ fn visit(
         b.frames.push(Frame { name: child.to_string(), link: body, pose: child_pose });
         if sel.dropped.contains(jn) {
             // Walk the branch into a scratch model, to report its mass, and keep none of it.
-            let mut scratch = Bodies {
-                joints: Vec::new(),
-                parents: Vec::new(),
-                links: Vec::new(),
-                inertias: Vec::new(),
-                frames: Vec::new(),
-                notes: Vec::new(),
-            };
+            let mut scratch = Bodies::default();
             let mut lost = RigidInertia::ZERO;
             visit(child, None, child_pose, &mut lost, &mut scratch, scan, tree, sel, src)?;
             b.frames.pop();
