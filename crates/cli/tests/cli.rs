@@ -389,3 +389,24 @@ fn dynamics_of_an_arm_with_a_gripper_loads_the_tree_and_locks_on_request() {
     assert_eq!(stdout(&o).lines().next().unwrap().split(',').count(), 7);
     assert!(stderr(&o).contains("'panda_finger_joint1' locked at 0.01"), "{}", stderr(&o));
 }
+
+#[test]
+fn issue_14_dynamics_that_overflow_are_an_error_naming_the_row_not_inf() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = export(dir.path(), "tsuji-ito");
+    let states = dir.path().join("s.csv");
+    std::fs::write(&states, "q1,q2,qd1,qd2,qdd1,qdd2\n0.1,0.2,0,0,0,0\n0.1,0.2,1e308,1e308,0,0\n")
+        .unwrap();
+    let o = neuromotor(&[
+        "dynamics",
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--quantity",
+        "rnea",
+        "--input",
+        states.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("data row 2 gives a non-finite"), "{}", stderr(&o));
+    assert!(stdout(&o).is_empty(), "nothing written on error");
+}

@@ -204,9 +204,16 @@ impl Fel {
         &self.scales
     }
 
-    /// Changes the learning rate (the operator's setting; any tick).
-    pub fn set_learning_rate(&mut self, lr: f64) {
-        self.lr = if lr.is_finite() { lr.max(0.0) } else { 0.0 };
+    /// Changes the learning rate (the operator's setting; any tick; 0 stops learning).
+    ///
+    /// # Errors
+    /// A negative or non-finite rate (the rate is left as it was).
+    pub fn set_learning_rate(&mut self, lr: f64) -> Result<()> {
+        if !(lr >= 0.0 && lr.is_finite()) {
+            return Err(config("learning_rate", format!("must be finite and ≥ 0, got {lr}")));
+        }
+        self.lr = lr;
+        Ok(())
     }
 
     /// The learning rate.

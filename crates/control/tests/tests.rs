@@ -230,10 +230,14 @@ fn the_divergence_guard_freezes_learning_and_never_sends_nan() {
 #[test]
 fn the_learning_rate_can_change_at_any_tick() {
     let mut f = tsuji_fel(0.01);
-    f.set_learning_rate(0.5);
+    f.set_learning_rate(0.5).unwrap();
     assert_eq!(f.learning_rate(), 0.5);
-    f.set_learning_rate(f64::NAN);
-    assert_eq!(f.learning_rate(), 0.0);
+    // A bad rate is an error and changes nothing.
+    for bad in [f64::NAN, -0.1, f64::INFINITY] {
+        assert!(f.set_learning_rate(bad).unwrap_err().to_string().contains("learning_rate"));
+        assert_eq!(f.learning_rate(), 0.5);
+    }
+    f.set_learning_rate(0.0).unwrap();
 }
 
 #[test]

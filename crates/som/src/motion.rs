@@ -40,6 +40,15 @@ impl MotionSampler {
         }
         let lim = chain.position_limits();
         for (i, l) in lim.iter().enumerate() {
+            if l.0.is_finite() && l.0 == l.1 {
+                return Err(config(
+                    format!("chain.joints[{i}].limits"),
+                    format!(
+                        "joint {i} cannot move (lower = upper = {}); a motion map needs range",
+                        l.0
+                    ),
+                ));
+            }
             if !(l.0.is_finite() && l.1.is_finite()) {
                 return Err(config(
                     format!("chain.joints[{i}].limits"),

@@ -456,3 +456,43 @@ fn planning_with_an_arm_that_is_not_2_link_is_an_error_not_a_panic() {
     .to_string();
     assert!(e.contains("2-joint planar arm"), "{e}");
 }
+
+#[test]
+fn issue_14_a_joint_that_cannot_move_is_an_error_for_a_motion_map_not_a_panic() {
+    use neuromotor_robot::{models, Limits};
+    let mut chain = models::sayers().chain;
+    let mut joints = chain.joints().to_vec();
+    joints[1].limits = Some(Limits { lower: 0.4, upper: 0.4, effort: 1.0, velocity: 1.0 });
+    chain = neuromotor_robot::Chain::new("stuck", "base", joints, chain.links().to_vec()).unwrap();
+    let e = neuromotor_som::motion::MotionSampler::new(&chain).unwrap_err().to_string();
+    assert!(e.contains("joint 1 cannot move"), "{e}");
+}
+
+#[test]
+fn issue_14_a_file_of_another_kind_is_not_a_map_file() {
+    let e = neuromotor_som::Som::from_json(
+        r#"{"format":"neuromotor-inverse-dynamics","version":2,"model":{}}"#,
+        "m.json",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("m.json") && e.contains("not a map file"), "{e}");
+}
+
+#[test]
+fn issue_14_a_failed_save_leaves_no_temporary_file() {
+    use neuromotor_som::{Init, Lattice, Som};
+    let dir = tempfile::tempdir().unwrap();
+    let som =
+        Som::new(Lattice::grid(2, 2).unwrap(), 2, &Init::Random { low: 0.0, high: 1.0 }, None, 1)
+            .unwrap();
+    // The target is a directory: the rename fails.
+    let target = dir.path().join("taken");
+    std::fs::create_dir(&target).unwrap();
+    assert!(som.save(&target).is_err());
+    let left: Vec<_> =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("taken")], "{left:?}");
+    som.save(dir.path().join("ok.json")).unwrap();
+    assert!(Som::load(dir.path().join("ok.json")).is_ok());
+}

@@ -105,7 +105,7 @@ pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
     let mut y = DMatrix::zeros(n, 10 * n);
     // Build everything first: nothing is written if a row fails.
     let mut lines = vec![header.join(",")];
-    for row in &rows {
+    for (k, row) in rows.iter().enumerate() {
         let q = &row[..n];
         let values: Vec<f64> = match a.quantity {
             Quantity::Rnea => {
@@ -133,6 +133,16 @@ pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
                 y.transpose().iter().copied().collect()
             }
         };
+        if let Some(c) = values.iter().position(|v| !v.is_finite()) {
+            bail!(
+                "{}: data row {} gives a non-finite {} ({}); the state is out of the range \
+                 this arm's dynamics can be computed in",
+                a.input.display(),
+                k + 1,
+                header[c],
+                values[c]
+            );
+        }
         lines.push(values.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(","));
     }
     for l in lines {

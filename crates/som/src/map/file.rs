@@ -38,6 +38,14 @@ impl Som {
         let parse =
             |e: serde_json::Error| SomError::Parse { file: file.into(), message: e.to_string() };
         let v: serde_json::Value = serde_json::from_str(text).map_err(parse)?;
+        if let Some(format) = v.get("format").and_then(|f| f.as_str()) {
+            if format != MAP_FORMAT {
+                return Err(SomError::Parse {
+                    file: file.into(),
+                    message: format!("this is not a map file (its format is '{format}')"),
+                });
+            }
+        }
         match v.get("version").and_then(|v| v.as_u64()) {
             Some(found) if found > MAP_VERSION as u64 => {
                 return Err(SomError::Version {
@@ -99,8 +107,17 @@ impl Som {
             path.file_name().and_then(|n| n.to_str()).unwrap_or("map"),
             std::process::id()
         ));
-        std::fs::write(&tmp, text).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        let written = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            std::io::Write::write_all(&mut f, text.as_bytes())?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, path)
+        })();
+        if written.is_err() {
+            // Never leave the temporary file behind.
+            let _ = std::fs::remove_file(&tmp);
+        }
+        written.map_err(io)
     }
 
     /// Loads a map saved by [`Som::save`].
