@@ -35,6 +35,14 @@ fn models_lists_every_built_in_arm() {
     assert!(!o.status.success() && stderr(&o).contains("no built-in model named 'nope'"));
 }
 
+/// `neuromotor dynamics --urdf URDF --quantity rnea --input INPUT EXTRA…`.
+fn rnea_of(urdf: &str, input: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["dynamics", "--urdf", urdf, "--quantity", "rnea"];
+    args.extend(["--input", input.to_str().unwrap()]);
+    args.extend_from_slice(extra);
+    neuromotor(&args)
+}
+
 fn export(dir: &Path, name: &str) -> PathBuf {
     let path = dir.join(format!("{name}.urdf"));
     let o = neuromotor(&["models", "export", name, "--out", path.to_str().unwrap()]);
@@ -52,17 +60,7 @@ fn dynamics_command_matches_the_library_at_full_precision() {
         "a,b,c,d,e,f,g,h,i\n0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9\n-1,0.5,2,0,0,0,1,1,1\n",
     )
     .unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--quantity",
-        "rnea",
-        "--input",
-        csv.to_str().unwrap(),
-        "--gravity",
-        "0,0,-9.81",
-    ]);
+    let o = rnea_of(urdf.to_str().unwrap(), &csv, &["--gravity", "0,0,-9.81"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     let mut lines = out.lines();
@@ -374,10 +372,7 @@ fn dynamics_of_an_arm_with_a_gripper_loads_the_tree_and_locks_on_request() {
         let header: Vec<String> = (0..3 * n).map(|k| format!("c{k}")).collect();
         let row: Vec<String> = (0..3 * n).map(|k| format!("{}", 0.01 * k as f64)).collect();
         std::fs::write(&states, format!("{}\n{}\n", header.join(","), row.join(","))).unwrap();
-        let mut args = vec!["dynamics", "--urdf", urdf, "--quantity", "rnea"];
-        args.extend(["--input", states.to_str().unwrap()]);
-        args.extend_from_slice(extra);
-        let o = neuromotor(&args);
+        let o = rnea_of(urdf, &states, extra);
         assert!(o.status.success(), "{}", stderr(&o));
         o
     };
@@ -397,15 +392,7 @@ fn issue_14_dynamics_that_overflow_are_an_error_naming_the_row_not_inf() {
     let states = dir.path().join("s.csv");
     std::fs::write(&states, "q1,q2,qd1,qd2,qdd1,qdd2\n0.1,0.2,0,0,0,0\n0.1,0.2,1e308,1e308,0,0\n")
         .unwrap();
-    let o = neuromotor(&[
-        "dynamics",
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--quantity",
-        "rnea",
-        "--input",
-        states.to_str().unwrap(),
-    ]);
+    let o = rnea_of(urdf.to_str().unwrap(), &states, &[]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("data row 2 gives a non-finite"), "{}", stderr(&o));
     assert!(stdout(&o).is_empty(), "nothing written on error");

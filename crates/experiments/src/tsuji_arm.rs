@@ -14,9 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
 use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
-pub use crate::tsuji_ito::{
+use crate::tsuji_ito::{
     arm_data, arm_data_with, true_weights, unit_values, ArmData, NOISE, SAMPLE_PERIOD, SET_SIZE,
-    UNITS,
 };
 use crate::Result;
 

@@ -160,6 +160,7 @@ mod newton_xu {
 
 mod tsuji_arm {
     use neuromotor_experiments::tsuji_arm::*;
+    use neuromotor_experiments::tsuji_ito::*;
     use neuromotor_nn::{LevenbergMarquardt, TrainConfig};
 
     #[test]
@@ -221,7 +222,7 @@ mod tsuji_arm {
 
 mod inverse_dynamics {
     use neuromotor_experiments::inverse_dynamics::*;
-    use neuromotor_experiments::tsuji_arm::arm_data;
+    use neuromotor_experiments::tsuji_ito::arm_data;
     use neuromotor_experiments::{Context, NoProgress};
 
     #[test]

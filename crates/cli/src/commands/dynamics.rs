@@ -5,8 +5,7 @@ use std::io::Write;
 use anyhow::{bail, Context as _};
 use nalgebra::{DMatrix, Vector3};
 use neuromotor_robot::{
-    aba, bias_forces, gravity_torque, load_urdf_with_notes, mass_matrix, regressor, rnea,
-    UrdfOptions, Workspace,
+    aba, bias_forces, gravity_torque, mass_matrix, regressor, rnea, UrdfOptions, Workspace,
 };
 
 use crate::args::{DynamicsArgs, Quantity};
@@ -75,10 +74,7 @@ fn describe(allowed: &[usize]) -> String {
 pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
     let opt =
         UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone(), drop_branches: a.drop_branches };
-    let (chain, notes) = load_urdf_with_notes(&a.urdf, &opt)?;
-    for n in &notes {
-        eprintln!("{}: {n}", a.urdf.display());
-    }
+    let chain = super::load_arm(&a.urdf, &opt)?;
     let n = chain.dof();
     let g = Vector3::from(a.gravity);
     let allowed: Vec<usize> = match a.quantity {

@@ -9,7 +9,7 @@ use neuromotor_invdyn::{
     Coulomb, FeatureSpec, LayerSource, LayerSpec, Model, ResidualSpec, Samples, Stopping, Terms,
     TrainSpec, Tying,
 };
-use neuromotor_robot::{load_urdf_with_notes, Chain, UrdfOptions};
+use neuromotor_robot::{Chain, UrdfOptions};
 use serde::{Deserialize, Serialize};
 
 use crate::args::{FitArgs, PredictArgs};
@@ -67,11 +67,7 @@ fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
                 lock: a.lock.clone(),
                 drop_branches: a.drop_branches,
             };
-            let (chain, notes) = load_urdf_with_notes(path, &opt)?;
-            for n in &notes {
-                eprintln!("{}: {n}", path.display());
-            }
-            Some(chain)
+            Some(super::load_arm(path, &opt)?)
         }
         None => None,
     };

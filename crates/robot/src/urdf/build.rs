@@ -176,7 +176,7 @@ fn visit(
     for jn in tree.children.get(link).cloned().unwrap_or_default() {
         let uj = tree.joints[jn];
         let child = uj.child.link.as_str();
-        let movable = !tree.fixed(jn);
+        let movable = !tree.is_fixed(jn);
         if let Some(m) = &uj.mimic {
             if movable && !sel.locked.contains_key(jn) {
                 b.notes.push(UrdfNote::Mimic {
@@ -277,7 +277,7 @@ fn tool_frame(
     let mut pose = Isometry3::identity();
     while let Some(ch) = tree.children.get(link) {
         let [only] = ch.as_slice() else { break };
-        if !tree.fixed(only) {
+        if !tree.is_fixed(only) {
             break;
         }
         let uj = tree.joints[only];

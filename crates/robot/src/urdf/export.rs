@@ -23,19 +23,9 @@ pub fn to_urdf(chain: &Chain) -> String {
     }
     let tool_name = format!("{}_tool", chain.name());
     links.push(massless(&tool_name));
-    joints.push(u::Joint {
-        name: format!("{}_tool_joint", chain.name()),
-        joint_type: u::JointType::Fixed,
-        origin: to_pose(chain.tool()),
-        parent: u::LinkName { link: body(Some(chain.tool_link())).to_string() },
-        child: u::LinkName { link: tool_name },
-        axis: u::Axis::default(),
-        limit: u::JointLimit::default(),
-        calibration: None,
-        dynamics: None,
-        mimic: None,
-        safety_controller: None,
-    });
+    let tool_body = body(Some(chain.tool_link()));
+    let tool_joint = format!("{}_tool_joint", chain.name());
+    joints.push(fixed(&tool_joint, tool_body, &tool_name, chain.tool()));
     let robot = u::Robot {
         name: chain.name().to_string(),
         version: None,

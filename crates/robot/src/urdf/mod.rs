@@ -120,7 +120,7 @@ fn selection(
         let Some(xj) = scan.joints.get(name) else {
             return Err(src.urdf(0, "joint", name, "cannot be locked: no such joint".into()));
         };
-        if tree.fixed(name) {
+        if tree.is_fixed(name) {
             return Err(src.urdf(xj.line, "joint", name, "cannot be locked: it is fixed".into()));
         }
         if !value.is_finite() {
@@ -137,7 +137,7 @@ fn selection(
     if let Some(tip) = &opt.tip {
         let path: std::collections::HashSet<&str> = tree.path_to(tip, src)?.into_iter().collect();
         for name in tree.joints.keys() {
-            if !tree.fixed(name) && !path.contains(name) {
+            if !tree.is_fixed(name) && !path.contains(name) {
                 locked.entry(name.to_string()).or_insert(0.0);
                 if opt.drop_branches {
                     dropped.insert(name.to_string());

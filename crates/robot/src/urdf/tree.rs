@@ -63,7 +63,8 @@ impl<'a> Tree<'a> {
         Ok(Tree { links, joints, children, parent_joint, base })
     }
 
-    fn is_fixed(&self, joint: &str) -> bool {
+    /// Whether joint `joint` is fixed in the file.
+    pub(super) fn is_fixed(&self, joint: &str) -> bool {
         self.joints[joint].joint_type == urdf_rs::JointType::Fixed
     }
 
@@ -83,10 +84,5 @@ impl<'a> Tree<'a> {
         }
         p.reverse();
         Ok(p)
-    }
-
-    /// Whether joint `j` is fixed in the file.
-    pub(super) fn fixed(&self, j: &str) -> bool {
-        self.is_fixed(j)
     }
 }
