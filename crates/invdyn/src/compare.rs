@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{InvdynError, Result};
 use crate::{
-    nmse, FeatureRegression, FeatureSpec, KnownLayer, LayerSource, LayerSpec, Model, Preorganized,
-    ResidualSpec, Samples, Terms, TrainSpec, Tying,
+    nmse, FeatureRegression, FeatureSpec, GenericBasis, KnownLayer, LayerSource, LayerSpec, Model,
+    Preorganized, ResidualSpec, Samples, Terms, TrainSpec, Tying,
 };
 
 /// A way to learn inverse dynamics.
@@ -78,7 +78,11 @@ pub struct Outcome {
 
 fn layer_of(settings: &Settings, data: &Samples) -> Result<KnownLayer> {
     let spec = settings.layer.clone().unwrap_or(LayerSpec {
-        source: LayerSource::Generic { dof: data.dof, outputs: data.outputs },
+        source: LayerSource::Generic {
+            dof: data.dof,
+            outputs: data.outputs,
+            basis: GenericBasis::Compact,
+        },
         terms: settings.terms,
         tying: Tying::Free,
         seed: settings.train.seed,

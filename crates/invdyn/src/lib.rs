@@ -52,18 +52,21 @@
 
 pub mod compare;
 mod error;
+mod gp;
 mod known;
 pub mod log;
 mod metrics;
 mod model;
 mod preorganized;
 mod random_features;
+mod regression;
 mod samples;
 
 pub use error::{InvdynError, Result};
+pub use gp::{GaussianProcess, GpSpec, Hyper};
 pub use known::{
-    is_physically_consistent, pseudo_inertia, Coulomb, KnownLayer, LayerSource, LayerSpec,
-    LayerWorkspace, Terms, Tying,
+    is_physically_consistent, pseudo_inertia, Coulomb, GenericBasis, KnownLayer, LayerSource,
+    LayerSpec, LayerWorkspace, RegularizedFit, Terms, Tying,
 };
 pub use metrics::{mse, nmse};
 pub use model::Model;
@@ -72,6 +75,7 @@ pub use preorganized::{
     TrainSpec,
 };
 pub use random_features::{FeatureRegression, FeatureSpec, StreamReport};
+pub use regression::{Baseline, Linear, Regularization};
 pub use samples::Samples;
 
 pub(crate) use metrics::column_moments;

@@ -223,7 +223,7 @@ fn a_generic_layer_fits_a_planar_arm_under_gravity_exactly() {
     let g = Vector3::new(0.0, -9.81, 0.0); // in the plane of motion
     let data = samples(&arm.chain, &g, 400, 4, &none);
     let l = KnownLayer::new(LayerSpec {
-        source: LayerSource::Generic { dof: 2, outputs: 2 },
+        source: LayerSource::Generic { dof: 2, outputs: 2, basis: GenericBasis::Full },
         terms: Terms { coulomb: Coulomb::Tanh { smoothing: EPS }, ..Terms::default() },
         tying: Tying::Free,
         seed: 1,
@@ -236,7 +236,7 @@ fn a_generic_layer_fits_a_planar_arm_under_gravity_exactly() {
     assert!(e.iter().all(|v| *v < 1e-18), "{e:?}");
     // Tied weights need the arm's model.
     let err = KnownLayer::new(LayerSpec {
-        source: LayerSource::Generic { dof: 2, outputs: 2 },
+        source: LayerSource::Generic { dof: 2, outputs: 2, basis: GenericBasis::Full },
         terms: Terms::NONE,
         tying: Tying::Base,
         seed: 1,

@@ -5,6 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::{Inner, KnownLayer, Tying};
 use crate::error::{InvdynError, Result};
+use crate::regression::{solve, Regularization, Select};
 use crate::Samples;
 
 impl KnownLayer {
@@ -134,4 +135,133 @@ pub(crate) fn solve_least_squares(
         .solve(&b, 0.0)
         .map_err(|e| InvdynError::Numerical { what: "least squares", message: e.to_string() })?;
     Ok((0..w).map(|k| sol[k] / scale[k]).collect())
+}
+
+/// One regression of a layer's weights: a design, its targets, and where each solution
+/// lands among the weights ψ (`[column][target]`).
+struct Problem {
+    a: faer::Mat<f64>,
+    b: faer::Mat<f64>,
+    slots: Vec<Vec<usize>>,
+}
+
+/// The known weights fitted by regularised least squares.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RegularizedFit {
+    /// The trainable parameters θ.
+    pub theta: Vec<f64>,
+    /// The regularisation per regression (per output for free weights; one when tied).
+    pub choices: Vec<Regularization>,
+    /// The largest condition number of the unit-RMS designs.
+    pub condition: f64,
+}
+
+impl KnownLayer {
+    /// The regressions whose solutions are ψ: one for the generic layer (all outputs share
+    /// its design), one per output for the free rigid-body units, one stacked for the tied
+    /// weights.
+    fn problems(&self, data: &Samples) -> Result<Vec<Problem>> {
+        if data.dof != self.dof() || data.outputs != self.outputs() {
+            return Err(InvdynError::Mismatch {
+                what: "data",
+                message: format!(
+                    "the layer is for {} joints and {} outputs; the data have {} joints and {} \
+                     outputs",
+                    self.dof(),
+                    self.outputs(),
+                    data.dof,
+                    data.outputs
+                ),
+            });
+        }
+        let rows = data.len();
+        let (w, nout, dl) = (self.width(), self.outputs(), self.design_len());
+        let mut lw = self.workspace();
+        let mut designs = vec![0.0; rows * dl];
+        for r in 0..rows {
+            self.design(&mut lw, data.row(r), &mut designs[r * dl..(r + 1) * dl]);
+        }
+        let y = |r: usize, o: usize| data.y[r * nout + o];
+        Ok(match &self.inner {
+            Inner::Generic { names, .. } => {
+                let g = names.len();
+                vec![Problem {
+                    a: faer::Mat::from_fn(rows, g, |r, c| designs[r * dl + c]),
+                    b: faer::Mat::from_fn(rows, nout, |r, o| y(r, o)),
+                    slots: (0..g).map(|c| (0..nout).map(|o| o * g + c).collect()).collect(),
+                }]
+            }
+            _ if self.per_unit() => (0..nout)
+                .filter_map(|o| {
+                    let units: Vec<usize> = (0..w).filter(|&u| self.unit_output(u) == o).collect();
+                    (!units.is_empty()).then(|| Problem {
+                        a: faer::Mat::from_fn(rows, units.len(), |r, c| designs[r * dl + units[c]]),
+                        b: faer::Mat::from_fn(rows, 1, |r, _| y(r, o)),
+                        slots: units.iter().map(|&u| vec![u]).collect(),
+                    })
+                })
+                .collect(),
+            _ => vec![Problem {
+                a: faer::Mat::from_fn(rows * nout, w, |i, k| {
+                    designs[(i / nout) * dl + (i % nout) * w + k]
+                }),
+                b: faer::Mat::from_fn(rows * nout, 1, |i, _| y(i / nout, i % nout)),
+                slots: (0..w).map(|k| vec![k]).collect(),
+            }],
+        })
+    }
+
+    /// Regularised least squares: ridge or truncated SVD per regression, chosen on
+    /// `validation` (generalised cross-validation without it), or `fixed` (a refit with
+    /// choices made before). The physical tyings lift the base weights as
+    /// [`KnownLayer::least_squares`] does.
+    ///
+    /// # Errors
+    /// Data of the wrong width, no rows, non-finite values, or `fixed` of the wrong length.
+    pub fn regularized(
+        &self,
+        data: &Samples,
+        validation: Option<&Samples>,
+        fixed: Option<&[Regularization]>,
+    ) -> Result<RegularizedFit> {
+        let problems = self.problems(data)?;
+        let val = match validation.filter(|v| !v.is_empty()) {
+            Some(v) if fixed.is_none() => Some(self.problems(v)?),
+            _ => None,
+        };
+        if let Some(f) = fixed {
+            let want: usize = problems.iter().map(|p| p.b.ncols()).sum();
+            if f.len() != want {
+                return Err(InvdynError::Mismatch {
+                    what: "regularisation",
+                    message: format!("{} choices for {want} regressions", f.len()),
+                });
+            }
+        }
+        let mut psi = vec![0.0; self.width()];
+        let (mut choices, mut condition) = (Vec::new(), 0.0f64);
+        let mut used = 0;
+        for (i, p) in problems.iter().enumerate() {
+            let select = match (fixed, &val) {
+                (Some(f), _) => Select::Fixed(&f[used..used + p.b.ncols()]),
+                (None, Some(v)) => Select::Validation(v[i].a.as_ref(), v[i].b.as_ref()),
+                (None, None) => Select::Gcv,
+            };
+            used += p.b.ncols();
+            let solved = solve(p.a.as_ref(), p.b.as_ref(), select)?;
+            for (c, slots) in p.slots.iter().enumerate() {
+                for (t, &u) in slots.iter().enumerate() {
+                    psi[u] = solved.weights[(c, t)];
+                }
+            }
+            condition = condition.max(solved.condition);
+            choices.extend(solved.choices);
+        }
+        let theta = match (&self.inner, self.spec.tying) {
+            (Inner::Rigid(r), Tying::Physical) => r.lift(&psi),
+            (Inner::Rigid(r), Tying::Consistent) => r.standard_to_consistent(&r.lift(&psi)),
+            _ => psi,
+        };
+        Ok(RegularizedFit { theta, choices, condition })
+    }
 }

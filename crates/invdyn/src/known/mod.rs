@@ -28,8 +28,9 @@ mod rigid;
 mod spec;
 
 pub use consistency::{is_physically_consistent, pseudo_inertia};
-use generic::{generic_names, generic_terms};
-pub use spec::{Coulomb, LayerSource, LayerSpec, Terms, Tying};
+use generic::Generic;
+pub use least_squares::RegularizedFit;
+pub use spec::{Coulomb, GenericBasis, LayerSource, LayerSpec, Terms, Tying};
 
 /// One motion monomial of the product units.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,7 +80,7 @@ struct Rigid {
 #[derive(Debug, Clone)]
 enum Inner {
     Rigid(Box<Rigid>),
-    Generic { dof: usize, outputs: usize, names: Vec<String> },
+    Generic { dof: usize, outputs: usize, names: Vec<String>, terms: Generic },
 }
 
 /// The known-function layer: builds, per sample, the design that multiplies the output
@@ -129,7 +130,7 @@ impl KnownLayer {
             }
         }
         let inner = match &spec.source {
-            LayerSource::Generic { dof, outputs } => {
+            LayerSource::Generic { dof, outputs, basis } => {
                 if *dof == 0 || *outputs == 0 {
                     return Err(config("dof", "a generic layer needs ≥ 1 joint and ≥ 1 output"));
                 }
@@ -143,11 +144,8 @@ impl KnownLayer {
                         ),
                     ));
                 }
-                Inner::Generic {
-                    dof: *dof,
-                    outputs: *outputs,
-                    names: generic_names(*dof, &spec.terms),
-                }
+                let terms = Generic::new(*dof, *basis, &spec.terms);
+                Inner::Generic { dof: *dof, outputs: *outputs, names: terms.names(), terms }
             }
             LayerSource::RigidBody { chain, gravity } => {
                 if chain.dof() == 0 {
@@ -304,9 +302,9 @@ impl KnownLayer {
         let (q, rest) = x.split_at(n);
         let (qd, qdd) = rest.split_at(n);
         match &self.inner {
-            Inner::Generic { names, outputs, .. } => {
+            Inner::Generic { names, outputs, terms, .. } => {
                 let g = names.len();
-                generic_terms(q, qd, qdd, &self.spec.terms, &mut out[..g]);
+                terms.eval(q, qd, qdd, self.spec.terms.coulomb, &mut out[..g]);
                 for o in 1..*outputs {
                     out.copy_within(0..g, o * g);
                 }

@@ -102,15 +102,43 @@ pub enum LayerSource {
         /// Gravity in base coordinates, m/s².
         gravity: [f64; 3],
     },
-    /// For an unknown chain of revolute joints: `q̈ᵢ`; `sin/cos(q_k)·q̈ᵢ`; `sin/cos(q_k)·q̇ᵢq̇ₘ`;
-    /// `sin/cos` of each joint angle and of the cumulative sums (gravity-like terms); plus the
-    /// friction terms. Any number of outputs (joint torques, a force/torque sensor's six values).
+    /// For an unknown chain of revolute joints, terms that stay bounded or physical outside
+    /// the data: `q̈ᵢ` and `sin/cos(q_k)·q̈ᵢ` (inertia), `q̇ᵢq̇ₘ` (and with the full basis
+    /// `sin/cos(q_k)·q̇ᵢq̇ₘ`: Coriolis and centrifugal), `sin/cos` of each joint angle, of the
+    /// cumulative sums and of pairwise sums and differences (gravity), a constant, and the
+    /// friction terms. Any number of outputs (joint torques, a force/torque sensor's six
+    /// values).
     Generic {
         /// Joints.
         dof: usize,
         /// Targets per sample.
         outputs: usize,
+        /// Which terms.
+        #[serde(default)]
+        basis: GenericBasis,
     },
+}
+
+/// The size of the generic layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GenericBasis {
+    /// Velocity products without angle factors: `O(n²)` terms per output (258 for 7 joints).
+    #[default]
+    Compact,
+    /// Velocity products times `sin/cos` of every angle as well: `O(n³)` terms (the exact
+    /// function space of a planar arm's Coriolis terms; 566 for 7 joints).
+    Full,
+}
+
+impl GenericBasis {
+    /// The lower-case name used in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            GenericBasis::Compact => "compact",
+            GenericBasis::Full => "full",
+        }
+    }
 }
 
 /// Everything that defines a layer; what a model file stores.

@@ -1,0 +1,547 @@
+//! Gaussian-process regression (GPML, Rasmussen & Williams 2006, Ch. 2 and 5): one GP per
+//! output with an ARD squared-exponential kernel
+//! `k(a, b) = σ_f² exp(−½ Σ_d (a_d − b_d)² / ℓ_d²)` on standardised inputs, Gaussian noise
+//! `σ_n²`, and the hyper-parameters `(log ℓ, log σ_f, log σ_n)` maximising the log marginal
+//! likelihood (Eq. 5.8, gradient Eq. 5.9) by L-BFGS.
+//!
+//! Exact (Cholesky) up to [`GpSpec::max_exact`] training rows; beyond, the subset-of-regressors
+//! / DTC predictive mean on [`GpSpec::inducing`] seeded random inducing rows (GPML §8.3.1).
+//! The hyper-parameters are fitted on at most [`GpSpec::optimize_rows`] rows (a seeded random
+//! subset), the `O(n³)` step of each iteration; the weights then use every row. Optionally
+//! the known layer is the GP's mean function (a physics-informed GP): the GP learns what the
+//! layer leaves.
+
+mod kernel;
+mod lbfgs;
+
+use faer::linalg::solvers::DenseSolveCore;
+use faer::prelude::*;
+use faer::{Mat, Side};
+use rand::seq::index::sample;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{config, InvdynError, Result};
+use crate::{Preorganized, Samples};
+pub use kernel::Hyper;
+use kernel::{gram, log_marginal_likelihood};
+
+/// Settings of a Gaussian-process fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GpSpec {
+    /// Training rows up to which the GP is exact; beyond, the sparse (DTC) form.
+    pub max_exact: usize,
+    /// Inducing rows of the sparse form.
+    pub inducing: usize,
+    /// Rows on which the hyper-parameters are fitted.
+    pub optimize_rows: usize,
+    /// L-BFGS iterations of the hyper-parameter fit.
+    pub iterations: usize,
+    /// Seed of the row subsets.
+    pub seed: u64,
+}
+
+impl Default for GpSpec {
+    fn default() -> Self {
+        GpSpec { max_exact: 3000, inducing: 1000, optimize_rows: 500, iterations: 60, seed: 1 }
+    }
+}
+
+/// One output's GP.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct OutputGp {
+    hyper: Hyper,
+    y_mean: f64,
+    y_scale: f64,
+    /// Per basis row (`K⁻¹ y` exact, the DTC weights sparse), in standardised target units.
+    weights: Vec<f64>,
+    /// The log marginal likelihood of the hyper-parameter fit (per row).
+    log_likelihood: f64,
+    /// Whether the GP adds to the mean function for this output (switched off when it made
+    /// the validation error of the mean function worse).
+    active: bool,
+}
+
+/// A fitted Gaussian-process model.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "GpFile")]
+pub struct GaussianProcess {
+    dof: usize,
+    outputs: usize,
+    spec: GpSpec,
+    x_mean: Vec<f64>,
+    x_scale: Vec<f64>,
+    /// The rows the weights multiply (standardised), `rows × 3 dof`: the training rows
+    /// (exact) or the inducing rows (sparse).
+    basis: Vec<f64>,
+    sparse: bool,
+    per_output: Vec<OutputGp>,
+    /// The mean function: a known layer fitted before the GP.
+    mean: Option<Box<Preorganized>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GpFile {
+    dof: usize,
+    outputs: usize,
+    spec: GpSpec,
+    x_mean: Vec<f64>,
+    x_scale: Vec<f64>,
+    basis: Vec<f64>,
+    sparse: bool,
+    per_output: Vec<OutputGp>,
+    mean: Option<Box<Preorganized>>,
+}
+
+impl TryFrom<GpFile> for GaussianProcess {
+    type Error = InvdynError;
+    fn try_from(f: GpFile) -> Result<Self> {
+        let bad = |message: String| InvdynError::InvalidModel { kind: "gaussian-process", message };
+        let din = 3 * f.dof;
+        if f.dof == 0 || f.outputs == 0 {
+            return Err(bad(format!("dof {} and outputs {} must be ≥ 1", f.dof, f.outputs)));
+        }
+        if f.x_mean.len() != din || f.x_scale.len() != din || f.basis.len() % din != 0 {
+            return Err(bad(format!("x_mean, x_scale and basis rows must have {din} values")));
+        }
+        let rows = f.basis.len() / din;
+        if f.per_output.len() != f.outputs {
+            return Err(bad(format!(
+                "{} output GPs for {} outputs",
+                f.per_output.len(),
+                f.outputs
+            )));
+        }
+        for (o, g) in f.per_output.iter().enumerate() {
+            if g.weights.len() != rows || g.hyper.log_length.len() != din {
+                return Err(bad(format!(
+                    "output {}: {} weights and {} length scales; {rows} and {din} expected",
+                    o + 1,
+                    g.weights.len(),
+                    g.hyper.log_length.len()
+                )));
+            }
+            let vals = g.weights.iter().chain(&g.hyper.log_length);
+            if vals.chain([&g.y_mean, &g.y_scale]).any(|v| !v.is_finite()) || g.y_scale <= 0.0 {
+                return Err(bad(format!("output {}: a non-finite value or scale", o + 1)));
+            }
+        }
+        if f.x_mean.iter().chain(&f.x_scale).chain(&f.basis).any(|v| !v.is_finite())
+            || f.x_scale.iter().any(|v| *v <= 0.0)
+        {
+            return Err(bad("a non-finite value or a scale ≤ 0".into()));
+        }
+        if let Some(m) = &f.mean {
+            if m.dof() != f.dof || m.outputs() != f.outputs {
+                return Err(bad("the mean function has other sizes".into()));
+            }
+        }
+        Ok(GaussianProcess {
+            dof: f.dof,
+            outputs: f.outputs,
+            spec: f.spec,
+            x_mean: f.x_mean,
+            x_scale: f.x_scale,
+            basis: f.basis,
+            sparse: f.sparse,
+            per_output: f.per_output,
+            mean: f.mean,
+        })
+    }
+}
+
+/// Row indices of a seeded random subset of at most `k` of `n` (all, in order, when `k ≥ n`).
+fn subset(n: usize, k: usize, seed: u64) -> Vec<usize> {
+    if k >= n {
+        return (0..n).collect();
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut v = sample(&mut rng, n, k).into_vec();
+    v.sort_unstable();
+    v
+}
+
+impl GaussianProcess {
+    /// Fits one GP per output on `train` (minus `mean`'s prediction, when a mean function is
+    /// given); outputs in parallel, each deterministic.
+    ///
+    /// # Errors
+    /// Bad settings, no rows, a mean function of other sizes, or a kernel matrix that stays
+    /// indefinite with jitter.
+    pub fn fit(spec: GpSpec, train: &Samples, mean: Option<Preorganized>) -> Result<Self> {
+        if spec.max_exact == 0 || spec.inducing == 0 || spec.optimize_rows < 2 {
+            return Err(config("gp", "max_exact, inducing ≥ 1 and optimize_rows ≥ 2 are required"));
+        }
+        if train.len() < 2 {
+            return Err(InvdynError::TooFewRows { rows: train.len(), needed: "2 rows".into() });
+        }
+        if mean.as_ref().is_some_and(|m| m.dof() != train.dof || m.outputs() != train.outputs) {
+            return Err(InvdynError::Mismatch {
+                what: "mean function",
+                message: "the known layer has other sizes than the data".into(),
+            });
+        }
+        let (din, outs, rows) = (3 * train.dof, train.outputs, train.len());
+        let (x_mean, x_scale) = crate::column_moments(&train.x, din);
+        let xs: Vec<f64> = train
+            .x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v - x_mean[i % din]) / x_scale[i % din])
+            .collect();
+        let targets = match &mean {
+            Some(m) => {
+                let p = m.predict(&train.x)?;
+                train.y.iter().zip(&p).map(|(y, p)| y - p).collect()
+            }
+            None => train.y.clone(),
+        };
+        let sparse = rows > spec.max_exact;
+        let basis_rows = if sparse {
+            subset(rows, spec.inducing, spec.seed ^ 0x5eed)
+        } else {
+            (0..rows).collect()
+        };
+        let opt_rows = subset(rows, spec.optimize_rows, spec.seed);
+        let basis: Vec<f64> =
+            basis_rows.iter().flat_map(|&r| xs[r * din..(r + 1) * din].iter().copied()).collect();
+        let per_output = (0..outs)
+            .into_par_iter()
+            .map(|o| {
+                let y: Vec<f64> = (0..rows).map(|r| targets[r * outs + o]).collect();
+                fit_output(&spec, &xs, &y, din, &opt_rows, sparse.then_some(&basis[..]))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(GaussianProcess {
+            dof: train.dof,
+            outputs: outs,
+            spec,
+            x_mean,
+            x_scale,
+            basis,
+            sparse,
+            per_output,
+            mean: mean.map(Box::new),
+        })
+    }
+
+    /// The same hyper-parameters, the weights solved again on `train` (a refit on more rows).
+    ///
+    /// # Errors
+    /// As [`GaussianProcess::fit`].
+    pub fn refit(&self, train: &Samples) -> Result<Self> {
+        let mut m = GaussianProcess::fit(
+            GpSpec { iterations: 0, ..self.spec },
+            train,
+            self.mean.as_deref().cloned(),
+        )?;
+        let din = 3 * self.dof;
+        // Keep the hyper-parameters and switches; solve the weights with them.
+        let xs: Vec<f64> = train
+            .x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v - m.x_mean[i % din]) / m.x_scale[i % din])
+            .collect();
+        let targets = match &m.mean {
+            Some(mf) => {
+                let p = mf.predict(&train.x)?;
+                train.y.iter().zip(&p).map(|(y, p)| y - p).collect()
+            }
+            None => train.y.clone(),
+        };
+        let rows = train.len();
+        let outs = self.outputs;
+        let basis = m.basis.clone();
+        let sparse = m.sparse;
+        m.per_output = self
+            .per_output
+            .par_iter()
+            .enumerate()
+            .map(|(o, g)| {
+                let y: Vec<f64> = (0..rows).map(|r| targets[r * outs + o]).collect();
+                let (y_mean, y_scale) = moments(&y);
+                let ys: Vec<f64> = y.iter().map(|v| (v - y_mean) / y_scale).collect();
+                let weights = solve_weights(&g.hyper, &xs, &ys, din, sparse.then_some(&basis[..]))?;
+                Ok(OutputGp { weights, y_mean, y_scale, ..g.clone() })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(m)
+    }
+
+    /// Switches output `o`'s GP off (the prediction is the mean function's) or on.
+    pub fn set_active(&mut self, o: usize, active: bool) {
+        if let Some(g) = self.per_output.get_mut(o) {
+            g.active = active;
+        }
+    }
+
+    /// Whether each output's GP adds to the mean function.
+    pub fn active(&self) -> Vec<bool> {
+        self.per_output.iter().map(|g| g.active).collect()
+    }
+
+    /// The hyper-parameters of each output.
+    pub fn hyper_parameters(&self) -> Vec<&Hyper> {
+        self.per_output.iter().map(|g| &g.hyper).collect()
+    }
+
+    /// The log marginal likelihood per row of each output's hyper-parameter fit.
+    pub fn log_likelihoods(&self) -> Vec<f64> {
+        self.per_output.iter().map(|g| g.log_likelihood).collect()
+    }
+
+    /// Whether the sparse (DTC) form is used.
+    pub fn is_sparse(&self) -> bool {
+        self.sparse
+    }
+
+    /// The mean function, if any.
+    pub fn mean_function(&self) -> Option<&Preorganized> {
+        self.mean.as_deref()
+    }
+
+    /// Joints of the inputs.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Outputs per row.
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// Predictive means for every row of `x` (`rows × 3 dof`).
+    ///
+    /// # Errors
+    /// `x` not a whole number of rows.
+    pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let din = 3 * self.dof;
+        if x.len() % din != 0 {
+            return Err(InvdynError::Dimension {
+                what: "inputs",
+                expected: din,
+                got: x.len() % din,
+            });
+        }
+        let rows = x.len() / din;
+        let mut out = match &self.mean {
+            Some(m) => m.predict(x)?,
+            None => vec![0.0; rows * self.outputs],
+        };
+        let nb = self.basis.len() / din;
+        let mut xs = vec![0.0; din];
+        for r in 0..rows {
+            for d in 0..din {
+                xs[d] = (x[r * din + d] - self.x_mean[d]) / self.x_scale[d];
+            }
+            for (o, g) in self.per_output.iter().enumerate() {
+                if !g.active {
+                    continue;
+                }
+                let mut f = 0.0;
+                for b in 0..nb {
+                    f += g.weights[b] * g.hyper.kernel(&xs, &self.basis[b * din..(b + 1) * din]);
+                }
+                out[r * self.outputs + o] += g.y_mean + g.y_scale * f;
+            }
+        }
+        Ok(out)
+    }
+}
+
+fn moments(y: &[f64]) -> (f64, f64) {
+    let m = y.iter().sum::<f64>() / y.len() as f64;
+    let sd = (y.iter().map(|v| (v - m).powi(2)).sum::<f64>() / y.len() as f64).sqrt();
+    (m, if sd > 1e-12 { sd } else { 1.0 })
+}
+
+/// One output: hyper-parameters by L-BFGS on the subset `opt_rows`, then the weights on all
+/// rows (exact) or the inducing `sparse` rows.
+fn fit_output(
+    spec: &GpSpec,
+    xs: &[f64],
+    y: &[f64],
+    din: usize,
+    opt_rows: &[usize],
+    sparse: Option<&[f64]>,
+) -> Result<OutputGp> {
+    let (y_mean, y_scale) = moments(y);
+    let ys: Vec<f64> = y.iter().map(|v| (v - y_mean) / y_scale).collect();
+    let sx: Vec<f64> =
+        opt_rows.iter().flat_map(|&r| xs[r * din..(r + 1) * din].iter().copied()).collect();
+    let sy: Vec<f64> = opt_rows.iter().map(|&r| ys[r]).collect();
+    let start = Hyper::start(din);
+    let n = sy.len() as f64;
+    let objective = |p: &[f64], g: &mut [f64]| -> f64 {
+        let h = Hyper::from_vector(p);
+        match log_marginal_likelihood(&h, &sx, &sy, din, Some(g)) {
+            Ok(l) => {
+                g.iter_mut().for_each(|v| *v = -*v / n);
+                -l / n
+            }
+            Err(_) => f64::INFINITY,
+        }
+    };
+    let p = lbfgs::minimize(objective, start.to_vector(), spec.iterations, Hyper::bounds(din));
+    let hyper = Hyper::from_vector(&p);
+    let log_likelihood = log_marginal_likelihood(&hyper, &sx, &sy, din, None)? / n;
+    let weights = solve_weights(&hyper, xs, &ys, din, sparse)?;
+    Ok(OutputGp { hyper, y_mean, y_scale, weights, log_likelihood, active: true })
+}
+
+/// `α = (K + σ_n² I)⁻¹ y` (exact), or the DTC weights `(σ_n² K_mm + K_mn K_nm)⁻¹ K_mn y` on
+/// the inducing rows `sparse`.
+fn solve_weights(
+    h: &Hyper,
+    xs: &[f64],
+    y: &[f64],
+    din: usize,
+    sparse: Option<&[f64]>,
+) -> Result<Vec<f64>> {
+    let noise = h.noise_variance();
+    let Some(z) = sparse else {
+        let llt = cholesky_with_jitter(gram(h, xs, xs, din, noise))?;
+        let w = llt.solve(Mat::from_fn(y.len(), 1, |r, _| y[r]));
+        return Ok((0..w.nrows()).map(|r| w[(r, 0)]).collect());
+    };
+    // The stable form (as GPflow's SGPR): K_mm = L Lᵀ, A = L⁻¹ K_mn / σ_n, B = I + A Aᵀ = L_B L_Bᵀ,
+    // c = L_B⁻¹ A y / σ_n; the weights on k(x, Z) are L⁻ᵀ L_B⁻ᵀ c.
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let sn = noise.sqrt();
+    let m = z.len() / din;
+    let l = cholesky_with_jitter(gram(h, z, z, din, 0.0))?;
+    let mut a = gram(h, z, xs, din, 0.0);
+    solve_lower_triangular_in_place(l.L(), a.as_mut(), Par::Seq);
+    for col in a.col_iter_mut() {
+        col.iter_mut().for_each(|v| *v /= sn);
+    }
+    let mut b = &a * a.transpose();
+    for i in 0..m {
+        b[(i, i)] += 1.0;
+    }
+    let lb = cholesky_with_jitter(b)?;
+    let mut c = &a * Mat::from_fn(y.len(), 1, |r, _| y[r] / sn);
+    solve_lower_triangular_in_place(lb.L(), c.as_mut(), Par::Seq);
+    solve_upper_triangular_in_place(lb.L().transpose(), c.as_mut(), Par::Seq);
+    solve_upper_triangular_in_place(l.L().transpose(), c.as_mut(), Par::Seq);
+    Ok((0..m).map(|r| c[(r, 0)]).collect())
+}
+
+/// The Cholesky factor of `a`, adding diagonal jitter (1e-10 … 1e-4 of the mean diagonal)
+/// while it is not positive definite.
+pub(crate) fn cholesky_with_jitter(mut a: Mat<f64>) -> Result<faer::linalg::solvers::Llt<f64>> {
+    let n = a.nrows();
+    let mean_diag = (0..n).map(|i| a[(i, i)]).sum::<f64>() / n.max(1) as f64;
+    let mut added = 0.0;
+    for k in 0..=6 {
+        if let Ok(l) = a.llt(Side::Lower) {
+            return Ok(l);
+        }
+        let jitter = mean_diag.abs().max(1e-300) * 10f64.powi(-10 + k);
+        for i in 0..n {
+            a[(i, i)] += jitter - added;
+        }
+        added = jitter;
+    }
+    Err(InvdynError::Numerical {
+        what: "Gaussian process",
+        message: "the kernel matrix is not positive definite, even with jitter".into(),
+    })
+}
+
+/// `K⁻¹` from its factor (for the likelihood gradient).
+pub(crate) fn inverse(llt: &faer::linalg::solvers::Llt<f64>) -> Mat<f64> {
+    llt.inverse()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::kernel::{log_marginal_likelihood, Hyper};
+    use super::{GaussianProcess, GpSpec};
+    use crate::Samples;
+    use nalgebra::{DMatrix, DVector};
+
+    fn data(rows: usize) -> Samples {
+        let mut s = Samples { dof: 1, outputs: 1, x: vec![], y: vec![] };
+        for r in 0..rows {
+            let t = r as f64 * 0.37;
+            let x = [t.sin(), (1.7 * t).cos(), (0.3 * t).sin() * 2.0];
+            s.y.push(x[0] * 2.0 - x[1] * x[2] + 0.05 * (13.0 * t).sin());
+            s.x.extend(x);
+        }
+        s
+    }
+
+    #[test]
+    fn likelihood_gradient_matches_finite_differences() {
+        let s = data(25);
+        let h = Hyper { log_length: vec![0.2, -0.3, 0.5], log_signal: 0.1, log_noise: -1.5 };
+        let mut g = vec![0.0; 5];
+        log_marginal_likelihood(&h, &s.x, &s.y, 3, Some(&mut g)).unwrap();
+        let p = h.to_vector();
+        for k in 0..5 {
+            let e = 1e-6;
+            let (mut a, mut b) = (p.clone(), p.clone());
+            a[k] += e;
+            b[k] -= e;
+            let fa = log_marginal_likelihood(&Hyper::from_vector(&a), &s.x, &s.y, 3, None).unwrap();
+            let fb = log_marginal_likelihood(&Hyper::from_vector(&b), &s.x, &s.y, 3, None).unwrap();
+            let fd = (fa - fb) / (2.0 * e);
+            assert!((fd - g[k]).abs() < 1e-6 * fd.abs().max(1.0), "{k}: {fd} vs {}", g[k]);
+        }
+    }
+
+    #[test]
+    fn prediction_equals_the_closed_form_posterior_mean() {
+        let s = data(12);
+        let gp =
+            GaussianProcess::fit(GpSpec { iterations: 5, ..GpSpec::default() }, &s, None).unwrap();
+        let h = gp.hyper_parameters()[0].clone();
+        let (mean, scale) = crate::column_moments(&s.x, 3);
+        let z = |x: &[f64]| -> Vec<f64> { (0..3).map(|d| (x[d] - mean[d]) / scale[d]).collect() };
+        let n = s.len();
+        let k = DMatrix::from_fn(n, n, |i, j| {
+            h.kernel(&z(s.row(i)), &z(s.row(j))) + if i == j { h.noise_variance() } else { 0.0 }
+        });
+        let ym = s.y.iter().sum::<f64>() / n as f64;
+        let alpha =
+            k.cholesky().unwrap().solve(&DVector::from_iterator(n, s.y.iter().map(|y| y - ym)));
+        let star = [0.3, -0.2, 0.9];
+        let ks = DVector::from_iterator(n, (0..n).map(|i| h.kernel(&z(&star), &z(s.row(i)))));
+        let want = ym + ks.dot(&alpha);
+        let got = gp.predict(&star).unwrap()[0];
+        assert!((got - want).abs() < 1e-9 * want.abs().max(1.0), "{got} vs {want}");
+        // The fit raised the likelihood above its start.
+        let (ysd, ymean) = {
+            let sd = (s.y.iter().map(|y| (y - ym).powi(2)).sum::<f64>() / n as f64).sqrt();
+            (sd, ym)
+        };
+        let xs: Vec<f64> = (0..n).flat_map(|r| z(s.row(r))).collect();
+        let ys: Vec<f64> = s.y.iter().map(|y| (y - ymean) / ysd).collect();
+        let start = log_marginal_likelihood(&Hyper::start(3), &xs, &ys, 3, None).unwrap();
+        let end = log_marginal_likelihood(&h, &xs, &ys, 3, None).unwrap();
+        assert!(end > start, "{end} ≤ {start}");
+    }
+
+    #[test]
+    fn sparse_form_with_every_row_inducing_equals_the_exact_one() {
+        let s = data(40);
+        let spec = GpSpec { iterations: 10, ..GpSpec::default() };
+        let exact = GaussianProcess::fit(spec, &s, None).unwrap();
+        let sparse =
+            GaussianProcess::fit(GpSpec { max_exact: 10, inducing: 40, ..spec }, &s, None).unwrap();
+        assert!(sparse.is_sparse() && !exact.is_sparse());
+        let x = [0.1, 0.4, -0.5, 0.7, -0.9, 0.2];
+        let (a, b) = (exact.predict(&x).unwrap(), sparse.predict(&x).unwrap());
+        for (p, q) in a.iter().zip(&b) {
+            assert!((p - q).abs() < 1e-5 * p.abs().max(1.0), "{p} vs {q}");
+        }
+    }
+}

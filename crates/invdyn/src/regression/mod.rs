@@ -1,0 +1,222 @@
+//! Regularised linear least squares, the regularisation chosen on validation rows: what the
+//! linear baseline, the known layers and the random features all solve.
+//!
+//! The design's columns are scaled to unit root-mean-square, then one thin SVD
+//! `Â = U S Vᵀ` gives every candidate at once: ridge `w = V diag(s/(s²+λ)) Uᵀ b` over a grid of
+//! λ, and truncated SVD (singular values below `τ s_max` dropped) over a grid of τ. Each
+//! output takes the candidate with the least validation error (ties to the stronger
+//! regularisation); without validation rows, the ridge λ of least generalised
+//! cross-validation error (Golub, Heath & Wahba 1979).
+
+mod linear;
+
+use faer::{Mat, MatRef};
+use serde::{Deserialize, Serialize};
+
+pub use linear::{Baseline, Linear};
+
+use crate::error::{InvdynError, Result};
+
+/// How one output's weights were regularised.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Regularization {
+    /// Ridge: `λ` on the unit-RMS columns.
+    Ridge {
+        /// λ (0 is plain least squares).
+        lambda: f64,
+    },
+    /// Truncated SVD: singular values below `threshold × s_max` dropped.
+    Truncated {
+        /// Relative threshold.
+        threshold: f64,
+        /// Singular values kept.
+        rank: usize,
+    },
+}
+
+impl std::fmt::Display for Regularization {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Regularization::Ridge { lambda } => write!(f, "ridge {lambda:.0e}"),
+            Regularization::Truncated { rank, .. } => write!(f, "tsvd rank {rank}"),
+        }
+    }
+}
+
+/// Ridge λ candidates, strongest first: 10², 10^1.5, …, 10⁻¹².
+fn ridge_grid() -> Vec<f64> {
+    (0..=28).map(|k| 10f64.powf(2.0 - 0.5 * k as f64)).collect()
+}
+
+/// Truncation thresholds, strongest first: 10⁻¹ … 10⁻¹⁰.
+fn truncation_grid() -> Vec<f64> {
+    (1..=10).map(|k| 10f64.powi(-k)).collect()
+}
+
+/// How the regularisation is chosen.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Select<'a> {
+    /// The candidate of least squared error on these rows (design, targets).
+    Validation(MatRef<'a, f64>, MatRef<'a, f64>),
+    /// Ridge by generalised cross-validation on the fitting rows.
+    Gcv,
+    /// Given, one per output (a refit with choices made before).
+    Fixed(&'a [Regularization]),
+}
+
+/// A solved regression.
+#[derive(Debug, Clone)]
+pub(crate) struct Solved {
+    /// `columns × outputs`, in the design's own units.
+    pub(crate) weights: Mat<f64>,
+    /// Per output.
+    pub(crate) choices: Vec<Regularization>,
+    /// `s_max / s_min` of the unit-RMS design (∞ when a column is never excited).
+    pub(crate) condition: f64,
+}
+
+/// Solves `a w ≈ b` for every column of `b`, regularised as `select` says.
+///
+/// # Errors
+/// Mismatched sizes, no rows, non-finite values, or an SVD that does not converge.
+pub(crate) fn solve(a: MatRef<'_, f64>, b: MatRef<'_, f64>, select: Select<'_>) -> Result<Solved> {
+    let (rows, cols, outs) = (a.nrows(), a.ncols(), b.ncols());
+    if rows == 0 || cols == 0 || b.nrows() != rows {
+        return Err(InvdynError::TooFewRows {
+            rows,
+            needed: format!("a design of {rows} × {cols} for {} target rows", b.nrows()),
+        });
+    }
+    let scale: Vec<f64> = (0..cols)
+        .map(|k| {
+            let s = (a.col(k).iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt();
+            if s > 0.0 && s.is_finite() {
+                s
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let dead = (0..cols).any(|k| a.col(k).iter().all(|v| *v == 0.0));
+    let an = Mat::from_fn(rows, cols, |r, c| a[(r, c)] / scale[c]);
+    if an.col_iter().any(|c| c.iter().any(|v| !v.is_finite()))
+        || b.col_iter().any(|c| c.iter().any(|v| !v.is_finite()))
+    {
+        return Err(InvdynError::Numerical {
+            what: "regression",
+            message: "a design or target value is not finite".into(),
+        });
+    }
+    let svd = an.thin_svd().map_err(|e| InvdynError::Numerical {
+        what: "regression",
+        message: format!("the SVD did not converge ({e:?})"),
+    })?;
+    let (u, v) = (svd.U(), svd.V());
+    let s: Vec<f64> = svd.S().column_vector().iter().copied().collect();
+    let smax = s.iter().copied().fold(0.0, f64::max);
+    let smin = s.iter().copied().fold(f64::INFINITY, f64::min);
+    let condition = if dead || smin <= 0.0 { f64::INFINITY } else { smax / smin };
+    let utb = u.transpose() * b;
+    let candidates: Vec<Regularization> = ridge_grid()
+        .into_iter()
+        .map(|lambda| Regularization::Ridge { lambda })
+        .chain(truncation_grid().into_iter().map(|threshold| Regularization::Truncated {
+            threshold,
+            rank: s.iter().filter(|&&x| x >= threshold * smax).count(),
+        }))
+        .collect();
+    let filter = |reg: Regularization, i: usize| -> f64 {
+        let si = s[i];
+        match reg {
+            Regularization::Ridge { lambda } => {
+                let d = si * si + lambda * rows as f64;
+                if d > 0.0 {
+                    si / d
+                } else {
+                    0.0
+                }
+            }
+            Regularization::Truncated { threshold, .. } => {
+                if si >= threshold * smax && si > 0.0 {
+                    1.0 / si
+                } else {
+                    0.0
+                }
+            }
+        }
+    };
+    let choices: Vec<Regularization> = match select {
+        Select::Fixed(c) => {
+            if c.len() != outs {
+                return Err(InvdynError::Mismatch {
+                    what: "regularisation",
+                    message: format!("{} choices for {outs} outputs", c.len()),
+                });
+            }
+            c.to_vec()
+        }
+        Select::Validation(va, vb) => {
+            let avn = Mat::from_fn(va.nrows(), cols, |r, c| va[(r, c)] / scale[c]);
+            let p = &avn * v;
+            (0..outs)
+                .map(|o| {
+                    let mut best = (f64::INFINITY, candidates[0]);
+                    for &reg in &candidates {
+                        let g: Vec<f64> =
+                            (0..s.len()).map(|i| filter(reg, i) * utb[(i, o)]).collect();
+                        let mut err = 0.0;
+                        for r in 0..va.nrows() {
+                            let pred: f64 = (0..s.len()).map(|i| p[(r, i)] * g[i]).sum();
+                            err += (pred - vb[(r, o)]).powi(2);
+                        }
+                        if err < best.0 {
+                            best = (err, reg);
+                        }
+                    }
+                    best.1
+                })
+                .collect()
+        }
+        Select::Gcv => (0..outs)
+            .map(|o| {
+                let btb: f64 = b.col(o).iter().map(|x| x * x).sum();
+                let proj: f64 = (0..s.len()).map(|i| utb[(i, o)].powi(2)).sum();
+                let mut best = (f64::INFINITY, candidates[0]);
+                for &reg in candidates.iter().filter(|c| matches!(c, Regularization::Ridge { .. }))
+                {
+                    let Regularization::Ridge { lambda } = reg else { continue };
+                    let l = lambda * rows as f64;
+                    let mut rss = (btb - proj).max(0.0);
+                    let mut df = 0.0;
+                    for i in 0..s.len() {
+                        let d = s[i] * s[i] + l;
+                        let shrink = if d > 0.0 { l / d } else { 1.0 };
+                        rss += (shrink * utb[(i, o)]).powi(2);
+                        df += if d > 0.0 { s[i] * s[i] / d } else { 0.0 };
+                    }
+                    let gcv = rows as f64 * rss / (rows as f64 - df).max(1e-9).powi(2);
+                    if gcv < best.0 {
+                        best = (gcv, reg);
+                    }
+                }
+                best.1
+            })
+            .collect(),
+    };
+    let mut weights = Mat::zeros(cols, outs);
+    for (o, &reg) in choices.iter().enumerate() {
+        let g: Vec<f64> = (0..s.len()).map(|i| filter(reg, i) * utb[(i, o)]).collect();
+        for c in 0..cols {
+            let w: f64 = (0..s.len()).map(|i| v[(c, i)] * g[i]).sum();
+            weights[(c, o)] = w / scale[c];
+        }
+    }
+    Ok(Solved { weights, choices, condition })
+}
+
+/// A row-major block (`rows × width`) as a matrix.
+pub(crate) fn matrix(v: &[f64], width: usize) -> Mat<f64> {
+    let rows = v.len() / width.max(1);
+    Mat::from_fn(rows, width, |r, c| v[r * width + c])
+}
