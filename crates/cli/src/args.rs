@@ -8,7 +8,7 @@ use neuromotor_invdyn::Coulomb;
 use neuromotor_robot::models::Model;
 
 use crate::values::{
-    self, ActivationArg, ExperimentArg, FrictionArg, LengthScale, MethodArg, ObstacleArg,
+    self, ActivationArg, BasisArg, ExperimentArg, FrictionArg, LengthScale, MethodArg, ObstacleArg,
     OptimizerArg, SearchArg, StopArg, TyingArg,
 };
 
@@ -64,7 +64,8 @@ pub(crate) struct FitArgs {
     /// Gravity for the URDF arm, m/s².
     #[arg(long, default_value = "0,0,-9.81", value_parser = values::vec3, allow_hyphen_values = true)]
     pub(crate) gravity: [f64; 3],
-    /// Methods, comma-separated (all: rigid-body, mlp, preorganized and features).
+    /// Methods, comma-separated (all: every method but features-online). The baselines mean and
+    /// linear are always fitted too.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "all")]
     pub(crate) method: Vec<MethodArg>,
     /// Held-out part: blocks:FRACTION (the first FRACTION of rows trains) or trajectory-column:NAME
@@ -84,6 +85,13 @@ pub(crate) struct FitArgs {
     /// Derive qdd from q (twice) even when qd columns exist.
     #[arg(long)]
     pub(crate) qdd_from_q: bool,
+    /// A column naming each row's trajectory: derivatives never cross trajectories, and the
+    /// validation part is whole trajectories (implied by --split trajectory-column:NAME).
+    #[arg(long)]
+    pub(crate) trajectory: Option<String>,
+    /// The generic layer's terms (without --urdf): auto picks compact or full on validation.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub(crate) basis: BasisArg,
     /// How the known layer's weights are tied. Default: base with --urdf, else free.
     #[arg(long, value_enum)]
     pub(crate) tying: Option<TyingArg>,
@@ -115,9 +123,11 @@ pub(crate) struct FitArgs {
     /// Iterations without a new validation minimum before stopping.
     #[arg(long, default_value_t = 500)]
     pub(crate) patience: usize,
-    /// Only the network learns in the joint stage; the known weights stay at least squares.
+    /// The preorganized method trains the known weights with the network (by default they
+    /// stay at their regularised fit, and the residual is switched off per output where it
+    /// makes validation worse).
     #[arg(long)]
-    pub(crate) freeze_known: bool,
+    pub(crate) train_known: bool,
     /// Hidden layer widths, comma-separated.
     #[arg(long, default_value = "32,32", value_delimiter = ',', value_parser = values::count)]
     pub(crate) hidden: Vec<usize>,
@@ -133,10 +143,22 @@ pub(crate) struct FitArgs {
     /// Their ridge.
     #[arg(long, default_value_t = 1e-3, value_parser = values::positive)]
     pub(crate) ridge: f64,
+    /// Gaussian processes: training rows up to which they are exact (beyond, sparse).
+    #[arg(long, default_value_t = 3000, value_parser = values::count)]
+    pub(crate) gp_exact: usize,
+    /// Inducing rows of the sparse Gaussian process.
+    #[arg(long, default_value_t = 1000, value_parser = values::count)]
+    pub(crate) gp_inducing: usize,
+    /// Rows on which the Gaussian processes' hyper-parameters are fitted.
+    #[arg(long, default_value_t = 500, value_parser = values::count)]
+    pub(crate) gp_optimize_rows: usize,
+    /// L-BFGS iterations of the hyper-parameter fit.
+    #[arg(long, default_value_t = 60)]
+    pub(crate) gp_iterations: usize,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
-    /// Where to save the best model (by held-out nMSE), JSON, written atomically; beside it
+    /// Where to save the model of least validation error, JSON, written atomically; beside it
     /// MODEL.comparison.csv and, for a known layer, MODEL.parameters.csv.
     #[arg(long)]
     pub(crate) out: PathBuf,
@@ -150,15 +172,15 @@ pub(crate) struct PredictArgs {
     /// CSV with the joint columns (as for fit).
     #[arg(long)]
     pub(crate) data: PathBuf,
-    /// Column names, as for fit.
+    /// Column names, as for fit (default: the fit's).
     #[arg(long)]
     pub(crate) columns: Option<ColumnMap>,
-    /// Sample step (s), to derive absent qd or qdd columns.
+    /// Sample step (s), to derive absent qd or qdd columns (default: the fit's).
     #[arg(long, value_parser = values::positive)]
     pub(crate) dt: Option<f64>,
-    /// The derivative filter: central, savgol:WINDOW or savgol:WINDOW:ORDER.
-    #[arg(long, default_value = "central")]
-    pub(crate) filter: Derivative,
+    /// The derivative filter: central, savgol:WINDOW or savgol:WINDOW:ORDER (default: the fit's).
+    #[arg(long)]
+    pub(crate) filter: Option<Derivative>,
     /// Where to write the predictions (CSV; default standard output), atomically.
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,

@@ -16,3 +16,23 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     tmp.persist(path).with_context(|| format!("renaming into {}", path.display()))?;
     Ok(())
 }
+
+/// Writes a set of files as one result: every file is written and flushed to a temporary
+/// beside its target first, and only when all are written are they renamed into place (a
+/// failure before the renames leaves the earlier set untouched).
+pub(crate) fn write_set(files: &[(std::path::PathBuf, String)]) -> anyhow::Result<()> {
+    let mut staged = Vec::with_capacity(files.len());
+    for (path, text) in files {
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut tmp = tempfile::NamedTempFile::new_in(dir)
+            .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+        tmp.write_all(text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+        tmp.as_file().sync_all().with_context(|| format!("flushing {} to disk", path.display()))?;
+        staged.push((tmp, path));
+    }
+    for (tmp, path) in staged {
+        tmp.persist(path).with_context(|| format!("renaming into {}", path.display()))?;
+    }
+    Ok(())
+}

@@ -7,7 +7,7 @@
 use clap::ValueEnum;
 use neuromotor_experiments::{find, Entry, EXPERIMENTS};
 use neuromotor_invdyn::compare::Method;
-use neuromotor_invdyn::{Coulomb, OptimizerKind, Tying};
+use neuromotor_invdyn::{Coulomb, GenericBasis, OptimizerKind, Tying};
 use neuromotor_nn::Activation;
 use neuromotor_robot::models::{self, Model};
 use neuromotor_robot::RobotError;
@@ -225,35 +225,55 @@ pub(crate) fn length_scale(s: &str) -> Result<LengthScale, ValueError> {
 /// A method of `fit`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub(crate) enum MethodArg {
-    /// Least squares on the known layer (the URDF arm's regressor, else the generic terms).
+    /// The training targets' mean (always in the table).
+    Mean,
+    /// Linear regression on [q, qd, qdd, 1], ridge chosen on validation (always in the table).
+    Linear,
+    /// The known layer alone (the URDF arm's regressor, else the generic terms), ridge or
+    /// truncated SVD chosen on validation.
     #[value(name = "rigid-body", aliases = ["known-functions", "known"])]
     Known,
     /// A network alone.
     Mlp,
-    /// Known layer and residual network, trained together.
+    /// The known layer and a residual network on what it leaves.
     Preorganized,
     /// Random Fourier features, batch ridge regression.
     Features,
     /// Random Fourier features learning on-line over the held-out stream.
     FeaturesOnline,
-    /// rigid-body, mlp, preorganized and features.
+    /// A Gaussian process (ARD squared-exponential kernel, marginal likelihood).
+    Gp,
+    /// A Gaussian process on the known layer's residual.
+    #[value(name = "known-gp", aliases = ["rigid-body-gp"])]
+    KnownGp,
+    /// Every method but features-online.
     All,
 }
 
 impl MethodArg {
-    /// The methods a list of choices names, `all` expanded, each once, in the order given.
+    /// The methods a list of choices names, `all` expanded, each once: the baselines (mean,
+    /// linear) first and always, then the others in the order given.
     pub(crate) fn methods(args: &[MethodArg]) -> Vec<Method> {
-        let mut out = Vec::new();
+        let mut out = vec![Method::Mean, Method::Linear];
         for a in args {
             let add: &[Method] = match a {
+                MethodArg::Mean => &[Method::Mean],
+                MethodArg::Linear => &[Method::Linear],
                 MethodArg::Known => &[Method::Known],
                 MethodArg::Mlp => &[Method::Mlp],
                 MethodArg::Preorganized => &[Method::Preorganized],
                 MethodArg::Features => &[Method::Features],
                 MethodArg::FeaturesOnline => &[Method::FeaturesOnline],
-                MethodArg::All => {
-                    &[Method::Known, Method::Mlp, Method::Preorganized, Method::Features]
-                }
+                MethodArg::Gp => &[Method::Gp],
+                MethodArg::KnownGp => &[Method::KnownGp],
+                MethodArg::All => &[
+                    Method::Known,
+                    Method::Mlp,
+                    Method::Preorganized,
+                    Method::Features,
+                    Method::Gp,
+                    Method::KnownGp,
+                ],
             };
             for m in add {
                 if !out.contains(m) {
@@ -262,6 +282,27 @@ impl MethodArg {
             }
         }
         out
+    }
+}
+
+/// The generic layer's basis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum BasisArg {
+    /// Compact or full, whichever validates better.
+    Auto,
+    /// O(n²) terms per output.
+    Compact,
+    /// O(n³) terms: velocity products times sin/cos of every angle too.
+    Full,
+}
+
+impl BasisArg {
+    pub(crate) fn basis(self) -> Option<GenericBasis> {
+        match self {
+            BasisArg::Auto => None,
+            BasisArg::Compact => Some(GenericBasis::Compact),
+            BasisArg::Full => Some(GenericBasis::Full),
+        }
     }
 }
 
@@ -411,8 +452,20 @@ mod tests {
 
     #[test]
     fn all_expands_and_each_method_appears_once() {
-        let m = MethodArg::methods(&[MethodArg::Mlp, MethodArg::All]);
-        assert_eq!(m, vec![Method::Mlp, Method::Known, Method::Preorganized, Method::Features]);
+        let m = MethodArg::methods(&[MethodArg::Mlp, MethodArg::All, MethodArg::Linear]);
+        assert_eq!(
+            m,
+            vec![
+                Method::Mean,
+                Method::Linear,
+                Method::Mlp,
+                Method::Known,
+                Method::Preorganized,
+                Method::Features,
+                Method::Gp,
+                Method::KnownGp
+            ]
+        );
     }
 
     #[test]

@@ -10,8 +10,9 @@ use nalgebra::DMatrix;
 use neuromotor_invdyn::compare::{evaluate, Method, Settings};
 use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
 use neuromotor_invdyn::{
-    is_physically_consistent, Coulomb, FeatureSpec, KnownLayer, LayerSource, LayerSpec,
-    OptimizerKind, Preorganized, ResidualSpec, Samples, Stopping, Terms, TrainSpec, Tying,
+    is_physically_consistent, Coulomb, FeatureSpec, GpSpec, KnownLayer, LayerSource, LayerSpec,
+    OptimizerKind, Preorganized, ResidualSpec, Samples, Stopping, Terms, TrainSpec, TrainingRange,
+    Tying,
 };
 use neuromotor_nn::Activation;
 use neuromotor_robot::models;
@@ -77,6 +78,10 @@ pub struct TyingRun {
 pub struct DataRun {
     /// Method name.
     pub method: String,
+    /// Validation nMSE per output (of the model fitted without the validation rows).
+    pub validation: Option<Vec<f64>>,
+    /// What was chosen on validation.
+    pub choices: String,
     /// Held-out MSE (all outputs).
     pub mse: f64,
     /// Held-out nMSE per output.
@@ -112,8 +117,24 @@ pub struct InverseDynamicsResults {
     pub tyings: Vec<TyingRun>,
     /// DeLaN characters: rows (train, validation, held out) and the methods.
     pub delan: Option<DataSetRuns>,
-    /// iCub: the methods, or why not run.
+    /// iCub: the methods (offline, then on-line), or why not run.
     pub icub: Availability<Vec<DataRun>>,
+    /// A simulated 7-joint arm whose held-out block reaches postures the training part did
+    /// not: rows, the held-out rows' extrapolation, and the methods.
+    pub seven_dof: SevenDofRuns,
+}
+
+/// The simulated 7-joint arm's runs.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SevenDofRuns {
+    /// Rows (fit, validation, held out).
+    pub rows: (usize, usize, usize),
+    /// Share of held-out rows outside the training range of an input.
+    pub outside_share: f64,
+    /// Share of held-out rows farther from the training mean than any training row.
+    pub beyond_share: f64,
+    /// The methods (generic layer; the rigid-body rows use the arm's model).
+    pub runs: Vec<DataRun>,
 }
 
 fn samples_of(sets: &[&ArmData]) -> Samples {
@@ -341,35 +362,51 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
 
 /// The settings of `neuromotor fit` with its defaults (so that the command gives the report's
 /// numbers).
-fn settings(seed: u64, features: usize) -> Settings {
+pub fn settings(seed: u64, features: usize) -> Settings {
     Settings {
         layer: None,
         terms: Terms { coulomb: Coulomb::Tanh { smoothing: 0.01 }, ..Terms::default() },
+        generic_basis: None,
         residual: ResidualSpec { hidden: vec![32, 32], activation: Activation::Tanh },
         train: TrainSpec {
             optimizer: OptimizerKind::Adam { lr: 3e-3 },
             iterations: 3000,
             stopping: Stopping::HeldOut { patience: 500 },
-            train_known: true,
+            train_known: false,
             seed,
         },
         features: FeatureSpec { features, length_scale: 0.0, ridge: 1e-3, seed },
+        gp: GpSpec { seed, ..GpSpec::default() },
     }
 }
+
+/// Every method of `fit --method all` (the baselines first).
+pub const FIT_METHODS: [Method; 8] = [
+    Method::Mean,
+    Method::Linear,
+    Method::Known,
+    Method::Mlp,
+    Method::Preorganized,
+    Method::Features,
+    Method::Gp,
+    Method::KnownGp,
+];
 
 fn run_methods(
     methods: &[Method],
     settings: &Settings,
-    fit: &Samples,
-    val: Option<&Samples>,
-    test: &Samples,
+    parts: (&Samples, Option<&Samples>, &Samples),
     ctx: &Context<'_>,
 ) -> Result<Vec<DataRun>> {
+    let (fit, val, test) = parts;
+    let rigid = settings.layer.is_some();
     let mut runs = Vec::new();
     for &m in methods {
         let o = evaluate(m, settings, fit, val, test)?;
         runs.push(DataRun {
-            method: m.name(false).into(),
+            method: m.name(rigid).into(),
+            validation: o.validation,
+            choices: o.choices,
             mse: o.mse,
             nmse: o.nmse,
             fit_seconds: o.fit_seconds,
@@ -388,7 +425,7 @@ pub const ICUB_DIR: &str = "icub-arm-dynamics";
 
 /// The methods on the DeLaN characters (`None` when no data folder of the context holds the
 /// project's copy).
-pub fn delan(ctx: &Context<'_>) -> Result<Option<DataSetRuns>> {
+pub fn delan(ctx: &Context<'_>, methods: &[Method]) -> Result<Option<DataSetRuns>> {
     let Some(path) = ctx.find_data(DELAN_FILE) else {
         return Ok(None);
     };
@@ -399,9 +436,8 @@ pub fn delan(ctx: &Context<'_>) -> Result<Option<DataSetRuns>> {
     let (fit, val) = validation_rows(&train, log.groups.as_deref(), 0.2);
     let s = &log.samples;
     let (f, v, t) = (s.select(&fit), s.select(&val), s.select(&test));
-    let methods = [Method::Known, Method::Mlp, Method::Preorganized, Method::Features];
     ctx.progress.stage("inverse-dynamics: DeLaN characters", methods.len() as u64);
-    let runs = run_methods(&methods, &settings(ctx.seed, 500), &f, Some(&v), &t, ctx)?;
+    let runs = run_methods(methods, &settings(ctx.seed, 500), (&f, Some(&v), &t), ctx)?;
     Ok(Some(((f.len(), v.len(), t.len()), runs)))
 }
 
@@ -451,16 +487,108 @@ fn icub(ctx: &Context<'_>) -> Result<Availability<Vec<DataRun>>> {
     let rows: Vec<usize> = (0..train.len()).collect();
     let (fit, val) = validation_rows(&rows, None, 0.2);
     let (f, v) = (train.select(&fit), train.select(&val));
-    let methods = [Method::Known, Method::Mlp, Method::Features, Method::FeaturesOnline];
+    let mut methods = FIT_METHODS.to_vec();
+    methods.push(Method::FeaturesOnline);
     ctx.progress.stage("inverse-dynamics: iCub", methods.len() as u64);
     Ok(Availability::Ran(run_methods(
         &methods,
         &settings(ctx.seed, 1000),
-        &f,
-        Some(&v),
-        &test,
+        (&f, Some(&v), &test),
         ctx,
     )?))
+}
+
+/// A log of the built-in 7-joint arm: 3,000 rows at 100 Hz of sums of sines about posture
+/// offsets that drift through the log (so the last rows reach postures the first did not),
+/// torques from its rigid-body model plus viscous and Coulomb friction and 1 % noise.
+pub fn seven_dof_log(seed: u64) -> Result<Samples> {
+    use rand::{Rng, SeedableRng};
+    use rand_distr::{Distribution, Normal};
+    let arm = models::seven_dof();
+    let chain = &arm.chain;
+    let n = chain.dof();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let waves: Vec<[(f64, f64, f64); 3]> = (0..n)
+        .map(|_| {
+            [0; 3].map(|_| {
+                (
+                    rng.random_range(0.05..0.25),
+                    rng.random_range(0.2..1.2),
+                    rng.random_range(0.0..6.3),
+                )
+            })
+        })
+        .collect();
+    let drift: Vec<(f64, f64)> =
+        (0..n).map(|_| (rng.random_range(-0.6..-0.2), rng.random_range(0.2..0.6))).collect();
+    let (viscous, coulomb): (Vec<f64>, Vec<f64>) =
+        (0..n).map(|_| (rng.random_range(0.5..2.0), rng.random_range(0.5..2.0))).unzip();
+    let mut ws = neuromotor_robot::Workspace::new(chain);
+    let rows = 3000;
+    let (dt, total) = (0.01, 3000.0 * 0.01);
+    let mut s = Samples { dof: n, outputs: n, x: vec![], y: vec![] };
+    let mut tau = vec![0.0; n];
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for r in 0..rows {
+        let t = r as f64 * dt;
+        for j in 0..n {
+            let (a, b) = drift[j];
+            q[j] = a + (b - a) * t / total;
+            qd[j] = (b - a) / total;
+            qdd[j] = 0.0;
+            for &(amp, w, ph) in &waves[j] {
+                let om = std::f64::consts::TAU * w;
+                q[j] += amp * (om * t + ph).sin();
+                qd[j] += amp * om * (om * t + ph).cos();
+                qdd[j] -= amp * om * om * (om * t + ph).sin();
+            }
+        }
+        neuromotor_robot::rnea(chain, &mut ws, &q, &qd, &qdd, &arm.gravity, &mut tau)?;
+        for j in 0..n {
+            tau[j] += viscous[j] * qd[j] + coulomb[j] * (qd[j] / 0.01).tanh();
+        }
+        s.x.extend_from_slice(&q);
+        s.x.extend_from_slice(&qd);
+        s.x.extend_from_slice(&qdd);
+        s.y.extend_from_slice(&tau);
+    }
+    let (_, sd) = neuromotor_invdyn::column_moments(&s.y, n);
+    for (i, y) in s.y.iter_mut().enumerate() {
+        *y += Normal::new(0.0, 0.01 * sd[i % n]).expect("positive").sample(&mut rng);
+    }
+    Ok(s)
+}
+
+fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
+    let log = seven_dof_log(ctx.seed * 7 + 3)?;
+    let rows: Vec<usize> = (0..log.len()).collect();
+    let cut = log.len() * 7 / 10;
+    let (fit, val) = validation_rows(&rows[..cut], None, 0.2);
+    let (f, v, t) = (log.select(&fit), log.select(&val), log.select(&rows[cut..]));
+    let e = TrainingRange::of(&log.select(&rows[..cut]))?.check(&t.x);
+    ctx.progress.stage("inverse-dynamics: simulated 7-joint arm", FIT_METHODS.len() as u64 + 2);
+    let mut runs = run_methods(&FIT_METHODS, &settings(ctx.seed, 500), (&f, Some(&v), &t), ctx)?;
+    let arm = models::seven_dof();
+    let rigid = Settings {
+        layer: Some(LayerSpec {
+            source: LayerSource::RigidBody {
+                chain: Box::new(arm.chain.clone()),
+                gravity: arm.gravity.into(),
+            },
+            terms: Terms { coulomb: Coulomb::Tanh { smoothing: 0.01 }, ..Terms::default() },
+            tying: Tying::Base,
+            seed: ctx.seed,
+            prune_zero: false,
+        }),
+        ..settings(ctx.seed, 500)
+    };
+    runs.extend(run_methods(&[Method::Known, Method::KnownGp], &rigid, (&f, Some(&v), &t), ctx)?);
+    Ok(SevenDofRuns {
+        rows: (f.len(), v.len(), t.len()),
+        outside_share: e.outside_share(),
+        beyond_share: e.beyond_share(),
+        runs,
+    })
 }
 
 /// Runs every part.
@@ -472,15 +600,29 @@ pub fn run(ctx: &Context<'_>) -> Result<InverseDynamicsResults> {
         span_ranks,
         unpruned_units,
         tyings: tyings(ctx)?,
-        delan: delan(ctx)?,
+        delan: delan(ctx, &FIT_METHODS)?,
         icub: icub(ctx)?,
+        seven_dof: seven_dof(ctx)?,
     })
 }
 
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
 fn data_table(name: &str, caption: &str, runs: &[DataRun], outputs: usize) -> Table {
-    let mut columns: Vec<String> =
-        ["method", "held-out MSE", "fit (s)", "predict (µs/row)"].map(String::from).to_vec();
+    let mut columns: Vec<String> = [
+        "method",
+        "validation nMSE",
+        "held-out nMSE",
+        "held-out MSE",
+        "fit (s)",
+        "predict (µs/row)",
+    ]
+    .map(String::from)
+    .to_vec();
     columns.extend((1..=outputs).map(|k| format!("nMSE {k}")));
+    columns.push("chosen on validation".into());
     Table {
         name: name.into(),
         caption: caption.into(),
@@ -490,15 +632,46 @@ fn data_table(name: &str, caption: &str, runs: &[DataRun], outputs: usize) -> Ta
             .map(|r| {
                 let mut row = vec![
                     Cell::text(&r.method),
+                    r.validation.as_deref().map_or(Cell::Empty, |v| Cell::Num(mean(v), 3)),
+                    Cell::Num(mean(&r.nmse), 3),
                     Cell::Num(r.mse, 3),
                     Cell::Num(r.fit_seconds, 3),
                     Cell::Num(r.predict_micros, 3),
                 ];
                 row.extend(r.nmse.iter().map(|v| Cell::Num(*v, 3)));
+                row.push(Cell::text(&r.choices));
                 row
             })
             .collect(),
     }
+}
+
+/// The run `fit` would save: least mean validation nMSE among the offline methods.
+pub fn saved(runs: &[DataRun]) -> Option<&DataRun> {
+    runs.iter().filter(|r| r.method != "features-online").filter(|r| r.validation.is_some()).min_by(
+        |a, b| {
+            mean(a.validation.as_deref().unwrap_or_default())
+                .total_cmp(&mean(b.validation.as_deref().unwrap_or_default()))
+        },
+    )
+}
+
+fn find<'a>(runs: &'a [DataRun], method: &str) -> Option<&'a DataRun> {
+    runs.iter().find(|r| r.method == method)
+}
+
+/// The sentence on the saved model against linear regression, output by output.
+fn against_linear(runs: &[DataRun]) -> String {
+    let (Some(s), Some(l)) = (saved(runs), find(runs, "linear")) else { return String::new() };
+    let below = s.nmse.iter().zip(&l.nmse).filter(|(a, b)| a < b).count();
+    format!(
+        "The model `fit` saves (least validation error) is {}: held-out nMSE {:.3} against \
+         linear regression's {:.3}, below linear on {below} of {} outputs.",
+        s.method,
+        mean(&s.nmse),
+        mean(&l.nmse),
+        s.nmse.len()
+    )
 }
 
 /// The report.
@@ -602,18 +775,37 @@ fn tyings_table(r: &InverseDynamicsResults) -> Table {
     }
 }
 
-/// The methods on logs nobody here generated (DeLaN, iCub).
+/// The methods on logs nobody here generated (DeLaN, iCub), and the simulated 7-joint arm.
 fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
-    let mut real = Vec::new();
+    let mut real = vec![Block::Text(
+        "Every method is fitted as `neuromotor fit` fits it: hyper-parameters, early stops and \
+         regularisation chosen on the validation rows with models fitted without them; the \
+         closed-form methods then solved again on training and validation rows with those \
+         choices. Held-out rows are only scored."
+            .into(),
+    )];
     match &r.delan {
         Some(((f, v, t), runs)) => {
             let best = runs.iter().map(|x| x.mse).fold(f64::INFINITY, f64::min);
+            let generic_mlp: Vec<String> = ["known-functions", "mlp", "gp"]
+                .iter()
+                .filter_map(|m| find(runs, m))
+                .map(|x| {
+                    format!(
+                        "{} {:.2e} ({} DeLaN's)",
+                        x.method,
+                        x.mse,
+                        if x.mse <= DELAN_MSE { "meets" } else { "above" }
+                    )
+                })
+                .collect();
             real.push(Block::Text(format!(
                 "DeLaN characters (`data/delan-character-2link.csv`, MIT, from the Deep \
                  Lagrangian Networks repository): whole characters held out — {f} rows fit, {v} \
                  validate, {t} held out. DeLaN's published torque MSE is {DELAN_MSE:.3e}; our \
-                 best here is {best:.3e}. The data are an exact rigid-body simulation, so the \
-                 generic known-function layer (no URDF) fits them to rounding error."
+                 best here is {best:.3e}; without a URDF: {}. {}",
+                generic_mlp.join(", "),
+                against_linear(runs)
             )));
             real.push(Block::Table(data_table(
                 "delan",
@@ -626,14 +818,26 @@ fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
     }
     match &r.icub {
         Availability::Ran(runs) => {
+            let offline = saved(runs);
+            let online = find(runs, "features-online");
+            let worst = |x: &DataRun| x.nmse.iter().copied().fold(0.0, f64::max);
             real.push(Block::Text(format!(
                 "iCub arm (`../shared/data/icub-arm-dynamics`, read in place, not copied): 4 \
                  joints, 6 force/torque outputs; trained on the 2,000-row training file (its \
-                 last 20 % validate), scored on the 5,000-row test file. The reference, \
-                 incremental sparse-spectrum GP predicting then updating over the test stream, \
-                 reaches nMSE {:.3}–{:.3}; `features-online` (1,000 random Fourier features, \
-                 recursive least squares) follows the same protocol.",
-                ICUB_REFERENCE.0, ICUB_REFERENCE.1
+                 last 20 % validate), scored on the 5,000-row test file — offline, nothing is \
+                 learned from test rows. The reference, incremental sparse-spectrum GP \
+                 predicting then updating over the test stream, reaches nMSE {:.3}–{:.3}; \
+                 `features-online` (1,000 random Fourier features, recursive least squares) \
+                 follows that on-line protocol. Offline, the saved model ({}) reaches at worst \
+                 {:.3} on an output (goal ≤ 0.03: {}); on-line, features-online at worst {:.4} \
+                 (goal ≤ 0.012: {}).",
+                ICUB_REFERENCE.0,
+                ICUB_REFERENCE.1,
+                offline.map_or("none", |x| x.method.as_str()),
+                offline.map_or(f64::NAN, worst),
+                if offline.is_some_and(|x| worst(x) <= 0.03) { "met" } else { "not met" },
+                online.map_or(f64::NAN, worst),
+                if online.is_some_and(|x| worst(x) <= 0.012) { "met" } else { "not met" },
             )));
             real.push(Block::Table(data_table("icub", "iCub arm, test file", runs, 6)));
         }
@@ -641,6 +845,26 @@ fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
             real.push(Block::Text(format!("iCub data not available ({e}); skipped.")))
         }
     }
+    let sd = &r.seven_dof;
+    real.push(Block::Text(format!(
+        "Simulated 7-joint arm (the built-in `seven-dof`, `seven_dof_log`): 3,000 rows whose \
+         posture offsets drift through the log, so the held-out block (last 30 %) leaves the \
+         training range — {:.0} % of its rows are outside the training range of an input and \
+         {:.0} % farther from the training mean than any training row; {} fit, {} validate, {} \
+         held out. The rigid-body rows use the arm's model (base tying, friction columns). {}",
+        100.0 * sd.outside_share,
+        100.0 * sd.beyond_share,
+        sd.rows.0,
+        sd.rows.1,
+        sd.rows.2,
+        against_linear(&sd.runs[..sd.runs.len().saturating_sub(2)])
+    )));
+    real.push(Block::Table(data_table(
+        "seven_dof",
+        "Simulated 7-joint arm, held-out block outside the training range",
+        &sd.runs,
+        7,
+    )));
     real
 }
 

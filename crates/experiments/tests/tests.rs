@@ -224,6 +224,7 @@ mod inverse_dynamics {
     use neuromotor_experiments::inverse_dynamics::*;
     use neuromotor_experiments::tsuji_ito::arm_data;
     use neuromotor_experiments::{Context, NoProgress};
+    use neuromotor_invdyn::compare::Method;
 
     #[test]
     fn the_automatic_layer_is_fig_4_with_the_papers_weights() {
@@ -256,7 +257,7 @@ mod inverse_dynamics {
     fn delan_characters_are_fitted_far_below_delans_error() {
         let dirs = [std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))];
         let ctx = Context { data_dirs: &dirs, ..Context::new(&NoProgress, 1) };
-        let (_, runs) = delan(&ctx).unwrap().unwrap();
+        let (_, runs) = delan(&ctx, &[Method::Known, Method::Mlp]).unwrap().unwrap();
         let known = runs.iter().find(|r| r.method == "known-functions").unwrap();
         assert!(known.mse < 1e-6 * DELAN_MSE, "{known:?}");
         let mlp = runs.iter().find(|r| r.method == "mlp").unwrap();

@@ -1,4 +1,11 @@
 //! Fitting the methods side by side on one split of a log, as `neuromotor fit` does.
+//!
+//! The protocol, the same for every method: hyper-parameters, early stops and the
+//! regularisation are chosen on the validation rows with models fitted on the fitting rows
+//! alone, and the validation error reported is that of those models. A closed-form method
+//! (mean, linear, known layer, random features, GP) is then solved again on fitting and
+//! validation rows together with the choices fixed; an iterative one (the networks) keeps
+//! its early-stopped weights. The held-out rows are only scored, never read by a choice.
 
 use std::time::Instant;
 
@@ -6,39 +13,69 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{InvdynError, Result};
 use crate::{
-    nmse, FeatureRegression, FeatureSpec, GenericBasis, KnownLayer, LayerSource, LayerSpec, Model,
-    Preorganized, ResidualSpec, Samples, Terms, TrainSpec, Tying,
+    nmse, Baseline, FeatureRegression, FeatureSpec, GaussianProcess, GenericBasis, GpSpec,
+    KnownLayer, LayerSource, LayerSpec, Linear, Model, Preorganized, Regularization,
+    RegularizedFit, ResidualSpec, Samples, Terms, TrainSpec, Tying,
 };
 
 /// A way to learn inverse dynamics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// Least squares on the known layer alone (the rigid-body model with a URDF).
+    /// The training targets' mean (a baseline).
+    Mean,
+    /// Linear regression on `[q, q̇, q̈, 1]`, ridge chosen on validation (a baseline).
+    Linear,
+    /// The known layer alone (the rigid-body model with a URDF, else the generic terms),
+    /// ridge or truncated SVD chosen on validation.
     Known,
     /// A network alone.
     Mlp,
-    /// Known layer and residual network, jointly trained.
+    /// The known layer (as [`Method::Known`]) and a residual network on what it leaves;
+    /// per output never worse than the known layer on validation.
     Preorganized,
     /// Random Fourier features, batch ridge regression.
     Features,
     /// Random Fourier features, then learning on the held-out stream: each row is predicted,
     /// then learned from.
     FeaturesOnline,
+    /// A Gaussian process with an ARD squared-exponential kernel.
+    Gp,
+    /// A Gaussian process on the known layer's residual (the layer as its mean function);
+    /// per output never worse than the known layer on validation.
+    KnownGp,
 }
 
 impl Method {
     /// The name used on the command line and in tables.
     pub fn name(self, rigid: bool) -> &'static str {
         match self {
+            Method::Mean => "mean",
+            Method::Linear => "linear",
             Method::Known if rigid => "rigid-body",
             Method::Known => "known-functions",
             Method::Mlp => "mlp",
             Method::Preorganized => "preorganized",
             Method::Features => "features",
             Method::FeaturesOnline => "features-online",
+            Method::Gp => "gp",
+            Method::KnownGp if rigid => "rigid-body-gp",
+            Method::KnownGp => "known-gp",
         }
     }
+
+    /// Every method, baselines first.
+    pub const ALL: [Method; 9] = [
+        Method::Mean,
+        Method::Linear,
+        Method::Known,
+        Method::Mlp,
+        Method::Preorganized,
+        Method::Features,
+        Method::FeaturesOnline,
+        Method::Gp,
+        Method::KnownGp,
+    ];
 }
 
 /// Settings shared by the methods.
@@ -49,46 +86,41 @@ pub struct Settings {
     pub layer: Option<LayerSpec>,
     /// Per-joint terms of the generic layer.
     pub terms: Terms,
+    /// The generic layer's basis; `None` chooses compact or full on validation.
+    pub generic_basis: Option<GenericBasis>,
     /// The residual network (and the MLP).
     pub residual: ResidualSpec,
-    /// Joint training.
+    /// Network training; `train_known` false keeps the preorganized method's known layer at
+    /// its regularised fit.
     pub train: TrainSpec,
     /// Random features; a length scale of 0 picks one on the validation rows.
     pub features: FeatureSpec,
+    /// Gaussian processes.
+    pub gp: GpSpec,
 }
 
-/// One method's result on the held-out rows.
+/// One method's result.
 #[derive(Debug, Clone)]
 pub struct Outcome {
     /// The method.
     pub method: Method,
-    /// The fitted model (for the on-line method: after the stream).
+    /// The fitted model (for the on-line method: before the held-out stream).
     pub model: Model,
-    /// Fitting time, s.
+    /// Fitting time (choices included), s.
     pub fit_seconds: f64,
     /// Prediction time per held-out row, µs (for the on-line method: predict and update).
     pub predict_micros: f64,
+    /// nMSE per output on the validation rows, of the model fitted without them (`None`
+    /// without validation rows).
+    pub validation: Option<Vec<f64>>,
     /// nMSE per output on the held-out rows.
     pub nmse: Vec<f64>,
     /// MSE over all outputs on the held-out rows.
     pub mse: f64,
     /// The held-out predictions (`rows × outputs`).
     pub predictions: Vec<f64>,
-}
-
-fn layer_of(settings: &Settings, data: &Samples) -> Result<KnownLayer> {
-    let spec = settings.layer.clone().unwrap_or(LayerSpec {
-        source: LayerSource::Generic {
-            dof: data.dof,
-            outputs: data.outputs,
-            basis: GenericBasis::Compact,
-        },
-        terms: settings.terms,
-        tying: Tying::Free,
-        seed: settings.train.seed,
-        prune_zero: false,
-    });
-    KnownLayer::new(spec)
+    /// What was chosen on validation, for people (e.g. `basis compact; ridge 1e-6 ×6`).
+    pub choices: String,
 }
 
 fn joined(a: &Samples, b: Option<&Samples>) -> Samples {
@@ -100,11 +132,103 @@ fn joined(a: &Samples, b: Option<&Samples>) -> Samples {
     s
 }
 
-/// Fits `method` on `train` (with `validation` for early stopping and hyper-parameters) and
-/// scores it on `test`.
+fn mean_of(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Distinct choices with their counts: `ridge 1e-6 ×3, tsvd rank 40`.
+fn summarize(choices: &[Regularization]) -> String {
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for c in choices {
+        let s = c.to_string();
+        match seen.iter_mut().find(|(k, _)| *k == s) {
+            Some((_, n)) => *n += 1,
+            None => seen.push((s, 1)),
+        }
+    }
+    seen.into_iter()
+        .map(|(s, n)| if n > 1 { format!("{s} ×{n}") } else { s })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The known layer chosen on validation: the layer (for the generic source, compact or full
+/// basis), its regularised fit on `train`, and the validation nMSE.
+struct KnownChoice {
+    layer: KnownLayer,
+    fit: RegularizedFit,
+    validation: Option<Vec<f64>>,
+    describe: String,
+}
+
+fn known_choice(
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+) -> Result<KnownChoice> {
+    let specs: Vec<LayerSpec> = match &settings.layer {
+        Some(spec) => vec![spec.clone()],
+        None => {
+            let bases = match (settings.generic_basis, validation) {
+                (Some(b), _) => vec![b],
+                (None, Some(_)) => vec![GenericBasis::Compact, GenericBasis::Full],
+                (None, None) => vec![GenericBasis::Compact],
+            };
+            bases
+                .into_iter()
+                .map(|basis| LayerSpec {
+                    source: LayerSource::Generic { dof: train.dof, outputs: train.outputs, basis },
+                    terms: settings.terms,
+                    tying: Tying::Free,
+                    seed: settings.train.seed,
+                    prune_zero: false,
+                })
+                .collect()
+        }
+    };
+    let mut best: Option<(f64, KnownChoice)> = None;
+    for spec in specs {
+        let basis = match &spec.source {
+            LayerSource::Generic { basis, .. } => Some(basis.name()),
+            LayerSource::RigidBody { .. } => None,
+        };
+        let layer = KnownLayer::new(spec)?;
+        let fit = layer.regularized(train, validation, None)?;
+        let model = Preorganized::from_known(layer.clone(), fit.theta.clone())?;
+        let val = validation
+            .map(|v| model.predict(&v.x).map(|p| nmse(&v.y, &p, v.outputs)))
+            .transpose()?;
+        let score = val.as_deref().map_or(0.0, mean_of);
+        let describe = format!(
+            "{}{}, cond {:.1e}",
+            basis.map_or(String::new(), |b| format!("basis {b}; ")),
+            summarize(&fit.choices),
+            fit.condition
+        );
+        if best.as_ref().is_none_or(|(s, _)| score < *s) {
+            best = Some((score, KnownChoice { layer, fit, validation: val, describe }));
+        }
+    }
+    Ok(best.expect("at least one layer").1)
+}
+
+/// What a method gives before scoring: the final model, its validation nMSE, its choices,
+/// and (on-line) the held-out stream's predictions.
+struct Fitted {
+    model: Model,
+    validation: Option<Vec<f64>>,
+    choices: String,
+    stream: Option<Vec<f64>>,
+}
+
+fn score(model: &Model, v: Option<&Samples>) -> Result<Option<Vec<f64>>> {
+    v.map(|v| model.predict(&v.x).map(|p| nmse(&v.y, &p, v.outputs))).transpose()
+}
+
+/// Fits `method` on `train` (with `validation` for every choice) and scores it on `test`.
 ///
 /// # Errors
-/// Those of the method's fit.
+/// Those of the method's fit, or no held-out rows.
 pub fn evaluate(
     method: Method,
     settings: &Settings,
@@ -118,69 +242,186 @@ pub fn evaluate(
             needed: "no held-out rows to score".into(),
         });
     }
+    let validation = validation.filter(|v| !v.is_empty());
     let t0 = Instant::now();
-    let mut stream_predictions = None;
-    let model = match method {
-        Method::Known => {
-            let l = layer_of(settings, train)?;
-            Model::Preorganized(Box::new(Preorganized::fit(
-                Some(l),
-                None,
-                &joined(train, validation),
-                None,
-                &settings.train,
-            )?))
+    let all = joined(train, validation);
+    let f = fit_method(method, settings, train, validation, &all, test)?;
+    let fit_seconds = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let predictions = match f.stream {
+        Some(p) => p,
+        None => f.model.predict(&test.x)?,
+    };
+    let predict_micros = t1.elapsed().as_secs_f64() * 1e6 / test.len() as f64;
+    Ok(Outcome {
+        method,
+        nmse: nmse(&test.y, &predictions, test.outputs),
+        mse: crate::mse(&test.y, &predictions),
+        model: f.model,
+        fit_seconds,
+        predict_micros,
+        validation: f.validation,
+        predictions,
+        choices: f.choices,
+    })
+}
+
+fn fit_method(
+    method: Method,
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+    all: &Samples,
+    test: &Samples,
+) -> Result<Fitted> {
+    let plain = |model: Model, validation, choices: String| Fitted {
+        model,
+        validation,
+        choices,
+        stream: None,
+    };
+    match method {
+        Method::Mean | Method::Linear => {
+            let kind = if method == Method::Mean { Baseline::Mean } else { Baseline::Linear };
+            let m = Linear::fit(kind, train, validation)?;
+            let val = score(&Model::Linear(Box::new(m.clone())), validation)?;
+            let choices = summarize(&m.choices);
+            Ok(plain(Model::Linear(Box::new(m.refit(all)?)), val, choices))
         }
-        Method::Mlp => Model::Preorganized(Box::new(Preorganized::fit(
-            None,
-            Some(&settings.residual),
-            train,
-            validation,
-            &settings.train,
-        )?)),
-        Method::Preorganized => {
-            let l = layer_of(settings, train)?;
-            Model::Preorganized(Box::new(Preorganized::fit(
-                Some(l),
+        Method::Known => {
+            let k = known_choice(settings, train, validation)?;
+            let refit = k.layer.regularized(all, None, Some(&k.fit.choices))?;
+            let m = Preorganized::from_known(k.layer, refit.theta)?;
+            Ok(plain(Model::Preorganized(Box::new(m)), k.validation, k.describe))
+        }
+        Method::Mlp => {
+            let m = Preorganized::fit(
+                None,
                 Some(&settings.residual),
                 train,
                 validation,
                 &settings.train,
-            )?))
+            )?;
+            let choices = format!("kept iteration {}", m.report.kept_iteration);
+            let model = Model::Preorganized(Box::new(m));
+            Ok(plain(model.clone(), score(&model, validation)?, choices))
         }
+        Method::Preorganized => preorganized(settings, train, validation),
         Method::Features | Method::FeaturesOnline => {
             let mut spec = settings.features;
             if spec.length_scale == 0.0 {
                 spec.length_scale = pick_length_scale(spec, train, validation)?;
             }
-            let f = FeatureRegression::fit(spec, &joined(train, validation))?;
-            Model::Features(Box::new(f))
+            let on_fit = FeatureRegression::fit(spec, train)?;
+            let choices = format!("length scale {:.3}", spec.length_scale);
+            let final_model = FeatureRegression::fit(spec, all)?;
+            if method == Method::Features {
+                let val = score(&Model::Features(Box::new(on_fit)), validation)?;
+                return Ok(plain(Model::Features(Box::new(final_model)), val, choices));
+            }
+            // On-line: validation is the stream over the validation rows from the fit-rows
+            // model; held out, the stream over the held-out rows from the final one.
+            let val = validation.map(|v| on_fit.clone().stream(v).map(|r| r.nmse)).transpose()?;
+            let stream = final_model.clone().stream(test)?.predictions;
+            Ok(Fitted {
+                model: Model::Features(Box::new(final_model)),
+                validation: val,
+                choices,
+                stream: Some(stream),
+            })
         }
-    };
-    let fit_seconds = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
-    let model = match (method, model) {
-        (Method::FeaturesOnline, Model::Features(mut f)) => {
-            let report = f.stream(test)?;
-            stream_predictions = Some(report.predictions);
-            Model::Features(f)
+        Method::Gp => {
+            let g = GaussianProcess::fit(settings.gp, train, None)?;
+            let val = score(&Model::Gp(Box::new(g.clone())), validation)?;
+            let choices = gp_choices(&g);
+            Ok(plain(Model::Gp(Box::new(g.refit(all, None)?)), val, choices))
         }
-        (_, m) => m,
-    };
-    let predictions = match stream_predictions {
-        Some(p) => p,
-        None => model.predict(&test.x)?,
-    };
-    let predict_micros = t1.elapsed().as_secs_f64() * 1e6 / test.len() as f64;
-    let e = nmse(&test.y, &predictions, test.outputs);
-    Ok(Outcome {
-        method,
-        model,
-        fit_seconds,
-        predict_micros,
-        nmse: e,
-        mse: crate::mse(&test.y, &predictions),
-        predictions,
+        Method::KnownGp => known_gp(settings, train, validation, all),
+    }
+}
+
+fn gp_choices(g: &GaussianProcess) -> String {
+    let ll = g.log_likelihoods();
+    let noise: Vec<String> =
+        g.hyper_parameters().iter().map(|h| format!("{:.2e}", h.log_noise.exp())).collect();
+    format!(
+        "{}; noise σ {}; log-likelihood/row {:.2}",
+        if g.is_sparse() { "sparse" } else { "exact" },
+        noise.join(" "),
+        mean_of(&ll)
+    )
+}
+
+/// Per output, which of the two validation errors is worse than the reference.
+fn worse(candidate: &[f64], reference: &[f64]) -> Vec<usize> {
+    (0..candidate.len()).filter(|&o| candidate[o] > reference[o]).collect()
+}
+
+fn preorganized(
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+) -> Result<Fitted> {
+    let k = known_choice(settings, train, validation)?;
+    let mut m = Preorganized::fit_on_known(
+        k.layer.clone(),
+        k.fit.theta.clone(),
+        &settings.residual,
+        train,
+        validation,
+        &settings.train,
+    )?;
+    let mut choices = format!("{}; kept iteration {}", k.describe, m.report.kept_iteration);
+    let mut val = score(&Model::Preorganized(Box::new(m.clone())), validation)?;
+    if let (Some(v), Some(kv)) = (&val, &k.validation) {
+        let off = worse(v, kv);
+        if !off.is_empty() {
+            if settings.train.train_known {
+                // The known weights moved: fall back to the known layer alone.
+                m = Preorganized::from_known(k.layer, k.fit.theta)?;
+                choices.push_str("; the residual made validation worse: known layer alone");
+            } else {
+                for &o in &off {
+                    m.switch_off_residual(o);
+                }
+                let names: Vec<String> = off.iter().map(|o| (o + 1).to_string()).collect();
+                choices.push_str(&format!("; residual off for output {}", names.join(", ")));
+            }
+            val = score(&Model::Preorganized(Box::new(m.clone())), validation)?;
+        }
+    }
+    Ok(Fitted { model: Model::Preorganized(Box::new(m)), validation: val, choices, stream: None })
+}
+
+fn known_gp(
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+    all: &Samples,
+) -> Result<Fitted> {
+    let k = known_choice(settings, train, validation)?;
+    let mean = Preorganized::from_known(k.layer.clone(), k.fit.theta.clone())?;
+    let mut g = GaussianProcess::fit(settings.gp, train, Some(mean))?;
+    let mut val = score(&Model::Gp(Box::new(g.clone())), validation)?;
+    let mut choices = format!("{}; {}", k.describe, gp_choices(&g));
+    if let (Some(v), Some(kv)) = (&val, &k.validation) {
+        let off = worse(v, kv);
+        for &o in &off {
+            g.set_active(o, false);
+        }
+        if !off.is_empty() {
+            let names: Vec<String> = off.iter().map(|o| (o + 1).to_string()).collect();
+            choices.push_str(&format!("; GP off for output {}", names.join(", ")));
+            val = score(&Model::Gp(Box::new(g.clone())), validation)?;
+        }
+    }
+    let refit = k.layer.regularized(all, None, Some(&k.fit.choices))?;
+    let mean = Preorganized::from_known(k.layer, refit.theta)?;
+    Ok(Fitted {
+        model: Model::Gp(Box::new(g.refit(all, Some(mean))?)),
+        validation: val,
+        choices,
+        stream: None,
     })
 }
 

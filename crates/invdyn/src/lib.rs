@@ -52,6 +52,7 @@
 
 pub mod compare;
 mod error;
+mod extrapolation;
 mod gp;
 mod known;
 pub mod log;
@@ -61,14 +62,16 @@ mod preorganized;
 mod random_features;
 mod regression;
 mod samples;
+mod simd;
 
 pub use error::{InvdynError, Result};
+pub use extrapolation::{input_name, Extrapolation, TrainingRange};
 pub use gp::{GaussianProcess, GpSpec, Hyper};
 pub use known::{
     is_physically_consistent, pseudo_inertia, Coulomb, GenericBasis, KnownLayer, LayerSource,
     LayerSpec, LayerWorkspace, RegularizedFit, Terms, Tying,
 };
-pub use metrics::{mse, nmse};
+pub use metrics::{column_moments, mse, nmse};
 pub use model::Model;
 pub use preorganized::{
     Epoch, FitReport, OptimizerKind, Preorganized, PreorganizedWorkspace, ResidualSpec, Stopping,
@@ -77,5 +80,3 @@ pub use preorganized::{
 pub use random_features::{FeatureRegression, FeatureSpec, StreamReport};
 pub use regression::{Baseline, Linear, Regularization};
 pub use samples::Samples;
-
-pub(crate) use metrics::column_moments;

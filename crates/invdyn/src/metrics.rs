@@ -20,9 +20,9 @@ pub fn mse(y: &[f64], pred: &[f64]) -> f64 {
     y.iter().zip(pred).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / y.len().max(1) as f64
 }
 
-/// Per-column mean and standard deviation of a row-major block `w` wide (a constant column
-/// gets scale 1, so standardising it cannot divide by zero).
-pub(crate) fn column_moments(v: &[f64], w: usize) -> (Vec<f64>, Vec<f64>) {
+/// Per-column mean and (population) standard deviation of a row-major block `w` wide (a
+/// constant column gets scale 1, so standardising it cannot divide by zero).
+pub fn column_moments(v: &[f64], w: usize) -> (Vec<f64>, Vec<f64>) {
     let n = (v.len() / w.max(1)).max(1) as f64;
     let mean: Vec<f64> = (0..w).map(|k| v.iter().skip(k).step_by(w).sum::<f64>() / n).collect();
     let sd = (0..w)

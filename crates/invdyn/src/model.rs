@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
-use crate::{FeatureRegression, Preorganized};
+use crate::{FeatureRegression, GaussianProcess, Linear, Preorganized};
 
 /// A fitted inverse-dynamics model, as a model file stores it.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -13,6 +13,10 @@ pub enum Model {
     Preorganized(Box<Preorganized>),
     /// Random Fourier features with (recursive) least squares.
     Features(Box<FeatureRegression>),
+    /// The mean or linear baseline.
+    Linear(Box<Linear>),
+    /// A Gaussian process, optionally on a known layer's residual.
+    Gp(Box<GaussianProcess>),
 }
 
 impl Model {
@@ -24,6 +28,8 @@ impl Model {
         match self {
             Model::Preorganized(m) => m.predict(x),
             Model::Features(m) => m.predict(x),
+            Model::Linear(m) => m.predict(x),
+            Model::Gp(m) => m.predict(x),
         }
     }
 
@@ -32,6 +38,8 @@ impl Model {
         match self {
             Model::Preorganized(m) => m.dof(),
             Model::Features(m) => m.dof(),
+            Model::Linear(m) => m.dof(),
+            Model::Gp(m) => m.dof(),
         }
     }
 
@@ -40,6 +48,18 @@ impl Model {
         match self {
             Model::Preorganized(m) => m.outputs(),
             Model::Features(m) => m.outputs(),
+            Model::Linear(m) => m.outputs(),
+            Model::Gp(m) => m.outputs(),
+        }
+    }
+
+    /// The known layer and its parameters, if the model has one (directly, or as a GP's
+    /// mean function).
+    pub fn known(&self) -> Option<&Preorganized> {
+        match self {
+            Model::Preorganized(m) if m.layer().is_some() => Some(m),
+            Model::Gp(g) => g.mean_function(),
+            _ => None,
         }
     }
 }

@@ -1,13 +1,18 @@
 //! `neuromotor fit` and `neuromotor predict`: inverse-dynamics models from the user's logs.
+//!
+//! `fit` reads the log, splits it (held-out part; validation part of the training rows),
+//! fits every method with every choice made on validation (`compare`), saves the model of
+//! least validation error, and writes the comparison. The held-out rows are only scored.
 
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _};
 use neuromotor_invdyn::compare::{evaluate, Method, Outcome, Settings};
 use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
 use neuromotor_invdyn::{
-    Coulomb, FeatureSpec, LayerSource, LayerSpec, Model, ResidualSpec, Samples, Stopping, Terms,
-    TrainSpec, Tying,
+    Coulomb, Extrapolation, FeatureSpec, GpSpec, LayerSource, LayerSpec, Model, ResidualSpec,
+    Samples, Stopping, Terms, TrainSpec, TrainingRange, Tying,
 };
 use neuromotor_robot::{Chain, UrdfOptions};
 use serde::{Deserialize, Serialize};
@@ -17,8 +22,10 @@ use crate::output::write_atomic;
 use crate::values::{FrictionArg, MethodArg, StopArg};
 
 const FORMAT: &str = "neuromotor-inverse-dynamics";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
+/// What a model file holds: the model, and everything `predict` needs to read a log as
+/// `fit` read its own.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ModelFile {
@@ -27,6 +34,10 @@ struct ModelFile {
     dof: usize,
     outputs: usize,
     method: String,
+    /// How the log was read: column names, derivative filter, dt, trajectory column.
+    read: ReadOptions,
+    /// The training inputs' range, for extrapolation warnings.
+    range: TrainingRange,
     model: Model,
 }
 
@@ -46,12 +57,37 @@ struct Parts {
     fit: Samples,
     validation: Option<Samples>,
     test: Samples,
+    /// Where the held-out inputs leave the training inputs.
+    extrapolation: Extrapolation,
+    range: TrainingRange,
 }
 
 /// One method's outcome, named.
 struct Scored {
     name: &'static str,
     outcome: Outcome,
+}
+
+fn layer_spec(
+    a: &FitArgs,
+    chain: Option<&Chain>,
+    terms: Terms,
+) -> anyhow::Result<Option<LayerSpec>> {
+    let tying: Tying = match a.tying {
+        Some(t) => t.into(),
+        None if chain.is_some() => Tying::Base,
+        None => Tying::Free,
+    };
+    if chain.is_none() && tying != Tying::Free {
+        bail!("--tying {} ties weights to an arm's parameters and needs --urdf", tying.name());
+    }
+    Ok(chain.map(|c| LayerSpec {
+        source: LayerSource::RigidBody { chain: Box::new(c.clone()), gravity: a.gravity },
+        terms,
+        tying,
+        seed: a.seed,
+        prune_zero: a.prune_zero,
+    }))
 }
 
 fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
@@ -71,21 +107,7 @@ fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
         }
         None => None,
     };
-    let tying: Tying = match a.tying {
-        Some(t) => t.into(),
-        None if chain.is_some() => Tying::Base,
-        None => Tying::Free,
-    };
-    if chain.is_none() && tying != Tying::Free {
-        bail!("--tying {} ties weights to an arm's parameters and needs --urdf", tying.name());
-    }
-    let layer = chain.as_ref().map(|c| LayerSpec {
-        source: LayerSource::RigidBody { chain: Box::new(c.clone()), gravity: a.gravity },
-        terms,
-        tying,
-        seed: a.seed,
-        prune_zero: a.prune_zero,
-    });
+    let layer = layer_spec(a, chain.as_ref(), terms)?;
     let stopping = match a.stop {
         StopArg::GIndex => Stopping::GeneralizationIndex { patience: a.patience },
         StopArg::HeldOut => Stopping::HeldOut { patience: a.patience },
@@ -94,12 +116,13 @@ fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
     let settings = Settings {
         layer,
         terms,
+        generic_basis: a.basis.basis(),
         residual: ResidualSpec { hidden: a.hidden.clone(), activation: a.activation.into() },
         train: TrainSpec {
             optimizer: a.optimizer.kind(a.lr),
             iterations: a.iterations,
             stopping,
-            train_known: !a.freeze_known,
+            train_known: a.train_known,
             seed: a.seed,
         },
         features: FeatureSpec {
@@ -108,13 +131,27 @@ fn plan(a: &FitArgs) -> anyhow::Result<FitPlan> {
             ridge: a.ridge,
             seed: a.seed,
         },
+        gp: GpSpec {
+            max_exact: a.gp_exact,
+            inducing: a.gp_inducing,
+            optimize_rows: a.gp_optimize_rows,
+            iterations: a.gp_iterations,
+            seed: a.seed,
+        },
+    };
+    let group = match (a.split.column(), &a.trajectory) {
+        (Some(s), Some(t)) if s != t => bail!(
+            "--split trajectory-column:{s} and --trajectory {t} name different trajectory columns"
+        ),
+        (Some(s), _) => Some(s.to_string()),
+        (None, t) => t.clone(),
     };
     let read = ReadOptions {
         columns: a.columns.clone().unwrap_or_default(),
         dt: a.dt,
         derivative: a.filter,
         qdd_from_q: a.qdd_from_q,
-        group: a.split.column().map(str::to_string),
+        group,
         need_targets: true,
     };
     let methods = MethodArg::methods(&a.method);
@@ -150,10 +187,23 @@ fn load(a: &FitArgs, plan: &FitPlan) -> anyhow::Result<Parts> {
     }
     let (train_rows, test_rows) = plan.split.rows(&log)?;
     let (fit_rows, val_rows) = validation_rows(&train_rows, log.groups.as_deref(), a.validation);
+    if val_rows.is_empty() {
+        bail!(
+            "{}: the training part ({} rows) leaves no validation rows; every choice of fit is \
+             made on them (more rows, or a larger --validation)",
+            a.data.display(),
+            train_rows.len()
+        );
+    }
+    let train = s.select(&train_rows);
+    let test = s.select(&test_rows);
+    let range = TrainingRange::of(&train)?;
     Ok(Parts {
         fit: s.select(&fit_rows),
-        validation: (!val_rows.is_empty()).then(|| s.select(&val_rows)),
-        test: s.select(&test_rows),
+        validation: Some(s.select(&val_rows)),
+        extrapolation: range.check(&test.x),
+        test,
+        range,
         all: log.samples,
     })
 }
@@ -185,52 +235,124 @@ fn print_header(parts: &Parts) {
         s.dof,
         s.outputs
     );
+    if parts.extrapolation.any() {
+        println!(
+            "warning: held-out inputs leave the training range: {}",
+            parts.extrapolation.describe(s.dof)
+        );
+    }
     println!(
-        "{:<16} {:>9} {:>13} {:>10}  nMSE per output (held out)",
-        "method", "fit (s)", "predict (µs)", "MSE"
+        "{:<16} {:>9} {:>13} {:>10} {:>10}  nMSE per output (validation | held out)",
+        "method", "fit (s)", "predict (µs)", "val nMSE", "held nMSE"
     );
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn validation_mean(o: &Outcome) -> f64 {
+    o.validation.as_deref().map_or(f64::INFINITY, mean)
+}
+
+fn joined(v: &[f64]) -> String {
+    v.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
 }
 
 fn print_row(name: &str, o: &Outcome) {
     println!(
-        "{name:<16} {:>9.3} {:>13.2} {:>10.3e}  {}",
+        "{name:<16} {:>9.3} {:>13.2} {:>10.4} {:>10.4}  {} | {}   [{}]",
         o.fit_seconds,
         o.predict_micros,
-        o.mse,
-        o.nmse.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
+        validation_mean(o),
+        mean(&o.nmse),
+        o.validation.as_deref().map_or("-".into(), joined),
+        joined(&o.nmse),
+        o.choices
     );
 }
 
+/// The method of least mean validation nMSE (the first of equals), and the names of the
+/// methods that lose to linear regression on validation.
+fn choose(scored: &[Scored]) -> anyhow::Result<(usize, Vec<&'static str>)> {
+    let best = (0..scored.len())
+        .min_by(|&a, &b| {
+            validation_mean(&scored[a].outcome).total_cmp(&validation_mean(&scored[b].outcome))
+        })
+        .context("no method given")?;
+    let linear = scored
+        .iter()
+        .find(|s| s.outcome.method == Method::Linear)
+        .map(|s| validation_mean(&s.outcome));
+    let losers = scored
+        .iter()
+        .filter(|s| !matches!(s.outcome.method, Method::Mean | Method::Linear))
+        .filter(|s| linear.is_some_and(|l| validation_mean(&s.outcome) > l))
+        .map(|s| s.name)
+        .collect();
+    Ok((best, losers))
+}
+
 /// The comparison as CSV, one row per method.
-fn comparison_csv(outputs: usize, scored: &[Scored]) -> anyhow::Result<String> {
+fn comparison_csv(
+    parts: &Parts,
+    scored: &[Scored],
+    best: usize,
+    losers: &[&str],
+) -> anyhow::Result<String> {
+    let outputs = parts.all.outputs;
+    let per = |p: &str| (1..=outputs).map(|k| format!("{p}_{k}")).collect::<Vec<_>>().join(",");
     let mut table = format!(
-        "method,fit_s,predict_us_per_sample,mse,{}\n",
-        (1..=outputs).map(|k| format!("nmse_{k}")).collect::<Vec<_>>().join(",")
+        "method,saved,loses_to_linear_on_validation,fit_s,predict_us_per_sample,mse,{},{},\
+         heldout_outside_range_share,heldout_beyond_distance_share,choices\n",
+        per("validation_nmse"),
+        per("nmse")
     );
-    for Scored { name, outcome: o } in scored {
+    let e = &parts.extrapolation;
+    for (i, Scored { name, outcome: o }) in scored.iter().enumerate() {
+        let val = match &o.validation {
+            Some(v) => v.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(","),
+            None => vec![""; outputs].join(","),
+        };
         writeln!(
             table,
-            "{name},{:?},{:?},{:?},{}",
+            "{name},{},{},{:?},{:?},{:?},{val},{},{:?},{:?},\"{}\"",
+            i == best,
+            losers.contains(name),
             o.fit_seconds,
             o.predict_micros,
             o.mse,
-            o.nmse.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",")
+            o.nmse.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(","),
+            e.outside_share(),
+            e.beyond_share(),
+            o.choices.replace('"', "'")
         )?;
     }
     Ok(table)
 }
 
-/// Saves the model with the lowest summed nMSE, the comparison and the known layer's
-/// parameters, each atomically.
-fn write_outputs(a: &FitArgs, parts: &Parts, scored: Vec<Scored>) -> anyhow::Result<()> {
-    let table = comparison_csv(parts.all.outputs, &scored)?;
-    let best = scored
-        .into_iter()
-        .map(|s| (s.outcome.nmse.iter().sum::<f64>(), s))
-        .reduce(|b, c| if c.0 < b.0 { c } else { b })
-        .map(|(_, s)| s)
-        .context("no method given")?;
-    let (method, model) = (best.name.to_string(), best.outcome.model);
+/// The files of one result set.
+fn result_paths(out: &Path) -> (PathBuf, PathBuf) {
+    (out.with_extension("comparison.csv"), out.with_extension("parameters.csv"))
+}
+
+/// Saves the model of least validation error, the comparison and (for a known layer) its
+/// parameters, as one set: every file is written to a temporary beside its target first,
+/// then all are renamed; a parameters file of an earlier run is removed when the new model
+/// has no known layer.
+fn write_outputs(
+    a: &FitArgs,
+    plan: &FitPlan,
+    parts: &Parts,
+    scored: Vec<Scored>,
+) -> anyhow::Result<()> {
+    let (best, losers) = choose(&scored)?;
+    for l in &losers {
+        eprintln!("note: {l} loses to linear regression on validation");
+    }
+    let table = comparison_csv(parts, &scored, best, &losers)?;
+    let chosen = scored.into_iter().nth(best).expect("index of a method");
+    let (method, model) = (chosen.name.to_string(), chosen.outcome.model);
     let params = parameter_table(&model);
     let file = ModelFile {
         format: FORMAT.into(),
@@ -238,18 +360,25 @@ fn write_outputs(a: &FitArgs, parts: &Parts, scored: Vec<Scored>) -> anyhow::Res
         dof: parts.all.dof,
         outputs: parts.all.outputs,
         method: method.clone(),
+        read: ReadOptions { need_targets: false, ..plan.read.clone() },
+        range: parts.range.clone(),
         model,
     };
-    write_atomic(&a.out, serde_json::to_string(&file)?.as_bytes())?;
-    let cmp = a.out.with_extension("comparison.csv");
-    write_atomic(&cmp, table.as_bytes())?;
-    let mut saved = format!("the comparison to {}", cmp.display());
+    let (cmp, par) = result_paths(&a.out);
+    let mut set = vec![(a.out.clone(), serde_json::to_string(&file)?), (cmp.clone(), table)];
     if let Some(t) = params {
-        let p = a.out.with_extension("parameters.csv");
-        write_atomic(&p, t.as_bytes())?;
-        saved.push_str(&format!(" and the known layer's parameters to {}", p.display()));
+        set.push((par.clone(), t));
     }
-    eprintln!("saved the {method} model to {}, {saved}", a.out.display());
+    crate::output::write_set(&set)?;
+    let mut saved = format!("the comparison to {}", cmp.display());
+    if set.len() == 3 {
+        saved.push_str(&format!(" and the known layer's parameters to {}", par.display()));
+    } else if par.exists() {
+        std::fs::remove_file(&par).with_context(|| {
+            format!("{}: cannot remove the earlier run's parameters", par.display())
+        })?;
+    }
+    eprintln!("saved the {method} model (least validation nMSE) to {}, {saved}", a.out.display());
     Ok(())
 }
 
@@ -258,12 +387,12 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     let parts = load(&a, &plan)?;
     print_header(&parts);
     let scored = fit_all(&a, &plan, &parts)?;
-    write_outputs(&a, &parts, scored)
+    write_outputs(&a, &plan, &parts, scored)
 }
 
 /// `name,value,model` rows of the known layer's parameters (with the URDF's own values).
 fn parameter_table(model: &Model) -> Option<String> {
-    let Model::Preorganized(m) = model else { return None };
+    let m = model.known()?;
     let layer = m.layer()?;
     let theta = m.parameters()?;
     let (values, nominal) = match m.standard_parameters() {
@@ -279,33 +408,72 @@ fn parameter_table(model: &Model) -> Option<String> {
     Some(t)
 }
 
-pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(&a.model)
-        .with_context(|| format!("{}: cannot read", a.model.display()))?;
+/// Reads and checks a model file: its kind, version and every size field.
+fn read_model(path: &Path) -> anyhow::Result<ModelFile> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
     let head: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", a.model.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
     let (format, version) = (
         head.get("format").and_then(|v| v.as_str()).unwrap_or(""),
         head.get("version").and_then(|v| v.as_u64()).unwrap_or(0),
     );
-    if format != FORMAT || version != u64::from(VERSION) {
+    if format != FORMAT {
         bail!(
-            "{}: format '{format}' version {version} is not a model this build reads ({FORMAT} \
-             version {VERSION})",
-            a.model.display()
+            "{}: this is not a model file of `neuromotor fit` (its format is '{format}')",
+            path.display()
+        );
+    }
+    if version != u64::from(VERSION) {
+        bail!(
+            "{}: model file version {version}; this build reads version {VERSION} (fit the log again)",
+            path.display()
         );
     }
     let f: ModelFile = serde_json::from_value(head)
-        .with_context(|| format!("{}: not a valid model file", a.model.display()))?;
-    let opts = ReadOptions {
-        columns: a.columns.clone().unwrap_or_default(),
-        dt: a.dt,
-        derivative: a.filter,
-        need_targets: false,
-        ..ReadOptions::default()
-    };
+        .with_context(|| format!("{}: not a valid model file", path.display()))?;
+    let bad = |what: String| anyhow::anyhow!("{}: {what}", path.display());
+    if f.dof == 0 || f.outputs == 0 {
+        return Err(bad(format!("dof {} and outputs {} must both be ≥ 1", f.dof, f.outputs)));
+    }
+    if f.model.dof() != f.dof || f.model.outputs() != f.outputs {
+        return Err(bad(format!(
+            "the file says {} joints and {} outputs, its model has {} and {}",
+            f.dof,
+            f.outputs,
+            f.model.dof(),
+            f.model.outputs()
+        )));
+    }
+    f.range.validate().map_err(|e| bad(e.to_string()))?;
+    if f.range.dof() != f.dof {
+        return Err(bad(format!(
+            "the training range is for {} joints, not {}",
+            f.range.dof(),
+            f.dof
+        )));
+    }
+    Ok(f)
+}
+
+pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
+    let f = read_model(&a.model)?;
+    // The reading of the fit, unless the user says otherwise.
+    let mut opts = ReadOptions { need_targets: false, ..f.read.clone() };
+    if let Some(c) = &a.columns {
+        opts.columns = c.clone();
+    }
+    if a.dt.is_some() {
+        opts.dt = a.dt;
+    }
+    if let Some(d) = a.filter {
+        opts.derivative = d;
+    }
     let log = read_csv(&a.data, &opts)?;
-    if log.samples.dof != f.dof || f.model.dof() != f.dof {
+    for d in &log.derived {
+        eprintln!("derived {d}");
+    }
+    if log.samples.dof != f.dof {
         bail!(
             "{}: the model has {} joints; {} has {}",
             a.model.display(),
@@ -314,7 +482,14 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
             log.samples.dof
         );
     }
+    let e = f.range.check(&log.samples.x);
+    if e.any() {
+        eprintln!("warning: the inputs leave the model's training range: {}", e.describe(f.dof));
+    }
     let pred = f.model.predict(&log.samples.x)?;
+    if pred.len() != log.samples.len() * f.outputs || pred.iter().any(|v| !v.is_finite()) {
+        bail!("{}: the model gave a non-finite or misshapen prediction", a.model.display());
+    }
     let mut out = String::new();
     writeln!(
         out,

@@ -76,7 +76,11 @@ pub(super) fn gram(h: &Hyper, a: &[f64], b: &[f64], din: usize, noise: f64) -> M
     let mut k = Mat::from_fn(na, nb, |i, j| {
         let (x, y) = (&sa[i * din..(i + 1) * din], &sb[j * din..(j + 1) * din]);
         let d2: f64 = x.iter().zip(y).map(|(p, q)| (p - q) * (p - q)).sum();
-        s2 * (-0.5 * d2).exp()
+        if d2 < super::UNDERFLOW {
+            s2 * (-0.5 * d2).exp()
+        } else {
+            0.0
+        }
     });
     if noise > 0.0 && na == nb {
         for i in 0..na {

@@ -28,6 +28,9 @@ use crate::{Preorganized, Samples};
 pub use kernel::Hyper;
 use kernel::{gram, log_marginal_likelihood};
 
+/// Squared scaled distances beyond which a kernel value (`exp(−d²/2)`) is taken as 0.
+pub(crate) const UNDERFLOW: f64 = 200.0;
+
 /// Settings of a Gaussian-process fit.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -229,36 +232,46 @@ impl GaussianProcess {
         })
     }
 
-    /// The same hyper-parameters, the weights solved again on `train` (a refit on more rows).
+    /// The same hyper-parameters and switches, the weights solved again on `train` (a refit
+    /// on more rows); with `mean`, a new mean function (e.g. the known layer refitted on the
+    /// same rows).
     ///
     /// # Errors
     /// As [`GaussianProcess::fit`].
-    pub fn refit(&self, train: &Samples) -> Result<Self> {
-        let mut m = GaussianProcess::fit(
-            GpSpec { iterations: 0, ..self.spec },
-            train,
-            self.mean.as_deref().cloned(),
-        )?;
-        let din = 3 * self.dof;
-        // Keep the hyper-parameters and switches; solve the weights with them.
+    pub fn refit(&self, train: &Samples, mean: Option<Preorganized>) -> Result<Self> {
+        if train.dof != self.dof || train.outputs != self.outputs || train.len() < 2 {
+            return Err(InvdynError::Mismatch {
+                what: "data",
+                message: "the data have other columns than the model, or too few rows".into(),
+            });
+        }
+        let mean = mean.or_else(|| self.mean.as_deref().cloned());
+        let (din, outs, rows) = (3 * train.dof, train.outputs, train.len());
+        // The standardisation the length scales were fitted in.
+        let (x_mean, x_scale) = (self.x_mean.clone(), self.x_scale.clone());
         let xs: Vec<f64> = train
             .x
             .iter()
             .enumerate()
-            .map(|(i, v)| (v - m.x_mean[i % din]) / m.x_scale[i % din])
+            .map(|(i, v)| (v - x_mean[i % din]) / x_scale[i % din])
             .collect();
-        let targets = match &m.mean {
-            Some(mf) => {
-                let p = mf.predict(&train.x)?;
+        let targets: Vec<f64> = match &mean {
+            Some(m) => {
+                let p = m.predict(&train.x)?;
                 train.y.iter().zip(&p).map(|(y, p)| y - p).collect()
             }
             None => train.y.clone(),
         };
-        let rows = train.len();
-        let outs = self.outputs;
-        let basis = m.basis.clone();
-        let sparse = m.sparse;
-        m.per_output = self
+        let sparse = rows > self.spec.max_exact;
+        let basis: Vec<f64> = if sparse {
+            subset(rows, self.spec.inducing, self.spec.seed ^ 0x5eed)
+                .iter()
+                .flat_map(|&r| xs[r * din..(r + 1) * din].iter().copied())
+                .collect()
+        } else {
+            xs.clone()
+        };
+        let per_output = self
             .per_output
             .par_iter()
             .enumerate()
@@ -270,7 +283,17 @@ impl GaussianProcess {
                 Ok(OutputGp { weights, y_mean, y_scale, ..g.clone() })
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(m)
+        Ok(GaussianProcess {
+            dof: self.dof,
+            outputs: outs,
+            spec: self.spec,
+            x_mean,
+            x_scale,
+            basis,
+            sparse,
+            per_output,
+            mean: mean.map(Box::new),
+        })
     }
 
     /// Switches output `o`'s GP off (the prediction is the mean function's) or on.
@@ -334,22 +357,40 @@ impl GaussianProcess {
             None => vec![0.0; rows * self.outputs],
         };
         let nb = self.basis.len() / din;
+        // Per output: inputs and basis rows divided by the length scales, so that a kernel
+        // value is one exp of a squared distance.
+        let scaled: Vec<(Vec<f64>, Vec<f64>, f64)> = self
+            .per_output
+            .iter()
+            .map(|g| {
+                let inv: Vec<f64> = g.hyper.log_length.iter().map(|l| (-l).exp()).collect();
+                let b = self.basis.iter().enumerate().map(|(i, v)| v * inv[i % din]).collect();
+                (inv, b, (2.0 * g.hyper.log_signal).exp())
+            })
+            .collect();
         let mut xs = vec![0.0; din];
         for r in 0..rows {
-            for d in 0..din {
-                xs[d] = (x[r * din + d] - self.x_mean[d]) / self.x_scale[d];
-            }
             for (o, g) in self.per_output.iter().enumerate() {
                 if !g.active {
                     continue;
                 }
-                let mut f = 0.0;
-                for b in 0..nb {
-                    f += g.weights[b] * g.hyper.kernel(&xs, &self.basis[b * din..(b + 1) * din]);
+                let (inv, basis, s2) = &scaled[o];
+                for d in 0..din {
+                    xs[d] = (x[r * din + d] - self.x_mean[d]) / self.x_scale[d] * inv[d];
                 }
-                out[r * self.outputs + o] += g.y_mean + g.y_scale * f;
+                let mut f = 0.0;
+                for (b, w) in basis.chunks_exact(din).zip(&g.weights) {
+                    let d2: f64 = xs.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum();
+                    // Past e⁻⁷⁰⁰ the term is below 1e-304 of the weight, and libm's exp
+                    // takes a slow path near underflow: far rows are skipped.
+                    if d2 < UNDERFLOW {
+                        f += w * (-0.5 * d2).exp();
+                    }
+                }
+                out[r * self.outputs + o] += g.y_mean + g.y_scale * s2 * f;
             }
         }
+        debug_assert_eq!(nb, scaled.first().map_or(nb, |s| s.1.len() / din));
         Ok(out)
     }
 }
@@ -370,6 +411,7 @@ fn fit_output(
     opt_rows: &[usize],
     sparse: Option<&[f64]>,
 ) -> Result<OutputGp> {
+    let _clean = crate::simd::CleanUpperOnDrop;
     let (y_mean, y_scale) = moments(y);
     let ys: Vec<f64> = y.iter().map(|v| (v - y_mean) / y_scale).collect();
     let sx: Vec<f64> =
@@ -403,6 +445,7 @@ fn solve_weights(
     din: usize,
     sparse: Option<&[f64]>,
 ) -> Result<Vec<f64>> {
+    let _clean = crate::simd::CleanUpperOnDrop;
     let noise = h.noise_variance();
     let Some(z) = sparse else {
         let llt = cholesky_with_jitter(gram(h, xs, xs, din, noise))?;

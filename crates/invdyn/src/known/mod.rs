@@ -353,6 +353,19 @@ impl KnownLayer {
         }
     }
 
+    /// `τ = D e_c`: what design weight `c` alone contributes to each output (O(outputs)).
+    pub(crate) fn column_response(&self, design: &[f64], c: usize, tau: &mut [f64]) {
+        tau.iter_mut().for_each(|t| *t = 0.0);
+        if self.per_unit() {
+            tau[self.unit_output(c)] = design[c];
+        } else {
+            let w = self.width();
+            for (o, t) in tau.iter_mut().enumerate() {
+                *t = design[o * w + c];
+            }
+        }
+    }
+
     /// `g += Dᵀ dτ` for one sample's design.
     pub fn add_gradient(&self, design: &[f64], dtau: &[f64], g: &mut [f64]) {
         if self.per_unit() {

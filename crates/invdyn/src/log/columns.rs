@@ -6,7 +6,8 @@ use super::{log_error, syntax};
 use crate::error::{InvdynError, Result};
 
 /// Which header names hold q, q̇, q̈ and τ.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ColumnMap {
     /// Joint positions.
     pub q: Selector,
@@ -19,7 +20,8 @@ pub struct ColumnMap {
 }
 
 /// How one group of columns is named.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Selector {
     /// `PREFIX` followed by a number (`q1`, `q2`, …), in numeric order.
     Prefix(String),

@@ -6,7 +6,8 @@ use super::syntax;
 use crate::error::{InvdynError, Result};
 
 /// A filter that derives a time derivative from samples at a fixed step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
 pub enum Derivative {
     /// Central differences (one-sided at the ends of a trajectory); applied twice for q̈
     /// from q.
@@ -53,6 +54,36 @@ impl std::str::FromStr for Derivative {
 }
 
 impl Derivative {
+    /// Checks that the filter can take the `k`-th derivative of a trajectory of `rows`
+    /// samples: the Savitzky–Golay window must fit in it and its order reach `k`.
+    ///
+    /// # Errors
+    /// A window longer than the trajectory, or an order below `k`, naming both.
+    pub fn check(self, rows: usize, k: usize, trajectory: &str) -> Result<()> {
+        if let Derivative::SavitzkyGolay { window, order } = self {
+            if rows < window {
+                return Err(syntax(
+                    "--filter",
+                    format!(
+                        "the Savitzky–Golay window of {window} samples is longer than {trajectory} \
+                         ({rows} samples); use a shorter window or central differences"
+                    ),
+                ));
+            }
+            if order < k {
+                return Err(syntax(
+                    "--filter",
+                    format!(
+                        "a Savitzky–Golay polynomial of order {order} has no derivative of order \
+                         {k} (needed for {}); use order ≥ {k}",
+                        if k == 2 { "qdd from q" } else { "qd from q" }
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The `k`-th derivative (1 or 2) of `v` sampled at step `dt`, into `out`.
     pub(super) fn apply(self, v: &[f64], dt: f64, k: usize, out: &mut [f64]) {
         let n = v.len();
@@ -71,7 +102,7 @@ impl Derivative {
             }
             Derivative::SavitzkyGolay { window, order } => {
                 if n < window || order < k {
-                    // Too short a trajectory for the window: fall back to central differences.
+                    // The caller checks the window against every trajectory first.
                     Derivative::Central.apply(v, dt, k, out);
                     return;
                 }

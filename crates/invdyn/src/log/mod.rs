@@ -23,8 +23,9 @@ pub use columns::{ColumnMap, Selector};
 pub use derivative::Derivative;
 pub use split::{group_order, validation_rows, Split};
 
-/// How to read a log.
-#[derive(Debug, Clone, PartialEq)]
+/// How to read a log; a model file stores it, so that `predict` derives the same columns.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ReadOptions {
     /// Column names.
     pub columns: ColumnMap,
@@ -37,6 +38,7 @@ pub struct ReadOptions {
     /// A column naming each row's trajectory (derivatives never cross trajectories).
     pub group: Option<String>,
     /// Whether target columns are required (fitting) or ignored (prediction).
+    #[serde(skip)]
     pub need_targets: bool,
 }
 
@@ -85,7 +87,7 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Log> {
     if rows < 3 {
         return Err(log_error(path, 0, format!("{rows} data rows are too few")));
     }
-    let derived = derive_missing(&mut raw, &cols, opts, n);
+    let derived = derive_missing(path, &mut raw, &cols, opts, n)?;
     let mut x = Vec::with_capacity(rows * 3 * n);
     for r in 0..rows {
         x.extend_from_slice(&raw.pos[r * n..(r + 1) * n]);
@@ -256,7 +258,16 @@ fn read_rows<R: std::io::Read>(
 }
 
 /// Derives the missing q̇ and q̈ within each trajectory; what was derived, for the user.
-fn derive_missing(raw: &mut Raw, cols: &Columns, opts: &ReadOptions, n: usize) -> Vec<String> {
+///
+/// # Errors
+/// A filter window that does not fit a trajectory (naming the trajectory and the window).
+fn derive_missing(
+    path: &Path,
+    raw: &mut Raw,
+    cols: &Columns,
+    opts: &ReadOptions,
+    n: usize,
+) -> Result<Vec<String>> {
     let rows = raw.pos.len() / n;
     let filter_name = match opts.derivative {
         Derivative::Central => "central differences".to_string(),
@@ -273,6 +284,19 @@ fn derive_missing(raw: &mut Raw, cols: &Columns, opts: &ReadOptions, n: usize) -
         if r == rows || (!groups.is_empty() && groups[r] != groups[r - 1]) {
             runs.push((start, r));
             start = r;
+        }
+    }
+    let order = if cols.derive_qd || opts.qdd_from_q { 2 } else { 1 };
+    if cols.derive_qd || cols.derive_qdd {
+        for &(a, b) in &runs {
+            let name = match (&opts.group, groups.get(a)) {
+                (Some(col), Some(g)) => format!("trajectory '{g}' ({col}, rows {}–{})", a + 1, b),
+                _ => "the log".to_string(),
+            };
+            let k = if cols.derive_qdd { order } else { 1 };
+            opts.derivative
+                .check(b - a, k, &name)
+                .map_err(|e| log_error(path, 0, e.to_string()))?;
         }
     }
     let derive = |src: &[f64], k: usize| -> Vec<f64> {
@@ -303,5 +327,5 @@ fn derive_missing(raw: &mut Raw, cols: &Columns, opts: &ReadOptions, n: usize) -
             derived.push(format!("qdd from qd ({filter_name})"));
         }
     }
-    derived
+    Ok(derived)
 }

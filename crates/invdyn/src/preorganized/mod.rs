@@ -90,6 +90,18 @@ impl Preorganized {
         self.known.as_ref().and_then(|k| k.layer.standard_of(&k.theta))
     }
 
+    /// Switches the residual network's contribution to output `o` off (the prediction is
+    /// the known layer's there); whether there was one to switch off.
+    pub fn switch_off_residual(&mut self, o: usize) -> bool {
+        match self.residual.as_mut().and_then(|r| r.y_scale.get_mut(o)) {
+            Some(s) => {
+                *s = 0.0;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Whether the model has a residual network.
     pub fn has_network(&self) -> bool {
         self.residual.is_some()

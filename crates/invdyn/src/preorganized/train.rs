@@ -35,7 +35,6 @@ impl Preorganized {
         spec: &TrainSpec,
     ) -> Result<Self> {
         check_fit(layer.is_some(), residual, train, validation, spec)?;
-        let (dof, outputs) = (train.dof, train.outputs);
         let known = match layer {
             Some(layer) => {
                 let theta = layer.least_squares(train)?;
@@ -43,6 +42,68 @@ impl Preorganized {
             }
             None => None,
         };
+        Self::fit_from(known, residual, train, validation, spec)
+    }
+
+    /// A known layer with given parameters θ alone (e.g. a regularised fit).
+    ///
+    /// # Errors
+    /// θ of the wrong length or not finite.
+    pub fn from_known(layer: KnownLayer, theta: Vec<f64>) -> Result<Self> {
+        if theta.len() != layer.n_params() || theta.iter().any(|v| !v.is_finite()) {
+            return Err(InvdynError::Dimension {
+                what: "known-layer parameters",
+                expected: layer.n_params(),
+                got: theta.len(),
+            });
+        }
+        Ok(Preorganized {
+            dof: layer.dof(),
+            outputs: layer.outputs(),
+            known: Some(Known { layer, theta }),
+            residual: None,
+            report: FitReport { least_squares_train: None, history: vec![], kept_iteration: 0 },
+        })
+    }
+
+    /// As [`Preorganized::fit`], the known layer starting from `theta` (e.g. a regularised
+    /// fit chosen on validation) instead of least squares; `spec.train_known` false keeps it
+    /// there.
+    ///
+    /// # Errors
+    /// As [`Preorganized::fit`], or θ of the wrong length.
+    pub fn fit_on_known(
+        layer: KnownLayer,
+        theta: Vec<f64>,
+        residual: &ResidualSpec,
+        train: &Samples,
+        validation: Option<&Samples>,
+        spec: &TrainSpec,
+    ) -> Result<Self> {
+        check_fit(true, Some(residual), train, validation, spec)?;
+        let base = Self::from_known(layer, theta)?;
+        if spec.train_known {
+            return Self::fit_from(base.known, Some(residual), train, validation, spec);
+        }
+        // The known layer stays: the network learns what it leaves, and the layer's design is
+        // evaluated once per row instead of once per row and iteration.
+        let left = |s: &Samples| -> Result<Samples> {
+            let p = base.predict(&s.x)?;
+            Ok(Samples { y: s.y.iter().zip(&p).map(|(y, p)| y - p).collect(), ..s.clone() })
+        };
+        let val = validation.map(left).transpose()?;
+        let net = Self::fit_from(None, Some(residual), &left(train)?, val.as_ref(), spec)?;
+        Ok(Preorganized { known: base.known, residual: net.residual, report: net.report, ..base })
+    }
+
+    fn fit_from(
+        known: Option<Known>,
+        residual: Option<&ResidualSpec>,
+        train: &Samples,
+        validation: Option<&Samples>,
+        spec: &TrainSpec,
+    ) -> Result<Self> {
+        let (dof, outputs) = (train.dof, train.outputs);
         let (residual, output_range) = match residual {
             Some(r) => {
                 let (res, range) = Residual::new(r, train, spec.seed)?;
@@ -204,11 +265,23 @@ impl Preorganized {
     fn known_scales(&self, tc: &Cached<'_>, sigma: &[f64]) -> Vec<f64> {
         let Some(k) = &self.known else { return Vec::new() };
         let kp = k.theta.len();
-        let mut s = vec![1.0; kp];
+        let s = vec![1.0; kp];
         if k.layer.spec().tying == Tying::Consistent {
             return s;
         }
         let (w, dl, rows) = (k.layer.width(), k.layer.design_len(), tc.data.len());
+        let mut diag = vec![0.0; kp];
+        if matches!(k.layer.spec().tying, Tying::Free | Tying::Base) {
+            // ψ = θ: the Gauss–Newton diagonal is each design column's energy, O(rows · width).
+            let mut tau = vec![0.0; self.outputs];
+            for r in 0..rows {
+                for c in 0..kp {
+                    k.layer.column_response(&tc.design[r * dl..(r + 1) * dl], c, &mut tau);
+                    diag[c] += tau.iter().zip(sigma).map(|(t, sg)| (t / sg).powi(2)).sum::<f64>();
+                }
+            }
+            return clamp_scales(&diag, rows);
+        }
         // ∂ψ/∂θ by central differences (exact for the linear tyings).
         let h = 1e-3;
         let mut jac = vec![0.0; w * kp];
@@ -225,7 +298,6 @@ impl Preorganized {
                 jac[r * kp + c] = (plus[r] - minus[r]) / (2.0 * step);
             }
         }
-        let mut diag = vec![0.0; kp];
         let mut col = vec![0.0; w];
         let mut tau = vec![0.0; self.outputs];
         for c in 0..kp {
@@ -240,18 +312,27 @@ impl Preorganized {
                 diag[c] += tau.iter().zip(sigma).map(|(t, sg)| (t / sg).powi(2)).sum::<f64>();
             }
         }
-        // Clamped to three decades around the median, so that a direction the data barely
-        // see (a clipped pseudo-inertia eigenvalue) cannot take giant steps.
-        let mut raw: Vec<f64> =
-            diag.iter().filter(|d| **d > 1e-300).map(|d| 1.0 / (d / rows as f64).sqrt()).collect();
-        raw.sort_by(f64::total_cmp);
-        let med = raw.get(raw.len() / 2).copied().unwrap_or(1.0);
-        for c in 0..kp {
-            let d = diag[c] / rows as f64;
-            s[c] = if d > 1e-300 { (1.0 / d.sqrt()).clamp(med * 1e-3, med * 1e3) } else { med };
-        }
-        s
+        clamp_scales(&diag, rows)
     }
+}
+
+/// `1/√(diag/rows)`, clamped to three decades around the median, so that a direction the
+/// data barely see (a clipped pseudo-inertia eigenvalue) cannot take giant steps.
+fn clamp_scales(diag: &[f64], rows: usize) -> Vec<f64> {
+    let mut raw: Vec<f64> =
+        diag.iter().filter(|d| **d > 1e-300).map(|d| 1.0 / (d / rows as f64).sqrt()).collect();
+    raw.sort_by(f64::total_cmp);
+    let med = raw.get(raw.len() / 2).copied().unwrap_or(1.0);
+    diag.iter()
+        .map(|&d| {
+            let d = d / rows as f64;
+            if d > 1e-300 {
+                (1.0 / d.sqrt()).clamp(med * 1e-3, med * 1e3)
+            } else {
+                med
+            }
+        })
+        .collect()
 }
 
 /// The checks of [`Preorganized::fit`] that need no work.

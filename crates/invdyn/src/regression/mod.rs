@@ -81,6 +81,7 @@ pub(crate) struct Solved {
 /// # Errors
 /// Mismatched sizes, no rows, non-finite values, or an SVD that does not converge.
 pub(crate) fn solve(a: MatRef<'_, f64>, b: MatRef<'_, f64>, select: Select<'_>) -> Result<Solved> {
+    let _clean = crate::simd::CleanUpperOnDrop;
     let (rows, cols, outs) = (a.nrows(), a.ncols(), b.ncols());
     if rows == 0 || cols == 0 || b.nrows() != rows {
         return Err(InvdynError::TooFewRows {

@@ -1,0 +1,28 @@
+//! Writes the simulated 7-joint arm's log (the inverse-dynamics experiment's third data set)
+//! as a CSV that `neuromotor fit` reads: `q1…q7, qd1…, qdd1…, tau1…`.
+//!
+//! `cargo run --release -p neuromotor-experiments --example seven_dof_log -- OUT.csv [SEED]`
+
+use std::fmt::Write as _;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let out = args.next().ok_or("usage: seven_dof_log OUT.csv [SEED]")?;
+    let seed: u64 = args.next().map_or(Ok(1), |s| s.parse())?;
+    let s = neuromotor_experiments::inverse_dynamics::seven_dof_log(seed * 7 + 3)?;
+    let n = s.dof;
+    let mut text = String::new();
+    let names: Vec<String> = ["q", "qd", "qdd", "tau"]
+        .iter()
+        .flat_map(|r| (1..=n).map(move |j| format!("{r}{j}")))
+        .collect();
+    writeln!(text, "{}", names.join(","))?;
+    for r in 0..s.len() {
+        let row: Vec<String> =
+            s.row(r).iter().chain(s.target(r)).map(|v| format!("{v:?}")).collect();
+        writeln!(text, "{}", row.join(","))?;
+    }
+    std::fs::write(&out, text)?;
+    eprintln!("wrote {} rows to {out}", s.len());
+    Ok(())
+}
