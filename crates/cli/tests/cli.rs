@@ -197,11 +197,12 @@ fn tsuji_log(dir: &Path, friction: bool) -> PathBuf {
     p
 }
 
-/// The comparison row of `method` in `fit`'s output, and its two per-output nMSE (the last
-/// two columns).
+/// The table row of `method` in `fit`'s output, and its held-out nMSE per output (between
+/// `|` and the choices in brackets).
 fn nmse_of(out: &str, method: &str) -> (String, Vec<f64>) {
-    let line = out.lines().find(|l| l.starts_with(method)).unwrap().to_string();
-    let nmse = line.split_whitespace().rev().take(2).map(|v| v.parse().unwrap()).collect();
+    let line = out.lines().find(|l| l.starts_with(&format!("{method} "))).unwrap().to_string();
+    let held = line.split('|').nth(1).unwrap().split('[').next().unwrap();
+    let nmse = held.split_whitespace().map(|v| v.parse().unwrap()).collect();
     (line, nmse)
 }
 
@@ -239,9 +240,14 @@ fn fit_identifies_a_urdf_arm_and_predict_reproduces_it() {
     assert_eq!(stdout(&o).lines().count(), 401);
     let cmp = std::fs::read_to_string(dir.join("model.comparison.csv")).unwrap();
     assert!(
-        cmp.starts_with("method,fit_s,predict_us_per_sample,mse,nmse_1,nmse_2\nrigid-body,"),
+        cmp.starts_with(
+            "method,saved,loses_to_linear_on_validation,fit_s,predict_us_per_sample,mse,\
+             validation_nmse_1,validation_nmse_2,nmse_1,nmse_2,heldout_outside_range_share,\
+             heldout_beyond_distance_share,choices\nmean,false,false,"
+        ),
         "{cmp}"
     );
+    assert!(cmp.lines().any(|l| l.starts_with("rigid-body,true,false,")), "saved: {cmp}");
 }
 
 #[test]
@@ -310,6 +316,282 @@ fn fit_reads_renamed_columns_derives_accelerations_and_reports_physical_paramete
     let row = params.lines().find(|l| l.starts_with("\"shoulder.viscous\"")).unwrap();
     let v: Vec<f64> = row.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
     assert!((v[0] - v[1]).abs() < 0.02 * v[1].abs(), "{row}");
+    // predict reads the log as fit did — the user's column names, q̈ derived by the same
+    // filter within each trajectory — with no flag repeated.
+    let o = neuromotor(&[
+        "predict",
+        "--model",
+        model.to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("derived qdd from qd (Savitzky–Golay, window 7, order 3)"),
+        "{}",
+        stderr(&o)
+    );
+    let text = std::fs::read_to_string(&data).unwrap();
+    let truth: Vec<[f64; 2]> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            [c[6], c[7]]
+        })
+        .collect();
+    let pred: Vec<[f64; 2]> = stdout(&o)
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            [c[0], c[1]]
+        })
+        .collect();
+    assert_eq!(pred.len(), truth.len());
+    for k in 0..2 {
+        let mean = truth.iter().map(|t| t[k]).sum::<f64>() / truth.len() as f64;
+        let var = truth.iter().map(|t| (t[k] - mean).powi(2)).sum::<f64>();
+        let err = truth.iter().zip(&pred).map(|(t, p)| (t[k] - p[k]).powi(2)).sum::<f64>();
+        assert!(err / var < 1e-3, "output {k}: nMSE {}", err / var);
+    }
+}
+
+/// The columns of a comparison CSV that do not depend on the held-out targets or timing:
+/// method, saved, the flag, validation nMSE, choices.
+fn choices_of(cmp: &str) -> Vec<String> {
+    let header: Vec<&str> = cmp.lines().next().unwrap().split(',').collect();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| {
+            let h = header[i];
+            ["method", "saved", "loses_to_linear_on_validation", "choices"].contains(&h)
+                || h.starts_with("validation_nmse")
+        })
+        .collect();
+    cmp.lines()
+        .skip(1)
+        .map(|l| {
+            // The choices column is last and quoted; the others have no commas.
+            let (head, choices) = l.split_once(",\"").unwrap();
+            let cells: Vec<&str> = head.split(',').collect();
+            let mut v: Vec<String> =
+                keep.iter().filter(|&&i| i < cells.len()).map(|&i| cells[i].to_string()).collect();
+            v.push(choices.to_string());
+            v.join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn poisoned_held_out_targets_leave_the_saved_model_and_every_choice_unchanged() {
+    let dir = tmpdir("poison");
+    let log = tsuji_log(&dir, true);
+    let text = std::fs::read_to_string(&log).unwrap();
+    // The held-out block (blocks:0.7: rows 281–400) gets garbage targets.
+    let poisoned: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i > 280 {
+                let mut c: Vec<String> = l.split(',').map(str::to_string).collect();
+                c[8] = format!("{}", 1e3 + i as f64);
+                c[9] = format!("{}", -7.0 * i as f64);
+                c.join(",") + "\n"
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let bad = dir.join("poisoned.csv");
+    std::fs::write(&bad, poisoned).unwrap();
+    let fit = |data: &Path, out: &Path| {
+        let o = neuromotor(&[
+            "fit",
+            "--data",
+            data.to_str().unwrap(),
+            "--method",
+            "all",
+            "--iterations",
+            "40",
+            "--patience",
+            "10",
+            "--hidden",
+            "4",
+            "--features",
+            "30",
+            "--gp-optimize-rows",
+            "40",
+            "--gp-iterations",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stdout(&o)
+    };
+    let (a, b) = (dir.join("a.json"), dir.join("b.json"));
+    let (out_a, out_b) = (fit(&log, &a), fit(&bad, &b));
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "the saved model read held-out rows"
+    );
+    let (ca, cb) = (
+        std::fs::read_to_string(a.with_extension("comparison.csv")).unwrap(),
+        std::fs::read_to_string(b.with_extension("comparison.csv")).unwrap(),
+    );
+    assert_eq!(choices_of(&ca), choices_of(&cb));
+    assert_eq!(choices_of(&ca).len(), 8, "every method of all and both baselines: {ca}");
+    assert_ne!(
+        nmse_of(&out_a, "linear").1,
+        nmse_of(&out_b, "linear").1,
+        "held-out scores do change"
+    );
+}
+
+#[test]
+fn every_bad_size_field_of_a_model_file_is_an_error_not_a_panic() {
+    let dir = tmpdir("badmodel");
+    let urdf = export(&dir, "tsuji-ito");
+    let log = tsuji_log(&dir, true);
+    let mut files = Vec::new();
+    for (name, extra) in [
+        ("rigid", vec!["--urdf", urdf.to_str().unwrap(), "--method", "rigid-body"]),
+        ("linear", vec!["--method", "linear"]),
+        ("gp", vec!["--method", "gp", "--gp-optimize-rows", "40", "--gp-iterations", "3"]),
+        ("features", vec!["--method", "features", "--features", "20"]),
+        ("mlp", vec!["--method", "mlp", "--iterations", "20", "--hidden", "3", "--stop", "none"]),
+    ] {
+        let m = dir.join(format!("{name}.json"));
+        let mut args = vec!["fit", "--data", log.to_str().unwrap(), "--out", m.to_str().unwrap()];
+        args.extend(extra);
+        let o = neuromotor(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        files.push(m);
+    }
+    let mut variants: Vec<(String, serde_json::Value)> = Vec::new();
+    for f in &files {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap();
+        for (field, value) in
+            [("outputs", 0), ("outputs", 3), ("dof", 0), ("dof", 3), ("version", 2)]
+        {
+            let mut w = v.clone();
+            w[field] = value.into();
+            variants.push((format!("{}: {field} = {value}", f.display()), w));
+        }
+        // Every numeric array of the range and the model, one element short.
+        let mut paths = Vec::new();
+        arrays(&v, &mut Vec::new(), &mut paths);
+        for p in paths.iter().filter(|p| p[0] == "model" || p[0] == "range") {
+            let mut w = v.clone();
+            let mut at = &mut w;
+            for k in p {
+                at = if let Ok(i) = k.parse::<usize>() { &mut at[i] } else { &mut at[k.as_str()] };
+            }
+            at.as_array_mut().unwrap().pop();
+            variants.push((format!("{}: {} one short", f.display(), p.join(".")), w));
+        }
+    }
+    assert!(variants.len() > 40, "{}", variants.len());
+    let bad = dir.join("bad.json");
+    for (what, v) in variants {
+        std::fs::write(&bad, serde_json::to_string(&v).unwrap()).unwrap();
+        let o = neuromotor(&[
+            "predict",
+            "--model",
+            bad.to_str().unwrap(),
+            "--data",
+            log.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{what}: {}", stderr(&o));
+        assert!(stderr(&o).contains("bad.json"), "{what}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty(), "{what}: predictions written");
+    }
+}
+
+/// Paths (keys and indices) of every array of numbers longer than one in `v`.
+fn arrays(v: &serde_json::Value, at: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    match v {
+        serde_json::Value::Array(a) if a.len() > 1 && a.iter().all(|x| x.is_number()) => {
+            out.push(at.clone())
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                at.push(i.to_string());
+                arrays(x, at, out);
+                at.pop();
+            }
+        }
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                at.push(k.clone());
+                arrays(x, at, out);
+                at.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+#[test]
+fn a_new_result_set_replaces_the_old_one_whole() {
+    let dir = tmpdir("resultset");
+    let urdf = export(&dir, "tsuji-ito");
+    let log = tsuji_log(&dir, true);
+    let m = dir.join("m.json");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["fit", "--data", log.to_str().unwrap(), "--out", m.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = neuromotor(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    run(&["--urdf", urdf.to_str().unwrap(), "--method", "rigid-body"]);
+    assert!(dir.join("m.parameters.csv").exists());
+    run(&["--method", "linear"]);
+    assert!(!dir.join("m.parameters.csv").exists(), "a stale parameters file was left");
+    // Derivatives within trajectories under a block split, and one trajectory column only.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let no_qdd: String = text
+        .lines()
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            [&c[..6], &c[8..]].concat().join(",") + "\n"
+        })
+        .collect();
+    let log2 = dir.join("no_qdd.csv");
+    std::fs::write(&log2, no_qdd).unwrap();
+    let o = neuromotor(&[
+        "fit",
+        "--data",
+        log2.to_str().unwrap(),
+        "--out",
+        m.to_str().unwrap(),
+        "--method",
+        "linear",
+        "--trajectory",
+        "traj",
+        "--dt",
+        "0.01",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("derived qdd from qd (central differences)"), "{}", stderr(&o));
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+    assert_eq!(file["read"]["group"], "traj", "the model records the trajectory column");
+    assert_eq!(file["read"]["dt"], 0.01);
+    let o = neuromotor(&[
+        "fit",
+        "--data",
+        log.to_str().unwrap(),
+        "--out",
+        m.to_str().unwrap(),
+        "--split",
+        "trajectory-column:traj",
+        "--trajectory",
+        "t",
+    ]);
+    assert!(stderr(&o).contains("name different trajectory columns"), "{}", stderr(&o));
 }
 
 #[test]
@@ -336,7 +618,7 @@ fn fit_rejects_bad_logs_with_the_line_or_column() {
     for (args, want) in [
         (&["--tying", "base"][..], "needs --urdf"),
         (&["--columns", "x=foo*"][..], "unknown role 'x'"),
-        (&["--method", "magic"][..], "possible values: rigid-body, mlp"),
+        (&["--method", "magic"][..], "possible values: mean, linear, rigid-body, mlp"),
         (&["--stop", "never"][..], "possible values: g-index, held-out, none"),
         (&["--coulomb", "tanh:-1"][..], "must be > 0"),
         (&["--hidden", "32,0"][..], "whole number ≥ 1"),

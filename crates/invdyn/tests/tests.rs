@@ -667,3 +667,158 @@ fn a_known_layer_on_a_tree_fits_the_panda_with_its_fingers() {
     let e = nmse(&data.y, &m.predict(&data.x).unwrap(), data.outputs);
     assert!(e.iter().all(|v| *v < 1e-12), "{e:?} ({} parameters)", theta.len());
 }
+
+mod fit_protocol {
+    use super::*;
+    use neuromotor_invdyn::compare::{evaluate, Method, Settings};
+
+    fn settings() -> Settings {
+        Settings {
+            layer: None,
+            terms: Terms { coulomb: Coulomb::Tanh { smoothing: EPS }, ..Terms::default() },
+            generic_basis: None,
+            residual: ResidualSpec { hidden: vec![8], activation: Activation::Tanh },
+            train: TrainSpec {
+                optimizer: OptimizerKind::Adam { lr: 3e-3 },
+                iterations: 60,
+                stopping: Stopping::HeldOut { patience: 20 },
+                train_known: false,
+                seed: 3,
+            },
+            features: FeatureSpec { features: 40, length_scale: 0.0, ridge: 1e-3, seed: 3 },
+            gp: GpSpec { optimize_rows: 60, iterations: 8, seed: 3, ..GpSpec::default() },
+        }
+    }
+
+    /// The Tsuji–Ito arm's torques plus an unmodelled term and noise: fit, validation and
+    /// held-out parts.
+    fn parts() -> (Samples, Samples, Samples) {
+        let arm = models::tsuji_ito();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut s = samples(&arm.chain, &arm.gravity, 260, 5, &unmodelled);
+        s.y.iter_mut().for_each(|y| *y += 0.01 * rng.random_range(-1.0..1.0));
+        let rows: Vec<usize> = (0..s.len()).collect();
+        (s.select(&rows[..150]), s.select(&rows[150..200]), s.select(&rows[200..]))
+    }
+
+    #[test]
+    fn poisoned_held_out_targets_change_no_model_and_no_choice() {
+        let (fit, val, test) = parts();
+        let mut poisoned = test.clone();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        poisoned.y.iter_mut().for_each(|y| *y = *y * 100.0 + rng.random_range(-50.0..50.0));
+        let s = settings();
+        for m in Method::ALL.into_iter().filter(|m| *m != Method::FeaturesOnline) {
+            let a = evaluate(m, &s, &fit, Some(&val), &test).unwrap();
+            let b = evaluate(m, &s, &fit, Some(&val), &poisoned).unwrap();
+            let (ja, jb) = (
+                serde_json::to_string(&a.model).unwrap(),
+                serde_json::to_string(&b.model).unwrap(),
+            );
+            assert!(ja == jb, "{m:?}: the saved model read the held-out targets");
+            assert_eq!(a.validation, b.validation, "{m:?}");
+            assert_eq!(a.choices, b.choices, "{m:?}");
+            assert_eq!(a.predictions, b.predictions, "{m:?}: predictions are of the inputs only");
+            assert_ne!(a.nmse, b.nmse, "{m:?}: the held-out score does read them");
+        }
+        // The on-line method learns from the held-out stream by design; its saved model is
+        // the state before the stream, and its validation score and choices ignore the
+        // held-out rows too.
+        let a = evaluate(Method::FeaturesOnline, &s, &fit, Some(&val), &test).unwrap();
+        let b = evaluate(Method::FeaturesOnline, &s, &fit, Some(&val), &poisoned).unwrap();
+        assert_eq!(
+            serde_json::to_string(&a.model).unwrap(),
+            serde_json::to_string(&b.model).unwrap()
+        );
+        assert_eq!((a.validation, a.choices), (b.validation, b.choices));
+    }
+
+    #[test]
+    fn baselines_are_what_they_say_and_the_known_layer_beats_them() {
+        let (fit, val, test) = parts();
+        let s = settings();
+        let mean = evaluate(Method::Mean, &s, &fit, Some(&val), &test).unwrap();
+        // The mean of the training rows (fit and validation) whatever the inputs.
+        let all_y: Vec<f64> = fit.y.iter().chain(&val.y).copied().collect();
+        let (mu, _) = column_moments(&all_y, 2);
+        assert!(mean
+            .predictions
+            .chunks(2)
+            .all(|p| (p[0] - mu[0]).abs() < 1e-12 && (p[1] - mu[1]).abs() < 1e-12));
+        let linear = evaluate(Method::Linear, &s, &fit, Some(&val), &test).unwrap();
+        let known = evaluate(Method::Known, &s, &fit, Some(&val), &test).unwrap();
+        let m = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        assert!(m(&linear.nmse) < m(&mean.nmse), "{:?} {:?}", linear.nmse, mean.nmse);
+        assert!(m(&known.nmse) < 0.5 * m(&linear.nmse), "{:?} {:?}", known.nmse, linear.nmse);
+        assert!(known.choices.starts_with("basis "), "{}", known.choices);
+    }
+
+    #[test]
+    fn the_residual_is_switched_off_where_it_validates_worse_than_the_known_layer() {
+        let (fit, val, test) = parts();
+        let s = settings();
+        let known = evaluate(Method::Known, &s, &fit, Some(&val), &test).unwrap();
+        for m in [Method::Preorganized, Method::KnownGp] {
+            let o = evaluate(m, &s, &fit, Some(&val), &test).unwrap();
+            let (v, kv) = (o.validation.as_ref().unwrap(), known.validation.as_ref().unwrap());
+            for k in 0..2 {
+                assert!(v[k] <= kv[k] * (1.0 + 1e-12), "{m:?} output {k}: {v:?} vs {kv:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_gp_learns_what_a_linear_model_cannot() {
+        let (fit, val, test) = parts();
+        let s = settings();
+        let linear = evaluate(Method::Linear, &s, &fit, Some(&val), &test).unwrap();
+        let gp = evaluate(Method::Gp, &s, &fit, Some(&val), &test).unwrap();
+        for k in 0..2 {
+            assert!(gp.nmse[k] < 0.5 * linear.nmse[k], "{:?} vs {:?}", gp.nmse, linear.nmse);
+        }
+    }
+
+    #[test]
+    fn extrapolation_is_measured_per_input_and_jointly() {
+        let (fit, _, test) = parts();
+        let range = TrainingRange::of(&fit).unwrap();
+        assert!(!range.check(&fit.x).any(), "training rows are inside their own range");
+        let mut far = test.clone();
+        for r in 0..far.len() / 2 {
+            far.x[r * 6] += 10.0; // q1 of the first half of the rows
+        }
+        let e = range.check(&far.x);
+        assert_eq!(e.per_input[0], far.len() / 2, "{e:?}");
+        assert!(e.outside_range >= far.len() / 2 && e.beyond_distance >= far.len() / 2, "{e:?}");
+        assert!(e.describe(2).contains("q1 "), "{}", e.describe(2));
+    }
+
+    #[test]
+    fn a_savitzky_golay_window_longer_than_a_trajectory_is_an_error_naming_both() {
+        let mut text = String::from("traj,q1,qd1,tau1\n");
+        for r in 0..30 {
+            let traj = if r < 25 { "a" } else { "b" };
+            text.push_str(&format!("{traj},{},{},{}\n", r as f64 * 0.01, 1.0, 0.5));
+        }
+        let p = write("short.csv", &text);
+        let opts = ReadOptions {
+            dt: Some(0.01),
+            derivative: Derivative::SavitzkyGolay { window: 7, order: 3 },
+            group: Some("traj".into()),
+            ..ReadOptions::default()
+        };
+        let e = read_csv(&p, &opts).unwrap_err().to_string();
+        assert!(
+            e.contains("window of 7") && e.contains("trajectory 'b'") && e.contains("5 samples"),
+            "{e}"
+        );
+        let order1 = ReadOptions {
+            derivative: Derivative::SavitzkyGolay { window: 5, order: 1 },
+            qdd_from_q: true,
+            ..opts.clone()
+        };
+        let e = read_csv(&p, &order1).unwrap_err().to_string();
+        assert!(e.contains("order 1") && e.contains("order 2"), "{e}");
+        assert!(read_csv(&p, &ReadOptions { group: None, ..opts }).is_ok(), "one 30-row run fits");
+    }
+}

@@ -221,3 +221,111 @@ pub(crate) fn matrix(v: &[f64], width: usize) -> Mat<f64> {
     let rows = v.len() / width.max(1);
     Mat::from_fn(rows, width, |r, c| v[r * width + c])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{solve, Regularization, Select};
+    use faer::Mat;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Few rows, many nearly collinear columns, noisy targets: least squares overfits.
+    fn problem(rows: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let a = Mat::from_fn(rows, 30, |r, c| {
+            ((r as f64 * 0.1 + 0.01 * c as f64) * (1.0 + c as f64 * 0.05)).sin()
+        });
+        let b = Mat::from_fn(rows, 2, |r, o| {
+            a[(r, 0)] * (1.0 + o as f64) - a[(r, 3)] + 0.3 * rng.random_range(-1.0..1.0)
+        });
+        (a, b)
+    }
+
+    fn error(a: &Mat<f64>, b: &Mat<f64>, w: &Mat<f64>, o: usize) -> f64 {
+        (0..a.nrows())
+            .map(|r| {
+                ((0..a.ncols()).map(|c| a[(r, c)] * w[(c, o)]).sum::<f64>() - b[(r, o)]).powi(2)
+            })
+            .sum()
+    }
+
+    #[test]
+    fn the_choice_is_the_candidate_of_least_validation_error() {
+        let (a, b) = problem(40, 1);
+        let (va, vb) = problem(60, 2);
+        let chosen =
+            solve(a.as_ref(), b.as_ref(), Select::Validation(va.as_ref(), vb.as_ref())).unwrap();
+        let mut candidates: Vec<Regularization> = super::ridge_grid()
+            .into_iter()
+            .map(|lambda| Regularization::Ridge { lambda })
+            .collect();
+        candidates.extend(
+            super::truncation_grid()
+                .into_iter()
+                .map(|threshold| Regularization::Truncated { threshold, rank: 0 }),
+        );
+        for o in 0..2 {
+            let best = error(&va, &vb, &chosen.weights, o);
+            for c in &candidates {
+                let w = solve(a.as_ref(), b.as_ref(), Select::Fixed(&[*c, *c])).unwrap().weights;
+                assert!(
+                    best <= error(&va, &vb, &w, o) * (1.0 + 1e-9),
+                    "{c:?} beats {:?}",
+                    chosen.choices[o]
+                );
+            }
+        }
+        // Here least squares overfits: the choice regularises.
+        let ls = solve(
+            a.as_ref(),
+            b.as_ref(),
+            Select::Fixed(&[Regularization::Ridge { lambda: 0.0 }; 2]),
+        )
+        .unwrap();
+        assert!(error(&va, &vb, &chosen.weights, 0) < 0.5 * error(&va, &vb, &ls.weights, 0));
+        assert!(chosen.condition > 1e3, "{}", chosen.condition);
+    }
+
+    #[test]
+    fn generalised_cross_validation_takes_its_minimum_and_plain_data_get_least_squares() {
+        let (a, b) = problem(40, 1);
+        let g = solve(a.as_ref(), b.as_ref(), Select::Gcv).unwrap();
+        // The choice minimises n·RSS/(n − df)² over the ridge grid, RSS from the residuals
+        // and df the hat matrix's trace (columns scaled to unit RMS, as the solver does).
+        let n = a.nrows() as f64;
+        let scale: Vec<f64> = (0..a.ncols())
+            .map(|c| ((0..a.nrows()).map(|r| a[(r, c)].powi(2)).sum::<f64>() / n).sqrt())
+            .collect();
+        let an = nalgebra::DMatrix::from_fn(a.nrows(), a.ncols(), |r, c| a[(r, c)] / scale[c]);
+        let gram = an.transpose() * &an;
+        for o in 0..2 {
+            let gcv = |lambda: f64| {
+                let w = solve(
+                    a.as_ref(),
+                    b.as_ref(),
+                    Select::Fixed(&[Regularization::Ridge { lambda }; 2]),
+                )
+                .unwrap()
+                .weights;
+                let mut reg = gram.clone();
+                for k in 0..reg.nrows() {
+                    reg[(k, k)] += lambda * n;
+                }
+                let hat = &an * reg.try_inverse().unwrap() * an.transpose();
+                n * error(&a, &b, &w, o) / (n - hat.trace()).powi(2)
+            };
+            let Regularization::Ridge { lambda } = g.choices[o] else { panic!("{:?}", g.choices) };
+            let best = super::ridge_grid().into_iter().map(gcv).fold(f64::INFINITY, f64::min);
+            assert!(gcv(lambda) <= best * (1.0 + 1e-6), "output {o}: {} vs {best}", gcv(lambda));
+        }
+        // Noise-free, well-conditioned: the weights are exact.
+        let a = Mat::from_fn(50, 3, |r, c| {
+            ((r * (c + 1)) as f64 * 0.37).sin() + if c == 0 { 1.0 } else { 0.0 }
+        });
+        let b = Mat::from_fn(50, 1, |r, _| 2.0 * a[(r, 0)] - 0.5 * a[(r, 1)] + 0.25 * a[(r, 2)]);
+        let s = solve(a.as_ref(), b.as_ref(), Select::Validation(a.as_ref(), b.as_ref())).unwrap();
+        for (k, want) in [2.0, -0.5, 0.25].iter().enumerate() {
+            assert!((s.weights[(k, 0)] - want).abs() < 1e-6, "{k}: {}", s.weights[(k, 0)]);
+        }
+    }
+}
