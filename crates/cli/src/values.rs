@@ -243,6 +243,8 @@ pub(crate) enum MethodArg {
     FeaturesOnline,
     /// A Gaussian process (ARD squared-exponential kernel, marginal likelihood).
     Gp,
+    /// A Gaussian process on what linear regression leaves.
+    LinearGp,
     /// A Gaussian process on the known layer's residual.
     #[value(name = "known-gp", aliases = ["rigid-body-gp"])]
     KnownGp,
@@ -265,6 +267,7 @@ impl MethodArg {
                 MethodArg::Features => &[Method::Features],
                 MethodArg::FeaturesOnline => &[Method::FeaturesOnline],
                 MethodArg::Gp => &[Method::Gp],
+                MethodArg::LinearGp => &[Method::LinearGp],
                 MethodArg::KnownGp => &[Method::KnownGp],
                 MethodArg::All => &[
                     Method::Known,
@@ -272,6 +275,7 @@ impl MethodArg {
                     Method::Preorganized,
                     Method::Features,
                     Method::Gp,
+                    Method::LinearGp,
                     Method::KnownGp,
                 ],
             };
@@ -463,6 +467,7 @@ mod tests {
                 Method::Preorganized,
                 Method::Features,
                 Method::Gp,
+                Method::LinearGp,
                 Method::KnownGp
             ]
         );

@@ -441,7 +441,7 @@ fn poisoned_held_out_targets_leave_the_saved_model_and_every_choice_unchanged() 
         std::fs::read_to_string(b.with_extension("comparison.csv")).unwrap(),
     );
     assert_eq!(choices_of(&ca), choices_of(&cb));
-    assert_eq!(choices_of(&ca).len(), 8, "every method of all and both baselines: {ca}");
+    assert_eq!(choices_of(&ca).len(), 9, "every method of all and both baselines: {ca}");
     assert_ne!(
         nmse_of(&out_a, "linear").1,
         nmse_of(&out_b, "linear").1,

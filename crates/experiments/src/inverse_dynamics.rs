@@ -381,7 +381,7 @@ pub fn settings(seed: u64, features: usize) -> Settings {
 }
 
 /// Every method of `fit --method all` (the baselines first).
-pub const FIT_METHODS: [Method; 8] = [
+pub const FIT_METHODS: [Method; 9] = [
     Method::Mean,
     Method::Linear,
     Method::Known,
@@ -389,6 +389,7 @@ pub const FIT_METHODS: [Method; 8] = [
     Method::Preorganized,
     Method::Features,
     Method::Gp,
+    Method::LinearGp,
     Method::KnownGp,
 ];
 

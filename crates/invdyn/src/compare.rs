@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{InvdynError, Result};
 use crate::{
     nmse, Baseline, FeatureRegression, FeatureSpec, GaussianProcess, GenericBasis, GpSpec,
-    KnownLayer, LayerSource, LayerSpec, Linear, Model, Preorganized, Regularization,
+    KnownLayer, LayerSource, LayerSpec, Linear, MeanFunction, Model, Preorganized, Regularization,
     RegularizedFit, ResidualSpec, Samples, Terms, TrainSpec, Tying,
 };
 
@@ -39,8 +39,13 @@ pub enum Method {
     /// Random Fourier features, then learning on the held-out stream: each row is predicted,
     /// then learned from.
     FeaturesOnline,
-    /// A Gaussian process with an ARD squared-exponential kernel.
+    /// A Gaussian process with an ARD squared-exponential kernel (constant mean: the
+    /// training targets' mean).
     Gp,
+    /// The GP on what linear regression leaves (linear regression its mean function, so that
+    /// far from the data it predicts as linear regression does); per output never worse
+    /// than linear on validation.
+    LinearGp,
     /// A Gaussian process on the known layer's residual (the layer as its mean function);
     /// per output never worse than the known layer on validation.
     KnownGp,
@@ -59,13 +64,14 @@ impl Method {
             Method::Features => "features",
             Method::FeaturesOnline => "features-online",
             Method::Gp => "gp",
+            Method::LinearGp => "linear-gp",
             Method::KnownGp if rigid => "rigid-body-gp",
             Method::KnownGp => "known-gp",
         }
     }
 
     /// Every method, baselines first.
-    pub const ALL: [Method; 9] = [
+    pub const ALL: [Method; 10] = [
         Method::Mean,
         Method::Linear,
         Method::Known,
@@ -74,6 +80,7 @@ impl Method {
         Method::Features,
         Method::FeaturesOnline,
         Method::Gp,
+        Method::LinearGp,
         Method::KnownGp,
     ];
 }
@@ -336,6 +343,7 @@ fn fit_method(
             let choices = gp_choices(&g);
             Ok(plain(Model::Gp(Box::new(g.refit(all, None)?)), val, choices))
         }
+        Method::LinearGp => linear_gp(settings, train, validation, all),
         Method::KnownGp => known_gp(settings, train, validation, all),
     }
 }
@@ -393,19 +401,25 @@ fn preorganized(
     Ok(Fitted { model: Model::Preorganized(Box::new(m)), validation: val, choices, stream: None })
 }
 
-fn known_gp(
+/// A GP on what `mean` (fitted on `train`) leaves; per output switched off where it
+/// validates worse than the mean alone; then solved again on `all` with `refit_mean` as its
+/// mean.
+fn gp_on(
     settings: &Settings,
     train: &Samples,
     validation: Option<&Samples>,
+    mean: MeanFunction,
+    refit_mean: impl FnOnce() -> Result<MeanFunction>,
     all: &Samples,
+    describe: String,
 ) -> Result<Fitted> {
-    let k = known_choice(settings, train, validation)?;
-    let mean = Preorganized::from_known(k.layer.clone(), k.fit.theta.clone())?;
+    let mean_val =
+        validation.map(|v| mean.predict(&v.x).map(|p| nmse(&v.y, &p, v.outputs))).transpose()?;
     let mut g = GaussianProcess::fit(settings.gp, train, Some(mean))?;
     let mut val = score(&Model::Gp(Box::new(g.clone())), validation)?;
-    let mut choices = format!("{}; {}", k.describe, gp_choices(&g));
-    if let (Some(v), Some(kv)) = (&val, &k.validation) {
-        let off = worse(v, kv);
+    let mut choices = format!("{describe}; {}", gp_choices(&g));
+    if let (Some(v), Some(mv)) = (&val, &mean_val) {
+        let off = worse(v, mv);
         for &o in &off {
             g.set_active(o, false);
         }
@@ -415,14 +429,42 @@ fn known_gp(
             val = score(&Model::Gp(Box::new(g.clone())), validation)?;
         }
     }
-    let refit = k.layer.regularized(all, None, Some(&k.fit.choices))?;
-    let mean = Preorganized::from_known(k.layer, refit.theta)?;
-    Ok(Fitted {
-        model: Model::Gp(Box::new(g.refit(all, Some(mean))?)),
-        validation: val,
-        choices,
-        stream: None,
-    })
+    let model = Model::Gp(Box::new(g.refit(all, Some(refit_mean()?))?));
+    Ok(Fitted { model, validation: val, choices, stream: None })
+}
+
+/// The GP with linear regression (ridge chosen on validation) as its mean function.
+fn linear_gp(
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+    all: &Samples,
+) -> Result<Fitted> {
+    let lin = Linear::fit(Baseline::Linear, train, validation)?;
+    let describe = format!("linear mean ({})", summarize(&lin.choices));
+    let refit = lin.refit(all)?;
+    let mean = MeanFunction::Linear(Box::new(lin));
+    let refit = || Ok(MeanFunction::Linear(Box::new(refit)));
+    gp_on(settings, train, validation, mean, refit, all, describe)
+}
+
+/// The GP with the known layer (chosen as [`Method::Known`] is) as its mean function.
+fn known_gp(
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+    all: &Samples,
+) -> Result<Fitted> {
+    let k = known_choice(settings, train, validation)?;
+    let mean = MeanFunction::Known(Box::new(Preorganized::from_known(
+        k.layer.clone(),
+        k.fit.theta.clone(),
+    )?));
+    let refit_mean = || -> Result<MeanFunction> {
+        let refit = k.layer.regularized(all, None, Some(&k.fit.choices))?;
+        Ok(MeanFunction::Known(Box::new(Preorganized::from_known(k.layer.clone(), refit.theta)?)))
+    };
+    gp_on(settings, train, validation, mean, refit_mean, all, k.describe.clone())
 }
 
 /// The length scale of 0.5, 1, 2, 4 or 8 × √inputs / 2 (standardised units) with the least

@@ -66,7 +66,7 @@ mod simd;
 
 pub use error::{InvdynError, Result};
 pub use extrapolation::{input_name, Extrapolation, TrainingRange};
-pub use gp::{GaussianProcess, GpSpec, Hyper};
+pub use gp::{GaussianProcess, GpSpec, Hyper, MeanFunction};
 pub use known::{
     is_physically_consistent, pseudo_inertia, Coulomb, GenericBasis, KnownLayer, LayerSource,
     LayerSpec, LayerWorkspace, RegularizedFit, Terms, Tying,

@@ -58,7 +58,10 @@ impl Model {
     pub fn known(&self) -> Option<&Preorganized> {
         match self {
             Model::Preorganized(m) if m.layer().is_some() => Some(m),
-            Model::Gp(g) => g.mean_function(),
+            Model::Gp(g) => match g.mean_function() {
+                Some(crate::MeanFunction::Known(m)) => Some(m),
+                _ => None,
+            },
             _ => None,
         }
     }

@@ -7,9 +7,10 @@
 //! Exact (Cholesky) up to [`GpSpec::max_exact`] training rows; beyond, the subset-of-regressors
 //! / DTC predictive mean on [`GpSpec::inducing`] seeded random inducing rows (GPML §8.3.1).
 //! The hyper-parameters are fitted on at most [`GpSpec::optimize_rows`] rows (a seeded random
-//! subset), the `O(n³)` step of each iteration; the weights then use every row. Optionally
-//! the known layer is the GP's mean function (a physics-informed GP): the GP learns what the
-//! layer leaves.
+//! subset), the `O(n³)` step of each iteration; the weights then use every row. A mean
+//! function (GPML §2.7) — the linear baseline, or the known layer (a physics-informed GP) —
+//! is fitted first and the GP learns what it leaves; far from the training rows the
+//! prediction returns to the mean function instead of to a constant.
 
 mod kernel;
 mod lbfgs;
@@ -24,12 +25,51 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{config, InvdynError, Result};
-use crate::{Preorganized, Samples};
+use crate::{Linear, Preorganized, Samples};
 pub use kernel::Hyper;
 use kernel::{gram, log_marginal_likelihood};
 
 /// Squared scaled distances beyond which a kernel value (`exp(−d²/2)`) is taken as 0.
 pub(crate) const UNDERFLOW: f64 = 200.0;
+
+/// A GP's mean function, fitted before it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeanFunction {
+    /// The linear baseline.
+    Linear(Box<Linear>),
+    /// A known layer (no residual network).
+    Known(Box<Preorganized>),
+}
+
+impl MeanFunction {
+    /// Predictions for every row of `x`.
+    ///
+    /// # Errors
+    /// `x` not a whole number of rows.
+    pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
+        match self {
+            MeanFunction::Linear(m) => m.predict(x),
+            MeanFunction::Known(m) => m.predict(x),
+        }
+    }
+
+    /// Joints of the inputs.
+    pub fn dof(&self) -> usize {
+        match self {
+            MeanFunction::Linear(m) => m.dof(),
+            MeanFunction::Known(m) => m.dof(),
+        }
+    }
+
+    /// Outputs per row.
+    pub fn outputs(&self) -> usize {
+        match self {
+            MeanFunction::Linear(m) => m.outputs(),
+            MeanFunction::Known(m) => m.outputs(),
+        }
+    }
+}
 
 /// Settings of a Gaussian-process fit.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -83,7 +123,7 @@ pub struct GaussianProcess {
     sparse: bool,
     per_output: Vec<OutputGp>,
     /// The mean function: a known layer fitted before the GP.
-    mean: Option<Box<Preorganized>>,
+    mean: Option<MeanFunction>,
 }
 
 #[derive(Deserialize)]
@@ -97,7 +137,7 @@ struct GpFile {
     basis: Vec<f64>,
     sparse: bool,
     per_output: Vec<OutputGp>,
-    mean: Option<Box<Preorganized>>,
+    mean: Option<MeanFunction>,
 }
 
 impl TryFrom<GpFile> for GaussianProcess {
@@ -175,7 +215,7 @@ impl GaussianProcess {
     /// # Errors
     /// Bad settings, no rows, a mean function of other sizes, or a kernel matrix that stays
     /// indefinite with jitter.
-    pub fn fit(spec: GpSpec, train: &Samples, mean: Option<Preorganized>) -> Result<Self> {
+    pub fn fit(spec: GpSpec, train: &Samples, mean: Option<MeanFunction>) -> Result<Self> {
         if spec.max_exact == 0 || spec.inducing == 0 || spec.optimize_rows < 2 {
             return Err(config("gp", "max_exact, inducing ≥ 1 and optimize_rows ≥ 2 are required"));
         }
@@ -228,7 +268,7 @@ impl GaussianProcess {
             basis,
             sparse,
             per_output,
-            mean: mean.map(Box::new),
+            mean,
         })
     }
 
@@ -238,14 +278,14 @@ impl GaussianProcess {
     ///
     /// # Errors
     /// As [`GaussianProcess::fit`].
-    pub fn refit(&self, train: &Samples, mean: Option<Preorganized>) -> Result<Self> {
+    pub fn refit(&self, train: &Samples, mean: Option<MeanFunction>) -> Result<Self> {
         if train.dof != self.dof || train.outputs != self.outputs || train.len() < 2 {
             return Err(InvdynError::Mismatch {
                 what: "data",
                 message: "the data have other columns than the model, or too few rows".into(),
             });
         }
-        let mean = mean.or_else(|| self.mean.as_deref().cloned());
+        let mean = mean.or_else(|| self.mean.clone());
         let (din, outs, rows) = (3 * train.dof, train.outputs, train.len());
         // The standardisation the length scales were fitted in.
         let (x_mean, x_scale) = (self.x_mean.clone(), self.x_scale.clone());
@@ -292,7 +332,7 @@ impl GaussianProcess {
             basis,
             sparse,
             per_output,
-            mean: mean.map(Box::new),
+            mean,
         })
     }
 
@@ -324,8 +364,8 @@ impl GaussianProcess {
     }
 
     /// The mean function, if any.
-    pub fn mean_function(&self) -> Option<&Preorganized> {
-        self.mean.as_deref()
+    pub fn mean_function(&self) -> Option<&MeanFunction> {
+        self.mean.as_ref()
     }
 
     /// Joints of the inputs.

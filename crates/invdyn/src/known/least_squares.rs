@@ -187,7 +187,7 @@ impl KnownLayer {
                 let g = names.len();
                 vec![Problem {
                     a: faer::Mat::from_fn(rows, g, |r, c| designs[r * dl + c]),
-                    b: faer::Mat::from_fn(rows, nout, |r, o| y(r, o)),
+                    b: faer::Mat::from_fn(rows, nout, &y),
                     slots: (0..g).map(|c| (0..nout).map(|o| o * g + c).collect()).collect(),
                 }]
             }

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# neuromotor's Gaussian process (`fit --method gp`) against scikit-learn's
+# GaussianProcessRegressor on the same log and split, both on one core, in one run: fitting
+# time (hyper-parameters included) and held-out nMSE per output. Installs scikit-learn from
+# PyPI into bench/sklearn/.venv.
+#
+#   bench/sklearn/gp.sh [LOG.csv] [TRAIN_FRACTION]
+# Default log: the simulated 7-joint arm's 3,000 rows (the inverse-dynamics experiment's
+# third data set, written by the seven_dof_log example), first 70 % training.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+build=$here/build
+mkdir -p "$build"
+frac=${2:-0.7}
+cd "$root"
+cargo build --release -q -p neuromotor -p neuromotor-experiments --example seven_dof_log
+log=${1:-$build/seven_dof.csv}
+[ -f "$log" ] || ./target/release/examples/seven_dof_log "$log"
+venv=$here/.venv
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+"$venv/bin/python" -c "import sklearn" 2>/dev/null || "$venv/bin/pip" install -q scikit-learn
+pin=(taskset -c 0)
+command -v taskset >/dev/null || pin=()
+RAYON_NUM_THREADS=1 "${pin[@]}" ./target/release/neuromotor fit --data "$log" --split "blocks:$frac" \
+  --method gp --out "$build/gp-model.json" >"$build/ours.txt" 2>&1
+theirs=$(OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "${pin[@]}" "$venv/bin/python" "$here/gp.py" "$log" "$frac")
+python3 - "$build/gp-model.comparison.csv" "$theirs" <<'PY'
+import csv, json, sys
+rows = {r["method"]: r for r in csv.DictReader(open(sys.argv[1]))}
+ours, theirs = rows["gp"], json.loads(sys.argv[2])
+k = len(theirs["nmse"])
+on = [float(ours[f"nmse_{i}"]) for i in range(1, k + 1)]
+print(f"Gaussian process, ARD squared exponential, {theirs['train_rows']} training rows, {k} outputs, one core")
+print(f"  neuromotor        : {float(ours['fit_s']):8.2f} s   held-out nMSE mean {sum(on)/k:.4f}  {' '.join(f'{v:.4f}' for v in on)}")
+print(f"  scikit-learn {theirs['version']}: {theirs['seconds']:8.2f} s   held-out nMSE mean {sum(theirs['nmse'])/k:.4f}  {' '.join(f'{v:.4f}' for v in theirs['nmse'])}")
+ratio = theirs["seconds"] / float(ours["fit_s"])
+acc = sum(on) <= sum(theirs["nmse"])
+print(f"  scikit-learn / neuromotor time = {ratio:.1f}x (goal >= 5x: {'met' if ratio >= 5 else 'NOT met'}); "
+      f"as accurate (mean nMSE): {'yes' if acc else 'no'}")
+PY
