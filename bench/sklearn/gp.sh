@@ -4,9 +4,11 @@
 # time (hyper-parameters included) and held-out nMSE per output. Installs scikit-learn from
 # PyPI into bench/sklearn/.venv.
 #
-#   bench/sklearn/gp.sh [LOG.csv] [TRAIN_FRACTION]
-# Default log: the simulated 7-joint arm's 3,000 rows (the inverse-dynamics experiment's
-# third data set, written by the seven_dof_log example), first 70 % training.
+#   [ROWS=N] bench/sklearn/gp.sh [LOG.csv] [TRAIN_FRACTION]
+# Default log: the simulated 7-joint arm (the inverse-dynamics experiment's third data set,
+# written by the seven_dof_log example), its first ROWS rows (default 1,000; scikit-learn's
+# gradient takes O(rows² × inputs) memory and time per output, so all 3,000 rows take it
+# about an hour on one core), first 70 % training.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -15,8 +17,14 @@ mkdir -p "$build"
 frac=${2:-0.7}
 cd "$root"
 cargo build --release -q -p neuromotor -p neuromotor-experiments --example seven_dof_log
-log=${1:-$build/seven_dof.csv}
-[ -f "$log" ] || ./target/release/examples/seven_dof_log "$log"
+rows=${ROWS:-1000}
+if [ $# -ge 1 ]; then
+  log=$1
+else
+  [ -f "$build/seven_dof.csv" ] || ./target/release/examples/seven_dof_log "$build/seven_dof.csv"
+  log=$build/seven_dof_$rows.csv
+  head -n $((rows + 1)) "$build/seven_dof.csv" >"$log"
+fi
 venv=$here/.venv
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 "$venv/bin/python" -c "import sklearn" 2>/dev/null || "$venv/bin/pip" install -q scikit-learn
@@ -24,7 +32,7 @@ pin=(taskset -c 0)
 command -v taskset >/dev/null || pin=()
 RAYON_NUM_THREADS=1 "${pin[@]}" ./target/release/neuromotor fit --data "$log" --split "blocks:$frac" \
   --method gp --out "$build/gp-model.json" >"$build/ours.txt" 2>&1
-theirs=$(OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "${pin[@]}" "$venv/bin/python" "$here/gp.py" "$log" "$frac")
+theirs=$(PYTHONWARNINGS=ignore OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "${pin[@]}" "$venv/bin/python" "$here/gp.py" "$log" "$frac")
 python3 - "$build/gp-model.comparison.csv" "$theirs" <<'PY'
 import csv, json, sys
 rows = {r["method"]: r for r in csv.DictReader(open(sys.argv[1]))}
