@@ -58,6 +58,14 @@ pub enum ExperimentError {
         /// What is wrong.
         message: String,
     },
+    /// An experiment's own invariant failed (a bug, not bad input).
+    #[error("{experiment}: {message}")]
+    Invariant {
+        /// The experiment.
+        experiment: &'static str,
+        /// What failed.
+        message: String,
+    },
     /// Results could not be serialised.
     #[error("serialising results: {0}")]
     Json(#[from] serde_json::Error),

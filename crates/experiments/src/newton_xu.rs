@@ -256,7 +256,13 @@ pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<
             let before: Vec<Vec<f64>> = f.networks().iter().map(|n| n.params().to_vec()).collect();
             let r = run_on_sm2(&mut f, &mut test, s, test_len, true, seed)?;
             sim_total += r.sim_time;
-            debug_assert!(f.networks().iter().zip(&before).all(|(n, b)| n.params() == &b[..]));
+            // Checked in every build, release included: the report says so.
+            if !f.networks().iter().zip(&before).all(|(n, b)| n.params() == &b[..]) {
+                return Err(crate::ExperimentError::Invariant {
+                    experiment: NAME,
+                    message: format!("{label}: the test run with learning off changed a weight"),
+                });
+            }
             (r.mse.clone(), curve, r, f.status().diverged.is_some())
         }
     };
@@ -610,36 +616,67 @@ fn rigid_table(r: &NewtonXuResults) -> Table {
 fn setup_text(r: &NewtonXuResults) -> String {
     let s = &r.setup;
     format!(
-        "The SM²-like arm (`neuromotor models`: flexible joints with modes at 4.8–7.2 Hz, friction about 40–50 % of the drive \
-         effort, gravity compensated) under control at {} Hz; sensors: noise, encoder quantization, a {} Hz low-pass filter. \
+        "The SM²-like arm (`neuromotor models`: flexible joints and high friction, gravity compensated; its modes and its \
+         friction's share of the drive effort are measured by the dynamics experiment) under control at {} Hz; sensors: noise, encoder quantization, a {} Hz low-pass filter. \
          PID gains kp = {:?}, kd = {:?}, ki = {:?} with a {}-tick moving-sum integral. Each network: the five Table 1 inputs \
          scaled to |x| < 1 from an exploratory motion, 13 and 20 tanh units, linear output, initial weights |w| < 0.05, output \
          rate {} (hidden layers 0.2 of it, ×5 for the first 20 s), taught by the PD part of the feedback. Training: {} simulated \
          seconds of the stochastic scheme (polar workspace θ ∈ ±60°, φ ∈ ±0.5 rad, R ∈ [0.6, 1.25] m, critical differences \
-         0.35 rad, velocity bounds 0.35/0.35/0.45 rad/s); then the fixed {}-move test sequence with learning off (the test \
-         run changes no weight).",
+         0.35 rad, velocity bounds 0.35/0.35/0.45 rad/s); then the fixed {}-move test sequence with learning off (every \
+         run checks that the test changed no weight).",
         1.0 / s.dt, s.lowpass_hz, s.kp, s.kd, s.ki, s.window, s.learning_rate, s.train_time, s.test_moves
     )
 }
 
-/// What reproduces and what does not.
-fn findings_text(r: &NewtonXuResults) -> String {
-    format!(
-        "What reproduces: integral action cuts PD's error by {:.0} % (paper 74 %), and the learned feedforward cuts PID's by \
-         {:.0} % (paper 85 %), after about ten simulated minutes, as the paper found. What does not: the recurrent copy of \
-         Experiment II gives {:+.0} % against Experiment I (paper: −50 %): the literal (1 − z⁻¹²)/12 and the plain z⁻¹ end \
-         near Experiment I, and the ×12 scaled copy — whose inputs are twelve times larger — drove its network past the \
-         divergence guard at the common learning rate (the guard froze learning and the arm finished on PID alone, as designed). Our simulated arm's remaining error after learning is small and not \
-         dominated by the near-static, context-dependent errors the paper attributes to the real SM² (stiction, cable and \
-         gravity-compensation effects the model lacks). Absolute MSEs are smaller than the paper's because our test moves are \
-         slower and our arm is a model; compare the ratios. The four paper controllers take {:.1} s of wall time together, \
-         training included (goal < 10 s); a control step with three learning networks and 40 plant substeps runs at about \
-         {:.0}× the paper's real time (goal 10,000×: not met — the flexible plant's RK4 substeps dominate).",
+/// The run of `label`'s prefix.
+fn run_named<'a>(r: &'a NewtonXuResults, prefix: &str) -> Option<&'a ControllerRun> {
+    r.runs.iter().find(|c| c.label.starts_with(prefix))
+}
+
+/// The goal for a control step, × the paper's real time.
+pub const SPEED_GOAL: f64 = 10_000.0;
+
+/// What reproduces and what does not; each clause decided by the run.
+pub fn findings_text(r: &NewtonXuResults) -> String {
+    let (pid, nn, rec) = (
         reduction(&mse_of(r, 1), &mse_of(r, 0)),
         reduction(&mse_of(r, 2), &mse_of(r, 1)),
         -reduction(&mse_of(r, 3), &mse_of(r, 2)),
+    );
+    let verdict = |ok: bool| if ok { "reproduces" } else { "does not reproduce" };
+    let recurrent = if rec <= -25.0 {
+        format!("the recurrent copy of Experiment II reproduces the paper's gain: {rec:+.0} % against Experiment I (paper: −50 %)")
+    } else {
+        format!(
+            "the recurrent copy of Experiment II does not: {rec:+.0} % against Experiment I (paper: −50 %), the literal \
+             (1 − z⁻¹²)/12 ending near Experiment I"
+        )
+    };
+    let scaled = match run_named(r, "PID + recurrent NN, 12 ·") {
+        Some(c) if c.diverged => "; the ×12 scaled copy — whose inputs are twelve times larger — drove its network past the \
+             divergence guard at the common learning rate (the guard froze learning and the arm finished on PID alone, as \
+             designed)"
+            .to_string(),
+        Some(c) => format!(
+            "; the ×12 scaled copy trained without tripping the divergence guard ({:+.0} % against Experiment I)",
+            -reduction(&c.mse, &mse_of(r, 2))
+        ),
+        None => String::new(),
+    };
+    let speed = r.runs.get(2).map_or(f64::NAN, |c| c.speed_ratio);
+    format!(
+        "Integral action cuts PD's error by {pid:.0} % (paper 74 %; the direction {}), and the learned feedforward cuts \
+         PID's by {nn:.0} % (paper 85 %; {}), after {:.0} simulated seconds of training. Then {recurrent}{scaled}. Absolute \
+         MSEs are smaller than the paper's because our test moves are slower and our arm is a model; compare the ratios. \
+         The four paper controllers take {:.1} s of wall time together, training included (goal < 10 s: {}); a control \
+         step with three learning networks and 40 plant substeps runs at {speed:.0}× the paper's real time (goal \
+         {SPEED_GOAL:.0}×: {}).",
+        verdict(pid > 0.0),
+        verdict(nn > 0.0),
+        r.setup.train_time,
         r.four_controller_wall,
-        r.runs[2].speed_ratio
+        if r.four_controller_wall < 10.0 { "met" } else { "not met" },
+        if speed >= SPEED_GOAL { "met" } else { "not met" },
     )
 }
 

@@ -512,13 +512,7 @@ fn square_blocks(r: &SayersResults) -> Vec<Block> {
             .and_then(|run| run.curve.iter().find(|c| c.0 == t))
             .map_or((f64::NAN, f64::NAN), |c| (c.1, c.2))
     };
-    sq_blocks.push(Block::Text(format!(
-        "Where ours differs: with the neighbourhood shrinking as in Sayers' Fig. 5.3, all three gains end at about the same \
-         quantization error ({:.3}, {:.3}, {:.3} at 40,000 trials), because the neighbourhood, not the gain, sets the final spread. \
-         The paper's contrast shows in the ordering: after 10,000 trials gain 0.1 leaves a topographic error of {:.3} against {:.3} \
-         for gain 0.01 — the faster, less even unfolding it describes.",
-        at(0, 40_000).0, at(1, 40_000).0, at(2, 40_000).0, at(1, 10_000).1, at(0, 10_000).1
-    )));
+    sq_blocks.push(Block::Text(square_text(at)));
     sq_blocks.extend(curve_figs("square", &r.square));
     sq_blocks
 }
@@ -700,4 +694,41 @@ pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
     };
     let artifacts = vec![("motion_map.json".to_string(), map.to_json().map_err(som_err)?)];
     Ok(Outcome { report: report(&r), results: serde_json::to_value(&r)?, artifacts })
+}
+
+/// The square runs' finding, decided by the numbers: `at(run, trials)` gives (quantization
+/// error, topographic error) of the gain-0.01, gain-0.1 and stepped runs.
+pub fn square_text(at: impl Fn(usize, usize) -> (f64, f64)) -> String {
+    let q: Vec<f64> = (0..3).map(|k| at(k, 40_000).0).collect();
+    let (lo, hi) = q.iter().fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(*v), h.max(*v)));
+    // "About the same": within 20 % of each other.
+    let ending = if hi <= 1.2 * lo {
+        format!(
+            "all three gains end at about the same quantization error ({:.3}, {:.3}, {:.3} at 40,000 trials, \
+             within 20 %), because the neighbourhood, not the gain, sets the final spread",
+            q[0], q[1], q[2]
+        )
+    } else {
+        format!(
+            "the three gains end at different quantization errors ({:.3}, {:.3}, {:.3} at 40,000 trials; the \
+             largest {:.0} % above the smallest)",
+            q[0],
+            q[1],
+            q[2],
+            100.0 * (hi / lo - 1.0)
+        )
+    };
+    let (fast, slow) = (at(1, 10_000).1, at(0, 10_000).1);
+    let order = if fast > slow {
+        format!(
+            "The paper's contrast shows in the ordering: after 10,000 trials gain 0.1 leaves a topographic error of \
+             {fast:.3} against {slow:.3} for gain 0.01 — the faster, less even unfolding it describes."
+        )
+    } else {
+        format!(
+            "The paper's contrast does not show in the ordering: after 10,000 trials gain 0.1 leaves a topographic \
+             error of {fast:.3} against {slow:.3} for gain 0.01."
+        )
+    };
+    format!("Where ours differs: with the neighbourhood shrinking as in Sayers' Fig. 5.3, {ending}. {order}")
 }

@@ -581,31 +581,76 @@ fn minima_text(r: &TsujiArmResults) -> String {
     )
 }
 
-/// What reproduces and what does not.
-fn differs_text(r: &TsujiArmResults) -> String {
+/// "better" or "worse" for a smaller-is-better pair.
+fn better(ours: f64, theirs: f64) -> &'static str {
+    if ours < theirs {
+        "better"
+    } else {
+        "no better"
+    }
+}
+
+/// What reproduces and what does not: every clause decided by the run's numbers.
+pub fn differs_text(r: &TsujiArmResults) -> String {
     let (dbd, ls, _, _) = &r.weights;
     let max_ls = dbd.iter().zip(ls).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let mean = |v: &[f64]| v[1..].iter().sum::<f64>() / 9.0;
+    let (pre, sig) = (mean(&r.table3[0]), mean(&r.table3[1]));
+    let (paper_pre, paper_sig) = (mean(&PAPER_TABLE3[0]), mean(&PAPER_TABLE3[1]));
+    let generalization = format!(
+        "the preorganized network generalizes {} than the sigmoid-only one (mean held-out \
+         normalized error {pre:.2} against {sig:.2}; paper {paper_pre:.3} against {paper_sig:.2})",
+        better(pre, sig)
+    );
+    let (fast, slow) = (r.to_005[0].0, r.to_005[1].0);
+    let speed = if fast < slow {
+        format!(
+            "learning speed reproduces too: {fast:.0} iterations to E < 0.05 against the sigmoid \
+             network's {slow:.0} (paper: 191 against 600)"
+        )
+    } else {
+        // The level stage 1 leaves: the training error when the hidden layer starts learning.
+        let h = &r.history.0.train;
+        let left = h.get(STAGE2_AT.min(h.len().saturating_sub(1))).copied().unwrap_or(f64::NAN);
+        format!(
+            "learning speed on these data — ours needs {fast:.0} iterations to E < 0.05 against \
+             the sigmoid network's {slow:.0} (paper: 191 against 600). After stage 1 our training \
+             error is {left:.2}, the level the rigid-body model cannot explain (the friction we \
+             added is large beside this light arm's torques), so the hidden layer has to learn \
+             that on its own"
+        )
+    };
+    let (ff, fs) = (r.to_005_frictionless[0].0, r.to_005_frictionless[1].0);
+    let frictionless = if ff < fs {
+        format!(
+            "On the same arm's data without the friction (noise only) the preorganized network \
+             leads: {ff:.0} iterations against {fs:.0} ({}× the sigmoid network's speed; the \
+             paper's {:.1}×)",
+            format_ratio(fs / ff),
+            600.0 / 191.0
+        )
+    } else {
+        format!(
+            "Without the friction the preorganized network does not lead either: {ff:.0} \
+             iterations against {fs:.0}"
+        )
+    };
     format!(
-        "What reproduces: the ten output weights of the preorganized layer are least-squares identification (to {max_ls:.1e}); \
-         the preorganized network generalizes better than the sigmoid-only one (mean held-out normalized error {:.2} against \
-         {:.2}; paper 0.07 against 0.24), and G(k) on unseen data stops training near the held-out minimum. What does not: \
-         learning speed on these data — ours needs {:.0} iterations to E < 0.05 against the sigmoid network's {:.0} \
-         (paper: 191 against 600). After stage 1 our error sits at the level the rigid-body model cannot explain (the \
-         friction we added is large beside this light arm's torques), so the hidden layer has to learn most of the \
-         remaining 0.2 on its own; and the learned inertial weights are pulled away from the true p1, p2, p3 by that \
-         unmodelled friction and by the noise. On the same arm's data without the friction (noise only) the lead is \
-         there and larger than the paper's: {:.0} iterations against {:.0}. The share of the torque the known units \
-         cannot express decides the speed-up; by its numbers the paper's real arm lies between the two. (With friction \
-         columns in the known layer, least squares alone reaches a held-out E of 0.01 on these data: the \
-         inverse-dynamics experiment.)",
-        mean(&r.table3[0]),
-        mean(&r.table3[1]),
-        r.to_005[0].0,
-        r.to_005[1].0,
-        r.to_005_frictionless[0].0,
-        r.to_005_frictionless[1].0
+        "What reproduces: the ten output weights of the preorganized layer are least-squares \
+         identification (to {max_ls:.1e}); {generalization}; G(k) on unseen data stops training \
+         at iteration {} against the validation minimum's {}. {}: {speed}. {frictionless}.",
+        r.minima[0].0,
+        r.minima[0].1,
+        if fast < slow { "Also" } else { "What does not" }
     )
+}
+
+fn format_ratio(v: f64) -> String {
+    if v >= 10.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.1}")
+    }
 }
 
 /// Registry entry point; the data sets are written as CSV beside the report.

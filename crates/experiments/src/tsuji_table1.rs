@@ -523,21 +523,33 @@ fn table1(r: &Table1Results) -> Table {
     }
 }
 
-/// What reproduces and what does not.
-fn remarks_text(r: &Table1Results) -> String {
+/// What reproduces and what does not; each comparison decided by the run.
+pub fn remarks_text(r: &Table1Results) -> String {
     let (d1, c2) = (&r.stats[10][0], &r.stats[8][0]);
+    let d = r.stats[11][0].mean_iterations.unwrap_or(f64::NAN);
+    let a = r.stats[1][0].mean_iterations.unwrap_or(f64::NAN);
+    let spec = rows();
+    let paper_d = spec[11].paper_min.unwrap_or(f64::NAN);
+    let paper = paper_d / spec[1].paper_min.unwrap_or(f64::NAN);
+    let ours = d / a;
+    let lead = if !(ours.is_finite()) {
+        "the lead cannot be measured (a row did not converge)".to_string()
+    } else if ours < 1.0 {
+        format!("the preorganized A (2+2) 10×2 is not faster here ({ours:.1}×; paper {paper:.0}×)")
+    } else if ours < paper {
+        format!("the preorganized networks' lead is smaller here than in the paper ({ours:.1}× over A (2+2) 10×2 against the paper's {paper:.0}×)")
+    } else {
+        format!("the preorganized networks' lead is as large here as in the paper or larger ({ours:.1}× over A (2+2) 10×2 against the paper's {paper:.0}×)")
+    };
     format!(
         "Type D 10×1 converges in {:.0} % of our runs (paper: 0 %): a bias-free one-hidden-layer sigmoid network obeys \
          y(x) + y(−x) = 2 y(0), and Eq. 5's nine points break that symmetry, so no weights fit them. \
          Type C (2+2+2) — exactly the units Eq. 5 is made of — converges in {:.0} % of runs with delta-bar-delta (paper: 60 %). \
-         Our sigmoid-only network D 10×2 needs {:.0} iterations on average against the paper's 4067, so the preorganized \
-         networks' lead is smaller here than in the paper (there about 10×, here {:.1}× over A (2+2) 10×2). Likely causes: \
-         the unstated delta-bar-delta constants (see the sensitivity table below), the OCR-garbled exponents of the \
-         threshold and cap (we read E < 10⁻³ and 10⁴), and whether the paper's E carries a factor ½.",
-        d1.success,
-        c2.success,
-        r.stats[11][0].mean_iterations.unwrap_or(f64::NAN),
-        r.stats[11][0].mean_iterations.unwrap_or(f64::NAN) / r.stats[1][0].mean_iterations.unwrap_or(f64::NAN),
+         Our sigmoid-only network D 10×2 needs {d:.0} iterations on average against the paper's {:.0}, so {lead}. \
+         Where they differ, likely causes: the unstated delta-bar-delta constants (see the sensitivity table below), the \
+         OCR-garbled exponents of the threshold and cap (we read E < 10⁻³ and 10⁴), and whether the paper's E carries a \
+         factor ½.",
+        d1.success, c2.success, paper_d,
     )
 }
 
@@ -625,8 +637,10 @@ fn learning_curves(r: &Table1Results) -> Figure {
     }
 }
 
-fn sensitivity_text(r: &Table1Results) -> String {
-    let min = |eta: f64, row: usize| {
+/// The sensitivity study's sentence: whether the iterations fall as η₀ grows (for each row
+/// that converged at every rate) and the D/A ratio at each rate.
+pub fn sensitivity_text(r: &Table1Results) -> String {
+    let at = |eta: f64, row: usize| {
         r.sensitivity
             .iter()
             .find(|(e, rr, _)| *e == eta && *rr == row)
@@ -634,15 +648,38 @@ fn sensitivity_text(r: &Table1Results) -> String {
     };
     let ratios: Vec<String> = SENSITIVITY_RATES
         .iter()
-        .map(|&eta| match (min(eta, 11), min(eta, 1)) {
+        .map(|&eta| match (at(eta, 11), at(eta, 1)) {
             (Some(d), Some(a)) => format!("{:.1}× at η₀ = {eta}", d / a),
             _ => format!("– at η₀ = {eta}"),
         })
         .collect();
+    let falling: Vec<bool> = SENSITIVITY_ROWS
+        .iter()
+        .filter_map(|&row| {
+            let v: Option<Vec<f64>> = SENSITIVITY_RATES.iter().map(|&e| at(e, row)).collect();
+            v.map(|v| v.windows(2).all(|w| w[1] < w[0]))
+        })
+        .collect();
+    let trend = match (falling.iter().all(|f| *f), falling.iter().any(|f| *f)) {
+        _ if falling.is_empty() => "no row converged at every rate".to_string(),
+        (true, _) => "the mean iteration number falls as η₀ grows in every row".to_string(),
+        (false, true) => {
+            "the mean iteration number falls as η₀ grows in some rows, not all".to_string()
+        }
+        (false, false) => {
+            "the mean iteration number does not fall steadily as η₀ grows".to_string()
+        }
+    };
+    let slower: Vec<bool> =
+        SENSITIVITY_RATES.iter().filter_map(|&e| Some(at(e, 11)? > at(e, 1)?)).collect();
+    let d_vs_a = if !slower.is_empty() && slower.iter().all(|s| *s) {
+        "the sigmoid-only network D 10×2 stays slower than the preorganized A (2+2) 10×2 at every rate"
+    } else {
+        "the sigmoid-only network D 10×2 is not slower than the preorganized A (2+2) 10×2 at every rate"
+    };
     format!(
         "The paper does not give its delta-bar-delta constants. The same ten weight sets per row, with the initial rate η₀ \
-         varied (κ = η₀ / 10, φ = 0.2, θ = 0.7): the mean iteration number falls as η₀ grows, while the sigmoid-only network \
-         D 10×2 stays slower than the preorganized A (2+2) 10×2 by {}.",
+         varied (κ = η₀ / 10, φ = 0.2, θ = 0.7): {trend}, and {d_vs_a} (D/A: {}).",
         ratios.join(", ")
     )
 }

@@ -264,3 +264,98 @@ mod inverse_dynamics {
         assert!(mlp.mse < 20.0 * DELAN_MSE, "{mlp:?}");
     }
 }
+
+/// Report sentences are computed: a perturbed result changes them.
+mod computed_text {
+    use neuromotor_experiments::newton_xu::{
+        findings_text, ControllerRun, NewtonXuResults, RigidResults, Sm2Setup,
+    };
+
+    fn run(label: &str, mse: f64, diverged: bool, speed: f64) -> ControllerRun {
+        ControllerRun {
+            label: label.into(),
+            mse: vec![mse; 3],
+            learning_curve: vec![],
+            speed_ratio: speed,
+            wall_time: 1.0,
+            trace: vec![],
+            diverged,
+        }
+    }
+
+    fn results(exp2: f64, scaled_diverged: bool, speed: f64, wall: f64) -> NewtonXuResults {
+        NewtonXuResults {
+            setup: Sm2Setup::default(),
+            runs: vec![
+                run("PD", 4.0, false, speed),
+                run("PID", 1.0, false, speed),
+                run("PID + NN (Experiment I)", 0.1, false, speed),
+                run(
+                    "PID + recurrent NN, (1 − z⁻¹²)/12 literal (Experiment II)",
+                    exp2,
+                    false,
+                    speed,
+                ),
+                run("PID + recurrent NN, 12 · (1 − z⁻¹²)/12 scaled", 1.0, scaled_diverged, speed),
+            ],
+            rigid: RigidResults { mse: vec![], train_time: 1.0, speed_ratio: 1.0 },
+            four_controller_wall: wall,
+        }
+    }
+
+    #[test]
+    fn newton_xu_findings_follow_the_numbers() {
+        let base = findings_text(&results(0.1, true, 500.0, 5.0));
+        assert!(base.contains("cuts PD's error by 75 %") && base.contains("does not:"), "{base}");
+        assert!(base.contains("drove its network past the divergence guard"), "{base}");
+        assert!(
+            base.contains("goal 10000×: not met") && base.contains("goal < 10 s: met"),
+            "{base}"
+        );
+        let better = findings_text(&results(0.04, false, 20_000.0, 12.0));
+        assert!(better.contains("reproduces the paper's gain: -60 %"), "{better}");
+        assert!(better.contains("trained without tripping the divergence guard"), "{better}");
+        assert!(
+            better.contains("goal 10000×: met") && better.contains("goal < 10 s: not met"),
+            "{better}"
+        );
+    }
+
+    #[test]
+    fn sayers_square_sentence_follows_the_numbers() {
+        use neuromotor_experiments::sayers::square_text;
+        let same = square_text(|k, t| {
+            if t == 40_000 {
+                (0.10 + 0.005 * k as f64, 0.0)
+            } else {
+                (0.0, [0.1, 0.3, 0.2][k])
+            }
+        });
+        assert!(same.contains("about the same") && same.contains("contrast shows"), "{same}");
+        let apart = square_text(|k, t| {
+            if t == 40_000 {
+                (0.10 * (1 + k) as f64, 0.0)
+            } else {
+                (0.0, [0.3, 0.1, 0.2][k])
+            }
+        });
+        assert!(
+            apart.contains("different quantization errors") && apart.contains("does not show"),
+            "{apart}"
+        );
+    }
+
+    #[test]
+    fn tsuji_sentences_follow_the_numbers() {
+        use neuromotor_experiments::tsuji_arm::{differs_text, run};
+        use neuromotor_experiments::{Context, NoProgress};
+        let (mut r, _) = run(&Context::new(&NoProgress, 1)).unwrap();
+        let text = differs_text(&r);
+        r.to_005[0].0 = r.to_005[1].0 * 0.5;
+        let flipped = differs_text(&r);
+        assert_ne!(text, flipped);
+        assert!(flipped.contains("learning speed reproduces too"), "{flipped}");
+        r.table3[0] = r.table3[1].iter().map(|v| v * 2.0).collect();
+        assert!(differs_text(&r).contains("generalizes no better"), "{}", differs_text(&r));
+    }
+}
