@@ -36,6 +36,24 @@ pub(crate) enum Command {
     Fit(Box<FitArgs>),
     /// Predict torques with a fitted model.
     Predict(PredictArgs),
+    /// Regenerate (or check) the result tables of a Markdown file from a report.
+    Readme(ReadmeArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ReadmeArgs {
+    /// The Markdown file; its tables between `<!-- table EXPERIMENT/NAME -->` and
+    /// `<!-- /table -->` are the report's tables of that name (timing columns left out).
+    #[arg(default_value = "README.md")]
+    pub(crate) file: PathBuf,
+    /// The report folder written by `neuromotor reproduce`.
+    #[arg(long, default_value = "report")]
+    pub(crate) report: PathBuf,
+    /// Change nothing; fail when a checked table differs from the report's (a marker ending
+    /// in `unchecked` is regenerated but not compared: its numbers depend on the machine or
+    /// on data outside the project).
+    #[arg(long)]
+    pub(crate) check: bool,
 }
 
 #[derive(Debug, Args)]

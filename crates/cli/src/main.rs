@@ -39,5 +39,6 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Plan(a) => commands::plan::run(a),
         args::Command::Fit(a) => commands::fit::run(*a),
         args::Command::Predict(a) => commands::fit::predict(a),
+        args::Command::Readme(a) => commands::readme::run(a),
     }
 }

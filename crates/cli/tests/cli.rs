@@ -89,10 +89,21 @@ fn dynamics_command_matches_the_library_at_full_precision() {
     ]);
     assert!(o.status.success());
     assert!(stdout(&o).starts_with("M_0_0,M_0_1,M_0_2,M_1_0,"));
-    let row: Vec<f64> =
-        stdout(&o).lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
-    assert_eq!(row.len(), 9);
-    assert_eq!(row[1], row[3], "symmetric");
+    // Each row equals the library's mass matrix of the same (exported, reloaded) arm.
+    let arm = neuromotor_robot::load_urdf(&urdf).unwrap();
+    let mut ws = Workspace::new(&arm);
+    for (line, q) in stdout(&o).lines().skip(1).zip([[0.1, 0.2, 0.3], [-1.0, 0.5, 2.0]]) {
+        let got: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        let mut m = nalgebra::DMatrix::zeros(3, 3);
+        neuromotor_robot::mass_matrix(&arm, &mut ws, &q, &mut m).unwrap();
+        assert_eq!(got.len(), 9);
+        for r in 0..3 {
+            for c in 0..3 {
+                let want = m[(r, c)];
+                assert!((got[3 * r + c] - want).abs() <= 1e-12 * want.abs().max(1.0), "M[{r},{c}]");
+            }
+        }
+    }
 }
 
 #[test]

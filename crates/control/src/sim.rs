@@ -187,6 +187,36 @@ pub struct RealtimeStats {
     pub worst_lateness: f64,
 }
 
+/// The time source of [`run_realtime_with`]: the wall clock in use, a simulated one in tests.
+pub trait Clock {
+    /// Time since the run started.
+    fn elapsed(&mut self) -> Duration;
+    /// Waits `d`.
+    fn sleep(&mut self, d: Duration);
+}
+
+/// The wall clock: [`Instant`] and [`std::thread::sleep`].
+#[derive(Debug, Clone, Copy)]
+pub struct WallClock {
+    start: Instant,
+}
+
+impl WallClock {
+    /// A clock started now.
+    pub fn start() -> Self {
+        WallClock { start: Instant::now() }
+    }
+}
+
+impl Clock for WallClock {
+    fn elapsed(&mut self) -> Duration {
+        self.start.elapsed()
+    }
+    fn sleep(&mut self, d: Duration) {
+        std::thread::sleep(d);
+    }
+}
+
 /// Runs the loop against the wall clock: each tick starts at `k · dt` and must finish before
 /// `(k + 1) · dt`; late ticks are counted, not skipped. The plant is simulated in the tick.
 pub fn run_realtime(
@@ -195,22 +225,34 @@ pub fn run_realtime(
     trajectory: &mut dyn Trajectory,
     cfg: &RunConfig,
 ) -> Result<RealtimeStats> {
+    run_realtime_with(plant, controller, trajectory, cfg, &mut WallClock::start())
+}
+
+/// As [`run_realtime`], against `clock`: a tick whose work ends after its deadline
+/// `(k + 1) · dt` is counted as missed with its lateness, and the next tick starts at once;
+/// otherwise the loop sleeps until the deadline.
+pub fn run_realtime_with(
+    plant: &mut dyn Plant,
+    controller: &mut dyn Controller,
+    trajectory: &mut dyn Trajectory,
+    cfg: &RunConfig,
+    clock: &mut dyn Clock,
+) -> Result<RealtimeStats> {
     let mut lp = Loop::new(plant, controller, trajectory, cfg)?;
     let ticks = (cfg.duration / cfg.dt).round() as usize;
     let period = Duration::from_secs_f64(cfg.dt);
-    let start = Instant::now();
     let mut stats = RealtimeStats { ticks: 0, missed: 0, worst_lateness: 0.0 };
     for k in 0..ticks {
         let more = lp.control(plant, controller, trajectory, k as f64 * cfg.dt, cfg.dt)?;
         plant.step(&lp.tau, cfg.dt)?;
         stats.ticks += 1;
         let deadline = period * (k as u32 + 1);
-        let now = start.elapsed();
+        let now = clock.elapsed();
         if now > deadline {
             stats.missed += 1;
             stats.worst_lateness = stats.worst_lateness.max((now - deadline).as_secs_f64());
         } else {
-            std::thread::sleep(deadline - now);
+            clock.sleep(deadline - now);
         }
         if !more {
             break;

@@ -261,7 +261,36 @@ fn realtime_and_callback_runners_run_their_ticks() {
     let cfg = RunConfig { dt: 0.01, duration: 0.2, sensors: SensorConfig::default(), log: false };
     let s = run_realtime(&mut tsuji_plant(), &mut pd, &mut seq, &cfg).unwrap();
     assert_eq!(s.ticks, 20);
-    assert!(s.missed <= s.ticks);
+    // Pacing, on a simulated clock: 2 ms of work per 10 ms tick, and one 25 ms stall at
+    // tick 5. Tick 5 ends at 77 ms (deadline 60: 17 ms late), tick 6 at 79 (9 late), tick 7
+    // at 81 (1 late); tick 8 ends at 83, before its deadline 90, and the loop sleeps again.
+    struct Simulated {
+        t: std::time::Duration,
+        tick: usize,
+        slept: Vec<std::time::Duration>,
+    }
+    impl Clock for Simulated {
+        fn elapsed(&mut self) -> std::time::Duration {
+            let ms = if self.tick == 5 { 27 } else { 2 };
+            self.tick += 1;
+            self.t += std::time::Duration::from_millis(ms);
+            self.t
+        }
+        fn sleep(&mut self, d: std::time::Duration) {
+            self.slept.push(d);
+            self.t += d;
+        }
+    }
+    let mut clock = Simulated { t: Default::default(), tick: 0, slept: vec![] };
+    let mut seq =
+        Sequence::new(vec![Cycloid::between(&[0.0, 0.5], &[0.2, 0.4], &[2.0, 2.0]).unwrap()], 1.0);
+    let s = run_realtime_with(&mut tsuji_plant(), &mut pd, &mut seq, &cfg, &mut clock).unwrap();
+    assert_eq!((s.ticks, s.missed), (20, 3), "{s:?}");
+    assert!((s.worst_lateness - 0.017).abs() < 1e-9, "{s:?}");
+    assert_eq!(clock.slept.len(), 17, "every tick on time sleeps to its deadline");
+    assert_eq!(clock.slept[0], std::time::Duration::from_millis(8));
+    assert_eq!(clock.slept[5], std::time::Duration::from_millis(7), "tick 8: 83 → 90 ms");
+    assert_eq!(clock.t, std::time::Duration::from_millis(200), "the run ends on the grid");
     let mut plant = tsuji_plant();
     let n = run_callback(&mut plant, &cfg, |state, _dt| {
         Torques::new(&[-5.0 * state.q[0], 20.0 * (0.5 - state.q[1])])

@@ -469,7 +469,9 @@ fn weights_table(r: &TsujiArmResults) -> Table {
 fn table3(r: &TsujiArmResults) -> Table {
     Table {
         name: "table3".into(),
-        caption: "Table 3: normalized error at the G-chosen stop — teaching set and nine held-out sets, ours beside the paper's".into(),
+        caption: "Table 3: normalized error at the G-chosen stop — teaching set and nine held-out sets, ours beside the paper's; \
+                  ours is one run, the first of the ten weight seeds"
+            .into(),
         columns: std::iter::once("network".to_string()).chain(std::iter::once("teaching".to_string())).chain((1..=9).map(|k| format!("set {k}"))).chain(std::iter::once("mean (1–9)".to_string())).collect(),
         rows: (0..2)
             .flat_map(|n| {

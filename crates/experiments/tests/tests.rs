@@ -261,7 +261,8 @@ mod inverse_dynamics {
         let known = runs.iter().find(|r| r.method == "known-functions").unwrap();
         assert!(known.mse < 1e-6 * DELAN_MSE, "{known:?}");
         let mlp = runs.iter().find(|r| r.method == "mlp").unwrap();
-        assert!(mlp.mse < 20.0 * DELAN_MSE, "{mlp:?}");
+        // Measured 8.0e-4 (the report); the bound leaves 25 %.
+        assert!(mlp.mse < 1.0e-3, "{mlp:?}");
     }
 }
 
