@@ -45,6 +45,13 @@ pub struct Sm2Setup {
     pub lowpass_hz: f64,
     /// Test sequence moves.
     pub test_moves: usize,
+    /// Scale of each joint's friction (viscous and Coulomb) against the SM² model's.
+    #[serde(default = "unit_scales")]
+    pub friction_scale: [f64; 3],
+}
+
+fn unit_scales() -> [f64; 3] {
+    [1.0; 3]
 }
 
 impl Default for Sm2Setup {
@@ -59,14 +66,26 @@ impl Default for Sm2Setup {
             learning_rate: 0.01,
             lowpass_hz: 4.0,
             test_moves: 12,
+            friction_scale: [1.0; 3],
         }
     }
 }
 
-fn sm2_plant() -> Result<FlexibleArm> {
+fn sm2_plant(s: &Sm2Setup) -> Result<FlexibleArm> {
     let m = models::sm2();
+    let mut joints = m.chain.joints().to_vec();
+    for (j, scale) in joints.iter_mut().zip(s.friction_scale) {
+        j.friction.viscous *= scale;
+        j.friction.coulomb *= scale;
+    }
+    let chain = neuromotor_robot::Chain::new(
+        m.chain.name(),
+        m.chain.base_name(),
+        joints,
+        m.chain.links().to_vec(),
+    )?;
     let cfg = PlantConfig { gravity: m.gravity, max_step: 1e-3, ..PlantConfig::default() };
-    Ok(FlexibleArm::new(m.chain, cfg)?)
+    Ok(FlexibleArm::new(chain, cfg)?)
 }
 
 fn sm2_sensors(s: &Sm2Setup, seed: u64) -> SensorConfig {
@@ -140,7 +159,7 @@ fn run_on_sm2(
     log: bool,
     seed: u64,
 ) -> Result<RunResult> {
-    let mut plant = sm2_plant()?;
+    let mut plant = sm2_plant(s)?;
     plant.reset(&SM2_START, &[0.0; 3])?;
     ctrl.reset();
     Ok(simulate(
@@ -224,7 +243,7 @@ pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<
             let mut scheme = sm2_scheme(&SM2_START, seed)?;
             // Training continues on one plant; test runs are taken on fresh plants with
             // learning off, every `chunk` seconds.
-            let mut plant = sm2_plant()?;
+            let mut plant = sm2_plant(s)?;
             plant.reset(&SM2_START, &[0.0; 3])?;
             let chunks = 10;
             let chunk = s.train_time / chunks as f64;
@@ -380,6 +399,8 @@ pub struct NewtonXuResults {
     pub rigid: RigidResults,
     /// Wall seconds of the four paper controllers together (training included).
     pub four_controller_wall: f64,
+    /// The variant calibrated on the paper's PD row.
+    pub calibrated: crate::newton_xu_calibrated::Calibrated,
 }
 
 /// Runs the experiment.
@@ -406,7 +427,8 @@ pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
     let rigid = tsuji_arm(ctx.seed, 300.0)?;
     ctx.progress.advance(1);
     let four_controller_wall = runs.iter().take(4).map(|r| r.wall_time).sum();
-    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall })
+    let calibrated = crate::newton_xu_calibrated::calibrate(&setup, ctx.seed)?;
+    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated })
 }
 
 fn total(v: &[f64]) -> f64 {
@@ -427,11 +449,90 @@ pub fn report(r: &NewtonXuResults) -> Report {
             .into(),
         sections: vec![
             Section { heading: "Table 2".into(), blocks: vec![Block::Text(setup_text(r)), Block::Table(table2(r)), Block::Table(reductions(r)), Block::Text(findings_text(r))] },
+            Section {
+                heading: "Calibrated on the PD row".into(),
+                blocks: vec![
+                    Block::Text(calibrated_text(r)),
+                    Block::Table(calibrated_table(r)),
+                ],
+            },
             Section { heading: "Learning curves".into(), blocks: vec![Block::Figure(curves(r)), Block::Table(speed(r))] },
             Section { heading: "Fig. 9: tracking on the test sequence".into(), blocks: sec_fig },
             Section { heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(), blocks: vec![Block::Text(rigid_text(r)), Block::Table(rigid_table(r))] },
         ],
     }
+}
+
+/// The calibrated variant beside the paper: ours, the paper's, and ours / paper per joint.
+fn calibrated_table(r: &NewtonXuResults) -> Table {
+    let c = &r.calibrated;
+    let rows = c
+        .runs
+        .iter()
+        .zip(&PAPER_TABLE2)
+        .map(|(run, (_, paper))| {
+            let mut row = vec![Cell::text(&run.label)];
+            row.extend(run.mse.iter().map(|v| Cell::Num(*v, 3)));
+            row.extend(paper.iter().map(|v| Cell::Num(*v, 3)));
+            row.extend(run.mse.iter().zip(paper).map(|(m, p)| Cell::Num(m / p, 2)));
+            row
+        })
+        .collect();
+    Table {
+        name: "calibrated".into(),
+        caption: format!(
+            "Calibrated on the PD row (base-joint friction ×{:.2}, gain scales {:.3}, {:.3}, {:.3}; {} PD runs \
+             searched): test MSE per joint (rad²) beside the paper's, and ours / paper",
+            c.base_friction, c.gains[0], c.gains[1], c.gains[2], c.evaluations
+        ),
+        columns: ["controller", "ours j0", "ours j1", "ours j2", "paper j0", "paper j1", "paper j2", "ratio j0", "ratio j1", "ratio j2"]
+            .map(String::from)
+            .to_vec(),
+        rows,
+    }
+}
+
+/// Where the calibrated model predicts the paper's other rows (within a factor of two) and
+/// where not; whether the PD row itself was matched within 15 %.
+pub fn calibrated_text(r: &NewtonXuResults) -> String {
+    let c = &r.calibrated;
+    let within = c.pd_within_15();
+    let pd = if within.iter().all(|w| *w) {
+        "The search matches the paper's PD row within 15 % on every joint".to_string()
+    } else {
+        let off: Vec<String> = (0..3)
+            .filter(|&j| !within[j])
+            .map(|j| {
+                format!("joint {j} ({:.2}× the paper's)", c.runs[0].mse[j] / PAPER_TABLE2[0].1[j])
+            })
+            .collect();
+        format!("The search does not match the paper's PD row within 15 % on {}", off.join(", "))
+    };
+    let mut hits = Vec::new();
+    let mut misses = Vec::new();
+    for (run, (_, paper)) in c.runs.iter().zip(&PAPER_TABLE2).skip(1) {
+        for j in 0..3 {
+            let ratio = run.mse[j] / paper[j];
+            let cell = format!("{} j{j} ({ratio:.2}×)", run.label);
+            if (0.5..=2.0).contains(&ratio) {
+                hits.push(cell);
+            } else {
+                misses.push(cell);
+            }
+        }
+    }
+    let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
+    format!(
+        "{pd} (base-joint friction ×{:.2}; gain scales {:.3}, {:.3}, {:.3} on joints 0–2). With that plant and \
+         those gains unchanged, the \
+         other rows are predicted within a factor of two of the paper's for: {}; not for: {}.",
+        c.base_friction,
+        c.gains[0],
+        c.gains[1],
+        c.gains[2],
+        list(&hits),
+        list(&misses)
+    )
 }
 
 /// Table 2: ours beside the paper's.

@@ -269,8 +269,9 @@ mod inverse_dynamics {
 /// Report sentences are computed: a perturbed result changes them.
 mod computed_text {
     use neuromotor_experiments::newton_xu::{
-        findings_text, ControllerRun, NewtonXuResults, RigidResults, Sm2Setup,
+        calibrated_text, findings_text, ControllerRun, NewtonXuResults, RigidResults, Sm2Setup,
     };
+    use neuromotor_experiments::newton_xu_calibrated::Calibrated;
 
     fn run(label: &str, mse: f64, diverged: bool, speed: f64) -> ControllerRun {
         ControllerRun {
@@ -301,6 +302,21 @@ mod computed_text {
             ],
             rigid: RigidResults { mse: vec![], train_time: 1.0, speed_ratio: 1.0 },
             four_controller_wall: wall,
+            calibrated: Calibrated {
+                gains: [0.2, 0.7, 0.7],
+                base_friction: 2.0,
+                evaluations: 1,
+                runs: ["PD", "PID", "PID + NN", "Exp II"]
+                    .iter()
+                    .zip([
+                        [0.1342, 0.0064, 0.0089],
+                        [0.0350, 0.0012, 0.0030],
+                        [0.05, 0.0004, 0.0010],
+                        [0.0046, 0.0001, 0.0005],
+                    ])
+                    .map(|(l, m)| ControllerRun { mse: m.to_vec(), ..run(l, 0.0, false, speed) })
+                    .collect(),
+            },
         }
     }
 
