@@ -18,7 +18,6 @@ mod context;
 pub mod dynamics;
 pub mod inverse_dynamics;
 pub mod newton_xu;
-pub mod newton_xu_calibrated;
 mod registry;
 mod report;
 pub mod sayers;

@@ -268,10 +268,10 @@ mod inverse_dynamics {
 
 /// Report sentences are computed: a perturbed result changes them.
 mod computed_text {
+    use neuromotor_experiments::newton_xu::calibrated::Calibrated;
     use neuromotor_experiments::newton_xu::{
         calibrated_text, findings_text, ControllerRun, NewtonXuResults, RigidResults, Sm2Setup,
     };
-    use neuromotor_experiments::newton_xu_calibrated::Calibrated;
 
     fn run(label: &str, mse: f64, diverged: bool, speed: f64) -> ControllerRun {
         ControllerRun {

@@ -14,7 +14,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::newton_xu::{sm2_controller, ControllerRun, Sm2Setup, PAPER_TABLE2};
+use super::{sm2_controller, ControllerRun, Sm2Setup, PAPER_TABLE2};
 use crate::Result;
 
 /// Gain scales tried for each joint: 2, √2, 1, …, 1/64.

@@ -3,6 +3,8 @@
 //! test sequence after stochastic training (Table 2, Fig. 9, learning curves) — and the same on
 //! the rigid, fast Tsuji–Ito arm at 1 kHz.
 
+pub mod calibrated;
+
 use std::f64::consts::PI;
 
 use neuromotor_control::{
@@ -400,7 +402,7 @@ pub struct NewtonXuResults {
     /// Wall seconds of the four paper controllers together (training included).
     pub four_controller_wall: f64,
     /// The variant calibrated on the paper's PD row.
-    pub calibrated: crate::newton_xu_calibrated::Calibrated,
+    pub calibrated: calibrated::Calibrated,
 }
 
 /// Runs the experiment.
@@ -427,7 +429,7 @@ pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
     let rigid = tsuji_arm(ctx.seed, 300.0)?;
     ctx.progress.advance(1);
     let four_controller_wall = runs.iter().take(4).map(|r| r.wall_time).sum();
-    let calibrated = crate::newton_xu_calibrated::calibrate(&setup, ctx.seed)?;
+    let calibrated = calibrated::calibrate(&setup, ctx.seed)?;
     Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated })
 }
 
