@@ -336,6 +336,17 @@ mod computed_text {
             better.contains("goal 10000×: met") && better.contains("goal < 10 s: not met"),
             "{better}"
         );
+        // The calibrated rows: PD matched; PID + NN j0 is 5× the paper's, the rest equal.
+        let mut r = results(0.1, true, 500.0, 5.0);
+        let t = calibrated_text(&r);
+        assert!(t.contains("matches the paper's PD row within 15 % on every joint"), "{t}");
+        assert!(t.contains("not for: PID + NN j0 (4.95×)"), "{t}");
+        r.calibrated.runs[0].mse[1] *= 1.5;
+        let t = calibrated_text(&r);
+        assert!(
+            t.contains("does not match the paper's PD row within 15 % on joint 1 (1.50×"),
+            "{t}"
+        );
     }
 
     #[test]
