@@ -92,7 +92,6 @@ fn regenerate(text: &str, report: &Path) -> anyhow::Result<(String, Vec<String>)
         let page = std::fs::read_to_string(&page_path).with_context(|| {
             format!("{}: cannot read (run `neuromotor reproduce` first)", page_path.display())
         })?;
-        let table = report_table(&page, name, &page_path)?;
         let mut old = Vec::new();
         loop {
             match lines.next() {
@@ -101,6 +100,16 @@ fn regenerate(text: &str, report: &Path) -> anyhow::Result<(String, Vec<String>)
                 None => bail!("the table block {target} has no closing {CLOSE}"),
             }
         }
+        let table = match report_table(&page, name, &page_path) {
+            Ok(t) => t,
+            // An unchecked table may depend on data this run did not have (the report says
+            // why): the block keeps what it holds.
+            Err(e) if !checked => {
+                eprintln!("note: {e}; {target} left as it is");
+                old.clone()
+            }
+            Err(e) => return Err(e),
+        };
         if checked && old != table {
             changed.push(target.to_string());
         }
@@ -162,6 +171,9 @@ mod tests {
         let (again, changed) = regenerate(&out, dir.path()).unwrap();
         assert!(changed.is_empty() && again == out, "regenerating is idempotent");
         assert!(regenerate("<!-- table exp/none -->\n<!-- /table -->\n", dir.path()).is_err());
+        let kept = "<!-- table exp/none unchecked -->\n| kept |\n<!-- /table -->\n";
+        let (out, changed) = regenerate(kept, dir.path()).unwrap();
+        assert!(out == kept && changed.is_empty(), "missing and unchecked: kept as it is");
         assert!(regenerate("<!-- table exp/t -->\n| a |\n", dir.path()).is_err(), "unclosed");
         assert!(is_timing("predict (µs/row)") && is_timing("fit (s)") && !is_timing("held-out E"));
     }
