@@ -583,7 +583,7 @@ fn minima_text(r: &TsujiArmResults) -> String {
     )
 }
 
-/// "better" or "worse" for a smaller-is-better pair.
+/// "better" or "no better" for a smaller-is-better pair.
 fn better(ours: f64, theirs: f64) -> &'static str {
     if ours < theirs {
         "better"
