@@ -269,15 +269,7 @@ impl MethodArg {
                 MethodArg::Gp => &[Method::Gp],
                 MethodArg::LinearGp => &[Method::LinearGp],
                 MethodArg::KnownGp => &[Method::KnownGp],
-                MethodArg::All => &[
-                    Method::Known,
-                    Method::Mlp,
-                    Method::Preorganized,
-                    Method::Features,
-                    Method::Gp,
-                    Method::LinearGp,
-                    Method::KnownGp,
-                ],
+                MethodArg::All => &Method::FIT_ALL,
             };
             for m in add {
                 if !out.contains(m) {

@@ -381,17 +381,7 @@ pub fn settings(seed: u64, features: usize) -> Settings {
 }
 
 /// Every method of `fit --method all` (the baselines first).
-pub const FIT_METHODS: [Method; 9] = [
-    Method::Mean,
-    Method::Linear,
-    Method::Known,
-    Method::Mlp,
-    Method::Preorganized,
-    Method::Features,
-    Method::Gp,
-    Method::LinearGp,
-    Method::KnownGp,
-];
+pub const FIT_METHODS: [Method; 9] = Method::FIT_ALL;
 
 fn run_methods(
     methods: &[Method],

@@ -70,6 +70,20 @@ impl Method {
         }
     }
 
+    /// What `neuromotor fit --method all` fits: every method but the on-line one (which
+    /// learns from the held-out stream), baselines first.
+    pub const FIT_ALL: [Method; 9] = [
+        Method::Mean,
+        Method::Linear,
+        Method::Known,
+        Method::Mlp,
+        Method::Preorganized,
+        Method::Features,
+        Method::Gp,
+        Method::LinearGp,
+        Method::KnownGp,
+    ];
+
     /// Every method, baselines first.
     pub const ALL: [Method; 10] = [
         Method::Mean,
@@ -202,9 +216,7 @@ fn known_choice(
         let layer = KnownLayer::new(spec)?;
         let fit = layer.regularized(train, validation, None)?;
         let model = Preorganized::from_known(layer.clone(), fit.theta.clone())?;
-        let val = validation
-            .map(|v| model.predict(&v.x).map(|p| nmse(&v.y, &p, v.outputs)))
-            .transpose()?;
+        let val = score(validation, |x| model.predict(x))?;
         let score = val.as_deref().map_or(0.0, mean_of);
         let describe = format!(
             "{}{}, cond {:.1e}",
@@ -228,8 +240,12 @@ struct Fitted {
     stream: Option<Vec<f64>>,
 }
 
-fn score(model: &Model, v: Option<&Samples>) -> Result<Option<Vec<f64>>> {
-    v.map(|v| model.predict(&v.x).map(|p| nmse(&v.y, &p, v.outputs))).transpose()
+/// nMSE per output of `predict` on the validation rows, if any.
+fn score(
+    v: Option<&Samples>,
+    predict: impl Fn(&[f64]) -> Result<Vec<f64>>,
+) -> Result<Option<Vec<f64>>> {
+    v.map(|v| predict(&v.x).map(|p| nmse(&v.y, &p, v.outputs))).transpose()
 }
 
 /// Fits `method` on `train` (with `validation` for every choice) and scores it on `test`.
@@ -291,7 +307,7 @@ fn fit_method(
         Method::Mean | Method::Linear => {
             let kind = if method == Method::Mean { Baseline::Mean } else { Baseline::Linear };
             let m = Linear::fit(kind, train, validation)?;
-            let val = score(&Model::Linear(Box::new(m.clone())), validation)?;
+            let val = score(validation, |x| m.predict(x))?;
             let choices = summarize(&m.choices);
             Ok(plain(Model::Linear(Box::new(m.refit(all)?)), val, choices))
         }
@@ -311,7 +327,8 @@ fn fit_method(
             )?;
             let choices = format!("kept iteration {}", m.report.kept_iteration);
             let model = Model::Preorganized(Box::new(m));
-            Ok(plain(model.clone(), score(&model, validation)?, choices))
+            let val = score(validation, |x| model.predict(x))?;
+            Ok(plain(model, val, choices))
         }
         Method::Preorganized => preorganized(settings, train, validation),
         Method::Features | Method::FeaturesOnline => {
@@ -323,7 +340,7 @@ fn fit_method(
             let choices = format!("length scale {:.3}", spec.length_scale);
             let final_model = FeatureRegression::fit(spec, all)?;
             if method == Method::Features {
-                let val = score(&Model::Features(Box::new(on_fit)), validation)?;
+                let val = score(validation, |x| on_fit.predict(x))?;
                 return Ok(plain(Model::Features(Box::new(final_model)), val, choices));
             }
             // On-line: validation is the stream over the validation rows from the fit-rows
@@ -339,7 +356,7 @@ fn fit_method(
         }
         Method::Gp => {
             let g = GaussianProcess::fit(settings.gp, train, None)?;
-            let val = score(&Model::Gp(Box::new(g.clone())), validation)?;
+            let val = score(validation, |x| g.predict(x))?;
             let choices = gp_choices(&g);
             Ok(plain(Model::Gp(Box::new(g.refit(all, None)?)), val, choices))
         }
@@ -380,7 +397,7 @@ fn preorganized(
         &settings.train,
     )?;
     let mut choices = format!("{}; kept iteration {}", k.describe, m.report.kept_iteration);
-    let mut val = score(&Model::Preorganized(Box::new(m.clone())), validation)?;
+    let mut val = score(validation, |x| m.predict(x))?;
     if let (Some(v), Some(kv)) = (&val, &k.validation) {
         let off = worse(v, kv);
         if !off.is_empty() {
@@ -395,7 +412,7 @@ fn preorganized(
                 let names: Vec<String> = off.iter().map(|o| (o + 1).to_string()).collect();
                 choices.push_str(&format!("; residual off for output {}", names.join(", ")));
             }
-            val = score(&Model::Preorganized(Box::new(m.clone())), validation)?;
+            val = score(validation, |x| m.predict(x))?;
         }
     }
     Ok(Fitted { model: Model::Preorganized(Box::new(m)), validation: val, choices, stream: None })
@@ -413,10 +430,9 @@ fn gp_on(
     all: &Samples,
     describe: String,
 ) -> Result<Fitted> {
-    let mean_val =
-        validation.map(|v| mean.predict(&v.x).map(|p| nmse(&v.y, &p, v.outputs))).transpose()?;
+    let mean_val = score(validation, |x| mean.predict(x))?;
     let mut g = GaussianProcess::fit(settings.gp, train, Some(mean))?;
-    let mut val = score(&Model::Gp(Box::new(g.clone())), validation)?;
+    let mut val = score(validation, |x| g.predict(x))?;
     let mut choices = format!("{describe}; {}", gp_choices(&g));
     if let (Some(v), Some(mv)) = (&val, &mean_val) {
         let off = worse(v, mv);
@@ -426,7 +442,7 @@ fn gp_on(
         if !off.is_empty() {
             let names: Vec<String> = off.iter().map(|o| (o + 1).to_string()).collect();
             choices.push_str(&format!("; GP off for output {}", names.join(", ")));
-            val = score(&Model::Gp(Box::new(g.clone())), validation)?;
+            val = score(validation, |x| g.predict(x))?;
         }
     }
     let model = Model::Gp(Box::new(g.refit(all, Some(refit_mean()?))?));

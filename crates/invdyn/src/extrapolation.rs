@@ -2,7 +2,7 @@
 //! range; jointly, farther (in Mahalanobis distance) from the training mean than any
 //! training row. A model says nothing reliable there, and a user should know.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{InvdynError, Result};
@@ -123,7 +123,9 @@ impl TrainingRange {
             scale,
             threshold: 0.0,
         };
-        range.threshold = (0..rows).map(|r| range.distance2(data.row(r))).fold(0.0, f64::max);
+        let mut buf = vec![0.0; w];
+        range.threshold =
+            (0..rows).map(|r| range.distance2(data.row(r), &mut buf)).fold(0.0, f64::max);
         Ok(range)
     }
 
@@ -162,11 +164,15 @@ impl TrainingRange {
         self.dof
     }
 
-    fn distance2(&self, x: &[f64]) -> f64 {
+    /// `zᵀ P z` of the standardised row `z`, in `buf` (no allocation per row).
+    fn distance2(&self, x: &[f64], buf: &mut [f64]) -> f64 {
         let w = 3 * self.dof;
-        let z = DVector::from_iterator(w, (0..w).map(|c| (x[c] - self.mean[c]) / self.scale[c]));
-        let p = DMatrix::from_row_slice(w, w, &self.precision);
-        z.dot(&(p * &z))
+        for c in 0..w {
+            buf[c] = (x[c] - self.mean[c]) / self.scale[c];
+        }
+        (0..w)
+            .map(|r| buf[r] * (0..w).map(|c| self.precision[r * w + c] * buf[c]).sum::<f64>())
+            .sum()
     }
 
     /// How many rows of `x` (`rows × 3 dof`) leave the range.
@@ -175,6 +181,7 @@ impl TrainingRange {
         let rows = x.len() / w;
         let mut e =
             Extrapolation { rows, outside_range: 0, per_input: vec![0; w], beyond_distance: 0 };
+        let mut buf = vec![0.0; w];
         for r in 0..rows {
             let row = &x[r * w..(r + 1) * w];
             let mut out = false;
@@ -185,7 +192,7 @@ impl TrainingRange {
                 }
             }
             e.outside_range += usize::from(out);
-            e.beyond_distance += usize::from(self.distance2(row) > self.threshold);
+            e.beyond_distance += usize::from(self.distance2(row, &mut buf) > self.threshold);
         }
         e
     }

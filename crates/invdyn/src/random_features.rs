@@ -239,14 +239,7 @@ impl FeatureRegression {
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
         let me = self;
         let din = 3 * self.dof;
-        if x.len() % din != 0 {
-            return Err(InvdynError::Dimension {
-                what: "inputs",
-                expected: din,
-                got: x.len() % din,
-            });
-        }
-        let rows = x.len() / din;
+        let rows = crate::samples::input_rows(x, self.dof)?;
         let mut z = vec![0.0; self.spec.features];
         let mut out = vec![0.0; rows * self.outputs];
         for r in 0..rows {

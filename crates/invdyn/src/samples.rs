@@ -1,6 +1,22 @@
 //! Samples `(q, q̇, q̈) → τ`: what every model fits and predicts.
 
-use crate::error::Result;
+use crate::error::{InvdynError, Result};
+
+/// The number of `(q, q̇, q̈)` rows of `dof` joints in `x`.
+///
+/// # Errors
+/// `x` not a whole number of rows.
+pub(crate) fn input_rows(x: &[f64], dof: usize) -> Result<usize> {
+    let w = 3 * dof;
+    if w == 0 || x.len() % w != 0 {
+        return Err(InvdynError::Dimension {
+            what: "inputs",
+            expected: w,
+            got: x.len() % w.max(1),
+        });
+    }
+    Ok(x.len() / w)
+}
 
 /// Samples `(q, q̇, q̈) → τ`, row-major, `dof` joints, `outputs` targets.
 #[derive(Debug, Clone, PartialEq)]

@@ -230,33 +230,14 @@ impl GaussianProcess {
         }
         let (din, outs, rows) = (3 * train.dof, train.outputs, train.len());
         let (x_mean, x_scale) = crate::column_moments(&train.x, din);
-        let xs: Vec<f64> = train
-            .x
-            .iter()
-            .enumerate()
-            .map(|(i, v)| (v - x_mean[i % din]) / x_scale[i % din])
-            .collect();
-        let targets = match &mean {
-            Some(m) => {
-                let p = m.predict(&train.x)?;
-                train.y.iter().zip(&p).map(|(y, p)| y - p).collect()
-            }
-            None => train.y.clone(),
-        };
-        let sparse = rows > spec.max_exact;
-        let basis_rows = if sparse {
-            subset(rows, spec.inducing, spec.seed ^ 0x5eed)
-        } else {
-            (0..rows).collect()
-        };
+        let p = Prepared::new(&spec, train, mean.as_ref(), &x_mean, &x_scale)?;
         let opt_rows = subset(rows, spec.optimize_rows, spec.seed);
-        let basis: Vec<f64> =
-            basis_rows.iter().flat_map(|&r| xs[r * din..(r + 1) * din].iter().copied()).collect();
+        let (xs, targets, basis, sparse) = (&p.xs, &p.targets, &p.basis, p.sparse);
         let per_output = (0..outs)
             .into_par_iter()
             .map(|o| {
                 let y: Vec<f64> = (0..rows).map(|r| targets[r * outs + o]).collect();
-                fit_output(&spec, &xs, &y, din, &opt_rows, sparse.then_some(&basis[..]))
+                fit_output(&spec, xs, &y, din, &opt_rows, sparse.then_some(&basis[..]))
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(GaussianProcess {
@@ -265,7 +246,7 @@ impl GaussianProcess {
             spec,
             x_mean,
             x_scale,
-            basis,
+            basis: p.basis,
             sparse,
             per_output,
             mean,
@@ -288,38 +269,16 @@ impl GaussianProcess {
         let mean = mean.or_else(|| self.mean.clone());
         let (din, outs, rows) = (3 * train.dof, train.outputs, train.len());
         // The standardisation the length scales were fitted in.
-        let (x_mean, x_scale) = (self.x_mean.clone(), self.x_scale.clone());
-        let xs: Vec<f64> = train
-            .x
-            .iter()
-            .enumerate()
-            .map(|(i, v)| (v - x_mean[i % din]) / x_scale[i % din])
-            .collect();
-        let targets: Vec<f64> = match &mean {
-            Some(m) => {
-                let p = m.predict(&train.x)?;
-                train.y.iter().zip(&p).map(|(y, p)| y - p).collect()
-            }
-            None => train.y.clone(),
-        };
-        let sparse = rows > self.spec.max_exact;
-        let basis: Vec<f64> = if sparse {
-            subset(rows, self.spec.inducing, self.spec.seed ^ 0x5eed)
-                .iter()
-                .flat_map(|&r| xs[r * din..(r + 1) * din].iter().copied())
-                .collect()
-        } else {
-            xs.clone()
-        };
+        let p = Prepared::new(&self.spec, train, mean.as_ref(), &self.x_mean, &self.x_scale)?;
+        let (xs, targets, basis, sparse) = (&p.xs, &p.targets, &p.basis, p.sparse);
         let per_output = self
             .per_output
             .par_iter()
             .enumerate()
             .map(|(o, g)| {
                 let y: Vec<f64> = (0..rows).map(|r| targets[r * outs + o]).collect();
-                let (y_mean, y_scale) = moments(&y);
-                let ys: Vec<f64> = y.iter().map(|v| (v - y_mean) / y_scale).collect();
-                let weights = solve_weights(&g.hyper, &xs, &ys, din, sparse.then_some(&basis[..]))?;
+                let (y_mean, y_scale, ys) = standardized(&y);
+                let weights = solve_weights(&g.hyper, xs, &ys, din, sparse.then_some(&basis[..]))?;
                 Ok(OutputGp { weights, y_mean, y_scale, ..g.clone() })
             })
             .collect::<Result<Vec<_>>>()?;
@@ -327,9 +286,9 @@ impl GaussianProcess {
             dof: self.dof,
             outputs: outs,
             spec: self.spec,
-            x_mean,
-            x_scale,
-            basis,
+            x_mean: self.x_mean.clone(),
+            x_scale: self.x_scale.clone(),
+            basis: p.basis,
             sparse,
             per_output,
             mean,
@@ -384,14 +343,7 @@ impl GaussianProcess {
     /// `x` not a whole number of rows.
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
         let din = 3 * self.dof;
-        if x.len() % din != 0 {
-            return Err(InvdynError::Dimension {
-                what: "inputs",
-                expected: din,
-                got: x.len() % din,
-            });
-        }
-        let rows = x.len() / din;
+        let rows = crate::samples::input_rows(x, self.dof)?;
         let mut out = match &self.mean {
             Some(m) => m.predict(x)?,
             None => vec![0.0; rows * self.outputs],
@@ -435,10 +387,55 @@ impl GaussianProcess {
     }
 }
 
-fn moments(y: &[f64]) -> (f64, f64) {
-    let m = y.iter().sum::<f64>() / y.len() as f64;
-    let sd = (y.iter().map(|v| (v - m).powi(2)).sum::<f64>() / y.len() as f64).sqrt();
-    (m, if sd > 1e-12 { sd } else { 1.0 })
+/// `(mean, scale, (y − mean) / scale)` of one output's targets (a constant output gets
+/// scale 1).
+fn standardized(y: &[f64]) -> (f64, f64, Vec<f64>) {
+    let (m, sd) = crate::column_moments(y, 1);
+    (m[0], sd[0], y.iter().map(|v| (v - m[0]) / sd[0]).collect())
+}
+
+/// What fitting and refitting share: the standardised inputs, the targets less the mean
+/// function, and the basis rows (every row, or the seeded inducing rows past `max_exact`).
+struct Prepared {
+    xs: Vec<f64>,
+    targets: Vec<f64>,
+    basis: Vec<f64>,
+    sparse: bool,
+}
+
+impl Prepared {
+    fn new(
+        spec: &GpSpec,
+        train: &Samples,
+        mean: Option<&MeanFunction>,
+        x_mean: &[f64],
+        x_scale: &[f64],
+    ) -> Result<Self> {
+        let (din, rows) = (3 * train.dof, train.len());
+        let xs: Vec<f64> = train
+            .x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v - x_mean[i % din]) / x_scale[i % din])
+            .collect();
+        let targets = match mean {
+            Some(m) => {
+                let p = m.predict(&train.x)?;
+                train.y.iter().zip(&p).map(|(y, p)| y - p).collect()
+            }
+            None => train.y.clone(),
+        };
+        let sparse = rows > spec.max_exact;
+        let basis = if sparse {
+            subset(rows, spec.inducing, spec.seed ^ 0x5eed)
+                .iter()
+                .flat_map(|&r| xs[r * din..(r + 1) * din].iter().copied())
+                .collect()
+        } else {
+            xs.clone()
+        };
+        Ok(Prepared { xs, targets, basis, sparse })
+    }
 }
 
 /// One output: hyper-parameters by L-BFGS on the subset `opt_rows`, then the weights on all
@@ -452,8 +449,7 @@ fn fit_output(
     sparse: Option<&[f64]>,
 ) -> Result<OutputGp> {
     let _clean = crate::simd::CleanUpperOnDrop;
-    let (y_mean, y_scale) = moments(y);
-    let ys: Vec<f64> = y.iter().map(|v| (v - y_mean) / y_scale).collect();
+    let (y_mean, y_scale, ys) = standardized(y);
     let sx: Vec<f64> =
         opt_rows.iter().flat_map(|&r| xs[r * din..(r + 1) * din].iter().copied()).collect();
     let sy: Vec<f64> = opt_rows.iter().map(|&r| ys[r]).collect();

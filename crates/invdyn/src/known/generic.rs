@@ -150,3 +150,16 @@ impl Generic {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Generic, GenericBasis, Terms};
+
+    #[test]
+    fn basis_sizes_for_seven_joints_are_the_documented_ones() {
+        // With viscous and Coulomb columns (the default terms).
+        let t = Terms::default();
+        assert_eq!(Generic::new(7, GenericBasis::Compact, &t).names().len(), 256);
+        assert_eq!(Generic::new(7, GenericBasis::Full, &t).names().len(), 648);
+    }
+}

@@ -9,16 +9,8 @@ use crate::regression::{solve, Regularization, Select};
 use crate::Samples;
 
 impl KnownLayer {
-    /// Least-squares start: the θ that minimises `Σ ‖τ − D ψ(θ)‖²` over `data`. For the
-    /// physical tyings, the base parameters are fitted and lifted with the smallest change
-    /// to the model's nominal parameters; the consistent tying then projects every link onto
-    /// the physically consistent set (its pseudo-inertia's eigenvalues clipped at a small
-    /// positive floor, friction and armature at zero).
-    ///
-    /// # Errors
-    /// Data of the wrong width, too few rows, or a design that does not excite every weight
-    /// (naming the weights that cannot be identified).
-    pub fn least_squares(&self, data: &Samples) -> Result<Vec<f64>> {
+    /// Data of this layer's joints and outputs.
+    fn check_data(&self, data: &Samples) -> Result<()> {
         if data.dof != self.dof() || data.outputs != self.outputs() {
             return Err(InvdynError::Mismatch {
                 what: "data",
@@ -32,6 +24,20 @@ impl KnownLayer {
                 ),
             });
         }
+        Ok(())
+    }
+
+    /// Least-squares start: the θ that minimises `Σ ‖τ − D ψ(θ)‖²` over `data`. For the
+    /// physical tyings, the base parameters are fitted and lifted with the smallest change
+    /// to the model's nominal parameters; the consistent tying then projects every link onto
+    /// the physically consistent set (its pseudo-inertia's eigenvalues clipped at a small
+    /// positive floor, friction and armature at zero).
+    ///
+    /// # Errors
+    /// Data of the wrong width, too few rows, or a design that does not excite every weight
+    /// (naming the weights that cannot be identified).
+    pub fn least_squares(&self, data: &Samples) -> Result<Vec<f64>> {
+        self.check_data(data)?;
         let rows = data.len();
         let (w, nout, dl) = (self.width(), self.outputs(), self.design_len());
         let names = self.names();
@@ -161,19 +167,7 @@ impl KnownLayer {
     /// its design), one per output for the free rigid-body units, one stacked for the tied
     /// weights.
     fn problems(&self, data: &Samples) -> Result<Vec<Problem>> {
-        if data.dof != self.dof() || data.outputs != self.outputs() {
-            return Err(InvdynError::Mismatch {
-                what: "data",
-                message: format!(
-                    "the layer is for {} joints and {} outputs; the data have {} joints and {} \
-                     outputs",
-                    self.dof(),
-                    self.outputs(),
-                    data.dof,
-                    data.outputs
-                ),
-            });
-        }
+        self.check_data(data)?;
         let rows = data.len();
         let (w, nout, dl) = (self.width(), self.outputs(), self.design_len());
         let mut lw = self.workspace();

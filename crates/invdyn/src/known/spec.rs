@@ -123,11 +123,12 @@ pub enum LayerSource {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GenericBasis {
-    /// Velocity products without angle factors: `O(n²)` terms per output (258 for 7 joints).
+    /// Velocity products without angle factors: `O(n²)` terms per output (256 for 7 joints with
+    /// friction).
     #[default]
     Compact,
     /// Velocity products times `sin/cos` of every angle as well: `O(n³)` terms (the exact
-    /// function space of a planar arm's Coriolis terms; 566 for 7 joints).
+    /// function space of a planar arm's Coriolis terms; 648 for 7 joints).
     Full,
 }
 

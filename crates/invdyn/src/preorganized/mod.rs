@@ -162,10 +162,7 @@ impl Preorganized {
     /// `x` not a whole number of rows.
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
         let w = 3 * self.dof;
-        if x.len() % w != 0 {
-            return Err(InvdynError::Dimension { what: "inputs", expected: w, got: x.len() % w });
-        }
-        let rows = x.len() / w;
+        let rows = crate::samples::input_rows(x, self.dof)?;
         let mut out = vec![0.0; rows * self.outputs];
         let mut ws = self.workspace();
         for r in 0..rows {

@@ -179,14 +179,8 @@ impl Linear {
     /// `x` not a whole number of rows.
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
         let din = 3 * self.dof;
-        if x.len() % din != 0 {
-            return Err(InvdynError::Dimension {
-                what: "inputs",
-                expected: din,
-                got: x.len() % din,
-            });
-        }
-        let mut out = Vec::with_capacity(x.len() / din * self.outputs);
+        let rows = crate::samples::input_rows(x, self.dof)?;
+        let mut out = Vec::with_capacity(rows * self.outputs);
         for row in x.chunks(din) {
             for o in 0..self.outputs {
                 let mut t = self.intercept[o];
