@@ -222,7 +222,24 @@ fn the_divergence_guard_freezes_learning_and_never_sends_nan() {
     let r = simulate(&mut tsuji_plant(), &mut f, &mut seq, &cfg).unwrap();
     let s = f.status();
     assert!(s.diverged.is_some() && s.frozen, "{s:?}");
-    assert!(r.log.total.iter().all(|t| t.is_finite()));
+    let (at, _) = s.diverged.unwrap();
+    let limits = [60.0, 20.0];
+    let mut after = 0;
+    for (k, &t) in r.log.t.iter().enumerate() {
+        for j in 0..2 {
+            let (total, net, fb) =
+                (r.log.total[2 * k + j], r.log.network[2 * k + j], r.log.feedback[2 * k + j]);
+            assert!(total.abs() <= limits[j], "tick {k} joint {j}: {total} beyond the limit");
+            // From the tick that tripped the guard on, the network is off and the arm is
+            // under PID alone.
+            if t > at + 1e-9 {
+                assert_eq!(net, 0.0, "tick {k} joint {j}: network still on");
+                assert_eq!(total, fb.clamp(-limits[j], limits[j]), "tick {k} joint {j}");
+                after += 1;
+            }
+        }
+    }
+    assert!(after > 100, "the run went on under PID after the trip ({after} joint-ticks)");
     f.reset_weights();
     assert_eq!(f.status().diverged, None);
 }
@@ -246,10 +263,38 @@ fn regressor_features_exist_for_any_chain() {
     let f = regressor_features(&m.chain, &m.gravity);
     assert_eq!(f.len(), 5);
     assert!(f.iter().all(|l| l.len() > 3));
-    let mut ev = FeatureEvaluator::new(f, Some((&m.chain, m.gravity))).unwrap();
-    let (q, qd, qdd) = ([0.1; 5], [0.2; 5], [0.3; 5]);
-    ev.prepare(&q, &qd, &qdd);
-    assert!(ev.value(0, 3, &q, &qd, &qdd).is_finite());
+    let mut ev = FeatureEvaluator::new(f.clone(), Some((&m.chain, m.gravity))).unwrap();
+    // Weighted by the arm's own base parameters, joint j's regressor features give back its
+    // RNEA torque: the features hold every column the joint's torque depends on, with the
+    // right values. The first three are q̈ⱼ, q̇ⱼ and sgn q̇ⱼ.
+    let base = neuromotor_robot::BaseParameters::compute(&m.chain, &m.gravity, 7);
+    let pi_b = base.from_standard(&m.chain.standard_parameters());
+    let mut ws = neuromotor_robot::Workspace::new(&m.chain);
+    let mut tau = [0.0; 5];
+    for s in 0..5 {
+        let x = s as f64;
+        let q: Vec<f64> = (0..5).map(|i| 0.3 * (x + i as f64).sin()).collect();
+        let qd: Vec<f64> = (0..5).map(|i| (0.7 * x - i as f64).cos()).collect();
+        let qdd: Vec<f64> = (0..5).map(|i| 1.5 * (1.3 * x + 2.0 * i as f64).sin()).collect();
+        ev.prepare(&q, &qd, &qdd);
+        neuromotor_robot::rnea(&m.chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut tau).unwrap();
+        for (j, list) in f.iter().enumerate() {
+            assert_eq!(ev.value(j, 0, &q, &qd, &qdd), qdd[j]);
+            assert_eq!(ev.value(j, 1, &q, &qd, &qdd), qd[j]);
+            assert_eq!(ev.value(j, 2, &q, &qd, &qdd), qd[j].signum());
+            let sum: f64 = (3..list.len())
+                .map(|k| match list[k] {
+                    Feature::Regressor(_, c) => ev.value(j, k, &q, &qd, &qdd) * pi_b[c],
+                    _ => panic!("feature {k} of joint {j} is not a regressor column"),
+                })
+                .sum();
+            assert!(
+                (sum - tau[j]).abs() < 1e-9 * (1.0 + tau[j].abs()),
+                "joint {j}: {sum} vs {}",
+                tau[j]
+            );
+        }
+    }
     assert!(FeatureEvaluator::new(regressor_features(&m.chain, &m.gravity), None).is_err());
 }
 
@@ -292,12 +337,24 @@ fn realtime_and_callback_runners_run_their_ticks() {
     assert_eq!(clock.slept[5], std::time::Duration::from_millis(7), "tick 8: 83 → 90 ms");
     assert_eq!(clock.t, std::time::Duration::from_millis(200), "the run ends on the grid");
     let mut plant = tsuji_plant();
-    let n = run_callback(&mut plant, &cfg, |state, _dt| {
-        Torques::new(&[-5.0 * state.q[0], 20.0 * (0.5 - state.q[1])])
+    let mut times = vec![];
+    let n = run_callback(&mut plant, &cfg, |state, dt| {
+        times.push((state.time, dt));
+        Torques::new(&[20.0 * (0.3 - state.q[0]), 20.0 * (0.5 - state.q[1])])
     })
     .unwrap();
     assert_eq!(n, 20);
-    assert!(plant.q().iter().all(|v| v.is_finite()));
+    // The callback saw every tick's time and step, and the plant moved exactly as the same
+    // law stepped by hand moves it (ideal sensors).
+    assert!(times.iter().enumerate().all(|(k, &(t, dt))| t == k as f64 * 0.01 && dt == 0.01));
+    let mut by_hand = tsuji_plant();
+    for _ in 0..20 {
+        let tau = [20.0 * (0.3 - by_hand.q()[0]), 20.0 * (0.5 - by_hand.q()[1])];
+        by_hand.step(&tau, 0.01).unwrap();
+    }
+    assert_eq!(plant.q(), by_hand.q());
+    assert_eq!(plant.qd(), by_hand.qd());
+    assert!(plant.q()[0] > 1e-3, "the law moved the arm: {:?}", plant.q());
     let e = run_callback(&mut tsuji_plant(), &cfg, |_, _| Torques::new(&[0.0])).unwrap_err();
     assert!(e.to_string().contains("1 torques for 2 joints"), "{e}");
 }

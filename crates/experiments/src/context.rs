@@ -22,6 +22,28 @@ impl Progress for NoProgress {
     fn advance(&self, _: u64) {}
 }
 
+/// How large a run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scale {
+    /// The sizes of the report: the papers' iteration counts, trials and training times.
+    #[default]
+    Full,
+    /// Every long loop cut short (iterations, trials, simulated seconds, data rows), so that
+    /// all experiments run in seconds: for tests of reproducibility (same seed, any thread
+    /// count, same results), not for reading — the report texts still describe the full run.
+    Smoke,
+}
+
+impl Scale {
+    /// `full` at [`Scale::Full`], `smoke` at [`Scale::Smoke`].
+    pub fn pick<T>(self, full: T, smoke: T) -> T {
+        match self {
+            Scale::Full => full,
+            Scale::Smoke => smoke,
+        }
+    }
+}
+
 /// What an experiment run gets.
 pub struct Context<'a> {
     /// Progress sink.
@@ -32,12 +54,14 @@ pub struct Context<'a> {
     /// the project's `data/`, the iCub logs in `icub-arm-dynamics/`). The CLI sets them from
     /// `--data-dir` or `NEUROMOTOR_DATA`.
     pub data_dirs: &'a [PathBuf],
+    /// How large the run is ([`Scale::Full`] unless a test asks otherwise).
+    pub scale: Scale,
 }
 
 impl<'a> Context<'a> {
     /// A context with no data folders (experiments that read data sets report them absent).
     pub fn new(progress: &'a dyn Progress, seed: u64) -> Self {
-        Context { progress, seed, data_dirs: &[] }
+        Context { progress, seed, data_dirs: &[], scale: Scale::Full }
     }
 
     /// The first `name` (a file or folder) found in the data folders.
@@ -51,6 +75,7 @@ impl std::fmt::Debug for Context<'_> {
         f.debug_struct("Context")
             .field("seed", &self.seed)
             .field("data_dirs", &self.data_dirs)
+            .field("scale", &self.scale)
             .finish_non_exhaustive()
     }
 }

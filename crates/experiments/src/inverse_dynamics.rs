@@ -18,7 +18,7 @@ use neuromotor_nn::Activation;
 use neuromotor_robot::models;
 use serde::{Deserialize, Serialize};
 
-use crate::context::{Context, Outcome};
+use crate::context::{Context, Outcome, Scale};
 use crate::report::{Block, Cell, Report, Section, Table};
 use crate::tsuji_ito::{arm_data, true_weights, unit_values, ArmData, UNITS};
 use crate::{ExperimentError, Result};
@@ -270,7 +270,7 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
     let friction = Terms { coulomb: Coulomb::Tanh { smoothing: 0.01 }, ..Terms::default() };
     let spec = TrainSpec {
         optimizer: OptimizerKind::Adam { lr: 3e-3 },
-        iterations: 2000,
+        iterations: ctx.scale.pick(2000, 30),
         stopping: Stopping::GeneralizationIndex { patience: 300 },
         train_known: true,
         seed: s,
@@ -278,7 +278,7 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
     let residual = ResidualSpec { hidden: vec![7, 7], activation: Activation::Sigmoid };
     let lm = TrainSpec {
         optimizer: OptimizerKind::LevenbergMarquardt { lambda: 1e-3 },
-        iterations: 200,
+        iterations: ctx.scale.pick(200, 5),
         stopping: Stopping::GeneralizationIndex { patience: 30 },
         ..spec.clone()
     };
@@ -380,6 +380,18 @@ pub fn settings(seed: u64, features: usize) -> Settings {
     }
 }
 
+/// `s` cut short at [`Scale::Smoke`]: 30 network iterations, 5 L-BFGS iterations of the GPs
+/// on at most 100 rows, 50 random features.
+fn scaled(mut s: Settings, scale: Scale) -> Settings {
+    if scale == Scale::Smoke {
+        s.train.iterations = 30;
+        s.gp.iterations = 5;
+        s.gp.optimize_rows = s.gp.optimize_rows.min(100);
+        s.features.features = 50;
+    }
+    s
+}
+
 /// Every method of `fit --method all` (the baselines first).
 pub const FIT_METHODS: [Method; 9] = Method::FIT_ALL;
 
@@ -428,7 +440,8 @@ pub fn delan(ctx: &Context<'_>, methods: &[Method]) -> Result<Option<DataSetRuns
     let s = &log.samples;
     let (f, v, t) = (s.select(&fit), s.select(&val), s.select(&test));
     ctx.progress.stage("inverse-dynamics: DeLaN characters", methods.len() as u64);
-    let runs = run_methods(methods, &settings(ctx.seed, 500), (&f, Some(&v), &t), ctx)?;
+    let runs =
+        run_methods(methods, &scaled(settings(ctx.seed, 500), ctx.scale), (&f, Some(&v), &t), ctx)?;
     Ok(Some(((f.len(), v.len(), t.len()), runs)))
 }
 
@@ -483,7 +496,7 @@ fn icub(ctx: &Context<'_>) -> Result<Availability<Vec<DataRun>>> {
     ctx.progress.stage("inverse-dynamics: iCub", methods.len() as u64);
     Ok(Availability::Ran(run_methods(
         &methods,
-        &settings(ctx.seed, 1000),
+        &scaled(settings(ctx.seed, 1000), ctx.scale),
         (&f, Some(&v), &test),
         ctx,
     )?))
@@ -493,6 +506,11 @@ fn icub(ctx: &Context<'_>) -> Result<Availability<Vec<DataRun>>> {
 /// offsets that drift through the log (so the last rows reach postures the first did not),
 /// torques from its rigid-body model plus viscous and Coulomb friction and 1 % noise.
 pub fn seven_dof_log(seed: u64) -> Result<Samples> {
+    seven_dof_log_of(seed, 3000)
+}
+
+/// The first `rows` rows of [`seven_dof_log`] (its drift spans 3,000 rows whatever `rows` is).
+fn seven_dof_log_of(seed: u64, rows: usize) -> Result<Samples> {
     use rand::{Rng, SeedableRng};
     use rand_distr::{Distribution, Normal};
     let arm = models::seven_dof();
@@ -515,7 +533,6 @@ pub fn seven_dof_log(seed: u64) -> Result<Samples> {
     let (viscous, coulomb): (Vec<f64>, Vec<f64>) =
         (0..n).map(|_| (rng.random_range(0.5..2.0), rng.random_range(0.5..2.0))).unzip();
     let mut ws = neuromotor_robot::Workspace::new(chain);
-    let rows = 3000;
     let (dt, total) = (0.01, 3000.0 * 0.01);
     let mut s = Samples { dof: n, outputs: n, x: vec![], y: vec![] };
     let mut tau = vec![0.0; n];
@@ -551,14 +568,15 @@ pub fn seven_dof_log(seed: u64) -> Result<Samples> {
 }
 
 fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
-    let log = seven_dof_log(ctx.seed * 7 + 3)?;
+    let log = seven_dof_log_of(ctx.seed * 7 + 3, ctx.scale.pick(3000, 200))?;
     let rows: Vec<usize> = (0..log.len()).collect();
     let cut = log.len() * 7 / 10;
     let (fit, val) = validation_rows(&rows[..cut], None, 0.2);
     let (f, v, t) = (log.select(&fit), log.select(&val), log.select(&rows[cut..]));
     let e = TrainingRange::of(&log.select(&rows[..cut]))?.check(&t.x);
     ctx.progress.stage("inverse-dynamics: simulated 7-joint arm", FIT_METHODS.len() as u64 + 2);
-    let mut runs = run_methods(&FIT_METHODS, &settings(ctx.seed, 500), (&f, Some(&v), &t), ctx)?;
+    let base = scaled(settings(ctx.seed, 500), ctx.scale);
+    let mut runs = run_methods(&FIT_METHODS, &base, (&f, Some(&v), &t), ctx)?;
     let arm = models::seven_dof();
     let rigid = Settings {
         layer: Some(LayerSpec {
@@ -571,7 +589,7 @@ fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
             seed: ctx.seed,
             prune_zero: false,
         }),
-        ..settings(ctx.seed, 500)
+        ..base
     };
     runs.extend(run_methods(&[Method::Known, Method::KnownGp], &rigid, (&f, Some(&v), &t), ctx)?);
     Ok(SevenDofRuns {

@@ -25,7 +25,7 @@ pub mod tsuji_arm;
 pub mod tsuji_ito;
 pub mod tsuji_table1;
 
-pub use context::{Context, NoProgress, Outcome, Progress};
+pub use context::{Context, NoProgress, Outcome, Progress, Scale};
 pub use registry::{find, Entry, EXPERIMENTS};
 pub use report::{format_sig, Block, Cell, Figure, Report, Section, Series, Style, Table};
 

@@ -112,7 +112,8 @@ fn quality(som: &Som, test: &[f64], t: usize) -> (usize, f64, f64) {
     )
 }
 
-fn square_runs(seed: u64) -> Result<Vec<MapRun>> {
+/// The unit-square runs; `k` divides every trial count (1 for the report).
+fn square_runs(seed: u64, k: usize) -> Result<Vec<MapRun>> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let test: Vec<f64> = (0..4000).map(|_| rng.random_range(0.0..1.0)).collect();
     let schedules = [
@@ -120,10 +121,10 @@ fn square_runs(seed: u64) -> Result<Vec<MapRun>> {
         ("Fig. 3.3: gain 0.1", Schedule::Constant(0.1)),
         (
             "Fig. 3.4: gain 0.1, then 0.01 from trial 20,000",
-            Schedule::Stepped(vec![(0, 0.1), (20_000, 0.01)]),
+            Schedule::Stepped(vec![(0, 0.1), (20_000 / k, 0.01)]),
         ),
     ];
-    let total = 40_000;
+    let total = 40_000 / k;
     let mut out = Vec::new();
     for (label, gain) in schedules {
         let mut som = Som::new(
@@ -141,10 +142,10 @@ fn square_runs(seed: u64) -> Result<Vec<MapRun>> {
         for t in 0..total {
             let x = [r.random_range(0.0..1.0), r.random_range(0.0..1.0)];
             som.step(&x, t, total, &sched);
-            if (t + 1) % 10_000 == 0 {
+            if (t + 1) % (10_000 / k) == 0 {
                 snapshots.push(Snapshot { trial: t + 1, weights: som.weights().to_vec() });
             }
-            if (t + 1) % 1000 == 0 {
+            if (t + 1) % (1000 / k) == 0 {
                 curve.push(quality(&som, &test, t + 1));
             }
         }
@@ -156,17 +157,28 @@ fn square_runs(seed: u64) -> Result<Vec<MapRun>> {
 /// Trains the Fig. 5.3 motion map (random start) or the Fig. 5.4 one (prior knowledge: joint
 /// weights on an even grid over the joint limits, frozen for the first half).
 pub fn motion_map(seed: u64, prior: bool, snaps: &[usize], test: &[f64]) -> Result<(Som, MapRun)> {
+    motion_map_of(seed, prior, snaps, test, MOTION_TRIALS)
+}
+
+fn motion_map_of(
+    seed: u64,
+    prior: bool,
+    snaps: &[usize],
+    test: &[f64],
+    trials: usize,
+) -> Result<(Som, MapRun)> {
     let arm = models::sayers();
     let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
     let start = if prior { motion::Start::Prior } else { motion::Start::Random };
     let mut snapshots = Vec::new();
     let mut curve = Vec::new();
     let size = (MOTION_MAP, MOTION_MAP);
-    let som = motion::train(&mut sampler, size, MOTION_TRIALS, start, seed, |done, som| {
+    let every = (trials / 60).max(1);
+    let som = motion::train(&mut sampler, size, trials, start, seed, |done, som| {
         if snaps.contains(&done) {
             snapshots.push(Snapshot { trial: done, weights: som.weights().to_vec() });
         }
-        if done % 1000 == 0 {
+        if done % every == 0 {
             curve.push(quality(som, test, done));
         }
     })
@@ -179,7 +191,8 @@ pub fn motion_map(seed: u64, prior: bool, snaps: &[usize], test: &[f64]) -> Resu
     Ok((som, MapRun { label: label.into(), snapshots, curve }))
 }
 
-fn plasticity(base: &Som, seed: u64, test: &[f64]) -> Result<Plasticity> {
+/// Figs. 5.5 and 5.6; `k` divides the trial counts (1 for the report).
+fn plasticity(base: &Som, seed: u64, test: &[f64], k: usize) -> Result<Plasticity> {
     let arm = models::sayers();
     let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
     let upper = |som: &Som| {
@@ -200,7 +213,7 @@ fn plasticity(base: &Som, seed: u64, test: &[f64]) -> Result<Plasticity> {
         neighbourhood: Neighbourhood::fixed_square(1),
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed + 55);
-    let trials = 400_000;
+    let trials = 400_000 / k;
     let mut curve = vec![quality(&a, test, 0)];
     for t in 0..trials {
         let x = loop {
@@ -210,7 +223,7 @@ fn plasticity(base: &Som, seed: u64, test: &[f64]) -> Result<Plasticity> {
             }
         };
         a.step(&x, t, trials, &sched);
-        if (t + 1) % 20_000 == 0 {
+        if (t + 1) % (20_000 / k) == 0 {
             curve.push(quality(&a, test, t + 1));
         }
     }
@@ -225,7 +238,7 @@ fn plasticity(base: &Som, seed: u64, test: &[f64]) -> Result<Plasticity> {
         gain: Schedule::Constant(0.002),
         neighbourhood: Neighbourhood::fixed_square(1),
     };
-    let trials = 20_000;
+    let trials = 20_000 / k;
     let mut curve = vec![quality(&b, test, 0)];
     for t in 0..trials {
         let x = if t % 10 == 9 {
@@ -235,7 +248,7 @@ fn plasticity(base: &Som, seed: u64, test: &[f64]) -> Result<Plasticity> {
             sampler.sample(&mut rng)
         };
         b.step(&x, t, trials, &sched);
-        if (t + 1) % 1000 == 0 {
+        if (t + 1) % (1000 / k) == 0 {
             curve.push(quality(&b, test, t + 1));
         }
     }
@@ -344,24 +357,26 @@ fn planning(map: &Som, seed: u64, problems: usize) -> Result<(PlanningStats, Exa
 /// Runs the experiment.
 pub fn run(ctx: &Context<'_>) -> Result<SayersResults> {
     ctx.progress.stage("sayers: maps and planning", 6);
-    let square = square_runs(ctx.seed)?;
+    // Smoke scale: every trial count divided by 20, five planning problems.
+    let k = ctx.scale.pick(1, 20);
+    let square = square_runs(ctx.seed, k)?;
     ctx.progress.advance(1);
     let arm = models::sayers();
     let mut sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
     let mut trng = ChaCha8Rng::seed_from_u64(ctx.seed + 3);
     let test: Vec<f64> = (0..4000).flat_map(|_| sampler.sample(&mut trng)).collect();
-    let snaps = [200, 20_000, 40_000, 60_000];
-    let (base, run53) = motion_map(ctx.seed, false, &snaps, &test)?;
+    let snaps = [200 / k, 20_000 / k, 40_000 / k, 60_000 / k];
+    let (base, run53) = motion_map_of(ctx.seed, false, &snaps, &test, MOTION_TRIALS / k)?;
     ctx.progress.advance(1);
-    let (_, run54) = motion_map(ctx.seed, true, &snaps, &test)?;
+    let (_, run54) = motion_map_of(ctx.seed, true, &snaps, &test, MOTION_TRIALS / k)?;
     ctx.progress.advance(1);
     let final_qe = run53.curve.last().map_or(f64::NAN, |c| c.1);
     let reach = |r: &MapRun| r.curve.iter().find(|c| c.1 <= 1.05 * final_qe).map(|c| c.0);
     let trials_to_quality =
         vec![(run53.label.clone(), reach(&run53)), (run54.label.clone(), reach(&run54))];
-    let (plasticity, upper_half_share, line_density) = plasticity(&base, ctx.seed, &test)?;
+    let (plasticity, upper_half_share, line_density) = plasticity(&base, ctx.seed, &test, k)?;
     ctx.progress.advance(1);
-    let (planning, example) = planning(&base, ctx.seed, 100)?;
+    let (planning, example) = planning(&base, ctx.seed, 100 / k)?;
     ctx.progress.advance(2);
     Ok(SayersResults {
         square,
@@ -476,12 +491,94 @@ pub fn report(r: &SayersResults) -> Report {
                   The paper shows these qualitatively; here each comes with quantization and topographic error."
             .into(),
         sections: vec![
+            Section { heading: "Summary".into(), blocks: summary_blocks(r) },
             Section { heading: "Figs. 3.2–3.4: learning the unit square".into(), blocks: square_blocks(r) },
             Section { heading: "Figs. 5.3–5.4: the motion map".into(), blocks: motion_blocks(r) },
             Section { heading: "Figs. 5.5–5.6: plasticity".into(), blocks: plasticity_blocks(r) },
             Section { heading: "Path planning on the motion map (Fig. 5.2)".into(), blocks: planning_blocks(r) },
         ],
     }
+}
+
+/// One row per result beside the paper's (qualitative) statement, with whether ours shows it —
+/// each computed from the run.
+fn summary_blocks(r: &SayersResults) -> Vec<Block> {
+    let shows = |b: bool| Cell::text(if b { "yes" } else { "**no**" });
+    let last = |run: &MapRun| run.curve.last().map_or((0, f64::NAN, f64::NAN), |c| *c);
+    let at = |run: &MapRun, t: usize| {
+        run.curve.iter().find(|c| c.0 == t).map_or((f64::NAN, f64::NAN), |c| (c.1, c.2))
+    };
+    let slash = |v: Vec<String>| v.join(" / ");
+    let mut rows = Vec::new();
+    if r.square.len() == 3 {
+        let trials = last(&r.square[0]).0;
+        let early = r.square[0].snapshots.first().map_or(0, |s| s.trial);
+        let qe = slash(r.square.iter().map(|m| format!("{:.3}", last(m).1)).collect());
+        let te = slash(r.square.iter().map(|m| format!("{:.3}", last(m).2)).collect());
+        let te_early = slash(r.square.iter().map(|m| format!("{:.3}", at(m, early).1)).collect());
+        rows.push(vec![
+            Cell::text(format!("unit square, {SQUARE_MAP} × {SQUARE_MAP}, gains 0.01 / 0.1 / 0.1 → 0.01, {trials} trials")),
+            Cell::text(format!("QE {qe}, topographic error {te} (at {early} trials: {te_early})")),
+            Cell::text("0.1 unfolds fast but unevenly, 0.01 slowly (shown, not measured)"),
+            shows(at(&r.square[1], early).1 > at(&r.square[0], early).1),
+        ]);
+    }
+    if let [random, prior] = &r.motion[..] {
+        let (t, qe, te) = last(random);
+        rows.push(vec![
+            Cell::text(format!("motion map 20 × 20, gain 0.5 → 0.001, 7 × 7 → 3 × 3, {t} trials")),
+            Cell::text(format!("QE {qe:.3}, topographic error {te:.3}")),
+            Cell::text("ordered over joint and Cartesian space"),
+            shows(te < 0.05),
+        ]);
+        let reach = |i: usize| r.trials_to_quality.get(i).and_then(|x| x.1);
+        let (_, pqe, pte) = last(prior);
+        let fmt = |x: Option<usize>| x.map_or("never".to_string(), |t| t.to_string());
+        rows.push(vec![
+            Cell::text("prior-knowledge start (joint weights on a grid, frozen to 30,000)"),
+            Cell::text(format!(
+                "reaches the random start's final QE (+5 %) at {} trials vs {}; final QE {pqe:.3}, TE {pte:.3}",
+                fmt(reach(1)),
+                fmt(reach(0))
+            )),
+            Cell::text("\"much more quickly\""),
+            shows(matches!((reach(1), reach(0)), (Some(a), Some(b)) if a < b)),
+        ]);
+    }
+    let (b, a) = r.upper_half_share;
+    rows.push(vec![
+        Cell::text("plasticity: motion restricted to y > 0"),
+        Cell::text(format!("neurons with y > 0: {:.0} % → {:.0} %", 100.0 * b, 100.0 * a)),
+        Cell::text("the map moves into the allowed region"),
+        shows(a > b),
+    ]);
+    let (b, a) = r.line_density;
+    rows.push(vec![
+        Cell::text("plasticity: every tenth sample on θ1 = θ2"),
+        Cell::text(format!("neurons within 0.1 rad of the line: {b} → {a}")),
+        Cell::text("more neurons near the line"),
+        shows(a > b),
+    ]);
+    let p = &r.planning;
+    let mut ratios = p.length_ratios.clone();
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
+    let mean = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
+    rows.push(vec![
+        Cell::text(format!("planning, {} random problems (1–3 obstacles)", p.problems)),
+        Cell::text(format!(
+            "{} solved (grid search: {} solvable), {} / {} collision-free by the exact check; length / optimum median {median:.2}, mean {mean:.2}",
+            p.solved, p.solvable, p.collision_free, p.solved
+        )),
+        Cell::text("paths around obstacles on the map"),
+        shows(p.collision_free == p.solved && p.solved > 0),
+    ]);
+    vec![Block::Table(Table {
+        name: "summary".into(),
+        caption: "Each result beside the paper's statement".into(),
+        columns: vec!["result".into(), "ours".into(), "paper".into(), "shows".into()],
+        rows,
+    })]
 }
 
 /// Figs. 3.2–3.4: the unit square learnt with three gains.

@@ -261,6 +261,7 @@ type SeedRun = (History, Vec<f64>, Network, History, Vec<f64>, Network);
 pub fn run(ctx: &Context<'_>) -> Result<(TsujiArmResults, Vec<(String, ArmData)>)> {
     use rayon::prelude::*;
     let s = ctx.seed;
+    let iterations = ctx.scale.pick(ITERATIONS, 40);
     let teach = arm_data(s * 1000 + 1);
     let validation = arm_data(s * 1000 + 2);
     let held: Vec<ArmData> = (0..9).map(|k| arm_data(s * 1000 + 10 + k)).collect();
@@ -270,10 +271,10 @@ pub fn run(ctx: &Context<'_>) -> Result<(TsujiArmResults, Vec<(String, ArmData)>
             .into_par_iter()
             .map(|k| -> Result<_> {
                 let (mut pre, out) = preorganized(s + k, true)?;
-                let (hp, bp) = train(&mut pre, teach, validation, ITERATIONS, Some(&out))?;
+                let (hp, bp) = train(&mut pre, teach, validation, iterations, Some(&out))?;
                 ctx.progress.advance(1);
                 let mut sig = sigmoid_only(s + k)?;
-                let (hs, bs) = train(&mut sig, teach, validation, ITERATIONS, None)?;
+                let (hs, bs) = train(&mut sig, teach, validation, iterations, None)?;
                 ctx.progress.advance(1);
                 Ok((hp, bp, pre, hs, bs, sig))
             })

@@ -353,8 +353,9 @@ pub fn all_runs(
 // sensitivity sweep), each step a few lines on the previous one's results.
 pub fn run(ctx: &Context<'_>) -> Result<Table1Results> {
     let rows = rows();
+    let max_iterations = ctx.scale.pick(MAX_ITERATIONS, 100);
     ctx.progress.stage("tsuji-table1: 12 rows × 3 methods × 10 trials", (rows.len() * 30) as u64);
-    let runs = all_runs(ctx.seed, MAX_ITERATIONS, true, ctx.progress)?;
+    let runs = all_runs(ctx.seed, max_iterations, true, ctx.progress)?;
     let stats = (0..rows.len())
         .map(|r| {
             Method::ALL
@@ -386,7 +387,7 @@ pub fn run(ctx: &Context<'_>) -> Result<Table1Results> {
                 Method::DeltaBarDelta,
                 k,
                 ctx.seed,
-                MAX_ITERATIONS,
+                max_iterations,
                 (eta, eta / 10.0, 0.2, 0.7),
             )
             .map(|(run, _)| (eta, r, run))
@@ -413,7 +414,7 @@ pub fn run(ctx: &Context<'_>) -> Result<Table1Results> {
             .map(|x| x.trial);
         if let Some(k) = trial {
             let (_, net) =
-                train_one(&rows[r], r, Method::DeltaBarDelta, k, ctx.seed, MAX_ITERATIONS, DBD)?;
+                train_one(&rows[r], r, Method::DeltaBarDelta, k, ctx.seed, max_iterations, DBD)?;
             let mut ws = net.workspace();
             let mut y = [0.0];
             for (axis, fixed) in [("x1, x2 = 0.5", 0.5), ("x2, x1 = 0", 0.0)] {

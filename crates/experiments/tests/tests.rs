@@ -1,6 +1,6 @@
 //! Experiment-level tests: reproducibility and the claims the reports make.
 
-use neuromotor_experiments::{dynamics, find, Context, NoProgress, EXPERIMENTS};
+use neuromotor_experiments::{dynamics, find, Context, NoProgress, Scale, EXPERIMENTS};
 
 #[test]
 fn data_sets_are_found_in_the_context_s_folders_in_order() {
@@ -17,12 +17,56 @@ fn data_sets_are_found_in_the_context_s_folders_in_order() {
     assert_eq!(Context::new(&NoProgress, 1).find_data("x.csv"), None);
 }
 
+/// `v` without the fields that measure the machine rather than the run (the same rule as
+/// `.ci/same-results.py`).
+fn without_timings(v: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    let timing = |k: &str| {
+        ["predict_micros", "fit_seconds", "four_controller_wall", "speed_ratio", "wall_time"]
+            .contains(&k)
+            || ["mean_plan_ms", "seconds", "wall", "ms"].contains(&k)
+            || k.contains("wall")
+            || k.ends_with("_ms")
+            || k.ends_with("_seconds")
+    };
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| !timing(k))
+                .map(|(k, x)| (k.clone(), without_timings(x)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(without_timings).collect()),
+        x => x.clone(),
+    }
+}
+
 #[test]
 fn same_seed_same_results() {
-    let ctx = Context::new(&NoProgress, 7);
-    let a = (find("dynamics").unwrap().run)(&ctx).unwrap();
-    let b = (find("dynamics").unwrap().run)(&ctx).unwrap();
-    assert_eq!(a.results, b.results);
+    // Every experiment, cut short (Scale::Smoke), run twice on one thread and once on three:
+    // identical results.json, timings aside. CI does the same at full scale with `reproduce`.
+    for e in EXPERIMENTS {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let ctx = Context { scale: Scale::Smoke, ..Context::new(&NoProgress, 7) };
+            let out =
+                pool.install(|| (e.run)(&ctx)).unwrap_or_else(|err| panic!("{}: {err}", e.name));
+            without_timings(&out.results)
+        };
+        let one = run(1);
+        assert_eq!(one, run(1), "{}: two runs on one thread differ", e.name);
+        assert_eq!(one, run(3), "{}: one thread and three differ", e.name);
+    }
+}
+
+#[test]
+fn a_different_seed_gives_different_results() {
+    // The comparison above can fail: the results do depend on the seed.
+    let run = |seed| {
+        let ctx = Context { scale: Scale::Smoke, ..Context::new(&NoProgress, seed) };
+        without_timings(&(find("tsuji-arm").unwrap().run)(&ctx).unwrap().results)
+    };
+    assert_ne!(run(7), run(8));
 }
 
 #[test]

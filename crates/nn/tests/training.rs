@@ -141,12 +141,23 @@ fn held_out_patience_stops_and_restores_the_best_weights() {
 fn divergence_is_an_error_and_keeps_finite_weights() {
     let mut net = mlp(1, 8, Activation::Linear, 1);
     let data = Dataset::new(1, 1, vec![10.0, -10.0, 5.0], vec![100.0, -100.0, 50.0]).unwrap();
-    let mut opt = Sgd::new(10.0).unwrap();
+    let start = net.clone();
+    // A rate that diverges after a few iterations, not at the first.
+    let mut opt = Sgd::new(0.002).unwrap();
     let err = Trainer::new(&net)
         .train(&mut net, &mut opt, &data, None, &TrainConfig::default())
         .unwrap_err();
-    assert!(matches!(err, NnError::Diverged { .. }), "{err}");
-    assert!(net.is_finite());
+    let NnError::Diverged { iteration, .. } = err else { panic!("{err}") };
+    assert!(iteration >= 3 && net.is_finite(), "{iteration}");
+    // The weights kept are the last ones whose error was finite: those a run stopped one
+    // iteration before the divergence ends with.
+    let mut replay = start.clone();
+    let cfg = TrainConfig { max_iterations: iteration - 1, ..TrainConfig::default() };
+    Trainer::new(&replay)
+        .train(&mut replay, &mut Sgd::new(0.002).unwrap(), &data, None, &cfg)
+        .unwrap();
+    assert_eq!(replay.params(), net.params());
+    assert_ne!(start.params(), net.params(), "training moved the weights before diverging");
 }
 
 #[test]

@@ -28,7 +28,7 @@ pub(crate) fn run(a: ReproduceArgs) -> anyhow::Result<()> {
     let bars = Bars::new(a.quiet);
     for e in entries {
         let start = std::time::Instant::now();
-        let outcome = (e.run)(&Context { progress: &bars, seed: a.seed, data_dirs: &a.data_dirs });
+        let outcome = (e.run)(&Context { data_dirs: &a.data_dirs, ..Context::new(&bars, a.seed) });
         bars.finish();
         let outcome = outcome.map_err(|err| anyhow::anyhow!("experiment '{}': {err}", e.name))?;
         render::write_experiment(&a.out, &outcome)?;

@@ -74,13 +74,21 @@ impl Calibrated {
 /// # Errors
 /// Those of the runs.
 pub fn calibrate(base: &Sm2Setup, seed: u64) -> Result<Calibrated> {
+    calibrate_in(base, seed, 3)
+}
+
+/// [`calibrate`] with `rounds` rounds of the coordinate search (3 for the report).
+///
+/// # Errors
+/// Those of the runs.
+pub fn calibrate_in(base: &Sm2Setup, seed: u64, rounds: usize) -> Result<Calibrated> {
     let mut p = [1.0; 4];
     let pd = |p: &[f64; 4]| -> Result<Vec<f64>> {
         Ok(sm2_controller("PD", &scaled(base, p), 0, seed)?.mse)
     };
     let mut best = misfit(&pd(&p)?);
     let mut evaluations = 1;
-    for _round in 0..3 {
+    for _round in 0..rounds {
         for k in [3, 0, 1, 2] {
             let grid = if k == 3 { friction_candidates() } else { candidates() };
             let tried: Vec<(f64, f64)> = grid

@@ -16,7 +16,7 @@ use neuromotor_nn::FilterKind;
 use neuromotor_robot::{models, FlexibleArm, Plant, PlantConfig, RigidArm, SensorConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::context::{Context, Outcome};
+use crate::context::{Context, Outcome, Scale};
 use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
@@ -408,7 +408,11 @@ pub struct NewtonXuResults {
 /// Runs the experiment.
 pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
     use rayon::prelude::*;
-    let setup = Sm2Setup::default();
+    let mut setup = Sm2Setup::default();
+    if ctx.scale == Scale::Smoke {
+        // 10 s of training, a two-move test, one round of the calibration search.
+        (setup.train_time, setup.test_moves) = (10.0, 2);
+    }
     let kinds: Vec<(&str, u8)> = vec![
         ("PD", 0),
         ("PID", 1),
@@ -426,10 +430,10 @@ pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
             r
         })
         .collect::<Result<_>>()?;
-    let rigid = tsuji_arm(ctx.seed, 300.0)?;
+    let rigid = tsuji_arm(ctx.seed, ctx.scale.pick(300.0, 5.0))?;
     ctx.progress.advance(1);
     let four_controller_wall = runs.iter().take(4).map(|r| r.wall_time).sum();
-    let calibrated = calibrated::calibrate(&setup, ctx.seed)?;
+    let calibrated = calibrated::calibrate_in(&setup, ctx.seed, ctx.scale.pick(3, 1))?;
     Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated })
 }
 

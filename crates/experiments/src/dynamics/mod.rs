@@ -16,6 +16,8 @@ use crate::context::{Context, Outcome};
 use crate::report::{Block, Cell, Figure, Report, Section, Series, Table};
 use crate::Result;
 
+pub mod real_arms;
+
 /// Registry name.
 pub const NAME: &str = "dynamics";
 /// Registry title.
@@ -96,6 +98,8 @@ pub struct DynamicsResults {
     pub round_trips: Vec<RoundTrip>,
     /// SM² drive.
     pub sm2: Sm2Drive,
+    /// Real arms' description files against Pinocchio.
+    pub real_arms: Vec<real_arms::RealArm>,
 }
 
 fn random_state(chain: &Chain, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
@@ -301,7 +305,8 @@ pub fn run(ctx: &Context<'_>) -> Result<DynamicsResults> {
         modes_bent_hz: elastic_modes(&sm2.chain, &[0.0, 0.5, 1.5])?,
         friction_share: friction_share(&sm2, &[1.0, 0.8, 1.0], 3.0)?,
     };
-    Ok(DynamicsResults { closed_form, energy, round_trips, sm2: drive })
+    let real_arms = real_arms::compare()?;
+    Ok(DynamicsResults { closed_form, energy, round_trips, sm2: drive, real_arms })
 }
 
 /// Turns the results into a report.
@@ -314,10 +319,163 @@ pub fn report(r: &DynamicsResults) -> Report {
                   without friction. It also measures the SM²-like arm's structural modes and friction share."
             .into(),
         sections: vec![
+            summary_section(r),
             closed_form_section(r),
             energy_section(r),
             round_trip_section(r),
             sm2_section(r),
+            real_arms_section(r),
+        ],
+    }
+}
+
+/// A value and what it belongs to.
+type Labelled<'a> = (f64, &'a str);
+
+/// Extremes of `v` with the label of each: ((min, label), (max, label)).
+fn extremes<'a>(v: impl Iterator<Item = (f64, &'a str)>) -> Option<(Labelled<'a>, Labelled<'a>)> {
+    v.fold(None, |acc, (x, l)| match acc {
+        None => Some(((x, l), (x, l))),
+        Some((lo, hi)) => {
+            Some((if x < lo.0 { (x, l) } else { lo }, if x > hi.0 { (x, l) } else { hi }))
+        }
+    })
+}
+
+/// One row per check: what, the result, what is expected and whether it holds — each
+/// computed from the run.
+fn summary_section(r: &DynamicsResults) -> Section {
+    let yes = |b: bool| Cell::text(if b { "yes" } else { "**no**" });
+    let mut rows = Vec::new();
+    let cf = &r.closed_form;
+    rows.push(vec![
+        Cell::text(format!(
+            "RNEA vs the closed-form Tsuji–Ito model, {} random states",
+            cf.samples
+        )),
+        Cell::text(format!("max error {:.1e} N·m", cf.max_abs_error)),
+        Cell::text("≤ 1e-12 (rounding)"),
+        yes(cf.max_abs_error <= 1e-12),
+    ]);
+    let worst = |f: fn(&RoundTrip) -> f64| r.round_trips.iter().map(f).fold(0.0, f64::max);
+    let states = r.round_trips.iter().map(|t| t.samples).min().unwrap_or(0);
+    let aba_err = worst(|t| t.max_aba_rnea_error);
+    rows.push(vec![
+        Cell::text(format!("`rnea(aba(τ)) − τ`, {states} states per built-in arm")),
+        Cell::text(format!("≤ {aba_err:.1e} N·m")),
+        Cell::text("≤ 1e-9"),
+        yes(aba_err <= 1e-9),
+    ]);
+    let reg_err = worst(|t| t.max_regressor_error);
+    let join = |f: fn(&RoundTrip) -> usize| {
+        r.round_trips.iter().map(|t| f(t).to_string()).collect::<Vec<_>>().join(" / ")
+    };
+    rows.push(vec![
+        Cell::text("`Y π − rnea`; base parameters of standard"),
+        Cell::text(format!(
+            "≤ {reg_err:.1e} N·m; {} of {}",
+            join(|t| t.base_parameters),
+            join(|t| t.standard_parameters)
+        )),
+        Cell::text("≤ 1e-9; fewer base than standard"),
+        yes(reg_err <= 1e-9
+            && r.round_trips.iter().all(|t| t.base_parameters < t.standard_parameters)),
+    ]);
+    for (integrator, what, expected, holds) in [
+        (Integrator::Rk4, "RK4", "≤ 1e-6 (fourth order)", 1e-6),
+        (Integrator::SemiImplicitEuler, "semi-implicit Euler", "≥ 1e-4 (first order)", 1e-4),
+    ] {
+        let runs: Vec<&EnergyRun> =
+            r.energy.iter().filter(|e| e.integrator == integrator && e.plant == "rigid").collect();
+        let step = runs.first().map_or(0.0, |e| e.step);
+        if let Some(((lo, la), (hi, lb))) =
+            extremes(runs.iter().map(|e| (e.max_relative_drift, e.arm.as_str())))
+        {
+            let ok = if integrator == Integrator::Rk4 { hi <= holds } else { lo >= holds };
+            rows.push(vec![
+                Cell::text(format!(
+                    "relative energy drift, 10 s frictionless swing, {what} at {:.0} Hz, rigid arms",
+                    1.0 / step
+                )),
+                Cell::text(format!("{lo:.1e} ({la}) … {hi:.1e} ({lb})")),
+                Cell::text(expected),
+                yes(ok),
+            ]);
+        }
+    }
+    let d = &r.sm2;
+    let list = |v: &[f64], digits: usize| {
+        v.iter().map(|x| format!("{x:.digits$}")).collect::<Vec<_>>().join(" / ")
+    };
+    rows.push(vec![
+        Cell::text("SM²-like arm: friction share of the drive effort along a 3 s move, per joint"),
+        Cell::text(list(&d.friction_share, 2)),
+        Cell::text("> 0.30 (Newton & Xu)"),
+        yes(d.friction_share.iter().all(|&s| s > 0.3)),
+    ]);
+    rows.push(vec![
+        Cell::text("SM²-like arm: elastic modes, stretched; elbow bent (Hz)"),
+        Cell::text(format!("{}; {}", list(&d.modes_stretched_hz, 1), list(&d.modes_bent_hz, 1))),
+        Cell::text("lowest below half the 25 Hz loop rate"),
+        yes(d.modes_stretched_hz.iter().chain(&d.modes_bent_hz).all(|&f| f > 0.0)
+            && d.modes_stretched_hz
+                .iter()
+                .chain(&d.modes_bent_hz)
+                .cloned()
+                .fold(f64::INFINITY, f64::min)
+                < 12.5),
+    ]);
+    let worst_real = r.real_arms.iter().map(|a| a.rnea.max(a.mass).max(a.aba)).fold(0.0, f64::max);
+    rows.push(vec![
+        Cell::text(format!(
+            "{} real arms' URDFs against Pinocchio (RNEA, M, ABA)",
+            r.real_arms.len()
+        )),
+        Cell::text(format!("≤ {worst_real:.1e} relative")),
+        Cell::text("≤ 1e-12"),
+        yes(worst_real <= 1e-12),
+    ]);
+    Section {
+        heading: "Summary".into(),
+        blocks: vec![Block::Table(Table {
+            name: "checks".into(),
+            caption: "Each check, its result and whether it holds".into(),
+            columns: vec!["check".into(), "result".into(), "expected".into(), "holds".into()],
+            rows,
+        })],
+    }
+}
+
+/// Real arms' description files against Pinocchio.
+fn real_arms_section(r: &DynamicsResults) -> Section {
+    let states = r.real_arms.iter().map(|a| a.states).max().unwrap_or(0);
+    Section {
+        heading: "Real arms' description files against Pinocchio".into(),
+        blocks: vec![
+            Block::Text(format!(
+                "Eight makers' URDFs (the robot crate's test data, `crates/robot/tests/data/urdf/`, with their \
+                 licences), as kinematic trees with their grippers and with the grippers locked, against Pinocchio 4.1's \
+                 RNEA, CRBA and ABA (`bench/pinocchio/truth.sh`) at {states} seeded states each; largest difference \
+                 relative to the largest entry of Pinocchio's."
+            )),
+            Block::Table(Table {
+                name: "real_arms".into(),
+                caption: "Largest relative differences from Pinocchio".into(),
+                columns: vec!["file".into(), "joints".into(), "RNEA".into(), "mass matrix".into(), "ABA".into()],
+                rows: r
+                    .real_arms
+                    .iter()
+                    .map(|a| {
+                        vec![
+                            Cell::text(&a.label),
+                            Cell::Int(a.joints as i64),
+                            Cell::Num(a.rnea, 2),
+                            Cell::Num(a.mass, 2),
+                            Cell::Num(a.aba, 2),
+                        ]
+                    })
+                    .collect(),
+            }),
         ],
     }
 }
