@@ -1,7 +1,11 @@
 """Reads the JSON lines of neuromotor's time_dynamics and pin_bench, checks the results agree,
 prints the timings side by side as ratios (ours / Pinocchio; below 1 means we are faster)."""
 import json
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from record import record  # noqa: E402
 
 def load(path):
     rows = [json.loads(l) for l in open(path) if l.strip()]
@@ -10,6 +14,7 @@ def load(path):
     return timing, check
 
 ours, ours_check = load(sys.argv[1])
+version = sys.argv[3] if len(sys.argv) > 3 else ""
 pin, pin_check = load(sys.argv[2])
 for key in ("rnea", "aba", "mass"):
     diff = max(abs(a - b) for a, b in zip(ours_check[key], pin_check[key]))
@@ -24,3 +29,5 @@ print(f"{'algorithm':10s} {'neuromotor (ns)':>16s} {'pinocchio (ns)':>15s} {'rat
 for algo, goal in goals.items():
     a, b = ours[f"{algo}_ns"], pin[f"{algo}_ns"]
     print(f"{algo:10s} {a:16.1f} {b:15.1f} {a / b:7.2f} {'<= ' + str(goal):>6s}  {'met' if a / b <= goal else 'NOT met'}")
+    record(f"{algo.upper()}, {ours['dof']}-DOF URDF, {ours['states']} states (per call)", a * 1e-9,
+           f"Pinocchio {version}".strip(), b * 1e-9, a / b, "ours / peer", f"≤ {goal}", a / b <= goal)

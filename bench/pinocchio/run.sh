@@ -44,4 +44,5 @@ pin=(taskset -c 0)
 command -v taskset >/dev/null || pin=()
 "${pin[@]}" ./target/release/examples/time_dynamics "$build/seven-dof.urdf" "$build/states.csv" "$reps" > "$build/ours.json"
 "${pin[@]}" "$build/pin_bench" "$build/seven-dof.urdf" "$build/states.csv" "$reps" > "$build/pinocchio.json"
-python3 "$here/compare.py" "$build/ours.json" "$build/pinocchio.json"
+python3 "$here/compare.py" "$build/ours.json" "$build/pinocchio.json" \
+  "$("$venv/bin/python" -c 'import pinocchio; print(pinocchio.__version__)')"

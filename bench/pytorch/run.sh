@@ -20,8 +20,9 @@ pin=(taskset -c 0)
 command -v taskset >/dev/null || pin=()
 ours=$("${pin[@]}" ./target/release/examples/time_online "$updates" "$((reps * 4))")
 theirs=$("${pin[@]}" "$venv/bin/python" "$here/online_update.py" "$updates" "$reps")
-python3 - "$ours" "$theirs" <<'PY'
+PYTHONPATH="$root/bench" python3 - "$ours" "$theirs" <<'PY'
 import json, sys
+from record import record
 ours, theirs = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 ratio = theirs["update_ns"] / ours["update_ns"]
 print("on-line update of a 5-13-20-1 tanh network, one sample, float64, one core")
@@ -31,4 +32,9 @@ print(f"  PyTorch / neuromotor = {ratio:.0f}x   (goal >= 50x: {'met' if ratio >=
 print(f"  {ours['flops']:.0f} flop per update; at the measured scalar rate of {ours['scalar_flops_per_s'] / 1e9:.2f} Gflop/s "
       f"that is {ours['ideal_ns']:.0f} ns, so neuromotor runs at {ours['ratio_to_ideal']:.2f}x that (goal <= 3x: "
       f"{'met' if ours['ratio_to_ideal'] <= 3 else 'NOT met'})")
+work = "on-line update, 5-13-20-1 tanh network, one sample, float64"
+record(work, ours["update_ns"] * 1e-9, f"PyTorch {theirs['version']} (CPU, 1 thread)", theirs["update_ns"] * 1e-9,
+       ratio, "peer / ours", "≥ 50", ratio >= 50)
+record(work, ours["update_ns"] * 1e-9, f"arithmetic floor ({ours['flops']:.0f} flop at {ours['scalar_flops_per_s'] / 1e9:.1f} Gflop/s)",
+       ours["ideal_ns"] * 1e-9, ours["ratio_to_ideal"], "ours / peer", "≤ 3", ours["ratio_to_ideal"] <= 3)
 PY

@@ -33,8 +33,9 @@ command -v taskset >/dev/null || pin=()
 RAYON_NUM_THREADS=1 "${pin[@]}" ./target/release/neuromotor fit --data "$log" --split "blocks:$frac" \
   --method gp --out "$build/gp-model.json" >"$build/ours.txt" 2>&1
 theirs=$(PYTHONWARNINGS=ignore OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "${pin[@]}" "$venv/bin/python" "$here/gp.py" "$log" "$frac")
-python3 - "$build/gp-model.comparison.csv" "$theirs" <<'PY'
+PYTHONPATH="$root/bench" python3 - "$build/gp-model.comparison.csv" "$theirs" <<'PY'
 import csv, json, sys
+from record import record
 rows = {r["method"]: r for r in csv.DictReader(open(sys.argv[1]))}
 ours, theirs = rows["gp"], json.loads(sys.argv[2])
 k = len(theirs["nmse"])
@@ -46,4 +47,7 @@ ratio = theirs["seconds"] / float(ours["fit_s"])
 acc = sum(on) <= sum(theirs["nmse"])
 print(f"  scikit-learn / neuromotor time = {ratio:.1f}x (goal >= 5x: {'met' if ratio >= 5 else 'NOT met'}); "
       f"as accurate (mean nMSE): {'yes' if acc else 'no'}")
+record(f"GP fit with hyper-parameters, ARD SE, {theirs['train_rows']} rows × {k} outputs", float(ours["fit_s"]),
+       f"scikit-learn {theirs['version']}", theirs["seconds"], ratio, "peer / ours", "≥ 5, as accurate", ratio >= 5 and acc,
+       f"held-out nMSE mean {sum(on)/k:.4f} vs {sum(theirs['nmse'])/k:.4f}")
 PY

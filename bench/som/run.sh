@@ -25,8 +25,9 @@ command -v taskset >/dev/null || pin=()
 for mode in online batch; do
   ours=$("${pin[@]}" ./target/release/examples/peer_bench "$mode" "$build")
   peer=$("${pin[@]}" "$venv/bin/python" "$here/peers.py" "$mode" "$build")
-  python3 - "$ours" "$peer" <<'PY'
+  PYTHONPATH="$root/bench" python3 - "$ours" "$peer" <<'PY'
 import json, sys
+from record import record
 ours, r = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 p = r["peer"]
 ratio = p["seconds"] / ours["seconds"]
@@ -34,5 +35,9 @@ goal = 50 if r["mode"] == "online" else 20
 print(f"{r['mode']}: neuromotor {ours['seconds'] * 1e3:.1f} ms, {p['lib']} {p['seconds'] * 1e3:.1f} ms CPU -> {ratio:.0f}x less CPU time (goal >= {goal}x: {'met' if ratio >= goal else 'NOT met'})")
 print(f"  quantization error: neuromotor {r['ours']['qe']:.4f}, {p['lib']} {p['qe']:.4f}; "
       f"topographic error: neuromotor {r['ours']['te']:.4f}, {p['lib']} {p['te']:.4f}")
+work = ("on-line SOM, 20 × 20, 60,000 updates (CPU time)" if r["mode"] == "online"
+        else "batch SOM, 50 × 50, 10 epochs (CPU time)")
+record(work, ours["seconds"], p["lib"], p["seconds"], ratio, "peer / ours", f"≥ {goal}", ratio >= goal,
+       f"QE / TE {r['ours']['qe']:.4f} / {r['ours']['te']:.4f} vs {p['qe']:.4f} / {p['te']:.4f}")
 PY
 done

@@ -415,6 +415,22 @@ mod computed_text {
             apart.contains("different quantization errors") && apart.contains("does not show"),
             "{apart}"
         );
+        // The line is 20 %: 19 % apart is "about the same", 25 % apart is not.
+        let at = |spread: f64| {
+            square_text(move |k, t| {
+                if t == 40_000 {
+                    ([0.10, 0.10 * (1.0 + spread), 0.10][k], 0.0)
+                } else {
+                    (0.0, 0.1)
+                }
+            })
+        };
+        assert!(at(0.19).contains("about the same"), "{}", at(0.19));
+        assert!(
+            at(0.25).contains("different quantization errors (0.100, 0.125, 0.100"),
+            "{}",
+            at(0.25)
+        );
     }
 
     #[test]

@@ -12,6 +12,10 @@
 //!
 //! Timing columns (wall time, fit and prediction time, speed ratios) depend on the machine and
 //! are left out; a marker ending in `unchecked` is regenerated but not compared by `--check`.
+//!
+//! `<!-- table bench/NAME -->` is the table NAME of `bench/results/report.md` beside the file
+//! (written by `bench/all.sh` with the machine and date): recorded timings, so kept whole, and
+//! checked against that record — the README cannot drift from the last benchmark run.
 
 use std::path::Path;
 
@@ -34,8 +38,8 @@ pub(crate) fn is_timing(header: &str) -> bool {
 }
 
 /// The Markdown table `name` of a report page: the `|` lines before its `([name.csv](…))`
-/// link, timing columns left out.
-fn report_table(page: &str, name: &str, file: &Path) -> anyhow::Result<Vec<String>> {
+/// link, timing columns left out unless `timings`.
+fn report_table(page: &str, name: &str, file: &Path, timings: bool) -> anyhow::Result<Vec<String>> {
     let link = format!("([{name}.csv]({name}.csv))");
     let lines: Vec<&str> = page.lines().collect();
     let at = lines
@@ -58,7 +62,8 @@ fn report_table(page: &str, name: &str, file: &Path) -> anyhow::Result<Vec<Strin
         inner.split('|').map(|c| c.trim().to_string()).collect()
     };
     let header = cells(lines[start]);
-    let keep: Vec<usize> = (0..header.len()).filter(|&i| !is_timing(&header[i])).collect();
+    let keep: Vec<usize> =
+        (0..header.len()).filter(|&i| timings || !is_timing(&header[i])).collect();
     Ok(lines[start..end]
         .iter()
         .map(|l| {
@@ -70,9 +75,9 @@ fn report_table(page: &str, name: &str, file: &Path) -> anyhow::Result<Vec<Strin
         .collect())
 }
 
-/// The file with every table block replaced from `report`; and the blocks whose content
-/// changed and are checked.
-fn regenerate(text: &str, report: &Path) -> anyhow::Result<(String, Vec<String>)> {
+/// The file with every table block replaced from `report` (and `bench/NAME` blocks from
+/// `bench`); and the blocks whose content changed and are checked.
+fn regenerate(text: &str, report: &Path, bench: &Path) -> anyhow::Result<(String, Vec<String>)> {
     let mut out = String::with_capacity(text.len());
     let mut changed = Vec::new();
     let mut lines = text.lines().peekable();
@@ -88,10 +93,14 @@ fn regenerate(text: &str, report: &Path) -> anyhow::Result<(String, Vec<String>)
         let (experiment, name) = target
             .split_once('/')
             .with_context(|| format!("table marker '{target}' is not EXPERIMENT/NAME"))?;
-        let page_path = report.join(experiment).join("report.md");
-        let page = std::fs::read_to_string(&page_path).with_context(|| {
-            format!("{}: cannot read (run `neuromotor reproduce` first)", page_path.display())
-        })?;
+        let recorded = experiment == "bench";
+        let (page_path, how) = if recorded {
+            (bench.join("report.md"), "bench/all.sh")
+        } else {
+            (report.join(experiment).join("report.md"), "neuromotor reproduce")
+        };
+        let page = std::fs::read_to_string(&page_path)
+            .with_context(|| format!("{}: cannot read (run `{how}` first)", page_path.display()))?;
         let mut old = Vec::new();
         loop {
             match lines.next() {
@@ -100,7 +109,7 @@ fn regenerate(text: &str, report: &Path) -> anyhow::Result<(String, Vec<String>)
                 None => bail!("the table block {target} has no closing {CLOSE}"),
             }
         }
-        let table = match report_table(&page, name, &page_path) {
+        let table = match report_table(&page, name, &page_path, recorded) {
             Ok(t) => t,
             // An unchecked table may depend on data this run did not have (the report says
             // why): the block keeps what it holds.
@@ -126,7 +135,8 @@ fn regenerate(text: &str, report: &Path) -> anyhow::Result<(String, Vec<String>)
 pub(crate) fn run(a: ReadmeArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&a.file)
         .with_context(|| format!("{}: cannot read", a.file.display()))?;
-    let (new, changed) = regenerate(&text, &a.report)?;
+    let bench = a.file.parent().unwrap_or(Path::new("")).join("bench/results");
+    let (new, changed) = regenerate(&text, &a.report, &bench)?;
     if a.check {
         if !changed.is_empty() {
             bail!(
@@ -162,19 +172,41 @@ mod tests {
         )
         .unwrap();
         let readme = "x\n<!-- table exp/t -->\n| old |\n<!-- /table -->\ny\n<!-- table exp/t unchecked -->\n<!-- /table -->\n";
-        let (out, changed) = regenerate(readme, dir.path()).unwrap();
+        let (out, changed) = regenerate(readme, dir.path(), dir.path()).unwrap();
         assert_eq!(changed, vec!["exp/t"], "only the checked block counts as changed");
         assert_eq!(
             out,
             "x\n<!-- table exp/t -->\n| a | b |\n| --- | --- |\n| 1 | 2 |\n<!-- /table -->\ny\n<!-- table exp/t unchecked -->\n| a | b |\n| --- | --- |\n| 1 | 2 |\n<!-- /table -->\n"
         );
-        let (again, changed) = regenerate(&out, dir.path()).unwrap();
+        let (again, changed) = regenerate(&out, dir.path(), dir.path()).unwrap();
         assert!(changed.is_empty() && again == out, "regenerating is idempotent");
-        assert!(regenerate("<!-- table exp/none -->\n<!-- /table -->\n", dir.path()).is_err());
+        assert!(regenerate("<!-- table exp/none -->\n<!-- /table -->\n", dir.path(), dir.path())
+            .is_err());
         let kept = "<!-- table exp/none unchecked -->\n| kept |\n<!-- /table -->\n";
-        let (out, changed) = regenerate(kept, dir.path()).unwrap();
+        let (out, changed) = regenerate(kept, dir.path(), dir.path()).unwrap();
         assert!(out == kept && changed.is_empty(), "missing and unchecked: kept as it is");
-        assert!(regenerate("<!-- table exp/t -->\n| a |\n", dir.path()).is_err(), "unclosed");
+        assert!(
+            regenerate("<!-- table exp/t -->\n| a |\n", dir.path(), dir.path()).is_err(),
+            "unclosed"
+        );
+        // One changed number, same shape: changed.
+        let edited = again.replacen("| 1 | 2 |", "| 1 | 3 |", 1);
+        assert_ne!(edited, again);
+        let (_, changed) = regenerate(&edited, dir.path(), dir.path()).unwrap();
+        assert_eq!(changed, vec!["exp/t"], "a hand-edited number is caught");
         assert!(is_timing("predict (µs/row)") && is_timing("fit (s)") && !is_timing("held-out E"));
+        // A bench block comes from the recorded run, its timing columns kept.
+        let bench = dir.path().join("bench");
+        std::fs::create_dir_all(&bench).unwrap();
+        std::fs::write(
+            bench.join("report.md"),
+            "| work | ours (s) |\n|---|---|\n| rnea | 4e-7 |\n\n([peers.csv](peers.csv))\n",
+        )
+        .unwrap();
+        let (out, changed) =
+            regenerate("<!-- table bench/peers -->\n<!-- /table -->\n", dir.path(), &bench)
+                .unwrap();
+        assert_eq!(out, "<!-- table bench/peers -->\n| work | ours (s) |\n| --- | --- |\n| rnea | 4e-7 |\n<!-- /table -->\n");
+        assert_eq!(changed, vec!["bench/peers"]);
     }
 }

@@ -1,0 +1,114 @@
+"""Gathers bench/all.sh's run into one table: the peer comparisons' rows (BENCH_ROWS, written
+by record.py) and the criterion medians of the benches this run wrote, with the machine, date
+and commit. Writes all.json, peers.csv, criterion.csv, machine.csv and report.md (Markdown
+tables in the report's form, each followed by its CSV link, which `neuromotor readme` copies
+into the README).
+
+    python3 bench/collect.py OUT CRITERION_DIR START_EPOCH QUICK
+"""
+import csv
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+
+
+def human(seconds):
+    """A time with its unit, three significant digits."""
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6), ("ns", 1e-9)):
+        if seconds >= scale or unit == "ns":
+            v = seconds / scale
+            return f"{v:.3g} {unit}" if v < 1000 else f"{v:,.0f} {unit}"
+    return str(seconds)
+
+
+def cpu():
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def criterion(root, since):
+    out = []
+    for d, _, files in os.walk(root):
+        if os.path.basename(d) != "new" or "estimates.json" not in files:
+            continue
+        est = os.path.join(d, "estimates.json")
+        if os.path.getmtime(est) < since:
+            continue  # left from an earlier run
+        with open(os.path.join(d, "benchmark.json")) as f:
+            bid = json.load(f)["full_id"]
+        with open(est) as f:
+            median = json.load(f)["median"]["point_estimate"] * 1e-9
+        out.append({"id": bid, "median_s": median})
+    return sorted(out, key=lambda r: r["id"])
+
+
+def table(name, caption, columns, rows):
+    lines = [f"*{caption}*", "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines) + f"\n\n([{name}.csv]({name}.csv))\n"
+
+
+def write_csv(path, columns, rows):
+    with open(path + ".tmp", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        w.writerows(rows)
+    os.replace(path + ".tmp", path)
+
+
+def main():
+    out, crit_dir, start, quick = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4] == "1"
+    peers = [json.loads(l) for l in open(os.path.join(out, "rows.jsonl")) if l.strip()]
+    crit = criterion(crit_dir, start)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    machine = {
+        "cpu": cpu(),
+        "cores": os.cpu_count(),
+        "system": f"{platform.system()} {platform.release()}",
+        "date": datetime.date.today().isoformat(),
+        "commit": commit,
+        "run": "bench/all.sh --quick" if quick else "bench/all.sh",
+        "minutes": round((time.time() - start) / 60, 1),
+    }
+    with open(os.path.join(out, "all.json.tmp"), "w") as f:
+        json.dump({"machine": machine, "peers": peers, "criterion": crit}, f, indent=1)
+    os.replace(os.path.join(out, "all.json.tmp"), os.path.join(out, "all.json"))
+    mcols = ["machine", "cores", "system", "date", "commit", "run", "minutes"]
+    mrow = [machine["cpu"], machine["cores"], machine["system"], machine["date"], machine["commit"],
+            f"`{machine['run']}`", machine["minutes"]]
+    pcols = ["work", "ours", "peer", "peer's", "ratio", "goal", "met", "note"]
+    prow = [[p["work"], human(p["ours_s"]), p["peer"], human(p["peer_s"]), f"{p['ratio']:.3g} ({p['ratio_is']})",
+             p["goal"], "met" if p["met"] else "**not met**", p["note"]] for p in peers]
+    ccols = ["benchmark", "median"]
+    crow = [[c["id"], human(c["median_s"])] for c in crit]
+    write_csv(os.path.join(out, "machine.csv"), mcols, [mrow])
+    write_csv(os.path.join(out, "peers.csv"), ["work", "ours_s", "peer", "peer_s", "ratio", "ratio_is", "goal", "met", "note"],
+              [[p[k] for k in ("work", "ours_s", "peer", "peer_s", "ratio", "ratio_is", "goal", "met", "note")] for p in peers])
+    write_csv(os.path.join(out, "criterion.csv"), ["benchmark", "median_s"], [[c["id"], c["median_s"]] for c in crit])
+    met = sum(p["met"] for p in peers)
+    md = "\n".join([
+        "# neuromotor performance",
+        "",
+        f"Written by `{machine['run']}`; {met} of {len(peers)} peer goals met. Every figure was measured on the machine "
+        "below in this run; timings vary by about ±15 % from run to run.",
+        "",
+        table("machine", "Where and when", mcols, [mrow]),
+        table("peers", "Against peers, side by side in one run (one core each)", pcols, prow),
+        table("criterion", "Criterion benches (median; `cargo bench`)", ccols, crow),
+    ])
+    with open(os.path.join(out, "report.md.tmp"), "w") as f:
+        f.write(md)
+    os.replace(os.path.join(out, "report.md.tmp"), os.path.join(out, "report.md"))
+    print(md)
+
+
+main()
