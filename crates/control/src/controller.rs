@@ -166,6 +166,11 @@ pub struct Pid {
     pos: usize,
     sum: Vec<f64>,
     terms: TermBuf,
+    /// The last finite reading of each joint (NaN before the first).
+    held_q: Vec<f64>,
+    held_qd: Vec<f64>,
+    /// Whether a reading of the last tick was not finite and its last finite value was used.
+    holding: bool,
 }
 
 impl Pid {
@@ -206,9 +211,19 @@ impl Pid {
             pos: 0,
             sum: vec![0.0; n],
             terms: TermBuf::new(n),
+            held_q: vec![f64::NAN; n],
+            held_qd: vec![f64::NAN; n],
+            holding: false,
             n,
             g,
         })
+    }
+
+    /// Whether a reading of the last tick was not finite (NaN from a failed sensor, say) and
+    /// the joint's last finite reading was used in its place. Learning controllers built on
+    /// this one learn nothing from such a tick.
+    pub fn holding(&self) -> bool {
+        self.holding
     }
 
     /// The gains.
@@ -238,9 +253,23 @@ impl Controller for Pid {
     ) -> Result<()> {
         check(self.n, m, r, tau)?;
         let w = self.g.window;
+        self.holding = false;
         for j in 0..self.n {
-            let e = r.q[j] - m.q[j];
-            let ed = r.qd[j] - m.qd[j];
+            // A non-finite reading (a sensor fault) is replaced by the joint's last finite one;
+            // before any, the error is not finite and the joint gets no torque.
+            let mut hold = |v: f64, last: &mut f64| {
+                if v.is_finite() {
+                    *last = v;
+                    v
+                } else {
+                    self.holding = true;
+                    *last
+                }
+            };
+            let q = hold(m.q[j], &mut self.held_q[j]);
+            let qd = hold(m.qd[j], &mut self.held_qd[j]);
+            let e = r.q[j] - q;
+            let ed = r.qd[j] - qd;
             let slot = j * w + self.pos;
             let ei = if e.is_finite() { e * dt } else { 0.0 };
             self.sum[j] += ei - self.hist[slot];
@@ -267,6 +296,8 @@ impl Controller for Pid {
         self.sum.iter_mut().for_each(|s| *s = 0.0);
         self.pos = 0;
         self.terms.clear();
+        self.held_q.iter_mut().chain(&mut self.held_qd).for_each(|v| *v = f64::NAN);
+        self.holding = false;
     }
 
     fn terms(&self) -> Terms<'_> {

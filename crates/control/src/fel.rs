@@ -313,7 +313,11 @@ impl Controller for Fel {
             self.terms.network[j] = tn;
             self.terms.total[j] = tau[j];
             // Learn from this cycle: toward τ̂ = τ_net + s, i.e. dL/dy = −s.
-            if net_on && !self.status.frozen && lr > 0.0 && self.status.diverged.is_none() {
+            // Nothing is learnt from a tick whose reading was replaced by a held one: the
+            // feedback then teaches about the held reading, not the arm.
+            let held = self.pid.holding();
+            if net_on && !held && !self.status.frozen && lr > 0.0 && self.status.diverged.is_none()
+            {
                 let g = &mut self.grads[j];
                 g.iter_mut().for_each(|v| *v = 0.0);
                 self.nets[j].backward(&mut self.ws[j], &[-self.teach[j]], g)?;

@@ -34,8 +34,8 @@ pub use inputs::{
     newton_xu_features, regressor_features, two_link_features, Feature, FeatureEvaluator,
 };
 pub use sim::{
-    run_callback, run_realtime, run_realtime_with, simulate, Clock, Log, RealtimeStats, RobotState,
-    RunConfig, RunResult, Torques, WallClock,
+    run_callback, run_realtime, run_realtime_watched, run_realtime_with, simulate, Clock, Log,
+    RealtimeStats, RobotState, RunConfig, RunResult, SafeStop, Torques, WallClock, Watchdog,
 };
 pub use trajectory::{
     Cycloid, Endpoints, JointBox, Moves, PolarEndpoints, PolarWorkspace, RandomMoves, Sequence,

@@ -179,12 +179,46 @@ pub fn simulate(
 /// What a real-time run measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RealtimeStats {
-    /// Ticks run.
+    /// Ticks run (the watchdog's stop ticks not included).
     pub ticks: usize,
     /// Ticks whose work ended after their deadline.
     pub missed: usize,
     /// Largest lateness, s.
     pub worst_lateness: f64,
+    /// RMS of how late each tick started after its slot `k · dt` began (the wake-up jitter),
+    /// s.
+    pub start_jitter_rms: f64,
+    /// The largest such start delay, s.
+    pub start_jitter_max: f64,
+    /// The tick at which the watchdog stopped the arm, if it did.
+    pub watchdog: Option<usize>,
+    /// Ticks of the watchdog's safe stop.
+    pub stop_ticks: usize,
+}
+
+/// How the watchdog stops the arm.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SafeStop {
+    /// Zero torque on every joint, from the tripping tick on: the drives are off (an arm with
+    /// holding brakes engages them; one without falls under gravity).
+    ZeroTorque,
+    /// A damping brake: `τᵢ = −dᵢ q̇ᵢ` on the measured velocities until every joint turns
+    /// slower than 0.01 rad/s (at most 2 s), then zero torque.
+    Brake {
+        /// Damping per joint, N·m·s/rad.
+        damping: Vec<f64>,
+    },
+}
+
+/// A watchdog on the real-time loop: when a tick's work ends more than `bound` after its
+/// deadline (a stalled controller, a blocked thread), the loop stops calling the controller
+/// and stops the arm as `stop` says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Watchdog {
+    /// Overrun past a deadline that trips the watchdog.
+    pub bound: Duration,
+    /// What it then does.
+    pub stop: SafeStop,
 }
 
 /// The time source of [`run_realtime_with`]: the wall clock in use, a simulated one in tests.
@@ -238,26 +272,99 @@ pub fn run_realtime_with(
     cfg: &RunConfig,
     clock: &mut dyn Clock,
 ) -> Result<RealtimeStats> {
+    run_realtime_watched(plant, controller, trajectory, cfg, clock, None)
+}
+
+/// As [`run_realtime_with`], with a watchdog: when a tick's work ends more than
+/// `watchdog.bound` past its deadline, the run stops calling the controller, stops the arm
+/// by `watchdog.stop` (ticks paced as before) and returns, the tripping tick in
+/// [`RealtimeStats::watchdog`].
+///
+/// # Errors
+/// Mismatched sizes; a brake with the wrong number of joints; the controller's and plant's.
+pub fn run_realtime_watched(
+    plant: &mut dyn Plant,
+    controller: &mut dyn Controller,
+    trajectory: &mut dyn Trajectory,
+    cfg: &RunConfig,
+    clock: &mut dyn Clock,
+    watchdog: Option<&Watchdog>,
+) -> Result<RealtimeStats> {
     let mut lp = Loop::new(plant, controller, trajectory, cfg)?;
+    if let Some(Watchdog { stop: SafeStop::Brake { damping }, .. }) = watchdog {
+        if damping.len() != plant.dof() || damping.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
+            return Err(config(
+                "watchdog.damping",
+                format!("needs {} finite values ≥ 0", plant.dof()),
+            ));
+        }
+    }
     let ticks = (cfg.duration / cfg.dt).round() as usize;
     let period = Duration::from_secs_f64(cfg.dt);
-    let mut stats = RealtimeStats { ticks: 0, missed: 0, worst_lateness: 0.0 };
-    for k in 0..ticks {
-        let more = lp.control(plant, controller, trajectory, k as f64 * cfg.dt, cfg.dt)?;
-        plant.step(&lp.tau, cfg.dt)?;
-        stats.ticks += 1;
+    let mut stats = RealtimeStats {
+        ticks: 0,
+        missed: 0,
+        worst_lateness: 0.0,
+        start_jitter_rms: 0.0,
+        start_jitter_max: 0.0,
+        watchdog: None,
+        stop_ticks: 0,
+    };
+    let mut sum_sq = 0.0;
+    // Sleeps until the end of slot `k`, counting a miss when already past it.
+    let pace = |k: usize, stats: &mut RealtimeStats, clock: &mut dyn Clock| -> Duration {
         let deadline = period * (k as u32 + 1);
         let now = clock.elapsed();
         if now > deadline {
             stats.missed += 1;
             stats.worst_lateness = stats.worst_lateness.max((now - deadline).as_secs_f64());
+            now - deadline
         } else {
             clock.sleep(deadline - now);
+            Duration::ZERO
+        }
+    };
+    let mut k = 0;
+    while k < ticks {
+        let late = clock.elapsed().saturating_sub(period * k as u32).as_secs_f64();
+        sum_sq += late * late;
+        stats.start_jitter_max = stats.start_jitter_max.max(late);
+        let more = lp.control(plant, controller, trajectory, k as f64 * cfg.dt, cfg.dt)?;
+        plant.step(&lp.tau, cfg.dt)?;
+        stats.ticks += 1;
+        let over = pace(k, &mut stats, clock);
+        k += 1;
+        if let Some(w) = watchdog.filter(|w| over > w.bound) {
+            stats.watchdog = Some(k - 1);
+            // The safe stop: no controller from here on.
+            let max_stop = (2.0 / cfg.dt).ceil() as usize;
+            for _ in 0..max_stop {
+                match &w.stop {
+                    SafeStop::ZeroTorque => lp.tau.iter_mut().for_each(|t| *t = 0.0),
+                    SafeStop::Brake { damping } => {
+                        lp.sensors.measure(plant.q(), plant.qd(), cfg.dt, &mut lp.qm, &mut lp.qdm);
+                        for ((t, d), v) in lp.tau.iter_mut().zip(damping).zip(&lp.qdm) {
+                            *t = if v.is_finite() { -d * v } else { 0.0 };
+                        }
+                    }
+                }
+                plant.step(&lp.tau, cfg.dt)?;
+                stats.stop_ticks += 1;
+                pace(k, &mut stats, clock);
+                k += 1;
+                let moving = plant.qd().iter().any(|v| v.abs() >= 0.01);
+                if matches!(w.stop, SafeStop::ZeroTorque) || !moving {
+                    break;
+                }
+            }
+            lp.tau.iter_mut().for_each(|t| *t = 0.0);
+            break;
         }
         if !more {
             break;
         }
     }
+    stats.start_jitter_rms = (sum_sq / stats.ticks.max(1) as f64).sqrt();
     Ok(stats)
 }
 

@@ -306,36 +306,139 @@ fn realtime_and_callback_runners_run_their_ticks() {
     let cfg = RunConfig { dt: 0.01, duration: 0.2, sensors: SensorConfig::default(), log: false };
     let s = run_realtime(&mut tsuji_plant(), &mut pd, &mut seq, &cfg).unwrap();
     assert_eq!(s.ticks, 20);
-    // Pacing, on a simulated clock: 2 ms of work per 10 ms tick, and one 25 ms stall at
-    // tick 5. Tick 5 ends at 77 ms (deadline 60: 17 ms late), tick 6 at 79 (9 late), tick 7
-    // at 81 (1 late); tick 8 ends at 83, before its deadline 90, and the loop sleeps again.
+    // Pacing, on a simulated clock: the controller's work takes 2 ms per 10 ms tick, and
+    // 27 ms at tick 5 (a stall). Tick 5 ends at 77 ms (deadline 60: 17 ms late), tick 6 at 79
+    // (9 late), tick 7 at 81 (1 late); tick 8 ends at 83, before its deadline 90, and the
+    // loop sleeps again.
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Arc;
+    use std::time::Duration;
+    /// Simulated time, shared by the clock and the controller's work (ns).
+    #[derive(Debug, Clone, Default)]
+    struct Shared(Arc<AtomicU64>);
+    impl Shared {
+        fn get(&self) -> Duration {
+            Duration::from_nanos(self.0.load(Ordering::Relaxed))
+        }
+        fn set(&self, d: Duration) {
+            self.0.store(d.as_nanos() as u64, Ordering::Relaxed);
+        }
+    }
     struct Simulated {
-        t: std::time::Duration,
-        tick: usize,
-        slept: Vec<std::time::Duration>,
+        t: Shared,
+        slept: Vec<Duration>,
     }
     impl Clock for Simulated {
-        fn elapsed(&mut self) -> std::time::Duration {
-            let ms = if self.tick == 5 { 27 } else { 2 };
-            self.tick += 1;
-            self.t += std::time::Duration::from_millis(ms);
-            self.t
+        fn elapsed(&mut self) -> Duration {
+            self.t.get()
         }
-        fn sleep(&mut self, d: std::time::Duration) {
+        fn sleep(&mut self, d: Duration) {
             self.slept.push(d);
-            self.t += d;
+            self.t.set(self.t.get() + d);
         }
     }
-    let mut clock = Simulated { t: Default::default(), tick: 0, slept: vec![] };
-    let mut seq =
+    /// A controller whose work advances the simulated clock.
+    #[derive(Debug)]
+    struct Slow<'a> {
+        inner: &'a mut Pid,
+        t: Shared,
+        tick: usize,
+        stall: (usize, u64),
+    }
+    impl Controller for Slow<'_> {
+        fn dof(&self) -> usize {
+            self.inner.dof()
+        }
+        fn control(
+            &mut self,
+            m: &State<'_>,
+            r: &Reference<'_>,
+            dt: f64,
+            tau: &mut [f64],
+        ) -> neuromotor_control::Result<()> {
+            let ms = if self.tick == self.stall.0 { self.stall.1 } else { 2 };
+            self.tick += 1;
+            self.t.set(self.t.get() + Duration::from_millis(ms));
+            self.inner.control(m, r, dt, tau)
+        }
+        fn reset(&mut self) {}
+        fn terms(&self) -> Terms<'_> {
+            self.inner.terms()
+        }
+    }
+    let seq0 =
         Sequence::new(vec![Cycloid::between(&[0.0, 0.5], &[0.2, 0.4], &[2.0, 2.0]).unwrap()], 1.0);
-    let s = run_realtime_with(&mut tsuji_plant(), &mut pd, &mut seq, &cfg, &mut clock).unwrap();
+    let t = Shared::default();
+    let mut clock = Simulated { t: t.clone(), slept: vec![] };
+    let mut slow = Slow { inner: &mut pd, t: t.clone(), tick: 0, stall: (5, 27) };
+    let s = run_realtime_with(&mut tsuji_plant(), &mut slow, &mut seq0.clone(), &cfg, &mut clock)
+        .unwrap();
     assert_eq!((s.ticks, s.missed), (20, 3), "{s:?}");
     assert!((s.worst_lateness - 0.017).abs() < 1e-9, "{s:?}");
     assert_eq!(clock.slept.len(), 17, "every tick on time sleeps to its deadline");
-    assert_eq!(clock.slept[0], std::time::Duration::from_millis(8));
-    assert_eq!(clock.slept[5], std::time::Duration::from_millis(7), "tick 8: 83 → 90 ms");
-    assert_eq!(clock.t, std::time::Duration::from_millis(200), "the run ends on the grid");
+    assert_eq!(clock.slept[0], Duration::from_millis(8));
+    assert_eq!(clock.slept[5], Duration::from_millis(7), "tick 8: 83 → 90 ms");
+    assert_eq!(t.get(), Duration::from_millis(200), "the run ends on the grid");
+    // Ticks 6 and 7 start 17 and 9 ms into their slots, tick 8 1 ms: the start jitter.
+    assert!((s.start_jitter_max - 0.017).abs() < 1e-9, "{s:?}");
+    let rms = ((0.017f64.powi(2) + 0.009f64.powi(2) + 0.001f64.powi(2)) / 20.0).sqrt();
+    assert!((s.start_jitter_rms - rms).abs() < 1e-9, "{s:?}");
+    assert_eq!(s.watchdog, None);
+    // With a watchdog of 10 ms the 17 ms overrun at tick 5 trips it: the controller is not
+    // called again, and the brake stops the arm (it was moving) within 2 s of ticks.
+    let t = Shared::default();
+    let mut clock = Simulated { t: t.clone(), slept: vec![] };
+    let mut slow = Slow { inner: &mut pd, t: t.clone(), tick: 0, stall: (5, 27) };
+    let mut plant = tsuji_plant();
+    plant.reset(&[0.0, 0.5], &[1.5, -1.0]).unwrap();
+    let long = RunConfig { duration: 5.0, ..cfg };
+    let brake = Watchdog {
+        bound: Duration::from_millis(10),
+        stop: SafeStop::Brake { damping: vec![5.0, 2.0] },
+    };
+    let s = run_realtime_watched(
+        &mut plant,
+        &mut slow,
+        &mut seq0.clone(),
+        &long,
+        &mut clock,
+        Some(&brake),
+    )
+    .unwrap();
+    assert_eq!(s.watchdog, Some(5), "{s:?}");
+    assert_eq!(slow.tick, 6, "no controller call after the tripping tick");
+    assert!(s.stop_ticks > 1 && s.stop_ticks <= 200, "{s:?}");
+    assert!(
+        plant.qd().iter().all(|v| v.abs() < 0.01),
+        "the brake stopped the arm: {:?}",
+        plant.qd()
+    );
+    // Zero torque: one stop tick, then the run returns.
+    let t = Shared::default();
+    let mut clock = Simulated { t: t.clone(), slept: vec![] };
+    let mut slow = Slow { inner: &mut pd, t: t.clone(), tick: 0, stall: (3, 40) };
+    let zero = Watchdog { bound: Duration::from_millis(10), stop: SafeStop::ZeroTorque };
+    let s = run_realtime_watched(
+        &mut tsuji_plant(),
+        &mut slow,
+        &mut seq0.clone(),
+        &long,
+        &mut clock,
+        Some(&zero),
+    )
+    .unwrap();
+    assert_eq!((s.watchdog, s.stop_ticks, s.ticks), (Some(3), 1, 4), "{s:?}");
+    let bad =
+        Watchdog { bound: Duration::from_millis(10), stop: SafeStop::Brake { damping: vec![1.0] } };
+    let e = run_realtime_watched(
+        &mut tsuji_plant(),
+        &mut pd,
+        &mut seq0.clone(),
+        &long,
+        &mut clock,
+        Some(&bad),
+    );
+    assert!(e.unwrap_err().to_string().contains("watchdog.damping"));
     let mut plant = tsuji_plant();
     let mut times = vec![];
     let n = run_callback(&mut plant, &cfg, |state, dt| {

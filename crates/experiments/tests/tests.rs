@@ -313,8 +313,10 @@ mod inverse_dynamics {
 /// Report sentences are computed: a perturbed result changes them.
 mod computed_text {
     use neuromotor_experiments::newton_xu::calibrated::Calibrated;
+    use neuromotor_experiments::newton_xu::faults::FaultRun;
     use neuromotor_experiments::newton_xu::{
-        calibrated_text, findings_text, ControllerRun, NewtonXuResults, RigidResults, Sm2Setup,
+        calibrated_text, faults_text, findings_text, ControllerRun, NewtonXuResults, RigidResults,
+        Sm2Setup,
     };
 
     fn run(label: &str, mse: f64, diverged: bool, speed: f64) -> ControllerRun {
@@ -361,7 +363,45 @@ mod computed_text {
                     .map(|(l, m)| ControllerRun { mse: m.to_vec(), ..run(l, 0.0, false, speed) })
                     .collect(),
             },
+            faults: ["sensor NaN", "spike"]
+                .iter()
+                .map(|f| FaultRun {
+                    fault: f.to_string(),
+                    duration: 1.0,
+                    finite: true,
+                    max_torque_share: 0.5,
+                    guard_tripped: false,
+                    peak_deviation: 0.02,
+                    recovery: Some(1.5),
+                    tracking_ratio: 1.01,
+                })
+                .collect(),
         }
+    }
+
+    #[test]
+    fn the_faults_sentence_follows_the_runs() {
+        let mut r = results(0.1, true, 500.0, 5.0);
+        let t = faults_text(&r);
+        assert!(
+            t.contains("Under 2 faults every torque sent stayed finite and within its limit"),
+            "{t}"
+        );
+        assert!(
+            t.contains("the divergence guard did not trip")
+                && t.contains("after every fault the arm came back"),
+            "{t}"
+        );
+        r.faults[1].guard_tripped = true;
+        r.faults[0].max_torque_share = 1.2;
+        r.faults[0].recovery = None;
+        let t = faults_text(&r);
+        assert!(t.contains("left its limits or was not finite under: sensor NaN"), "{t}");
+        assert!(t.contains("the divergence guard tripped under: spike"), "{t}");
+        assert!(
+            t.contains("did not come back within 0.01 rad of the fault-free run after: sensor NaN"),
+            "{t}"
+        );
     }
 
     #[test]

@@ -1,6 +1,5 @@
 //! `neuromotor som motion-map`: train the motion map of a 2-link arm.
 
-use anyhow::Context as _;
 use neuromotor_robot::load_urdf;
 use neuromotor_som::motion::{self, MotionSampler};
 use neuromotor_som::{metrics, Connectivity};
@@ -19,7 +18,9 @@ pub(crate) fn run(a: SomArgs) -> anyhow::Result<()> {
     let som = motion::train(&mut sampler, size, trials, motion::Start::Random, seed, |_, _| {})?;
     let mut trng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(3));
     let test: Vec<f64> = (0..4000).flat_map(|_| sampler.sample(&mut trng)).collect();
-    som.save(&out).with_context(|| format!("writing {}", out.display()))?;
+    // The CLI's one atomic writer (staging, flush, rename, directory flush), as for every
+    // other file it writes.
+    crate::output::write_atomic(&out, som.to_json()?.as_bytes())?;
     println!(
         "trained a {}×{} motion map of '{}' over {trials} trials: quantization error {:.4}, topographic error {:.4}; wrote {}",
         size.0,

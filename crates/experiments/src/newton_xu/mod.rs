@@ -4,6 +4,9 @@
 //! the rigid, fast Tsuji–Ito arm at 1 kHz.
 
 pub mod calibrated;
+pub mod faults;
+pub mod soak;
+use faults::{FAULT_AT, RUN};
 
 use std::f64::consts::PI;
 
@@ -403,6 +406,9 @@ pub struct NewtonXuResults {
     pub four_controller_wall: f64,
     /// The variant calibrated on the paper's PD row.
     pub calibrated: calibrated::Calibrated,
+    /// Faults injected into the trained Experiment I loop.
+    #[serde(default)]
+    pub faults: Vec<faults::FaultRun>,
 }
 
 /// Runs the experiment.
@@ -434,7 +440,8 @@ pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
     ctx.progress.advance(1);
     let four_controller_wall = runs.iter().take(4).map(|r| r.wall_time).sum();
     let calibrated = calibrated::calibrate_in(&setup, ctx.seed, ctx.scale.pick(3, 1))?;
-    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated })
+    let faults = faults::faults(&setup, ctx.seed, setup.train_time)?;
+    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated, faults })
 }
 
 fn total(v: &[f64]) -> f64 {
@@ -465,7 +472,86 @@ pub fn report(r: &NewtonXuResults) -> Report {
             Section { heading: "Learning curves".into(), blocks: vec![Block::Figure(curves(r)), Block::Table(speed(r))] },
             Section { heading: "Fig. 9: tracking on the test sequence".into(), blocks: sec_fig },
             Section { heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(), blocks: vec![Block::Text(rigid_text(r)), Block::Table(rigid_table(r))] },
+            Section { heading: "Faults in the loop".into(), blocks: vec![Block::Text(faults_text(r)), Block::Table(faults_table(r))] },
         ],
+    }
+}
+
+/// What the fault runs show, computed from them.
+pub fn faults_text(r: &NewtonXuResults) -> String {
+    let f = &r.faults;
+    let bad: Vec<&str> = f
+        .iter()
+        .filter(|x| !x.finite || x.max_torque_share > 1.0 + 1e-12)
+        .map(|x| x.fault.as_str())
+        .collect();
+    let tripped: Vec<&str> =
+        f.iter().filter(|x| x.guard_tripped).map(|x| x.fault.as_str()).collect();
+    let unrecovered: Vec<&str> =
+        f.iter().filter(|x| x.recovery.is_none()).map(|x| x.fault.as_str()).collect();
+    let limits = if bad.is_empty() {
+        "every torque sent stayed finite and within its limit".to_string()
+    } else {
+        format!("the torque left its limits or was not finite under: {}", bad.join("; "))
+    };
+    let guard = if tripped.is_empty() {
+        "the divergence guard did not trip (readings that are not finite are replaced by the last finite one, and \
+         nothing is learnt from such a tick)"
+            .to_string()
+    } else {
+        format!(
+            "the divergence guard tripped under: {} (learning frozen, PID alone from then on)",
+            tripped.join("; ")
+        )
+    };
+    let back = if unrecovered.is_empty() {
+        "after every fault the arm came back within 0.01 rad of the fault-free run".to_string()
+    } else {
+        format!(
+            "the arm did not come back within 0.01 rad of the fault-free run after: {}",
+            unrecovered.join("; ")
+        )
+    };
+    format!(
+        "Experiment I trained for {:.0} s, then each fault injected {FAULT_AT:.0} s into a {RUN:.0} s copy of the trained loop and \
+         compared tick by tick with the same copy without it (same trajectory and sensor noise). Under {} faults {limits}; \
+         {guard}; {back}.",
+        r.setup.train_time,
+        f.len()
+    )
+}
+
+fn faults_table(r: &NewtonXuResults) -> Table {
+    let opt = |v: Option<f64>| v.map_or(Cell::text("not within the run"), |x| Cell::Num(x, 3));
+    Table {
+        name: "faults".into(),
+        caption: "Faults in the trained Experiment I loop".into(),
+        columns: vec![
+            "fault".into(),
+            "lasts, s".into(),
+            "torque finite".into(),
+            "largest torque / limit".into(),
+            "guard tripped".into(),
+            "peak deviation (rad)".into(),
+            "back within 0.01 rad after, s".into(),
+            "tracking RMS, last 10 s (× fault-free)".into(),
+        ],
+        rows: r
+            .faults
+            .iter()
+            .map(|x| {
+                vec![
+                    Cell::text(&x.fault),
+                    Cell::Num(x.duration, 3),
+                    Cell::text(if x.finite { "yes" } else { "**no**" }),
+                    Cell::Num(x.max_torque_share, 3),
+                    Cell::text(if x.guard_tripped { "yes" } else { "no" }),
+                    Cell::Num(x.peak_deviation, 3),
+                    opt(x.recovery),
+                    Cell::Num(x.tracking_ratio, 3),
+                ]
+            })
+            .collect(),
     }
 }
 

@@ -74,7 +74,15 @@ pub struct Log {
 pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<Log> {
     let handle =
         std::fs::File::open(path).map_err(|e| log_error(path, 0, format!("cannot open: {e}")))?;
-    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).flexible(true).from_reader(handle);
+    read_csv_from(handle, path, opts)
+}
+
+/// [`read_csv`] from any reader; `path` names it in errors.
+///
+/// # Errors
+/// Those of [`read_csv`], a read error included.
+pub fn read_csv_from(reader: impl std::io::Read, path: &Path, opts: &ReadOptions) -> Result<Log> {
+    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).flexible(true).from_reader(reader);
     let header: Vec<String> = rdr
         .headers()
         .map_err(|e| log_error(path, 1, format!("cannot read the header: {e}")))?

@@ -188,7 +188,16 @@ fn visit(
             }
         }
         if movable && !sel.locked.contains_key(jn) {
-            let mut j = joint(jn, uj, &scan.joints[jn], scan, src)?;
+            // Present: the tree has checked every joint against the scan.
+            let Some(xj) = scan.joints.get(jn) else {
+                return Err(src.urdf(
+                    0,
+                    "joint",
+                    jn,
+                    "is not found where the XML was scanned".into(),
+                ));
+            };
+            let mut j = joint(jn, uj, xj, scan, src)?;
             j.origin = pose * iso(&uj.origin);
             let k = b.joints.len();
             b.joints.push(j);

@@ -30,7 +30,16 @@ impl<'a> Tree<'a> {
         let mut children: HashMap<&str, Vec<&str>> = HashMap::new();
         let mut parent_joint: HashMap<&str, &str> = HashMap::new();
         for j in &robot.joints {
-            let xj = &scan.joints[&j.name];
+            // Our line-numbering pass and urdf-rs must see the same joints; where they do not
+            // (markup one of them reads differently), the file is refused rather than guessed.
+            let Some(xj) = scan.joints.get(&j.name) else {
+                return Err(src.urdf(
+                    0,
+                    "joint",
+                    &j.name,
+                    "is not found where the XML was scanned (an escaped or malformed name?)".into(),
+                ));
+            };
             for l in [&j.parent.link, &j.child.link] {
                 if !links.contains_key(l.as_str()) {
                     return Err(src.urdf(

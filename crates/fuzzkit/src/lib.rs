@@ -1,0 +1,154 @@
+//! # neuromotor-fuzzkit
+//!
+//! Every parser that reads a user's file or option, as one entry point taking arbitrary
+//! bytes: the URDF loader, the log CSV reader, every model file kind of `fit`, a network's
+//! spec and weights, a map file, and the option mini-languages of `--split`, `--columns` and
+//! `--filter`. Each entry point must return — an error is fine, a panic, a hang or a
+//! non-finite result from accepted input is a finding. The cargo-fuzz targets of `fuzz/` call
+//! them, and so does this crate's stable proptest (`tests/smoke.rs`, part of the test suite),
+//! with arbitrary bytes and with mutations of the seeds of [`seeds`].
+//!
+//! ```
+//! // A torn URDF is rejected with an error, not a panic.
+//! neuromotor_fuzzkit::urdf(b"<robot name=\"r\"><link name=\"a\"/><joint name=\"j\" type=\"revolute\">");
+//! for (target, inputs) in neuromotor_fuzzkit::seeds() {
+//!     for input in &inputs {
+//!         (target.run)(input);
+//!     }
+//! }
+//! ```
+
+use std::path::Path;
+
+use neuromotor_invdyn::log::{read_csv_from, ColumnMap, Derivative, ReadOptions, Split};
+
+/// The largest input an entry point looks at (larger inputs are cut, as libFuzzer's
+/// `-max_len` would).
+pub const MAX_LEN: usize = 64 * 1024;
+
+fn text(data: &[u8]) -> Option<&str> {
+    std::str::from_utf8(&data[..data.len().min(MAX_LEN)]).ok()
+}
+
+/// Panics when a value an accepted input produced is not finite (a finding).
+fn finite(what: &str, v: &[f64]) {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        panic!("{what}: accepted input gave a non-finite value at {i}: {}", v[i]);
+    }
+}
+
+/// The URDF loader: parse with the default options; for an accepted arm of at most 16
+/// joints, RNEA, the mass matrix and ABA at q = 0 must succeed with finite values or fail with
+/// an error.
+pub fn urdf(data: &[u8]) {
+    use neuromotor_robot::{aba, mass_matrix, parse_urdf, rnea, UrdfOptions, Workspace};
+    let Some(t) = text(data) else { return };
+    let Ok(chain) = parse_urdf(t, "fuzz.urdf", &UrdfOptions::default()) else { return };
+    let n = chain.dof();
+    if n == 0 || n > 16 {
+        return;
+    }
+    let mut ws = Workspace::new(&chain);
+    let g = neuromotor_robot::nalgebra::Vector3::new(0.0, 0.0, -9.81);
+    let z = vec![0.0; n];
+    let (mut tau, mut acc) = (vec![0.0; n], vec![0.0; n]);
+    let mut m = neuromotor_robot::nalgebra::DMatrix::zeros(n, n);
+    if rnea(&chain, &mut ws, &z, &z, &z, &g, &mut tau).is_ok() {
+        finite("rnea", &tau);
+    }
+    if mass_matrix(&chain, &mut ws, &z, &mut m).is_ok() {
+        finite("mass matrix", m.as_slice());
+    }
+    if aba(&chain, &mut ws, &z, &z, &tau, &g, &mut acc).is_ok() {
+        finite("aba", &acc);
+    }
+}
+
+/// The log CSV reader of `fit` and `predict`, with the default columns, and again with a
+/// sample period so that missing velocities and accelerations are derived.
+pub fn log_csv(data: &[u8]) {
+    let data = &data[..data.len().min(MAX_LEN)];
+    for opts in [ReadOptions::default(), ReadOptions { dt: Some(0.01), ..ReadOptions::default() }] {
+        if let Ok(log) = read_csv_from(data, Path::new("fuzz.csv"), &opts) {
+            finite("log inputs", &log.samples.x);
+            finite("log targets", &log.samples.y);
+        }
+    }
+}
+
+/// A model of `fit` (every kind: preorganized, features, linear and mean, GP) from JSON; an
+/// accepted model must predict a row of zeros with finite values or fail with an error.
+pub fn model(data: &[u8]) {
+    let Some(t) = text(data) else { return };
+    let Ok(m) = serde_json::from_str::<neuromotor_invdyn::Model>(t) else { return };
+    let n = m.dof();
+    if n == 0 || n > 64 {
+        return;
+    }
+    if let Ok(y) = m.predict(&vec![0.0; 3 * n]) {
+        finite("model prediction", &y);
+    }
+}
+
+/// A network file (spec and weights) as `Network::from_json` reads it, then one forward pass.
+pub fn network(data: &[u8]) {
+    let Some(t) = text(data) else { return };
+    let Ok(net) = neuromotor_nn::Network::from_json(t, "fuzz.json", &[]) else { return };
+    if net.n_inputs() > 4096 || net.n_outputs() > 4096 {
+        return;
+    }
+    let mut ws = net.workspace();
+    let mut y = vec![0.0; net.n_outputs()];
+    if net.forward(&mut ws, &vec![0.0; net.n_inputs()], &mut y).is_ok() {
+        finite("network output", &y);
+    }
+}
+
+/// A map file as `Som::from_json` reads it, then a winner search.
+pub fn som_map(data: &[u8]) {
+    let Some(t) = text(data) else { return };
+    let Ok(som) = neuromotor_som::Som::from_json(t, "fuzz.json") else { return };
+    if som.len() > 0 && som.dim() <= 4096 {
+        let w = som.winner(&vec![0.0; som.dim()]);
+        assert!(w < som.len(), "winner {w} of {} neurons", som.len());
+    }
+}
+
+/// The option mini-languages of `fit`: `--split`, `--columns`, `--filter`, each given every
+/// line of the input.
+pub fn options(data: &[u8]) {
+    let Some(t) = text(data) else { return };
+    for line in t.lines().take(64) {
+        let _ = line.parse::<Split>();
+        let _ = line.parse::<ColumnMap>();
+        let _ = line.parse::<Derivative>();
+    }
+}
+
+/// One fuzz target: its name (as in `fuzz/fuzz_targets/`) and entry point.
+#[derive(Clone, Copy)]
+pub struct Target {
+    /// Name of the cargo-fuzz target.
+    pub name: &'static str,
+    /// The entry point.
+    pub run: fn(&[u8]),
+}
+
+impl std::fmt::Debug for Target {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name)
+    }
+}
+
+/// Every target.
+pub const TARGETS: [Target; 6] = [
+    Target { name: "urdf", run: urdf },
+    Target { name: "log_csv", run: log_csv },
+    Target { name: "model", run: model },
+    Target { name: "network", run: network },
+    Target { name: "som_map", run: som_map },
+    Target { name: "options", run: options },
+];
+
+mod seeds;
+pub use seeds::seeds;

@@ -1,0 +1,164 @@
+//! Seed inputs for every target, made from real files and real writers: the makers' URDFs of
+//! the robot crate's tests and every built-in arm exported, small logs in the shapes `fit`
+//! reads, models written by every method of `fit`, a network file and a map file as the
+//! library saves them, and the documented option strings.
+
+use neuromotor_invdyn::compare::{evaluate, Method, Settings};
+use neuromotor_invdyn::{
+    Coulomb, FeatureSpec, GpSpec, OptimizerKind, ResidualSpec, Samples, Stopping, Terms, TrainSpec,
+};
+use neuromotor_nn::{Activation, Init, Network, NetworkBuilder, Source};
+use neuromotor_som::{Lattice, Som};
+
+use crate::{Target, TARGETS};
+
+macro_rules! urdf_file {
+    ($f:literal) => {
+        include_str!(concat!("../../robot/tests/data/urdf/", $f))
+    };
+}
+
+const URDFS: [&str; 6] = [
+    urdf_file!("panda.urdf"),
+    urdf_file!("ur5_gripper.urdf"),
+    urdf_file!("kinova.urdf"),
+    urdf_file!("xarm7.urdf"),
+    urdf_file!("z1.urdf"),
+    urdf_file!("ur5e_robotiq_2f85.urdf"),
+];
+
+/// A 2-joint log of `rows` rows: q, q̇, q̈ and τ of a smooth motion, `with` naming which
+/// column groups are present, and an optional trajectory column.
+fn log(rows: usize, with_velocities: bool, trajectory: bool) -> String {
+    let mut head = vec!["q1", "q2"];
+    if with_velocities {
+        head.extend(["qd1", "qd2", "qdd1", "qdd2"]);
+    }
+    head.extend(["tau1", "tau2"]);
+    if trajectory {
+        head.push("trajectory");
+    }
+    let mut s = head.join(",") + "\n";
+    for r in 0..rows {
+        let t = r as f64 * 0.01;
+        let (q1, q2) = ((1.3 * t).sin(), 0.5 * (0.7 * t).cos());
+        let mut row = vec![q1, q2];
+        if with_velocities {
+            row.extend([1.3 * (1.3 * t).cos(), -0.35 * (0.7 * t).sin()]);
+            row.extend([-1.69 * q1, -0.49 * q2]);
+        }
+        row.extend([2.0 * q1 + 0.3 * q2.sin(), 0.5 * q2 - 0.1 * q1]);
+        let mut line = row.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(",");
+        if trajectory {
+            line.push_str(&format!(",{}", r / (rows / 3).max(1)));
+        }
+        s.push_str(&line);
+        s.push('\n');
+    }
+    s
+}
+
+/// Samples of a smooth 2-joint function for fitting the seed models.
+fn samples(rows: usize, phase: f64) -> Samples {
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for r in 0..rows {
+        let t = r as f64 * 0.05 + phase;
+        let v = [
+            t.sin(),
+            (0.7 * t).cos(),
+            t.cos(),
+            -0.7 * (0.7 * t).sin(),
+            -t.sin(),
+            -0.49 * (0.7 * t).cos(),
+        ];
+        x.extend(v);
+        y.extend([2.0 * v[0] + v[4] * v[1].cos(), 0.5 * v[5] + 0.3 * v[2]]);
+    }
+    Samples { dof: 2, outputs: 2, x, y }
+}
+
+fn settings() -> Settings {
+    Settings {
+        layer: None,
+        terms: Terms { coulomb: Coulomb::Tanh { smoothing: 0.01 }, ..Terms::default() },
+        generic_basis: None,
+        residual: ResidualSpec { hidden: vec![4], activation: Activation::Tanh },
+        train: TrainSpec {
+            optimizer: OptimizerKind::Adam { lr: 3e-3 },
+            iterations: 5,
+            stopping: Stopping::HeldOut { patience: 5 },
+            train_known: false,
+            seed: 1,
+        },
+        features: FeatureSpec { features: 8, length_scale: 0.0, ridge: 1e-3, seed: 1 },
+        gp: GpSpec { iterations: 3, seed: 1, ..GpSpec::default() },
+    }
+}
+
+/// Every model kind `fit` writes, as JSON.
+fn models() -> Vec<String> {
+    let (fit, val, test) = (samples(40, 0.0), samples(10, 2.0), samples(10, 3.0));
+    let s = settings();
+    [
+        Method::Mean,
+        Method::Linear,
+        Method::Known,
+        Method::Mlp,
+        Method::Preorganized,
+        Method::Features,
+        Method::Gp,
+    ]
+    .iter()
+    .filter_map(|&m| evaluate(m, &s, &fit, Some(&val), &test).ok())
+    .filter_map(|o| serde_json::to_string(&o.model).ok())
+    .collect()
+}
+
+fn network() -> Option<String> {
+    let mut b = NetworkBuilder::new(3);
+    let h = b.dense(&[Source::AllInputs], 4, Activation::Tanh);
+    b.with_bias(h);
+    let o = b.dense(&[Source::Node(h)], 1, Activation::Linear);
+    b.output(Source::Node(o));
+    Network::new(&b.build(), Init::Xavier, 1).ok()?.to_json().ok()
+}
+
+fn map() -> Option<String> {
+    let lattice = Lattice::grid(3, 3).ok()?;
+    let init = neuromotor_som::Init::Random { low: 0.0, high: 1.0 };
+    Som::new(lattice, 2, &init, None, 1).ok()?.to_json().ok()
+}
+
+/// Each target with its seed inputs.
+pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
+    let bytes = |v: Vec<String>| v.into_iter().map(String::into_bytes).collect::<Vec<_>>();
+    TARGETS
+        .iter()
+        .map(|&t| {
+            let inputs = match t.name {
+                "urdf" => bytes(
+                    URDFS
+                        .iter()
+                        .map(|s| s.to_string())
+                        .chain(
+                            neuromotor_robot::models::all()
+                                .iter()
+                                .map(|m| neuromotor_robot::to_urdf(&m.chain)),
+                        )
+                        .collect(),
+                ),
+                "log_csv" => {
+                    bytes(vec![log(30, true, false), log(30, false, false), log(30, true, true)])
+                }
+                "model" => bytes(models()),
+                "network" => bytes(network().into_iter().collect()),
+                "som_map" => bytes(map().into_iter().collect()),
+                _ => bytes(vec![
+                    "blocks:0.7\ntrajectory-column:trajectory\ncentral\nsavgol:9:3\n".into(),
+                    "q=pos*;qd=vel*;qdd=acc*;tau=effort*\nq=q1,q2;tau=tau1,tau2\n".into(),
+                ]),
+            };
+            (t, inputs)
+        })
+        .collect()
+}
