@@ -22,7 +22,7 @@ fn run(seconds: f64) -> Result<neuromotor_control::RealtimeStats, Box<dyn std::e
         RigidArm::new(m.chain, PlantConfig { gravity: m.gravity, ..PlantConfig::default() })?;
     plant.reset(&[0.0, 0.5], &[0.0; 2])?;
     let mut pd = Pid::new(PidGains::pd(&[60.0, 20.0], &[4.0, 1.5]))?;
-    let moves: Vec<Cycloid> = (0..(seconds / 2.0).ceil() as usize)
+    let moves: Vec<Cycloid> = (0..(seconds / 1.0).ceil() as usize)
         .map(|k| {
             let s = if k % 2 == 0 { 1.0 } else { -1.0 };
             Cycloid::between(&[-0.5 * s, 0.5 + 0.3 * s], &[0.5 * s, 0.5 - 0.3 * s], &[1.5, 1.5])
