@@ -474,4 +474,27 @@ mod tests {
         assert_eq!(size("20x30").unwrap(), (20, 30));
         assert!(size("0x3").is_err());
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 512, ..Default::default() })]
+
+        /// Every option mini-language of the CLI answers any text with a value or an error,
+        /// never a panic: arbitrary strings, and strings made of the languages' own pieces.
+        #[test]
+        fn option_values_never_panic(
+            text in ".{0,40}",
+            pieces in proptest::collection::vec(
+                proptest::sample::select(vec![
+                    "0", "1.5", "-2", "1e308", "nan", "inf", ",", ":", "x", "circle", "box",
+                    "tanh", "sign", "auto", "=", " ", "20", "0x", "all", "rigid-body", "", "1e-400",
+                ]),
+                0..8,
+            ),
+        ) {
+            for s in [text.as_str(), pieces.concat().as_str()] {
+                let _ = (vec3(s), pair(s), positive(s), fraction(s), count(s), lock(s), size(s));
+                let _ = (experiment(s), obstacle(s), coulomb(s), length_scale(s), arm(s));
+            }
+        }
+    }
 }

@@ -147,3 +147,41 @@ pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
     out.flush()?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+        /// The states CSV reader of `dynamics` answers any file with rows or an error naming
+        /// the file, never a panic; rows it accepts are finite and of an allowed width.
+        #[test]
+        fn any_states_file_is_rows_or_an_error(
+            cells in proptest::collection::vec(
+                proptest::sample::select(vec!["0.5", "-1", "1e308", "nan", "x", "", " 2 ", "\"", "3,"]),
+                0..40,
+            ),
+            width in 1usize..8,
+            junk in proptest::collection::vec(any::<u8>(), 0..200),
+        ) {
+            let dir = tempfile::tempdir().unwrap();
+            let mut text = (0..width).map(|i| format!("c{i}")).collect::<Vec<_>>().join(",") + "\n";
+            for row in cells.chunks(width) {
+                text.push_str(&row.join(","));
+                text.push('\n');
+            }
+            for (k, bytes) in [text.into_bytes(), junk].iter().enumerate() {
+                let p = dir.path().join(format!("{k}.csv"));
+                std::fs::write(&p, bytes).unwrap();
+                match super::read_rows(&p, &[3, 6]) {
+                    Ok(rows) => {
+                        prop_assert!(rows.iter().all(|r| (r.len() == 3 || r.len() == 6) && r.iter().all(|v| v.is_finite())));
+                    }
+                    Err(e) => prop_assert!(e.to_string().contains(&format!("{k}.csv")), "{e}"),
+                }
+            }
+        }
+    }
+}

@@ -508,3 +508,74 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    //! `read_model` under arbitrary bytes and mutated real model files (the CLI's side of the
+    //! fuzzing; the library's parsers are fuzzed through `neuromotor-fuzzkit`).
+    use proptest::prelude::*;
+
+    use super::{read_model, ModelFile, FORMAT, VERSION};
+    use neuromotor_invdyn::log::ReadOptions;
+    use neuromotor_invdyn::{Model, Samples, TrainingRange};
+
+    /// A model file of each model kind fuzzkit's seeds hold, as `fit` would write it.
+    fn files() -> Vec<String> {
+        let seeds = neuromotor_fuzzkit::seeds();
+        let models = &seeds.iter().find(|(t, _)| t.name == "model").unwrap().1;
+        let x: Vec<f64> = (0..60).map(|i| (i as f64 * 0.37).sin()).collect();
+        let range =
+            TrainingRange::of(&Samples { dof: 2, outputs: 2, x, y: vec![0.0; 20] }).unwrap();
+        models
+            .iter()
+            .map(|m| {
+                let model: Model = serde_json::from_slice(m).unwrap();
+                let f = ModelFile {
+                    format: FORMAT.into(),
+                    version: VERSION,
+                    dof: 2,
+                    outputs: 2,
+                    method: "seed".into(),
+                    read: ReadOptions::default(),
+                    range: range.clone(),
+                    model,
+                };
+                serde_json::to_string(&f).unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn real_model_files_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        for (k, text) in files().iter().enumerate() {
+            let p = dir.path().join(format!("{k}.json"));
+            std::fs::write(&p, text).unwrap();
+            read_model(&p).unwrap();
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+        #[test]
+        fn mutated_model_files_are_errors_or_models(
+            pick in any::<prop::sample::Index>(),
+            edits in proptest::collection::vec((0.0..1.0f64, any::<u8>()), 1..8),
+            junk in proptest::collection::vec(any::<u8>(), 0..256),
+        ) {
+            let dir = tempfile::tempdir().unwrap();
+            let all = files();
+            let mut bytes = pick.get(&all).clone().into_bytes();
+            for (at, b) in edits {
+                let i = ((at * bytes.len() as f64) as usize).min(bytes.len() - 1);
+                bytes[i] = b;
+            }
+            for (k, input) in [bytes, junk].iter().enumerate() {
+                let p = dir.path().join(format!("{k}.json"));
+                std::fs::write(&p, input).unwrap();
+                let _ = read_model(&p);
+            }
+        }
+    }
+}
