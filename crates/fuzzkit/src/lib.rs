@@ -108,7 +108,7 @@ pub fn network(data: &[u8]) {
 pub fn som_map(data: &[u8]) {
     let Some(t) = text(data) else { return };
     let Ok(som) = neuromotor_som::Som::from_json(t, "fuzz.json") else { return };
-    if som.len() > 0 && som.dim() <= 4096 {
+    if !som.is_empty() && som.dim() <= 4096 {
         let w = som.winner(&vec![0.0; som.dim()]);
         assert!(w < som.len(), "winner {w} of {} neurons", som.len());
     }
