@@ -18,6 +18,15 @@ pub(crate) fn read_rows(
 ) -> anyhow::Result<Vec<Vec<f64>>> {
     let file =
         std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    read_rows_from(file, path, allowed)
+}
+
+/// [`read_rows`] from any reader; `path` names it in errors.
+pub(crate) fn read_rows_from(
+    file: impl std::io::Read,
+    path: &std::path::Path,
+    allowed: &[usize],
+) -> anyhow::Result<Vec<Vec<f64>>> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)

@@ -11,8 +11,8 @@ use anyhow::{bail, Context as _};
 use neuromotor_invdyn::compare::{evaluate, Method, Outcome, Settings};
 use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
 use neuromotor_invdyn::{
-    Coulomb, Extrapolation, FeatureSpec, GpSpec, LayerSource, LayerSpec, Model, ResidualSpec,
-    Samples, Stopping, Terms, TrainSpec, TrainingRange, Tying,
+    Coulomb, Extrapolation, FeatureSpec, GpSpec, LayerSource, LayerSpec, Model, OptimizerKind,
+    ResidualSpec, Samples, Stopping, Terms, TrainSpec, TrainingRange, Tying,
 };
 use neuromotor_robot::{Chain, UrdfOptions};
 use serde::{Deserialize, Serialize};
@@ -412,8 +412,17 @@ fn parameter_table(model: &Model) -> Option<String> {
 fn read_model(path: &Path) -> anyhow::Result<ModelFile> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
+    model_of(&text, path)
+}
+
+/// [`read_model`] of text already read; `path` names it in errors.
+pub(crate) fn parse_model(text: &str, path: &Path) -> anyhow::Result<()> {
+    model_of(text, path).map(|_| ())
+}
+
+fn model_of(text: &str, path: &Path) -> anyhow::Result<ModelFile> {
     let head: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+        serde_json::from_str(text).with_context(|| format!("{}: not JSON", path.display()))?;
     let (format, version) = (
         head.get("format").and_then(|v| v.as_str()).unwrap_or(""),
         head.get("version").and_then(|v| v.as_u64()).unwrap_or(0),
@@ -509,40 +518,74 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Model files as `fit` writes them, one per method of a small fit of a smooth 2-joint
+/// function (the seeds of the model-file fuzz target and its tests).
+pub(crate) fn seed_files() -> Vec<String> {
+    let samples = |rows: usize, phase: f64| {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for r in 0..rows {
+            let t = r as f64 * 0.05 + phase;
+            let v = [
+                t.sin(),
+                (0.7 * t).cos(),
+                t.cos(),
+                -0.7 * (0.7 * t).sin(),
+                -t.sin(),
+                0.3 * t.cos(),
+            ];
+            x.extend(v);
+            y.extend([2.0 * v[0] + v[4] * v[1].cos(), 0.5 * v[5] + 0.3 * v[2]]);
+        }
+        Samples { dof: 2, outputs: 2, x, y }
+    };
+    let (fit, val, test) = (samples(40, 0.0), samples(10, 2.0), samples(10, 3.0));
+    let settings = Settings {
+        layer: None,
+        terms: Terms::default(),
+        generic_basis: None,
+        residual: ResidualSpec { hidden: vec![4], activation: neuromotor_nn::Activation::Tanh },
+        train: TrainSpec {
+            optimizer: OptimizerKind::Adam { lr: 3e-3 },
+            iterations: 5,
+            stopping: Stopping::HeldOut { patience: 5 },
+            train_known: false,
+            seed: 1,
+        },
+        features: FeatureSpec { features: 8, length_scale: 0.0, ridge: 1e-3, seed: 1 },
+        gp: GpSpec { iterations: 3, seed: 1, ..GpSpec::default() },
+    };
+    let Ok(range) = TrainingRange::of(&fit) else { return vec![] };
+    Method::FIT_ALL
+        .iter()
+        .filter_map(|&m| Some((m, evaluate(m, &settings, &fit, Some(&val), &test).ok()?)))
+        .filter_map(|(m, o)| {
+            serde_json::to_string(&ModelFile {
+                format: FORMAT.into(),
+                version: VERSION,
+                dof: 2,
+                outputs: 2,
+                method: m.name(false).into(),
+                read: ReadOptions::default(),
+                range: range.clone(),
+                model: o.model,
+            })
+            .ok()
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     //! `read_model` under arbitrary bytes and mutated real model files (the CLI's side of the
     //! fuzzing; the library's parsers are fuzzed through `neuromotor-fuzzkit`).
     use proptest::prelude::*;
 
-    use super::{read_model, ModelFile, FORMAT, VERSION};
-    use neuromotor_invdyn::log::ReadOptions;
-    use neuromotor_invdyn::{Model, Samples, TrainingRange};
+    use super::read_model;
 
-    /// A model file of each model kind fuzzkit's seeds hold, as `fit` would write it.
     fn files() -> Vec<String> {
-        let seeds = neuromotor_fuzzkit::seeds();
-        let models = &seeds.iter().find(|(t, _)| t.name == "model").unwrap().1;
-        let x: Vec<f64> = (0..60).map(|i| (i as f64 * 0.37).sin()).collect();
-        let range =
-            TrainingRange::of(&Samples { dof: 2, outputs: 2, x, y: vec![0.0; 20] }).unwrap();
-        models
-            .iter()
-            .map(|m| {
-                let model: Model = serde_json::from_slice(m).unwrap();
-                let f = ModelFile {
-                    format: FORMAT.into(),
-                    version: VERSION,
-                    dof: 2,
-                    outputs: 2,
-                    method: "seed".into(),
-                    read: ReadOptions::default(),
-                    range: range.clone(),
-                    model,
-                };
-                serde_json::to_string(&f).unwrap()
-            })
-            .collect()
+        let f = super::seed_files();
+        assert!(f.len() >= 6, "a model file of every kind");
+        f
     }
 
     #[test]

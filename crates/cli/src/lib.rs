@@ -1,0 +1,58 @@
+//! # neuromotor (the command line)
+//!
+//! The `neuromotor` tool — built-in arms, dynamics of any URDF arm, `fit` / `predict` on
+//! logs, maps and planning, and the reproduction of the papers' tables and figures as a report
+//! — as a library, so that the binary is one call and the CLI's own input parsers can be
+//! fuzzed ([`inputs`]).
+//!
+//! ```text
+//! neuromotor models                      # list the built-in arms
+//! neuromotor models export sm2 > sm2.urdf
+//! neuromotor dynamics --urdf arm.urdf --quantity rnea --input states.csv
+//! neuromotor reproduce                   # every experiment into ./report/
+//! ```
+//!
+//! ```
+//! // The option parsers answer any text with a value or an error.
+//! neuromotor_cli::inputs::option_values(b"circle:1,2,0.5\nbox:0,0,1\n20x20\n");
+//! neuromotor_cli::inputs::states_csv(b"q0,q1,q2\n0,0.5,nan\n");
+//! ```
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+mod args;
+mod commands;
+mod output;
+mod progress;
+mod render;
+mod values;
+
+pub mod inputs;
+
+/// Parses the process's arguments and runs the command; errors are printed to standard
+/// error and give a failing exit code.
+pub fn main() -> ExitCode {
+    let cli = args::Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: args::Cli) -> anyhow::Result<()> {
+    match cli.command {
+        args::Command::Models(a) => commands::models::run(a),
+        args::Command::Dynamics(a) => commands::dynamics::run(a),
+        args::Command::Reproduce(a) => commands::reproduce::run(a),
+        args::Command::Som(a) => commands::som::run(a),
+        args::Command::Plan(a) => commands::plan::run(a),
+        args::Command::Fit(a) => commands::fit::run(*a),
+        args::Command::Predict(a) => commands::fit::predict(a),
+        args::Command::Readme(a) => commands::readme::run(a),
+    }
+}
