@@ -44,6 +44,13 @@ step "MiniSom and somoclu"
 "$here/som/run.sh"
 step "scikit-learn: Gaussian process"
 ROWS=$gp_rows "$here/sklearn/gp.sh"
+step "reproduce, every experiment"
+cd "$root"
+cargo build --release -q -p neuromotor
+/usr/bin/time -f "%e %M" -o "$out/reproduce.time" ./target/release/neuromotor reproduce --out "$out/report-run" --quiet
+read -r secs kib <"$out/reproduce.time"
+rm -rf "$out/report-run" "$out/reproduce.time"
+PYTHONPATH="$here" python3 -c "from record import record; record('reproduce, every experiment, $(nproc) cores', $secs, 'target 60 s', 60.0, $secs / 60.0, 'ours / target', '≤ 1', $secs <= 60, 'peak memory $((kib / 1024)) MiB')"
 step "criterion benches"
 cd "$root"
 for b in neuromotor-robot:dynamics neuromotor-nn:network neuromotor-som:som neuromotor-control:control neuromotor-invdyn:invdyn; do

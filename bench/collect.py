@@ -69,6 +69,12 @@ def main():
     out, crit_dir, start, quick = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4] == "1"
     peers = [json.loads(l) for l in open(os.path.join(out, "rows.jsonl")) if l.strip()]
     crit = criterion(crit_dir, start)
+    # The whole loop tick against the paper's 25 Hz real time (goal ≥ 10,000×).
+    for c in crit:
+        if c["id"].startswith("loop_tick/"):
+            r = 0.04 / c["median_s"]
+            peers.append({"work": f"whole loop tick ({c['id']}, criterion)", "ours_s": c["median_s"], "peer": "real time (40 ms tick)",
+                          "peer_s": 0.04, "ratio": r, "ratio_is": "peer / ours", "goal": "≥ 10000", "met": r >= 10000, "note": ""})
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     machine = {
         "cpu": cpu(),

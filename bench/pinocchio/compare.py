@@ -23,7 +23,8 @@ for key in ("rnea", "aba", "mass"):
     if diff > 1e-8 * max(1.0, scale):
         print(f"MISMATCH in {key}", file=sys.stderr)
         sys.exit(1)
-goals = {"rnea": 0.6, "aba": 0.8, "crba": 0.6}
+# The goals of the performance issue: the speed class of code-generated dynamics.
+goals = {"rnea": 0.35, "aba": 0.35, "crba": 0.5}
 print(f"\n{ours['dof']}-DOF arm, {ours['states']} states, per call, minimum over repetitions, one core")
 print(f"{'algorithm':10s} {'neuromotor (ns)':>16s} {'pinocchio (ns)':>15s} {'ratio':>7s} {'goal':>6s}")
 for algo, goal in goals.items():

@@ -35,6 +35,8 @@ print(f"  {ours['flops']:.0f} flop per update; at the measured scalar rate of {o
 work = "on-line update, 5-13-20-1 tanh network, one sample, float64"
 record(work, ours["update_ns"] * 1e-9, f"PyTorch {theirs['version']} (CPU, 1 thread)", theirs["update_ns"] * 1e-9,
        ratio, "peer / ours", "≥ 50", ratio >= 50)
+record(work, ours["update_ns"] * 1e-9, "target 0.3 µs", 0.3e-6, ours["update_ns"] * 1e-9 / 0.3e-6, "ours / target", "≤ 1",
+       ours["update_ns"] <= 300)
 record(work, ours["update_ns"] * 1e-9, f"arithmetic floor ({ours['flops']:.0f} flop at {ours['scalar_flops_per_s'] / 1e9:.1f} Gflop/s)",
        ours["ideal_ns"] * 1e-9, ours["ratio_to_ideal"], "ours / peer", "≤ 3", ours["ratio_to_ideal"] <= 3)
 PY

@@ -461,3 +461,31 @@ fn realtime_and_callback_runners_run_their_ticks() {
     let e = run_callback(&mut tsuji_plant(), &cfg, |_, _| Torques::new(&[0.0])).unwrap_err();
     assert!(e.to_string().contains("1 torques for 2 joints"), "{e}");
 }
+
+#[test]
+fn a_reading_that_is_not_finite_is_held_and_teaches_nothing() {
+    // PID: a NaN reading of joint 0 is replaced by its last finite one.
+    let mut pid = Pid::new(PidGains::pd(&[10.0, 10.0], &[1.0, 1.0])).unwrap();
+    let r = Reference { q: &[1.0, 1.0], qd: &[0.0, 0.0], qdd: &[0.0, 0.0] };
+    let (mut good, mut held) = ([0.0; 2], [0.0; 2]);
+    pid.control(&st(&[0.2, 0.3], &[0.1, 0.0]), &r, 0.01, &mut good).unwrap();
+    assert!(!pid.holding());
+    pid.control(&st(&[f64::NAN, 0.3], &[f64::INFINITY, 0.0]), &r, 0.01, &mut held).unwrap();
+    assert!(pid.holding());
+    assert_eq!(held, good, "the held reading gives the torque of the last finite one");
+    // Feedback-error learning: the networks do not change on a held tick, and do on the next.
+    let mut f = tsuji_fel(0.5);
+    let (q, qd) = ([0.1, 0.6], [0.2, -0.1]);
+    let mut tau = [0.0; 2];
+    let r = Reference { q: &[0.3, 0.5], qd: &[0.5, -0.2], qdd: &[1.0, 0.5] };
+    f.control(&st(&q, &qd), &r, 0.001, &mut tau).unwrap();
+    let before: Vec<Vec<f64>> = f.networks().iter().map(|n| n.params().to_vec()).collect();
+    f.control(&st(&[f64::NAN, 0.6], &qd), &r, 0.001, &mut tau).unwrap();
+    assert!(tau.iter().all(|t| t.is_finite()), "{tau:?}");
+    let held: Vec<Vec<f64>> = f.networks().iter().map(|n| n.params().to_vec()).collect();
+    assert_eq!(held, before, "nothing learnt from a held reading");
+    assert_eq!(f.status().diverged, None, "a sensor fault is not a divergence");
+    f.control(&st(&q, &qd), &r, 0.001, &mut tau).unwrap();
+    let after: Vec<Vec<f64>> = f.networks().iter().map(|n| n.params().to_vec()).collect();
+    assert_ne!(after, before, "learning goes on with the next good reading");
+}

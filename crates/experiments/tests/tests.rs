@@ -487,3 +487,22 @@ mod computed_text {
         assert!(differs_text(&r).contains("generalizes no better"), "{}", differs_text(&r));
     }
 }
+
+#[test]
+fn faults_in_the_loop_keep_the_torque_finite_and_within_its_limits() {
+    use neuromotor_experiments::newton_xu::{faults::faults, Sm2Setup};
+    // 60 s of training (the report: 600 s), then every fault.
+    let runs = faults(&Sm2Setup::default(), 1, 60.0).unwrap();
+    assert_eq!(runs.len(), 8);
+    for r in &runs {
+        assert!(r.finite && r.max_torque_share <= 1.0 + 1e-12, "{r:?}");
+        assert!(r.tracking_ratio.is_finite() && r.peak_deviation.is_finite(), "{r:?}");
+    }
+    let by = |p: &str| runs.iter().find(|r| r.fault.starts_with(p)).unwrap();
+    // A NaN reading is held, not learnt from: the guard does not trip.
+    assert!(!by("sensor NaN").guard_tripped, "{:?}", by("sensor NaN"));
+    // Brief faults are recovered from: back on the fault-free run within seconds.
+    for f in ["spike", "stalled ticks", "encoder glitch"] {
+        assert!(by(f).recovery.is_some_and(|t| t < 10.0), "{:?}", by(f));
+    }
+}
