@@ -39,8 +39,8 @@ pub fn model_file(data: &[u8]) {
     let _ = commands::fit::parse_model(t, Path::new("fuzz.json"));
 }
 
-/// Seed inputs of the three targets: documented option strings, a states file, and a model
-/// file of every kind `fit` writes (built from `neuromotor-fuzzkit`-like small fits).
+/// Seed inputs of the option and states targets (the model-file target's seeds are the
+/// models of `neuromotor-fuzzkit` in [`model_file_of`]).
 pub fn seeds() -> Vec<(&'static str, Vec<Vec<u8>>)> {
     vec![
         (
@@ -48,6 +48,10 @@ pub fn seeds() -> Vec<(&'static str, Vec<Vec<u8>>)> {
             vec![b"circle:1.1,1.0,0.2\nbox:0.2,1.0,0.5,1.3\n0,0,-9.81\n20x20\ntanh:0.01\nsign\nauto\n3.5\n0.7\nsm2\nsayers\nall\njoint1=0.3\n".to_vec()],
         ),
         ("cli_states", vec![b"q0,q1,q2\n0.1,0.2,0.3\n-1,0,1e-3\n".to_vec(), b"a,b,c,d,e,f\n1,2,3,4,5,6\n".to_vec()]),
-        ("cli_model", commands::fit::seed_files().into_iter().map(String::into_bytes).collect()),
     ]
+}
+
+/// A model (as JSON) in the model file `fit` would write for it; `None` if it is not a model.
+pub fn model_file_of(model_json: &[u8]) -> Option<String> {
+    commands::fit::model_file_text(serde_json::from_slice(model_json).ok()?)
 }

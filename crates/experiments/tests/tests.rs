@@ -506,3 +506,15 @@ fn faults_in_the_loop_keep_the_torque_finite_and_within_its_limits() {
         assert!(by(f).recovery.is_some_and(|t| t < 10.0), "{:?}", by(f));
     }
 }
+
+#[test]
+fn real_arms_equal_pinocchio() {
+    // Eight makers' URDFs, full trees (the Panda's fingers, the Robotiq's mimics) and locked
+    // models: RNEA, the mass matrix and ABA against Pinocchio's tables, to 1e-9 relative.
+    let arms = dynamics::real_arms::compare().unwrap();
+    assert_eq!(arms.len(), 8);
+    for a in &arms {
+        assert!(a.states >= 12 && a.joints >= 6, "{a:?}");
+        assert!(a.rnea < 1e-9 && a.mass < 1e-9 && a.aba < 1e-9, "{a:?}");
+    }
+}

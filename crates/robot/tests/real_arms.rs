@@ -1,124 +1,16 @@
-//! Real arms' description files (crates/robot/tests/data/urdf, with their licences) against
-//! Pinocchio's truth tables (tests/data/pinocchio, from bench/pinocchio/truth.sh): RNEA, the
-//! mass matrix and ABA, for the full trees (the Panda's fingers included) and for a locked
-//! model, to 1e-9 relative.
+//! Real arms' description files (crates/robot/tests/data/urdf, with their licences): frames,
+//! Jacobians and tips of the trees with grippers. Their RNEA, mass matrix and ABA against
+//! Pinocchio's truth tables (tests/data/pinocchio, from bench/pinocchio/truth.sh) are compared
+//! by the `dynamics` experiment (`neuromotor_experiments::dynamics::real_arms`) and held to
+//! 1e-9 relative by its test.
 
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, Vector3};
 use neuromotor_robot::*;
-use serde_json::Value;
 
 fn data(p: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(p)
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
-}
-
-/// Largest difference relative to the truth's scale.
-fn rel(ours: &[f64], truth: &[f64]) -> f64 {
-    let scale = truth.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-    ours.iter().zip(truth).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale
-}
-
-fn check(table: &str) {
-    let t: Value = serde_json::from_str(
-        &std::fs::read_to_string(data(&format!("pinocchio/{table}.json"))).unwrap(),
-    )
-    .unwrap();
-    let lock: Vec<(String, f64)> = t["lock"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| (p[0].as_str().unwrap().to_string(), p[1].as_f64().unwrap()))
-        .collect();
-    let file = data(&format!("urdf/{}", t["file"].as_str().unwrap()));
-    let opt = UrdfOptions { lock, ..UrdfOptions::default() };
-    let (chain, _) = load_urdf_with_notes(&file, &opt).unwrap();
-    let names: Vec<&str> =
-        t["joints"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
-    assert_eq!(chain.dof(), names.len(), "{table}: joints");
-    // Pinocchio's joint k is our joint of[k].
-    let of: Vec<usize> = names
-        .iter()
-        .map(|n| chain.joints().iter().position(|j| j.name == *n).unwrap_or_else(|| panic!("{n}")))
-        .collect();
-    let n = chain.dof();
-    let ours = |v: &[f64]| {
-        let mut o = vec![0.0; n];
-        for (k, &i) in of.iter().enumerate() {
-            o[i] = v[k];
-        }
-        o
-    };
-    let theirs = |v: &[f64]| of.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let g = Vector3::new(0.0, 0.0, -9.81);
-    let mut ws = Workspace::new(&chain);
-    let (mut tau, mut acc, mut m) = (vec![0.0; n], vec![0.0; n], DMatrix::zeros(n, n));
-    let mut worst = [0.0f64; 3];
-    for s in t["states"].as_array().unwrap() {
-        let (q, qd, qdd, tin) = (
-            ours(&floats(&s["q"])),
-            ours(&floats(&s["qd"])),
-            ours(&floats(&s["qdd"])),
-            ours(&floats(&s["tau_in"])),
-        );
-        rnea(&chain, &mut ws, &q, &qd, &qdd, &g, &mut tau).unwrap();
-        worst[0] = worst[0].max(rel(&theirs(&tau), &floats(&s["rnea"])));
-        mass_matrix(&chain, &mut ws, &q, &mut m).unwrap();
-        let mt = floats(&s["mass"]);
-        let mm: Vec<f64> = (0..n * n).map(|e| m[(of[e / n], of[e % n])]).collect();
-        worst[1] = worst[1].max(rel(&mm, &mt));
-        aba(&chain, &mut ws, &q, &qd, &tin, &g, &mut acc).unwrap();
-        worst[2] = worst[2].max(rel(&theirs(&acc), &floats(&s["aba"])));
-    }
-    eprintln!(
-        "{table}: rnea / M / aba relative errors {:.1e} {:.1e} {:.1e}",
-        worst[0], worst[1], worst[2]
-    );
-    assert!(worst.iter().all(|w| *w < 1e-9), "{table}: rnea / M / aba relative errors {worst:?}");
-}
-
-#[test]
-fn panda_with_its_hand_equals_pinocchio() {
-    check("panda");
-}
-
-#[test]
-fn panda_with_locked_fingers_equals_pinocchio_s_reduced_model() {
-    check("panda_locked");
-}
-
-#[test]
-fn ur5_with_gripper_equals_pinocchio() {
-    check("ur5_gripper");
-}
-
-#[test]
-fn ur5e_with_a_robotiq_2f85_gripper_equals_pinocchio() {
-    check("ur5e_robotiq_2f85");
-}
-
-#[test]
-fn ur5e_with_the_robotiq_gripper_locked_equals_pinocchio_s_reduced_model() {
-    check("ur5e_robotiq_2f85_locked");
-}
-
-#[test]
-fn kinova_equals_pinocchio() {
-    check("kinova");
-}
-
-#[test]
-fn xarm7_equals_pinocchio() {
-    check("xarm7");
-}
-
-#[test]
-fn z1_equals_pinocchio() {
-    check("z1");
 }
 
 #[test]

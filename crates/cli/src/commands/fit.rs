@@ -11,8 +11,8 @@ use anyhow::{bail, Context as _};
 use neuromotor_invdyn::compare::{evaluate, Method, Outcome, Settings};
 use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
 use neuromotor_invdyn::{
-    Coulomb, Extrapolation, FeatureSpec, GpSpec, LayerSource, LayerSpec, Model, OptimizerKind,
-    ResidualSpec, Samples, Stopping, Terms, TrainSpec, TrainingRange, Tying,
+    Coulomb, Extrapolation, FeatureSpec, GpSpec, LayerSource, LayerSpec, Model, ResidualSpec,
+    Samples, Stopping, Terms, TrainSpec, TrainingRange, Tying,
 };
 use neuromotor_robot::{Chain, UrdfOptions};
 use serde::{Deserialize, Serialize};
@@ -518,60 +518,23 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Model files as `fit` writes them, one per method of a small fit of a smooth 2-joint
-/// function (the seeds of the model-file fuzz target and its tests).
-pub(crate) fn seed_files() -> Vec<String> {
-    let samples = |rows: usize, phase: f64| {
-        let (mut x, mut y) = (Vec::new(), Vec::new());
-        for r in 0..rows {
-            let t = r as f64 * 0.05 + phase;
-            let v = [
-                t.sin(),
-                (0.7 * t).cos(),
-                t.cos(),
-                -0.7 * (0.7 * t).sin(),
-                -t.sin(),
-                0.3 * t.cos(),
-            ];
-            x.extend(v);
-            y.extend([2.0 * v[0] + v[4] * v[1].cos(), 0.5 * v[5] + 0.3 * v[2]]);
-        }
-        Samples { dof: 2, outputs: 2, x, y }
+/// `model` in a model file as `fit` writes it (default reading, a training range over
+/// smooth made-up inputs): the seeds of the model-file fuzz target and its tests.
+pub(crate) fn model_file_text(model: Model) -> Option<String> {
+    let (dof, outputs) = (model.dof(), model.outputs());
+    let x: Vec<f64> = (0..20 * 3 * dof).map(|i| (i as f64 * 0.37).sin()).collect();
+    let range = TrainingRange::of(&Samples { dof, outputs, x, y: vec![0.0; 20 * outputs] }).ok()?;
+    let f = ModelFile {
+        format: FORMAT.into(),
+        version: VERSION,
+        dof,
+        outputs,
+        method: "seed".into(),
+        read: ReadOptions::default(),
+        range,
+        model,
     };
-    let (fit, val, test) = (samples(40, 0.0), samples(10, 2.0), samples(10, 3.0));
-    let settings = Settings {
-        layer: None,
-        terms: Terms::default(),
-        generic_basis: None,
-        residual: ResidualSpec { hidden: vec![4], activation: neuromotor_nn::Activation::Tanh },
-        train: TrainSpec {
-            optimizer: OptimizerKind::Adam { lr: 3e-3 },
-            iterations: 5,
-            stopping: Stopping::HeldOut { patience: 5 },
-            train_known: false,
-            seed: 1,
-        },
-        features: FeatureSpec { features: 8, length_scale: 0.0, ridge: 1e-3, seed: 1 },
-        gp: GpSpec { iterations: 3, seed: 1, ..GpSpec::default() },
-    };
-    let Ok(range) = TrainingRange::of(&fit) else { return vec![] };
-    Method::FIT_ALL
-        .iter()
-        .filter_map(|&m| Some((m, evaluate(m, &settings, &fit, Some(&val), &test).ok()?)))
-        .filter_map(|(m, o)| {
-            serde_json::to_string(&ModelFile {
-                format: FORMAT.into(),
-                version: VERSION,
-                dof: 2,
-                outputs: 2,
-                method: m.name(false).into(),
-                read: ReadOptions::default(),
-                range: range.clone(),
-                model: o.model,
-            })
-            .ok()
-        })
-        .collect()
+    serde_json::to_string(&f).ok()
 }
 
 #[cfg(test)]
@@ -582,8 +545,14 @@ mod tests {
 
     use super::read_model;
 
+    /// A model file of each kind `neuromotor-fuzzkit` writes a seed model of.
     fn files() -> Vec<String> {
-        let f = super::seed_files();
+        let seeds = neuromotor_fuzzkit::seeds();
+        let models = &seeds.iter().find(|(t, _)| t.name == "model").unwrap().1;
+        let f: Vec<String> = models
+            .iter()
+            .filter_map(|m| super::model_file_text(serde_json::from_slice(m).unwrap()))
+            .collect();
         assert!(f.len() >= 6, "a model file of every kind");
         f
     }

@@ -127,7 +127,13 @@ fn run(rig: &mut Rig, s: &Sm2Setup, duration: f64, fault: Fault) -> Result<Trace
     let weight = Vector3::new(0.0, 0.0, -9.81 * 2.0);
     let (mut qr, mut qdr, mut qddr) = ([0.0; 3], [0.0; 3], [0.0; 3]);
     let (mut qm, mut qdm, mut tau, mut frozen) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 6]);
-    let mut out = Trace { q: vec![], qr: vec![], finite: true, max_share: 0.0, tripped: false };
+    let mut out = Trace {
+        q: Vec::with_capacity(ticks),
+        qr: Vec::with_capacity(ticks),
+        finite: true,
+        max_share: 0.0,
+        tripped: false,
+    };
     for k in 0..ticks {
         let active = !matches!(fault, Fault::None) && k >= fault_at && k < fault_at + fault_ticks;
         rig.traj.sample(rig.t, &mut qr, &mut qdr, &mut qddr);
