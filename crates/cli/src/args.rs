@@ -36,6 +36,9 @@ pub(crate) enum Command {
     Fit(Box<FitArgs>),
     /// Predict torques with a fitted model.
     Predict(PredictArgs),
+    /// Camera-guided reaching (Martinez & Schulten): train a reacher in the simulated scene,
+    /// or run one on random targets.
+    Reach(ReachArgs),
     /// Regenerate (or check) the result tables of a Markdown file from a report.
     Readme(ReadmeArgs),
 }
@@ -232,6 +235,75 @@ pub(crate) enum SomAction {
         /// Output map file (JSON, written atomically).
         #[arg(long)]
         out: PathBuf,
+    },
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ReachArgs {
+    #[command(subcommand)]
+    pub(crate) action: ReachAction,
+}
+
+/// The scene's cameras, shared by both actions.
+#[derive(Debug, Clone, Args)]
+pub(crate) struct CameraArgs {
+    /// Gaussian pixel noise on every image coordinate (σ, px).
+    #[arg(long, default_value_t = 0.0, value_parser = values::non_negative)]
+    pub(crate) noise: f64,
+    /// Round image coordinates to whole pixels.
+    #[arg(long)]
+    pub(crate) quantize: bool,
+    /// How far the gripper's markers reach beyond a grasped target's ends (m); shorter
+    /// markers are hidden by the target more often.
+    #[arg(long, default_value_t = 0.06, value_parser = values::positive)]
+    pub(crate) marker_reach: f64,
+}
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum ReachAction {
+    /// Learn to reach from trials in the simulated scene and save the reacher (JSON).
+    Train {
+        /// Outer 3-D lattice over the target's image positions, as A,B,C.
+        #[arg(long, default_value = "6,6,4", value_parser = values::dims3)]
+        outer: [usize; 3],
+        /// Inner 2-D lattice per outer neuron over the target's image angles, as A,B.
+        #[arg(long, default_value = "4,4", value_parser = values::dims2)]
+        inner: [usize; 2],
+        /// Trials (each a coarse move and corrective moves).
+        #[arg(long, default_value_t = 2000)]
+        trials: usize,
+        /// Corrective moves per trial.
+        #[arg(long, default_value_t = 4)]
+        corrections: usize,
+        #[command(flatten)]
+        cameras: CameraArgs,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The reacher file to write (atomically).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Reach for random targets with a trained reacher; prints each reach's errors as CSV.
+    Run {
+        /// A reacher file (from `reach train` or `report/visuomotor/reacher.json`).
+        #[arg(long)]
+        model: PathBuf,
+        /// Targets.
+        #[arg(long, default_value_t = 20)]
+        targets: usize,
+        /// Corrective moves per reach.
+        #[arg(long, default_value_t = 6)]
+        moves: usize,
+        /// Blend the neighbours' expansions for the coarse move (σ in lattice units; 0: the
+        /// winner's own).
+        #[arg(long, default_value_t = 0.0, value_parser = values::non_negative)]
+        blend: f64,
+        #[command(flatten)]
+        cameras: CameraArgs,
+        /// Seed of the targets.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
     },
 }
 

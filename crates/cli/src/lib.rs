@@ -54,5 +54,6 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Fit(a) => commands::fit::run(*a),
         args::Command::Predict(a) => commands::fit::predict(a),
         args::Command::Readme(a) => commands::readme::run(a),
+        args::Command::Reach(a) => commands::reach::run(a),
     }
 }

@@ -90,6 +90,45 @@ pub(crate) fn positive(s: &str) -> Result<f64, ValueError> {
     }
 }
 
+/// A finite number ≥ 0.
+pub(crate) fn non_negative(s: &str) -> Result<f64, ValueError> {
+    let v = number(s)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(ValueError::Range { what: "must be ≥ 0", got: s.to_string() })
+    }
+}
+
+/// `N` comma-separated lattice extents, each 1 to 1000.
+fn extents<const N: usize>(s: &str, expected: &'static str) -> Result<[usize; N], ValueError> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != N {
+        return Err(ValueError::Form { expected, got: s.to_string() });
+    }
+    let mut v = [0; N];
+    for (o, p) in v.iter_mut().zip(parts) {
+        *o = p.trim().parse().map_err(|_| ValueError::NotANumber(p.to_string()))?;
+        if !(1..=1000).contains(o) {
+            return Err(ValueError::Range {
+                what: "every lattice extent must be 1 to 1000",
+                got: s.to_string(),
+            });
+        }
+    }
+    Ok(v)
+}
+
+/// A 3-D lattice `A,B,C`.
+pub(crate) fn dims3(s: &str) -> Result<[usize; 3], ValueError> {
+    extents::<3>(s, "three comma-separated lattice extents A,B,C")
+}
+
+/// A 2-D lattice `A,B`.
+pub(crate) fn dims2(s: &str) -> Result<[usize; 2], ValueError> {
+    extents::<2>(s, "two comma-separated lattice extents A,B")
+}
+
 /// A fraction strictly between 0 and 1.
 pub(crate) fn fraction(s: &str) -> Result<f64, ValueError> {
     let v = number(s)?;

@@ -690,3 +690,60 @@ fn issue_14_dynamics_that_overflow_are_an_error_naming_the_row_not_inf() {
     assert!(stderr(&o).contains("data row 2 gives a non-finite"), "{}", stderr(&o));
     assert!(stdout(&o).is_empty(), "nothing written on error");
 }
+
+#[test]
+fn reach_trains_a_reacher_runs_it_and_refuses_bad_input_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("reacher.json");
+    let m = model.to_str().unwrap();
+    let o = neuromotor(&[
+        "reach", "train", "--outer", "3,3,2", "--inner", "2,2", "--trials", "40", "--seed", "3",
+        "--out", m,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("40 trials"));
+    let o = neuromotor(&["reach", "run", "--model", m, "--targets", "4", "--noise", "0.1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(
+        lines[0],
+        "target,x,y,z,coarse_mm,final_mm,coarse_deg,final_deg,movements,lost_views,path_touches"
+    );
+    assert_eq!(lines.len(), 5, "{out}");
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), 11);
+        let final_mm: f64 = f[5].parse().unwrap();
+        assert!(final_mm.is_finite() && final_mm >= 0.0);
+    }
+    // The same seed gives the same reaches.
+    let again = neuromotor(&["reach", "run", "--model", m, "--targets", "4", "--noise", "0.1"]);
+    assert_eq!(again.stdout, o.stdout);
+    // Bad input: named, no panic, nothing written.
+    let bad = neuromotor(&[
+        "reach",
+        "train",
+        "--outer",
+        "3,0,2",
+        "--out",
+        dir.path().join("x.json").to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("--outer"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    assert!(!dir.path().join("x.json").exists());
+    let junk = dir.path().join("junk.json");
+    std::fs::write(&junk, "{\"format\":\"neuromotor-reacher\",\"version\":1,\"reacher\":{}}")
+        .unwrap();
+    let e = neuromotor(&["reach", "run", "--model", junk.to_str().unwrap()]);
+    assert!(!e.status.success());
+    let msg = String::from_utf8_lossy(&e.stderr);
+    assert!(msg.contains("junk.json") && msg.contains("reacher"), "{msg}");
+    assert!(!msg.contains("panicked"));
+    let neg = neuromotor(&["reach", "run", "--model", m, "--noise=-1"]);
+    assert!(String::from_utf8_lossy(&neg.stderr).contains("--noise"));
+}

@@ -24,6 +24,7 @@ pub mod sayers;
 pub mod tsuji_arm;
 pub mod tsuji_ito;
 pub mod tsuji_table1;
+pub mod visuomotor;
 
 pub use context::{Context, NoProgress, Outcome, Progress, Scale};
 pub use registry::{find, Entry, EXPERIMENTS};
@@ -48,6 +49,9 @@ pub enum ExperimentError {
     /// From the maps.
     #[error(transparent)]
     Som(#[from] neuromotor_som::SomError),
+    /// From camera-guided reaching.
+    #[error(transparent)]
+    Visuomotor(#[from] neuromotor_visuomotor::VisuomotorError),
     /// A data file an experiment reads is malformed (`line` 0: the file as a whole).
     #[error("{}{}: {message}", .file.display(), if *.line > 0 { format!(":{}", .line) } else { String::new() })]
     Data {

@@ -1,7 +1,9 @@
 //! The table of experiments the CLI lists and runs.
 
 use crate::context::{Context, Outcome};
-use crate::{dynamics, inverse_dynamics, newton_xu, sayers, tsuji_arm, tsuji_table1, Result};
+use crate::{
+    dynamics, inverse_dynamics, newton_xu, sayers, tsuji_arm, tsuji_table1, visuomotor, Result,
+};
 
 /// One registered experiment.
 #[derive(Debug, Clone, Copy)]
@@ -26,6 +28,7 @@ pub const EXPERIMENTS: &[Entry] = &[
     },
     Entry { name: newton_xu::NAME, title: newton_xu::TITLE, run: newton_xu::outcome },
     Entry { name: sayers::NAME, title: sayers::TITLE, run: sayers::outcome },
+    Entry { name: visuomotor::NAME, title: visuomotor::TITLE, run: visuomotor::outcome },
 ];
 
 /// The experiment called `name`.

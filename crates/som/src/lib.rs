@@ -23,15 +23,21 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod coarse;
 mod error;
+pub mod hierarchy;
 mod lattice;
+pub mod llm;
 mod map;
 pub mod metrics;
 pub mod motion;
 pub mod plan;
 mod schedule;
 
+pub use coarse::CoarseToFine;
 pub use error::{PlanError, Result, SomError};
+pub use hierarchy::Hierarchy;
 pub use lattice::{Connectivity, Lattice, LatticeKind};
+pub use llm::{Blend, LlmSchedule, LocalLinearMap};
 pub use map::{ComponentInit, Init, Order, Response, Som, MAP_FORMAT, MAP_VERSION};
 pub use schedule::{Neighbourhood, Schedule, Shape, TrainSchedule};

@@ -133,6 +133,28 @@ impl Neighbourhood {
     pub fn validate(&self, field: &str) -> Result<()> {
         self.size.validate(&format!("{field}.size"))
     }
+
+    /// The neighbourhood function `h(c, i)` at size `size` on `lattice` (1 at the winner, 0
+    /// outside the window), as [`Som::update`](crate::Som::update) weighs its updates.
+    pub fn weight(&self, lattice: &crate::Lattice, c: usize, i: usize, size: f64) -> f64 {
+        let radius = self.radius(size);
+        match self.shape {
+            Shape::Bubble => (lattice.steps(c, i) <= radius) as u8 as f64,
+            Shape::Gaussian if size <= 0.0 => (i == c) as u8 as f64,
+            Shape::Gaussian if lattice.steps(c, i) > radius => 0.0,
+            Shape::Gaussian => {
+                let d = lattice.distance(c, i);
+                (-d * d / (2.0 * size * size)).exp()
+            }
+            Shape::Triangle if size <= 0.0 => (i == c) as u8 as f64,
+            Shape::Triangle => (1.0 - lattice.distance(c, i) / size).max(0.0),
+        }
+    }
+
+    /// The window radius, in lattice steps, outside which the weight is 0 at size `size`.
+    pub fn reach(&self, size: f64) -> usize {
+        self.radius(size)
+    }
 }
 
 /// Gain and neighbourhood schedules of on-line training.

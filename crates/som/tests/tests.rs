@@ -496,3 +496,224 @@ fn issue_14_a_failed_save_leaves_no_temporary_file() {
     som.save(dir.path().join("ok.json")).unwrap();
     assert!(Som::load(dir.path().join("ok.json")).is_ok());
 }
+
+mod local_linear {
+    use super::*;
+
+    fn gauss(g: f64, s: Schedule) -> TrainSchedule {
+        TrainSchedule {
+            gain: Schedule::Constant(g),
+            neighbourhood: Neighbourhood { shape: Shape::Gaussian, size: s },
+        }
+    }
+
+    #[test]
+    fn a_local_linear_map_learns_a_linear_function_exactly() {
+        // y = M u + b on a 3-D lattice, 3 inputs → 2 outputs.
+        let m = [[0.7, -1.2, 0.3], [2.0, 0.1, -0.5]];
+        let b = [0.25, -1.0];
+        let f = |u: &[f64]| -> [f64; 2] {
+            [0, 1].map(|k| b[k] + (0..3).map(|j| m[k][j] * u[j]).sum::<f64>())
+        };
+        let lat = Lattice::new(&[3, 3, 3], LatticeKind::Square, false).unwrap();
+        let som = Som::new(lat, 3, &Init::Random { low: 0.0, high: 1.0 }, None, 4).unwrap();
+        let mut llm = LocalLinearMap::new(som, 2).unwrap();
+        let sched = LlmSchedule {
+            input: gauss(0.05, Schedule::Exponential { from: 1.5, to: 0.3 }),
+            output: gauss(0.3, Schedule::Constant(0.7)),
+            jacobian: gauss(0.3, Schedule::Constant(0.7)),
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let total = 20_000;
+        for t in 0..total {
+            let u: Vec<f64> = (0..3).map(|_| rng.random_range(0.0..1.0)).collect();
+            llm.learn(&u, &f(&u), t, total, &sched);
+        }
+        let mut out = [0.0; 2];
+        let mut worst = 0.0f64;
+        for _ in 0..500 {
+            let u: Vec<f64> = (0..3).map(|_| rng.random_range(0.0..1.0)).collect();
+            llm.output(&u, Blend::Winner, &mut out);
+            let y = f(&u);
+            worst = worst.max((out[0] - y[0]).abs()).max((out[1] - y[1]).abs());
+        }
+        assert!(worst < 1e-6, "largest error {worst}");
+        for r in 0..llm.len() {
+            for k in 0..2 {
+                for j in 0..3 {
+                    assert!((llm.jacobian(r)[k * 3 + j] - m[k][j]).abs() < 1e-6);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_jacobians_make_a_nonlinear_function_far_better_than_the_outputs_alone() {
+        let f = |u: &[f64]| [(3.0 * u[0]).sin() * u[1]];
+        let som = Som::new(
+            Lattice::grid(8, 8).unwrap(),
+            2,
+            &Init::Random { low: 0.4, high: 0.6 },
+            None,
+            2,
+        )
+        .unwrap();
+        let mut llm = LocalLinearMap::new(som, 1).unwrap();
+        let sched = LlmSchedule {
+            input: gauss(0.1, Schedule::Exponential { from: 3.0, to: 0.5 }),
+            output: gauss(0.2, Schedule::Exponential { from: 2.0, to: 0.3 }),
+            jacobian: gauss(0.2, Schedule::Exponential { from: 2.0, to: 0.3 }),
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let total = 30_000;
+        for t in 0..total {
+            let u = [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)];
+            llm.learn(&u, &f(&u), t, total, &sched);
+        }
+        let (mut with_a, mut theta_only) = (0.0, 0.0);
+        let mut out = [0.0];
+        for _ in 0..1000 {
+            let u = [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)];
+            let s = llm.output(&u, Blend::Winner, &mut out);
+            with_a += (out[0] - f(&u)[0]).powi(2);
+            theta_only += (llm.theta(s)[0] - f(&u)[0]).powi(2);
+        }
+        assert!(with_a < 0.1 * theta_only, "{with_a} vs {theta_only}");
+    }
+
+    #[test]
+    fn the_hierarchy_looks_up_the_outer_then_the_inner_winner() {
+        let outer = Som::new(
+            Lattice::new(&[2, 2, 2], LatticeKind::Square, false).unwrap(),
+            4,
+            &Init::Random { low: 0.0, high: 1.0 },
+            None,
+            1,
+        )
+        .unwrap();
+        let inner = Som::new(
+            Lattice::grid(3, 3).unwrap(),
+            2,
+            &Init::Random { low: 0.0, high: 1.0 },
+            None,
+            2,
+        )
+        .unwrap();
+        let mut h = Hierarchy::new(
+            LocalLinearMap::new(outer, 3).unwrap(),
+            LocalLinearMap::new(inner, 2).unwrap(),
+        );
+        // Give each inner map its own weights so that the two-step lookup matters.
+        for s in 0..8 {
+            let w: Vec<f64> = (0..18).map(|k| ((k * 7 + s * 3) % 11) as f64 / 10.0).collect();
+            *h.inner_mut(s).map_mut() =
+                Som::new(Lattice::grid(3, 3).unwrap(), 2, &Init::Given(w), None, 0).unwrap();
+        }
+        assert!(h.validate().is_ok());
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..200 {
+            let u: Vec<f64> = (0..4).map(|_| rng.random_range(0.0..1.0)).collect();
+            let v: Vec<f64> = (0..2).map(|_| rng.random_range(0.0..1.0)).collect();
+            let (s, t) = h.lookup(&u, &v);
+            assert_eq!(s, h.outer().map().winner(&u));
+            assert_eq!(t, h.inner(s).map().winner(&v));
+        }
+        assert_eq!(h.neurons(), 8 + 8 * 9);
+    }
+
+    #[test]
+    fn the_coarse_to_fine_lookup_finds_the_full_search_winner_at_a_fraction_of_the_cost() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let data: Vec<f64> = (0..8000).map(|_| rng.random_range(0.0..1.0)).collect();
+        let sched = |from: f64| TrainSchedule {
+            gain: Schedule::Exponential { from: 0.5, to: 0.01 },
+            neighbourhood: Neighbourhood {
+                shape: Shape::Gaussian,
+                size: Schedule::Exponential { from, to: 0.5 },
+            },
+        };
+        let mut fine = Som::new(
+            Lattice::grid(40, 40).unwrap(),
+            2,
+            &Init::Random { low: 0.4, high: 0.6 },
+            None,
+            1,
+        )
+        .unwrap();
+        fine.train(&data, 40_000, &sched(10.0), Order::Random(2)).unwrap();
+        let mut coarse = Som::new(
+            Lattice::grid(8, 8).unwrap(),
+            2,
+            &Init::Random { low: 0.4, high: 0.6 },
+            None,
+            3,
+        )
+        .unwrap();
+        coarse.train(&data, 20_000, &sched(3.0), Order::Random(4)).unwrap();
+        let c2f = CoarseToFine::from_data(coarse, &fine, &data, 2).unwrap();
+        let test: Vec<f64> = (0..4000).map(|_| rng.random_range(0.0..1.0)).collect();
+        let (mut agree, mut cost) = (0, 0);
+        for x in test.chunks_exact(2) {
+            agree += (c2f.winner(&fine, x) == fine.winner(x)) as usize;
+            cost += c2f.cost(x);
+        }
+        let share = agree as f64 / 2000.0;
+        let mean_cost = cost as f64 / 2000.0;
+        assert!(share > 0.97, "winners agree on {share}");
+        assert!(mean_cost < 0.25 * 1600.0, "mean cost {mean_cost}");
+    }
+
+    #[test]
+    fn a_large_map_trained_piecewise_through_subsections_stays_ordered() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let data: Vec<f64> = (0..8000).map(|_| rng.random_range(0.0..1.0)).collect();
+        let mut coarse = Som::new(
+            Lattice::grid(8, 8).unwrap(),
+            2,
+            &Init::Random { low: 0.4, high: 0.6 },
+            None,
+            3,
+        )
+        .unwrap();
+        coarse
+            .train(
+                &data,
+                20_000,
+                &TrainSchedule {
+                    gain: Schedule::Exponential { from: 0.5, to: 0.01 },
+                    neighbourhood: Neighbourhood {
+                        shape: Shape::Gaussian,
+                        size: Schedule::Exponential { from: 3.0, to: 0.5 },
+                    },
+                },
+                Order::Random(4),
+            )
+            .unwrap();
+        let fine_lat = Lattice::grid(40, 40).unwrap();
+        let start = CoarseToFine::interpolate(&coarse, &fine_lat).unwrap();
+        let mut fine = Som::new(fine_lat.clone(), 2, &Init::Given(start), None, 0).unwrap();
+        let c2f = CoarseToFine::proportional(coarse, &fine_lat, 3).unwrap();
+        let sched = TrainSchedule {
+            gain: Schedule::Exponential { from: 0.2, to: 0.01 },
+            neighbourhood: Neighbourhood {
+                shape: Shape::Gaussian,
+                size: Schedule::Exponential { from: 1.5, to: 0.5 },
+            },
+        };
+        c2f.train_piecewise(&mut fine, &data, 40_000, &sched, Order::Random(5)).unwrap();
+        let te = metrics::topographic_error(&fine, &data, Connectivity::Eight);
+        let qe = metrics::quantization_error(&fine, &data);
+        assert!(te < 0.05, "topographic error {te}");
+        assert!(qe < 0.02, "quantization error {qe}");
+        // A wrong fine size is refused, not indexed out of bounds.
+        let mut small = Som::new(
+            Lattice::grid(10, 10).unwrap(),
+            2,
+            &Init::Random { low: 0.0, high: 1.0 },
+            None,
+            0,
+        )
+        .unwrap();
+        assert!(c2f.train_piecewise(&mut small, &data, 10, &sched, Order::Cyclic).is_err());
+    }
+}

@@ -4,6 +4,7 @@ pub(crate) mod dynamics;
 pub(crate) mod fit;
 pub(crate) mod models;
 pub(crate) mod plan;
+pub(crate) mod reach;
 pub(crate) mod readme;
 pub(crate) mod reproduce;
 pub(crate) mod som;

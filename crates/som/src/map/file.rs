@@ -70,30 +70,32 @@ impl Som {
             });
         }
         let m = f.map;
-        let n = m.lattice.len();
-        // Re-validate what serde cannot: the lattice and the sizes.
-        Lattice::new(m.lattice.dims(), m.lattice.kind(), m.lattice.is_toroidal()).map_err(|e| {
-            SomError::Parse { file: file.into(), message: format!("map.lattice: {e}") }
-        })?;
-        if m.weights.len() != n * m.dim || m.matching.len() != m.dim || m.learning.len() != m.dim {
-            return Err(SomError::Parse {
-                file: file.into(),
-                message: format!(
-                    "map.weights has {} values; {} neurons × {} components need {}",
-                    m.weights.len(),
-                    n,
-                    m.dim,
-                    n * m.dim
-                ),
-            });
-        }
-        if let Some(i) = m.weights.iter().position(|w| !w.is_finite()) {
-            return Err(SomError::Parse {
-                file: file.into(),
-                message: format!("map.weights[{i}] is not finite"),
-            });
-        }
+        m.validate().map_err(|message| SomError::Parse { file: file.into(), message })?;
         Ok(m)
+    }
+
+    /// Re-checks what deserialisation cannot (the lattice, the sizes, finite weights); the
+    /// message names the field under `map.`. For maps read inside other files.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let n = self.lattice.len();
+        Lattice::new(self.lattice.dims(), self.lattice.kind(), self.lattice.is_toroidal())
+            .map_err(|e| format!("map.lattice: {e}"))?;
+        if self.weights.len() != n * self.dim
+            || self.matching.len() != self.dim
+            || self.learning.len() != self.dim
+        {
+            return Err(format!(
+                "map.weights has {} values; {} neurons × {} components need {}",
+                self.weights.len(),
+                n,
+                self.dim,
+                n * self.dim
+            ));
+        }
+        if let Some(i) = self.weights.iter().position(|w| !w.is_finite()) {
+            return Err(format!("map.weights[{i}] is not finite"));
+        }
+        Ok(())
     }
 
     /// Saves atomically (temporary file, then rename).

@@ -158,6 +158,21 @@ impl Som {
         true
     }
 
+    /// Moves neuron `i`'s learning components a share `g` of the way to `x` (NaN components
+    /// skipped; renormalised under the dot-product response): one neuron of an update.
+    pub fn pull(&mut self, i: usize, x: &[f64], g: f64) {
+        let d = self.dim;
+        let wi = &mut self.weights[i * d..(i + 1) * d];
+        for k in 0..d {
+            if self.learning[k] && !x[k].is_nan() {
+                wi[k] += g * (x[k] - wi[k]);
+            }
+        }
+        if self.response == Response::DotProduct {
+            normalise(wi);
+        }
+    }
+
     /// One trial of on-line training at trial `t` of `total`: winner, then update. Returns the
     /// winner.
     #[inline]

@@ -26,6 +26,26 @@ impl Som {
         self.best(x, mask, Some(enabled)).map(|b| b.0)
     }
 
+    /// The winner for `x` among `candidates` (default mask; the first candidate wins ties), as
+    /// the coarse-to-fine lookup searches only a subsection. `candidates` must not be empty.
+    pub fn winner_in(&self, x: &[f64], candidates: &[usize]) -> usize {
+        let mut best = candidates[0];
+        let mut bv = f64::INFINITY;
+        for &i in candidates {
+            let v = self.response_of(i, x, &self.matching);
+            if v < bv {
+                bv = v;
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// The squared distance (or minus the dot product) of neuron `i` to `x`, default mask.
+    pub fn cost(&self, i: usize, x: &[f64]) -> f64 {
+        self.response_of(i, x, &self.matching)
+    }
+
     /// The best and second-best neurons for `x` (default mask).
     pub fn best_two(&self, x: &[f64]) -> (usize, usize) {
         let (mut b, mut bv, mut s, mut sv) = (0, f64::INFINITY, 0, f64::INFINITY);

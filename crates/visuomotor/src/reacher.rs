@@ -1,0 +1,812 @@
+//! The reaching controller: a [`Hierarchy`] of local linear maps (outer 3-D map over the
+//! target's image positions → positioning joints and their image Jacobian; per outer neuron
+//! an inner 2-D map over the target's image angles → wrist joints and their Jacobian), a
+//! forward map from posture to the gripper's image position (Sayers' "imagine" network), how
+//! they learn from the arm's own movements, and how a reach is made.
+//!
+//! A trial (Ritter, Martinetz & Schulten's rule, in the hierarchy of Martinez & Schulten):
+//! the target is seen (`u`: 4 image coordinates, `a`: 2 image angles); the outer winner `s`
+//! and its inner winner `t` give the coarse move — positioning joints `θ_s + A_s (u − w_s)`
+//! plus the inner neuron's offset to them, wrist joints `φ_t + B_t (a − w_t)`. (The offset is
+//! ours: the jaws' centre sits 0.15 m beyond the wrist axes, so where the positioning joints
+//! must go depends on the orientation by up to ~0.1 m; each inner neuron learns that part.) then corrective moves alternate — positioning joints by
+//! `A* (u − v)`, wrist joints by `B* (a − b)` with `v`, `b` the gripper's image position and
+//! angles — each observed movement refining `A*` or `B*` by one Widrow–Hoff step. After the
+//! trial, the outer neighbours learn `θ*_r = θ_last + A* (w_r − v_last)` and `A*`, the inner
+//! maps of the outer neighbours (weighted by the outer neighbourhood) learn the wrist's
+//! likewise, and the forward map learns every observed (posture, image) pair. The learner
+//! sees only image measurements and its own joint commands.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use neuromotor_robot::Workspace;
+use neuromotor_som::{
+    Blend, Hierarchy, Init, Lattice, LatticeKind, LlmSchedule, LocalLinearMap, Neighbourhood,
+    Order, Schedule, Shape, Som, TrainSchedule,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::camera::wrap_line;
+use crate::error::{config, Result, VisuomotorError};
+use crate::scene::{Cylinder, GripperView, Scene, View, JOINTS, POSITIONING, WRIST};
+
+/// Format tag of a reacher file.
+pub const REACHER_FORMAT: &str = "neuromotor-reacher";
+/// Version of the reacher file format.
+pub const REACHER_VERSION: u32 = 1;
+
+/// Sizes and learning settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReacherConfig {
+    /// Outer 3-D lattice (over the target's 4 image coordinates).
+    pub outer: [usize; 3],
+    /// Inner 2-D lattice per outer neuron (over the target's 2 image angles).
+    pub inner: [usize; 2],
+    /// Forward map's 3-D lattice (over the 5 joints).
+    pub forward: [usize; 3],
+    /// Corrective moves per training trial (alternating positioning and wrist).
+    pub corrections: usize,
+    /// Exploration noise added to corrective training moves, rad (σ at the first trial,
+    /// falling exponentially to a twentieth of it at the last).
+    pub explore: f64,
+    /// Target views (no movement) that order the input maps before the first trial.
+    pub views: usize,
+    /// Seed of the maps' starting weights and of the ordering.
+    pub seed: u64,
+}
+
+impl Default for ReacherConfig {
+    fn default() -> Self {
+        ReacherConfig {
+            outer: [6, 6, 4],
+            inner: [4, 4],
+            forward: [5, 5, 5],
+            corrections: 4,
+            explore: 0.05,
+            views: 20_000,
+            seed: 1,
+        }
+    }
+}
+
+impl ReacherConfig {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// An empty lattice axis, a non-finite or negative exploration.
+    pub fn validate(&self) -> Result<()> {
+        for (name, dims) in
+            [("outer", &self.outer[..]), ("inner", &self.inner[..]), ("forward", &self.forward[..])]
+        {
+            if dims.contains(&0) || dims.iter().product::<usize>() > 1_000_000 {
+                return Err(config(
+                    name,
+                    format!("{dims:?}: every axis needs 1 or more neurons, at most 10⁶ in all"),
+                ));
+            }
+        }
+        if !(self.explore >= 0.0) || !self.explore.is_finite() {
+            return Err(config("explore", format!("{} is not a finite value ≥ 0", self.explore)));
+        }
+        Ok(())
+    }
+}
+
+/// How a reach is made.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReachOptions {
+    /// Corrective moves at most.
+    pub moves: usize,
+    /// Stop once the gripper's image position is within this many pixels of the target's in
+    /// every coordinate and its angles within `tolerance_deg` (0: always make every move).
+    pub tolerance_px: f64,
+    /// Angle tolerance, degrees.
+    pub tolerance_deg: f64,
+    /// How the coarse move is formed.
+    pub blend: Blend,
+    /// Imagined positioning corrections through the forward map before each real one (0: none).
+    pub imagine: usize,
+    /// When a camera loses the gripper behind the target, go on with the gripper's image
+    /// position predicted by the forward map (moved on from the last clear view, or its own
+    /// prediction before any), making only positioning moves until the view clears; otherwise
+    /// stop.
+    pub recover: bool,
+    /// Make every move through tucked postures: the arm folded at the elbow by this many
+    /// radians (shoulder −t, elbow +2t, wrist pitch −t, for an elbow bent the other way the
+    /// opposite, so the hand keeps its pitch), moved while folded, then unfolded, so that
+    /// the hand leaves and arrives along its own axis; 0: straight joint-space moves. This
+    /// uses what the arm is (a yaw–pitch–pitch–pitch chain), not a model of it.
+    pub tuck: f64,
+}
+
+impl Default for ReachOptions {
+    fn default() -> Self {
+        ReachOptions {
+            moves: 6,
+            tolerance_px: 0.0,
+            tolerance_deg: 0.0,
+            blend: Blend::Winner,
+            imagine: 0,
+            recover: true,
+            tuck: 0.4,
+        }
+    }
+}
+
+/// What one reach did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReachRecord {
+    /// True position error after the coarse move and after each corrective move, m.
+    pub position: Vec<f64>,
+    /// True orientation error likewise, degrees.
+    pub orientation: Vec<f64>,
+    /// Movements made (the coarse move included).
+    pub movements: usize,
+    /// Views in which a camera lost the gripper behind the target.
+    pub hidden: usize,
+    /// Of those, views filled in by the forward map.
+    pub recovered: usize,
+    /// Whether the arm's path touched the cylinder.
+    pub collided: bool,
+    /// The first move whose path touched it (0: the coarse move from home).
+    pub touched_at: Option<usize>,
+    /// Whether the final posture itself touches it.
+    pub final_touches: bool,
+    /// The final posture, rad.
+    pub posture: [f64; JOINTS],
+}
+
+/// One training trial's counts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrialStats {
+    /// Movements made.
+    pub movements: usize,
+    /// Whether a view of the gripper was lost (the trial then learns from what it saw).
+    pub hidden: bool,
+}
+
+/// The learned reaching controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reacher {
+    config: ReacherConfig,
+    hierarchy: Hierarchy,
+    forward: LocalLinearMap,
+    trials: usize,
+}
+
+fn gauss(gain: Schedule, size: Schedule) -> TrainSchedule {
+    TrainSchedule { gain, neighbourhood: Neighbourhood { shape: Shape::Gaussian, size } }
+}
+
+fn exp(from: f64, to: f64) -> Schedule {
+    Schedule::Exponential { from, to }
+}
+
+/// The schedules of the three maps (over the trials of one `train` call).
+fn schedules() -> (LlmSchedule, LlmSchedule, Neighbourhood, LlmSchedule) {
+    let outer = LlmSchedule {
+        input: gauss(exp(0.02, 0.005), exp(1.0, 0.3)),
+        output: gauss(exp(0.9, 0.3), exp(1.5, 0.4)),
+        jacobian: gauss(exp(0.9, 0.3), exp(1.5, 0.6)),
+    };
+    let inner = LlmSchedule {
+        input: gauss(exp(0.02, 0.005), exp(0.8, 0.3)),
+        output: gauss(exp(0.9, 0.3), exp(1.2, 0.4)),
+        jacobian: gauss(exp(0.9, 0.3), exp(1.2, 0.6)),
+    };
+    let spread = Neighbourhood { shape: Shape::Gaussian, size: exp(1.2, 0.5) };
+    let forward = LlmSchedule {
+        input: gauss(exp(0.05, 0.01), exp(1.5, 0.5)),
+        output: gauss(exp(0.5, 0.2), exp(1.0, 0.5)),
+        jacobian: gauss(exp(0.5, 0.2), exp(1.0, 0.5)),
+    };
+    (outer, inner, spread, forward)
+}
+
+/// `a += (dθ − a du) duᵀ / ‖du‖²` for an `m × d` matrix (one Widrow–Hoff step).
+fn widrow_hoff(a: &mut [f64], m: usize, d: usize, dtheta: &[f64], du: &[f64]) {
+    let dn: f64 = du.iter().map(|v| v * v).sum();
+    if !(dn > 1e-12) {
+        return;
+    }
+    for k in 0..m {
+        let row = &mut a[k * d..(k + 1) * d];
+        let e = dtheta[k] - row.iter().zip(du).map(|(x, y)| x * y).sum::<f64>();
+        for j in 0..d {
+            row[j] += e * du[j] / dn;
+        }
+    }
+}
+
+fn mat_vec(a: &[f64], m: usize, v: &[f64], out: &mut [f64]) {
+    let d = v.len();
+    for k in 0..m {
+        out[k] = a[k * d..(k + 1) * d].iter().zip(v).map(|(x, y)| x * y).sum();
+    }
+}
+
+/// `q` folded at the elbow by `t` (the hand's pitch kept), within the limits.
+fn tuck(scene: &Scene, q: &[f64; JOINTS], t: f64) -> [f64; JOINTS] {
+    let sgn = if q[2] >= 0.0 { 1.0 } else { -1.0 };
+    let mut f = *q;
+    f[1] -= sgn * t;
+    f[2] += 2.0 * sgn * t;
+    f[3] -= sgn * t;
+    scene.clamp(&mut f);
+    f
+}
+
+/// The coarse posture: the outer level's positioning joints plus the inner level's offset to
+/// them, and the inner level's wrist joints.
+fn coarse_posture(base: &[f64; POSITIONING], inner: &[f64; JOINTS]) -> [f64; JOINTS] {
+    let mut q = [0.0; JOINTS];
+    for i in 0..POSITIONING {
+        q[i] = base[i] + inner[i];
+    }
+    q[POSITIONING..].copy_from_slice(&inner[POSITIONING..]);
+    q
+}
+
+fn angle_diff(a: &[f64; 2], b: &[f64; 2]) -> [f64; 2] {
+    [wrap_line(a[0] - b[0]), wrap_line(a[1] - b[1])]
+}
+
+impl Reacher {
+    /// A reacher that has not moved yet: its input maps ordered from `config.views` views of
+    /// random targets (looking costs no movement), every posture the scene's home posture,
+    /// every Jacobian zero.
+    ///
+    /// # Errors
+    /// An invalid configuration.
+    pub fn new(scene: &Scene, config: ReacherConfig) -> Result<Reacher> {
+        config.validate()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let mut views: Vec<View> = Vec::with_capacity(config.views);
+        while views.len() < config.views {
+            let c = scene.random_target(&mut rng);
+            if let Some(v) = scene.see_target(&c, &mut rng) {
+                views.push(v);
+            }
+        }
+        let pos: Vec<f64> = views.iter().flat_map(|v| v.pos).collect();
+        let outer_lat = Lattice::new(&config.outer, LatticeKind::Square, false)?;
+        let mut outer = Som::new(outer_lat, 4, &Init::Pca, Some(&pos), config.seed)?;
+        if !pos.is_empty() {
+            let n = outer.len() as f64;
+            let sched = TrainSchedule {
+                gain: exp(0.5, 0.01),
+                neighbourhood: Neighbourhood {
+                    shape: Shape::Gaussian,
+                    size: exp(n.cbrt().max(2.0) / 2.0, 0.5),
+                },
+            };
+            outer.train(
+                &pos,
+                config.views.max(1) * 2,
+                &sched,
+                Order::Random(config.seed ^ 0x5eed),
+            )?;
+        }
+        let mut outer = LocalLinearMap::new(outer, POSITIONING)?;
+        let inner_lat = Lattice::new(&config.inner, LatticeKind::Square, false)?;
+        let angles: Vec<f64> = views.iter().flat_map(|v| v.angle).collect();
+        let inner_template =
+            Som::new(inner_lat, 2, &Init::Random { low: -0.1, high: 0.1 }, None, config.seed)?;
+        let home = scene.home;
+        for r in 0..outer.len() {
+            outer.set(r, &home[..POSITIONING], &[0.0; POSITIONING * 4])?;
+        }
+        let mut inners = Vec::with_capacity(outer.len());
+        // Each inner map is ordered on the angles of the targets its outer neuron or an
+        // outer neighbour wins.
+        let winners: Vec<usize> = views.iter().map(|v| outer.winner(&v.pos)).collect();
+        for s in 0..outer.len() {
+            let mut data = Vec::new();
+            for (k, &w) in winners.iter().enumerate() {
+                if outer.lattice().steps(w, s) <= 1 {
+                    data.extend_from_slice(&angles[2 * k..2 * k + 2]);
+                }
+            }
+            let mut map = inner_template.clone();
+            if !data.is_empty() {
+                map = Som::new(map.lattice().clone(), 2, &Init::Pca, Some(&data), config.seed)?;
+                let n = map.len() as f64;
+                let sched = TrainSchedule {
+                    gain: exp(0.5, 0.01),
+                    neighbourhood: Neighbourhood {
+                        shape: Shape::Gaussian,
+                        size: exp(n.sqrt().max(2.0) / 2.0, 0.5),
+                    },
+                };
+                map.train(
+                    &data,
+                    (data.len() / 2 * 10).max(2000),
+                    &sched,
+                    Order::Random(config.seed + s as u64),
+                )?;
+            }
+            let mut llm = LocalLinearMap::new(map, JOINTS)?;
+            let mut start = [0.0; JOINTS];
+            start[POSITIONING..].copy_from_slice(&home[POSITIONING..]);
+            for r in 0..llm.len() {
+                llm.set(r, &start, &[0.0; JOINTS * 2])?;
+            }
+            inners.push(llm);
+        }
+        let hierarchy = Hierarchy::from_parts(outer, inners)
+            .map_err(|m| crate::error::config("hierarchy", m))?;
+        // The forward map's centres spread over the joint limits (its inputs are postures).
+        let flat = Lattice::new(&config.forward, LatticeKind::Square, false)?;
+        let lims: Vec<(f64, f64)> = scene
+            .arm
+            .chain
+            .joints()
+            .iter()
+            .map(|j| j.limits.map_or((-3.0, 3.0), |l| (l.lower, l.upper)))
+            .collect();
+        let fwd_init: Vec<f64> = (0..flat.len())
+            .flat_map(|i| {
+                let c = flat.coords(i);
+                let lims = &lims;
+                let dims = config.forward;
+                (0..JOINTS).map(move |k| {
+                    let (lo, hi) = lims[k];
+                    if k < 3 {
+                        lo + (hi - lo) * (c[k] as f64 + 0.5) / dims[k] as f64
+                    } else {
+                        0.5 * (lo + hi)
+                    }
+                })
+            })
+            .collect();
+        let forward =
+            LocalLinearMap::new(Som::new(flat, JOINTS, &Init::Given(fwd_init), None, 0)?, 4)?;
+        Ok(Reacher { config, hierarchy, forward, trials: 0 })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ReacherConfig {
+        &self.config
+    }
+
+    /// The maps.
+    pub fn hierarchy(&self) -> &Hierarchy {
+        &self.hierarchy
+    }
+
+    /// The forward map (posture → gripper image position).
+    pub fn forward(&self) -> &LocalLinearMap {
+        &self.forward
+    }
+
+    /// Trials learned from so far.
+    pub fn trials(&self) -> usize {
+        self.trials
+    }
+
+    /// Trains for `trials` trials (schedules over this call's trials), seeded; `each(t, r)` is
+    /// called after every trial (for learning curves). Returns the counts per trial.
+    pub fn train(
+        &mut self,
+        scene: &Scene,
+        trials: usize,
+        seed: u64,
+        mut each: impl FnMut(usize, &Reacher),
+    ) -> Vec<TrialStats> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut ws = Workspace::new(&scene.arm.chain);
+        let mut stats = Vec::with_capacity(trials);
+        for t in 0..trials {
+            stats.push(self.trial(scene, &mut ws, &mut rng, t, trials));
+            self.trials += 1;
+            each(t + 1, self);
+        }
+        stats
+    }
+
+    fn trial(
+        &mut self,
+        scene: &Scene,
+        ws: &mut Workspace,
+        rng: &mut ChaCha8Rng,
+        t: usize,
+        total: usize,
+    ) -> TrialStats {
+        let (outer_s, inner_s, spread, fwd_s) = schedules();
+        let (cyl, view) = loop {
+            let c = scene.random_target(rng);
+            if let Some(v) = scene.see_target(&c, rng) {
+                break (c, v);
+            }
+        };
+        let (u, a) = (view.pos, view.angle);
+        let h = &self.hierarchy;
+        let s = h.outer().winner(&u);
+        let ti = h.inner(s).winner(&a);
+        let (mut base, mut inner) = ([0.0; POSITIONING], [0.0; JOINTS]);
+        h.outer().expand(s, &u, &mut base);
+        h.inner(s).expand(ti, &a, &mut inner);
+        let mut q = coarse_posture(&base, &inner);
+        scene.clamp(&mut q);
+        let mut a_star = h.outer().jacobian(s).to_vec();
+        let inner_a = h.inner(s).jacobian(ti).to_vec();
+        let mut b_star = inner_a[POSITIONING * 2..].to_vec();
+        let frac = if total > 1 { t as f64 / (total - 1) as f64 } else { 0.0 };
+        let sigma = self.config.explore * (1.0f64 / 20.0).powf(frac);
+        let mut stats = TrialStats { movements: 1, hidden: false };
+        let mut seen = match scene.see_gripper(ws, &q, Some(&cyl), rng) {
+            GripperView::Seen(v) => Some((q, v)),
+            GripperView::Hidden(_) => None,
+        };
+        let mut pairs: Vec<([f64; JOINTS], [f64; 4])> = Vec::new();
+        if let Some((q0, v0)) = seen {
+            pairs.push((q0, v0.pos));
+        }
+        for k in 0..self.config.corrections {
+            let Some((q0, v0)) = seen else { break };
+            let mut q1 = q0;
+            let mut step = [0.0; 3];
+            let positioning = k % 2 == 0;
+            if positioning {
+                let du: Vec<f64> = (0..4).map(|i| u[i] - v0.pos[i]).collect();
+                mat_vec(&a_star, POSITIONING, &du, &mut step);
+                for i in 0..POSITIONING {
+                    let n: f64 = StandardNormal.sample(rng);
+                    q1[i] += step[i] + sigma * n;
+                }
+            } else {
+                let db = angle_diff(&a, &v0.angle);
+                mat_vec(&b_star, WRIST, &db, &mut step);
+                for i in 0..WRIST {
+                    let n: f64 = StandardNormal.sample(rng);
+                    q1[POSITIONING + i] += step[i] + sigma * n;
+                }
+            }
+            scene.clamp(&mut q1);
+            stats.movements += 1;
+            match scene.see_gripper(ws, &q1, Some(&cyl), rng) {
+                GripperView::Seen(v1) => {
+                    if positioning {
+                        let dq: Vec<f64> = (0..POSITIONING).map(|i| q1[i] - q0[i]).collect();
+                        let dv: Vec<f64> = (0..4).map(|i| v1.pos[i] - v0.pos[i]).collect();
+                        widrow_hoff(&mut a_star, POSITIONING, 4, &dq, &dv);
+                    } else {
+                        let dq: Vec<f64> =
+                            (0..WRIST).map(|i| q1[POSITIONING + i] - q0[POSITIONING + i]).collect();
+                        let db = angle_diff(&v1.angle, &v0.angle);
+                        widrow_hoff(&mut b_star, WRIST, 2, &dq, &db);
+                    }
+                    pairs.push((q1, v1.pos));
+                    seen = Some((q1, v1));
+                }
+                GripperView::Hidden(_) => {
+                    stats.hidden = true;
+                    break;
+                }
+            }
+        }
+        for (qp, vp) in &pairs {
+            self.forward.learn(qp, vp, t, total, &fwd_s);
+        }
+        let Some((ql, vl)) = seen else {
+            stats.hidden = true;
+            return stats;
+        };
+        self.hierarchy.outer_mut().adapt(
+            s,
+            t,
+            total,
+            &outer_s,
+            1.0,
+            Some(&u),
+            |w, out| {
+                let dw: Vec<f64> = (0..4).map(|i| w[i] - vl.pos[i]).collect();
+                mat_vec(&a_star, POSITIONING, &dw, out);
+                for i in 0..POSITIONING {
+                    out[i] += ql[i];
+                }
+            },
+            Some(&a_star),
+        );
+        let mut spread_to = Vec::new();
+        let size = spread.size.value(t, total);
+        self.hierarchy.spread(s, &spread, size, |r, g| spread_to.push((r, g)));
+        for (r, g) in spread_to {
+            let inner = self.hierarchy.inner_mut(r);
+            let tr = inner.winner(&a);
+            let mut a_full = inner.jacobian(tr).to_vec();
+            a_full[POSITIONING * 2..].copy_from_slice(&b_star);
+            inner.adapt(
+                tr,
+                t,
+                total,
+                &inner_s,
+                g,
+                Some(&a),
+                |w, out| {
+                    for i in 0..POSITIONING {
+                        out[i] = ql[i] - base[i];
+                    }
+                    let dw = angle_diff(&[w[0], w[1]], &vl.angle);
+                    mat_vec(&b_star, WRIST, &dw, &mut out[POSITIONING..]);
+                    for i in 0..WRIST {
+                        out[POSITIONING + i] += ql[POSITIONING + i];
+                    }
+                },
+                Some(&a_full),
+            );
+        }
+        stats
+    }
+
+    /// The forward map's prediction of the gripper's image position at `q`.
+    pub fn imagine(&self, q: &[f64; JOINTS]) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        self.forward.output(q, Blend::Winner, &mut out);
+        out
+    }
+
+    /// Reaches for `cyl` from the scene's home posture (no learning).
+    pub fn reach(
+        &self,
+        scene: &Scene,
+        ws: &mut Workspace,
+        cyl: &Cylinder,
+        opts: &ReachOptions,
+        rng: &mut impl Rng,
+    ) -> Option<ReachRecord> {
+        let view = scene.see_target(cyl, rng)?;
+        let (u, a) = (view.pos, view.angle);
+        let h = &self.hierarchy;
+        let (mut base, mut inner) = ([0.0; POSITIONING], [0.0; JOINTS]);
+        let s = h.outer().output(&u, opts.blend, &mut base);
+        h.inner(s).output(&a, opts.blend, &mut inner);
+        let mut q = coarse_posture(&base, &inner);
+        scene.clamp(&mut q);
+        let mut rec = ReachRecord {
+            position: Vec::new(),
+            orientation: Vec::new(),
+            movements: 1,
+            hidden: 0,
+            recovered: 0,
+            collided: false,
+            touched_at: None,
+            final_touches: false,
+            posture: q,
+        };
+        // The approach: straight from home, or through the tucked posture.
+        let home = scene.home;
+        let path_collides = |ws: &mut Workspace, from: &[f64; JOINTS], to: &[f64; JOINTS]| {
+            if opts.tuck > 0.0 {
+                let (a, b) = (tuck(scene, from, opts.tuck), tuck(scene, to, opts.tuck));
+                scene.path_collides(ws, from, &a, cyl)
+                    || scene.path_collides(ws, &a, &b, cyl)
+                    || scene.path_collides(ws, &b, to, cyl)
+            } else {
+                scene.path_collides(ws, from, to, cyl)
+            }
+        };
+        if path_collides(ws, &home, &q) {
+            rec.collided = true;
+            rec.touched_at = Some(0);
+        }
+        let record = |rec: &mut ReachRecord, ws: &mut Workspace, q: &[f64; JOINTS]| {
+            let (p, o) = scene.errors(ws, q, cyl);
+            rec.position.push(p);
+            rec.orientation.push(o);
+        };
+        record(&mut rec, ws, &q);
+        let a_s = h.outer().jacobian(s);
+        let b_s = &h.inner(s).jacobian(h.inner(s).winner(&a))[POSITIONING * 2..];
+        let mut last_clear: Option<([f64; JOINTS], View)> = None;
+        for k in 0..opts.moves {
+            // What the cameras say now (or, when hidden, what the forward map says).
+            let (v, clear) = match scene.see_gripper(ws, &q, Some(cyl), rng) {
+                GripperView::Seen(v) => {
+                    last_clear = Some((q, v));
+                    (v, true)
+                }
+                GripperView::Hidden(_) => {
+                    rec.hidden += 1;
+                    if !opts.recover {
+                        break;
+                    }
+                    rec.recovered += 1;
+                    let now = self.imagine(&q);
+                    match last_clear {
+                        // The last clear view, moved on by the forward map's change.
+                        Some((qc, vc)) => {
+                            let then = self.imagine(&qc);
+                            let mut v = vc;
+                            for i in 0..4 {
+                                v.pos[i] += now[i] - then[i];
+                            }
+                            (v, false)
+                        }
+                        // No clear view yet: the forward map's own prediction.
+                        None => (View { pos: now, angle: a }, false),
+                    }
+                }
+            };
+            let du: Vec<f64> = (0..4).map(|i| u[i] - v.pos[i]).collect();
+            let db = angle_diff(&a, &v.angle);
+            if opts.tolerance_px > 0.0
+                && clear
+                && du.iter().all(|e| e.abs() <= opts.tolerance_px)
+                && db.iter().all(|e| e.abs().to_degrees() <= opts.tolerance_deg)
+            {
+                break;
+            }
+            let prev = q;
+            // Alternate positioning and wrist moves (the wrist only on a clear view: its
+            // angles cannot be predicted).
+            if k % 2 == 0 || !clear {
+                let mut step = [0.0; 3];
+                mat_vec(a_s, POSITIONING, &du, &mut step);
+                for i in 0..POSITIONING {
+                    q[i] += step[i];
+                }
+                // Imagined corrections: the forward map's local Jacobian at the current posture
+                // stands in for the cameras (v̂(q) = v + F (q − q_now)).
+                let f = self.forward.jacobian(self.forward.winner(&prev));
+                for _ in 0..opts.imagine {
+                    let dq: Vec<f64> = (0..JOINTS).map(|i| q[i] - prev[i]).collect();
+                    let dv: Vec<f64> = (0..4)
+                        .map(|i| {
+                            u[i] - (v.pos[i]
+                                + (0..JOINTS).map(|j| f[i * JOINTS + j] * dq[j]).sum::<f64>())
+                        })
+                        .collect();
+                    mat_vec(a_s, POSITIONING, &dv, &mut step);
+                    for i in 0..POSITIONING {
+                        q[i] += step[i];
+                    }
+                }
+            } else {
+                let mut step = [0.0; 2];
+                mat_vec(b_s, WRIST, &db, &mut step);
+                for i in 0..WRIST {
+                    q[POSITIONING + i] += step[i];
+                }
+            }
+            scene.clamp(&mut q);
+            if path_collides(ws, &prev, &q) && !rec.collided {
+                rec.collided = true;
+                rec.touched_at = Some(k + 1);
+            }
+            rec.movements += 1;
+            record(&mut rec, ws, &q);
+        }
+        rec.posture = q;
+        rec.final_touches = scene.collides(ws, &q, cyl);
+        Some(rec)
+    }
+
+    /// The reacher as JSON (versioned).
+    ///
+    /// # Errors
+    /// A value that is not finite.
+    pub fn to_json(&self) -> Result<String> {
+        self.hierarchy.validate().map_err(|m| config("hierarchy", m))?;
+        self.forward.validate().map_err(|m| config("forward", m))?;
+        let v = serde_json::json!({ "format": REACHER_FORMAT, "version": REACHER_VERSION, "reacher": self });
+        serde_json::to_string(&v).map_err(|e| config("reacher", e.to_string()))
+    }
+
+    /// Parses [`Reacher::to_json`]'s output, checking format, version and every size;
+    /// `file` names the source in errors.
+    ///
+    /// # Errors
+    /// Not a reacher file, a newer version, or inconsistent contents (the message names the
+    /// field).
+    pub fn from_json(text: &str, file: &str) -> Result<Reacher> {
+        let parse = |message: String| VisuomotorError::Parse { file: file.into(), message };
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| parse(e.to_string()))?;
+        match v.get("format").and_then(|f| f.as_str()) {
+            Some(REACHER_FORMAT) => {}
+            Some(other) => {
+                return Err(parse(format!("this is not a reacher file (its format is '{other}')")))
+            }
+            None => return Err(parse("missing field `format`".into())),
+        }
+        match v.get("version").and_then(|v| v.as_u64()) {
+            Some(found) if found > REACHER_VERSION as u64 => {
+                return Err(VisuomotorError::Version {
+                    file: file.into(),
+                    found: found as u32,
+                    supported: REACHER_VERSION,
+                })
+            }
+            Some(_) => {}
+            None => return Err(parse("missing field `version`".into())),
+        }
+        let body = v.get("reacher").ok_or_else(|| parse("missing field `reacher`".into()))?;
+        let r: Reacher =
+            serde_json::from_value(body.clone()).map_err(|e| parse(format!("reacher: {e}")))?;
+        r.config.validate().map_err(|e| parse(format!("reacher.config: {e}")))?;
+        r.hierarchy.validate().map_err(|m| parse(format!("reacher.hierarchy.{m}")))?;
+        r.forward.validate().map_err(|m| parse(format!("reacher.forward.{m}")))?;
+        let (o, i, f) = (r.hierarchy.outer(), r.hierarchy.inner(0), &r.forward);
+        let sizes = [
+            (
+                "outer",
+                o.inputs(),
+                o.outputs(),
+                4,
+                POSITIONING,
+                o.lattice().dims() == r.config.outer,
+            ),
+            ("inner", i.inputs(), i.outputs(), 2, JOINTS, i.lattice().dims() == r.config.inner),
+            ("forward", f.inputs(), f.outputs(), JOINTS, 4, f.lattice().dims() == r.config.forward),
+        ];
+        for (name, din, dout, ein, eout, dims_ok) in sizes {
+            if din != ein || dout != eout || !dims_ok {
+                return Err(parse(format!(
+                    "reacher.hierarchy.{name}: {din} inputs → {dout} outputs on its lattice; this scene needs {ein} → {eout} on config.{name}"
+                )));
+            }
+        }
+        Ok(r)
+    }
+
+    /// Saves atomically (a temporary file beside `path`, synced, then renamed).
+    ///
+    /// # Errors
+    /// I/O, or values that are not finite.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let text = self.to_json()?;
+        let io = |cause| VisuomotorError::Io { path: path.to_path_buf(), cause };
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let tmp = dir.join(format!(
+            ".{}.{}.neuromotor-tmp",
+            path.file_name().and_then(|n| n.to_str()).unwrap_or("reacher"),
+            std::process::id()
+        ));
+        let written = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            std::io::Write::write_all(&mut f, text.as_bytes())?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, path)
+        })();
+        if written.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        written.map_err(io)
+    }
+
+    /// Loads a file written by [`Reacher::save`].
+    ///
+    /// # Errors
+    /// I/O or [`Reacher::from_json`]'s.
+    pub fn load(path: impl AsRef<Path>) -> Result<Reacher> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|cause| VisuomotorError::Io { path: path.to_path_buf(), cause })?;
+        Reacher::from_json(&text, &path.display().to_string())
+    }
+}
+
+/// The mean of each column over records (records shorter than the longest carry their last
+/// value on, as a reach that stopped early stays where it stopped).
+pub fn mean_curve(rows: &[Vec<f64>]) -> Vec<f64> {
+    let n = rows.iter().map(Vec::len).max().unwrap_or(0);
+    (0..n)
+        .map(|k| {
+            let vals: Vec<f64> =
+                rows.iter().filter_map(|r| r.get(k).or(r.last()).copied()).collect();
+            vals.iter().sum::<f64>() / vals.len().max(1) as f64
+        })
+        .collect()
+}
+
+/// The centre of the scene's workspace box (for the floor).
+pub fn workspace_centre(scene: &Scene) -> Vector3<f64> {
+    let [lo, hi] = scene.workspace;
+    Vector3::from_fn(|k, _| 0.5 * (lo[k] + hi[k]))
+}
