@@ -35,6 +35,9 @@ pub const GOAL: (f64, f64) = (0.1, 1.0);
 /// How strongly each posture slot of the redundant arm is drawn to its home posture.
 pub const ANCHOR: f64 = 0.05;
 
+/// The scenario group of the run trained with two trials per outer neuron.
+pub const BUDGET: &str = "two trials per outer neuron";
+
 /// The topographic error below which a map counts as ordered in the report's sentence.
 pub const ORDERED: f64 = 0.05;
 
@@ -329,12 +332,32 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
     };
     let ev =
         |r: &Reacher, scene: &Scene, o: &ReachOptions| evaluate(r, scene, o, tests, seed + 200);
-    add("coarse move", "winner's expansion θ_s + A_s(u − w_s)".into(), ev(&reacher, &ideal, &opts));
     add(
-        "coarse move",
-        "blend of neighbours' expansions, σ = 1".into(),
+        "output",
+        "the winner's expansion θ_s + A_s(u − w_s) and A_s".into(),
+        ev(&reacher, &ideal, &opts),
+    );
+    add(
+        "output",
+        "the neighbours' expansions and matrices blended, σ = 1".into(),
         ev(&reacher, &ideal, &ReachOptions { blend: Blend::Neighbours { sigma: 1.0 }, ..opts }),
     );
+    // The budget of the goal: a run of exactly two trials per outer neuron (its schedules
+    // annealed over those trials), reaching with 6 and with 12 corrective moves.
+    let budget = 2 * config.outer.iter().product::<usize>();
+    let mut rb = Reacher::new(&ideal, config.clone())?;
+    rb.train(&ideal, ctx.scale.pick(budget, budget.min(trials)), seed + 1, |_, _| {});
+    for moves in [6usize, 12] {
+        for (bl, blend) in
+            [("winner", Blend::Winner), ("blended, σ = 1", Blend::Neighbours { sigma: 1.0 })]
+        {
+            add(
+                BUDGET,
+                format!("{moves} corrective moves, {bl}"),
+                ev(&rb, &ideal, &ReachOptions { moves, blend, ..opts }),
+            );
+        }
+    }
     // The cameras: each trained and reaching under its own sensor.
     let sensors = [
         ("ideal", Sensor::IDEAL, 0.0),
@@ -483,6 +506,22 @@ pub fn report(r: &VisuomotorResults) -> Report {
     let meets =
         |c: &CurvePoint| pct(c.summary.final_mm, ws) <= GOAL.0 && c.summary.final_deg <= GOAL.1;
     let first_meeting = r.curve.iter().find(|c| c.trials > 0 && meets(c));
+    let budget_best = r
+        .scenarios
+        .iter()
+        .filter(|s| s.group == BUDGET)
+        .min_by(|a, b| a.summary.final_mm.total_cmp(&b.summary.final_mm));
+    let budget_text = budget_best.map_or(String::new(), |b| {
+        let ok = pct(b.summary.final_mm, ws) <= GOAL.0 && b.summary.final_deg <= GOAL.1;
+        format!(
+            " Trained with exactly two trials per outer neuron (schedules annealed over them), the best setting ({}) ends at {:.3} % and {:.2}° (median {:.3} %): the goal is {}.",
+            b.setting,
+            pct(b.summary.final_mm, ws),
+            b.summary.final_deg,
+            pct(b.summary.median_mm, ws),
+            if ok { "met" } else { "not met" }
+        )
+    });
     let goal_text = match (at_two, first_meeting) {
         (Some(c), _) if meets(c) => format!(
             "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}°.",
@@ -497,7 +536,7 @@ pub fn report(r: &VisuomotorResults) -> Report {
             GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws)
         ),
         _ => "No point of the learning curve is within two trials per neuron.".into(),
-    };
+    } + &budget_text;
     let curve_table = Table {
         name: "learning_curve".into(),
         caption: format!("Learning curve, ideal cameras: mean errors over {} fixed test targets after the coarse move and after {} corrective moves", r.curve.first().map_or(0, |c| c.summary.reaches), ReachOptions::default().moves),
@@ -614,7 +653,7 @@ pub fn report(r: &VisuomotorResults) -> Report {
     let (rec, stop) = (find("occlusion", "lost view filled"), find("occlusion", "reach stops"));
     let (no_im, im) = (find("imagine", "no"), find("imagine", "3"));
     let objections = format!(
-        "Sayers' objections, measured. Occlusion: with markers 20 mm beyond the target's ends, {:.0} % of reaches lose a camera's view of the gripper behind the target (detected: the camera reports the marker missing); filling the lost view from the forward map ends at {:.2} mm mean against {:.2} mm when the reach stops at the lost view. The path: {} ({:.0} % of paths touch the cylinder through the tucked posture against {:.0} % straight from home). Imagine: stopping within 0.5 px and 0.2°, reaches take {:.2} movements with imagined corrections against {:.2} without ({}).",
+        "Sayers' objections, measured. Occlusion: with markers 20 mm beyond the target's ends, {:.0} % of reaches lose a camera's view of the gripper behind the target (detected: the camera reports the marker missing); filling the lost view from the forward map ends at {:.2} mm mean against {:.2} mm when the reach stops at the lost view. The path: {} ({:.1} % of paths touch the cylinder through the tucked posture against {:.1} % straight from home). Imagine: stopping within 0.5 px and 0.2°, reaches take {:.2} movements with imagined corrections against {:.2} without ({}).",
         100.0 * rec.hidden_share,
         rec.final_mm,
         stop.final_mm,
@@ -658,11 +697,22 @@ pub fn report(r: &VisuomotorResults) -> Report {
         columns: ["quantity", "full search / trained whole", "coarse-to-fine / trained piecewise"].map(String::from).to_vec(),
         rows: vec![
             vec![Cell::text("neurons evaluated per query"), Cell::Int(cf.full_evaluated as i64), Cell::Num(cf.c2f_evaluated, 4)],
-            vec![Cell::text("wall time per query (ns)"), Cell::Num(cf.wall_full_ns, 3), Cell::Num(cf.wall_c2f_ns, 3)],
             vec![Cell::text("share of queries with the same winner"), Cell::Num(1.0, 3), Cell::Num(cf.agree, 4)],
             vec![Cell::text("quantization error of the winners"), Cell::Num(cf.qe_full, 4), Cell::Num(cf.qe_c2f, 4)],
             vec![Cell::text("topographic error of the large map"), Cell::Num(cf.te_whole, 3), Cell::Num(cf.te_piecewise, 3)],
             vec![Cell::text("quantization error of the large map"), Cell::Num(cf.qe_whole, 4), Cell::Num(cf.qe_piecewise, 4)],
+        ],
+    };
+    let c2f_timing = Table {
+        name: "coarse_to_fine_timing".into(),
+        caption: "Wall time of the winner search on this machine (single thread)".into(),
+        columns: ["search", "ns per query"].map(String::from).to_vec(),
+        rows: vec![
+            vec![
+                Cell::text(format!("full, {} neurons", cf.full_evaluated)),
+                Cell::Num(cf.wall_full_ns, 3),
+            ],
+            vec![Cell::text("coarse-to-fine"), Cell::Num(cf.wall_c2f_ns, 3)],
         ],
     };
     let c2f_text = format!(
@@ -758,7 +808,7 @@ pub fn report(r: &VisuomotorResults) -> Report {
             Section { heading: "Learning to reach".into(), blocks: learning },
             Section { heading: "Settings and Sayers' objections".into(), blocks: vec![Block::Table(scen), Block::Text(objections), Block::Table(red_table), Block::Text(red_text)] },
             Section { heading: "The maps".into(), blocks: vec![Block::Figure(lattice_fig), Block::Figure(inner_fig)] },
-            Section { heading: "Coarse-to-fine lookup".into(), blocks: vec![Block::Table(c2f_table), Block::Text(c2f_text)] },
+            Section { heading: "Coarse-to-fine lookup".into(), blocks: vec![Block::Table(c2f_table), Block::Text(c2f_text), Block::Table(c2f_timing)] },
         ],
     }
 }

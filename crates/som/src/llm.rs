@@ -237,6 +237,38 @@ impl LocalLinearMap {
         s
     }
 
+    /// The matrix for a blend (`out`, `outputs × inputs`): the winner's `A_s` for
+    /// [`Blend::Winner`], the neighbourhood-weighted mean of the neighbours' `A_r` (the weights
+    /// of [`LocalLinearMap::output`]) for [`Blend::Neighbours`].
+    pub fn blended_jacobian(&self, s: usize, blend: Blend, out: &mut [f64]) {
+        let m = self.outputs * self.inputs();
+        match blend {
+            Blend::Winner => out[..m].copy_from_slice(self.jacobian(s)),
+            Blend::Neighbours { sigma } => {
+                out[..m].fill(0.0);
+                let lat = self.map.lattice();
+                let mut total = 0.0;
+                lat.window(s, (3.0 * sigma.max(0.0)).ceil() as usize, |r| {
+                    let d = lat.distance(s, r);
+                    let g = if sigma <= 0.0 {
+                        (r == s) as u8 as f64
+                    } else {
+                        (-d * d / (2.0 * sigma * sigma)).exp()
+                    };
+                    if g > 0.0 {
+                        total += g;
+                        for (o, a) in out[..m].iter_mut().zip(self.jacobian(r)) {
+                            *o += g * a;
+                        }
+                    }
+                });
+                for o in &mut out[..m] {
+                    *o /= total;
+                }
+            }
+        }
+    }
+
     /// One supervised step on the pair `(u, y)` at trial `t` of `total` (module docs); returns
     /// the winner.
     pub fn learn(

@@ -107,7 +107,7 @@ pub struct ReachOptions {
     pub tolerance_px: f64,
     /// Angle tolerance, degrees.
     pub tolerance_deg: f64,
-    /// How the coarse move is formed.
+    /// How the coarse move and the corrective moves' Jacobians are formed.
     pub blend: Blend,
     /// Imagined positioning corrections through the forward map before each real one (0: none).
     pub imagine: usize,
@@ -601,8 +601,12 @@ impl Reacher {
             rec.orientation.push(o);
         };
         record(&mut rec, ws, &q);
-        let a_s = h.outer().jacobian(s);
-        let b_s = &h.inner(s).jacobian(h.inner(s).winner(&a))[POSITIONING * 2..];
+        // The Jacobians of the corrective moves, blended as the coarse move is.
+        let mut a_s = [0.0; POSITIONING * 4];
+        h.outer().blended_jacobian(s, opts.blend, &mut a_s);
+        let mut inner_a = [0.0; JOINTS * 2];
+        h.inner(s).blended_jacobian(h.inner(s).winner(&a), opts.blend, &mut inner_a);
+        let b_s = &inner_a[POSITIONING * 2..];
         let mut last_clear: Option<([f64; JOINTS], View)> = None;
         for k in 0..opts.moves {
             // What the cameras say now (or, when hidden, what the forward map says).
@@ -647,7 +651,7 @@ impl Reacher {
             // angles cannot be predicted).
             if k % 2 == 0 || !clear {
                 let mut step = [0.0; 3];
-                mat_vec(a_s, POSITIONING, &du, &mut step);
+                mat_vec(&a_s, POSITIONING, &du, &mut step);
                 for i in 0..POSITIONING {
                     q[i] += step[i];
                 }
@@ -662,7 +666,7 @@ impl Reacher {
                                 + (0..JOINTS).map(|j| f[i * JOINTS + j] * dq[j]).sum::<f64>())
                         })
                         .collect();
-                    mat_vec(a_s, POSITIONING, &dv, &mut step);
+                    mat_vec(&a_s, POSITIONING, &dv, &mut step);
                     for i in 0..POSITIONING {
                         q[i] += step[i];
                     }
