@@ -75,6 +75,8 @@ pub struct Summary {
 pub struct CurvePoint {
     /// Trials learned from.
     pub trials: usize,
+    /// Movements made in those trials.
+    pub movements: usize,
     /// Reaches on the fixed test targets.
     pub summary: Summary,
 }
@@ -149,6 +151,8 @@ pub struct VisuomotorResults {
     pub workspace_m: f64,
     /// Learning curve (ideal cameras).
     pub curve: Vec<CurvePoint>,
+    /// At two trials per outer neuron in the same run: reaches with 12 corrective moves.
+    pub at_budget: Summary,
     /// Scenarios after training.
     pub scenarios: Vec<Scenario>,
     /// The cameras' error floor at the workspace centre: (sensor, σ px, floor mm).
@@ -315,13 +319,20 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
     let mut reacher = Reacher::new(&ideal, config.clone())?;
     let mut curve = vec![CurvePoint {
         trials: 0,
+        movements: 0,
         summary: evaluate(&reacher, &ideal, &opts, tests, seed + 100),
     }];
+    let budget = 2 * config.outer.iter().product::<usize>();
+    let mut at_budget = Summary::default();
     reacher.train(&ideal, trials, seed + 1, |t, r| {
         ctx.progress.advance(1);
+        if t == budget.min(trials) {
+            at_budget = evaluate(r, &ideal, &ReachOptions { moves: 12, ..opts }, tests, seed + 100);
+        }
         if checkpoints.contains(&t) && curve.last().is_none_or(|c| c.trials != t) {
             curve.push(CurvePoint {
                 trials: t,
+                movements: r.movements(),
                 summary: evaluate(r, &ideal, &opts, tests, seed + 100),
             });
         }
@@ -342,9 +353,14 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
         "the neighbours' expansions and matrices blended, σ = 1".into(),
         ev(&reacher, &ideal, &ReachOptions { blend: Blend::Neighbours { sigma: 1.0 }, ..opts }),
     );
+    add("corrective moves", "positioning and wrist together".into(), ev(&reacher, &ideal, &opts));
+    add(
+        "corrective moves",
+        "positioning and wrist alternating, as in training".into(),
+        ev(&reacher, &ideal, &ReachOptions { together: false, ..opts }),
+    );
     // The budget of the goal: a run of exactly two trials per outer neuron (its schedules
     // annealed over those trials), reaching with 6 and with 12 corrective moves.
-    let budget = 2 * config.outer.iter().product::<usize>();
     let mut rb = Reacher::new(&ideal, config.clone())?;
     rb.train(&ideal, ctx.scale.pick(budget, budget.min(trials)), seed + 1, |_, _| {});
     for moves in [6usize, 12] {
@@ -433,6 +449,7 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
             trials,
             workspace_m: ideal.workspace_size(),
             curve,
+            at_budget,
             scenarios,
             floors,
             coarse_fine,
@@ -506,22 +523,71 @@ pub fn report(r: &VisuomotorResults) -> Report {
     let meets =
         |c: &CurvePoint| pct(c.summary.final_mm, ws) <= GOAL.0 && c.summary.final_deg <= GOAL.1;
     let first_meeting = r.curve.iter().find(|c| c.trials > 0 && meets(c));
-    let budget_best = r
+    // The run of only two trials per outer neuron, reached with the default (winner) at the
+    // stated move counts: a fixed setting, not the best of several on the test targets.
+    let two_trial = |moves: &str| {
+        r.scenarios.iter().find(|s| {
+            s.group == BUDGET && s.setting.starts_with(moves) && s.setting.ends_with("winner")
+        })
+    };
+    let budget_text = match (two_trial("6 "), two_trial("12 ")) {
+        (Some(six), Some(twelve)) => {
+            let ok = |m: &Summary| pct(m.final_mm, ws) <= GOAL.0 && m.final_deg <= GOAL.1;
+            format!(
+                " A run of only those trials (schedules annealed over them) ends at {:.3} % and {:.2}° after 6 corrective moves (goal {}) and {:.3} % and {:.2}° after 12 (goal {}).",
+                pct(six.summary.final_mm, ws),
+                six.summary.final_deg,
+                if ok(&six.summary) { "met" } else { "not met" },
+                pct(twelve.summary.final_mm, ws),
+                twelve.summary.final_deg,
+                if ok(&twelve.summary) { "met" } else { "not met" },
+            )
+        }
+        _ => String::new(),
+    };
+    let ab = &r.at_budget;
+    let first_move = ab
+        .per_move_mm
+        .iter()
+        .zip(&ab.per_move_deg)
+        .position(|(mm, deg)| pct(*mm, ws) <= GOAL.0 && *deg <= GOAL.1);
+    let move_text = match first_move {
+        Some(k) => format!(
+            " With more corrective moves it is: at two trials per neuron the mean errors fall within both bounds after {k} corrective moves ({:.3} %, {:.2}°; table below).",
+            pct(ab.per_move_mm[k], ws),
+            ab.per_move_deg[k]
+        ),
+        None => format!(
+            " Nor with more corrective moves: at two trials per neuron, after {} corrective moves the mean errors are {:.3} % and {:.2}° (table below).",
+            ab.per_move_mm.len().saturating_sub(1),
+            pct(ab.per_move_mm.last().copied().unwrap_or(f64::NAN), ws),
+            ab.per_move_deg.last().copied().unwrap_or(f64::NAN)
+        ),
+    };
+    let budget_run = r
         .scenarios
         .iter()
-        .filter(|s| s.group == BUDGET)
-        .min_by(|a, b| a.summary.final_mm.total_cmp(&b.summary.final_mm));
-    let budget_text = budget_best.map_or(String::new(), |b| {
-        let ok = pct(b.summary.final_mm, ws) <= GOAL.0 && b.summary.final_deg <= GOAL.1;
-        format!(
-            " Trained with exactly two trials per outer neuron (schedules annealed over them), the best setting ({}) ends at {:.3} % and {:.2}° (median {:.3} %): the goal is {}.",
-            b.setting,
-            pct(b.summary.final_mm, ws),
-            b.summary.final_deg,
-            pct(b.summary.median_mm, ws),
-            if ok { "met" } else { "not met" }
-        )
-    });
+        .find(|s| s.group == BUDGET && s.setting.starts_with("12 corrective moves, winner"));
+    let per_move_table = Table {
+        name: "per_move_at_budget".into(),
+        caption: "Two trials per outer neuron: mean errors after each corrective move (0 = the coarse move), at that point of the learning run and for a run of only those trials".into(),
+        columns: ["move", "learning run (mm)", "(% of workspace)", "(°)", "two-trial run (mm)", "(% of workspace)", "(°)"].map(String::from).to_vec(),
+        rows: (0..ab.per_move_mm.len())
+            .map(|k| {
+                let other = budget_run.map(|b| (b.summary.per_move_mm.get(k).copied(), b.summary.per_move_deg.get(k).copied()));
+                let num = |v: Option<f64>, d: usize| v.map_or(Cell::Empty, |x| Cell::Num(x, d));
+                vec![
+                    Cell::Int(k as i64),
+                    Cell::Num(ab.per_move_mm[k], 3),
+                    Cell::Num(pct(ab.per_move_mm[k], ws), 3),
+                    Cell::Num(ab.per_move_deg[k], 3),
+                    num(other.and_then(|o| o.0), 3),
+                    num(other.and_then(|o| o.0).map(|v| pct(v, ws)), 3),
+                    num(other.and_then(|o| o.1), 3),
+                ]
+            })
+            .collect(),
+    };
     let goal_text = match (at_two, first_meeting) {
         (Some(c), _) if meets(c) => format!(
             "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}°.",
@@ -536,11 +602,12 @@ pub fn report(r: &VisuomotorResults) -> Report {
             GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws)
         ),
         _ => "No point of the learning curve is within two trials per neuron.".into(),
-    } + &budget_text;
+    } + &move_text
+        + &budget_text;
     let curve_table = Table {
         name: "learning_curve".into(),
         caption: format!("Learning curve, ideal cameras: mean errors over {} fixed test targets after the coarse move and after {} corrective moves", r.curve.first().map_or(0, |c| c.summary.reaches), ReachOptions::default().moves),
-        columns: ["trials", "trials per outer neuron", "coarse (mm)", "final (mm)", "final (% of workspace)", "median final (mm)", "90th percentile (mm)", "coarse (°)", "final (°)", "lost a view", "path touched cylinder"].map(String::from).to_vec(),
+        columns: ["trials", "trials per outer neuron", "movements per outer neuron", "coarse (mm)", "final (mm)", "final (% of workspace)", "median final (mm)", "90th percentile (mm)", "coarse (°)", "final (°)", "lost a view", "path touched cylinder"].map(String::from).to_vec(),
         rows: r
             .curve
             .iter()
@@ -549,6 +616,7 @@ pub fn report(r: &VisuomotorResults) -> Report {
                 vec![
                     Cell::Int(c.trials as i64),
                     Cell::Num(per_neuron(c.trials), 3),
+                    Cell::Num(per_neuron(c.movements), 3),
                     Cell::Num(s.coarse_mm, 3),
                     Cell::Num(s.final_mm, 3),
                     Cell::Num(pct(s.final_mm, ws), 3),
@@ -788,11 +856,12 @@ pub fn report(r: &VisuomotorResults) -> Report {
     };
     let mut learning = vec![
         Block::Text(format!(
-            "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, one in front). The learner sees the target's two end images and the gripper's three fingertip markers in each camera — image positions and axis angles — and its own joint commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered from views of targets alone before the first movement. {} trials with 4 corrective moves each; test reaches make 6 corrective moves.",
+            "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, one in front). The learner sees the target's two end images and the gripper's three fingertip markers in each camera — image positions and axis angles — and its own joint commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered from views of targets alone before the first movement. {} trials with 4 corrective moves each (alternating positioning and wrist, so each movement teaches one Jacobian); test reaches make 6 corrective moves, positioning and wrist together.",
             ws, r.outer[0], r.outer[1], r.outer[2], outer_n, r.inner[0], r.inner[1], outer_n * inner_n, r.trials
         )),
         Block::Table(curve_table),
         Block::Text(goal_text),
+        Block::Table(per_move_table),
         Block::Figure(curve_fig),
     ];
     if let Some(f) = moves_fig {

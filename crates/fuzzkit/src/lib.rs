@@ -2,7 +2,7 @@
 //!
 //! Every parser that reads a user's file or option, as one entry point taking arbitrary
 //! bytes: the URDF loader, the log CSV reader, every model file kind of `fit`, a network's
-//! spec and weights, a map file, and the option mini-languages of `--split`, `--columns` and
+//! spec and weights, a map file, a reacher file, and the option mini-languages of `--split`, `--columns` and
 //! `--filter`. Each entry point must return — an error is fine, a panic, a hang or a
 //! non-finite result from accepted input is a finding. The cargo-fuzz targets of `fuzz/` call
 //! them, and so does this crate's stable proptest (`tests/smoke.rs`, part of the test suite),
@@ -114,6 +114,38 @@ pub fn som_map(data: &[u8]) {
     }
 }
 
+/// A reacher file (`neuromotor reach`): when accepted, a reach for a fixed target must end
+/// with finite errors and the file must write back to the same reacher.
+pub fn reacher(data: &[u8]) {
+    use neuromotor_visuomotor::{Cylinder, ReachOptions, Reacher, Scene, Sensor};
+    let Some(t) = text(data) else { return };
+    let Ok(r) = Reacher::from_json(t, "fuzz.json") else { return };
+    let neurons = r.hierarchy().neurons() + r.forward().len();
+    if neurons > 20_000 {
+        return;
+    }
+    let again = Reacher::from_json(&r.to_json().expect("an accepted reacher writes"), "again.json")
+        .expect("reads back");
+    assert!(again == r, "the reacher does not round-trip");
+    let scene = Scene::standard(Sensor::IDEAL);
+    let mut ws = neuromotor_robot::Workspace::new(&scene.arm.chain);
+    let cyl = Cylinder {
+        centre: neuromotor_robot::nalgebra::Vector3::new(0.6, 0.0, 0.3),
+        axis: neuromotor_robot::nalgebra::Vector3::z(),
+    };
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    if let Some(rec) = r.reach(
+        &scene,
+        &mut ws,
+        &cyl,
+        &ReachOptions { moves: 2, ..ReachOptions::default() },
+        &mut rng,
+    ) {
+        finite("reach position errors", &rec.position);
+        finite("reach orientation errors", &rec.orientation);
+    }
+}
+
 /// The option mini-languages of `fit`: `--split`, `--columns`, `--filter`, each given every
 /// line of the input.
 pub fn options(data: &[u8]) {
@@ -141,12 +173,13 @@ impl std::fmt::Debug for Target {
 }
 
 /// Every target.
-pub const TARGETS: [Target; 6] = [
+pub const TARGETS: [Target; 7] = [
     Target { name: "urdf", run: urdf },
     Target { name: "log_csv", run: log_csv },
     Target { name: "model", run: model },
     Target { name: "network", run: network },
     Target { name: "som_map", run: som_map },
+    Target { name: "reacher", run: reacher },
     Target { name: "options", run: options },
 ];
 

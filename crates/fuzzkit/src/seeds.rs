@@ -129,6 +129,21 @@ fn map() -> Option<String> {
     Som::new(lattice, 2, &init, None, 1).ok()?.to_json().ok()
 }
 
+fn reacher() -> Option<String> {
+    use neuromotor_visuomotor::{Reacher, ReacherConfig, Scene, Sensor};
+    let scene = Scene::standard(Sensor::IDEAL);
+    let cfg = ReacherConfig {
+        outer: [2, 2, 2],
+        inner: [2, 2],
+        forward: [2, 2, 2],
+        views: 300,
+        ..ReacherConfig::default()
+    };
+    let mut r = Reacher::new(&scene, cfg).ok()?;
+    r.train(&scene, 10, 1, |_, _| {});
+    r.to_json().ok()
+}
+
 /// Each target with its seed inputs.
 pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
     let bytes = |v: Vec<String>| v.into_iter().map(String::into_bytes).collect::<Vec<_>>();
@@ -153,6 +168,7 @@ pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
                 "model" => bytes(models()),
                 "network" => bytes(network().into_iter().collect()),
                 "som_map" => bytes(map().into_iter().collect()),
+                "reacher" => bytes(reacher().into_iter().collect()),
                 _ => bytes(vec![
                     "blocks:0.7\ntrajectory-column:trajectory\ncentral\nsavgol:9:3\n".into(),
                     "q=pos*;qd=vel*;qdd=acc*;tau=effort*\nq=q1,q2;tau=tau1,tau2\n".into(),

@@ -120,10 +120,18 @@ impl Network {
             path.file_name().and_then(|n| n.to_str()).unwrap_or("network"),
             std::process::id()
         ));
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
-        f.write_all(text.as_bytes()).map_err(io)?;
-        f.sync_all().map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        // (nn sits beside robot, not on it, so this is its own copy of robot's write_atomic.)
+        let written = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(text.as_bytes())?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, path)
+        })();
+        if written.is_err() {
+            // Never leave the temporary file behind.
+            let _ = std::fs::remove_file(&tmp);
+        }
+        written.map_err(io)
     }
 
     /// Reads a network saved by [`Network::save`].

@@ -31,6 +31,7 @@
 mod chain;
 mod dynamics;
 mod error;
+mod files;
 mod kinematics;
 pub mod models;
 mod plant;
@@ -46,6 +47,7 @@ pub use dynamics::{
     aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea,
 };
 pub use error::{IkShape, InertiaError, Result, RobotError};
+pub use files::write_atomic;
 pub use kinematics::{
     dls_ik, forward_kinematics, frame_jacobian, frame_pose, jacobian, joint_positions,
     tool_jacobian, tool_pose, tool_position, DlsOptions, DlsResult, IkChoice, PlanarTwoLinkIk,

@@ -38,6 +38,6 @@ pub use coarse::CoarseToFine;
 pub use error::{PlanError, Result, SomError};
 pub use hierarchy::Hierarchy;
 pub use lattice::{Connectivity, Lattice, LatticeKind};
-pub use llm::{Blend, LlmSchedule, LocalLinearMap};
+pub use llm::{widrow_hoff_step, Blend, LlmSchedule, LocalLinearMap};
 pub use map::{ComponentInit, Init, Order, Response, Som, MAP_FORMAT, MAP_VERSION};
 pub use schedule::{Neighbourhood, Schedule, Shape, TrainSchedule};

@@ -356,19 +356,7 @@ impl LocalLinearMap {
     pub fn widrow_hoff(&self, r: usize, dtheta: &[f64], du: &[f64], out: &mut [f64]) -> bool {
         let (d, m) = (self.inputs(), self.outputs);
         out[..m * d].copy_from_slice(self.jacobian(r));
-        let dn: f64 = du.iter().map(|v| v * v).sum();
-        if dn < 1e-24 || !dn.is_finite() {
-            return false;
-        }
-        for k in 0..m {
-            let row = &mut out[k * d..(k + 1) * d];
-            let pred: f64 = row.iter().zip(du).map(|(a, b)| a * b).sum();
-            let e = dtheta[k] - pred;
-            for j in 0..d {
-                row[j] += e * du[j] / dn;
-            }
-        }
-        true
+        widrow_hoff_step(&mut out[..m * d], m, dtheta, du)
     }
 
     /// The visuomotor update around winner `s` at trial `t` of `total`: for each neuron `r` of
@@ -464,6 +452,25 @@ impl LocalLinearMap {
         }
         Ok(())
     }
+}
+
+/// One Widrow–Hoff step on the `m × d` row-major matrix `a` (`d = du.len()`):
+/// `a += (dθ − a du) duᵀ / ‖du‖²`, after which `a du = dθ` exactly and directions orthogonal to
+/// `du` are untouched. Returns false (and changes nothing) when `‖du‖ < 1e-12`.
+pub fn widrow_hoff_step(a: &mut [f64], m: usize, dtheta: &[f64], du: &[f64]) -> bool {
+    let d = du.len();
+    let dn: f64 = du.iter().map(|v| v * v).sum();
+    if !(dn >= 1e-24) || !dn.is_finite() {
+        return false;
+    }
+    for k in 0..m {
+        let row = &mut a[k * d..(k + 1) * d];
+        let e = dtheta[k] - row.iter().zip(du).map(|(x, y)| x * y).sum::<f64>();
+        for j in 0..d {
+            row[j] += e * du[j] / dn;
+        }
+    }
+    true
 }
 
 /// A Gaussian neighbourhood of fixed σ (a convenience for schedules).

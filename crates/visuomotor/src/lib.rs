@@ -44,3 +44,11 @@ pub use reacher::{
     REACHER_FORMAT, REACHER_VERSION,
 };
 pub use scene::{Cylinder, GripperView, Scene, Sensor, View};
+
+/// `out = a v` for an `m × v.len()` row-major matrix.
+pub(crate) fn mat_vec(a: &[f64], m: usize, v: &[f64], out: &mut [f64]) {
+    let d = v.len();
+    for k in 0..m {
+        out[k] = a[k * d..(k + 1) * d].iter().zip(v).map(|(x, y)| x * y).sum();
+    }
+}

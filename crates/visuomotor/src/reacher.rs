@@ -22,8 +22,8 @@ use std::path::Path;
 use nalgebra::Vector3;
 use neuromotor_robot::Workspace;
 use neuromotor_som::{
-    Blend, Hierarchy, Init, Lattice, LatticeKind, LlmSchedule, LocalLinearMap, Neighbourhood,
-    Order, Schedule, Shape, Som, TrainSchedule,
+    widrow_hoff_step, Blend, Hierarchy, Init, Lattice, LatticeKind, LlmSchedule, LocalLinearMap,
+    Neighbourhood, Order, Schedule, Shape, Som, TrainSchedule,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::wrap_line;
 use crate::error::{config, Result, VisuomotorError};
+use crate::mat_vec;
 use crate::scene::{Cylinder, GripperView, Scene, View, JOINTS, POSITIONING, WRIST};
 
 /// Format tag of a reacher file.
@@ -116,6 +117,9 @@ pub struct ReachOptions {
     /// prediction before any), making only positioning moves until the view clears; otherwise
     /// stop.
     pub recover: bool,
+    /// Correct positioning and wrist joints in the same move (training alternates them, so
+    /// that each observed movement teaches one Jacobian cleanly; a reach need not).
+    pub together: bool,
     /// Make every move through tucked postures: the arm folded at the elbow by this many
     /// radians (shoulder −t, elbow +2t, wrist pitch −t, for an elbow bent the other way the
     /// opposite, so the hand keeps its pitch), moved while folded, then unfolded, so that
@@ -133,6 +137,7 @@ impl Default for ReachOptions {
             blend: Blend::Winner,
             imagine: 0,
             recover: true,
+            together: true,
             tuck: 0.4,
         }
     }
@@ -177,6 +182,9 @@ pub struct Reacher {
     hierarchy: Hierarchy,
     forward: LocalLinearMap,
     trials: usize,
+    /// Movements made in training (coarse and corrective).
+    #[serde(default)]
+    movements: usize,
 }
 
 fn gauss(gain: Schedule, size: Schedule) -> TrainSchedule {
@@ -206,28 +214,6 @@ fn schedules() -> (LlmSchedule, LlmSchedule, Neighbourhood, LlmSchedule) {
         jacobian: gauss(exp(0.5, 0.2), exp(1.0, 0.5)),
     };
     (outer, inner, spread, forward)
-}
-
-/// `a += (dθ − a du) duᵀ / ‖du‖²` for an `m × d` matrix (one Widrow–Hoff step).
-fn widrow_hoff(a: &mut [f64], m: usize, d: usize, dtheta: &[f64], du: &[f64]) {
-    let dn: f64 = du.iter().map(|v| v * v).sum();
-    if !(dn > 1e-12) {
-        return;
-    }
-    for k in 0..m {
-        let row = &mut a[k * d..(k + 1) * d];
-        let e = dtheta[k] - row.iter().zip(du).map(|(x, y)| x * y).sum::<f64>();
-        for j in 0..d {
-            row[j] += e * du[j] / dn;
-        }
-    }
-}
-
-fn mat_vec(a: &[f64], m: usize, v: &[f64], out: &mut [f64]) {
-    let d = v.len();
-    for k in 0..m {
-        out[k] = a[k * d..(k + 1) * d].iter().zip(v).map(|(x, y)| x * y).sum();
-    }
 }
 
 /// `q` folded at the elbow by `t` (the hand's pitch kept), within the limits.
@@ -366,7 +352,7 @@ impl Reacher {
             .collect();
         let forward =
             LocalLinearMap::new(Som::new(flat, JOINTS, &Init::Given(fwd_init), None, 0)?, 4)?;
-        Ok(Reacher { config, hierarchy, forward, trials: 0 })
+        Ok(Reacher { config, hierarchy, forward, trials: 0, movements: 0 })
     }
 
     /// The configuration.
@@ -389,6 +375,11 @@ impl Reacher {
         self.trials
     }
 
+    /// Movements made in training so far (each trial's coarse move and corrective moves).
+    pub fn movements(&self) -> usize {
+        self.movements
+    }
+
     /// Trains for `trials` trials (schedules over this call's trials), seeded; `each(t, r)` is
     /// called after every trial (for learning curves). Returns the counts per trial.
     pub fn train(
@@ -402,8 +393,10 @@ impl Reacher {
         let mut ws = Workspace::new(&scene.arm.chain);
         let mut stats = Vec::with_capacity(trials);
         for t in 0..trials {
-            stats.push(self.trial(scene, &mut ws, &mut rng, t, trials));
+            let st = self.trial(scene, &mut ws, &mut rng, t, trials);
             self.trials += 1;
+            self.movements += st.movements;
+            stats.push(st);
             each(t + 1, self);
         }
         stats
@@ -474,12 +467,12 @@ impl Reacher {
                     if positioning {
                         let dq: Vec<f64> = (0..POSITIONING).map(|i| q1[i] - q0[i]).collect();
                         let dv: Vec<f64> = (0..4).map(|i| v1.pos[i] - v0.pos[i]).collect();
-                        widrow_hoff(&mut a_star, POSITIONING, 4, &dq, &dv);
+                        widrow_hoff_step(&mut a_star, POSITIONING, &dq, &dv);
                     } else {
                         let dq: Vec<f64> =
                             (0..WRIST).map(|i| q1[POSITIONING + i] - q0[POSITIONING + i]).collect();
                         let db = angle_diff(&v1.angle, &v0.angle);
-                        widrow_hoff(&mut b_star, WRIST, 2, &dq, &db);
+                        widrow_hoff_step(&mut b_star, WRIST, &dq, &db);
                     }
                     pairs.push((q1, v1.pos));
                     seen = Some((q1, v1));
@@ -647,9 +640,14 @@ impl Reacher {
                 break;
             }
             let prev = q;
-            // Alternate positioning and wrist moves (the wrist only on a clear view: its
-            // angles cannot be predicted).
-            if k % 2 == 0 || !clear {
+            // Positioning and wrist corrections in one move, or alternating (the wrist only on
+            // a clear view: its angles cannot be predicted).
+            let (position, wrist) = match (opts.together, clear) {
+                (_, false) => (true, false),
+                (true, true) => (true, true),
+                (false, true) => (k % 2 == 0, k % 2 == 1),
+            };
+            if position {
                 let mut step = [0.0; 3];
                 mat_vec(&a_s, POSITIONING, &du, &mut step);
                 for i in 0..POSITIONING {
@@ -671,7 +669,8 @@ impl Reacher {
                         q[i] += step[i];
                     }
                 }
-            } else {
+            }
+            if wrist {
                 let mut step = [0.0; 2];
                 mat_vec(b_s, WRIST, &db, &mut step);
                 for i in 0..WRIST {
@@ -758,30 +757,15 @@ impl Reacher {
         Ok(r)
     }
 
-    /// Saves atomically (a temporary file beside `path`, synced, then renamed).
+    /// Saves atomically ([`neuromotor_robot::write_atomic`]).
     ///
     /// # Errors
     /// I/O, or values that are not finite.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let text = self.to_json()?;
-        let io = |cause| VisuomotorError::Io { path: path.to_path_buf(), cause };
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let tmp = dir.join(format!(
-            ".{}.{}.neuromotor-tmp",
-            path.file_name().and_then(|n| n.to_str()).unwrap_or("reacher"),
-            std::process::id()
-        ));
-        let written = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            std::io::Write::write_all(&mut f, text.as_bytes())?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        })();
-        if written.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        written.map_err(io)
+        neuromotor_robot::write_atomic(path, text.as_bytes())
+            .map_err(|cause| VisuomotorError::Io { path: path.to_path_buf(), cause })
     }
 
     /// Loads a file written by [`Reacher::save`].

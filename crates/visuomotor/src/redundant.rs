@@ -12,8 +12,8 @@ use nalgebra::Vector3;
 use neuromotor_robot::models::{self, Model};
 use neuromotor_robot::{tool_position, Workspace};
 use neuromotor_som::{
-    Init, Lattice, LatticeKind, LocalLinearMap, Neighbourhood, Order, Schedule, Shape, Som,
-    TrainSchedule,
+    widrow_hoff_step, Init, Lattice, LatticeKind, LocalLinearMap, Neighbourhood, Order, Schedule,
+    Shape, Som, TrainSchedule,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
 use crate::error::Result;
+use crate::mat_vec;
 use crate::scene::{Scene, Sensor};
 
 /// Joints of the 7-DOF arm.
@@ -118,13 +119,6 @@ fn gauss(from_gain: f64, to_gain: f64, from: f64, to: f64) -> TrainSchedule {
             shape: Shape::Gaussian,
             size: Schedule::Exponential { from, to },
         },
-    }
-}
-
-fn mat_vec(a: &[f64], m: usize, v: &[f64], out: &mut [f64]) {
-    let d = v.len();
-    for k in 0..m {
-        out[k] = a[k * d..(k + 1) * d].iter().zip(v).map(|(x, y)| x * y).sum();
     }
 }
 
@@ -255,16 +249,7 @@ impl MultiPosture {
                 let Some(v1) = scene.see(&scene.flange(&mut ws, &q1)) else { break };
                 let dq: Vec<f64> = (0..DOF).map(|i| q1[i] - q[i]).collect();
                 let dv: Vec<f64> = (0..4).map(|i| v1[i] - v[i]).collect();
-                let dn: f64 = dv.iter().map(|x| x * x).sum();
-                if dn > 1e-12 {
-                    for r in 0..DOF {
-                        let row = &mut a_star[r * 4..(r + 1) * 4];
-                        let e = dq[r] - row.iter().zip(&dv).map(|(a, b)| a * b).sum::<f64>();
-                        for j in 0..4 {
-                            row[j] += e * dv[j] / dn;
-                        }
-                    }
-                }
+                widrow_hoff_step(&mut a_star, DOF, &dq, &dv);
                 q = q1;
                 v = v1;
             }

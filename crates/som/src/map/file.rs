@@ -98,28 +98,12 @@ impl Som {
         Ok(())
     }
 
-    /// Saves atomically (temporary file, then rename).
+    /// Saves atomically ([`neuromotor_robot::write_atomic`]).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let text = self.to_json()?;
-        let io = |cause| SomError::Io { path: path.to_path_buf(), cause };
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let tmp = dir.join(format!(
-            ".{}.tmp{}",
-            path.file_name().and_then(|n| n.to_str()).unwrap_or("map"),
-            std::process::id()
-        ));
-        let written = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            std::io::Write::write_all(&mut f, text.as_bytes())?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        })();
-        if written.is_err() {
-            // Never leave the temporary file behind.
-            let _ = std::fs::remove_file(&tmp);
-        }
-        written.map_err(io)
+        neuromotor_robot::write_atomic(path, text.as_bytes())
+            .map_err(|cause| SomError::Io { path: path.to_path_buf(), cause })
     }
 
     /// Loads a map saved by [`Som::save`].
