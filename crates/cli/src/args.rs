@@ -273,7 +273,7 @@ pub(crate) enum ReachAction {
         #[arg(long, default_value_t = 2000)]
         trials: usize,
         /// Corrective moves per trial.
-        #[arg(long, default_value_t = 4)]
+        #[arg(long, default_value_t = 8)]
         corrections: usize,
         #[command(flatten)]
         cameras: CameraArgs,

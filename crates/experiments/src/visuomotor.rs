@@ -147,6 +147,8 @@ pub struct VisuomotorResults {
     pub inner: [usize; 2],
     /// Training trials.
     pub trials: usize,
+    /// Corrective moves per training trial.
+    pub corrections: usize,
     /// Workspace size (box diagonal), m.
     pub workspace_m: f64,
     /// Learning curve (ideal cameras).
@@ -447,6 +449,7 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
             outer: config.outer,
             inner: config.inner,
             trials,
+            corrections: config.corrections,
             workspace_m: ideal.workspace_size(),
             curve,
             at_budget,
@@ -834,15 +837,22 @@ pub fn report(r: &VisuomotorResults) -> Report {
         )],
         ..Figure::default()
     });
-    let lattice_fig = Figure {
-        name: "lattice".into(),
-        caption: format!("The {}×{}×{} outer lattice in the workspace, seen from above: where each neuron's positioning posture puts the jaws (wrist at home), lattice neighbours joined", r.outer[0], r.outer[1], r.outer[2]),
-        x_label: "x (m)".into(),
-        y_label: "y (m)".into(),
-        equal_axes: true,
-        series: lattice_lines(&r.lattice_points, r.outer),
-        ..Figure::default()
-    };
+    let lattice_fig =
+        |name: &str, view: &str, along: usize, plot: (usize, usize), labels: (&str, &str)| Figure {
+            name: name.into(),
+            caption: format!(
+            "The {}×{}×{} outer lattice {view} (middle layer): the jaws at each neuron's posture",
+            r.outer[0], r.outer[1], r.outer[2]
+        ),
+            x_label: labels.0.into(),
+            y_label: labels.1.into(),
+            equal_axes: true,
+            series: lattice_lines(&r.lattice_points, r.outer, along, plot),
+            ..Figure::default()
+        };
+    let lattice_top = lattice_fig("lattice", "seen from above", 2, (0, 1), ("x (m)", "y (m)"));
+    let lattice_side =
+        lattice_fig("lattice_side", "seen from the side", 1, (0, 2), ("x (m)", "z (m)"));
     let inner_fig = Figure {
         name: "inner_map".into(),
         caption: format!(
@@ -856,8 +866,8 @@ pub fn report(r: &VisuomotorResults) -> Report {
     };
     let mut learning = vec![
         Block::Text(format!(
-            "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, one in front). The learner sees the target's two end images and the gripper's three fingertip markers in each camera — image positions and axis angles — and its own joint commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered from views of targets alone before the first movement. {} trials with 4 corrective moves each (alternating positioning and wrist, so each movement teaches one Jacobian); test reaches make 6 corrective moves, positioning and wrist together.",
-            ws, r.outer[0], r.outer[1], r.outer[2], outer_n, r.inner[0], r.inner[1], outer_n * inner_n, r.trials
+            "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, one in front). The learner sees the target's two end images and the gripper's three fingertip markers in each camera — image positions and axis angles — and its own joint commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered from views of targets alone before the first movement. {} trials with {} corrective moves each (alternating positioning and wrist, so each movement teaches one Jacobian); test reaches make 6 corrective moves, positioning and wrist together.",
+            ws, r.outer[0], r.outer[1], r.outer[2], outer_n, r.inner[0], r.inner[1], outer_n * inner_n, r.trials, r.corrections
         )),
         Block::Table(curve_table),
         Block::Text(goal_text),
@@ -876,29 +886,61 @@ pub fn report(r: &VisuomotorResults) -> Report {
         sections: vec![
             Section { heading: "Learning to reach".into(), blocks: learning },
             Section { heading: "Settings and Sayers' objections".into(), blocks: vec![Block::Table(scen), Block::Text(objections), Block::Table(red_table), Block::Text(red_text)] },
-            Section { heading: "The maps".into(), blocks: vec![Block::Figure(lattice_fig), Block::Figure(inner_fig)] },
+            Section { heading: "The maps".into(), blocks: vec![Block::Text("Where each outer neuron's positioning posture θ_r puts the jaws (through the true kinematics, the wrist at its home posture): the layer in the middle of the lattice axis that runs along the line of sight, its lattice neighbours joined. Then one inner map's neurons in the space of the two image angles.".into()), Block::Figure(lattice_top), Block::Figure(lattice_side), Block::Figure(inner_fig)] },
             Section { heading: "Coarse-to-fine lookup".into(), blocks: vec![Block::Table(c2f_table), Block::Text(c2f_text), Block::Table(c2f_timing)] },
         ],
     }
 }
 
-fn lattice_lines(points: &[[f64; 3]], dims: [usize; 3]) -> Vec<Series> {
-    let idx = |a: usize, b: usize, c: usize| (a * dims[1] + b) * dims[2] + c;
-    let mut out = Vec::new();
-    for c in 0..dims[2] {
-        for a in 0..dims[0] {
-            out.push(Series {
-                label: String::new(),
-                style: Style::Mesh,
-                points: (0..dims[1]).map(|b| points[idx(a, b, c)]).map(|p| (p[0], p[1])).collect(),
-            });
+/// The mesh of one layer of a 3-D lattice seen along world axis `along` (0 x, 1 y, 2 z), in
+/// world coordinates `plot`: the layer is the middle one across the lattice axis whose steps
+/// move most along `along` (so the layers seen edge-on do not pile up), its neighbours joined.
+fn lattice_lines(
+    points: &[[f64; 3]],
+    dims: [usize; 3],
+    along: usize,
+    plot: (usize, usize),
+) -> Vec<Series> {
+    let idx = |c: [usize; 3]| (c[0] * dims[1] + c[1]) * dims[2] + c[2];
+    // Mean move along `along` per step of each lattice axis.
+    let spread = |ax: usize| {
+        let (mut s, mut n) = (0.0, 0usize);
+        for i in 0..points.len() {
+            let c = [i / (dims[1] * dims[2]), (i / dims[2]) % dims[1], i % dims[2]];
+            if c[ax] + 1 < dims[ax] {
+                let mut d = c;
+                d[ax] += 1;
+                s += (points[idx(d)][along] - points[i][along]).abs();
+                n += 1;
+            }
         }
-        for b in 0..dims[1] {
-            out.push(Series {
-                label: String::new(),
-                style: Style::Mesh,
-                points: (0..dims[0]).map(|a| points[idx(a, b, c)]).map(|p| (p[0], p[1])).collect(),
-            });
+        if n == 0 {
+            0.0
+        } else {
+            s / n as f64
+        }
+    };
+    let drop = (0..3).max_by(|&a, &b| spread(a).total_cmp(&spread(b))).unwrap_or(2);
+    let (u, v) = match drop {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    };
+    let mid = dims[drop] / 2;
+    let mut out = Vec::new();
+    for (line, step) in [(u, v), (v, u)] {
+        for k in 0..dims[line] {
+            let pts = (0..dims[step])
+                .map(|j| {
+                    let mut c = [0; 3];
+                    c[drop] = mid;
+                    c[line] = k;
+                    c[step] = j;
+                    let p = points[idx(c)];
+                    (p[plot.0], p[plot.1])
+                })
+                .collect();
+            out.push(Series { label: String::new(), style: Style::Mesh, points: pts });
         }
     }
     out

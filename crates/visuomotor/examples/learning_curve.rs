@@ -9,7 +9,9 @@ fn main() {
     let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let scene = Scene::standard(Sensor::IDEAL);
     let t0 = std::time::Instant::now();
-    let mut r = Reacher::new(&scene, ReacherConfig::default()).unwrap();
+    let corrections: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(4);
+    let mut r =
+        Reacher::new(&scene, ReacherConfig { corrections, ..ReacherConfig::default() }).unwrap();
     eprintln!("ordered in {:?}", t0.elapsed());
     let checkpoints = [0usize, 50, 100, 200, 288, 500, 1000, 2000, 5000, 10000, 20000];
     let eval = |r: &Reacher, label: usize| {

@@ -50,7 +50,9 @@ pub struct ReacherConfig {
     pub inner: [usize; 2],
     /// Forward map's 3-D lattice (over the 5 joints).
     pub forward: [usize; 3],
-    /// Corrective moves per training trial (alternating positioning and wrist).
+    /// Corrective moves per training trial (alternating positioning and wrist). The default,
+    /// 8, was chosen over 4 on the `learning_curve` example's own targets (seed 99), not on
+    /// the report's: at two trials per outer neuron it halved the error after 6 test moves.
     pub corrections: usize,
     /// Exploration noise added to corrective training moves, rad (σ at the first trial,
     /// falling exponentially to a twentieth of it at the last).
@@ -67,7 +69,7 @@ impl Default for ReacherConfig {
             outer: [6, 6, 4],
             inner: [4, 4],
             forward: [5, 5, 5],
-            corrections: 4,
+            corrections: 8,
             explore: 0.05,
             views: 20_000,
             seed: 1,
