@@ -9,13 +9,16 @@
 //! and its inner winner `t` give the coarse move — positioning joints `θ_s + A_s (u − w_s)`
 //! plus the inner neuron's offset to them, wrist joints `φ_t + B_t (a − w_t)`. (The offset is
 //! ours: the jaws' centre sits 0.15 m beyond the wrist axes, so where the positioning joints
-//! must go depends on the orientation by up to ~0.1 m; each inner neuron learns that part.) then corrective moves alternate — positioning joints by
-//! `A* (u − v)`, wrist joints by `B* (a − b)` with `v`, `b` the gripper's image position and
-//! angles — each observed movement refining `A*` or `B*` by one Widrow–Hoff step. After the
-//! trial, the outer neighbours learn `θ*_r = θ_last + A* (w_r − v_last)` and `A*`, the inner
-//! maps of the outer neighbours (weighted by the outer neighbourhood) learn the wrist's
-//! likewise, and the forward map learns every observed (posture, image) pair. The learner
-//! sees only image measurements and its own joint commands.
+//! must go depends on the orientation by up to ~0.1 m; each inner neuron learns that part.)
+//! Then corrective moves alternate — positioning joints by `A* (u − v)`, wrist joints by
+//! `B* (a − b)` with `v`, `b` the gripper's image position and angles, plus exploration noise
+//! — each observed movement refining `A*` or `B*` by one Widrow–Hoff step. After the trial,
+//! the outer neighbours learn `θ*_r = θ_last + A* (w_r − v_last)` and `A*`, the inner maps of
+//! the outer neighbours (weighted by the outer neighbourhood) learn the wrist's likewise and
+//! the offset, and the forward map learns every observed (posture, image) pair. A reach
+//! (no learning) makes the coarse move, then corrective moves of both joint groups at once
+//! ([`ReachOptions::together`]). The learner sees only image measurements and its own joint
+//! commands.
 
 use std::path::Path;
 
