@@ -384,7 +384,7 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
     ];
     let mut floors = Vec::new();
     for (label, sensor, sigma) in sensors {
-        let scene = Scene { sensor, ..Scene::standard(sensor) };
+        let scene = Scene::standard(sensor);
         floors.push((
             label.to_string(),
             sigma,
@@ -511,6 +511,21 @@ fn redundant_rows(
     Ok((rows, m.slot_distance()))
 }
 
+/// Whether a tail holds the mean up (the median below half the mean), said with its numbers.
+fn tail_text(s: &Summary) -> String {
+    if s.median_mm < 0.5 * s.final_mm {
+        format!(
+            " The mean is held up by a few reaches that end far off: the median is {:.2} mm against a mean of {:.2} mm (90th percentile {:.2} mm).",
+            s.median_mm, s.final_mm, s.p90_mm
+        )
+    } else {
+        format!(
+            " The errors are spread evenly: median {:.2} mm, mean {:.2} mm.",
+            s.median_mm, s.final_mm
+        )
+    }
+}
+
 fn pct(mm: f64, ws_m: f64) -> f64 {
     100.0 * mm / (1e3 * ws_m)
 }
@@ -597,8 +612,8 @@ pub fn report(r: &VisuomotorResults) -> Report {
             GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg
         ),
         (Some(c), Some(m)) => format!(
-            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %); the mean first meets it after {} trials ({:.1} per neuron). The mean is held up by a few reaches that end far off (90th percentile {:.2} mm at two trials per neuron).",
-            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws), m.trials, per_neuron(m.trials), c.summary.p90_mm
+            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %); the mean first meets it after {} trials ({:.1} per neuron).{}",
+            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws), m.trials, per_neuron(m.trials), tail_text(&c.summary)
         ),
         (Some(c), None) => format!(
             "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %), and no point of the curve meets it.",

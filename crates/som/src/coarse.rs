@@ -12,9 +12,6 @@
 //! - [`CoarseToFine::from_data`]: coarse neuron `c` owns the fine winners of the samples it
 //!   wins, widened by `margin` lattice steps; this works for any two maps of the same data.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
 use crate::error::{config, Result, SomError};
 use crate::lattice::{Lattice, LatticeKind};
 use crate::map::{Order, Som};
@@ -233,14 +230,10 @@ impl CoarseToFine {
                 got: data.len(),
             });
         }
-        let rows = data.len() / d;
-        let mut rng = match order {
-            Order::Random(seed) => Some(ChaCha8Rng::seed_from_u64(seed)),
-            Order::Cyclic => None,
-        };
+        let mut pick = order.picker(data.len() / d);
         let lat = fine.lattice().clone();
         for t in 0..trials {
-            let r = rng.as_mut().map_or(t % rows, |g| g.random_range(0..rows));
+            let r = pick(t);
             let x = &data[r * d..(r + 1) * d];
             let section = &self.sections[self.coarse.winner(x)];
             let win = fine.winner_in(x, section);

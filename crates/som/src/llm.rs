@@ -15,7 +15,7 @@
 //!
 //! Each of `w`, `θ` and `A` has its own gain and neighbourhood schedule ([`LlmSchedule`]).
 //! Generic: any input and output sizes, any lattice (3-D included). Allocation-free after
-//! construction for up to 16 outputs, but for moving the centres (which copies the lattice).
+//! construction for up to 16 inputs and outputs.
 
 use serde::{Deserialize, Serialize};
 
@@ -325,27 +325,12 @@ impl LocalLinearMap {
     /// fixed point while the inputs keep ordering.
     pub fn shift_centres(&mut self, u: &[f64], s: usize, gain: f64, nb: &Neighbourhood, size: f64) {
         let (d, m) = (self.inputs(), self.outputs);
-        let mut dw = [0.0; 16];
-        let lat = self.map.lattice().clone();
-        lat.window(s, nb.reach(size), |r| {
-            let h = gain * nb.weight(&lat, s, r, size);
-            if h <= 0.0 {
-                return;
-            }
-            if d > 16 {
-                self.map.pull(r, u, h);
-                return;
-            }
-            let before = self.map.weight(r);
-            dw[..d].copy_from_slice(before);
-            self.map.pull(r, u, h);
-            for (x, w) in dw[..d].iter_mut().zip(self.map.weight(r)) {
-                *x = w - *x;
-            }
+        let (theta, a) = (&mut self.theta, &self.a);
+        self.map.update_each(u, s, gain, nb, size, |r, dw| {
             let base = r * m * d;
             for k in 0..m {
-                let row = &self.a[base + k * d..base + (k + 1) * d];
-                self.theta[r * m + k] += row.iter().zip(&dw[..d]).map(|(a, b)| a * b).sum::<f64>();
+                let row = &a[base + k * d..base + (k + 1) * d];
+                theta[r * m + k] += row.iter().zip(dw).map(|(x, y)| x * y).sum::<f64>();
             }
         });
     }
@@ -483,10 +468,6 @@ mod tests {
     use super::*;
     use crate::{Init, Schedule};
 
-    fn sched(g: f64, s: f64) -> TrainSchedule {
-        TrainSchedule { gain: Schedule::Constant(g), neighbourhood: gaussian(s) }
-    }
-
     #[test]
     fn widrow_hoff_makes_the_matrix_exact_along_the_movement() {
         let som = Som::new(
@@ -537,6 +518,5 @@ mod tests {
             llm.output(&[0.3, 0.8], blend, &mut out);
             assert!((out[0] - (0.6 - 0.8 + 0.5)).abs() < 1e-12, "{blend:?}: {}", out[0]);
         }
-        let _ = sched(0.1, 1.0);
     }
 }

@@ -200,8 +200,16 @@ fn exp(from: f64, to: f64) -> Schedule {
     Schedule::Exponential { from, to }
 }
 
-/// The schedules of the three maps (over the trials of one `train` call).
-fn schedules() -> (LlmSchedule, LlmSchedule, Neighbourhood, LlmSchedule) {
+/// The schedules of the maps (over the trials of one `train` call).
+struct Schedules {
+    outer: LlmSchedule,
+    inner: LlmSchedule,
+    /// How far the inner maps' learning spreads over the outer lattice.
+    spread: Neighbourhood,
+    forward: LlmSchedule,
+}
+
+fn schedules() -> Schedules {
     let outer = LlmSchedule {
         input: gauss(exp(0.02, 0.005), exp(1.0, 0.3)),
         output: gauss(exp(0.9, 0.3), exp(1.5, 0.4)),
@@ -218,7 +226,18 @@ fn schedules() -> (LlmSchedule, LlmSchedule, Neighbourhood, LlmSchedule) {
         output: gauss(exp(0.5, 0.2), exp(1.0, 0.5)),
         jacobian: gauss(exp(0.5, 0.2), exp(1.0, 0.5)),
     };
-    (outer, inner, spread, forward)
+    Schedules { outer, inner, spread, forward }
+}
+
+/// Orders an input map from views alone: gain 0.5 → 0.01 and a Gaussian neighbourhood from
+/// `start` to 0.5, exponentially, over `trials` random draws of `data`.
+fn order(map: &mut Som, data: &[f64], trials: usize, start: f64, seed: u64) -> Result<()> {
+    let sched = TrainSchedule {
+        gain: exp(0.5, 0.01),
+        neighbourhood: Neighbourhood { shape: Shape::Gaussian, size: exp(start, 0.5) },
+    };
+    map.train(data, trials, &sched, Order::Random(seed))?;
+    Ok(())
 }
 
 /// `q` folded at the elbow by `t` (the hand's pitch kept), within the limits.
@@ -268,20 +287,8 @@ impl Reacher {
         let outer_lat = Lattice::new(&config.outer, LatticeKind::Square, false)?;
         let mut outer = Som::new(outer_lat, 4, &Init::Pca, Some(&pos), config.seed)?;
         if !pos.is_empty() {
-            let n = outer.len() as f64;
-            let sched = TrainSchedule {
-                gain: exp(0.5, 0.01),
-                neighbourhood: Neighbourhood {
-                    shape: Shape::Gaussian,
-                    size: exp(n.cbrt().max(2.0) / 2.0, 0.5),
-                },
-            };
-            outer.train(
-                &pos,
-                config.views.max(1) * 2,
-                &sched,
-                Order::Random(config.seed ^ 0x5eed),
-            )?;
+            let start = (outer.len() as f64).cbrt().max(2.0) / 2.0;
+            order(&mut outer, &pos, config.views.max(1) * 2, start, config.seed ^ 0x5eed)?;
         }
         let mut outer = LocalLinearMap::new(outer, POSITIONING)?;
         let inner_lat = Lattice::new(&config.inner, LatticeKind::Square, false)?;
@@ -306,20 +313,9 @@ impl Reacher {
             let mut map = inner_template.clone();
             if !data.is_empty() {
                 map = Som::new(map.lattice().clone(), 2, &Init::Pca, Some(&data), config.seed)?;
-                let n = map.len() as f64;
-                let sched = TrainSchedule {
-                    gain: exp(0.5, 0.01),
-                    neighbourhood: Neighbourhood {
-                        shape: Shape::Gaussian,
-                        size: exp(n.sqrt().max(2.0) / 2.0, 0.5),
-                    },
-                };
-                map.train(
-                    &data,
-                    (data.len() / 2 * 10).max(2000),
-                    &sched,
-                    Order::Random(config.seed + s as u64),
-                )?;
+                let start = (map.len() as f64).sqrt().max(2.0) / 2.0;
+                let trials = (data.len() / 2 * 10).max(2000);
+                order(&mut map, &data, trials, start, config.seed + s as u64)?;
             }
             let mut llm = LocalLinearMap::new(map, JOINTS)?;
             let mut start = [0.0; JOINTS];
@@ -397,8 +393,9 @@ impl Reacher {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut ws = Workspace::new(&scene.arm.chain);
         let mut stats = Vec::with_capacity(trials);
+        let sched = schedules();
         for t in 0..trials {
-            let st = self.trial(scene, &mut ws, &mut rng, t, trials);
+            let st = self.trial(scene, &mut ws, &mut rng, &sched, t, trials);
             self.trials += 1;
             self.movements += st.movements;
             stats.push(st);
@@ -412,10 +409,11 @@ impl Reacher {
         scene: &Scene,
         ws: &mut Workspace,
         rng: &mut ChaCha8Rng,
+        sched: &Schedules,
         t: usize,
         total: usize,
     ) -> TrialStats {
-        let (outer_s, inner_s, spread, fwd_s) = schedules();
+        let Schedules { outer: outer_s, inner: inner_s, spread, forward: fwd_s } = sched;
         let (cyl, view) = loop {
             let c = scene.random_target(rng);
             if let Some(v) = scene.see_target(&c, rng) {
@@ -431,9 +429,10 @@ impl Reacher {
         h.inner(s).expand(ti, &a, &mut inner);
         let mut q = coarse_posture(&base, &inner);
         scene.clamp(&mut q);
-        let mut a_star = h.outer().jacobian(s).to_vec();
-        let inner_a = h.inner(s).jacobian(ti).to_vec();
-        let mut b_star = inner_a[POSITIONING * 2..].to_vec();
+        let mut a_star = [0.0; POSITIONING * 4];
+        a_star.copy_from_slice(h.outer().jacobian(s));
+        let mut b_star = [0.0; WRIST * 2];
+        b_star.copy_from_slice(&h.inner(s).jacobian(ti)[POSITIONING * 2..]);
         let frac = if total > 1 { t as f64 / (total - 1) as f64 } else { 0.0 };
         let sigma = self.config.explore * (1.0f64 / 20.0).powf(frac);
         let mut stats = TrialStats { movements: 1, hidden: false };
@@ -441,9 +440,10 @@ impl Reacher {
             GripperView::Seen(v) => Some((q, v)),
             GripperView::Hidden(_) => None,
         };
-        let mut pairs: Vec<([f64; JOINTS], [f64; 4])> = Vec::new();
+        // The forward map learns every observed (posture, image) pair (it is not read during
+        // the trial, so learning each at once equals learning them after it).
         if let Some((q0, v0)) = seen {
-            pairs.push((q0, v0.pos));
+            self.forward.learn(&q0, &v0.pos, t, total, fwd_s);
         }
         for k in 0..self.config.corrections {
             let Some((q0, v0)) = seen else { break };
@@ -451,7 +451,7 @@ impl Reacher {
             let mut step = [0.0; 3];
             let positioning = k % 2 == 0;
             if positioning {
-                let du: Vec<f64> = (0..4).map(|i| u[i] - v0.pos[i]).collect();
+                let du: [f64; 4] = std::array::from_fn(|i| u[i] - v0.pos[i]);
                 mat_vec(&a_star, POSITIONING, &du, &mut step);
                 for i in 0..POSITIONING {
                     let n: f64 = StandardNormal.sample(rng);
@@ -470,16 +470,16 @@ impl Reacher {
             match scene.see_gripper(ws, &q1, Some(&cyl), rng) {
                 GripperView::Seen(v1) => {
                     if positioning {
-                        let dq: Vec<f64> = (0..POSITIONING).map(|i| q1[i] - q0[i]).collect();
-                        let dv: Vec<f64> = (0..4).map(|i| v1.pos[i] - v0.pos[i]).collect();
+                        let dq: [f64; POSITIONING] = std::array::from_fn(|i| q1[i] - q0[i]);
+                        let dv: [f64; 4] = std::array::from_fn(|i| v1.pos[i] - v0.pos[i]);
                         widrow_hoff_step(&mut a_star, POSITIONING, &dq, &dv);
                     } else {
-                        let dq: Vec<f64> =
-                            (0..WRIST).map(|i| q1[POSITIONING + i] - q0[POSITIONING + i]).collect();
+                        let dq: [f64; WRIST] =
+                            std::array::from_fn(|i| q1[POSITIONING + i] - q0[POSITIONING + i]);
                         let db = angle_diff(&v1.angle, &v0.angle);
                         widrow_hoff_step(&mut b_star, WRIST, &dq, &db);
                     }
-                    pairs.push((q1, v1.pos));
+                    self.forward.learn(&q1, &v1.pos, t, total, fwd_s);
                     seen = Some((q1, v1));
                 }
                 GripperView::Hidden(_) => {
@@ -487,9 +487,6 @@ impl Reacher {
                     break;
                 }
             }
-        }
-        for (qp, vp) in &pairs {
-            self.forward.learn(qp, vp, t, total, &fwd_s);
         }
         let Some((ql, vl)) = seen else {
             stats.hidden = true;
@@ -499,11 +496,11 @@ impl Reacher {
             s,
             t,
             total,
-            &outer_s,
+            outer_s,
             1.0,
             Some(&u),
             |w, out| {
-                let dw: Vec<f64> = (0..4).map(|i| w[i] - vl.pos[i]).collect();
+                let dw: [f64; 4] = std::array::from_fn(|i| w[i] - vl.pos[i]);
                 mat_vec(&a_star, POSITIONING, &dw, out);
                 for i in 0..POSITIONING {
                     out[i] += ql[i];
@@ -513,17 +510,18 @@ impl Reacher {
         );
         let mut spread_to = Vec::new();
         let size = spread.size.value(t, total);
-        self.hierarchy.spread(s, &spread, size, |r, g| spread_to.push((r, g)));
+        self.hierarchy.spread(s, spread, size, |r, g| spread_to.push((r, g)));
         for (r, g) in spread_to {
             let inner = self.hierarchy.inner_mut(r);
             let tr = inner.winner(&a);
-            let mut a_full = inner.jacobian(tr).to_vec();
+            let mut a_full = [0.0; JOINTS * 2];
+            a_full.copy_from_slice(inner.jacobian(tr));
             a_full[POSITIONING * 2..].copy_from_slice(&b_star);
             inner.adapt(
                 tr,
                 t,
                 total,
-                &inner_s,
+                inner_s,
                 g,
                 Some(&a),
                 |w, out| {
@@ -635,7 +633,7 @@ impl Reacher {
                     }
                 }
             };
-            let du: Vec<f64> = (0..4).map(|i| u[i] - v.pos[i]).collect();
+            let du: [f64; 4] = std::array::from_fn(|i| u[i] - v.pos[i]);
             let db = angle_diff(&a, &v.angle);
             if opts.tolerance_px > 0.0
                 && clear
@@ -662,13 +660,11 @@ impl Reacher {
                 // stands in for the cameras (v̂(q) = v + F (q − q_now)).
                 let f = self.forward.jacobian(self.forward.winner(&prev));
                 for _ in 0..opts.imagine {
-                    let dq: Vec<f64> = (0..JOINTS).map(|i| q[i] - prev[i]).collect();
-                    let dv: Vec<f64> = (0..4)
-                        .map(|i| {
-                            u[i] - (v.pos[i]
-                                + (0..JOINTS).map(|j| f[i * JOINTS + j] * dq[j]).sum::<f64>())
-                        })
-                        .collect();
+                    let dq: [f64; JOINTS] = std::array::from_fn(|i| q[i] - prev[i]);
+                    let dv: [f64; 4] = std::array::from_fn(|i| {
+                        u[i] - (v.pos[i]
+                            + (0..JOINTS).map(|j| f[i * JOINTS + j] * dq[j]).sum::<f64>())
+                    });
                     mat_vec(&a_s, POSITIONING, &dv, &mut step);
                     for i in 0..POSITIONING {
                         q[i] += step[i];
@@ -714,7 +710,8 @@ impl Reacher {
     /// field).
     pub fn from_json(text: &str, file: &str) -> Result<Reacher> {
         let parse = |message: String| VisuomotorError::Parse { file: file.into(), message };
-        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| parse(e.to_string()))?;
+        let mut v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| parse(e.to_string()))?;
         match v.get("format").and_then(|f| f.as_str()) {
             Some(REACHER_FORMAT) => {}
             Some(other) => {
@@ -733,9 +730,10 @@ impl Reacher {
             Some(_) => {}
             None => return Err(parse("missing field `version`".into())),
         }
-        let body = v.get("reacher").ok_or_else(|| parse("missing field `reacher`".into()))?;
+        let body =
+            v.get_mut("reacher").ok_or_else(|| parse("missing field `reacher`".into()))?.take();
         let r: Reacher =
-            serde_json::from_value(body.clone()).map_err(|e| parse(format!("reacher: {e}")))?;
+            serde_json::from_value(body).map_err(|e| parse(format!("reacher: {e}")))?;
         r.config.validate().map_err(|e| parse(format!("reacher.config: {e}")))?;
         r.hierarchy.validate().map_err(|m| parse(format!("reacher.hierarchy.{m}")))?;
         r.forward.validate().map_err(|m| parse(format!("reacher.forward.{m}")))?;

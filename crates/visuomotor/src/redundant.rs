@@ -220,13 +220,11 @@ impl MultiPosture {
         let k = self.slots.len();
         for t in 0..trials {
             let slot = t % k;
-            let (target, u) = loop {
-                let p = scene.random_target(&mut rng);
-                if let Some(u) = scene.see(&p) {
-                    break (p, u);
+            let u = loop {
+                if let Some(u) = scene.see(&scene.random_target(&mut rng)) {
+                    break u;
                 }
             };
-            let _ = target;
             let map = &self.slots[slot];
             let s = map.winner(&u);
             let mut q = [0.0; DOF];
@@ -237,7 +235,7 @@ impl MultiPosture {
             let sigma = explore * (1.0f64 / 20.0).powf(frac);
             let Some(mut v) = scene.see(&scene.flange(&mut ws, &q)) else { continue };
             for _ in 0..corrections {
-                let du: Vec<f64> = (0..4).map(|i| u[i] - v[i]).collect();
+                let du: [f64; 4] = std::array::from_fn(|i| u[i] - v[i]);
                 let mut step = [0.0; DOF];
                 mat_vec(&a_star, DOF, &du, &mut step);
                 let mut q1 = q;
@@ -247,8 +245,8 @@ impl MultiPosture {
                 }
                 scene.clamp(&mut q1);
                 let Some(v1) = scene.see(&scene.flange(&mut ws, &q1)) else { break };
-                let dq: Vec<f64> = (0..DOF).map(|i| q1[i] - q[i]).collect();
-                let dv: Vec<f64> = (0..4).map(|i| v1[i] - v[i]).collect();
+                let dq: [f64; DOF] = std::array::from_fn(|i| q1[i] - q[i]);
+                let dv: [f64; 4] = std::array::from_fn(|i| v1[i] - v[i]);
                 widrow_hoff_step(&mut a_star, DOF, &dq, &dv);
                 q = q1;
                 v = v1;
@@ -264,7 +262,7 @@ impl MultiPosture {
                 1.0,
                 None,
                 |w, out| {
-                    let dw: Vec<f64> = (0..4).map(|i| w[i] - vl[i]).collect();
+                    let dw: [f64; 4] = std::array::from_fn(|i| w[i] - vl[i]);
                     mat_vec(&a_fixed, DOF, &dw, out);
                     for i in 0..DOF {
                         out[i] += ql[i] + anchor * (home[i] - ql[i]);
@@ -311,7 +309,7 @@ impl MultiPosture {
         let a = self.slots[slot].jacobian(s);
         for _ in 0..moves {
             let Some(v) = scene.see(&scene.flange(ws, &q)) else { break };
-            let du: Vec<f64> = (0..4).map(|i| u[i] - v[i]).collect();
+            let du: [f64; 4] = std::array::from_fn(|i| u[i] - v[i]);
             let mut step = [0.0; DOF];
             mat_vec(a, DOF, &du, &mut step);
             let prev = q;

@@ -21,6 +21,20 @@ pub enum Order {
     Random(u64),
 }
 
+impl Order {
+    /// The sample index of each trial `t` over `rows` samples, in this order.
+    pub(crate) fn picker(self, rows: usize) -> impl FnMut(usize) -> usize {
+        let mut rng = match self {
+            Order::Random(seed) => Some(ChaCha8Rng::seed_from_u64(seed)),
+            Order::Cyclic => None,
+        };
+        move |t| match rng.as_mut() {
+            Some(g) => g.random_range(0..rows),
+            None => t % rows,
+        }
+    }
+}
+
 impl Som {
     /// The Kohonen update around winner `c`: `wᵢ += gain · h(c, i) · (x − wᵢ)` for the neurons of
     /// the neighbourhood of size `size`, on the learning components; NaN components skipped.
@@ -173,6 +187,50 @@ impl Som {
         }
     }
 
+    /// Kohonen's update around `c` as [`Som::pull`] on each neuron of the neighbourhood
+    /// window (weight `gain · h(c, i)`), calling `moved(i, Δwᵢ)` after each neuron that moved,
+    /// for maps of at most 16 components (larger maps are updated without the calls). This is
+    /// how a map that carries values per neuron (a local linear map) follows its centres
+    /// without copying the lattice. Allocation-free.
+    pub fn update_each(
+        &mut self,
+        x: &[f64],
+        c: usize,
+        gain: f64,
+        nb: &Neighbourhood,
+        size: f64,
+        mut moved: impl FnMut(usize, &[f64]),
+    ) {
+        let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
+        let dot = self.response == Response::DotProduct;
+        let mut dw = [0.0; 16];
+        lat.window(c, nb.reach(size), |i| {
+            let g = gain * nb.weight(lat, c, i, size);
+            if g <= 0.0 {
+                return;
+            }
+            let wi = &mut w[i * d..(i + 1) * d];
+            let track = d <= 16;
+            if track {
+                dw[..d].copy_from_slice(wi);
+            }
+            for k in 0..d {
+                if learn[k] && !x[k].is_nan() {
+                    wi[k] += g * (x[k] - wi[k]);
+                }
+            }
+            if dot {
+                normalise(wi);
+            }
+            if track {
+                for (v, n) in dw[..d].iter_mut().zip(wi.iter()) {
+                    *v = n - *v;
+                }
+                moved(i, &dw[..d]);
+            }
+        });
+    }
+
     /// One trial of on-line training at trial `t` of `total`: winner, then update. Returns the
     /// winner.
     #[inline]
@@ -195,15 +253,9 @@ impl Som {
     ) -> Result<()> {
         sched.validate()?;
         let rows = self.check_data(data)?;
-        let mut rng = match order {
-            Order::Random(seed) => Some(ChaCha8Rng::seed_from_u64(seed)),
-            Order::Cyclic => None,
-        };
+        let mut pick = order.picker(rows);
         for t in 0..trials {
-            let r = match rng.as_mut() {
-                Some(g) => g.random_range(0..rows),
-                None => t % rows,
-            };
+            let r = pick(t);
             let x = &data[r * self.dim..(r + 1) * self.dim];
             self.step(x, t, trials, sched);
         }
