@@ -466,7 +466,7 @@ pub fn gaussian(sigma: f64) -> Neighbourhood {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Init, Schedule};
+    use crate::Init;
 
     #[test]
     fn widrow_hoff_makes_the_matrix_exact_along_the_movement() {
