@@ -88,6 +88,7 @@ pub struct Fel {
     time: f64,
     status: FelStatus,
     terms: TermBuf,
+    network_on: bool,
 }
 
 fn joint_network(inputs: usize, cfg: &FelConfig) -> Result<Network> {
@@ -173,6 +174,7 @@ impl Fel {
             time: 0.0,
             status: FelStatus { frozen: false, diverged: None, updates: 0 },
             terms: TermBuf::new(n),
+            network_on: true,
             cfg,
         })
     }
@@ -239,6 +241,59 @@ impl Fel {
         self.time = 0.0;
     }
 
+    /// Switches the networks in (true, the default) or out (false): out, the controller is its
+    /// PID alone — no network torque and no learning — with the weights kept as they are, so an
+    /// operator can compare PID and PID + network on one arm without losing what was learnt.
+    pub fn set_network_enabled(&mut self, on: bool) {
+        self.network_on = on;
+    }
+
+    /// Whether the networks are switched in.
+    pub fn network_enabled(&self) -> bool {
+        self.network_on
+    }
+
+    /// The weights of every joint's network (one vector per joint, in the networks' parameter
+    /// order).
+    pub fn weights(&self) -> Vec<Vec<f64>> {
+        self.nets.iter().map(|n| n.params().to_vec()).collect()
+    }
+
+    /// Replaces every joint's weights (saved by [`Fel::weights`]) and clears the guard; the
+    /// filters' state is cleared too. The initial weights that [`Fel::reset_weights`] restores
+    /// are unchanged.
+    ///
+    /// # Errors
+    /// The wrong number of joints or of weights for a joint, or a non-finite weight (nothing
+    /// is changed).
+    pub fn set_weights(&mut self, weights: &[Vec<f64>]) -> Result<()> {
+        if weights.len() != self.nets.len() {
+            return Err(config(
+                "weights",
+                format!("{} networks for {} joints", weights.len(), self.nets.len()),
+            ));
+        }
+        for (j, (n, w)) in self.nets.iter().zip(weights).enumerate() {
+            if w.len() != n.params().len() {
+                return Err(config(
+                    format!("weights[{j}]"),
+                    format!("{} weights where the network has {}", w.len(), n.params().len()),
+                ));
+            }
+            if let Some(k) = w.iter().position(|v| !v.is_finite()) {
+                return Err(config(format!("weights[{j}][{k}]"), "must be finite"));
+            }
+        }
+        for (n, w) in self.nets.iter_mut().zip(weights) {
+            n.params_mut().copy_from_slice(w);
+        }
+        for w in &mut self.ws {
+            w.reset();
+        }
+        self.status.diverged = None;
+        Ok(())
+    }
+
     /// The guard's and learner's state.
     pub fn status(&self) -> FelStatus {
         self.status
@@ -289,7 +344,7 @@ impl Controller for Fel {
             for k in 0..self.x[j].len() {
                 self.x[j][k] = self.eval.value(j, k, r.q, r.qd, r.qdd) * self.scales[j][k];
             }
-            let net_on = self.status.diverged.is_none();
+            let net_on = self.network_on && self.status.diverged.is_none();
             let mut tn = 0.0;
             if net_on {
                 self.nets[j].forward(&mut self.ws[j], &self.x[j], &mut y)?;
@@ -338,7 +393,7 @@ impl Controller for Fel {
                 }
             }
         }
-        if !self.status.frozen {
+        if !self.status.frozen && self.network_on && lr > 0.0 {
             self.status.updates += 1;
         }
         self.time += dt;
