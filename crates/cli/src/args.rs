@@ -41,6 +41,50 @@ pub(crate) enum Command {
     Reach(ReachArgs),
     /// Regenerate (or check) the result tables of a Markdown file from a report.
     Readme(ReadmeArgs),
+    /// Teleoperated learning in the browser (Newton & Xu, Section 5): run the arm under PID +
+    /// feedback-error learning in real time and serve the page that drives it.
+    Serve(ServeArgs),
+    /// Replay a teleoperation recording tick for tick and check it reproduces bit for bit.
+    Replay(ReplayArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ServeArgs {
+    /// A built-in arm (`neuromotor models` lists them).
+    #[arg(long, default_value = "sm2", conflicts_with = "urdf")]
+    pub(crate) arm: String,
+    /// A URDF arm instead (gravity −9.81 m/s² along z; gains from its inertia at home).
+    #[arg(long)]
+    pub(crate) urdf: Option<PathBuf>,
+    /// Address to serve; any but loopback needs --token.
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub(crate) bind: std::net::SocketAddr,
+    /// A token every request must present (at least 8 printable characters); the page's
+    /// address carries it.
+    #[arg(long, env = "NEUROMOTOR_TOKEN")]
+    pub(crate) token: Option<String>,
+    /// Where saved weights and recordings go.
+    #[arg(long, default_value = "teleop-data")]
+    pub(crate) data_dir: PathBuf,
+    /// Write the session's recording here when the server stops (replay it with
+    /// `neuromotor replay`).
+    #[arg(long)]
+    pub(crate) record: Option<PathBuf>,
+    /// The networks' learning rate at full pressure.
+    #[arg(long, default_value_t = 0.01, value_parser = values::non_negative)]
+    pub(crate) max_learning_rate: f64,
+    /// Seed of the networks' initial weights.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long, value_parser = values::positive)]
+    pub(crate) duration: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ReplayArgs {
+    /// A recording written by `neuromotor serve --record` or the page's "save recording".
+    pub(crate) file: PathBuf,
 }
 
 #[derive(Debug, Args)]

@@ -55,5 +55,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Predict(a) => commands::fit::predict(a),
         args::Command::Readme(a) => commands::readme::run(a),
         args::Command::Reach(a) => commands::reach::run(a),
+        args::Command::Serve(a) => commands::serve::serve(a),
+        args::Command::Replay(a) => commands::serve::replay(a),
     }
 }

@@ -644,6 +644,26 @@ impl Chain {
         Ok(())
     }
 
+    /// Replaces joint `i` (its drive data: friction, gear, rotor inertia, flexibility),
+    /// re-validating it; its place in the tree stays.
+    pub fn set_joint(&mut self, i: usize, joint: Joint) -> Result<()> {
+        if i >= self.joints.len() {
+            return Err(RobotError::Dimension {
+                what: "joint index",
+                expected: self.joints.len(),
+                got: i,
+            });
+        }
+        let mut joints = self.joints.clone();
+        joints[i] = joint;
+        let c =
+            Chain::tree(&self.name, &self.base, joints, self.links.clone(), self.parents.clone())?
+                .with_frames(self.frames.clone())?
+                .with_tool_at(self.tool_link, self.tool)?;
+        *self = c;
+        Ok(())
+    }
+
     /// All joints' standard inertial parameters, 10 per link (see [`Link::standard_parameters`]).
     pub fn standard_parameters(&self) -> Vec<f64> {
         self.links.iter().flat_map(|l| l.standard_parameters()).collect()

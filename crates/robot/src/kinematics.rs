@@ -356,12 +356,10 @@ impl PlanarTwoLinkIk {
         }
         let c = c.clamp(-1.0, 1.0);
         let b = c.acos();
-        let betas = if b.abs() < 1e-12 || (b - std::f64::consts::PI).abs() < 1e-12 {
-            vec![b]
-        } else {
-            vec![b, -b]
-        };
-        for beta in betas {
+        // One elbow solution when straight or folded, two otherwise; no allocation.
+        let single = b.abs() < 1e-12 || (b - std::f64::consts::PI).abs() < 1e-12;
+        let betas = [b, -b];
+        for &beta in &betas[..if single { 1 } else { 2 }] {
             let t1 = py.atan2(px) - (l2 * beta.sin()).atan2(l1 + l2 * beta.cos());
             let q1 = wrap(t1 - self.phi1);
             let q2 = wrap(beta - self.phi2);

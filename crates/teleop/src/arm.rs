@@ -8,7 +8,7 @@ use neuromotor_control::{
     newton_xu_features, regressor_features, Feature, FeatureEvaluator, PidGains,
 };
 use neuromotor_robot::{
-    dls_ik, mass_matrix, parse_urdf, models, tool_position, to_urdf, Chain, DlsOptions,
+    dls_ik, mass_matrix, models, parse_urdf, to_urdf, tool_position, Chain, DlsOptions,
     FlexibleArm, IkChoice, Plant, PlantConfig, RigidArm, UrdfOptions, Workspace, YawPitchPitchIk,
 };
 use serde::{Deserialize, Serialize};
@@ -106,7 +106,9 @@ impl Arm {
         Arm::from_chain(source, m.chain, m.gravity, None)
     }
 
-    /// A URDF arm (gravity −9.81 m/s² along z), set up as [`Arm::from_chain`] says.
+    /// A URDF arm, set up as [`Arm::from_chain`] says, moving gravity-compensated as the SM²
+    /// testbed did (Newton & Xu's arm ran on a gravity-compensation rig, so the networks learn
+    /// inertia and friction, not the arm's weight): the plant's gravity is zero.
     ///
     /// # Errors
     /// The file cannot be read or is not a usable URDF (the message names the file and line).
@@ -116,7 +118,7 @@ impl Arm {
         let name = path.display().to_string();
         let chain = parse_urdf(&text, &name, &UrdfOptions::default())?;
         let source = ArmSource::Urdf { path: name, text: text.clone() };
-        Arm::from_chain(source, chain, Vector3::new(0.0, 0.0, -9.81), Some(text))
+        Arm::from_chain(source, chain, Vector3::zeros(), Some(text))
     }
 
     /// Rebuilds an arm from its source (a recording's).
@@ -128,19 +130,17 @@ impl Arm {
             ArmSource::Builtin { name } => Arm::builtin(name),
             ArmSource::Urdf { path, text } => {
                 let chain = parse_urdf(text, path, &UrdfOptions::default())?;
-                Arm::from_chain(
-                    source.clone(),
-                    chain,
-                    Vector3::new(0.0, 0.0, -9.81),
-                    Some(text.clone()),
-                )
+                Arm::from_chain(source.clone(), chain, Vector3::zeros(), Some(text.clone()))
             }
         }
     }
 
-    /// The generic set-up of any arm: home at the middle of each joint's range (0 where the
-    /// range holds it); PD gains from the joint-space inertia at home, `kp = Mᵢᵢ ω²`,
-    /// `kd = 2 Mᵢᵢ ω` (critically damped, ω = 2π · 1.5 rad/s) and `ki = kp` on a one-second
+    /// The generic set-up of any arm: every joint given at least the reflected rotor inertia
+    /// (armature) `2 ms × (b + F_c / ε)` that keeps the plant's explicit 1 ms integration stable
+    /// under its own friction (b viscous, F_c Coulomb, ε the 0.01 rad/s smoothing) — a light
+    /// gripper joint with URDF friction would otherwise need microsecond steps; home at the
+    /// middle of each joint's range (0 where the range holds it); PD gains from the joint-space inertia at home, `kp = Mᵢᵢ ω²`,
+    /// `kd = 2 Mᵢᵢ ω` (critically damped, ω = 2π · 2 rad/s) and `ki = kp` on a one-second
     /// moving sum, each limited by the joint's effort (100 N·m where it has none); the
     /// networks' inputs from the arm's regressor; damped-least-squares IK.
     ///
@@ -152,6 +152,17 @@ impl Arm {
         gravity: Vector3<f64>,
         urdf: Option<String>,
     ) -> Result<Arm> {
+        let mut chain = chain;
+        let smoothing = PlantConfig::default().friction_smoothing;
+        for i in 0..chain.dof() {
+            let j = &chain.joints()[i];
+            let need = 2e-3 * (j.friction.viscous + j.friction.coulomb / smoothing);
+            if j.armature() < need {
+                let mut j = j.clone();
+                j.rotor_inertia = need / (j.gear_ratio * j.gear_ratio);
+                chain.set_joint(i, j)?;
+            }
+        }
         let n = chain.dof();
         if n == 0 || n > crate::MAX_JOINTS {
             return Err(TeleopError::Config {
@@ -167,7 +178,7 @@ impl Arm {
         let mut ws = Workspace::new(&chain);
         let mut m = nalgebra::DMatrix::zeros(n, n);
         mass_matrix(&chain, &mut ws, &home, &mut m)?;
-        let w = 2.0 * std::f64::consts::PI * 1.5;
+        let w = 2.0 * std::f64::consts::PI * 2.0;
         let effort: Vec<f64> = chain
             .joints()
             .iter()
@@ -199,6 +210,14 @@ impl Arm {
         })
     }
 
+    /// A short name: the built-in model's, or the URDF robot's.
+    pub fn source_name(&self) -> String {
+        match &self.source {
+            ArmSource::Builtin { name } => name.clone(),
+            ArmSource::Urdf { .. } => self.chain.name().to_string(),
+        }
+    }
+
     /// Degrees of freedom.
     pub fn dof(&self) -> usize {
         self.chain.dof()
@@ -219,8 +238,7 @@ impl Arm {
     /// As the plants' constructors.
     pub fn plant(&self) -> Result<Box<dyn Plant>> {
         let cfg = PlantConfig { gravity: self.gravity, max_step: 1e-3, ..PlantConfig::default() };
-        let mut p: Box<dyn Plant> = if self.chain.joints().iter().any(|j| j.flexibility.is_some())
-        {
+        let mut p: Box<dyn Plant> = if self.chain.joints().iter().any(|j| j.flexibility.is_some()) {
             Box::new(FlexibleArm::new(self.chain.clone(), cfg)?)
         } else {
             Box::new(RigidArm::new(self.chain.clone(), cfg)?)
@@ -231,7 +249,13 @@ impl Arm {
 
     /// Joint positions reaching `target` (the tool point, world frame) from `from`, or `None`
     /// when it is out of reach. `out` gets the solution.
-    pub fn solve(&self, ws: &mut Workspace, target: &Vector3<f64>, from: &[f64], out: &mut [f64]) -> bool {
+    pub fn solve(
+        &self,
+        ws: &mut Workspace,
+        target: &Vector3<f64>,
+        from: &[f64],
+        out: &mut [f64],
+    ) -> bool {
         match &self.ik {
             Ik::YawPitchPitch(ik) => match ik.solve(target).choose(IkChoice::Closest(from)) {
                 Some(q) => {
@@ -241,10 +265,8 @@ impl Arm {
                 None => false,
             },
             Ik::Dls(opt) => {
-                let pose = Isometry3::from_parts(
-                    Translation3::from(*target),
-                    UnitQuaternion::identity(),
-                );
+                let pose =
+                    Isometry3::from_parts(Translation3::from(*target), UnitQuaternion::identity());
                 match dls_ik(&self.chain, &pose, from, opt) {
                     Ok(r) => {
                         let reached = tool_position(&self.chain, ws, &r.q)

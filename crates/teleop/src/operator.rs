@@ -113,7 +113,8 @@ impl SimulatedOperator {
 
     /// Starts over on a new run or training period: react, then aim at the first mark.
     pub fn begin(&mut self, t: f64) {
-        self.phase = Phase::React { until: t + self.subject.reaction, mark: SEQUENCE[0], correct: false };
+        self.phase =
+            Phase::React { until: t + self.subject.reaction, mark: SEQUENCE[0], correct: false };
         self.tour = 0;
         self.on_for = 0.0;
     }
@@ -172,7 +173,8 @@ impl SimulatedOperator {
                     let d = (aim - self.hand).norm();
                     let duration = self.fitts(d, beam.size);
                     self.aim = aim;
-                    self.phase = Phase::Move { from: self.hand, to: aim, start: t, duration, mark: m };
+                    self.phase =
+                        Phase::Move { from: self.hand, to: aim, start: t, duration, mark: m };
                 }
             }
             Phase::Move { from, to, start, duration, mark: m } => {
@@ -188,13 +190,21 @@ impl SimulatedOperator {
             Phase::Watch { mark: m, still } => {
                 if m != wanted {
                     // The last mark was touched (seen): move on after the reaction time.
-                    self.phase = Phase::React { until: t + self.subject.reaction, mark: wanted, correct: false };
+                    self.phase = Phase::React {
+                        until: t + self.subject.reaction,
+                        mark: wanted,
+                        correct: false,
+                    };
                 } else {
                     let still = if speed < self.subject.still_speed { still + dt } else { 0.0 };
                     let off = (mark - tool).xy().norm() > 0.5 * beam.size
                         || (mark.z - tool.z).abs() > beam.height;
                     if still >= self.subject.still_for && off {
-                        self.phase = Phase::React { until: t + self.subject.reaction, mark: m, correct: true };
+                        self.phase = Phase::React {
+                            until: t + self.subject.reaction,
+                            mark: m,
+                            correct: true,
+                        };
                     } else {
                         self.phase = Phase::Watch { mark: m, still };
                     }

@@ -75,16 +75,32 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 ///
 /// # Errors
 /// A bad setting; the session's errors.
-pub fn run_subject(arm: Arm, cfg: SessionConfig, subject: &Subject, p: &Protocol) -> Result<SubjectResult> {
+pub fn run_subject(
+    arm: Arm,
+    cfg: SessionConfig,
+    subject: &Subject,
+    p: &Protocol,
+) -> Result<SubjectResult> {
     if p.runs_per_block == 0 || !(p.training >= 0.0 && p.timeout > 0.0 && p.rest >= 0.0) {
         return Err(config("protocol", "runs per block ≥ 1, training and rest ≥ 0, timeout > 0"));
     }
     let mut s = Session::new(arm, cfg)?;
     let mut op = SimulatedOperator::new(subject.clone(), s.tool());
     let mut out = Vec::new();
-    let mut result = SubjectResult { subject: subject.clone(), runs: Vec::new(), abandoned: 0, training_error: Vec::new(), network_share: Vec::new(), diverged: false };
+    let mut result = SubjectResult {
+        subject: subject.clone(),
+        runs: Vec::new(),
+        abandoned: 0,
+        training_error: Vec::new(),
+        network_share: Vec::new(),
+        diverged: false,
+    };
     let blocks = [(Mode::Pid, false), (Mode::PidNn, true), (Mode::PidNn, true), (Mode::Pid, false)];
-    let step = |s: &mut Session, op: &mut SimulatedOperator, act: Activity, out: &mut Vec<Input>| -> Result<()> {
+    let step = |s: &mut Session,
+                op: &mut SimulatedOperator,
+                act: Activity,
+                out: &mut Vec<Input>|
+     -> Result<()> {
         out.clear();
         op.act(s, act, out);
         for i in out.iter() {

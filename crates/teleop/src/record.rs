@@ -113,11 +113,7 @@ impl Recorder {
 }
 
 fn checkpoint(s: &Session) -> Checkpoint {
-    Checkpoint {
-        tick: s.ticks(),
-        weights: s.controller().weights(),
-        q: s.q().to_vec(),
-    }
+    Checkpoint { tick: s.ticks(), weights: s.controller().weights(), q: s.q().to_vec() }
 }
 
 impl Recording {
@@ -126,7 +122,8 @@ impl Recording {
     /// # Errors
     /// Never in practice (every field serialises).
     pub fn to_json(&self) -> Result<String> {
-        serde_json::to_string(self).map_err(|e| TeleopError::Parse { file: "recording".into(), message: e.to_string() })
+        serde_json::to_string(self)
+            .map_err(|e| TeleopError::Parse { file: "recording".into(), message: e.to_string() })
     }
 
     /// Writes the file atomically.
@@ -146,17 +143,20 @@ impl Recording {
     /// out of order.
     pub fn from_json(text: &str, file: &str) -> Result<Recording> {
         let parse = |message: String| TeleopError::Parse { file: file.into(), message };
-        let v: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| parse(e.to_string()))?;
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| parse(e.to_string()))?;
         match v.get("format").and_then(|f| f.as_str()) {
             Some(FORMAT) => {}
             other => {
-                return Err(parse(format!("field 'format': expected \"{FORMAT}\", found {other:?}")))
+                return Err(parse(format!(
+                    "field 'format': expected \"{FORMAT}\", found {other:?}"
+                )))
             }
         }
         match v.get("version").and_then(|f| f.as_u64()) {
             Some(n) if n as u32 == VERSION => {}
-            Some(n) => return Err(parse(format!("field 'version': {n}; this build reads {VERSION}"))),
+            Some(n) => {
+                return Err(parse(format!("field 'version': {n}; this build reads {VERSION}")))
+            }
             None => return Err(parse("field 'version': missing or not a number".into())),
         }
         let r: Recording = serde_json::from_value(v).map_err(|e| parse(e.to_string()))?;
@@ -223,10 +223,16 @@ pub fn replay(rec: &Recording) -> Result<ReplayReport> {
     let compare = |s: &Session, c: &Checkpoint| -> Result<()> {
         let w = s.controller().weights();
         if w != c.weights {
-            return Err(TeleopError::Replay { tick: c.tick, message: "the network weights differ".into() });
+            return Err(TeleopError::Replay {
+                tick: c.tick,
+                message: "the network weights differ".into(),
+            });
         }
         if s.q() != &c.q[..] {
-            return Err(TeleopError::Replay { tick: c.tick, message: "the link positions differ".into() });
+            return Err(TeleopError::Replay {
+                tick: c.tick,
+                message: "the link positions differ".into(),
+            });
         }
         Ok(())
     };
@@ -259,7 +265,11 @@ pub fn replay(rec: &Recording) -> Result<ReplayReport> {
     if tasks != rec.tasks {
         return Err(TeleopError::Replay {
             tick: rec.ticks,
-            message: format!("{} timed runs finished where the recording has {}", tasks.len(), rec.tasks.len()),
+            message: format!(
+                "{} timed runs finished where the recording has {}",
+                tasks.len(),
+                rec.tasks.len()
+            ),
         });
     }
     Ok(ReplayReport { ticks: rec.ticks, events: applied, checkpoints: compared, tasks })

@@ -114,6 +114,53 @@ pub enum Input {
     },
 }
 
+impl Input {
+    /// Checks what can be checked without a session: every number finite, a target within
+    /// `2 × reach + 1` m of the origin on each axis, a pressure in [0, 1].
+    ///
+    /// # Errors
+    /// The field that is wrong.
+    pub fn validate(&self, reach: f64) -> Result<()> {
+        match self {
+            Input::Target { x, y, z } => {
+                for (name, v) in [("x", x), ("y", y), ("z", z)] {
+                    if !v.is_finite() {
+                        return Err(config(format!("target.{name}"), "must be a finite number"));
+                    }
+                }
+                let far = 2.0 * reach + 1.0;
+                if x.abs() > far || y.abs() > far || z.abs() > far {
+                    return Err(config(
+                        "target",
+                        format!("({x}, {y}, {z}) m is outside the ±{far:.2} m box around the arm"),
+                    ));
+                }
+                Ok(())
+            }
+            Input::Pressure { value } => {
+                if !(*value >= 0.0 && *value <= 1.0) {
+                    return Err(config(
+                        "pressure.value",
+                        format!("must be in [0, 1], got {value}"),
+                    ));
+                }
+                Ok(())
+            }
+            Input::Weights { weights } => {
+                for (j, w) in weights.iter().enumerate() {
+                    if let Some(k) = w.iter().position(|v| !v.is_finite()) {
+                        return Err(config(format!("weights[{j}][{k}]"), "must be finite"));
+                    }
+                }
+                Ok(())
+            }
+            Input::Reset | Input::Network { .. } | Input::StartTask { .. } | Input::StopTask => {
+                Ok(())
+            }
+        }
+    }
+}
+
 /// What the session reports each tick; fixed-size, so publishing it allocates nothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Telemetry {
@@ -137,6 +184,10 @@ pub struct Telemetry {
     pub tool: [f64; 3],
     /// The tool at the reference posture, m.
     pub tool_ref: [f64; 3],
+    /// The joint origins and the tool point at the true posture, m (the first `dof + 1`).
+    pub points: [[f64; 3]; MAX_JOINTS + 1],
+    /// The same at the reference posture, m.
+    pub points_ref: [[f64; 3]; MAX_JOINTS + 1],
     /// The operator's target, m.
     pub target: [f64; 3],
     /// Whether the target is within reach (an unreachable one leaves the reference where it
@@ -180,6 +231,7 @@ pub struct Session {
     qdm: Vec<f64>,
     tau: Vec<f64>,
     pts: Vec<Vector3<f64>>,
+    pts_ref: Vec<Vector3<f64>>,
     target: Vector3<f64>,
     reachable: bool,
     pressure: f64,
@@ -232,6 +284,7 @@ impl Session {
             qdm: z(),
             tau: z(),
             pts: vec![Vector3::zeros(); n + 1],
+            pts_ref: vec![Vector3::zeros(); n + 1],
             target: tool,
             reachable: true,
             pressure: 0.0,
@@ -244,6 +297,7 @@ impl Session {
             arm,
         };
         s.fel.set_learning_rate(0.0)?;
+        s.forward()?;
         Ok(s)
     }
 
@@ -314,53 +368,25 @@ impl Session {
     /// # Errors
     /// The field that is wrong.
     pub fn check(&self, input: &Input) -> Result<()> {
-        match input {
-            Input::Target { x, y, z } => {
-                for (name, v) in [("x", x), ("y", y), ("z", z)] {
-                    if !v.is_finite() {
-                        return Err(config(format!("target.{name}"), "must be a finite number"));
-                    }
-                }
-                let far = 2.0 * self.arm.reach + 1.0;
-                if x.abs() > far || y.abs() > far || z.abs() > far {
+        input.validate(self.arm.reach)?;
+        if let Input::Weights { weights } = input {
+            let nets = self.fel.networks();
+            if weights.len() != nets.len() {
+                return Err(config(
+                    "weights",
+                    format!("{} networks for {} joints", weights.len(), nets.len()),
+                ));
+            }
+            for (j, (w, n)) in weights.iter().zip(nets).enumerate() {
+                if w.len() != n.params().len() {
                     return Err(config(
-                        "target",
-                        format!("({x}, {y}, {z}) m is outside the ±{far:.2} m box around the arm"),
+                        format!("weights[{j}]"),
+                        format!("{} weights where the network has {}", w.len(), n.params().len()),
                     ));
                 }
-                Ok(())
-            }
-            Input::Pressure { value } => {
-                if !(*value >= 0.0 && *value <= 1.0) {
-                    return Err(config("pressure.value", format!("must be in [0, 1], got {value}")));
-                }
-                Ok(())
-            }
-            Input::Weights { weights } => {
-                let nets = self.fel.networks();
-                if weights.len() != nets.len() {
-                    return Err(config(
-                        "weights",
-                        format!("{} networks for {} joints", weights.len(), nets.len()),
-                    ));
-                }
-                for (j, (w, n)) in weights.iter().zip(nets).enumerate() {
-                    if w.len() != n.params().len() {
-                        return Err(config(
-                            format!("weights[{j}]"),
-                            format!("{} weights where the network has {}", w.len(), n.params().len()),
-                        ));
-                    }
-                    if let Some(k) = w.iter().position(|v| !v.is_finite()) {
-                        return Err(config(format!("weights[{j}][{k}]"), "must be finite"));
-                    }
-                }
-                Ok(())
-            }
-            Input::Reset | Input::Network { .. } | Input::StartTask { .. } | Input::StopTask => {
-                Ok(())
             }
         }
+        Ok(())
     }
 
     /// Applies an operator input (checked first; a bad one changes nothing). A target is
@@ -376,7 +402,8 @@ impl Session {
             Input::Target { x, y, z } => {
                 self.target = Vector3::new(*x, *y, *z);
                 let target = self.target;
-                self.reachable = self.arm.solve(&mut self.ws, &target, &self.goal, &mut self.solved);
+                self.reachable =
+                    self.arm.solve(&mut self.ws, &target, &self.goal, &mut self.solved);
                 if self.reachable {
                     self.goal.copy_from_slice(&self.solved);
                 }
@@ -428,11 +455,7 @@ impl Session {
         )?;
         self.plant.step(&self.tau, dt)?;
         self.tick += 1;
-        let n = self.goal.len();
-        joint_positions(&self.arm.chain, &mut self.ws, &self.r, &mut self.pts)?;
-        self.tool_ref = self.pts[n];
-        joint_positions(&self.arm.chain, &mut self.ws, self.plant.q(), &mut self.pts)?;
-        self.tool = self.pts[n];
+        self.forward()?;
         if let Some(run) = &mut self.task {
             let t = self.tick as f64 * dt;
             if let Some(done) = run.update(&self.beam, t, dt, &self.tool, &self.target) {
@@ -440,6 +463,16 @@ impl Session {
                 self.task = None;
             }
         }
+        Ok(())
+    }
+
+    /// The joint origins and tool point at the true and reference postures.
+    fn forward(&mut self) -> Result<()> {
+        let n = self.goal.len();
+        joint_positions(&self.arm.chain, &mut self.ws, &self.r, &mut self.pts_ref)?;
+        self.tool_ref = self.pts_ref[n];
+        joint_positions(&self.arm.chain, &mut self.ws, self.plant.q(), &mut self.pts)?;
+        self.tool = self.pts[n];
         Ok(())
     }
 
@@ -464,6 +497,10 @@ impl Session {
             out.error[i] = if on { self.r[i] - q[i] } else { 0.0 };
             out.network[i] = if on { terms.network[i] } else { 0.0 };
             out.feedback[i] = if on { terms.feedback[i] } else { 0.0 };
+        }
+        for k in 0..=MAX_JOINTS {
+            out.points[k] = self.pts.get(k).map_or([0.0; 3], |p| (*p).into());
+            out.points_ref[k] = self.pts_ref.get(k).map_or([0.0; 3], |p| (*p).into());
         }
         out.tool = self.tool.into();
         out.tool_ref = self.tool_ref.into();
@@ -493,6 +530,8 @@ impl Session {
             feedback: [0.0; MAX_JOINTS],
             tool: [0.0; 3],
             tool_ref: [0.0; 3],
+            points: [[0.0; 3]; MAX_JOINTS + 1],
+            points_ref: [[0.0; 3]; MAX_JOINTS + 1],
             target: [0.0; 3],
             reachable: true,
             pressure: 0.0,

@@ -35,16 +35,20 @@ impl Beam {
     /// The beam for `arm`. On the SM² it lies along y at x = 0.95 m, 0.1 m above the base
     /// (marks at y = −0.375, −0.125, 0.125, 0.375 m: in front of the arm, below the
     /// shoulder, every mark within reach with the elbow bent). On any other arm it lies
-    /// across the tool's home position, perpendicular to the direction from the first joint,
-    /// its marks spaced 25 cm or, on an arm too small for that, 0.2 × its reach.
+    /// across the line from the first joint to the tool's home position, horizontal and
+    /// perpendicular to it, its marks spaced 25 cm or, on an arm too small for that,
+    /// 0.2 × its reach; where a mark is out of reach it is pulled in toward the first joint
+    /// (to 0.85, 0.7, 0.55 of the way) and the spacing halved.
     ///
     /// # Errors
     /// A mark the arm cannot reach.
     pub fn for_arm(arm: &Arm) -> Result<Beam> {
         let mut ws = neuromotor_robot::Workspace::new(&arm.chain);
-        let (centre, along, spacing) = if matches!(&arm.source, crate::ArmSource::Builtin { name } if name == "sm2")
-        {
-            (Vector3::new(0.95, 0.0, 0.1), Vector3::y(), 0.25)
+        let sm2 = matches!(&arm.source, crate::ArmSource::Builtin { name } if name == "sm2");
+        // Candidate placements, tried in order: (centre, direction along the beam, spacing).
+        let mut candidates = Vec::new();
+        if sm2 {
+            candidates.push((Vector3::new(0.95, 0.0, 0.1), Vector3::y(), 0.25));
         } else {
             let home = neuromotor_robot::tool_position(&arm.chain, &mut ws, &arm.home)?;
             let mut pts = vec![Vector3::zeros(); arm.dof() + 1];
@@ -54,25 +58,42 @@ impl Beam {
             if along.norm() < 1e-6 {
                 along = Vector3::x();
             }
-            (home, along.normalize(), (0.2 * arm.reach).min(0.25))
-        };
-        let mut marks = [[0.0; 3]; 4];
-        for (k, m) in marks.iter_mut().enumerate() {
-            let p = centre + along * spacing * (k as f64 - 1.5);
-            *m = p.into();
-        }
-        let beam = Beam { marks, size: 0.05, height: 0.025, hold: 0.12 };
-        let mut q = arm.home.clone();
-        for (k, m) in beam.marks.iter().enumerate() {
-            let from = q.clone();
-            if !arm.solve(&mut ws, &Vector3::from(*m), &from, &mut q) {
-                return Err(config(
-                    format!("beam.marks[{k}]"),
-                    format!("mark at {m:?} m is out of the arm's reach"),
-                ));
+            let along = along.normalize();
+            // Pulled in toward the first joint when the home posture is stretched out.
+            for pull in [1.0, 0.85, 0.7, 0.55] {
+                for spacing in [(0.2 * arm.reach).min(0.25), 0.1 * arm.reach] {
+                    candidates.push((pts[0] + radial * pull, along, spacing));
+                }
             }
         }
-        Ok(beam)
+        let mut last = None;
+        for (centre, along, spacing) in candidates {
+            let mut marks = [[0.0; 3]; 4];
+            for (k, m) in marks.iter_mut().enumerate() {
+                *m = (centre + along * spacing * (k as f64 - 1.5)).into();
+            }
+            let beam = Beam { marks, size: 0.05, height: 0.025, hold: 0.12 };
+            let mut q = arm.home.clone();
+            let mut ok = true;
+            for (k, m) in beam.marks.iter().enumerate() {
+                let from = q.clone();
+                if !arm.solve(&mut ws, &Vector3::from(*m), &from, &mut q) {
+                    last = Some((k, *m));
+                    ok = false;
+                    break;
+                }
+            }
+            if ok {
+                return Ok(beam);
+            }
+        }
+        let (k, m) = last.unwrap_or((0, [0.0; 3]));
+        Err(config(
+            format!("beam.marks[{k}]"),
+            format!(
+                "no placement of the beam puts every mark within reach (mark at {m:?} m is not)"
+            ),
+        ))
     }
 
     /// Whether `p` is on mark `k`: within the square's half side along the two horizontal
@@ -195,8 +216,9 @@ impl TaskRun {
         if self.on_for + 1e-9 < beam.hold {
             return None;
         }
-        // Touched: the touch is dated to when the tool came onto the mark.
-        let touch = t - self.on_for;
+        // Touched: dated, like the target's arrival, to the tick the tool was first seen on
+        // the mark.
+        let touch = t - self.on_for + dt;
         if self.next == 0 {
             self.started = Some(touch);
         } else {

@@ -7,6 +7,7 @@ pub(crate) mod plan;
 pub(crate) mod reach;
 pub(crate) mod readme;
 pub(crate) mod reproduce;
+pub(crate) mod serve;
 pub(crate) mod som;
 
 use std::path::Path;
