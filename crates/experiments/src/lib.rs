@@ -21,6 +21,7 @@ pub mod newton_xu;
 mod registry;
 mod report;
 pub mod sayers;
+pub mod teleop;
 pub mod tsuji_arm;
 pub mod tsuji_ito;
 pub mod tsuji_table1;
@@ -52,6 +53,9 @@ pub enum ExperimentError {
     /// From camera-guided reaching.
     #[error(transparent)]
     Visuomotor(#[from] neuromotor_visuomotor::VisuomotorError),
+    /// From teleoperated learning.
+    #[error(transparent)]
+    Teleop(#[from] neuromotor_teleop::TeleopError),
     /// A data file an experiment reads is malformed (`line` 0: the file as a whole).
     #[error("{}{}: {message}", .file.display(), if *.line > 0 { format!(":{}", .line) } else { String::new() })]
     Data {

@@ -2,7 +2,8 @@
 
 use crate::context::{Context, Outcome};
 use crate::{
-    dynamics, inverse_dynamics, newton_xu, sayers, tsuji_arm, tsuji_table1, visuomotor, Result,
+    dynamics, inverse_dynamics, newton_xu, sayers, teleop, tsuji_arm, tsuji_table1, visuomotor,
+    Result,
 };
 
 /// One registered experiment.
@@ -27,6 +28,7 @@ pub const EXPERIMENTS: &[Entry] = &[
         run: inverse_dynamics::outcome,
     },
     Entry { name: newton_xu::NAME, title: newton_xu::TITLE, run: newton_xu::outcome },
+    Entry { name: teleop::NAME, title: teleop::TITLE, run: teleop::outcome },
     Entry { name: sayers::NAME, title: sayers::TITLE, run: sayers::outcome },
     Entry { name: visuomotor::NAME, title: visuomotor::TITLE, run: visuomotor::outcome },
 ];

@@ -34,9 +34,10 @@ pub struct Subject {
 }
 
 /// `count` subjects drawn from `seed`: reaction 0.2–0.3 s (people at a desk); Fitts' law
-/// intercept 0.8–1.2 s and slope 0.3–0.5 s/bit — slower than a free hand, as operators pace a
-/// slow, lagging arm; set so that the PID task time falls near Table 3's PID row (26–35 s),
-/// the PID + NN row playing no part in the choice; aiming noise 4–10 mm.
+/// intercept 0.8–1.2 s and slope 0.3–0.5 s/bit — slower than free pointing (a 25 cm move takes
+/// about 2 s), as operators pace a slow, lagging arm; aiming noise 4–10 mm. How fast the hand
+/// moves against the arm's lag decides how much of a run is waiting: the report also runs the
+/// same subjects with slower hands ([`Subject::slower`]).
 pub fn subjects(count: usize, seed: u64) -> Vec<Subject> {
     use rand::Rng;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -52,6 +53,13 @@ pub fn subjects(count: usize, seed: u64) -> Vec<Subject> {
             seed: seed.wrapping_mul(31).wrapping_add(k as u64 + 1),
         })
         .collect()
+}
+
+impl Subject {
+    /// The same subject with every hand movement `extra` seconds longer (Fitts' intercept).
+    pub fn slower(&self, extra: f64) -> Subject {
+        Subject { fitts_a: self.fitts_a + extra, ..self.clone() }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -18,6 +18,40 @@ use crate::task::{Beam, Mode, TaskResult, TaskRun};
 /// The most joints a session drives (the telemetry's fixed arrays).
 pub const MAX_JOINTS: usize = 8;
 
+/// The longest moving average of the reference, ticks.
+pub(crate) const MAX_SMOOTHING: usize = 16;
+
+/// A moving average over the last K values of up to [`MAX_JOINTS`] channels, exact when they
+/// are all equal (so a stopped input gives a stopped output, bit for bit).
+#[derive(Debug, Clone, Copy)]
+struct Boxcar {
+    hist: [[f64; MAX_JOINTS]; MAX_SMOOTHING],
+    k: usize,
+    at: usize,
+}
+
+impl Boxcar {
+    fn filled(k: usize, v: &[f64]) -> Self {
+        let mut row = [0.0; MAX_JOINTS];
+        row[..v.len()].copy_from_slice(v);
+        Boxcar { hist: [row; MAX_SMOOTHING], k, at: 0 }
+    }
+
+    fn push(&mut self, v: &[f64], out: &mut [f64]) {
+        self.hist[self.at][..v.len()].copy_from_slice(v);
+        self.at = (self.at + 1) % self.k;
+        for (i, o) in out.iter_mut().enumerate() {
+            let first = self.hist[0][i];
+            let (mut sum, mut same) = (0.0, true);
+            for h in &self.hist[..self.k] {
+                sum += h[i];
+                same &= h[i] == first;
+            }
+            *o = if same { first } else { sum / self.k as f64 };
+        }
+    }
+}
+
 /// Settings of a session.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SessionConfig {
@@ -25,10 +59,11 @@ pub struct SessionConfig {
     pub dt: f64,
     /// The networks' learning rate at full pressure; the rate is `pressure × this`.
     pub max_learning_rate: f64,
-    /// Natural frequency of the critically damped filter that turns the IK solution of the
-    /// operator's target into a smooth joint reference (position, velocity, acceleration),
-    /// rad/s.
-    pub reference_omega: f64,
+    /// Length K (ticks) of each of the two moving averages that smooth the IK solution of the
+    /// operator's target into the joint reference — a triangular filter 2K − 1 ticks wide —
+    /// its velocity and acceleration taken by differences. When the target stops, the
+    /// reference stops exactly 2K − 1 ticks later, so the networks' sgn(q̇) input is 0 at rest.
+    pub reference_ticks: usize,
     /// The sensor chain (noise, encoder, low-pass).
     pub sensors: SensorConfig,
     /// Seed of the networks' initial weights (the sensors have their own).
@@ -37,13 +72,13 @@ pub struct SessionConfig {
 
 impl Default for SessionConfig {
     /// The SM² runs' settings: 25 Hz, the sensors of `reproduce newton-xu` (4 Hz low-pass),
-    /// learning rate 0.01 at full pressure (their rate), a 25 rad/s reference filter (a lag of
-    /// 80 ms).
+    /// learning rate 0.01 at full pressure (their rate), a reference smoothed by two 4-tick
+    /// moving averages (0.28 s wide, a lag of 0.12 s).
     fn default() -> Self {
         SessionConfig {
             dt: 0.04,
             max_learning_rate: 0.01,
-            reference_omega: 25.0,
+            reference_ticks: 4,
             sensors: SensorConfig {
                 position_noise: 2e-4,
                 velocity_noise: 2e-3,
@@ -68,8 +103,11 @@ impl SessionConfig {
         if !(self.max_learning_rate >= 0.0 && self.max_learning_rate.is_finite()) {
             return Err(config("session.max_learning_rate", "must be finite and ≥ 0"));
         }
-        if !(self.reference_omega > 0.0 && self.reference_omega <= 1e3) {
-            return Err(config("session.reference_omega", "must be in (0, 1000] rad/s"));
+        if !(1..=MAX_SMOOTHING).contains(&self.reference_ticks) {
+            return Err(config(
+                "session.reference_ticks",
+                format!("must be 1 to {MAX_SMOOTHING}, got {}", self.reference_ticks),
+            ));
         }
         Ok(())
     }
@@ -227,6 +265,10 @@ pub struct Session {
     r: Vec<f64>,
     rd: Vec<f64>,
     rdd: Vec<f64>,
+    smooth: [Boxcar; 2],
+    mid: Vec<f64>,
+    prev_r: Vec<f64>,
+    prev_rd: Vec<f64>,
     qm: Vec<f64>,
     qdm: Vec<f64>,
     tau: Vec<f64>,
@@ -280,6 +322,13 @@ impl Session {
             r: arm.home.clone(),
             rd: z(),
             rdd: z(),
+            smooth: [
+                Boxcar::filled(cfg.reference_ticks, &arm.home),
+                Boxcar::filled(cfg.reference_ticks, &arm.home),
+            ],
+            mid: arm.home.clone(),
+            prev_r: arm.home.clone(),
+            prev_rd: z(),
             qm: z(),
             qdm: z(),
             tau: z(),
@@ -432,20 +481,14 @@ impl Session {
     /// From the controller or the plant.
     pub fn tick(&mut self) -> Result<()> {
         let dt = self.cfg.dt;
-        let w = self.cfg.reference_omega;
-        let sub = ((dt * w) / 0.05).ceil().max(1.0) as usize;
-        let h = dt / sub as f64;
-        for i in 0..self.goal.len() {
-            let (mut r, mut rd, mut rdd) = (self.r[i], self.rd[i], 0.0);
-            for _ in 0..sub {
-                rdd = w * w * (self.goal[i] - r) - 2.0 * w * rd;
-                rd += h * rdd;
-                r += h * rd;
-            }
-            self.r[i] = r;
-            self.rd[i] = rd;
-            self.rdd[i] = rdd;
+        self.smooth[0].push(&self.goal, &mut self.mid);
+        self.smooth[1].push(&self.mid, &mut self.r);
+        for i in 0..self.r.len() {
+            self.rd[i] = (self.r[i] - self.prev_r[i]) / dt;
+            self.rdd[i] = (self.rd[i] - self.prev_rd[i]) / dt;
         }
+        self.prev_r.copy_from_slice(&self.r);
+        self.prev_rd.copy_from_slice(&self.rd);
         self.sensors.measure(self.plant.q(), self.plant.qd(), dt, &mut self.qm, &mut self.qdm);
         self.fel.control(
             &State { q: &self.qm, qd: &self.qdm },
