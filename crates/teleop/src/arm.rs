@@ -66,6 +66,9 @@ pub struct Arm {
     pub reach: f64,
 }
 
+/// The most joints a session drives (the telemetry's fixed arrays).
+pub const MAX_JOINTS: usize = 8;
+
 /// The SM²'s start posture (that of every Newton–Xu run).
 pub const SM2_HOME: [f64; 3] = [0.0, -0.4, 0.9];
 
@@ -145,7 +148,7 @@ impl Arm {
     /// networks' inputs from the arm's regressor; damped-least-squares IK.
     ///
     /// # Errors
-    /// A chain with no joints or more than [`crate::MAX_JOINTS`].
+    /// A chain with no joints or more than [`MAX_JOINTS`].
     pub fn from_chain(
         source: ArmSource,
         chain: Chain,
@@ -164,10 +167,10 @@ impl Arm {
             }
         }
         let n = chain.dof();
-        if n == 0 || n > crate::MAX_JOINTS {
+        if n == 0 || n > MAX_JOINTS {
             return Err(TeleopError::Config {
                 field: "arm".into(),
-                message: format!("{n} joints; teleoperation drives 1 to {}", crate::MAX_JOINTS),
+                message: format!("{n} joints; teleoperation drives 1 to {}", MAX_JOINTS),
             });
         }
         let home: Vec<f64> = chain

@@ -39,10 +39,10 @@ pub mod server;
 mod session;
 mod task;
 
-pub use arm::{Arm, ArmSource, Ik, SM2_HOME};
+pub use arm::{Arm, ArmSource, Ik, MAX_JOINTS, SM2_HOME};
 pub use error::{Result, TeleopError};
 pub use operator::{subjects, Activity, SimulatedOperator, Subject};
 pub use protocol::{run_subject, Protocol, SubjectResult};
 pub use record::{replay, Checkpoint, Event, Recorder, Recording, ReplayReport, FORMAT, VERSION};
-pub use session::{Input, Session, SessionConfig, Telemetry, MAX_JOINTS};
+pub use session::{Input, Session, SessionConfig, Telemetry};
 pub use task::{Beam, Mode, MoveRecord, TaskResult, TaskRun, MOVES, SEQUENCE};

@@ -11,12 +11,9 @@ use neuromotor_control::{Controller, Fel, FelConfig, Pid, Reference, State, Teac
 use neuromotor_robot::{joint_positions, Plant, SensorConfig, Sensors, Workspace};
 use serde::{Deserialize, Serialize};
 
-use crate::arm::Arm;
+use crate::arm::{Arm, MAX_JOINTS};
 use crate::error::{config, Result};
 use crate::task::{Beam, Mode, TaskResult, TaskRun};
-
-/// The most joints a session drives (the telemetry's fixed arrays).
-pub const MAX_JOINTS: usize = 8;
 
 /// The longest moving average of the reference, ticks.
 pub(crate) const MAX_SMOOTHING: usize = 16;
