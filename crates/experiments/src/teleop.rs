@@ -139,14 +139,14 @@ pub fn report(r: &TeleopResults) -> Report {
         ),
         columns: [
             "subject",
-            "paper PID (s)",
-            "paper PID/NN (s)",
+            "paper PID, s",
+            "paper PID/NN, s",
             "paper improvement (%)",
-            "ours PID (s)",
-            "ours PID + NN (s)",
+            "ours PID, s",
+            "ours PID + NN, s",
             "ours improvement (%)",
-            "ours pause PID (s)",
-            "ours pause PID + NN (s)",
+            "ours pause PID, s",
+            "ours pause PID + NN, s",
             "runs abandoned",
         ]
         .map(String::from)
@@ -176,13 +176,13 @@ pub fn report(r: &TeleopResults) -> Report {
         name: "training".into(),
         caption: "The length of the teleoperated training period: the same subjects and protocol with the shorter period (learning rate 0.01 at full pressure, the rate of the Newton–Xu runs)".into(),
         columns: [
-            "training per block (s)",
-            "PID (s)",
-            "PID + NN (s)",
+            "training per block, s",
+            "PID, s",
+            "PID + NN, s",
             "improvement (%)",
             "subjects faster under PID + NN",
-            "pause PID (s)",
-            "pause PID + NN (s)",
+            "pause PID, s",
+            "pause PID + NN, s",
             "network share of torque, end of training",
             "RMS tracking error, 1st training (rad)",
             "2nd training (rad)",
@@ -210,12 +210,12 @@ pub fn report(r: &TeleopResults) -> Report {
         ),
         columns: [
             "subjects",
-            "PID (s)",
-            "PID + NN (s)",
+            "PID, s",
+            "PID + NN, s",
             "improvement (%)",
             "faster under PID + NN",
-            "pause PID (s)",
-            "pause PID + NN (s)",
+            "pause PID, s",
+            "pause PID + NN, s",
         ]
         .map(String::from)
         .to_vec(),
@@ -266,7 +266,7 @@ pub fn report(r: &TeleopResults) -> Report {
                 yes(ours_imp >= imp_lo && ours_imp <= imp_hi),
             ],
             vec![
-                Cell::text("settling pause after a move under PID (s)"),
+                Cell::text("settling pause after a move under PID, s"),
                 Cell::text(format!("{}–{}", PAPER_PAUSE.0, PAPER_PAUSE.1)),
                 Cell::text(format!("{pmin:.2}–{pmax:.2} (subjects' means)")),
                 yes(pmin >= PAPER_PAUSE.0 && pmax <= PAPER_PAUSE.1),
@@ -284,11 +284,11 @@ pub fn report(r: &TeleopResults) -> Report {
         caption: "The simulated subjects (drawn from the run's seed)".into(),
         columns: [
             "subject",
-            "reaction (s)",
-            "Fitts a (s)",
+            "reaction, s",
+            "Fitts a, s",
             "Fitts b (s/bit)",
             "aiming noise (mm)",
-            "still for (s)",
+            "still for, s",
         ]
         .map(String::from)
         .to_vec(),
@@ -315,7 +315,7 @@ pub fn report(r: &TeleopResults) -> Report {
             "Task time of every run, in the order done (blocks of PID, PID + NN, PID + NN, PID)"
                 .into(),
         x_label: "run".into(),
-        y_label: "task time (s)".into(),
+        y_label: "task time, s".into(),
         series: r
             .subjects
             .iter()

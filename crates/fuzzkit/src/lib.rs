@@ -2,7 +2,7 @@
 //!
 //! Every parser that reads a user's file or option, as one entry point taking arbitrary
 //! bytes: the URDF loader, the log CSV reader, every model file kind of `fit`, a network's
-//! spec and weights, a map file, a reacher file, and the option mini-languages of `--split`, `--columns` and
+//! spec and weights, a map file, a reacher file, a teleoperation recording and the page's WebSocket messages, and the option mini-languages of `--split`, `--columns` and
 //! `--filter`. Each entry point must return — an error is fine, a panic, a hang or a
 //! non-finite result from accepted input is a finding. The cargo-fuzz targets of `fuzz/` call
 //! them, and so does this crate's stable proptest (`tests/smoke.rs`, part of the test suite),
@@ -146,6 +146,26 @@ pub fn reacher(data: &[u8]) {
     }
 }
 
+/// A teleoperation recording (`neuromotor replay`) and the page's WebSocket messages: every
+/// line is parsed and checked as a client message; an accepted recording of at most 200 ticks
+/// and 500 events is replayed, which must end in a report or an error (a replay that diverges
+/// from its own checkpoints is an error, not a finding), and must write back to itself.
+pub fn teleop(data: &[u8]) {
+    use neuromotor_teleop::{replay, server::parse_message, Recording};
+    let Some(t) = text(data) else { return };
+    for line in t.lines().take(64) {
+        let _ = parse_message(line, 1.5);
+    }
+    let Ok(r) = Recording::from_json(t, "fuzz.json") else { return };
+    let again =
+        Recording::from_json(&r.to_json().expect("an accepted recording writes"), "again.json")
+            .expect("reads back");
+    assert!(again == r, "the recording does not round-trip");
+    if r.ticks <= 200 && r.events.len() <= 500 {
+        let _ = replay(&r);
+    }
+}
+
 /// The option mini-languages of `fit`: `--split`, `--columns`, `--filter`, each given every
 /// line of the input.
 pub fn options(data: &[u8]) {
@@ -173,13 +193,14 @@ impl std::fmt::Debug for Target {
 }
 
 /// Every target.
-pub const TARGETS: [Target; 7] = [
+pub const TARGETS: [Target; 8] = [
     Target { name: "urdf", run: urdf },
     Target { name: "log_csv", run: log_csv },
     Target { name: "model", run: model },
     Target { name: "network", run: network },
     Target { name: "som_map", run: som_map },
     Target { name: "reacher", run: reacher },
+    Target { name: "teleop", run: teleop },
     Target { name: "options", run: options },
 ];
 

@@ -129,6 +129,48 @@ fn map() -> Option<String> {
     Som::new(lattice, 2, &init, None, 1).ok()?.to_json().ok()
 }
 
+/// A short recorded session (targets, pressure, reset, a timed run) and the page's messages.
+fn teleop() -> Vec<String> {
+    use neuromotor_teleop::{Arm, Input, Mode, Recorder, Session, SessionConfig};
+    let Ok(arm) = Arm::builtin("sm2") else { return vec![] };
+    let Ok(mut s) = Session::new(arm, SessionConfig::default()) else { return vec![] };
+    let mut rec = Recorder::new(&s.arm().source, *s.config(), 20);
+    let m = s.beam().marks;
+    let script = [
+        (0, Input::Pressure { value: 1.0 }),
+        (0, Input::Target { x: m[1][0], y: m[1][1], z: m[1][2] }),
+        (10, Input::StartTask { mode: Mode::PidNn }),
+        (20, Input::Target { x: m[0][0], y: m[0][1], z: m[0][2] }),
+        (30, Input::Reset),
+        (35, Input::Network { on: false }),
+        (40, Input::Pressure { value: 0.0 }),
+    ];
+    for k in 0..60u64 {
+        for (at, i) in &script {
+            if *at == k && s.apply(i).is_ok() {
+                rec.input(&s, k as f64 * 40.0, i);
+            }
+        }
+        if s.tick().is_err() {
+            return vec![];
+        }
+        let f = s.take_finished();
+        rec.ticked(&s, f.as_ref());
+    }
+    let mut out: Vec<String> = rec.snapshot(&s).to_json().into_iter().collect();
+    out.push(
+        [
+            r#"{"type":"target","x":0.9,"y":0.1,"z":0.2}"#,
+            r#"{"type":"pressure","value":0.5}"#,
+            r#"{"type":"start_task","mode":"pid"}"#,
+            r#"{"type":"save","name":"w-1"}"#,
+            r#"{"type":"drive"}"#,
+        ]
+        .join("\n"),
+    );
+    out
+}
+
 fn reacher() -> Option<String> {
     use neuromotor_visuomotor::{Reacher, ReacherConfig, Scene, Sensor};
     let scene = Scene::standard(Sensor::IDEAL);
@@ -169,6 +211,7 @@ pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
                 "network" => bytes(network().into_iter().collect()),
                 "som_map" => bytes(map().into_iter().collect()),
                 "reacher" => bytes(reacher().into_iter().collect()),
+                "teleop" => bytes(teleop()),
                 _ => bytes(vec![
                     "blocks:0.7\ntrajectory-column:trajectory\ncentral\nsavgol:9:3\n".into(),
                     "q=pos*;qd=vel*;qdd=acc*;tau=effort*\nq=q1,q2;tau=tau1,tau2\n".into(),

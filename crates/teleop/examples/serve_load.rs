@@ -28,7 +28,8 @@ fn main() {
     )
     .unwrap();
     let addr = r.addr();
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let rt =
+        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     let url = format!("ws://{addr}/ws");
     // The reader: a viewer reading every frame (it gives the operator's role up, so the
     // first flooding client drives).
