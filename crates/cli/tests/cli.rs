@@ -747,3 +747,51 @@ fn reach_trains_a_reacher_runs_it_and_refuses_bad_input_clearly() {
     let neg = neuromotor(&["reach", "run", "--model", m, "--noise=-1"]);
     assert!(String::from_utf8_lossy(&neg.stderr).contains("--noise"));
 }
+
+#[test]
+fn serve_records_a_session_that_replay_reproduces() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.json");
+    let data = dir.path().join("data");
+    let o = neuromotor(&[
+        "serve",
+        "--bind",
+        "127.0.0.1:0",
+        "--duration",
+        "1.5",
+        "--data-dir",
+        data.to_str().unwrap(),
+        "--record",
+        rec.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("serving the teleoperation page at http://127.0.0.1:"), "{err}");
+    assert!(err.contains("missed deadlines"), "{err}");
+    assert!(data.join("weights").is_dir());
+    let o = neuromotor(&["replay", rec.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("checkpoints equal bit for bit"), "{out}");
+    // Damaged: named, and a failing exit code.
+    let text = std::fs::read_to_string(&rec).unwrap();
+    std::fs::write(&rec, &text[..text.len() / 2]).unwrap();
+    let o = neuromotor(&["replay", rec.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("run.json") && err.contains("line 1"), "{err}");
+}
+
+#[test]
+fn serve_refuses_an_open_address_without_a_token_and_a_bad_arm() {
+    let o = neuromotor(&["serve", "--bind", "0.0.0.0:0", "--duration", "0.1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("--token"), "{err}");
+    let o = neuromotor(&["serve", "--arm", "no-such-arm", "--duration", "0.1"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-arm"));
+    let o = neuromotor(&["serve", "--urdf", "/no/such.urdf", "--duration", "0.1"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such.urdf"));
+}

@@ -151,6 +151,7 @@ struct Shared {
     operator: Mutex<Option<u64>>,
     next_client: AtomicU64,
     rejected: AtomicU64,
+    failure: Mutex<Option<String>>,
 }
 
 /// A running server.
@@ -206,6 +207,7 @@ pub fn start(session: Session, cfg: ServerConfig) -> Result<Running> {
         operator: Mutex::new(None),
         next_client: AtomicU64::new(1),
         rejected: AtomicU64::new(0),
+        failure: Mutex::new(None),
     });
     let listener = std::net::TcpListener::bind(cfg.bind)
         .map_err(|e| TeleopError::Io { path: cfg.bind.to_string(), source: e })?;
@@ -219,7 +221,15 @@ pub fn start(session: Session, cfg: ServerConfig) -> Result<Running> {
         let (shared, stop) = (shared.clone(), stop.clone());
         std::thread::Builder::new()
             .name("teleop-control".into())
-            .spawn(move || control_loop(session, rx, frame_tx, &shared, &stop))
+            .spawn(move || {
+                let r = control_loop(session, rx, frame_tx, &shared, &stop);
+                if let Err(e) = &r {
+                    if let Ok(mut f) = shared.failure.lock() {
+                        *f = Some(format!("the control loop stopped: {e}"));
+                    }
+                }
+                r
+            })
             .map_err(|e| TeleopError::Io { path: "control thread".into(), source: e })?
     };
     let (http_stop, stopped) = oneshot::channel::<()>();
@@ -277,7 +287,8 @@ impl Running {
         self.shared.rejected.load(Ordering::Relaxed)
     }
 
-    /// The networks' present weights (asked of the control loop).
+    /// The networks' present weights (asked of the control loop; blocks until it answers, so
+    /// not for async code).
     ///
     /// # Errors
     /// The loop has stopped.
@@ -293,6 +304,36 @@ impl Running {
     /// Finished runs so far.
     pub fn tasks(&self) -> Vec<TaskResult> {
         self.shared.tasks.lock().map(|t| t.clone()).unwrap_or_default()
+    }
+
+    /// Blocks until the process is interrupted (Ctrl-C), `duration` has passed, or the control
+    /// loop has stopped by itself ([`Running::failure`]).
+    pub fn wait(&self, duration: Option<Duration>) {
+        let Ok(rt) = tokio::runtime::Builder::new_current_thread().enable_all().build() else {
+            return;
+        };
+        rt.block_on(async {
+            let end = duration.map(|d| tokio::time::Instant::now() + d);
+            let failed = async {
+                loop {
+                    if self.failure().is_some()
+                        || end.is_some_and(|e| tokio::time::Instant::now() >= e)
+                    {
+                        return;
+                    }
+                    tokio::time::sleep(Duration::from_millis(100)).await;
+                }
+            };
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = failed => {}
+            }
+        });
+    }
+
+    /// Why the control loop stopped, if it stopped by itself (the plant or controller failed).
+    pub fn failure(&self) -> Option<String> {
+        self.shared.failure.lock().ok().and_then(|f| f.clone())
     }
 
     /// Stops the server and the loop; writes the recording where [`ServerConfig::record`]
@@ -862,6 +903,11 @@ async fn client(mut socket: WebSocket, s: Arc<Shared>) {
             },
             changed = frames.changed() => {
                 if changed.is_err() {
+                    // The loop has ended: say why, then close.
+                    let why = s.failure.lock().ok().and_then(|f| f.clone());
+                    let _ = socket
+                        .send(error_message(why.as_deref().unwrap_or("the control loop has stopped")))
+                        .await;
                     break;
                 }
                 let f = *frames.borrow_and_update();
@@ -966,12 +1012,5 @@ async fn ask(s: &Shared, make: impl FnOnce(Reply) -> Command, kind: &str) -> Mes
         Ok(Ok(what)) => Message::Text(json!({ "type": kind, "what": what }).to_string().into()),
         Ok(Err(e)) => error_message(&e),
         Err(_) => error_message("the control loop has stopped"),
-    }
-}
-
-/// Blocks until the process is interrupted (Ctrl-C).
-pub fn wait_for_interrupt() {
-    if let Ok(rt) = tokio::runtime::Builder::new_current_thread().enable_all().build() {
-        let _ = rt.block_on(tokio::signal::ctrl_c());
     }
 }

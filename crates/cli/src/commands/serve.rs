@@ -32,9 +32,9 @@ pub(crate) fn serve(a: ServeArgs) -> anyhow::Result<()> {
         "(Ctrl-C stops the server{})",
         if a.record.is_some() { " and writes the recording" } else { "" }
     );
-    match a.duration {
-        Some(d) => std::thread::sleep(std::time::Duration::from_secs_f64(d)),
-        None => server::wait_for_interrupt(),
+    running.wait(a.duration.map(std::time::Duration::from_secs_f64));
+    if let Some(why) = running.failure() {
+        eprintln!("{why}");
     }
     let f = running.frame();
     let rec = running.shutdown()?;
