@@ -85,6 +85,7 @@ fn main() {
     }
     let u = url.clone();
     rt.spawn(async move {
+        tokio::time::sleep(Duration::from_secs(1)).await;
         let (_ws, _) = tokio_tungstenite::connect_async(&u).await.unwrap();
         tokio::time::sleep(Duration::from_secs(3600)).await;
     });
