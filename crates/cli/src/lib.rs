@@ -44,6 +44,67 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// Runs one command given as its arguments (without the program name), as the binary would:
+/// the same parsing, the same checks, the same messages — for the Python package, which calls
+/// `fit`, `som` and `plan` this way. A usage error is returned with clap's text.
+///
+/// # Errors
+/// Whatever the command reports (the binary prints it after `error:`).
+pub fn run_args<I, S>(args: I) -> anyhow::Result<()>
+where
+    I: IntoIterator<Item = S>,
+    S: Into<std::ffi::OsString> + Clone,
+{
+    let argv = std::iter::once(std::ffi::OsString::from("neuromotor"))
+        .chain(args.into_iter().map(Into::into));
+    let cli = args::Cli::try_parse_from(argv).map_err(|e| anyhow::anyhow!("{}", e.render()))?;
+    run(cli)
+}
+
+/// A model file written by `neuromotor fit`, read and checked as `predict` reads it.
+#[derive(Debug)]
+pub struct FittedModel {
+    file: commands::fit::ModelFileHandle,
+}
+
+impl FittedModel {
+    /// Reads a model file; every field checked (errors name the file and field).
+    ///
+    /// # Errors
+    /// As `neuromotor predict`.
+    pub fn load(path: &std::path::Path) -> anyhow::Result<Self> {
+        Ok(FittedModel { file: commands::fit::ModelFileHandle::read(path)? })
+    }
+
+    /// Joints.
+    pub fn dof(&self) -> usize {
+        self.file.dof()
+    }
+
+    /// Outputs (torques) per row.
+    pub fn outputs(&self) -> usize {
+        self.file.outputs()
+    }
+
+    /// The method that made it.
+    pub fn method(&self) -> &str {
+        self.file.method()
+    }
+
+    /// Torques for rows of `[q, q̇, q̈]` (3 · dof values a row), `outputs` values a row.
+    ///
+    /// # Errors
+    /// A wrong length, or a non-finite prediction.
+    pub fn predict(&self, x: &[f64]) -> anyhow::Result<Vec<f64>> {
+        self.file.predict(x)
+    }
+
+    /// Where rows of `[q, q̇, q̈]` leave the training range, described (`None` when inside).
+    pub fn extrapolation(&self, x: &[f64]) -> Option<String> {
+        self.file.extrapolation(x)
+    }
+}
+
 fn run(cli: args::Cli) -> anyhow::Result<()> {
     match cli.command {
         args::Command::Models(a) => commands::models::run(a),

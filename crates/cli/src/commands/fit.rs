@@ -409,6 +409,44 @@ fn parameter_table(model: &Model) -> Option<String> {
 }
 
 /// Reads and checks a model file: its kind, version and every size field.
+/// A model file as the library's [`crate::FittedModel`] holds it.
+#[derive(Debug)]
+pub(crate) struct ModelFileHandle(ModelFile);
+
+impl ModelFileHandle {
+    pub(crate) fn read(path: &Path) -> anyhow::Result<Self> {
+        read_model(path).map(ModelFileHandle)
+    }
+    pub(crate) fn dof(&self) -> usize {
+        self.0.dof
+    }
+    pub(crate) fn outputs(&self) -> usize {
+        self.0.outputs
+    }
+    pub(crate) fn method(&self) -> &str {
+        &self.0.method
+    }
+    pub(crate) fn predict(&self, x: &[f64]) -> anyhow::Result<Vec<f64>> {
+        let row = 3 * self.0.dof;
+        if x.len() % row != 0 {
+            bail!(
+                "inputs: {} values is not a whole number of rows of {row} (q, q̇, q̈ of {} joints)",
+                x.len(),
+                self.0.dof
+            );
+        }
+        let pred = self.0.model.predict(x)?;
+        if pred.len() != x.len() / row * self.0.outputs || pred.iter().any(|v| !v.is_finite()) {
+            bail!("the model gave a non-finite or misshapen prediction");
+        }
+        Ok(pred)
+    }
+    pub(crate) fn extrapolation(&self, x: &[f64]) -> Option<String> {
+        let e = self.0.range.check(x);
+        e.any().then(|| e.describe(self.0.dof))
+    }
+}
+
 fn read_model(path: &Path) -> anyhow::Result<ModelFile> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;

@@ -1,0 +1,95 @@
+"""neuromotor: neural-network learning control of robot arms (Rust, via PyO3).
+
+Dynamics of any arm on numpy arrays, batched (one call, many states, no Python loop);
+``fit`` / ``predict`` of inverse-dynamics models on arrays or CSV logs; the feedback-error
+learning controller and simulated plants stepped from Python; Kohonen maps and path planning
+on the motion map of a two-link arm. Errors are :class:`NeuromotorError` with the messages of
+the ``neuromotor`` command line; a wrong shape or a non-finite input is a ``ValueError``.
+
+>>> import numpy as np, neuromotor as nm
+>>> arm = nm.Arm.builtin("tsuji-ito")
+>>> q = np.zeros((1000, arm.dof))
+>>> arm.rnea(q, q, np.ones((1000, arm.dof))).shape
+(1000, 2)
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ._neuromotor import (
+    Arm,
+    Fel,
+    Model,
+    MotionMap,
+    NeuromotorError,
+    Plant,
+    Som,
+    models_list,
+    run,
+)
+
+__all__ = [
+    "Arm",
+    "Fel",
+    "Model",
+    "MotionMap",
+    "NeuromotorError",
+    "Plant",
+    "Som",
+    "fit",
+    "fit_arrays",
+    "models",
+    "run",
+]
+__version__ = "0.1.0"
+
+
+def models() -> list[str]:
+    """The names of the built-in arms."""
+    return list(models_list())
+
+
+def _flags(options: dict) -> list[str]:
+    args: list[str] = []
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        if value is True:
+            args.append(flag)
+        elif value is False or value is None:
+            continue
+        elif isinstance(value, (list, tuple)):
+            args += [flag, ",".join(str(v) for v in value)]
+        else:
+            args += [flag, str(value)]
+    return args
+
+
+def fit(data: str | os.PathLike, out: str | os.PathLike, **options) -> Model:
+    """Fits inverse-dynamics models to a log, as ``neuromotor fit --data DATA --out OUT``
+    with every keyword an option (``method="rigid-body,linear"``, ``urdf="arm.urdf"``,
+    ``split="blocks:0.7"``, ``tying="physical"``; ``True`` for a bare flag). Prints the
+    comparison table, writes the model of least validation error to ``out`` and returns it."""
+    run(["fit", "--data", str(data), "--out", str(out), *_flags(options)])
+    return Model.load(str(out))
+
+
+def fit_arrays(q, qd, qdd, tau, out: str | os.PathLike, **options) -> Model:
+    """:func:`fit` on arrays: ``q``, ``qd``, ``qdd``, ``tau`` of shape (N, n) (rows in time
+    order; the held-out part is the last block)."""
+    arrays = [np.asarray(a, dtype=float) for a in (q, qd, qdd, tau)]
+    if any(a.ndim != 2 for a in arrays) or len({a.shape for a in arrays}) != 1:
+        raise ValueError(
+            "q, qd, qdd and tau must be 2-D arrays of one shape (N, n), got "
+            + ", ".join(str(a.shape) for a in arrays)
+        )
+    n = arrays[0].shape[1]
+    header = ",".join(f"{g}{j + 1}" for g in ("q", "qd", "qdd", "tau") for j in range(n))
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "log.csv"
+        np.savetxt(path, np.hstack(arrays), delimiter=",", header=header, comments="", fmt="%.17g")
+        return fit(path, out, **options)

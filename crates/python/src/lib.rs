@@ -1,0 +1,784 @@
+//! # neuromotor (Python)
+//!
+//! The Python package's extension module (`neuromotor._neuromotor`, re-exported by the
+//! `neuromotor` package): an arm's dynamics on numpy arrays, batched — one call, many states,
+//! the rows shared out over threads with the GIL released — `fit` / `predict`, the
+//! feedback-error-learning controller and the plants stepped from Python, Kohonen maps and the
+//! motion map's path planning. Errors arrive as `neuromotor.NeuromotorError` with the CLI's
+//! messages; a wrong shape or a non-finite input is a `ValueError` naming the argument.
+//!
+//! ```text
+//! import numpy as np, neuromotor as nm
+//! arm = nm.Arm.builtin("sm2")
+//! q = np.zeros((100_000, arm.dof))
+//! tau = arm.rnea(q, q, q)          # (100000, 3), one call
+//! ```
+
+use std::path::PathBuf;
+
+use nalgebra::{DMatrix, Vector3};
+use neuromotor_control::{
+    newton_xu_features, regressor_features, Controller, FeatureEvaluator, Fel as RsFel, FelConfig,
+    Pid, PidGains, Reference, State, Teach,
+};
+use neuromotor_robot::{
+    aba, load_urdf, mass_matrix, models, regressor, rnea, tool_position, Chain, FlexibleArm,
+    Plant as RsPlant, PlantConfig, RigidArm, Workspace,
+};
+use neuromotor_som::motion::{self, MotionSampler};
+use neuromotor_som::plan::{plan, Obstacle, PlanConfig};
+use neuromotor_som::{
+    metrics, Connectivity, Init, Lattice, Neighbourhood, Order, Schedule, Som as RsSom,
+    TrainSchedule,
+};
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+create_exception!(
+    _neuromotor,
+    NeuromotorError,
+    PyException,
+    "An error of neuromotor (a bad file, setting or model), with the CLI's message."
+);
+
+fn err(e: impl std::fmt::Display) -> PyErr {
+    NeuromotorError::new_err(e.to_string())
+}
+
+fn anyhow_err(e: anyhow::Error) -> PyErr {
+    NeuromotorError::new_err(format!("{e:#}"))
+}
+
+/// Rows of `n` values from a `(N, n)` or `(n,)` array: the values, N, and whether it was
+/// batched (2-D). Non-finite values and wrong shapes are `ValueError`s naming the argument.
+fn rows(
+    name: &str,
+    a: &PyReadonlyArrayDyn<'_, f64>,
+    n: usize,
+) -> PyResult<(Vec<f64>, usize, bool)> {
+    let v = a.as_array();
+    let shape = v.shape().to_vec();
+    let (count, batched) = match shape.as_slice() {
+        [k] if *k == n => (1, false),
+        [r, k] if *k == n => (*r, true),
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "{name}: expected shape (N, {n}) or ({n},), got {shape:?}"
+            )))
+        }
+    };
+    let data: Vec<f64> = v.iter().copied().collect();
+    if let Some(i) = data.iter().position(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{name}: row {}, column {} is not finite ({})",
+            i / n.max(1),
+            i % n.max(1),
+            data[i]
+        )));
+    }
+    Ok((data, count, batched))
+}
+
+fn same_rows(names: [&str; 3], counts: [usize; 3]) -> PyResult<()> {
+    if counts[1] != counts[0] || counts[2] != counts[0] {
+        return Err(PyValueError::new_err(format!(
+            "{}, {} and {} have {}, {} and {} rows",
+            names[0], names[1], names[2], counts[0], counts[1], counts[2]
+        )));
+    }
+    Ok(())
+}
+
+/// `data` as an array of shape `(N, rest…)` when batched, `(rest…)` otherwise.
+fn array<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    count: usize,
+    batched: bool,
+    rest: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mut shape = if batched { vec![count] } else { vec![] };
+    shape.extend_from_slice(rest);
+    let a = ArrayD::from_shape_vec(IxDyn(&shape), data).map_err(err)?;
+    Ok(a.into_pyarray(py))
+}
+
+/// Runs `f` on every row, rows shared out over threads (each with its own workspace), with
+/// the GIL released; deterministic, every row computed alone.
+fn per_row<F>(py: Python<'_>, chain: &Chain, count: usize, width: usize, f: F) -> PyResult<Vec<f64>>
+where
+    F: Fn(&mut Workspace, usize, &mut [f64]) -> neuromotor_robot::Result<()> + Sync,
+{
+    let mut out = vec![0.0; count * width];
+    py.detach(|| {
+        out.par_chunks_mut(width.max(1))
+            .enumerate()
+            .try_for_each_init(|| Workspace::new(chain), |ws, (r, o)| f(ws, r, o))
+    })
+    .map_err(err)?;
+    Ok(out)
+}
+
+/// An arm: a built-in model or a URDF, and the gravity its dynamics use.
+#[pyclass(module = "neuromotor", name = "Arm")]
+#[derive(Clone)]
+struct Arm {
+    chain: Chain,
+    gravity: Vector3<f64>,
+}
+
+#[pymethods]
+impl Arm {
+    /// A built-in arm by name (`neuromotor.models()`), with its own gravity.
+    #[staticmethod]
+    fn builtin(name: &str) -> PyResult<Arm> {
+        let m = models::by_name(name).map_err(err)?;
+        Ok(Arm { chain: m.chain, gravity: m.gravity })
+    }
+
+    /// A URDF arm (every movable joint), gravity −9.81 m/s² along z.
+    #[staticmethod]
+    fn from_urdf(path: PathBuf) -> PyResult<Arm> {
+        let chain = load_urdf(&path).map_err(err)?;
+        Ok(Arm { chain, gravity: Vector3::new(0.0, 0.0, -9.81) })
+    }
+
+    /// Degrees of freedom.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    /// The arm's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.chain.name().to_string()
+    }
+
+    /// The joints' names, in order.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.chain.joints().iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Gravity, m/s².
+    #[getter]
+    fn get_gravity(&self) -> [f64; 3] {
+        self.gravity.into()
+    }
+
+    #[setter]
+    fn set_gravity(&mut self, g: [f64; 3]) -> PyResult<()> {
+        if g.iter().any(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err("gravity: must be three finite numbers"));
+        }
+        self.gravity = Vector3::from(g);
+        Ok(())
+    }
+
+    /// Inverse dynamics (RNEA): τ for each row of q, q̇, q̈ — `(N, n)` in, `(N, n)` out (or one
+    /// state of shape `(n,)`).
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        qd: PyReadonlyArrayDyn<'py, f64>,
+        qdd: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.chain.dof();
+        let (q, c, b) = rows("q", &q, n)?;
+        let (qd, c1, _) = rows("qd", &qd, n)?;
+        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
+        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        let g = self.gravity;
+        let out = per_row(py, &self.chain, c, n, |ws, r, o| {
+            let s = r * n..(r + 1) * n;
+            rnea(&self.chain, ws, &q[s.clone()], &qd[s.clone()], &qdd[s], &g, o)
+        })?;
+        array(py, out, c, b, &[n])
+    }
+
+    /// The joint-space mass matrix (CRBA) at each row of q: `(N, n, n)`.
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.chain.dof();
+        let (q, c, b) = rows("q", &q, n)?;
+        let out = per_row(py, &self.chain, c, n * n, |ws, r, o| {
+            let mut m = DMatrix::zeros(n, n);
+            mass_matrix(&self.chain, ws, &q[r * n..(r + 1) * n], &mut m)?;
+            for i in 0..n {
+                for j in 0..n {
+                    o[i * n + j] = m[(i, j)];
+                }
+            }
+            Ok(())
+        })?;
+        array(py, out, c, b, &[n, n])
+    }
+
+    /// Forward dynamics (ABA): q̈ for each row of q, q̇, τ.
+    fn aba<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        qd: PyReadonlyArrayDyn<'py, f64>,
+        tau: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.chain.dof();
+        let (q, c, b) = rows("q", &q, n)?;
+        let (qd, c1, _) = rows("qd", &qd, n)?;
+        let (tau, c2, _) = rows("tau", &tau, n)?;
+        same_rows(["q", "qd", "tau"], [c, c1, c2])?;
+        let g = self.gravity;
+        let out = per_row(py, &self.chain, c, n, |ws, r, o| {
+            let s = r * n..(r + 1) * n;
+            aba(&self.chain, ws, &q[s.clone()], &qd[s.clone()], &tau[s], &g, o)
+        })?;
+        array(py, out, c, b, &[n])
+    }
+
+    /// The identification regressor `Y(q, q̇, q̈)` with `τ = Y π` (π: 10 standard parameters a
+    /// link, `standard_parameter_names`): `(N, n, 10 · links)`.
+    fn regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        qd: PyReadonlyArrayDyn<'py, f64>,
+        qdd: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.chain.dof();
+        let p = self.chain.standard_parameters().len();
+        let (q, c, b) = rows("q", &q, n)?;
+        let (qd, c1, _) = rows("qd", &qd, n)?;
+        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
+        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        let g = self.gravity;
+        let out = per_row(py, &self.chain, c, n * p, |ws, r, o| {
+            let s = r * n..(r + 1) * n;
+            let mut y = DMatrix::zeros(n, p);
+            regressor(&self.chain, ws, &q[s.clone()], &qd[s.clone()], &qdd[s], &g, &mut y)?;
+            for i in 0..n {
+                for j in 0..p {
+                    o[i * p + j] = y[(i, j)];
+                }
+            }
+            Ok(())
+        })?;
+        array(py, out, c, b, &[n, p])
+    }
+
+    /// The links' standard parameters π (mass, first moments, inertia; 10 a link).
+    fn standard_parameters(&self) -> Vec<f64> {
+        self.chain.standard_parameters()
+    }
+
+    /// Their names, as `link.param`.
+    fn standard_parameter_names(&self) -> Vec<String> {
+        self.chain.standard_parameter_names()
+    }
+
+    /// The tool point's position at each row of q: `(N, 3)`.
+    fn tool_position<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.chain.dof();
+        let (q, c, b) = rows("q", &q, n)?;
+        let out = per_row(py, &self.chain, c, 3, |ws, r, o| {
+            let p = tool_position(&self.chain, ws, &q[r * n..(r + 1) * n])?;
+            o.copy_from_slice(p.as_slice());
+            Ok(())
+        })?;
+        array(py, out, c, b, &[3])
+    }
+
+    /// The arm as URDF text.
+    fn to_urdf(&self) -> String {
+        neuromotor_robot::to_urdf(&self.chain)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Arm('{}', {} joints)", self.chain.name(), self.chain.dof())
+    }
+}
+
+/// The names of the built-in arms.
+#[pyfunction]
+fn models_list() -> Vec<&'static str> {
+    models::NAMES.to_vec()
+}
+
+/// A simulated arm: rigid, or flexible-joint where the model has flexible joints; integrated
+/// at 1 ms steps under the control period.
+#[pyclass(module = "neuromotor", name = "Plant", unsendable)]
+struct Plant {
+    plant: Box<dyn RsPlant>,
+}
+
+#[pymethods]
+impl Plant {
+    #[new]
+    #[pyo3(signature = (arm, q0 = None))]
+    fn new(arm: &Arm, q0: Option<Vec<f64>>) -> PyResult<Plant> {
+        let cfg = PlantConfig { gravity: arm.gravity, max_step: 1e-3, ..PlantConfig::default() };
+        let mut plant: Box<dyn RsPlant> =
+            if arm.chain.joints().iter().any(|j| j.flexibility.is_some()) {
+                Box::new(FlexibleArm::new(arm.chain.clone(), cfg).map_err(err)?)
+            } else {
+                Box::new(RigidArm::new(arm.chain.clone(), cfg).map_err(err)?)
+            };
+        let n = arm.chain.dof();
+        let q0 = q0.unwrap_or_else(|| vec![0.0; n]);
+        plant.reset(&q0, &vec![0.0; n]).map_err(err)?;
+        Ok(Plant { plant })
+    }
+
+    /// Moves the plant by `dt` seconds under `tau`.
+    fn step(&mut self, tau: Vec<f64>, dt: f64) -> PyResult<()> {
+        self.plant.step(&tau, dt).map_err(err)
+    }
+
+    /// Sets the state.
+    fn reset(&mut self, q: Vec<f64>, qd: Vec<f64>) -> PyResult<()> {
+        self.plant.reset(&q, &qd).map_err(err)
+    }
+
+    /// Link positions, rad.
+    #[getter]
+    fn q(&self) -> Vec<f64> {
+        self.plant.q().to_vec()
+    }
+
+    /// Link velocities, rad/s.
+    #[getter]
+    fn qd(&self) -> Vec<f64> {
+        self.plant.qd().to_vec()
+    }
+
+    /// Simulated time, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.plant.time()
+    }
+}
+
+/// Feedback-error learning (Newton & Xu): a PID plus one network per joint learning the
+/// feedforward torque on-line from the feedback torque.
+#[pyclass(module = "neuromotor", name = "Fel")]
+struct Fel {
+    fel: RsFel,
+    tau: Vec<f64>,
+}
+
+#[pymethods]
+impl Fel {
+    #[new]
+    #[pyo3(signature = (arm, kp, kd, ki = None, torque_limit = None, window = 25, features = "regressor", hidden = (13, 20), learning_rate = 0.01, seed = 1))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        arm: &Arm,
+        kp: Vec<f64>,
+        kd: Vec<f64>,
+        ki: Option<Vec<f64>>,
+        torque_limit: Option<Vec<f64>>,
+        window: usize,
+        features: &str,
+        hidden: (usize, usize),
+        learning_rate: f64,
+        seed: u64,
+    ) -> PyResult<Fel> {
+        let n = arm.chain.dof();
+        let limit = torque_limit.unwrap_or_else(|| vec![100.0; n]);
+        let gains = PidGains {
+            ki: ki.unwrap_or_else(|| vec![0.0; n]),
+            kp,
+            kd,
+            window,
+            integral_limit: limit.iter().map(|l| 0.25 * l).collect(),
+            torque_limit: limit.clone(),
+        };
+        let feats = match features {
+            "regressor" => regressor_features(&arm.chain, &arm.gravity),
+            "newton-xu" => newton_xu_features(),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "features: '{other}' is not one of 'regressor', 'newton-xu'"
+                )))
+            }
+        };
+        let eval = FeatureEvaluator::new(feats, Some((&arm.chain, arm.gravity))).map_err(err)?;
+        let cfg = FelConfig {
+            architecture: neuromotor_control::Architecture::Standard,
+            hidden: [hidden.0, hidden.1],
+            init_limit: 0.05,
+            learning_rate,
+            hidden_rate_ratio: 0.2,
+            shock: (1.0, 0.0),
+            teach: Teach::Pd,
+            max_network_torque: limit.iter().map(|l| 2.5 * l).collect(),
+            torque_limit: limit,
+            seed,
+        };
+        let fel = RsFel::new(Pid::new(gains).map_err(err)?, eval, cfg).map_err(err)?;
+        Ok(Fel { fel, tau: vec![0.0; n] })
+    }
+
+    /// Scales the networks' inputs from an exploratory motion (rows of q, q̇, q̈).
+    fn calibrate(
+        &mut self,
+        q: PyReadonlyArrayDyn<'_, f64>,
+        qd: PyReadonlyArrayDyn<'_, f64>,
+        qdd: PyReadonlyArrayDyn<'_, f64>,
+    ) -> PyResult<()> {
+        let n = self.fel.dof();
+        let (q, c, _) = rows("q", &q, n)?;
+        let (qd, c1, _) = rows("qd", &qd, n)?;
+        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
+        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        self.fel.calibrate(
+            (0..c).map(|r| {
+                (&q[r * n..(r + 1) * n], &qd[r * n..(r + 1) * n], &qdd[r * n..(r + 1) * n])
+            }),
+        );
+        Ok(())
+    }
+
+    /// One control tick: the torques for the measured state and the reference; learns at the
+    /// present learning rate.
+    #[allow(clippy::too_many_arguments)]
+    fn control(
+        &mut self,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+        q_ref: Vec<f64>,
+        qd_ref: Vec<f64>,
+        qdd_ref: Vec<f64>,
+        dt: f64,
+    ) -> PyResult<Vec<f64>> {
+        self.fel
+            .control(
+                &State { q: &q, qd: &qd },
+                &Reference { q: &q_ref, qd: &qd_ref, qdd: &qdd_ref },
+                dt,
+                &mut self.tau,
+            )
+            .map_err(err)?;
+        Ok(self.tau.clone())
+    }
+
+    /// The learning rate (0 learns nothing).
+    #[getter]
+    fn get_learning_rate(&self) -> f64 {
+        self.fel.learning_rate()
+    }
+
+    #[setter]
+    fn set_learning_rate(&mut self, lr: f64) -> PyResult<()> {
+        self.fel.set_learning_rate(lr).map_err(err)
+    }
+
+    /// The networks' torques of the last tick.
+    #[getter]
+    fn network_torque(&self) -> Vec<f64> {
+        self.fel.terms().network.to_vec()
+    }
+
+    /// The feedback (PID) torques of the last tick.
+    #[getter]
+    fn feedback_torque(&self) -> Vec<f64> {
+        self.fel.terms().feedback.to_vec()
+    }
+
+    /// Network updates made.
+    #[getter]
+    fn updates(&self) -> u64 {
+        self.fel.status().updates
+    }
+
+    /// Whether the divergence guard has tripped (the networks are then off).
+    #[getter]
+    fn diverged(&self) -> bool {
+        self.fel.status().diverged.is_some()
+    }
+
+    /// Every joint's network weights.
+    fn weights(&self) -> Vec<Vec<f64>> {
+        self.fel.weights()
+    }
+
+    /// The initial weights again.
+    fn reset_weights(&mut self) {
+        self.fel.reset_weights();
+    }
+
+    /// Stops (True) or resumes (False) learning.
+    fn freeze(&mut self, frozen: bool) {
+        self.fel.freeze(frozen);
+    }
+}
+
+/// A Kohonen map on a rows × cols square lattice.
+#[pyclass(module = "neuromotor", name = "Som")]
+struct Som {
+    som: RsSom,
+}
+
+#[pymethods]
+impl Som {
+    #[new]
+    #[pyo3(signature = (rows, cols, dim, seed = 1))]
+    fn new(rows: usize, cols: usize, dim: usize, seed: u64) -> PyResult<Som> {
+        let lattice = Lattice::grid(rows, cols).map_err(err)?;
+        let som = RsSom::new(lattice, dim, &Init::Random { low: 0.0, high: 0.05 }, None, seed)
+            .map_err(err)?;
+        Ok(Som { som })
+    }
+
+    /// On-line training on the rows of `data` (N, dim): gain exponential from `gain[0]` to
+    /// `gain[1]`, square neighbourhood shrinking linearly from `radius[0]` to `radius[1]`,
+    /// samples in a seeded random order.
+    #[pyo3(signature = (data, trials, gain = (0.5, 0.001), radius = (3, 1), seed = 7))]
+    fn train(
+        &mut self,
+        py: Python<'_>,
+        data: PyReadonlyArrayDyn<'_, f64>,
+        trials: usize,
+        gain: (f64, f64),
+        radius: (usize, usize),
+        seed: u64,
+    ) -> PyResult<()> {
+        let (d, _, _) = rows("data", &data, self.som.dim())?;
+        let sched = TrainSchedule {
+            gain: Schedule::Exponential { from: gain.0, to: gain.1 },
+            neighbourhood: Neighbourhood::square(radius.0, radius.1),
+        };
+        let som = &mut self.som;
+        py.detach(|| som.train(&d, trials, &sched, Order::Random(seed))).map_err(err)
+    }
+
+    /// The weights, (units, dim).
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        array(py, self.som.weights().to_vec(), self.som.len(), true, &[self.som.dim()])
+    }
+
+    /// The best-matching unit of `x`.
+    fn winner(&self, x: Vec<f64>) -> PyResult<usize> {
+        if x.len() != self.som.dim() {
+            return Err(PyValueError::new_err(format!("x: expected {} values", self.som.dim())));
+        }
+        Ok(self.som.winner(&x))
+    }
+
+    /// Mean distance of each row to its winner.
+    fn quantization_error(&self, data: PyReadonlyArrayDyn<'_, f64>) -> PyResult<f64> {
+        let (d, _, _) = rows("data", &data, self.som.dim())?;
+        Ok(metrics::quantization_error(&self.som, &d))
+    }
+
+    /// Share of rows whose two best units are not neighbours (8-connected).
+    fn topographic_error(&self, data: PyReadonlyArrayDyn<'_, f64>) -> PyResult<f64> {
+        let (d, _, _) = rows("data", &data, self.som.dim())?;
+        Ok(metrics::topographic_error(&self.som, &d, Connectivity::Eight))
+    }
+
+    /// The map as the versioned JSON of `neuromotor som`.
+    fn to_json(&self) -> PyResult<String> {
+        self.som.to_json().map_err(err)
+    }
+}
+
+/// The motion map of a two-link arm (Sayers, Figs. 5.3–5.6) and planning around obstacles on
+/// it (Saxon & Mukerjee).
+#[pyclass(module = "neuromotor", name = "MotionMap")]
+struct MotionMap {
+    som: RsSom,
+    chain: Chain,
+}
+
+#[pymethods]
+impl MotionMap {
+    /// Trains a rows × cols motion map of `arm` (a planar two-link arm; Sayers' unit arm by
+    /// default) over `trials` random postures.
+    #[staticmethod]
+    #[pyo3(signature = (arm = None, size = (20, 20), trials = 60_000, seed = 1))]
+    fn train(
+        py: Python<'_>,
+        arm: Option<&Arm>,
+        size: (usize, usize),
+        trials: usize,
+        seed: u64,
+    ) -> PyResult<MotionMap> {
+        let chain = match arm {
+            Some(a) => a.chain.clone(),
+            None => models::sayers().chain,
+        };
+        let mut sampler = MotionSampler::new(&chain).map_err(err)?;
+        let som = py
+            .detach(|| {
+                motion::train(&mut sampler, size, trials, motion::Start::Random, seed, |_, _| {})
+            })
+            .map_err(err)?;
+        Ok(MotionMap { som, chain })
+    }
+
+    /// A path from joint posture `start` to the tool point `goal` (x, y) around `obstacles`:
+    /// each `("circle", x, y, r)` or `("box", x0, y0, x1, y1)`. Returns a dict of the
+    /// waypoints (postures), their times, the length, the least clearance and whether the
+    /// exact check found the path collision-free.
+    #[pyo3(signature = (start, goal, obstacles = Vec::new()))]
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        start: (f64, f64),
+        goal: (f64, f64),
+        obstacles: Vec<Vec<Bound<'py, PyAny>>>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let mut obs = Vec::new();
+        for (k, o) in obstacles.iter().enumerate() {
+            let kind: String = o.first().map(|v| v.extract()).transpose()?.unwrap_or_default();
+            let nums: Vec<f64> = o.iter().skip(1).map(|v| v.extract()).collect::<PyResult<_>>()?;
+            obs.push(match (kind.as_str(), nums.as_slice()) {
+                ("circle", [x, y, r]) => Obstacle::Circle { center: [*x, *y], radius: *r },
+                ("box", [x0, y0, x1, y1]) => Obstacle::Box { min: [*x0, *y0], max: [*x1, *y1] },
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "obstacles[{k}]: expected ('circle', x, y, r) or ('box', x0, y0, x1, y1)"
+                    )))
+                }
+            });
+            if !obs.last().is_some_and(|o: &Obstacle| o.is_valid()) {
+                return Err(PyValueError::new_err(format!("obstacles[{k}]: not a valid obstacle")));
+            }
+        }
+        let p = plan(
+            &self.som,
+            &self.chain,
+            [start.0, start.1],
+            [goal.0, goal.1],
+            &obs,
+            &PlanConfig::default(),
+        )
+        .map_err(err)?;
+        let d = pyo3::types::PyDict::new(py);
+        let w: Vec<f64> = p.waypoints.iter().flatten().copied().collect();
+        d.set_item("waypoints", array(py, w, p.waypoints.len(), true, &[2])?)?;
+        d.set_item("times", p.times.clone())?;
+        d.set_item("length", p.length)?;
+        d.set_item("min_clearance", p.min_clearance)?;
+        d.set_item("collision_free", p.collision_free)?;
+        Ok(d)
+    }
+
+    /// The map's weights (units, 4): two joint angles, then the tool's x, y.
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        array(py, self.som.weights().to_vec(), self.som.len(), true, &[self.som.dim()])
+    }
+}
+
+/// A model written by `fit`, loaded: predicts torques from numpy arrays.
+#[pyclass(module = "neuromotor", name = "Model")]
+struct Model {
+    model: neuromotor_cli::FittedModel,
+    path: PathBuf,
+}
+
+#[pymethods]
+impl Model {
+    /// Reads a model file of `neuromotor fit` (checked as `neuromotor predict` checks it).
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<Model> {
+        let model = neuromotor_cli::FittedModel::load(&path).map_err(anyhow_err)?;
+        Ok(Model { model, path })
+    }
+
+    /// Joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    /// Torques per row.
+    #[getter]
+    fn outputs(&self) -> usize {
+        self.model.outputs()
+    }
+
+    /// The method that made it.
+    #[getter]
+    fn method(&self) -> String {
+        self.model.method().to_string()
+    }
+
+    /// Torques for each row of q, q̇, q̈; warns (Python `UserWarning`) when the rows leave
+    /// the training range.
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        qd: PyReadonlyArrayDyn<'py, f64>,
+        qdd: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let (q, c, b) = rows("q", &q, n)?;
+        let (qd, c1, _) = rows("qd", &qd, n)?;
+        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
+        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        let mut x = Vec::with_capacity(c * 3 * n);
+        for r in 0..c {
+            let s = r * n..(r + 1) * n;
+            x.extend_from_slice(&q[s.clone()]);
+            x.extend_from_slice(&qd[s.clone()]);
+            x.extend_from_slice(&qdd[s]);
+        }
+        if let Some(w) = self.model.extrapolation(&x) {
+            let warnings = py.import("warnings")?;
+            warnings.call_method1(
+                "warn",
+                (format!("the inputs leave the model's training range: {w}"),),
+            )?;
+        }
+        let out = self.model.predict(&x).map_err(anyhow_err)?;
+        array(py, out, c, b, &[self.model.outputs()])
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model('{}', method '{}', {} joints)",
+            self.path.display(),
+            self.model.method(),
+            self.model.dof()
+        )
+    }
+}
+
+/// Runs a `neuromotor` command in this process, as the CLI would (its output printed): e.g.
+/// `run(["fit", "--data", "log.csv", "--out", "m.json"])`.
+#[pyfunction]
+fn run(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
+    py.detach(|| neuromotor_cli::run_args(args)).map_err(anyhow_err)
+}
+
+/// The extension module.
+#[pymodule]
+fn _neuromotor(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("NeuromotorError", m.py().get_type::<NeuromotorError>())?;
+    m.add_class::<Arm>()?;
+    m.add_class::<Plant>()?;
+    m.add_class::<Fel>()?;
+    m.add_class::<Som>()?;
+    m.add_class::<MotionMap>()?;
+    m.add_class::<Model>()?;
+    m.add_function(wrap_pyfunction!(models_list, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    Ok(())
+}
