@@ -46,6 +46,38 @@ pub(crate) enum Command {
     Serve(ServeArgs),
     /// Replay a teleoperation recording tick for tick and check it reproduces bit for bit.
     Replay(ReplayArgs),
+    /// Seeds × settings of an experiment or of `fit` (a TOML file): run locally (resumable,
+    /// finished cells skipped), one cell (a cluster task), gather the tables, or emit a Slurm
+    /// array job.
+    Sweep(SweepArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct SweepArgs {
+    /// The sweep's TOML file.
+    pub(crate) config: PathBuf,
+    /// Run only this cell (0-based): what a Slurm array task or a Ray task runs.
+    #[arg(long, conflicts_with_all = ["gather", "emit", "list"])]
+    pub(crate) cell: Option<usize>,
+    /// Only gather the finished cells' tables.
+    #[arg(long, conflicts_with_all = ["emit", "list"])]
+    pub(crate) gather: bool,
+    /// Print a job script for a cluster engine instead of running.
+    #[arg(long, value_enum)]
+    pub(crate) emit: Option<EmitArg>,
+    /// List the cells (index, seed, settings, done or not) and exit.
+    #[arg(long)]
+    pub(crate) list: bool,
+    /// Cells run at once locally.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    pub(crate) jobs: u16,
+}
+
+/// Cluster engines a sweep can be emitted for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum EmitArg {
+    /// A Slurm array job (`sbatch`).
+    Slurm,
 }
 
 #[derive(Debug, Args)]

@@ -118,5 +118,6 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Reach(a) => commands::reach::run(a),
         args::Command::Serve(a) => commands::serve::serve(a),
         args::Command::Replay(a) => commands::serve::replay(a),
+        args::Command::Sweep(a) => commands::sweep::run(a),
     }
 }

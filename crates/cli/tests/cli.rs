@@ -795,3 +795,118 @@ fn serve_refuses_an_open_address_without_a_token_and_a_bad_arm() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such.urdf"));
 }
+
+#[test]
+fn a_sweep_runs_resumes_gathers_and_emits_a_slurm_array() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("sweep.toml");
+    std::fs::write(
+        &cfg,
+        "command = \"reproduce\"\nexperiment = \"dynamics\"\nseeds = [1, 2]\nout = \"out\"\n",
+    )
+    .unwrap();
+    let c = cfg.to_str().unwrap();
+    let o = neuromotor(&["sweep", c]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("2 cells, 0 done, 2 to run"), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    let table = std::fs::read_to_string(out.join("tables").join("checks.csv")).unwrap();
+    let mut lines = table.lines();
+    assert!(lines.next().unwrap().starts_with("cell,seed,"));
+    let rows: Vec<&str> = lines.collect();
+    assert!(
+        rows.iter().any(|r| r.starts_with("0,1,")) && rows.iter().any(|r| r.starts_with("1,2,"))
+    );
+    // Resumable: nothing to run again; one cell unmarked runs alone.
+    let o = neuromotor(&["sweep", c]);
+    assert!(stderr(&o).contains("2 cells, 2 done, 0 to run"), "{}", stderr(&o));
+    std::fs::remove_file(out.join("cells").join("1").join("done.json")).unwrap();
+    let o = neuromotor(&["sweep", c, "--list"]);
+    assert!(
+        stdout(&o).contains("0,1,\"\",true") && stdout(&o).contains("1,2,\"\",false"),
+        "{}",
+        stdout(&o)
+    );
+    let o = neuromotor(&["sweep", c]);
+    assert!(stderr(&o).contains("2 cells, 1 done, 1 to run"), "{}", stderr(&o));
+    // The Slurm array: valid bash, and its task 0 run by hand (a dry run without Slurm)
+    // completes cell 0 of a fresh sweep.
+    let cfg2 = dir.path().join("fresh.toml");
+    std::fs::write(
+        &cfg2,
+        "command = \"reproduce\"\nexperiment = \"dynamics\"\nseeds = [3, 4, 5]\nout = \"fresh\"\n",
+    )
+    .unwrap();
+    let o = neuromotor(&["sweep", cfg2.to_str().unwrap(), "--emit", "slurm"]);
+    let script = stdout(&o);
+    assert!(script.contains("#SBATCH --array=0-2"), "{script}");
+    let path = dir.path().join("job.sh");
+    std::fs::write(&path, &script).unwrap();
+    let check = Command::new("bash").arg("-n").arg(&path).status().unwrap();
+    assert!(check.success());
+    let run = Command::new("bash")
+        .arg(&path)
+        .current_dir(dir.path())
+        .env("SLURM_ARRAY_TASK_ID", "0")
+        .env("NEUROMOTOR", env!("CARGO_BIN_EXE_neuromotor"))
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(dir.path().join("fresh").join("cells").join("0").join("done.json").exists());
+    assert!(!dir.path().join("fresh").join("cells").join("1").exists());
+    let o = neuromotor(&["sweep", cfg2.to_str().unwrap(), "--gather"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cells = std::fs::read_to_string(dir.path().join("fresh").join("cells.csv")).unwrap();
+    assert_eq!(cells, "cell,seed,done\n0,3,true\n1,4,false\n2,5,false\n");
+}
+
+#[test]
+fn a_fit_sweep_crosses_options_with_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = tsuji_log(dir.path(), false);
+    let cfg = dir.path().join("fit.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "command = \"fit\"\nseeds = [1]\nout = \"out\"\n[options]\ndata = \"{}\"\nmethod = [\"linear\", \"known-functions\"]\nsplit = \"trajectory-column:traj\"\n",
+            log.display()
+        ),
+    )
+    .unwrap();
+    let o = neuromotor(&["sweep", cfg.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = std::fs::read_to_string(dir.path().join("out").join("tables").join("comparison.csv"))
+        .unwrap();
+    let head = t.lines().next().unwrap();
+    assert!(head.starts_with("cell,seed,data,method,split,"), "{head}");
+    assert!(t.lines().any(|l| l.starts_with("0,1,") && l.contains(",linear,")), "{t}");
+    assert!(t.lines().any(|l| l.starts_with("1,1,") && l.contains(",known-functions,")), "{t}");
+}
+
+#[test]
+fn bad_sweep_files_are_refused_naming_the_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("command = \"reproduce\"\nseeds = [1]\nout = \"o\"\n", "needs `experiment`"),
+        (
+            "command = \"reproduce\"\nexperiment = \"nope\"\nseeds = [1]\nout = \"o\"\n",
+            "no experiment named 'nope'",
+        ),
+        ("command = \"fit\"\nseeds = [1]\nout = \"o\"\n", "options.data"),
+        ("command = \"fit\"\nseeds = []\nout = \"o\"\n[options]\ndata = \"x\"\n", "seeds"),
+        (
+            "command = \"fit\"\nseeds = [1]\nout = \"o\"\n[options]\ndata = \"x\"\nmethod = []\n",
+            "options.method",
+        ),
+        ("command = \"fit\"\nseeds = [1]\nout = \"o\"\ncolour = 3\n", "unknown field `colour`"),
+        ("command = \"fly\"\nseeds = [1]\nout = \"o\"\n", "unknown variant `fly`"),
+    ];
+    for (k, (text, want)) in cases.iter().enumerate() {
+        let p = dir.path().join(format!("bad{k}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let o = neuromotor(&["sweep", p.to_str().unwrap()]);
+        assert!(!o.status.success());
+        let e = stderr(&o);
+        assert!(e.contains(&format!("bad{k}.toml")) && e.contains(want), "{want}: {e}");
+    }
+}

@@ -9,6 +9,7 @@ pub(crate) mod readme;
 pub(crate) mod reproduce;
 pub(crate) mod serve;
 pub(crate) mod som;
+pub(crate) mod sweep;
 
 use std::path::Path;
 
