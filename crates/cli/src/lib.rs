@@ -61,6 +61,28 @@ where
     run(cli)
 }
 
+/// One cell of a sweep (`neuromotor sweep`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepCell {
+    /// Its index (what `--cell` takes).
+    pub index: usize,
+    /// Its seed.
+    pub seed: u64,
+    /// Each swept or fixed option and its value.
+    pub settings: Vec<(String, String)>,
+    /// Whether it has finished.
+    pub done: bool,
+}
+
+/// The cells of a sweep file, as `neuromotor sweep FILE --list` lists them — for running
+/// them on another engine (the Python package's Ray runner), each with `sweep FILE --cell K`.
+///
+/// # Errors
+/// The file cannot be read or is not a valid sweep (the message names it and the field).
+pub fn sweep_cells(path: &std::path::Path) -> anyhow::Result<Vec<SweepCell>> {
+    commands::sweep::cells(path)
+}
+
 /// A model file written by `neuromotor fit`, read and checked as `predict` reads it.
 #[derive(Debug)]
 pub struct FittedModel {

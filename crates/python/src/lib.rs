@@ -768,6 +768,29 @@ fn run(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
     py.detach(|| neuromotor_cli::run_args(args)).map_err(anyhow_err)
 }
 
+/// The cells of a sweep file: a list of dicts (index, seed, settings, done).
+#[pyfunction]
+fn sweep_cells<'py>(
+    py: Python<'py>,
+    config: PathBuf,
+) -> PyResult<Vec<Bound<'py, pyo3::types::PyDict>>> {
+    let cells = neuromotor_cli::sweep_cells(&config).map_err(anyhow_err)?;
+    cells
+        .into_iter()
+        .map(|c| {
+            let d = pyo3::types::PyDict::new(py);
+            d.set_item("index", c.index)?;
+            d.set_item("seed", c.seed)?;
+            d.set_item(
+                "settings",
+                c.settings.into_iter().collect::<std::collections::BTreeMap<_, _>>(),
+            )?;
+            d.set_item("done", c.done)?;
+            Ok(d)
+        })
+        .collect()
+}
+
 /// The extension module.
 #[pymodule]
 fn _neuromotor(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -780,5 +803,6 @@ fn _neuromotor(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(models_list, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_cells, m)?)?;
     Ok(())
 }

@@ -200,3 +200,26 @@ def test_the_motion_map_plans_around_an_obstacle():
         mm.plan((0.2, 0.3), (0.5, 1.6), obstacles=[("triangle", 1, 2)])
     with pytest.raises(nm.NeuromotorError):
         mm.plan((0.2, 0.3), (5.0, 5.0))
+
+
+def test_a_sweep_on_a_local_ray_cluster_gathers_the_same_table_as_the_local_run(tmp_path):
+    ray = pytest.importorskip("ray")
+    text = 'command = "reproduce"\nexperiment = "dynamics"\nseeds = [1, 2, 3]\nout = "{}"\n'
+    (tmp_path / "local.toml").write_text(text.format("local"))
+    (tmp_path / "ray.toml").write_text(text.format("ray"))
+    cells = nm.sweep(tmp_path / "local.toml")
+    assert [c["done"] for c in cells] == [True] * 3
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        cells = nm.sweep(tmp_path / "ray.toml", engine="ray")
+    finally:
+        ray.shutdown()
+    assert [c["seed"] for c in cells] == [1, 2, 3] and all(c["done"] for c in cells)
+    local = (tmp_path / "local" / "tables" / "checks.csv").read_text()
+    remote = (tmp_path / "ray" / "tables" / "checks.csv").read_text()
+    assert local == remote and len(local.splitlines()) > 3
+    with pytest.raises(ValueError, match="engine"):
+        nm.sweep(tmp_path / "local.toml", engine="dask")
+    with pytest.raises(nm.NeuromotorError, match="seeds"):
+        (tmp_path / "bad.toml").write_text('command = "reproduce"\nexperiment = "dynamics"\nseeds = []\nout = "x"\n')
+        nm.sweep_cells(tmp_path / "bad.toml")

@@ -356,6 +356,20 @@ impl Sweep {
     }
 }
 
+/// The cells of a sweep file: index, seed, settings, and whether each is done.
+pub(crate) fn cells(path: &Path) -> anyhow::Result<Vec<crate::SweepCell>> {
+    let s = Sweep::load(path)?;
+    Ok(s.cells
+        .iter()
+        .map(|c| crate::SweepCell {
+            index: c.index,
+            seed: c.seed,
+            settings: c.settings.clone(),
+            done: s.done(c),
+        })
+        .collect())
+}
+
 pub(crate) fn run(a: SweepArgs) -> anyhow::Result<()> {
     let s = Sweep::load(&a.config)?;
     if a.list {

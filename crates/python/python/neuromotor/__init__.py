@@ -31,6 +31,7 @@ from ._neuromotor import (
     Som,
     models_list,
     run,
+    sweep_cells,
 )
 
 __all__ = [
@@ -45,6 +46,8 @@ __all__ = [
     "fit_arrays",
     "models",
     "run",
+    "sweep",
+    "sweep_cells",
 ]
 __version__ = "0.1.0"
 
@@ -93,3 +96,34 @@ def fit_arrays(q, qd, qdd, tau, out: str | os.PathLike, **options) -> Model:
         path = Path(d) / "log.csv"
         np.savetxt(path, np.hstack(arrays), delimiter=",", header=header, comments="", fmt="%.17g")
         return fit(path, out, **options)
+
+
+def sweep(config: str | os.PathLike, engine: str = "local", jobs: int = 1, **ray_init) -> list[dict]:
+    """Runs a sweep file (as ``neuromotor sweep``) and gathers its tables; returns its cells.
+
+    ``engine="local"`` runs the cells here (``jobs`` at a time); ``engine="ray"`` runs each
+    cell not yet done as a Ray task (``ray.init(**ray_init)`` unless Ray is already
+    initialised; a local cluster by default) — each task runs ``sweep CONFIG --cell K`` — then
+    gathers here. The same file gathers the same tables either way."""
+    config = str(config)
+    if engine == "local":
+        run(["sweep", config, "--jobs", str(jobs)])
+    elif engine == "ray":
+        import ray
+
+        if not ray.is_initialized():
+            ray.init(**ray_init)
+
+        @ray.remote
+        def cell(k: int, path: str) -> int:
+            import neuromotor
+
+            neuromotor.run(["sweep", path, "--cell", str(k)])
+            return k
+
+        todo = [c["index"] for c in sweep_cells(config) if not c["done"]]
+        ray.get([cell.remote(k, config) for k in todo])
+        run(["sweep", config, "--gather"])
+    else:
+        raise ValueError(f"engine: '{engine}' is not one of 'local', 'ray'")
+    return sweep_cells(config)
