@@ -259,6 +259,12 @@ pub(crate) struct FitArgs {
     /// MODEL.comparison.csv and, for a known layer, MODEL.parameters.csv.
     #[arg(long)]
     pub(crate) out: PathBuf,
+    /// Write the rigid-body method's identified standard parameters (mass, centre of mass,
+    /// inertia, friction, armature) into a copy of --urdf at this path, with a per-link table
+    /// of old and new values beside it (B.changes.csv); needs --tying physical or consistent
+    /// and the rigid-body method.
+    #[arg(long, requires = "urdf")]
+    pub(crate) write_urdf: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

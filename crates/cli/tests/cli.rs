@@ -910,3 +910,131 @@ fn bad_sweep_files_are_refused_naming_the_file_and_field() {
         assert!(e.contains(&format!("bad{k}.toml")) && e.contains(want), "{want}: {e}");
     }
 }
+
+/// `name,value,model` rows of a parameters file, by name.
+fn parameters(path: &Path) -> Vec<(String, f64, f64)> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].trim_matches('"').to_string(), f[1].parse().unwrap(), f[2].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn fit_writes_the_identified_parameters_into_a_copy_of_the_urdf_and_refitting_it_agrees() {
+    let dir = tmpdir("write-urdf");
+    let log = tsuji_log(&dir, true);
+    // The URDF of the model with wrong friction: what the fit corrects.
+    let mut m = models::tsuji_ito();
+    let truth: Vec<(f64, f64)> =
+        m.chain.joints().iter().map(|j| (j.friction.viscous, j.friction.coulomb)).collect();
+    let mut joints = m.chain.joints().to_vec();
+    for j in &mut joints {
+        j.friction.viscous *= 0.5;
+        j.friction.coulomb *= 2.0;
+    }
+    m.chain = neuromotor_robot::Chain::new(
+        m.chain.name(),
+        m.chain.base_name(),
+        joints,
+        m.chain.links().to_vec(),
+    )
+    .unwrap()
+    .with_tool(*m.chain.tool())
+    .unwrap();
+    let a = dir.join("a.urdf");
+    std::fs::write(
+        &a,
+        neuromotor_robot::to_urdf(&m.chain).replace("<robot", "<!-- keep me -->\n<robot"),
+    )
+    .unwrap();
+    let b = dir.join("b.urdf");
+    let fit = |urdf: &Path, out: &str, write: Option<&Path>| {
+        let mut args = vec![
+            "fit".to_string(),
+            "--data".into(),
+            log.display().to_string(),
+            "--urdf".into(),
+            urdf.display().to_string(),
+            "--method".into(),
+            "rigid-body".into(),
+            "--tying".into(),
+            "physical".into(),
+            "--split".into(),
+            "trajectory-column:traj".into(),
+            "--out".into(),
+            dir.join(out).display().to_string(),
+        ];
+        if let Some(w) = write {
+            args.extend(["--write-urdf".into(), w.display().to_string()]);
+        }
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        neuromotor(&refs)
+    };
+    let o = fit(&a, "m1.json", Some(&b));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("identified parameters written to"), "{}", stdout(&o));
+    let copy = std::fs::read_to_string(&b).unwrap();
+    assert!(copy.contains("<!-- keep me -->"), "the rest of the file is kept");
+    let changes = std::fs::read_to_string(b.with_extension("changes.csv")).unwrap();
+    assert!(
+        changes.starts_with("name,quantity,old,new\n") && changes.contains("\"shoulder\",viscous,")
+    );
+    let first = parameters(&dir.join("m1.parameters.csv"));
+    // The friction found is the log's, not the URDF's.
+    for (j, (v, c)) in truth.iter().enumerate() {
+        let name = &m.chain.joints()[j].name;
+        let got = |what: &str| first.iter().find(|p| p.0 == format!("{name}.{what}")).unwrap().1;
+        assert!((got("viscous") - v).abs() < 1e-6 && (got("coulomb") - c).abs() < 1e-6, "{name}");
+    }
+    // B holds the identified values: loaded, its standard parameters are them …
+    let loaded = neuromotor_robot::load_urdf(&b).unwrap();
+    let names = loaded.standard_parameter_names();
+    for (n, v) in names.iter().zip(loaded.standard_parameters()) {
+        let id = first.iter().find(|p| &p.0 == n).unwrap().1;
+        assert!((v - id).abs() < 1e-9 * (1.0 + id.abs()), "{n}: {v} against {id}");
+    }
+    // … and refitting from B recovers the same parameters, which are now also B's own.
+    let o = fit(&b, "m2.json", None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let second = parameters(&dir.join("m2.parameters.csv"));
+    for ((n1, v1, _), (n2, v2, nominal)) in first.iter().zip(&second) {
+        assert_eq!(n1, n2);
+        assert!((v1 - v2).abs() < 1e-9 * (1.0 + v1.abs()), "{n1}: {v1} against {v2}");
+        assert!((v1 - nominal).abs() < 1e-9 * (1.0 + v1.abs()), "{n1}: B's own {nominal}");
+    }
+    // Without a physical tying there are no standard parameters to write.
+    let o = neuromotor(&[
+        "fit",
+        "--data",
+        log.to_str().unwrap(),
+        "--urdf",
+        a.to_str().unwrap(),
+        "--method",
+        "rigid-body",
+        "--write-urdf",
+        dir.join("c.urdf").to_str().unwrap(),
+        "--out",
+        dir.join("m3.json").to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--tying physical or consistent"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("c.urdf").exists());
+    let o = neuromotor(&[
+        "fit",
+        "--data",
+        log.to_str().unwrap(),
+        "--write-urdf",
+        "x.urdf",
+        "--out",
+        "m.json",
+    ]);
+    assert!(!o.status.success() && stderr(&o).contains("--urdf"), "{}", stderr(&o));
+}

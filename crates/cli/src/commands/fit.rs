@@ -347,6 +347,36 @@ fn write_outputs(
     scored: Vec<Scored>,
 ) -> anyhow::Result<()> {
     let (best, losers) = choose(&scored)?;
+    // The URDF write-back: the rigid-body method's identified parameters, whatever is saved.
+    let mut urdf_set = Vec::new();
+    if let (Some(dst), Some(src), Some(chain)) = (&a.write_urdf, &a.urdf, &plan.chain) {
+        let rigid = scored
+            .iter()
+            .find(|s| s.name == "rigid-body")
+            .context("--write-urdf needs the rigid-body method among --method")?;
+        let known =
+            rigid.outcome.model.known().context("the rigid-body model has no known layer")?;
+        let layer = known.layer().context("the rigid-body model has no known layer")?;
+        let phi = known.standard_parameters().context(
+            "--write-urdf needs --tying physical or consistent (the weights are then the links' standard parameters)",
+        )?;
+        let text = std::fs::read_to_string(src)
+            .with_context(|| format!("{}: cannot read", src.display()))?;
+        let (copy, changes) = super::urdf_write::write_back(
+            &text,
+            &src.display().to_string(),
+            chain,
+            &layer.parameter_names(),
+            &phi,
+        )?;
+        let table = super::urdf_write::table(&changes);
+        println!("\nidentified parameters written to {} (old → new):", dst.display());
+        for line in table.lines().skip(1) {
+            println!("  {}", line.replace(',', "  "));
+        }
+        urdf_set.push((dst.clone(), copy));
+        urdf_set.push((dst.with_extension("changes.csv"), table));
+    }
     for l in &losers {
         eprintln!("note: {l} loses to linear regression on validation");
     }
@@ -366,12 +396,14 @@ fn write_outputs(
     };
     let (cmp, par) = result_paths(&a.out);
     let mut set = vec![(a.out.clone(), serde_json::to_string(&file)?), (cmp.clone(), table)];
+    let has_params = params.is_some();
     if let Some(t) = params {
         set.push((par.clone(), t));
     }
+    set.extend(urdf_set);
     crate::output::write_set(&set)?;
     let mut saved = format!("the comparison to {}", cmp.display());
-    if set.len() == 3 {
+    if has_params {
         saved.push_str(&format!(" and the known layer's parameters to {}", par.display()));
     } else if par.exists() {
         std::fs::remove_file(&par).with_context(|| {

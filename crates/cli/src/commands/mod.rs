@@ -10,6 +10,7 @@ pub(crate) mod reproduce;
 pub(crate) mod serve;
 pub(crate) mod som;
 pub(crate) mod sweep;
+pub(crate) mod urdf_write;
 
 use std::path::Path;
 
