@@ -71,7 +71,11 @@ fn rows(
             )))
         }
     };
-    let data: Vec<f64> = v.iter().copied().collect();
+    // A C-contiguous array is copied in one go; any other layout element by element.
+    let data: Vec<f64> = match a.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => v.iter().copied().collect(),
+    };
     if let Some(i) = data.iter().position(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!(
             "{name}: row {}, column {} is not finite ({})",
@@ -115,8 +119,10 @@ where
 {
     let mut out = vec![0.0; count * width];
     py.detach(|| {
+        // Blocks of rows per task, so each task sizes one workspace for many rows.
         out.par_chunks_mut(width.max(1))
             .enumerate()
+            .with_min_len(512)
             .try_for_each_init(|| Workspace::new(chain), |ws, (r, o)| f(ws, r, o))
     })
     .map_err(err)?;
