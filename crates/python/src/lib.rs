@@ -87,14 +87,21 @@ fn rows(
     Ok((data, count, batched))
 }
 
-fn same_rows(names: [&str; 3], counts: [usize; 3]) -> PyResult<()> {
-    if counts[1] != counts[0] || counts[2] != counts[0] {
+/// Three arrays of rows of `n` (q, q̇ and q̈ or τ), checked as [`rows`] does and for equal
+/// row counts: the three, the count and whether batched.
+type Three = ([Vec<f64>; 3], usize, bool);
+
+fn rows3(names: [&str; 3], arrays: [&PyReadonlyArrayDyn<'_, f64>; 3], n: usize) -> PyResult<Three> {
+    let (a, c, b) = rows(names[0], arrays[0], n)?;
+    let (x, c1, _) = rows(names[1], arrays[1], n)?;
+    let (y, c2, _) = rows(names[2], arrays[2], n)?;
+    if c1 != c || c2 != c {
         return Err(PyValueError::new_err(format!(
-            "{}, {} and {} have {}, {} and {} rows",
-            names[0], names[1], names[2], counts[0], counts[1], counts[2]
+            "{}, {} and {} have {c}, {c1} and {c2} rows",
+            names[0], names[1], names[2]
         )));
     }
-    Ok(())
+    Ok(([a, x, y], c, b))
 }
 
 /// `data` as an array of shape `(N, rest…)` when batched, `(rest…)` otherwise.
@@ -196,10 +203,7 @@ impl Arm {
         qdd: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
-        let (q, c, b) = rows("q", &q, n)?;
-        let (qd, c1, _) = rows("qd", &qd, n)?;
-        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
-        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        let ([q, qd, qdd], c, b) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
         let g = self.gravity;
         let out = per_row(py, &self.chain, c, n, |ws, r, o| {
             let s = r * n..(r + 1) * n;
@@ -238,10 +242,7 @@ impl Arm {
         tau: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
-        let (q, c, b) = rows("q", &q, n)?;
-        let (qd, c1, _) = rows("qd", &qd, n)?;
-        let (tau, c2, _) = rows("tau", &tau, n)?;
-        same_rows(["q", "qd", "tau"], [c, c1, c2])?;
+        let ([q, qd, tau], c, b) = rows3(["q", "qd", "tau"], [&q, &qd, &tau], n)?;
         let g = self.gravity;
         let out = per_row(py, &self.chain, c, n, |ws, r, o| {
             let s = r * n..(r + 1) * n;
@@ -261,10 +262,7 @@ impl Arm {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
         let p = self.chain.standard_parameters().len();
-        let (q, c, b) = rows("q", &q, n)?;
-        let (qd, c1, _) = rows("qd", &qd, n)?;
-        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
-        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        let ([q, qd, qdd], c, b) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
         let g = self.gravity;
         let out = per_row(py, &self.chain, c, n * p, |ws, r, o| {
             let s = r * n..(r + 1) * n;
@@ -445,10 +443,7 @@ impl Fel {
         qdd: PyReadonlyArrayDyn<'_, f64>,
     ) -> PyResult<()> {
         let n = self.fel.dof();
-        let (q, c, _) = rows("q", &q, n)?;
-        let (qd, c1, _) = rows("qd", &qd, n)?;
-        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
-        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        let ([q, qd, qdd], c, _) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
         self.fel.calibrate(
             (0..c).map(|r| {
                 (&q[r * n..(r + 1) * n], &qd[r * n..(r + 1) * n], &qdd[r * n..(r + 1) * n])
@@ -735,10 +730,7 @@ impl Model {
         qdd: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let (q, c, b) = rows("q", &q, n)?;
-        let (qd, c1, _) = rows("qd", &qd, n)?;
-        let (qdd, c2, _) = rows("qdd", &qdd, n)?;
-        same_rows(["q", "qd", "qdd"], [c, c1, c2])?;
+        let ([q, qd, qdd], c, b) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
         let mut x = Vec::with_capacity(c * 3 * n);
         for r in 0..c {
             let s = r * n..(r + 1) * n;

@@ -636,11 +636,7 @@ impl Chain {
         }
         let mut links = self.links.clone();
         links[i] = link;
-        let c =
-            Chain::tree(&self.name, &self.base, self.joints.clone(), links, self.parents.clone())?
-                .with_frames(self.frames.clone())?
-                .with_tool_at(self.tool_link, self.tool)?;
-        *self = c;
+        *self = self.rebuilt(self.joints.clone(), links)?;
         Ok(())
     }
 
@@ -656,12 +652,15 @@ impl Chain {
         }
         let mut joints = self.joints.clone();
         joints[i] = joint;
-        let c =
-            Chain::tree(&self.name, &self.base, joints, self.links.clone(), self.parents.clone())?
-                .with_frames(self.frames.clone())?
-                .with_tool_at(self.tool_link, self.tool)?;
-        *self = c;
+        *self = self.rebuilt(joints, self.links.clone())?;
         Ok(())
+    }
+
+    /// This chain's tree, frames and tool with other joints and links, validated anew.
+    fn rebuilt(&self, joints: Vec<Joint>, links: Vec<Link>) -> Result<Chain> {
+        Chain::tree(&self.name, &self.base, joints, links, self.parents.clone())?
+            .with_frames(self.frames.clone())?
+            .with_tool_at(self.tool_link, self.tool)
     }
 
     /// All joints' standard inertial parameters, 10 per link (see [`Link::standard_parameters`]).

@@ -161,26 +161,21 @@ impl Recording {
         }
         let r: Recording = serde_json::from_value(v).map_err(|e| parse(e.to_string()))?;
         r.config.validate().map_err(|e| parse(format!("field 'config': {e}")))?;
-        let mut last = 0;
-        for (k, e) in r.events.iter().enumerate() {
-            if e.tick < last || e.tick > r.ticks {
-                return Err(parse(format!(
-                    "field 'events[{k}].tick': {} is out of order or past the {} ticks",
-                    e.tick, r.ticks
-                )));
+        let in_order = |field: &str, ticks: &mut dyn Iterator<Item = u64>| -> Result<()> {
+            let mut last = 0;
+            for (k, t) in ticks.enumerate() {
+                if t < last || t > r.ticks {
+                    return Err(parse(format!(
+                        "field '{field}[{k}].tick': {t} is out of order or past the {} ticks",
+                        r.ticks
+                    )));
+                }
+                last = t;
             }
-            last = e.tick;
-        }
-        let mut last = 0;
-        for (k, c) in r.checkpoints.iter().enumerate() {
-            if c.tick < last || c.tick > r.ticks {
-                return Err(parse(format!(
-                    "field 'checkpoints[{k}].tick': {} is out of order or past the {} ticks",
-                    c.tick, r.ticks
-                )));
-            }
-            last = c.tick;
-        }
+            Ok(())
+        };
+        in_order("events", &mut r.events.iter().map(|e| e.tick))?;
+        in_order("checkpoints", &mut r.checkpoints.iter().map(|c| c.tick))?;
         Ok(r)
     }
 

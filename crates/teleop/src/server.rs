@@ -25,8 +25,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
-use axum::extract::{Query, State};
-use axum::http::{header, HeaderMap, StatusCode};
+use axum::extract::State;
+use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::Router;
@@ -653,16 +653,21 @@ impl Bucket {
 }
 
 fn router(shared: Arc<Shared>) -> Router {
-    Router::new()
-        .route("/", get(index))
-        .route("/app.js", get(|| async { asset("app.js") }))
-        .route("/style.css", get(|| async { asset("style.css") }))
-        .route("/vendor/{*path}", get(vendor))
+    // The page, the API and the socket need the token (when one is set); the script, the
+    // style sheet and the vendored libraries hold nothing of the session and do not.
+    let guarded = Router::new()
+        .route("/", get(|| async { asset("index.html") }))
         .route("/api/arm", get(api_arm))
         .route("/api/tasks", get(api_tasks))
         .route("/api/state", get(api_state))
         .route("/api/weights", get(api_weights))
         .route("/ws", get(ws))
+        .route_layer(axum::middleware::from_fn_with_state(shared.clone(), require_token));
+    Router::new()
+        .route("/app.js", get(|| async { asset("app.js") }))
+        .route("/style.css", get(|| async { asset("style.css") }))
+        .route("/vendor/{*path}", get(vendor))
+        .merge(guarded)
         .with_state(shared)
 }
 
@@ -671,32 +676,32 @@ struct TokenQuery {
     token: Option<String>,
 }
 
+/// Refuses a request without the right token (`?token=` or `x-neuromotor-token`).
+async fn require_token(
+    State(s): State<Arc<Shared>>,
+    req: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> Response {
+    let Some(want) = &s.cfg.token else { return next.run(req).await };
+    // Percent-decoded, as the page encodes it.
+    let from_query =
+        axum::extract::Query::<TokenQuery>::try_from_uri(req.uri()).ok().and_then(|q| q.0.token);
+    let from_header =
+        req.headers().get("x-neuromotor-token").and_then(|v| v.to_str().ok()).map(String::from);
+    if from_query.or(from_header).is_some_and(|g| same(&g, want)) {
+        next.run(req).await
+    } else {
+        (
+            StatusCode::UNAUTHORIZED,
+            "a token is required: open the address `neuromotor serve` printed",
+        )
+            .into_response()
+    }
+}
+
 /// Compares in time independent of where the strings differ.
 fn same(a: &str, b: &str) -> bool {
     a.len() == b.len() && a.bytes().zip(b.bytes()).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
-}
-
-fn authorised(s: &Shared, q: &TokenQuery, h: &HeaderMap) -> bool {
-    let Some(want) = &s.cfg.token else { return true };
-    let given =
-        q.token.as_deref().or_else(|| h.get("x-neuromotor-token").and_then(|v| v.to_str().ok()));
-    given.is_some_and(|g| same(g, want))
-}
-
-fn forbidden() -> Response {
-    (StatusCode::UNAUTHORIZED, "a token is required: open the address `neuromotor serve` printed")
-        .into_response()
-}
-
-async fn index(
-    State(s): State<Arc<Shared>>,
-    Query(q): Query<TokenQuery>,
-    h: HeaderMap,
-) -> Response {
-    if !authorised(&s, &q, &h) {
-        return forbidden();
-    }
-    asset("index.html")
 }
 
 macro_rules! assets {
@@ -742,49 +747,21 @@ async fn vendor(axum::extract::Path(path): axum::extract::Path<String>) -> Respo
     asset(&format!("vendor/{path}"))
 }
 
-async fn api_arm(
-    State(s): State<Arc<Shared>>,
-    Query(q): Query<TokenQuery>,
-    h: HeaderMap,
-) -> Response {
-    if !authorised(&s, &q, &h) {
-        return forbidden();
-    }
+async fn api_arm(State(s): State<Arc<Shared>>) -> Response {
     ([(header::CONTENT_TYPE, "application/json")], s.arm_json.clone()).into_response()
 }
 
-async fn api_tasks(
-    State(s): State<Arc<Shared>>,
-    Query(q): Query<TokenQuery>,
-    h: HeaderMap,
-) -> Response {
-    if !authorised(&s, &q, &h) {
-        return forbidden();
-    }
+async fn api_tasks(State(s): State<Arc<Shared>>) -> Response {
     let tasks = s.tasks.lock().map(|t| t.clone()).unwrap_or_default();
     axum::Json(tasks).into_response()
 }
 
-async fn api_state(
-    State(s): State<Arc<Shared>>,
-    Query(q): Query<TokenQuery>,
-    h: HeaderMap,
-) -> Response {
-    if !authorised(&s, &q, &h) {
-        return forbidden();
-    }
+async fn api_state(State(s): State<Arc<Shared>>) -> Response {
     let f = *s.frames.borrow();
     axum::Json(frame_json(&f)).into_response()
 }
 
-async fn api_weights(
-    State(s): State<Arc<Shared>>,
-    Query(q): Query<TokenQuery>,
-    h: HeaderMap,
-) -> Response {
-    if !authorised(&s, &q, &h) {
-        return forbidden();
-    }
+async fn api_weights(State(s): State<Arc<Shared>>) -> Response {
     let mut names: Vec<String> = std::fs::read_dir(s.cfg.data_dir.join("weights"))
         .map(|d| {
             d.filter_map(|e| e.ok())
@@ -834,15 +811,7 @@ pub fn frame_json(f: &Frame) -> serde_json::Value {
     })
 }
 
-async fn ws(
-    State(s): State<Arc<Shared>>,
-    Query(q): Query<TokenQuery>,
-    h: HeaderMap,
-    up: WebSocketUpgrade,
-) -> Response {
-    if !authorised(&s, &q, &h) {
-        return forbidden();
-    }
+async fn ws(State(s): State<Arc<Shared>>, up: WebSocketUpgrade) -> Response {
     let max = s.cfg.limits.max_message_bytes;
     up.max_message_size(max).max_frame_size(max).on_upgrade(move |socket| client(socket, s))
 }
