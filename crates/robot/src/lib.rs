@@ -53,6 +53,8 @@ pub use kinematics::{
     tool_jacobian, tool_pose, tool_position, DlsOptions, DlsResult, IkChoice, PlanarTwoLinkIk,
     Solutions, YawPitchPitchIk,
 };
+#[cfg(feature = "mujoco")]
+pub use plant::MujocoArm;
 pub use plant::{
     friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig, Sensors,
 };

@@ -5,11 +5,15 @@
 mod flexible;
 mod friction;
 mod integration;
+#[cfg(feature = "mujoco")]
+mod mujoco;
 mod rigid;
 mod sensors;
 
 pub use flexible::FlexibleArm;
 pub use friction::friction_torque;
+#[cfg(feature = "mujoco")]
+pub use mujoco::MujocoArm;
 pub use rigid::RigidArm;
 pub use sensors::{SensorConfig, Sensors};
 
