@@ -336,7 +336,7 @@ pub fn report(r: &TeleopResults) -> Report {
         "Our simulated subjects do not show the paper's speed-up"
     };
     let text = format!(
-        "{verdict}: mean task time {:.1} s under PID and {:.1} s under PID + NN, {:.1} % faster (the paper's subjects: {:.1} and {:.1} s, {:.1} %); the mean settling pause falls from {:.2} s to {:.2} s (the paper saw 0.25–1 s under PID). With {:.0} s of training instead of {:.0}, the improvement is {:.1} % ({} of {n} subjects faster). With hands {SLOWER_HANDS} s slower on every move, PID times come to {:.1} s, nearer the paper's, and the improvement to {:.1} % ({} of {n} faster): the less of a run is spent waiting for the arm, the less the networks can save.",
+        "{verdict}: mean task time {:.1} s under PID and {:.1} s under PID + NN, {:.1} % faster (the paper's subjects: {:.1} and {:.1} s, {:.1} %); the mean settling pause falls from {:.2} s to {:.2} s (the paper saw 0.25–1 s under PID). With {:.0} s of training instead of {:.0}, the improvement is {:.1} % ({} of {n} subjects faster). With hands {SLOWER_HANDS} s slower on every move, PID times come to {:.1} s and the improvement to {:.1} % ({} of {n} faster){}.",
         m(&pid, &r.subjects),
         m(&nn, &r.subjects),
         ours_imp,
@@ -352,10 +352,15 @@ pub fn report(r: &TeleopResults) -> Report {
         m(&pid, &r.slow),
         m(&imp, &r.slow),
         faster(&r.slow),
+        if m(&imp, &r.slow) < ours_imp {
+            ": the less of a run is spent waiting for the arm, the less the networks save"
+        } else {
+            ""
+        },
     );
     let how = format!(
-        "Each simulated subject drives the SM²-like arm (25 Hz PID + per-joint networks, the Newton–Xu set-up) through a Cartesian target and inverse kinematics, as the paper's operators did with the Bird: it reacts after its reaction time, moves its hand to the next mark in a minimum-jerk movement whose duration follows Fitts' law (with aiming noise), then waits until it sees the arm on the mark (move-and-wait), correcting by the offset it sees when the arm stops short. A touch is the tool within the 5 × 5 cm mark (±2.5 cm in height) for 0.12 s; the settling pause of a move is the time from the hand's target coming onto the mark to the touch. The order of the marks (1→2→3→4→1→3→2→4→1) is ours: Fig. 12 is not in the text. Learning happens only in the training periods (pressure 1, learning rate {} at full pressure); the timed runs press nothing. The subjects' hands are slower than free pointing (table `subjects`), as people pace a lagging arm; the same subjects with slower hands are run too (table `hands`). The training period is 'brief' in the paper; {:.0} s here, because with {:.0} s our networks learn too little to change the task (table `training`).",
-        r.session.max_learning_rate, r.protocol.training, r.short_training
+        "Each simulated subject drives the SM²-like arm (25 Hz PID + per-joint networks, the Newton–Xu set-up) through a Cartesian target and inverse kinematics, as the paper's operators did with the Bird: it reacts after its reaction time, moves its hand to the next mark in a minimum-jerk movement whose duration follows Fitts' law (with aiming noise), then waits until it sees the arm on the mark (move-and-wait), correcting by the offset it sees when the arm stops short. A touch is the tool within the 5 × 5 cm mark (±2.5 cm in height) for 0.12 s; the settling pause of a move is the time from the hand's target coming onto the mark to the touch. The order of the marks (1→2→3→4→1→3→2→4→1) is ours: Fig. 12 is not in the text. Learning happens only in the training periods (pressure 1, learning rate {} at full pressure); the timed runs press nothing. The subjects' hands are slower than free pointing (table `subjects`), as people pace a lagging arm; the same subjects with slower hands are run too (table `hands`). The training period is 'brief' in the paper; {:.0} s here (with {:.0} s the improvement is {:.1} %, table `training`).",
+        r.session.max_learning_rate, r.protocol.training, r.short_training, m(&imp, &r.short)
     );
     Report {
         name: NAME.into(),

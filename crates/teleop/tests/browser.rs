@@ -9,7 +9,7 @@
 //! `NEUROMOTOR_SCREENSHOT=FILE` says where the screenshot goes (default
 //! `target/teleop-screenshot.png`).
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use fantoccini::actions::{InputSource, KeyAction, KeyActions, MouseActions, PointerAction};
 use fantoccini::{ClientBuilder, Locator};
@@ -22,13 +22,17 @@ fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
-/// Polls `f` every 50 ms until it holds, for at most `secs`.
+/// Polls `f` every 50 ms until it holds, giving up after `secs / 0.05` polls (a liveness
+/// guard against a hung page, not a speed check).
 async fn until(secs: f64, what: &str, mut f: impl FnMut() -> bool) {
-    let end = Instant::now() + Duration::from_secs_f64(secs);
-    while !f() {
-        assert!(Instant::now() < end, "waited {secs} s for {what}");
+    let polls = (secs / 0.05).ceil() as usize;
+    for _ in 0..polls {
+        if f() {
+            return;
+        }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
+    panic!("{what} did not happen in {polls} polls");
 }
 
 struct Driver(std::process::Child);
@@ -98,18 +102,18 @@ async fn the_page_drives_the_arm_in_a_real_browser() {
 
     // The page loads, connects and draws the arm.
     c.goto(&r.url()).await.unwrap();
-    let end = Instant::now() + Duration::from_secs(30);
-    loop {
-        let ready = c
+    let mut ready = json!(false);
+    for _ in 0..300 {
+        ready = c
             .execute("return !!(window.neuromotor && window.neuromotor.ready)", vec![])
             .await
             .unwrap();
         if ready == json!(true) {
             break;
         }
-        assert!(Instant::now() < end, "the page did not become ready in 30 s");
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
+    assert_eq!(ready, json!(true), "the page did not become ready in 300 polls");
     let role = c.execute("return window.neuromotor.role", vec![]).await.unwrap();
     assert_eq!(role, json!("operator"));
 
