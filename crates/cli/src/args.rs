@@ -44,6 +44,9 @@ pub(crate) enum Command {
     /// Teleoperated learning in the browser (Newton & Xu, Section 5): run the arm under PID +
     /// feedback-error learning in real time and serve the page that drives it.
     Serve(ServeArgs),
+    /// Feedback-error learning on any arm, on our plant or MuJoCo's: PID alone along held-out
+    /// random moves, on-line training along others, and the same test with the networks frozen.
+    Learn(LearnArgs),
     /// Replay a teleoperation recording tick for tick and check it reproduces bit for bit.
     Replay(ReplayArgs),
     /// Seeds × settings of an experiment or of `fit` (a TOML file): run locally (resumable,
@@ -85,7 +88,8 @@ pub(crate) struct ServeArgs {
     /// A built-in arm (`neuromotor models` lists them).
     #[arg(long, default_value = "sm2", conflicts_with = "urdf")]
     pub(crate) arm: String,
-    /// A URDF arm instead (gravity −9.81 m/s² along z; gains from its inertia at home).
+    /// A URDF arm instead (moving gravity-compensated, as the SM² testbed did; gains from its
+    /// inertia at home).
     #[arg(long)]
     pub(crate) urdf: Option<PathBuf>,
     /// Address to serve; any but loopback needs --token.
@@ -111,6 +115,37 @@ pub(crate) struct ServeArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long, value_parser = values::positive)]
     pub(crate) duration: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct LearnArgs {
+    /// A built-in arm (`neuromotor models` lists them), under its own gravity.
+    #[arg(long, default_value = "seven-dof", conflicts_with = "urdf")]
+    pub(crate) arm: String,
+    /// A URDF arm instead, under −9.81 m/s² along z.
+    #[arg(long)]
+    pub(crate) urdf: Option<PathBuf>,
+    /// The simulator: ours, or MuJoCo (a build with `--features mujoco`).
+    #[arg(long, default_value = "ours")]
+    pub(crate) plant: neuromotor_experiments::learn::PlantKind,
+    /// Simulated seconds of on-line training.
+    #[arg(long, default_value_t = 300.0, value_parser = values::non_negative)]
+    pub(crate) train: f64,
+    /// Moves of the held-out test.
+    #[arg(long, default_value_t = 15, value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) test_moves: u32,
+    /// Control rate, Hz (at most 1000).
+    #[arg(long, default_value_t = 250.0, value_parser = values::positive)]
+    pub(crate) rate: f64,
+    /// The networks' learning rate.
+    #[arg(long, default_value_t = 0.01, value_parser = values::non_negative)]
+    pub(crate) learning_rate: f64,
+    /// Seed of the training moves, the networks and the sensors.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Also write the results as JSON here.
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

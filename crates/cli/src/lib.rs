@@ -139,6 +139,7 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Readme(a) => commands::readme::run(a),
         args::Command::Reach(a) => commands::reach::run(a),
         args::Command::Serve(a) => commands::serve::serve(a),
+        args::Command::Learn(a) => commands::learn::run(a),
         args::Command::Replay(a) => commands::serve::replay(a),
         args::Command::Sweep(a) => commands::sweep::run(a),
     }

@@ -1038,3 +1038,49 @@ fn fit_writes_the_identified_parameters_into_a_copy_of_the_urdf_and_refitting_it
     ]);
     assert!(!o.status.success() && stderr(&o).contains("--urdf"), "{}", stderr(&o));
 }
+
+#[test]
+fn learn_runs_feedback_error_learning_on_a_urdf_arm_and_writes_json() {
+    let d = tmpdir("learn");
+    let urdf = d.join("reach5.urdf");
+    let o = neuromotor(&["models", "export", "reach5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(&urdf, &o.stdout).unwrap();
+    let out = d.join("learn.json");
+    let o = neuromotor(&[
+        "learn",
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--train",
+        "20",
+        "--test-moves",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("joint,pid_rms_rad,pid_nn_rms_rad"), "{}", stdout(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["dof"], 5);
+    assert_eq!(v["pid_rms"].as_array().unwrap().len(), 5);
+    assert!(v["fel_rms"][0].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn learn_refuses_an_unknown_plant_a_missing_file_and_bad_settings() {
+    let o = neuromotor(&["learn", "--plant", "bullet"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("ours, mujoco"), "{}", stderr(&o));
+    let o = neuromotor(&["learn", "--urdf", "/nonexistent/arm.urdf"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("/nonexistent/arm.urdf"), "{}", stderr(&o));
+    let o = neuromotor(&["learn", "--rate", "5000", "--train", "1"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("rate_hz"), "{}", stderr(&o));
+    if !cfg!(feature = "mujoco") {
+        let o = neuromotor(&["learn", "--plant", "mujoco", "--train", "1"]);
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains("--features mujoco"), "{}", stderr(&o));
+    }
+}

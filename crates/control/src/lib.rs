@@ -24,6 +24,7 @@ mod controller;
 mod error;
 mod fel;
 mod inputs;
+mod setup;
 mod sim;
 mod trajectory;
 
@@ -33,6 +34,7 @@ pub use fel::{Architecture, Fel, FelConfig, FelStatus, Teach};
 pub use inputs::{
     newton_xu_features, regressor_features, two_link_features, Feature, FeatureEvaluator,
 };
+pub use setup::{motion_box, velocity_bounds, ArmSetup, BANDWIDTH, DEFAULT_EFFORT};
 pub use sim::{
     run_callback, run_realtime, run_realtime_watched, run_realtime_with, simulate, Clock, Log,
     RealtimeStats, RobotState, RunConfig, RunResult, SafeStop, Torques, WallClock, Watchdog,

@@ -17,6 +17,9 @@
 mod context;
 pub mod dynamics;
 pub mod inverse_dynamics;
+pub mod learn;
+#[cfg(feature = "mujoco")]
+pub mod mujoco;
 pub mod newton_xu;
 mod registry;
 mod report;

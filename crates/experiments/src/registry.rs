@@ -17,7 +17,7 @@ pub struct Entry {
     pub run: fn(&Context<'_>) -> Result<Outcome>,
 }
 
-/// Every experiment, in report order.
+/// Every experiment, in report order (with the `mujoco` feature, `mujoco` last).
 pub const EXPERIMENTS: &[Entry] = &[
     Entry { name: dynamics::NAME, title: dynamics::TITLE, run: dynamics::outcome },
     Entry { name: tsuji_table1::NAME, title: tsuji_table1::TITLE, run: tsuji_table1::outcome },
@@ -31,6 +31,8 @@ pub const EXPERIMENTS: &[Entry] = &[
     Entry { name: teleop::NAME, title: teleop::TITLE, run: teleop::outcome },
     Entry { name: sayers::NAME, title: sayers::TITLE, run: sayers::outcome },
     Entry { name: visuomotor::NAME, title: visuomotor::TITLE, run: visuomotor::outcome },
+    #[cfg(feature = "mujoco")]
+    Entry { name: crate::mujoco::NAME, title: crate::mujoco::TITLE, run: crate::mujoco::outcome },
 ];
 
 /// The experiment called `name`.

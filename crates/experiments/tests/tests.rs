@@ -518,3 +518,53 @@ fn real_arms_equal_pinocchio() {
         assert!(a.rnea < 1e-9 && a.mass < 1e-9 && a.aba < 1e-9, "{a:?}");
     }
 }
+
+mod learn {
+    use neuromotor_experiments::learn::{learn, LearnArm, LearnConfig, PlantKind};
+
+    fn short(plant: PlantKind) -> LearnConfig {
+        LearnConfig { plant, train_seconds: 300.0, test_moves: 6, ..LearnConfig::default() }
+    }
+
+    #[test]
+    fn the_networks_learn_on_a_5_joint_arm_and_the_run_is_seeded() {
+        let arm = LearnArm::builtin("reach5").unwrap();
+        let a = learn(&arm, &short(PlantKind::Ours)).unwrap();
+        eprintln!("reach5, 300 s: {:.1} %, share {:.2}", a.improvement_percent, a.network_share);
+        assert!(a.diverged.is_none());
+        assert!(a.improvement_percent > 20.0, "{a:?}");
+        assert!(a.network_share > 0.2, "{a:?}");
+        let b = learn(&arm, &short(PlantKind::Ours)).unwrap();
+        assert_eq!(a.fel_rms, b.fel_rms);
+        assert_eq!(a.pid_rms, b.pid_rms);
+        let c = learn(&arm, &LearnConfig { seed: 2, ..short(PlantKind::Ours) }).unwrap();
+        assert_ne!(a.fel_rms, c.fel_rms);
+        // The test moves have their own seed: PID alone sees the same test under any seed
+        // but for the sensors' noise.
+        for (x, y) in a.pid_rms.iter().zip(&c.pid_rms) {
+            assert!((x / y - 1.0).abs() < 0.05, "{x} {y}");
+        }
+    }
+
+    #[test]
+    fn bad_settings_and_a_missing_mujoco_are_clear_errors() {
+        let arm = LearnArm::builtin("tsuji-ito").unwrap();
+        for (cfg, field) in [
+            (LearnConfig { rate_hz: 0.0, ..LearnConfig::default() }, "rate_hz"),
+            (LearnConfig { rate_hz: 5000.0, ..LearnConfig::default() }, "rate_hz"),
+            (LearnConfig { test_moves: 0, ..LearnConfig::default() }, "test_moves"),
+            (LearnConfig { train_seconds: f64::NAN, ..LearnConfig::default() }, "train_seconds"),
+            (LearnConfig { learning_rate: -1.0, ..LearnConfig::default() }, "learning_rate"),
+        ] {
+            let e = learn(&arm, &cfg).unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
+        if !PlantKind::Mujoco.available() {
+            let e = learn(&arm, &short(PlantKind::Mujoco)).unwrap_err().to_string();
+            assert!(e.contains("no MuJoCo") && e.contains("--features mujoco"), "{e}");
+        }
+        assert!("bullet".parse::<PlantKind>().unwrap_err().contains("ours, mujoco"));
+        let e = LearnArm::from_urdf(std::path::Path::new("/nonexistent/arm.urdf")).unwrap_err();
+        assert!(e.to_string().contains("/nonexistent/arm.urdf"), "{e}");
+    }
+}

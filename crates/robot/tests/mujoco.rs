@@ -10,19 +10,31 @@ use neuromotor_robot::{
 /// A built-in arm without friction (MuJoCo's dry friction is a constraint, ours a smoothed
 /// Coulomb term: compared elsewhere, not here), as URDF, and its chain read back from it.
 fn frictionless(name: &str) -> (String, Chain) {
+    damped(name, 0.0, 0.0)
+}
+
+/// As [`frictionless`], with every joint given `armature` (kg·m², gear ratio 1) and viscous
+/// friction `viscous` (N·m·s/rad): what `MujocoArm` sets as MuJoCo's `armature` and `damping`.
+fn damped(name: &str, armature: f64, viscous: f64) -> (String, Chain) {
     let m = models::by_name(name).unwrap();
     let mut joints = m.chain.joints().to_vec();
     for j in &mut joints {
         j.friction = Default::default();
+        j.friction.viscous = viscous;
         j.flexibility = None;
-        j.rotor_inertia = 0.0;
+        j.gear_ratio = 1.0;
+        j.rotor_inertia = armature;
     }
     let chain = Chain::new(m.chain.name(), m.chain.base_name(), joints, m.chain.links().to_vec())
         .unwrap()
         .with_tool(*m.chain.tool())
         .unwrap();
     let text = to_urdf(&chain);
-    let back = neuromotor_robot::parse_urdf(&text, "arm.urdf", &Default::default()).unwrap();
+    // URDF carries no armature: the chain keeps ours, as `MujocoArm` expects.
+    let mut back = neuromotor_robot::parse_urdf(&text, "arm.urdf", &Default::default()).unwrap();
+    for (i, j) in chain.joints().iter().enumerate() {
+        back.set_joint(i, j.clone()).unwrap();
+    }
     (text, back)
 }
 
@@ -53,8 +65,10 @@ fn mj_rne_equals_our_rnea() {
 
 #[test]
 fn trajectories_under_the_same_torques_agree_over_two_seconds() {
-    for name in ["tsuji-ito", "seven-dof"] {
-        let (urdf, chain) = frictionless(name);
+    for (name, armature, viscous) in
+        [("tsuji-ito", 0.0, 0.0), ("seven-dof", 0.0, 0.0), ("seven-dof", 0.05, 0.3)]
+    {
+        let (urdf, chain) = damped(name, armature, viscous);
         let n = chain.dof();
         let mut mj = MujocoArm::from_urdf(&urdf, chain.clone(), 1e-3).unwrap();
         let cfg = PlantConfig {
@@ -95,7 +109,9 @@ fn trajectories_under_the_same_torques_agree_over_two_seconds() {
                 worst = worst.max((x - y).abs());
             }
         }
-        eprintln!("{name}: max |q_ours − q_mujoco| over 2 s = {worst:.2e} rad");
+        eprintln!(
+            "{name} (armature {armature}, viscous {viscous}): max |q_ours − q_mujoco| over 2 s = {worst:.2e} rad"
+        );
         assert!(worst < 1e-6, "{name}: {worst}");
         assert!((mj.time() - 2.0).abs() < 1e-9);
     }

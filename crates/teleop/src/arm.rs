@@ -4,12 +4,10 @@
 use std::path::Path;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use neuromotor_control::{
-    newton_xu_features, regressor_features, Feature, FeatureEvaluator, PidGains,
-};
+use neuromotor_control::{newton_xu_features, ArmSetup, Feature, FeatureEvaluator, PidGains};
 use neuromotor_robot::{
-    dls_ik, mass_matrix, models, parse_urdf, to_urdf, tool_position, Chain, DlsOptions,
-    FlexibleArm, IkChoice, Plant, PlantConfig, RigidArm, UrdfOptions, Workspace, YawPitchPitchIk,
+    dls_ik, models, parse_urdf, to_urdf, tool_position, Chain, DlsOptions, FlexibleArm, IkChoice,
+    Plant, PlantConfig, RigidArm, UrdfOptions, Workspace, YawPitchPitchIk,
 };
 use serde::{Deserialize, Serialize};
 
@@ -138,14 +136,9 @@ impl Arm {
         }
     }
 
-    /// The generic set-up of any arm: every joint given at least the reflected rotor inertia
-    /// (armature) `2 ms × (b + F_c / ε)` that keeps the plant's explicit 1 ms integration stable
-    /// under its own friction (b viscous, F_c Coulomb, ε the 0.01 rad/s smoothing) — a light
-    /// gripper joint with URDF friction would otherwise need microsecond steps; home at the
-    /// middle of each joint's range (0 where the range holds it); PD gains from the joint-space inertia at home, `kp = Mᵢᵢ ω²`,
-    /// `kd = 2 Mᵢᵢ ω` (critically damped, ω = 2π · 2 rad/s) and `ki = kp` on a one-second
-    /// moving sum, each limited by the joint's effort (100 N·m where it has none); the
-    /// networks' inputs from the arm's regressor; damped-least-squares IK.
+    /// The generic set-up of any arm ([`ArmSetup::for_chain`]: armature for the 1 ms
+    /// integration, home mid-range, PID gains from the inertia at home, regressor network
+    /// inputs) and damped-least-squares IK.
     ///
     /// # Errors
     /// A chain with no joints or more than [`MAX_JOINTS`].
@@ -155,17 +148,6 @@ impl Arm {
         gravity: Vector3<f64>,
         urdf: Option<String>,
     ) -> Result<Arm> {
-        let mut chain = chain;
-        let smoothing = PlantConfig::default().friction_smoothing;
-        for i in 0..chain.dof() {
-            let j = &chain.joints()[i];
-            let need = 2e-3 * (j.friction.viscous + j.friction.coulomb / smoothing);
-            if j.armature() < need {
-                let mut j = j.clone();
-                j.rotor_inertia = need / (j.gear_ratio * j.gear_ratio);
-                chain.set_joint(i, j)?;
-            }
-        }
         let n = chain.dof();
         if n == 0 || n > MAX_JOINTS {
             return Err(TeleopError::Config {
@@ -173,37 +155,12 @@ impl Arm {
                 message: format!("{n} joints; teleoperation drives 1 to {}", MAX_JOINTS),
             });
         }
-        let home: Vec<f64> = chain
-            .position_limits()
-            .iter()
-            .map(|&(lo, hi)| if lo <= 0.0 && 0.0 <= hi { 0.0 } else { 0.5 * (lo + hi) })
-            .collect();
-        let mut ws = Workspace::new(&chain);
-        let mut m = nalgebra::DMatrix::zeros(n, n);
-        mass_matrix(&chain, &mut ws, &home, &mut m)?;
-        let w = 2.0 * std::f64::consts::PI * 2.0;
-        let effort: Vec<f64> = chain
-            .joints()
-            .iter()
-            .map(|j| match j.limits {
-                Some(l) if l.effort.is_finite() && l.effort > 0.0 => l.effort,
-                _ => 100.0,
-            })
-            .collect();
-        let kp: Vec<f64> = (0..n).map(|i| m[(i, i)].max(1e-3) * w * w).collect();
-        let gains = PidGains {
-            kd: (0..n).map(|i| 2.0 * m[(i, i)].max(1e-3) * w).collect(),
-            ki: kp.clone(),
-            kp,
-            window: 25,
-            integral_limit: effort.iter().map(|e| 0.25 * e).collect(),
-            torque_limit: effort,
-        };
+        let ArmSetup { chain, home, gains, features } = ArmSetup::for_chain(chain, &gravity)?;
         let reach = reach_of(&chain);
         Ok(Arm {
             source,
             urdf: urdf.unwrap_or_else(|| to_urdf(&chain)),
-            features: regressor_features(&chain, &gravity),
+            features,
             gravity,
             home,
             gains,

@@ -591,27 +591,10 @@ impl Session {
 /// each joint's range around home, at 0.6 × each joint's velocity limit (0.6 rad/s where it has
 /// none) — the speeds an operator drives at.
 fn calibrate(fel: &mut Fel, arm: &Arm, dt: f64, seed: u64) -> Result<()> {
-    use neuromotor_control::{JointBox, RandomMoves, Trajectory};
-    let limits: Vec<(f64, f64)> = arm
-        .chain
-        .position_limits()
-        .iter()
-        .zip(&arm.home)
-        .map(|(&(lo, hi), &h)| {
-            let half = 0.25 * (hi - lo).min(2.0 * std::f64::consts::PI);
-            ((h - half).max(lo), (h + half).min(hi))
-        })
-        .collect();
+    use neuromotor_control::{motion_box, velocity_bounds, JointBox, RandomMoves, Trajectory};
+    let limits = motion_box(&arm.chain, &arm.home);
     let n = arm.dof();
-    let vmax: Vec<f64> = arm
-        .chain
-        .joints()
-        .iter()
-        .map(|j| match j.limits {
-            Some(l) if l.velocity.is_finite() && l.velocity > 0.0 => 0.6 * l.velocity,
-            _ => 0.6,
-        })
-        .collect();
+    let vmax = velocity_bounds(&arm.chain, 0.6);
     let mut moves = RandomMoves::new(JointBox { limits }, &vmax, 0.5, &arm.home, seed ^ 0x5eed)?;
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut samples = Vec::with_capacity(3000);

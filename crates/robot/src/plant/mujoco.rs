@@ -9,8 +9,14 @@ use crate::chain::Chain;
 use crate::error::{Result, RobotError};
 
 /// An arm simulated by MuJoCo 3.17 from a URDF: joint order as in our chain (checked by name),
-/// RK4 at `max_step`, gravity −9.81 m/s² along z (MuJoCo's default, as our URDF arms'),
-/// applied torques held over each step.
+/// RK4 at `max_step`, gravity −9.81 m/s² along z (MuJoCo's default, as our URDF arms'; or another
+/// by [`MujocoArm::with_gravity`]), applied torques held over each step.
+///
+/// Each degree of freedom takes the chain's armature (URDF has none), viscous friction as
+/// MuJoCo's `damping` and Coulomb friction as its `frictionloss` — dry friction that MuJoCo
+/// solves as a constraint, where our plants smooth the sign function: the one modelling
+/// difference between the two. Contacts are off (our plants have none); joint limits stay
+/// MuJoCo's constraints.
 pub struct MujocoArm {
     data: MjData<Box<MjModel>>,
     chain: Chain,
@@ -42,6 +48,17 @@ impl MujocoArm {
     /// MuJoCo refuses the file; its joints are not the chain's (count, names, order, one
     /// degree of freedom each); a non-positive step.
     pub fn from_urdf(urdf: &str, chain: Chain, max_step: f64) -> Result<MujocoArm> {
+        MujocoArm::with_gravity(urdf, chain, max_step, [0.0, 0.0, -9.81])
+    }
+
+    /// As [`MujocoArm::from_urdf`], in a world of gravity `g` (m/s², world frame).
+    ///
+    /// # Errors
+    /// As [`MujocoArm::from_urdf`], and a non-finite gravity.
+    pub fn with_gravity(urdf: &str, chain: Chain, max_step: f64, g: [f64; 3]) -> Result<MujocoArm> {
+        if !g.iter().all(|v| v.is_finite()) {
+            return Err(mj(format!("gravity must be finite, got {g:?}")));
+        }
         if !(max_step > 0.0 && max_step.is_finite()) {
             return Err(mj(format!("max_step must be positive, got {max_step}")));
         }
@@ -66,8 +83,15 @@ impl MujocoArm {
                 )));
             }
         }
+        for (i, j) in chain.joints().iter().enumerate() {
+            model.dof_armature_mut()[i] = j.armature();
+            model.dof_damping_mut()[i] = j.friction.viscous;
+            model.dof_frictionloss_mut()[i] = j.friction.coulomb;
+        }
         model.opt_mut().timestep = max_step;
         model.opt_mut().integrator = MjtIntegrator::mjINT_RK4 as i32;
+        model.opt_mut().gravity = g;
+        model.opt_mut().disableflags |= mujoco_rs::mujoco_c::mjtDisableBit::mjDSBL_CONTACT as i32;
         let data = MjData::new(model);
         Ok(MujocoArm {
             data,

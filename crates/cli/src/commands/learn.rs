@@ -1,0 +1,50 @@
+//! `neuromotor learn`: feedback-error learning on any arm, on our plant or MuJoCo's.
+
+use anyhow::Context as _;
+use neuromotor_experiments::learn::{learn, LearnArm, LearnConfig};
+
+use crate::args::LearnArgs;
+use crate::output::write_atomic;
+
+pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
+    let arm = match &a.urdf {
+        Some(p) => LearnArm::from_urdf(p)?,
+        None => LearnArm::builtin(&a.arm)?,
+    };
+    let cfg = LearnConfig {
+        plant: a.plant,
+        train_seconds: a.train,
+        test_moves: a.test_moves as usize,
+        rate_hz: a.rate,
+        learning_rate: a.learning_rate,
+        seed: a.seed,
+    };
+    let r = learn(&arm, &cfg)?;
+    println!(
+        "{} ({} joints) on plant '{}': {} s of training at {} Hz, test {} s of held-out moves",
+        r.arm,
+        r.dof,
+        cfg.plant.name(),
+        cfg.train_seconds,
+        cfg.rate_hz,
+        r.test_seconds
+    );
+    println!("joint,pid_rms_rad,pid_nn_rms_rad,train_rms_rad");
+    for j in 0..r.dof {
+        println!("{j},{:.6e},{:.6e},{:.6e}", r.pid_rms[j], r.fel_rms[j], r.train_rms[j]);
+    }
+    println!(
+        "improvement {:.1} % (total MSE), network share of the torque {:.2}, wall {:.1} s",
+        r.improvement_percent, r.network_share, r.wall_seconds
+    );
+    if let Some((t, j)) = r.diverged {
+        println!(
+            "the divergence guard switched the networks off at {t:.2} s of training (joint {j})"
+        );
+    }
+    if let Some(out) = &a.out {
+        let json = serde_json::to_string_pretty(&r).context("serialising the results")?;
+        write_atomic(out, json.as_bytes())?;
+    }
+    Ok(())
+}

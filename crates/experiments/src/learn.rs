@@ -1,0 +1,328 @@
+//! Feedback-error learning on any arm, on our plant or on MuJoCo's (`neuromotor learn`, and the
+//! `mujoco` experiment when built with the `mujoco` feature): the arm given the generic set-up
+//! of [`ArmSetup::for_chain`], tested under PID alone along a held-out sequence of random
+//! moves, trained on-line along other random moves, and tested again with its networks frozen.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use neuromotor_control::{
+    motion_box, simulate, velocity_bounds, Architecture, ArmSetup, FeatureEvaluator, Fel,
+    FelConfig, JointBox, Pid, RandomMoves, RunConfig, Teach, Trajectory,
+};
+use neuromotor_robot::{
+    models, parse_urdf, to_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError,
+    SensorConfig, UrdfOptions,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::Result;
+
+/// Which simulator stands in for the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// Our plants: rigid, or flexible where the model has joint flexibility; RK4 at 1 ms.
+    Ours,
+    /// MuJoCo 3.17 (the `mujoco` feature): the same model compiled from URDF, RK4 at 1 ms,
+    /// rigid; Coulomb friction as MuJoCo's dry-friction constraint.
+    Mujoco,
+}
+
+impl PlantKind {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlantKind::Ours => "ours",
+            PlantKind::Mujoco => "mujoco",
+        }
+    }
+
+    /// Whether this build can simulate it.
+    pub fn available(self) -> bool {
+        match self {
+            PlantKind::Ours => true,
+            PlantKind::Mujoco => cfg!(feature = "mujoco"),
+        }
+    }
+}
+
+impl std::str::FromStr for PlantKind {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "ours" => Ok(PlantKind::Ours),
+            "mujoco" => Ok(PlantKind::Mujoco),
+            other => Err(format!("'{other}' is not a plant: ours, mujoco")),
+        }
+    }
+}
+
+/// An arm to learn on: its model under gravity, from a built-in model or a URDF.
+#[derive(Debug, Clone)]
+pub struct LearnArm {
+    /// A short name (the built-in model's or the URDF robot's).
+    pub name: String,
+    /// The model.
+    pub chain: Chain,
+    /// Gravity of its world, m/s².
+    pub gravity: Vector3<f64>,
+}
+
+impl LearnArm {
+    /// A built-in model under its own gravity (zero for the planar and gravity-compensated
+    /// ones).
+    ///
+    /// # Errors
+    /// An unknown name.
+    pub fn builtin(name: &str) -> Result<LearnArm> {
+        let m = models::by_name(name)?;
+        Ok(LearnArm { name: name.to_string(), chain: m.chain, gravity: m.gravity })
+    }
+
+    /// A URDF under −9.81 m/s² along z.
+    ///
+    /// # Errors
+    /// The file cannot be read or is not a usable URDF (the message names the file and line).
+    pub fn from_urdf(path: &Path) -> Result<LearnArm> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| RobotError::Io { path: path.to_path_buf(), cause: e })?;
+        let chain = parse_urdf(&text, &file, &UrdfOptions::default())?;
+        Ok(LearnArm {
+            name: chain.name().to_string(),
+            chain,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+        })
+    }
+}
+
+/// Settings of a learning run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LearnConfig {
+    /// The simulator.
+    pub plant: PlantKind,
+    /// Simulated seconds of on-line training.
+    pub train_seconds: f64,
+    /// Moves in the held-out test sequence.
+    pub test_moves: usize,
+    /// Control rate, Hz.
+    pub rate_hz: f64,
+    /// The networks' learning rate.
+    pub learning_rate: f64,
+    /// Seed of the training moves, the networks and the sensors (the test moves have their own).
+    pub seed: u64,
+}
+
+impl Default for LearnConfig {
+    /// 300 s of training at 250 Hz, learning rate 0.01, a 15-move test, our plant, seed 1.
+    /// The rate and learning rate were chosen on the training runs' own error (seven-dof and
+    /// reach5, seed 5; rates 25, 100, 250 Hz × learning rates 0.01, 0.003, 0.001), never on
+    /// the test moves: at Newton & Xu's 25 Hz the generic 2 Hz gains cannot hold a 5- or
+    /// 7-joint arm under gravity.
+    fn default() -> Self {
+        LearnConfig {
+            plant: PlantKind::Ours,
+            train_seconds: 300.0,
+            test_moves: 15,
+            rate_hz: 250.0,
+            learning_rate: 0.01,
+            seed: 1,
+        }
+    }
+}
+
+/// The seed of the held-out test moves: never that of the training moves.
+pub const TEST_SEED: u64 = 0x7e57;
+
+/// What a learning run measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnResult {
+    /// The arm's name.
+    pub arm: String,
+    /// Joints.
+    pub dof: usize,
+    /// The settings.
+    pub config: LearnConfig,
+    /// RMS tracking error per joint along the test moves under PID alone, rad.
+    pub pid_rms: Vec<f64>,
+    /// The same under PID + the trained (frozen) networks, rad.
+    pub fel_rms: Vec<f64>,
+    /// RMS tracking error per joint over the training run (learning on), rad.
+    pub train_rms: Vec<f64>,
+    /// `100 × (1 − Σ MSE(PID + NN) / Σ MSE(PID))` on the test moves.
+    pub improvement_percent: f64,
+    /// The networks' share of the torque on the test moves, `Σ|τ_net| / Σ(|τ_net| + |u|)`.
+    pub network_share: f64,
+    /// When (s of training) and on which joint the divergence guard switched the networks
+    /// off, if it did: they then add nothing to the test.
+    pub diverged: Option<(f64, usize)>,
+    /// Simulated seconds of the test sequence.
+    pub test_seconds: f64,
+    /// Wall-clock seconds of the whole run.
+    pub wall_seconds: f64,
+}
+
+fn rms(mse: &[f64]) -> Vec<f64> {
+    mse.iter().map(|m| m.sqrt()).collect()
+}
+
+/// The plant of `kind` for `setup`'s arm under `gravity`, at rest at home.
+///
+/// # Errors
+/// MuJoCo asked of a build without the `mujoco` feature; the plants' own refusals.
+pub fn plant_of(
+    kind: PlantKind,
+    setup: &ArmSetup,
+    gravity: &Vector3<f64>,
+) -> Result<Box<dyn Plant>> {
+    let n = setup.chain.dof();
+    let mut p: Box<dyn Plant> = match kind {
+        PlantKind::Ours => {
+            let cfg = PlantConfig { gravity: *gravity, max_step: 1e-3, ..PlantConfig::default() };
+            if setup.chain.joints().iter().any(|j| j.flexibility.is_some()) {
+                Box::new(FlexibleArm::new(setup.chain.clone(), cfg)?)
+            } else {
+                Box::new(RigidArm::new(setup.chain.clone(), cfg)?)
+            }
+        }
+        PlantKind::Mujoco => mujoco_plant(setup, gravity)?,
+    };
+    p.reset(&setup.home, &vec![0.0; n])?;
+    Ok(p)
+}
+
+/// MuJoCo's compilation of the arm as we export it (so it sees exactly our masses, inertias
+/// and friction, and no mesh files), armature set from our chain.
+#[cfg(feature = "mujoco")]
+fn mujoco_plant(setup: &ArmSetup, gravity: &Vector3<f64>) -> Result<Box<dyn Plant>> {
+    let urdf = to_urdf(&setup.chain);
+    let g = [gravity.x, gravity.y, gravity.z];
+    Ok(Box::new(neuromotor_robot::MujocoArm::with_gravity(&urdf, setup.chain.clone(), 1e-3, g)?))
+}
+
+#[cfg(not(feature = "mujoco"))]
+fn mujoco_plant(_: &ArmSetup, _: &Vector3<f64>) -> Result<Box<dyn Plant>> {
+    let _ = to_urdf;
+    Err(RobotError::InvalidConfig {
+        field: "plant",
+        message: "this build has no MuJoCo: build with `--features mujoco` after \
+                  `eval \"$(scripts/mujoco-setup.sh)\"`"
+            .into(),
+    }
+    .into())
+}
+
+/// Runs the test–train–test protocol on `arm`.
+///
+/// # Errors
+/// A settings value out of range, the plant refused (e.g. MuJoCo not built in), a diverging
+/// plant or learner (named by the lower layers).
+pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
+    let check = |ok: bool, field: &'static str, message: &str| -> Result<()> {
+        if ok {
+            Ok(())
+        } else {
+            Err(RobotError::InvalidConfig { field, message: message.into() }.into())
+        }
+    };
+    check(
+        cfg.train_seconds >= 0.0 && cfg.train_seconds.is_finite(),
+        "train_seconds",
+        "must be finite and ≥ 0",
+    )?;
+    check(cfg.test_moves > 0, "test_moves", "must be at least 1")?;
+    check(cfg.rate_hz > 0.0 && cfg.rate_hz <= 1000.0, "rate_hz", "must be in (0, 1000] Hz")?;
+    check(
+        cfg.learning_rate >= 0.0 && cfg.learning_rate.is_finite(),
+        "learning_rate",
+        "must be finite and ≥ 0",
+    )?;
+    let wall = std::time::Instant::now();
+    let mut setup = ArmSetup::for_chain(arm.chain.clone(), &arm.gravity)?;
+    let n = setup.chain.dof();
+    let dt = 1.0 / cfg.rate_hz;
+    // The integral's moving sum over one second at any rate.
+    setup.gains.window = (cfg.rate_hz.round() as usize).max(1);
+    let limits = motion_box(&setup.chain, &setup.home);
+    let vmax = velocity_bounds(&setup.chain, 0.6);
+    let moves = |seed: u64| {
+        RandomMoves::new(JointBox { limits: limits.clone() }, &vmax, 0.5, &setup.home, seed)
+    };
+    let sensors = SensorConfig {
+        position_noise: 1e-5,
+        velocity_noise: 1e-3,
+        encoder_resolution: Some(1e-5),
+        lowpass_cutoff_hz: None,
+        seed: cfg.seed,
+    };
+    let run = |duration: f64, log: bool| RunConfig { dt, duration, sensors, log };
+    let test = || moves(TEST_SEED).and_then(|m| m.sequence(&setup.home, cfg.test_moves));
+
+    let mut t = test()?;
+    let d = t.duration();
+    let mut pid = Pid::new(setup.gains.clone())?;
+    let before = simulate(
+        &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
+        &mut pid,
+        &mut t,
+        &run(d, false),
+    )?;
+
+    let limit = setup.gains.torque_limit.clone();
+    let fcfg = FelConfig {
+        architecture: Architecture::Standard,
+        hidden: [13, 20],
+        init_limit: 0.05,
+        learning_rate: cfg.learning_rate,
+        hidden_rate_ratio: 0.2,
+        shock: (1.0, 0.0),
+        teach: Teach::Pd,
+        max_network_torque: limit.iter().map(|l| 2.5 * l).collect(),
+        torque_limit: limit,
+        seed: cfg.seed,
+    };
+    let eval = FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, arm.gravity)))?;
+    let mut fel = Fel::new(Pid::new(setup.gains.clone())?, eval, fcfg)?;
+    // The inputs' scales from exploratory moves of their own seed.
+    let mut explore = moves(cfg.seed ^ 0x5eed)?;
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut samples = Vec::with_capacity(3000);
+    for k in 0..3000 {
+        explore.sample(k as f64 * dt, &mut q, &mut qd, &mut qdd);
+        samples.push((q.clone(), qd.clone(), qdd.clone()));
+    }
+    fel.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
+    let mut train = moves(cfg.seed)?;
+    let trained = simulate(
+        &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
+        &mut fel,
+        &mut train,
+        &run(cfg.train_seconds, false),
+    )?;
+    let diverged = fel.status().diverged;
+    fel.freeze(true);
+    let mut t = test()?;
+    let after = simulate(
+        &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
+        &mut fel,
+        &mut t,
+        &run(d, true),
+    )?;
+    let net: f64 = after.log.network.iter().map(|v| v.abs()).sum();
+    let fb: f64 = after.log.feedback.iter().map(|v| v.abs()).sum();
+    let total = |m: &[f64]| m.iter().sum::<f64>();
+    Ok(LearnResult {
+        arm: arm.name.clone(),
+        dof: n,
+        config: *cfg,
+        pid_rms: rms(&before.mse),
+        fel_rms: rms(&after.mse),
+        train_rms: rms(&trained.mse),
+        improvement_percent: 100.0 * (1.0 - total(&after.mse) / total(&before.mse).max(1e-300)),
+        network_share: net / (net + fb).max(1e-300),
+        diverged,
+        test_seconds: d,
+        wall_seconds: wall.elapsed().as_secs_f64(),
+    })
+}
