@@ -4,7 +4,7 @@
 //! Our reading of the paper: docs/papers.md, Newton & Xu Eq. 1, "The networks".
 
 use neuromotor_nn::{
-    Activation, FilterKind, Init, Network, NetworkBuilder, Source, Workspace as NetWs,
+    Activation, DensePlan, FilterKind, Init, Network, NetworkBuilder, Source, Workspace as NetWs,
 };
 
 use crate::controller::{check, Controller, Pid, Reference, State, TermBuf, Terms};
@@ -77,6 +77,16 @@ pub struct Fel {
     cfg: FelConfig,
     eval: FeatureEvaluator,
     nets: Vec<Network>,
+    /// The fused plan of each network that is a plain dense chain (the standard
+    /// architecture): it then holds the live weights and `nets` is brought up to date when
+    /// read ([`Fel::networks`]); `None` runs the engine's passes (the recurrent one).
+    plans: Vec<Option<DensePlan>>,
+    /// Each plan's per-layer step multipliers (hidden layers `hidden_rate_ratio`, output 1).
+    layer_rates: Vec<Vec<f64>>,
+    /// Scratch: the steps of this tick.
+    steps: Vec<f64>,
+    /// Whether the plans run (see [`Fel::set_fused`]).
+    fused: bool,
     initial: Vec<Vec<f64>>,
     ws: Vec<NetWs>,
     grads: Vec<Vec<f64>>,
@@ -154,6 +164,17 @@ impl Fel {
             );
             nets.push(net);
         }
+        let plans: Vec<Option<DensePlan>> = nets.iter().map(DensePlan::compile).collect();
+        let layer_rates: Vec<Vec<f64>> = plans
+            .iter()
+            .map(|p| match p {
+                Some(p) => (0..p.n_layers())
+                    .map(|l| if l + 1 == p.n_layers() { 1.0 } else { cfg.hidden_rate_ratio })
+                    .collect(),
+                None => Vec::new(),
+            })
+            .collect();
+        let steps = vec![0.0; layer_rates.iter().map(Vec::len).max().unwrap_or(0)];
         let ws = nets.iter().map(|n| n.workspace()).collect();
         let grads = nets.iter().map(|n| vec![0.0; n.params().len()]).collect();
         let scales = features.features().iter().map(|f| vec![1.0; f.len()]).collect();
@@ -164,6 +185,10 @@ impl Fel {
             pid,
             eval: features,
             nets,
+            plans,
+            layer_rates,
+            steps,
+            fused: true,
             initial,
             ws,
             grads,
@@ -234,6 +259,7 @@ impl Fel {
         for (n, w) in self.nets.iter_mut().zip(&self.initial) {
             n.params_mut().copy_from_slice(w);
         }
+        self.reload_plans();
         for w in &mut self.ws {
             w.reset();
         }
@@ -256,7 +282,50 @@ impl Fel {
     /// The weights of every joint's network (one vector per joint, in the networks' parameter
     /// order).
     pub fn weights(&self) -> Vec<Vec<f64>> {
-        self.nets.iter().map(|n| n.params().to_vec()).collect()
+        self.nets
+            .iter()
+            .zip(&self.plans)
+            .map(|(n, plan)| {
+                let mut w = n.params().to_vec();
+                if let (Some(p), true) = (plan, self.fused) {
+                    p.store_params(&mut w).expect("the plan was compiled from this network");
+                }
+                w
+            })
+            .collect()
+    }
+
+    /// Runs the fused plans (true, the default) or the engine's general passes (false) for the
+    /// networks that have a plan: the same learning up to rounding (tested), the plans about
+    /// 2.5× faster. Switching carries the weights over.
+    pub fn set_fused(&mut self, on: bool) {
+        if on == self.fused {
+            return;
+        }
+        if on {
+            self.fused = true;
+            self.reload_plans();
+        } else {
+            let _ = self.networks();
+            self.fused = false;
+        }
+    }
+
+    /// How many weights each joint's network has.
+    pub fn weight_counts(&self) -> Vec<usize> {
+        self.nets.iter().map(|n| n.params().len()).collect()
+    }
+
+    /// The plans take the networks' parameters (after they were set from outside).
+    fn reload_plans(&mut self) {
+        if !self.fused {
+            return;
+        }
+        for (p, n) in self.plans.iter_mut().zip(&self.nets) {
+            if let Some(p) = p {
+                p.load(n).expect("the plan was compiled from this network");
+            }
+        }
     }
 
     /// Replaces every joint's weights (saved by [`Fel::weights`]) and clears the guard; the
@@ -287,6 +356,7 @@ impl Fel {
         for (n, w) in self.nets.iter_mut().zip(weights) {
             n.params_mut().copy_from_slice(w);
         }
+        self.reload_plans();
         for w in &mut self.ws {
             w.reset();
         }
@@ -299,8 +369,15 @@ impl Fel {
         self.status
     }
 
-    /// The networks.
-    pub fn networks(&self) -> &[Network] {
+    /// The networks, their parameters brought up to date from the fused plans.
+    pub fn networks(&mut self) -> &[Network] {
+        if self.fused {
+            for (n, p) in self.nets.iter_mut().zip(&self.plans) {
+                if let Some(p) = p {
+                    p.store(n).expect("the plan was compiled from this network");
+                }
+            }
+        }
         &self.nets
     }
 
@@ -347,7 +424,10 @@ impl Controller for Fel {
             let net_on = self.network_on && self.status.diverged.is_none();
             let mut tn = 0.0;
             if net_on {
-                self.nets[j].forward(&mut self.ws[j], &self.x[j], &mut y)?;
+                match &mut self.plans[j] {
+                    Some(p) if self.fused => p.forward(&self.x[j], &mut y)?,
+                    _ => self.nets[j].forward(&mut self.ws[j], &self.x[j], &mut y)?,
+                }
                 tn = y[0];
                 if !tn.is_finite() || tn.abs() > self.cfg.max_network_torque[j] {
                     self.trip(j);
@@ -373,22 +453,34 @@ impl Controller for Fel {
             let held = self.pid.holding();
             if net_on && !held && !self.status.frozen && lr > 0.0 && self.status.diverged.is_none()
             {
-                let g = &mut self.grads[j];
-                g.iter_mut().for_each(|v| *v = 0.0);
-                self.nets[j].backward(&mut self.ws[j], &[-self.teach[j]], g)?;
-                let (p, mask) = self.nets[j].params_and_mask();
-                let mut finite = true;
-                for ((pi, (&gi, &ri)), &t) in
-                    p.iter_mut().zip(g.iter().zip(&self.rates[j])).zip(mask)
-                {
-                    if t {
-                        *pi -= lr * ri * gi;
-                        finite &= pi.is_finite();
+                let finite = if let (Some(plan), true) = (&mut self.plans[j], self.fused) {
+                    let steps = &mut self.steps[..self.layer_rates[j].len()];
+                    for (st, r) in steps.iter_mut().zip(&self.layer_rates[j]) {
+                        *st = lr * r;
                     }
-                }
+                    plan.backward_sgd(&[-self.teach[j]], steps)?
+                } else {
+                    let g = &mut self.grads[j];
+                    g.iter_mut().for_each(|v| *v = 0.0);
+                    self.nets[j].backward(&mut self.ws[j], &[-self.teach[j]], g)?;
+                    let (p, mask) = self.nets[j].params_and_mask();
+                    let mut finite = true;
+                    for ((pi, (&gi, &ri)), &t) in
+                        p.iter_mut().zip(g.iter().zip(&self.rates[j])).zip(mask)
+                    {
+                        if t {
+                            *pi -= lr * ri * gi;
+                            finite &= pi.is_finite();
+                        }
+                    }
+                    finite
+                };
                 if !finite {
                     let init = &self.initial[j];
-                    p.copy_from_slice(init);
+                    self.nets[j].params_mut().copy_from_slice(init);
+                    if let (Some(plan), true) = (&mut self.plans[j], self.fused) {
+                        plan.load_params(init)?;
+                    }
                     self.trip(j);
                 }
             }

@@ -7,6 +7,14 @@ use neuromotor_testkit::allocations;
 
 #[test]
 fn the_control_step_allocates_nothing() {
+    // The recurrent architecture runs the engine's passes, the standard one the fused plans.
+    the_control_step_allocates_nothing_with(Architecture::Recurrent(
+        neuromotor_nn::FilterKind::DiffMovingAverage { b: 12, scale: 1.0 },
+    ));
+    the_control_step_allocates_nothing_with(Architecture::Standard);
+}
+
+fn the_control_step_allocates_nothing_with(architecture: Architecture) {
     let m = models::sm2();
     let mut plant = FlexibleArm::new(
         m.chain.clone(),
@@ -24,10 +32,7 @@ fn the_control_step_allocates_nothing() {
     })
     .unwrap();
     let cfg = FelConfig {
-        architecture: Architecture::Recurrent(neuromotor_nn::FilterKind::DiffMovingAverage {
-            b: 12,
-            scale: 1.0,
-        }),
+        architecture,
         hidden: [13, 20],
         init_limit: 0.05,
         learning_rate: 0.01,

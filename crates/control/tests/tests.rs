@@ -167,6 +167,13 @@ fn computed_torque_with_the_true_model_tracks_closely() {
 }
 
 fn tsuji_fel(lr: f64) -> Fel {
+    tsuji_fel_with(
+        lr,
+        Architecture::Recurrent(neuromotor_nn::FilterKind::DiffMovingAverage { b: 12, scale: 1.0 }),
+    )
+}
+
+fn tsuji_fel_with(lr: f64, architecture: Architecture) -> Fel {
     let pid = Pid::new(PidGains {
         kp: vec![60.0, 20.0],
         ki: vec![0.0; 2],
@@ -177,10 +184,7 @@ fn tsuji_fel(lr: f64) -> Fel {
     })
     .unwrap();
     let cfg = FelConfig {
-        architecture: Architecture::Recurrent(neuromotor_nn::FilterKind::DiffMovingAverage {
-            b: 12,
-            scale: 1.0,
-        }),
+        architecture,
         hidden: [13, 20],
         init_limit: 0.05,
         learning_rate: lr,
@@ -242,6 +246,56 @@ fn the_divergence_guard_freezes_learning_and_never_sends_nan() {
     assert!(after > 100, "the run went on under PID after the trip ({after} joint-ticks)");
     f.reset_weights();
     assert_eq!(f.status().diverged, None);
+}
+
+#[test]
+fn the_fused_plans_learn_as_the_engine_does_and_keep_the_guard() {
+    // The standard architecture runs on fused plans; the same run on the engine's passes.
+    let seq = Sequence::new(
+        vec![
+            Cycloid::between(&[0.0, 0.5], &[1.0, -0.5], &[2.0, 2.0]).unwrap(),
+            Cycloid::between(&[1.0, -0.5], &[-0.5, 0.8], &[2.0, 2.0]).unwrap(),
+        ],
+        0.2,
+    );
+    let cfg = RunConfig { dt: 1e-3, duration: 3.0, sensors: SensorConfig::default(), log: true };
+    let mut fused = tsuji_fel_with(0.01, Architecture::Standard);
+    let mut engine = tsuji_fel_with(0.01, Architecture::Standard);
+    engine.set_fused(false);
+    let a = simulate(&mut tsuji_plant(), &mut fused, &mut seq.clone(), &cfg).unwrap();
+    let b = simulate(&mut tsuji_plant(), &mut engine, &mut seq.clone(), &cfg).unwrap();
+    let worst =
+        a.log.total.iter().zip(&b.log.total).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let wa = fused.weights();
+    let wb = engine.weights();
+    let wworst = wa
+        .iter()
+        .flatten()
+        .zip(wb.iter().flatten())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    eprintln!("fused vs engine over 3 s: torque {worst:.2e} N·m, weights {wworst:.2e}");
+    assert!(worst < 1e-9 && wworst < 1e-9, "{worst} {wworst}");
+    assert!(a.log.network.iter().any(|v| v.abs() > 1e-3), "the networks learnt something");
+    // The networks read back equal the weights; switching carries them over.
+    let params: Vec<Vec<f64>> = fused.networks().iter().map(|n| n.params().to_vec()).collect();
+    assert_eq!(params, wa);
+    fused.set_fused(false);
+    assert_eq!(fused.weights(), wa);
+    fused.set_fused(true);
+    assert_eq!(fused.weights(), wa);
+    // Learning off changes nothing on the plans either.
+    fused.freeze(true);
+    simulate(&mut tsuji_plant(), &mut fused, &mut seq.clone(), &cfg).unwrap();
+    assert_eq!(fused.weights(), wa);
+    // The guard trips on the plans too and restores finite weights.
+    let mut wild = tsuji_fel_with(1e6, Architecture::Standard);
+    let r = simulate(&mut tsuji_plant(), &mut wild, &mut seq.clone(), &cfg).unwrap();
+    assert!(wild.status().diverged.is_some());
+    assert!(r.log.total.iter().all(|v| v.is_finite()));
+    assert!(wild.weights().iter().flatten().all(|v| v.is_finite()));
+    wild.reset_weights();
+    assert_eq!(wild.status().diverged, None);
 }
 
 #[test]

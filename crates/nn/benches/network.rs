@@ -3,7 +3,9 @@
 //! `cargo bench -p neuromotor-nn --bench network`
 //!
 //! - `online_update/newton_xu_5_13_20_1`: forward + backward + SGD update of the Newton–Xu
-//!   per-joint network (5 → 13 → 20 → 1, tanh, biases), one sample: the control-loop cost.
+//!   per-joint network (5 → 13 → 20 → 1, tanh, biases), one sample, on the general engine;
+//!   `online_update/fused_newton_xu_5_13_20_1` the same on its fused plan (what the
+//!   feedback-error learner runs).
 //! - `table1_iteration/*`: one full-batch delta-bar-delta iteration (nine samples) of Tsuji &
 //!   Ito's Table 1 networks.
 
@@ -56,6 +58,13 @@ fn bench(c: &mut Criterion) {
             net.backward(&mut ws, &[y[0] - 0.5], &mut grad).unwrap();
             let (p, m) = net.params_and_mask();
             opt.step(p, &grad, m);
+        })
+    });
+    let mut plan = DensePlan::compile(&newton_xu()).unwrap();
+    c.bench_function("online_update/fused_newton_xu_5_13_20_1", |b| {
+        b.iter(|| {
+            plan.forward(black_box(&x), &mut y).unwrap();
+            plan.backward_sgd(&[y[0] - 0.5], &[1e-4, 1e-4, 1e-4]).unwrap()
         })
     });
     let mut xs = vec![];

@@ -1,8 +1,11 @@
 //! Times one on-line update (forward + backward + SGD step, one sample) of the Newton–Xu
 //! per-joint network 5 → 13 → 20 → 1 (tanh hidden layers, biases, linear output), the protocol
-//! of `bench/pytorch/online_update.py`: mean over `N` updates, minimum over repetitions. Prints
-//! JSON with the time, the update's floating-point operation count, and this core's measured
-//! scalar throughput, so the time can be set against the arithmetic it does.
+//! of `bench/pytorch/online_update.py`: mean over `N` updates, minimum over repetitions, three
+//! ways side by side — the fused plan ([`DensePlan`], what the feedback-error learner runs; the
+//! `update_ns` reported), the general engine (`engine_ns`) and the plain hand-written loop of
+//! `bench/floor/plain_update.rs` (`plain_ns`, the floor to beat). Prints JSON with the times,
+//! the update's floating-point operation count, and this core's measured scalar throughput,
+//! so the time can be set against the arithmetic it does.
 //!
 //! `cargo run --release -p neuromotor-nn --example time_online -- [UPDATES] [REPS]`
 
@@ -10,6 +13,10 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use neuromotor_nn::*;
+
+#[path = "../../../bench/floor/plain_update.rs"]
+#[allow(missing_docs, unreachable_pub)]
+mod plain;
 
 fn network() -> Network {
     let mut b = NetworkBuilder::new(5);
@@ -66,7 +73,10 @@ fn main() {
         })
         .collect();
     let mut y = [0.0];
-    let mut best = f64::INFINITY;
+    let mut plan = DensePlan::compile(&net).expect("a dense chain");
+    let mut floor = plain::Plain::from_params(net.params());
+    let (mut engine_ns, mut best, mut plain_ns) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let lr = 1e-4;
     for _ in 0..reps {
         let t = Instant::now();
         for x in &xs {
@@ -76,7 +86,18 @@ fn main() {
             let (p, m) = net.params_and_mask();
             opt.step(p, &grad, m);
         }
+        engine_ns = engine_ns.min(t.elapsed().as_secs_f64() * 1e9 / updates as f64);
+        let t = Instant::now();
+        for x in &xs {
+            plan.forward(black_box(x), &mut y).expect("sizes match");
+            plan.backward_sgd(&[y[0] - 0.5 * x[0]], &[lr, lr, lr]).expect("sizes match");
+        }
         best = best.min(t.elapsed().as_secs_f64() * 1e9 / updates as f64);
+        let t = Instant::now();
+        for x in &xs {
+            y[0] = floor.update(black_box(x), 0.5 * x[0], lr);
+        }
+        plain_ns = plain_ns.min(t.elapsed().as_secs_f64() * 1e9 / updates as f64);
     }
     // Multiply-adds: 5·13 + 13·20 + 20·1 weights plus 34 biases = 379 parameters.
     // Forward 2 flop per weight; backward 2 for the weight gradient and 2 for the input
@@ -92,7 +113,8 @@ fn main() {
     let peak = scalar_throughput();
     let ideal_ns = flops / peak * 1e9;
     println!(
-        "{{\"lib\":\"neuromotor\",\"update_ns\":{best:.1},\"flops\":{flops},\"scalar_flops_per_s\":{peak:.4e},\"ideal_ns\":{ideal_ns:.1},\"ratio_to_ideal\":{:.2},\"output\":{}}}",
+        "{{\"lib\":\"neuromotor\",\"update_ns\":{best:.1},\"engine_ns\":{engine_ns:.1},\"plain_ns\":{plain_ns:.1},\"simd\":{},\"flops\":{flops},\"scalar_flops_per_s\":{peak:.4e},\"ideal_ns\":{ideal_ns:.1},\"ratio_to_ideal\":{:.2},\"output\":{}}}",
+        plan.uses_simd(),
         best / ideal_ns,
         y[0]
     );

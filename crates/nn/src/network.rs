@@ -717,6 +717,11 @@ impl Network {
         (0..self.params.len()).filter(|&i| !self.trainable[i] && self.spec_trainable[i]).collect()
     }
 
+    /// Whether no parameter is frozen, by the spec or by [`Network::set_trainable`].
+    pub(crate) fn fully_trainable(&self) -> bool {
+        self.trainable.iter().all(|&t| t)
+    }
+
     /// Parameters and the trainable mask at once (for an optimizer step).
     pub fn params_and_mask(&mut self) -> (&mut [f64], &[bool]) {
         (&mut self.params, &self.trainable)

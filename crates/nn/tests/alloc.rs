@@ -79,3 +79,26 @@ fn passes_over_blocks_of_rows_allocate_only_the_kernels_packing_buffers() {
     assert!(counts.iter().all(|&c| c <= 2 * 9), "{counts:?}");
     assert!(counts[0] == counts[1] && counts[1] == counts[2], "{counts:?}");
 }
+
+#[test]
+fn the_fused_plan_allocates_nothing() {
+    let mut b = NetworkBuilder::new(5);
+    let h1 = b.dense(&[Source::AllInputs], 13, Activation::Tanh);
+    b.with_bias(h1);
+    let h2 = b.dense(&[Source::Node(h1)], 20, Activation::Tanh);
+    b.with_bias(h2);
+    let o = b.dense(&[Source::Node(h2)], 1, Activation::Linear);
+    b.with_bias(o);
+    b.output(Source::Node(o));
+    let net = Network::new(&b.build(), Init::Xavier, 1).unwrap();
+    let mut plan = DensePlan::compile(&net).unwrap();
+    let mut y = [0.0];
+    let count = neuromotor_testkit::allocations(|| {
+        for k in 0..1000 {
+            let x = [0.1 * k as f64 % 1.0, 0.2, -0.3, 0.4, 0.5];
+            plan.forward(&x, &mut y).unwrap();
+            assert!(plan.backward_sgd(&[y[0] - 0.3], &[1e-3, 1e-3, 1e-3]).unwrap());
+        }
+    });
+    assert_eq!(count, 0, "{count} allocations in 1000 fused updates");
+}

@@ -416,18 +416,18 @@ impl Session {
     pub fn check(&self, input: &Input) -> Result<()> {
         input.validate(self.arm.reach)?;
         if let Input::Weights { weights } = input {
-            let nets = self.fel.networks();
-            if weights.len() != nets.len() {
+            let counts = self.fel.weight_counts();
+            if weights.len() != counts.len() {
                 return Err(config(
                     "weights",
-                    format!("{} networks for {} joints", weights.len(), nets.len()),
+                    format!("{} networks for {} joints", weights.len(), counts.len()),
                 ));
             }
-            for (j, (w, n)) in weights.iter().zip(nets).enumerate() {
-                if w.len() != n.params().len() {
+            for (j, (w, n)) in weights.iter().zip(&counts).enumerate() {
+                if w.len() != *n {
                     return Err(config(
                         format!("weights[{j}]"),
-                        format!("{} weights where the network has {}", w.len(), n.params().len()),
+                        format!("{} weights where the network has {n}", w.len()),
                     ));
                 }
             }

@@ -1,0 +1,711 @@
+//! A fused plan for the commonest graph of the control loop: a plain chain of dense layers
+//! (inputs → dense → … → dense → outputs, each layer fed by the one before, tanh / sigmoid /
+//! linear, biases optional, every parameter trainable), run as one forward pass and one
+//! backward-and-SGD pass with the weights stored input-major and padded to four lanes, so that
+//! each layer is a sequence of 4-wide multiply-adds across its units.
+//!
+//! Two builds of the same kernels: one for AVX2 + FMA, chosen at run time when the processor
+//! has them, and one for the baseline target (no FMA); both give the engine's results up to
+//! rounding (tested). The tanh of the lanes is [`tanh4`]: branch-free, within 4 ulp of libm.
+//!
+//! The plan keeps its own copy of the parameters (in its layout): [`DensePlan::load`] takes
+//! them from a [`Network`], [`DensePlan::store`] writes them back.
+
+use crate::error::{NnError, Result};
+use crate::function::Activation;
+use crate::network::{Affine, Network, Op};
+
+const LANES: usize = 4;
+
+fn pad(n: usize) -> usize {
+    n.div_ceil(LANES) * LANES
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Layer {
+    n_in: usize,
+    n_out: usize,
+    /// `n_out` rounded up to a multiple of [`LANES`].
+    stride: usize,
+    act: Activation,
+    bias: bool,
+    /// Input-major weights `W[i * stride + u]` start here in `w`.
+    w: usize,
+    /// Biases (`stride` of them) start here in `b`.
+    b: usize,
+    /// Offset of this layer's activations in `act` (and of its deltas in `delta`).
+    a: usize,
+    /// The network's parameter offset of this layer (row-major `units × (inputs + bias)`).
+    p: usize,
+}
+
+/// A dense chain compiled to fused passes (see the module docs).
+#[derive(Debug, Clone)]
+pub struct DensePlan {
+    layers: Vec<Layer>,
+    w: Vec<f64>,
+    b: Vec<f64>,
+    /// Inputs (padded) then each layer's outputs (padded).
+    act: Vec<f64>,
+    delta: Vec<f64>,
+    n_inputs: usize,
+    n_params: usize,
+    simd: bool,
+}
+
+impl DensePlan {
+    /// The plan of `net`, or `None` when its graph is not a plain dense chain with every
+    /// parameter trainable (then use the engine's passes).
+    pub fn compile(net: &Network) -> Option<DensePlan> {
+        let mut layers = Vec::new();
+        let (mut prev, mut prev_len) = (0usize, net.n_inputs);
+        let (mut wl, mut bl) = (0, 0);
+        let mut a = pad(net.n_inputs);
+        for op in &net.ops {
+            let Op::Affine { kind: Affine::Dense(act), inputs, units, bias, w, out, .. } = op
+            else {
+                return None;
+            };
+            if inputs.len() != prev_len || inputs.iter().enumerate().any(|(k, &i)| i != prev + k) {
+                return None;
+            }
+            let stride = pad(*units);
+            layers.push(Layer {
+                n_in: inputs.len(),
+                n_out: *units,
+                stride,
+                act: *act,
+                bias: *bias,
+                w: wl,
+                b: bl,
+                a,
+                p: *w,
+            });
+            wl += inputs.len() * stride;
+            bl += stride;
+            a += stride;
+            prev = *out;
+            prev_len = *units;
+        }
+        let last = layers.last()?;
+        let out_start = match net.ops.last() {
+            Some(Op::Affine { out, .. }) => *out,
+            _ => return None,
+        };
+        if net.outputs.len() != last.n_out
+            || net.outputs.iter().enumerate().any(|(k, &i)| i != out_start + k)
+            || !net.fully_trainable()
+        {
+            return None;
+        }
+        let mut plan = DensePlan {
+            layers,
+            w: vec![0.0; wl],
+            b: vec![0.0; bl],
+            act: vec![0.0; a],
+            delta: vec![0.0; a],
+            n_inputs: net.n_inputs,
+            n_params: net.params().len(),
+            simd: simd_available(),
+        };
+        plan.load(net).ok()?;
+        Some(plan)
+    }
+
+    /// Forces the baseline (non-AVX) kernels, or lets the plan pick at run time again (for
+    /// tests comparing the two).
+    pub fn set_baseline(&mut self, baseline: bool) {
+        self.simd = !baseline && simd_available();
+    }
+
+    /// Whether the AVX2 + FMA kernels run.
+    pub fn uses_simd(&self) -> bool {
+        self.simd
+    }
+
+    /// Inputs.
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// Outputs.
+    pub fn n_outputs(&self) -> usize {
+        self.layers.last().map_or(0, |l| l.n_out)
+    }
+
+    /// Layers (dense nodes), first to last.
+    pub fn n_layers(&self) -> usize {
+        self.layers.len()
+    }
+
+    /// Takes the parameters of `net` (the network this plan was compiled from, or one of the
+    /// same shape).
+    ///
+    /// # Errors
+    /// A parameter vector of another length.
+    pub fn load(&mut self, net: &Network) -> Result<()> {
+        self.load_params(net.params())
+    }
+
+    /// Takes parameters in the network's layout.
+    ///
+    /// # Errors
+    /// A vector of another length.
+    pub fn load_params(&mut self, p: &[f64]) -> Result<()> {
+        if p.len() != self.n_params {
+            return Err(NnError::Dimension {
+                what: "plan parameters",
+                expected: self.n_params,
+                got: p.len(),
+            });
+        }
+        self.w.iter_mut().for_each(|v| *v = 0.0);
+        self.b.iter_mut().for_each(|v| *v = 0.0);
+        for l in &self.layers {
+            let row = l.n_in + l.bias as usize;
+            for u in 0..l.n_out {
+                for i in 0..l.n_in {
+                    self.w[l.w + i * l.stride + u] = p[l.p + u * row + i];
+                }
+                if l.bias {
+                    self.b[l.b + u] = p[l.p + u * row + l.n_in];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the parameters back in the network's layout.
+    ///
+    /// # Errors
+    /// A vector of another length.
+    pub fn store_params(&self, p: &mut [f64]) -> Result<()> {
+        if p.len() != self.n_params {
+            return Err(NnError::Dimension {
+                what: "plan parameters",
+                expected: self.n_params,
+                got: p.len(),
+            });
+        }
+        for l in &self.layers {
+            let row = l.n_in + l.bias as usize;
+            for u in 0..l.n_out {
+                for i in 0..l.n_in {
+                    p[l.p + u * row + i] = self.w[l.w + i * l.stride + u];
+                }
+                if l.bias {
+                    p[l.p + u * row + l.n_in] = self.b[l.b + u];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the parameters back into `net`.
+    ///
+    /// # Errors
+    /// A network of another size.
+    pub fn store(&self, net: &mut Network) -> Result<()> {
+        self.store_params(net.params_mut())
+    }
+
+    /// Forward pass: the outputs into `y`.
+    ///
+    /// # Errors
+    /// Wrong input or output length.
+    pub fn forward(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        if x.len() != self.n_inputs {
+            return Err(NnError::Dimension {
+                what: "network input",
+                expected: self.n_inputs,
+                got: x.len(),
+            });
+        }
+        if y.len() != self.n_outputs() {
+            return Err(NnError::Dimension {
+                what: "network output",
+                expected: self.n_outputs(),
+                got: y.len(),
+            });
+        }
+        self.act[..self.n_inputs].copy_from_slice(x);
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is only true when AVX2 and FMA were detected at run time.
+            unsafe { forward_avx2(&self.layers, &self.w, &self.b, &mut self.act) };
+            let l = self.layers[self.layers.len() - 1];
+            y.copy_from_slice(&self.act[l.a..l.a + l.n_out]);
+            return Ok(());
+        }
+        forward_kernel::<false>(&self.layers, &self.w, &self.b, &mut self.act);
+        let l = self.layers[self.layers.len() - 1];
+        y.copy_from_slice(&self.act[l.a..l.a + l.n_out]);
+        Ok(())
+    }
+
+    /// After [`DensePlan::forward`]: backpropagates `dy = ∂L/∂y` and takes one SGD step,
+    /// `θ ← θ − rate[l] ∂L/∂θ` with `rate[l]` the step of layer `l` (first to last).
+    /// Returns whether every updated parameter is finite.
+    ///
+    /// # Errors
+    /// Wrong lengths of `dy` or `rate`.
+    pub fn backward_sgd(&mut self, dy: &[f64], rate: &[f64]) -> Result<bool> {
+        if dy.len() != self.n_outputs() {
+            return Err(NnError::Dimension {
+                what: "output gradient",
+                expected: self.n_outputs(),
+                got: dy.len(),
+            });
+        }
+        if rate.len() != self.layers.len() {
+            return Err(NnError::Dimension {
+                what: "layer rates",
+                expected: self.layers.len(),
+                got: rate.len(),
+            });
+        }
+        let l = self.layers[self.layers.len() - 1];
+        self.delta[l.a..l.a + l.stride].iter_mut().for_each(|d| *d = 0.0);
+        self.delta[l.a..l.a + l.n_out].copy_from_slice(dy);
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: as in `forward`.
+            return Ok(unsafe {
+                backward_avx2(
+                    &self.layers,
+                    &mut self.w,
+                    &mut self.b,
+                    &self.act,
+                    &mut self.delta,
+                    rate,
+                )
+            });
+        }
+        Ok(backward_kernel::<false>(
+            &self.layers,
+            &mut self.w,
+            &mut self.b,
+            &self.act,
+            &mut self.delta,
+            rate,
+        ))
+    }
+}
+
+fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn forward_avx2(layers: &[Layer], w: &[f64], b: &[f64], act: &mut [f64]) {
+    forward_kernel::<true>(layers, w, b, act)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn backward_avx2(
+    layers: &[Layer],
+    w: &mut [f64],
+    b: &mut [f64],
+    act: &[f64],
+    delta: &mut [f64],
+    rate: &[f64],
+) -> bool {
+    backward_kernel::<true>(layers, w, b, act, delta, rate)
+}
+
+#[inline(always)]
+fn fma<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if F {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// Calls `$f::<F, C>($args)` with `C` the layer's chunk count as a constant (1 to 8, layers of
+/// up to 32 units: accumulators in registers, loops unrolled), or `$f::<F, 0>` — the same code
+/// with the count read at run time — for wider layers.
+macro_rules! by_chunks {
+    ($chunks:expr, $f:ident, $($args:expr),*) => {
+        match $chunks {
+            1 => $f::<F, 1>($($args),*),
+            2 => $f::<F, 2>($($args),*),
+            3 => $f::<F, 3>($($args),*),
+            4 => $f::<F, 4>($($args),*),
+            5 => $f::<F, 5>($($args),*),
+            6 => $f::<F, 6>($($args),*),
+            7 => $f::<F, 7>($($args),*),
+            8 => $f::<F, 8>($($args),*),
+            _ => $f::<F, 0>($($args),*),
+        }
+    };
+}
+
+/// The most chunks a layer keeps in registers.
+const MAX_CHUNKS: usize = 8;
+
+#[inline(always)]
+fn forward_kernel<const F: bool>(layers: &[Layer], w: &[f64], b: &[f64], act: &mut [f64]) {
+    let mut x0 = 0usize;
+    for l in layers {
+        let (lo, hi) = act.split_at_mut(l.a);
+        let x = &lo[x0..x0 + l.n_in];
+        let z = &mut hi[..l.stride];
+        let wl = &w[l.w..l.w + l.n_in * l.stride];
+        let bl = &b[l.b..l.b + l.stride];
+        by_chunks!(l.stride / LANES, layer_forward, l, x, wl, bl, z);
+        // Padded units stay exactly zero.
+        z[l.n_out..].iter_mut().for_each(|v| *v = 0.0);
+        x0 = l.a;
+    }
+}
+
+#[inline(always)]
+fn activate<const F: bool>(act: Activation, v: [f64; LANES]) -> [f64; LANES] {
+    match act {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the kernels run with F = true only inside the AVX2 + FMA entry points,
+        // called only when those features were detected.
+        Activation::Tanh if F => unsafe { tanh4_avx2(v) },
+        Activation::Tanh => tanh4::<F>(v),
+        Activation::Sigmoid => v.map(|u| 1.0 / (1.0 + (-u).exp())),
+        Activation::Linear => v,
+    }
+}
+
+/// One layer's forward pass over `C` chunks of four units (`C = 0`: as many as `z` holds,
+/// in groups of [`MAX_CHUNKS`]).
+#[inline(always)]
+fn layer_forward<const F: bool, const C: usize>(
+    l: &Layer,
+    x: &[f64],
+    w: &[f64],
+    b: &[f64],
+    z: &mut [f64],
+) {
+    let total = if C == 0 { l.stride / LANES } else { C };
+    let group = if C == 0 { MAX_CHUNKS } else { C };
+    let mut c0 = 0;
+    while c0 < total {
+        let n = group.min(total - c0);
+        let mut acc = [[0.0; LANES]; MAX_CHUNKS];
+        if l.bias {
+            for c in 0..n {
+                acc[c].copy_from_slice(&b[(c0 + c) * LANES..(c0 + c + 1) * LANES]);
+            }
+        }
+        for (&xi, row) in x.iter().zip(w.chunks_exact(l.stride)) {
+            for c in 0..n {
+                let wc: &[f64; LANES] =
+                    row[(c0 + c) * LANES..(c0 + c + 1) * LANES].try_into().unwrap();
+                for k in 0..LANES {
+                    acc[c][k] = fma::<F>(xi, wc[k], acc[c][k]);
+                }
+            }
+        }
+        for c in 0..n {
+            let out = activate::<F>(l.act, acc[c]);
+            z[(c0 + c) * LANES..(c0 + c + 1) * LANES].copy_from_slice(&out);
+        }
+        c0 += n;
+    }
+}
+
+#[inline(always)]
+fn backward_kernel<const F: bool>(
+    layers: &[Layer],
+    w: &mut [f64],
+    b: &mut [f64],
+    act: &[f64],
+    delta: &mut [f64],
+    rate: &[f64],
+) -> bool {
+    // v − v is 0 for a finite v and NaN otherwise: summed, it flags any non-finite parameter
+    // without a branch in the loops.
+    let mut check = [0.0; LANES];
+    for li in (0..layers.len()).rev() {
+        let l = layers[li];
+        // δ = g ⊙ f'(z), with g (this layer's output gradient) already in `delta`.
+        {
+            let y = &act[l.a..l.a + l.stride];
+            let d = &mut delta[l.a..l.a + l.stride];
+            match l.act {
+                Activation::Tanh => {
+                    for (dk, &yk) in d.iter_mut().zip(y) {
+                        *dk *= 1.0 - yk * yk;
+                    }
+                }
+                Activation::Sigmoid => {
+                    for (dk, &yk) in d.iter_mut().zip(y) {
+                        *dk *= yk * (1.0 - yk);
+                    }
+                }
+                Activation::Linear => {}
+            }
+            d[l.n_out..].iter_mut().for_each(|v| *v = 0.0);
+        }
+        let x0 = if li == 0 { 0 } else { layers[li - 1].a };
+        let wl = &mut w[l.w..l.w + l.n_in * l.stride];
+        let (lo, hi) = delta.split_at_mut(l.a);
+        let d = &hi[..l.stride];
+        let g_in = if li > 0 { Some(&mut lo[x0..x0 + l.n_in]) } else { None };
+        let x = &act[x0..x0 + l.n_in];
+        let bl = &mut b[l.b..l.b + l.stride];
+        by_chunks!(l.stride / LANES, layer_backward, &l, x, d, wl, bl, g_in, rate[li], &mut check);
+    }
+    check.iter().all(|c| *c == 0.0)
+}
+
+/// One layer's backward pass and step over `C` chunks (`C = 0` as in [`layer_forward`]):
+/// the input gradient `g_in[i] = Σ_u W[i][u] δ[u]` with the weights before the step, then
+/// `W[i][u] −= r x[i] δ[u]`, `b[u] −= r δ[u]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn layer_backward<const F: bool, const C: usize>(
+    l: &Layer,
+    x: &[f64],
+    d: &[f64],
+    w: &mut [f64],
+    b: &mut [f64],
+    g_in: Option<&mut [f64]>,
+    r: f64,
+    check: &mut [f64; LANES],
+) {
+    let total = if C == 0 { l.stride / LANES } else { C };
+    let mut dc = [[0.0; LANES]; MAX_CHUNKS];
+    let mut g = g_in;
+    if let Some(g) = g.as_deref_mut() {
+        g.iter_mut().for_each(|v| *v = 0.0);
+    }
+    let group = if C == 0 { MAX_CHUNKS } else { C };
+    let mut c0 = 0;
+    while c0 < total {
+        let n = group.min(total - c0);
+        for c in 0..n {
+            dc[c].copy_from_slice(&d[(c0 + c) * LANES..(c0 + c + 1) * LANES]);
+        }
+        for (i, (&xi, row)) in x.iter().zip(w.chunks_exact_mut(l.stride)).enumerate() {
+            let s = -r * xi;
+            // Products per chunk, independent, then summed as a tree: no long chain.
+            let mut prod = [[0.0; LANES]; MAX_CHUNKS];
+            for c in 0..n {
+                let wc: &mut [f64; LANES] =
+                    (&mut row[(c0 + c) * LANES..(c0 + c + 1) * LANES]).try_into().unwrap();
+                for k in 0..LANES {
+                    prod[c][k] = wc[k] * dc[c][k];
+                    let v = fma::<F>(s, dc[c][k], wc[k]);
+                    wc[k] = v;
+                    #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                    {
+                        check[k] += v - v;
+                    }
+                }
+            }
+            if let Some(g) = g.as_deref_mut() {
+                let mut width = n;
+                while width > 1 {
+                    let half = width.div_ceil(2);
+                    for c in 0..width / 2 {
+                        for k in 0..LANES {
+                            prod[c][k] += prod[c + half][k];
+                        }
+                    }
+                    width = half;
+                }
+                let p = prod[0];
+                g[i] += (p[0] + p[1]) + (p[2] + p[3]);
+            }
+        }
+        if l.bias {
+            for c in 0..n {
+                let bc: &mut [f64; LANES] =
+                    (&mut b[(c0 + c) * LANES..(c0 + c + 1) * LANES]).try_into().unwrap();
+                for k in 0..LANES {
+                    let v = fma::<F>(-r, dc[c][k], bc[k]);
+                    bc[k] = v;
+                    #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                    {
+                        check[k] += v - v;
+                    }
+                }
+            }
+        }
+        c0 += n;
+    }
+}
+
+/// `tanh` of four lanes at once, branch-free (so the lanes vectorise): Cephes' rational form
+/// for |x| ≤ 0.625, `1 − 2 / (e^{2|x|} + 1)` above with `e^y` by range reduction to
+/// |r| ≤ ln 2 / 2 and a degree-12 Taylor polynomial, one division serving both forms, |x| clamped at 22 (tanh = 1 in f64).
+/// Within 4 ulp of libm's `tanh` (tested); `F` chooses fused multiply-adds.
+#[inline(always)]
+pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
+    let mut out = [0.0; LANES];
+    for k in 0..LANES {
+        let xk = x[k];
+        let a = xk.abs().min(22.0);
+        // Small |x|: x + x s P(s)/Q(s), s = x².
+        let s = xk * xk;
+        let p = fma::<F>(
+            fma::<F>(-9.643_991_794_250_523e-1, s, -9.928_772_310_019_186e1),
+            s,
+            -1.614_687_684_417_084_5e3,
+        );
+        let q = fma::<F>(
+            fma::<F>(s + 1.128_116_784_916_329_3e2, s, 2.235_488_390_601_004_5e3),
+            s,
+            4.844_063_053_251_255e3,
+        );
+        // Large |x|: e^{2a} = 2^n e^r.
+        let y = 2.0 * a;
+        const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 × 2^52: rounds to an integer
+        let t = fma::<F>(y, std::f64::consts::LOG2_E, MAGIC);
+        let n = t - MAGIC;
+        let r = fma::<F>(n, -6.931_471_803_691_238e-1, y);
+        let r = fma::<F>(n, -1.908_214_929_270_587_7e-10, r);
+        let mut e = 1.0 / 479_001_600.0;
+        for c in [
+            1.0 / 39_916_800.0,
+            1.0 / 3_628_800.0,
+            1.0 / 362_880.0,
+            1.0 / 40_320.0,
+            1.0 / 5_040.0,
+            1.0 / 720.0,
+            1.0 / 120.0,
+            1.0 / 24.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+        ] {
+            e = fma::<F>(e, r, c);
+        }
+        let bits = (t.to_bits().wrapping_sub(MAGIC.to_bits())).wrapping_add(1023) << 52;
+        // One division for both forms: P/Q below 0.625, 2/(e^{2a} + 1) above.
+        let large = a > 0.625;
+        let num = if large { 2.0 } else { p };
+        let den = if large { fma::<F>(e, f64::from_bits(bits), 1.0) } else { q };
+        let ratio = num / den;
+        let small = fma::<F>(xk * s, ratio, xk);
+        let big = (1.0 - ratio).copysign(xk);
+        out[k] = if large { big } else { small.copysign(xk) };
+    }
+    out
+}
+
+/// [`tanh4`] with AVX2 + FMA intrinsics: the same operations in the same order as
+/// `tanh4::<true>`, so the same bits (tested).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn tanh4_avx2(x: [f64; LANES]) -> [f64; LANES] {
+    use std::arch::x86_64::*;
+    let c = |v: f64| _mm256_set1_pd(v);
+    let xv = _mm256_loadu_pd(x.as_ptr());
+    let sign = c(-0.0);
+    let a = _mm256_min_pd(_mm256_andnot_pd(sign, xv), c(22.0));
+    let s = _mm256_mul_pd(xv, xv);
+    let p = _mm256_fmadd_pd(
+        _mm256_fmadd_pd(c(-9.643_991_794_250_523e-1), s, c(-9.928_772_310_019_186e1)),
+        s,
+        c(-1.614_687_684_417_084_5e3),
+    );
+    let q = _mm256_fmadd_pd(
+        _mm256_fmadd_pd(
+            _mm256_add_pd(s, c(1.128_116_784_916_329_3e2)),
+            s,
+            c(2.235_488_390_601_004_5e3),
+        ),
+        s,
+        c(4.844_063_053_251_255e3),
+    );
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let y = _mm256_mul_pd(c(2.0), a);
+    let t = _mm256_fmadd_pd(y, c(std::f64::consts::LOG2_E), c(MAGIC));
+    let n = _mm256_sub_pd(t, c(MAGIC));
+    let r = _mm256_fmadd_pd(n, c(-6.931_471_803_691_238e-1), y);
+    let r = _mm256_fmadd_pd(n, c(-1.908_214_929_270_587_7e-10), r);
+    let mut e = c(1.0 / 479_001_600.0);
+    for k in [
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        e = _mm256_fmadd_pd(e, r, c(k));
+    }
+    let bits = _mm256_slli_epi64::<52>(_mm256_add_epi64(
+        _mm256_sub_epi64(_mm256_castpd_si256(t), _mm256_set1_epi64x(MAGIC.to_bits() as i64)),
+        _mm256_set1_epi64x(1023),
+    ));
+    let large = _mm256_cmp_pd::<_CMP_GT_OQ>(a, c(0.625));
+    let num = _mm256_blendv_pd(p, c(2.0), large);
+    let den = _mm256_blendv_pd(q, _mm256_fmadd_pd(e, _mm256_castsi256_pd(bits), c(1.0)), large);
+    let ratio = _mm256_div_pd(num, den);
+    let small = _mm256_fmadd_pd(_mm256_mul_pd(xv, s), ratio, xv);
+    let big = _mm256_sub_pd(c(1.0), ratio);
+    let res = _mm256_blendv_pd(small, big, large);
+    let out = _mm256_or_pd(_mm256_andnot_pd(sign, res), _mm256_and_pd(sign, xv));
+    let mut o = [0.0; LANES];
+    _mm256_storeu_pd(o.as_mut_ptr(), out);
+    o
+}
+
+/// [`tanh4`] on the baseline target (no FMA): the lanes' tanh, within 4 ulp of libm.
+pub fn tanh_lanes(x: [f64; LANES]) -> [f64; LANES] {
+    tanh4::<false>(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> u64 {
+        (a.to_bits() as i64).wrapping_sub(b.to_bits() as i64).unsigned_abs()
+    }
+
+    #[test]
+    fn lane_tanh_is_within_four_ulp_of_libm() {
+        let mut worst = [0u64; 2];
+        for i in 0..=200_000 {
+            let x = -30.0 + 60.0 * i as f64 / 200_000.0;
+            let xs = [x, x * 1e-3, -x * 0.37, x * 1e-9];
+            let plain = tanh4::<false>(xs);
+            let fused = tanh4::<true>(xs);
+            for k in 0..4 {
+                worst[0] = worst[0].max(ulps(plain[k], xs[k].tanh()));
+                worst[1] = worst[1].max(ulps(fused[k], xs[k].tanh()));
+            }
+        }
+        assert!(worst[0] <= 4 && worst[1] <= 4, "worst ulps (plain, fma): {worst:?}");
+        assert_eq!(tanh_lanes([0.0, -0.0, 40.0, -40.0]), [0.0, -0.0, 1.0, -1.0]);
+        #[cfg(target_arch = "x86_64")]
+        if simd_available() {
+            for i in 0..=20_000 {
+                let x = -30.0 + 60.0 * i as f64 / 20_000.0;
+                let xs = [x, x * 1e-3, -x * 0.37, x * 1e-9];
+                // SAFETY: AVX2 and FMA were detected.
+                let v = unsafe { tanh4_avx2(xs) };
+                let g = tanh4::<true>(xs);
+                assert_eq!(v.map(f64::to_bits), g.map(f64::to_bits), "{xs:?}");
+            }
+        }
+    }
+}
