@@ -73,8 +73,10 @@ def main():
     for c in crit:
         if c["id"].startswith("loop_tick/"):
             r = 0.04 / c["median_s"]
+            note = ("plant ImexEuler at 20 ms: 4.6e-3 rad from fine RK4 over a 10 s move" if "imex" in c["id"]
+                    else "plant RK4 at 1 ms (the report's)")
             peers.append({"work": f"whole loop tick ({c['id']}, criterion)", "ours_s": c["median_s"], "peer": "real time (40 ms tick)",
-                          "peer_s": 0.04, "ratio": r, "ratio_is": "peer / ours", "goal": "≥ 10000", "met": r >= 10000, "note": ""})
+                          "peer_s": 0.04, "ratio": r, "ratio_is": "peer / ours", "goal": "≥ 10000", "met": r >= 10000, "note": note})
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     machine = {
         "cpu": cpu(),

@@ -4,13 +4,16 @@
 //!
 //! - `fel_step/sm2_3_networks`: PID + three Newton–Xu networks (forward, backward, update).
 //! - `loop_tick/sm2_flexible_40ms`: that plus the flexible plant over one 25 Hz tick (40 RK4
-//!   substeps) and the sensor chain.
+//!   substeps) and the sensor chain; `…_imex_20ms` the same with the plant's `ImexEuler` at
+//!   20 ms (two steps a tick; 4.6 × 10⁻³ rad from fine RK4 over a 10 s move).
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use neuromotor_control::*;
-use neuromotor_robot::{models, FlexibleArm, Plant, PlantConfig, SensorConfig, Sensors};
+use neuromotor_robot::{
+    models, FlexibleArm, Integrator, Plant, PlantConfig, SensorConfig, Sensors,
+};
 
 fn fel() -> Fel {
     let pid = Pid::new(PidGains {
@@ -54,29 +57,41 @@ fn bench(c: &mut Criterion) {
         })
     });
     let m = models::sm2();
-    let mut plant = FlexibleArm::new(
-        m.chain.clone(),
-        PlantConfig { gravity: m.gravity, max_step: 1e-3, ..PlantConfig::default() },
-    )
-    .unwrap();
-    let mut sensors =
-        Sensors::new(SensorConfig { lowpass_cutoff_hz: Some(4.0), ..SensorConfig::default() }, 3)
-            .unwrap();
-    let (mut qm, mut qdm) = ([0.0; 3], [0.0; 3]);
-    c.bench_function("loop_tick/sm2_flexible_40ms", |b| {
-        b.iter(|| {
-            plant.reset(&q, &qd).unwrap();
-            sensors.measure(plant.q(), plant.qd(), 0.04, &mut qm, &mut qdm);
-            f.control(
-                &State { q: &qm, qd: &qdm },
-                &Reference { q: &qr, qd: &qdr, qdd: &qddr },
-                0.04,
-                &mut tau,
-            )
-            .unwrap();
-            plant.step(&tau, 0.04).unwrap();
-        })
-    });
+    for (name, integrator, step) in [
+        ("loop_tick/sm2_flexible_40ms", Integrator::Rk4, 1e-3),
+        ("loop_tick/sm2_flexible_40ms_imex_20ms", Integrator::ImexEuler, 2e-2),
+    ] {
+        let mut plant = FlexibleArm::new(
+            m.chain.clone(),
+            PlantConfig {
+                gravity: m.gravity,
+                max_step: step,
+                integrator,
+                ..PlantConfig::default()
+            },
+        )
+        .unwrap();
+        let mut sensors = Sensors::new(
+            SensorConfig { lowpass_cutoff_hz: Some(4.0), ..SensorConfig::default() },
+            3,
+        )
+        .unwrap();
+        let (mut qm, mut qdm) = ([0.0; 3], [0.0; 3]);
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                plant.reset(&q, &qd).unwrap();
+                sensors.measure(plant.q(), plant.qd(), 0.04, &mut qm, &mut qdm);
+                f.control(
+                    &State { q: &qm, qd: &qdm },
+                    &Reference { q: &qr, qd: &qdr, qdd: &qddr },
+                    0.04,
+                    &mut tau,
+                )
+                .unwrap();
+                plant.step(&tau, 0.04).unwrap();
+            })
+        });
+    }
 }
 
 criterion_group!(benches, bench);

@@ -56,7 +56,8 @@ pub use kinematics::{
 #[cfg(feature = "mujoco")]
 pub use plant::MujocoArm;
 pub use plant::{
-    friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig, Sensors,
+    friction_slope, friction_torque, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm,
+    SensorConfig, Sensors,
 };
 pub use regressor::{regressor, BaseParameters};
 pub use urdf::{

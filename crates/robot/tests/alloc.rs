@@ -38,6 +38,15 @@ fn dynamics_and_plant_steps_allocate_nothing() {
             )
             .unwrap()
         });
+        let mut imex = chain.joints().iter().all(|j| j.flexibility.is_some()).then(|| {
+            let cfg = PlantConfig {
+                gravity: m.gravity,
+                max_step: 2e-2,
+                integrator: Integrator::ImexEuler,
+                ..PlantConfig::default()
+            };
+            FlexibleArm::new(chain.clone(), cfg).unwrap()
+        });
         let mut sensors = Sensors::new(
             SensorConfig {
                 position_noise: 1e-3,
@@ -62,6 +71,9 @@ fn dynamics_and_plant_steps_allocate_nothing() {
                 frame_jacobian(chain, &mut ws, &q, &chain.links()[n - 1].name, &mut jac).unwrap();
                 rigid.step(&tau, 0.04).unwrap();
                 if let Some(f) = flexible.as_mut() {
+                    f.step(&[0.1; 3][..n], 0.04).unwrap();
+                }
+                if let Some(f) = imex.as_mut() {
                     f.step(&[0.1; 3][..n], 0.04).unwrap();
                 }
                 sensors.measure(rigid.q(), rigid.qd(), 0.04, &mut mq, &mut mqd);

@@ -167,3 +167,75 @@ fn flexible_plant_refuses_rigid_joints() {
     let err = FlexibleArm::new(m.chain, PlantConfig::default()).unwrap_err();
     assert!(err.to_string().contains("shoulder"), "{err}");
 }
+
+/// The SM² under a 25 Hz PD loop over 10 s (two moves and rests, torques held over each
+/// 40 ms tick): link positions after every tick.
+fn sm2_ten_seconds(integrator: Integrator, h: f64, smoothing: f64) -> Vec<[f64; 3]> {
+    let m = models::sm2();
+    let cfg = PlantConfig {
+        gravity: m.gravity,
+        max_step: h,
+        integrator,
+        friction_smoothing: smoothing,
+        ..PlantConfig::default()
+    };
+    let mut p = FlexibleArm::new(m.chain, cfg).unwrap();
+    let q0 = [0.0, -0.4, 0.9];
+    p.reset(&q0, &[0.0; 3]).unwrap();
+    let (kp, kd) = ([40.0, 40.0, 20.0], [15.0, 15.0, 6.0]);
+    let mut out = Vec::with_capacity(250);
+    for k in 0..250 {
+        let t = k as f64 * 0.04;
+        let s = |a: f64, b: f64| {
+            let u = ((t - a) / (b - a)).clamp(0.0, 1.0);
+            u - (2.0 * std::f64::consts::PI * u).sin() / (2.0 * std::f64::consts::PI)
+        };
+        let w = s(0.0, 3.0) - s(5.0, 8.0);
+        let g = [q0[0] + 0.8 * w, q0[1] + 0.5 * w, q0[2] - 0.6 * w];
+        let tau: Vec<f64> = (0..3).map(|i| kp[i] * (g[i] - p.q()[i]) - kd[i] * p.qd()[i]).collect();
+        if p.step(&tau, 0.04).is_err() {
+            out.push([f64::NAN; 3]);
+            continue;
+        }
+        out.push([p.q()[0], p.q()[1], p.q()[2]]);
+    }
+    out
+}
+
+fn max_gap(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| (0..3).map(move |i| (x[i] - y[i]).abs()))
+        .map(|d| if d.is_nan() { f64::INFINITY } else { d })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_imex_integrator_tracks_fine_rk4_at_coarse_steps_to_first_order() {
+    let reference = sm2_ten_seconds(Integrator::Rk4, 1e-4, 0.01);
+    let e2 = max_gap(&sm2_ten_seconds(Integrator::ImexEuler, 2e-3, 0.01), &reference);
+    let e20 = max_gap(&sm2_ten_seconds(Integrator::ImexEuler, 2e-2, 0.01), &reference);
+    let e40 = max_gap(&sm2_ten_seconds(Integrator::ImexEuler, 4e-2, 0.01), &reference);
+    eprintln!("ImexEuler over 10 s: {e2:.2e} rad at 2 ms, {e20:.2e} at 20 ms, {e40:.2e} at 40 ms");
+    // The stated bounds (docs of Integrator::ImexEuler) with a margin for rounding only.
+    assert!(e2 < 6e-4 && e20 < 6e-3 && e40 < 1.2e-2, "{e2} {e20} {e40}");
+    // First order: ten times the step, about ten times the error.
+    assert!((5.0..20.0).contains(&(e20 / e2)), "{}", e20 / e2);
+    // Explicit RK4 at the coarse step: the friction's stiffness ruins it.
+    let rk20 = max_gap(&sm2_ten_seconds(Integrator::Rk4, 2e-2, 0.01), &reference);
+    eprintln!("RK4 at 20 ms: {rk20:.2e} rad");
+    assert!(!(rk20 < 10.0 * e20), "RK4 at 20 ms: {rk20}");
+}
+
+#[test]
+fn the_imex_integrator_takes_discontinuous_coulomb_friction_and_the_rigid_plant_refuses_it() {
+    // ε = 0: the sign function itself; the bracketed solve still finds the motors' velocity.
+    let q = sm2_ten_seconds(Integrator::ImexEuler, 1e-2, 0.0);
+    assert!(q.iter().flatten().all(|v| v.is_finite()));
+    let smooth = sm2_ten_seconds(Integrator::ImexEuler, 1e-2, 0.01);
+    assert!(max_gap(&q, &smooth) < 0.05, "{}", max_gap(&q, &smooth));
+    let m = models::tsuji_ito();
+    let cfg = PlantConfig { integrator: Integrator::ImexEuler, ..PlantConfig::default() };
+    let e = RigidArm::new(m.chain, cfg).unwrap_err().to_string();
+    assert!(e.contains("integrator") && e.contains("flexible"), "{e}");
+}

@@ -20,3 +20,23 @@ pub fn friction_torque(f: &Friction, v: f64, smoothing: f64) -> f64 {
     };
     f.viscous * v + level * sign
 }
+
+/// `d friction_torque / dv` at `v` (for implicit integration); with `smoothing` 0 the
+/// derivative of the viscous part only.
+#[inline]
+pub fn friction_slope(f: &Friction, v: f64, smoothing: f64) -> f64 {
+    let (level, dlevel) = match f.stribeck {
+        Some(s) => {
+            let e = (-(v / s.velocity).powi(2)).exp();
+            let d = s.static_friction - f.coulomb;
+            (f.coulomb + d * e, d * e * (-2.0 * v / (s.velocity * s.velocity)))
+        }
+        None => (f.coulomb, 0.0),
+    };
+    if smoothing > 0.0 {
+        let t = (v / smoothing).tanh();
+        f.viscous + dlevel * t + level * (1.0 - t * t) / smoothing
+    } else {
+        f.viscous + dlevel * v.signum()
+    }
+}

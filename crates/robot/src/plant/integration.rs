@@ -42,7 +42,9 @@ impl Integration {
     ) {
         let k = self.pos.len();
         match integrator {
-            Integrator::SemiImplicitEuler => {
+            // The flexible plant runs ImexEuler itself (it needs the motors' structure); the
+            // rigid plant refuses it at construction.
+            Integrator::SemiImplicitEuler | Integrator::ImexEuler => {
                 acc(&self.pos, &self.vel, &mut self.k_vel[0]);
                 for i in 0..k {
                     self.vel[i] += h * self.k_vel[0][i];

@@ -11,7 +11,7 @@ mod rigid;
 mod sensors;
 
 pub use flexible::FlexibleArm;
-pub use friction::friction_torque;
+pub use friction::{friction_slope, friction_torque};
 #[cfg(feature = "mujoco")]
 pub use mujoco::MujocoArm;
 pub use rigid::RigidArm;
@@ -31,6 +31,18 @@ pub enum Integrator {
     Rk4,
     /// Semi-implicit (symplectic) Euler: velocity first, then position with the new velocity.
     SemiImplicitEuler,
+    /// For the flexible plant at coarse steps (milliseconds to a whole 40 ms tick): first
+    /// each motor's velocity by backward Euler in its own friction, the spring's damping and
+    /// the spring's own stretch over the step (`K (θ + h v − q)`), from the links' state at
+    /// the step's start — a scalar monotone equation per joint, solved by bracketed Newton —
+    /// and its position with the new velocity; then the links by semi-implicit Euler under
+    /// the spring of the motors' new state. One dynamics evaluation per step. The smoothed
+    /// Coulomb friction is what makes the plant stiff (slope F_c / ε, a 1 ms time constant on
+    /// the SM²); taken implicitly it no longer limits the step. First order: on the SM² under
+    /// a 25 Hz loop over 10 s, 2.3 × 10⁻⁴ rad at 1 ms, 4.6 × 10⁻³ at 20 ms, 9 × 10⁻³ at 40 ms
+    /// from RK4 at 0.1 ms (`examples/stiff_plant.rs`; bounds tested). The rigid plant refuses
+    /// it.
+    ImexEuler,
 }
 
 /// Settings shared by the plants.

@@ -22,8 +22,17 @@ pub struct RigidArm {
 
 impl RigidArm {
     /// A rigid arm at rest at q = 0.
+    ///
+    /// # Errors
+    /// An invalid configuration, or [`Integrator::ImexEuler`] (a flexible plant's integrator).
     pub fn new(chain: Chain, cfg: PlantConfig) -> Result<Self> {
         cfg.validate()?;
+        if cfg.integrator == super::Integrator::ImexEuler {
+            return Err(RobotError::InvalidConfig {
+                field: "integrator",
+                message: "imex_euler treats the motors' friction implicitly: it is for the flexible plant; use rk4 or semi_implicit_euler".into(),
+            });
+        }
         let n = chain.dof();
         let armature = chain.joints().iter().map(|j| j.armature()).collect();
         Ok(RigidArm {
