@@ -200,6 +200,8 @@ pub struct Chain {
     origins: Vec<Xform>,
     inertias: Vec<RigidInertia>,
     axes: Vec<AxisKind>,
+    /// The inverse dynamics specialised at load time (serial chains of rotational joints).
+    fast: Option<crate::fast::RneaPlan>,
 }
 
 /// A named frame fixed to a body of the tree (or to the base): a link that a fixed joint
@@ -479,7 +481,7 @@ impl Chain {
             })
             .collect();
         let serial = parents == serial_parents(joints.len());
-        Ok(Chain {
+        let mut chain = Chain {
             name: name.to_string(),
             base: base.to_string(),
             tool_link: joints.len() - 1,
@@ -492,7 +494,10 @@ impl Chain {
             origins,
             inertias,
             axes,
-        })
+            fast: None,
+        };
+        chain.fast = crate::fast::RneaPlan::compile(&chain);
+        Ok(chain)
     }
 
     /// Sets the tool frame: a pose in body `link`'s frame.
@@ -695,6 +700,16 @@ impl Chain {
             return Err(RobotError::Dimension { what, expected: self.dof(), got: v.len() });
         }
         Ok(())
+    }
+
+    /// Joint `i`'s fixed origin transform (parent link → joint frame at q = 0).
+    pub(crate) fn origin(&self, i: usize) -> &Xform {
+        &self.origins[i]
+    }
+
+    /// The specialised inverse dynamics, when the chain has one.
+    pub(crate) fn fast(&self) -> Option<&crate::fast::RneaPlan> {
+        self.fast.as_ref()
     }
 
     pub(crate) fn rigid_inertia(&self, i: usize) -> &RigidInertia {

@@ -56,6 +56,31 @@ pub fn rnea(
     tau: &mut [f64],
 ) -> Result<()> {
     check(chain, ws, q, qd, qdd, tau)?;
+    match chain.fast() {
+        // The chain specialised at load time (serial, rotational joints): same torques.
+        Some(plan) if ws.fast.len() == plan.scratch_len() => {
+            plan.rnea(&mut ws.fast, q, qd, qdd, gravity, tau)
+        }
+        _ => rnea_unchecked(chain, ws, q, Some(qd), Some(qdd), gravity, tau),
+    }
+    Ok(())
+}
+
+/// The general RNEA (any tree, any joint type), whatever specialisation the chain has: what
+/// the specialised path is tested against.
+///
+/// # Errors
+/// As [`rnea`].
+pub fn rnea_general(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) -> Result<()> {
+    check(chain, ws, q, qd, qdd, tau)?;
     rnea_unchecked(chain, ws, q, Some(qd), Some(qdd), gravity, tau);
     Ok(())
 }

@@ -31,11 +31,13 @@
 mod chain;
 mod dynamics;
 mod error;
+mod fast;
 mod files;
 mod kinematics;
 pub mod models;
 mod plant;
 mod regressor;
+mod sincos;
 mod spatial;
 mod urdf;
 mod workspace;
@@ -45,6 +47,7 @@ pub use chain::{
 };
 pub use dynamics::{
     aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea,
+    rnea_general,
 };
 pub use error::{IkShape, InertiaError, Result, RobotError};
 pub use files::write_atomic;

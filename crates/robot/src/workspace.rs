@@ -25,6 +25,8 @@ pub struct Workspace {
     pub(crate) d: Vec<f64>,
     pub(crate) u: Vec<f64>,
     pub(crate) c: Vec<Motion>,
+    /// Scratch of the specialised RNEA ([`crate::fast`]).
+    pub(crate) fast: Vec<f64>,
 }
 
 impl Workspace {
@@ -45,6 +47,7 @@ impl Workspace {
             d: vec![0.0; n],
             u: vec![0.0; n],
             c: vec![Motion::ZERO; n],
+            fast: vec![0.0; chain.fast().map_or(0, |p| p.scratch_len())],
         }
     }
 

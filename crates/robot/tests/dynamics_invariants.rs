@@ -1,6 +1,7 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 use neuromotor_robot::models::{self, tsuji_ito_params as p};
 use neuromotor_robot::*;
+use rand::Rng;
 
 use crate::common::*;
 
@@ -225,4 +226,72 @@ fn wrong_lengths_are_errors_not_panics() {
     assert!(matches!(err, RobotError::Dimension { what: "q", expected: 2, got: 3 }), "{err}");
     let mut m3 = DMatrix::zeros(3, 3);
     assert!(mass_matrix(&arm.chain, &mut ws, &[0.0; 2], &mut m3).is_err());
+}
+
+/// The chains specialised at load time (serial, rotational joints) against the general RNEA:
+/// every built-in arm, every shipped URDF, and random chains with general axes and origins.
+#[test]
+fn the_specialised_rnea_equals_the_general_one() {
+    let mut chains: Vec<Chain> = all_models().into_iter().map(|m| m.chain).collect();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/urdf");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "urdf")) {
+        if let Ok(c) = load_urdf(p) {
+            chains.push(c);
+        }
+    }
+    let mut r = rng(11);
+    for k in 0..20 {
+        let n = 1 + k % 7;
+        let joints = (0..n)
+            .map(|i| {
+                let axis = nalgebra::Vector3::new(
+                    r.random_range(-1.0..1.0),
+                    r.random_range(-1.0..1.0),
+                    r.random_range(-1.0..1.0),
+                )
+                .normalize();
+                let origin = pose(
+                    [
+                        r.random_range(-0.3..0.3),
+                        r.random_range(-0.3..0.3),
+                        r.random_range(0.0..0.3),
+                    ],
+                    [
+                        r.random_range(-3.0..3.0),
+                        r.random_range(-1.5..1.5),
+                        r.random_range(-3.0..3.0),
+                    ],
+                );
+                let lim = Limits { lower: -3.0, upper: 3.0, effort: 50.0, velocity: 2.0 };
+                let mut j = Joint::revolute(&format!("j{i}"), origin, axis, lim);
+                if i % 3 == 2 {
+                    j.kind = JointKind::Continuous;
+                    j.limits = None;
+                }
+                j
+            })
+            .collect();
+        let links =
+            (0..n).map(|i| Link::rod(&format!("l{i}"), 0.5 + i as f64, 0.3, 0.02)).collect();
+        chains.push(Chain::new("random", "base", joints, links).unwrap());
+    }
+    let g = nalgebra::Vector3::new(0.3, -0.2, -9.81);
+    let mut specialised = 0;
+    for chain in &chains {
+        let mut ws = Workspace::new(chain);
+        let n = chain.dof();
+        for _ in 0..20 {
+            let (q, qd, qdd) = random_state(chain, &mut r);
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            rnea(chain, &mut ws, &q, &qd, &qdd, &g, &mut a).unwrap();
+            rnea_general(chain, &mut ws, &q, &qd, &qdd, &g, &mut b).unwrap();
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{}: {x} vs {y}", chain.name());
+            }
+        }
+        specialised += chain.is_serial() as usize;
+    }
+    assert!(specialised >= 25, "{specialised} serial chains compared");
 }

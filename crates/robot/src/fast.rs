@@ -1,0 +1,254 @@
+//! Inverse dynamics specialised at load time: the RNEA of a serial chain of rotational joints
+//! re-expressed so that every joint turns about its own frame's z axis, with the fixed part of
+//! each joint transform classified once (a signed permutation — what URDF's right-angle `rpy`
+//! gives — or a general rotation), all on plain `[f64; 3]` arithmetic.
+//!
+//! With the axis on z, the motion subspace is `e_z`: `S q̇` adds to one component, the
+//! velocity-product `v × S q̇` is two multiplies per half, `τ = f.n_z`, and the joint rotation
+//! is a plane rotation of two components. A permutation origin costs no arithmetic at all.
+//! The general [`crate::rnea`] is used for anything else (trees, prismatic joints); both give
+//! the same torques to rounding (tested to 1e-12 relative).
+
+use crate::chain::Chain;
+use nalgebra::{Matrix3, Vector3};
+
+type V3 = [f64; 3];
+
+#[inline(always)]
+fn cross(a: &V3, b: &V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+#[inline(always)]
+fn add(a: &V3, b: &V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// The fixed rotation of a joint's origin (parent frame ← joint frame with the axis on z).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Origin {
+    /// `R e_k = sign_k e_{perm_k}`: columns are signed unit vectors.
+    Perm { perm: [usize; 3], sign: [f64; 3] },
+    /// A general rotation, row-major.
+    General([[f64; 3]; 3]),
+}
+
+impl Origin {
+    /// `Rᵀ x` (parent → joint frame).
+    #[inline(always)]
+    fn tr_mul(&self, x: &V3) -> V3 {
+        match self {
+            Origin::Perm { perm, sign } => {
+                [sign[0] * x[perm[0]], sign[1] * x[perm[1]], sign[2] * x[perm[2]]]
+            }
+            Origin::General(r) => [
+                r[0][0] * x[0] + r[1][0] * x[1] + r[2][0] * x[2],
+                r[0][1] * x[0] + r[1][1] * x[1] + r[2][1] * x[2],
+                r[0][2] * x[0] + r[1][2] * x[1] + r[2][2] * x[2],
+            ],
+        }
+    }
+
+    /// `R x` (joint → parent frame).
+    #[inline(always)]
+    fn mul(&self, x: &V3) -> V3 {
+        match self {
+            Origin::Perm { perm, sign } => {
+                let mut y = [0.0; 3];
+                for k in 0..3 {
+                    y[perm[k]] = sign[k] * x[k];
+                }
+                y
+            }
+            Origin::General(r) => [
+                r[0][0] * x[0] + r[0][1] * x[1] + r[0][2] * x[2],
+                r[1][0] * x[0] + r[1][1] * x[1] + r[1][2] * x[2],
+                r[2][0] * x[0] + r[2][1] * x[1] + r[2][2] * x[2],
+            ],
+        }
+    }
+}
+
+/// One body of the specialised chain, in its z-axis frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Body {
+    origin: Origin,
+    /// Joint origin in the parent's (z-axis) frame.
+    pos: V3,
+    mass: f64,
+    /// First moment `m c`.
+    h: V3,
+    /// Rotational inertia about the frame origin: xx, yy, zz, xy, xz, yz.
+    i: [f64; 6],
+}
+
+/// A serial chain of rotational joints, specialised for inverse dynamics (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct RneaPlan {
+    bodies: Vec<Body>,
+}
+
+/// A rotation taking `e_z` to the unit vector `a`.
+fn to_axis(a: &Vector3<f64>) -> Matrix3<f64> {
+    let z = Vector3::z();
+    if (a - z).norm() < 1e-15 {
+        return Matrix3::identity();
+    }
+    if (a + z).norm() < 1e-15 {
+        return Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
+    }
+    // Columns x', y', a: an orthonormal frame whose third axis is `a`.
+    let helper = if a.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let x = helper.cross(a).normalize();
+    let y = a.cross(&x);
+    Matrix3::from_columns(&[x, y, *a])
+}
+
+/// Rounds entries within 1e-12 of 0 or ±1 and recognises a signed permutation.
+fn classify(r: &Matrix3<f64>) -> Origin {
+    let mut perm = [0usize; 3];
+    let mut sign = [0.0; 3];
+    let mut is_perm = true;
+    for k in 0..3 {
+        let col = r.column(k);
+        let mut hits = 0;
+        for row in 0..3 {
+            let v = col[row];
+            if (v.abs() - 1.0).abs() < 1e-12 {
+                perm[k] = row;
+                sign[k] = v.signum();
+                hits += 1;
+            } else if v.abs() > 1e-12 {
+                is_perm = false;
+            }
+        }
+        is_perm &= hits == 1;
+    }
+    if is_perm && perm[0] != perm[1] && perm[1] != perm[2] && perm[0] != perm[2] {
+        Origin::Perm { perm, sign }
+    } else {
+        let mut m = [[0.0; 3]; 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                m[a][b] = r[(a, b)];
+            }
+        }
+        Origin::General(m)
+    }
+}
+
+impl RneaPlan {
+    /// The plan of `chain`, or `None` for a tree or a chain with a prismatic joint.
+    pub(crate) fn compile(chain: &Chain) -> Option<RneaPlan> {
+        if !chain.is_serial() || chain.joints().iter().any(|j| !j.kind.is_rotational()) {
+            return None;
+        }
+        let n = chain.dof();
+        // A_i: joint i's frame → its z-axis frame rotation (the frame with S = e_z).
+        let a: Vec<Matrix3<f64>> = chain.joints().iter().map(|j| to_axis(&j.axis)).collect();
+        let mut bodies = Vec::with_capacity(n);
+        for i in 0..n {
+            let o = chain.origin(i);
+            // In the parent's z-axis frame: parent A_{i−1}ᵀ applies to the origin.
+            let pa = if i == 0 { Matrix3::identity() } else { a[i - 1] };
+            let rot = pa.transpose() * o.rot * a[i];
+            let pos = pa.transpose() * o.pos;
+            let ri = chain.rigid_inertia(i);
+            let h = a[i].transpose() * ri.h;
+            let inertia = a[i].transpose() * ri.inertia * a[i];
+            bodies.push(Body {
+                origin: classify(&rot),
+                pos: [pos.x, pos.y, pos.z],
+                mass: ri.mass,
+                h: [h.x, h.y, h.z],
+                i: [
+                    inertia[(0, 0)],
+                    inertia[(1, 1)],
+                    inertia[(2, 2)],
+                    inertia[(0, 1)],
+                    inertia[(0, 2)],
+                    inertia[(1, 2)],
+                ],
+            });
+        }
+        Some(RneaPlan { bodies })
+    }
+
+    /// `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`; `scratch` holds 6 numbers and a sine–cosine pair per
+    /// joint (sized by [`RneaPlan::scratch_len`]). Lengths are the caller's to check.
+    pub(crate) fn rnea(
+        &self,
+        scratch: &mut [f64],
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        tau: &mut [f64],
+    ) {
+        let n = self.bodies.len();
+        let (forces, sc) = scratch.split_at_mut(6 * n);
+        let (mut w, mut v) = ([0.0; 3], [0.0; 3]);
+        let (mut dw, mut dv) = ([0.0; 3], [-gravity.x, -gravity.y, -gravity.z]);
+        crate::sincos::sincos_into(q, sc);
+        for (k, b) in self.bodies.iter().enumerate() {
+            let (s, c) = (sc[2 * k], sc[2 * k + 1]);
+            // Parent → joint frame (origin), then the plane rotation Rz(q)ᵀ.
+            let rz_t = |x: V3| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let w_o = b.origin.tr_mul(&w);
+            let v_o = b.origin.tr_mul(&add(&v, &cross(&w, &b.pos)));
+            let dw_o = b.origin.tr_mul(&dw);
+            let dv_o = b.origin.tr_mul(&add(&dv, &cross(&dw, &b.pos)));
+            let (qdk, qddk) = (qd[k], qdd[k]);
+            w = rz_t(w_o);
+            v = rz_t(v_o);
+            dw = rz_t(dw_o);
+            dv = rz_t(dv_o);
+            // a += v × (e_z q̇) + e_z q̈, with v before adding the joint's own rate.
+            dw[0] += qdk * w[1];
+            dw[1] -= qdk * w[0];
+            dw[2] += qddk;
+            dv[0] += qdk * v[1];
+            dv[1] -= qdk * v[0];
+            w[2] += qdk;
+            // f = I a + v ×* (I v).
+            let i = &b.i;
+            let imul = |ang: &V3, lin: &V3| -> (V3, V3) {
+                let hl = cross(&b.h, lin);
+                let hw = cross(&b.h, ang);
+                (
+                    [
+                        i[0] * ang[0] + i[3] * ang[1] + i[4] * ang[2] + hl[0],
+                        i[3] * ang[0] + i[1] * ang[1] + i[5] * ang[2] + hl[1],
+                        i[4] * ang[0] + i[5] * ang[1] + i[2] * ang[2] + hl[2],
+                    ],
+                    [b.mass * lin[0] - hw[0], b.mass * lin[1] - hw[1], b.mass * lin[2] - hw[2]],
+                )
+            };
+            let (fa, fl) = imul(&dw, &dv);
+            let (ga, gl) = imul(&w, &v);
+            let na = add(&add(&fa, &cross(&w, &ga)), &cross(&v, &gl));
+            let nl = add(&fl, &cross(&w, &gl));
+            forces[6 * k..6 * k + 3].copy_from_slice(&na);
+            forces[6 * k + 3..6 * k + 6].copy_from_slice(&nl);
+        }
+        // Backward: τ_k = n_z; the parent gets Xᵀ f.
+        let (mut ca, mut cl) = ([0.0; 3], [0.0; 3]);
+        for k in (0..n).rev() {
+            let b = &self.bodies[k];
+            let fa = add(&[forces[6 * k], forces[6 * k + 1], forces[6 * k + 2]], &ca);
+            let fl = add(&[forces[6 * k + 3], forces[6 * k + 4], forces[6 * k + 5]], &cl);
+            tau[k] = fa[2];
+            let (s, c) = (sc[2 * k], sc[2 * k + 1]);
+            let rz = |x: V3| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
+            let pl = b.origin.mul(&rz(fl));
+            let pa = b.origin.mul(&rz(fa));
+            ca = add(&pa, &cross(&b.pos, &pl));
+            cl = pl;
+        }
+    }
+
+    /// The scratch length [`RneaPlan::rnea`] needs.
+    pub(crate) fn scratch_len(&self) -> usize {
+        8 * self.bodies.len()
+    }
+}
