@@ -250,6 +250,27 @@ pub(crate) fn aba_unchecked(
     armature: Option<&[f64]>,
     qdd: &mut [f64],
 ) {
+    if let Some(plan) = chain.fast() {
+        if ws.fast_aba.len() == chain.dof() {
+            plan.aba(&mut ws.fast_aba, q, qd, tau, gravity, armature, qdd);
+            return;
+        }
+    }
+    aba_general_unchecked(chain, ws, q, qd, tau, gravity, armature, qdd)
+}
+
+/// The general ABA (any tree, any joint type).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn aba_general_unchecked(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    gravity: &Vector3<f64>,
+    armature: Option<&[f64]>,
+    qdd: &mut [f64],
+) {
     let n = chain.dof();
     for i in 0..n {
         let v_p = chain.parent(i).map_or(Motion::ZERO, |p| ws.vel[p]);
@@ -295,6 +316,25 @@ pub(crate) fn aba_unchecked(
         qdd[i] = (ws.u[i] - a.dot_force(&ws.u_vec[i])) / ws.d[i];
         ws.acc[i] = a.add(&s.scaled(qdd[i]));
     }
+}
+
+/// The general ABA, whatever specialisation the chain has: what the specialised path is
+/// tested against.
+///
+/// # Errors
+/// As [`aba`].
+pub fn aba_general(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    gravity: &Vector3<f64>,
+    qdd: &mut [f64],
+) -> Result<()> {
+    check(chain, ws, q, qd, tau, qdd)?;
+    aba_general_unchecked(chain, ws, q, qd, tau, gravity, None, qdd);
+    Ok(())
 }
 
 /// Kinetic energy `½ q̇ᵀ M(q) q̇` of the rigid bodies (J).

@@ -252,3 +252,276 @@ impl RneaPlan {
         8 * self.bodies.len()
     }
 }
+
+type M3 = [[f64; 3]; 3];
+
+#[inline(always)]
+fn m3_add(a: &M3, b: &M3) -> M3 {
+    let mut o = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            o[i][j] = a[i][j] + b[i][j];
+        }
+    }
+    o
+}
+
+#[inline(always)]
+fn m3_mul(a: &M3, b: &M3) -> M3 {
+    let mut o = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            o[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    o
+}
+
+#[inline(always)]
+fn m3_vec(a: &M3, x: &V3) -> V3 {
+    [
+        a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2],
+        a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2],
+        a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2],
+    ]
+}
+
+#[inline(always)]
+fn m3_tr_vec(a: &M3, x: &V3) -> V3 {
+    [
+        a[0][0] * x[0] + a[1][0] * x[1] + a[2][0] * x[2],
+        a[0][1] * x[0] + a[1][1] * x[1] + a[2][1] * x[2],
+        a[0][2] * x[0] + a[1][2] * x[1] + a[2][2] * x[2],
+    ]
+}
+
+#[inline(always)]
+fn transpose(a: &M3) -> M3 {
+    [[a[0][0], a[1][0], a[2][0]], [a[0][1], a[1][1], a[2][1]], [a[0][2], a[1][2], a[2][2]]]
+}
+
+#[inline(always)]
+fn skew3(p: &V3) -> M3 {
+    [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]]
+}
+
+/// `Rz(q) M Rz(q)ᵀ`.
+#[inline(always)]
+fn rz_similar(m: &M3, s: f64, c: f64) -> M3 {
+    let mut t = [[0.0; 3]; 3];
+    for j in 0..3 {
+        t[0][j] = c * m[0][j] - s * m[1][j];
+        t[1][j] = s * m[0][j] + c * m[1][j];
+        t[2][j] = m[2][j];
+    }
+    let mut o = [[0.0; 3]; 3];
+    for i in 0..3 {
+        o[i][0] = c * t[i][0] - s * t[i][1];
+        o[i][1] = s * t[i][0] + c * t[i][1];
+        o[i][2] = t[i][2];
+    }
+    o
+}
+
+/// `Rz(q) M Rz(q)ᵀ` for a symmetric `M` (the upper triangle computed, mirrored).
+#[inline(always)]
+fn rz_similar_sym(m: &M3, s: f64, c: f64) -> M3 {
+    let (cc, ss, cs) = (c * c, s * s, c * s);
+    let m00 = cc * m[0][0] - 2.0 * cs * m[0][1] + ss * m[1][1];
+    let m11 = ss * m[0][0] + 2.0 * cs * m[0][1] + cc * m[1][1];
+    let m01 = cs * (m[0][0] - m[1][1]) + (cc - ss) * m[0][1];
+    let m02 = c * m[0][2] - s * m[1][2];
+    let m12 = s * m[0][2] + c * m[1][2];
+    [[m00, m01, m02], [m01, m11, m12], [m02, m12, m[2][2]]]
+}
+
+impl Origin {
+    /// `R M Rᵀ`.
+    #[inline(always)]
+    fn similar(&self, m: &M3) -> M3 {
+        match self {
+            Origin::Perm { perm, sign } => {
+                let mut o = [[0.0; 3]; 3];
+                for a in 0..3 {
+                    for b in 0..3 {
+                        o[perm[a]][perm[b]] = sign[a] * sign[b] * m[a][b];
+                    }
+                }
+                o
+            }
+            Origin::General(r) => m3_mul(&m3_mul(r, m), &transpose(r)),
+        }
+    }
+}
+
+/// An articulated-body inertia `[[a, b], [bᵀ, c]]` on `(ω, v)`.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Art {
+    a: M3,
+    b: M3,
+    c: M3,
+}
+
+/// Per-joint scratch of the specialised ABA.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct AbaState {
+    s: f64,
+    co: f64,
+    /// Velocity-product acceleration `v × S q̇`.
+    cw: V3,
+    cv: V3,
+    art: Art,
+    /// Bias force.
+    pa: V3,
+    pl: V3,
+    /// `U = I_A S`, `D`, `u`.
+    ua: V3,
+    ul: V3,
+    d: f64,
+    u: f64,
+}
+
+impl RneaPlan {
+    /// Articulated-body forward dynamics on the specialised chain: `q̈ = M⁻¹ (τ − C q̇ − g)`,
+    /// `armature` added to each joint's own inertia. `st` has one entry per joint.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn aba(
+        &self,
+        st: &mut [AbaState],
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        gravity: &Vector3<f64>,
+        armature: Option<&[f64]>,
+        qdd: &mut [f64],
+    ) {
+        let n = self.bodies.len();
+        let mut sc = [0.0; 16];
+        let (mut w, mut v) = ([0.0; 3], [0.0; 3]);
+        for k0 in (0..n).step_by(8) {
+            let m = (n - k0).min(8);
+            crate::sincos::sincos_into(&q[k0..k0 + m], &mut sc[..2 * m]);
+            for l in 0..m {
+                st[k0 + l].s = sc[2 * l];
+                st[k0 + l].co = sc[2 * l + 1];
+            }
+        }
+        for (k, b) in self.bodies.iter().enumerate() {
+            let (s, c) = (st[k].s, st[k].co);
+            let rz_t = |x: V3| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let w_o = b.origin.tr_mul(&w);
+            let v_o = b.origin.tr_mul(&add(&v, &cross(&w, &b.pos)));
+            w = rz_t(w_o);
+            v = rz_t(v_o);
+            let qdk = qd[k];
+            let e = &mut st[k];
+            e.cw = [qdk * w[1], -qdk * w[0], 0.0];
+            e.cv = [qdk * v[1], -qdk * v[0], 0.0];
+            w[2] += qdk;
+            let i = &b.i;
+            let ibar = [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]];
+            let hs = skew3(&b.h);
+            e.art = Art {
+                a: ibar,
+                b: hs,
+                c: [[b.mass, 0.0, 0.0], [0.0, b.mass, 0.0], [0.0, 0.0, b.mass]],
+            };
+            // p = v ×* (I v).
+            let ga = add(&m3_vec(&ibar, &w), &cross(&b.h, &v));
+            let hw = cross(&b.h, &w);
+            let gl = [b.mass * v[0] - hw[0], b.mass * v[1] - hw[1], b.mass * v[2] - hw[2]];
+            e.pa = add(&cross(&w, &ga), &cross(&v, &gl));
+            e.pl = cross(&w, &gl);
+        }
+        for k in (0..n).rev() {
+            let b = self.bodies[k];
+            let e = st[k];
+            // U = I_A e_z: the third column of [[a, b], [bᵀ, c]].
+            let ua = [e.art.a[0][2], e.art.a[1][2], e.art.a[2][2]];
+            let ul = [e.art.b[2][0], e.art.b[2][1], e.art.b[2][2]];
+            let d = ua[2] + armature.map_or(0.0, |a| a[k]);
+            let u = tau[k] - e.pa[2];
+            st[k].ua = ua;
+            st[k].ul = ul;
+            st[k].d = d;
+            st[k].u = u;
+            if k == 0 {
+                continue;
+            }
+            let inv = 1.0 / d;
+            let mut ia = e.art;
+            let (uai, uli) =
+                ([ua[0] * inv, ua[1] * inv, ua[2] * inv], [ul[0] * inv, ul[1] * inv, ul[2] * inv]);
+            for r in 0..3 {
+                for col in 0..3 {
+                    ia.b[r][col] -= uai[r] * ul[col];
+                }
+                for col in r..3 {
+                    ia.a[r][col] -= uai[r] * ua[col];
+                    ia.c[r][col] -= uli[r] * ul[col];
+                    ia.a[col][r] = ia.a[r][col];
+                    ia.c[col][r] = ia.c[r][col];
+                }
+            }
+            // pa = p + Ia c + U u / D.
+            let icw = add(&m3_vec(&ia.a, &e.cw), &m3_vec(&ia.b, &e.cv));
+            let icl = add(&m3_tr_vec(&ia.b, &e.cw), &m3_vec(&ia.c, &e.cv));
+            let kq = u * inv;
+            let fa = [
+                e.pa[0] + icw[0] + ua[0] * kq,
+                e.pa[1] + icw[1] + ua[1] * kq,
+                e.pa[2] + icw[2] + ua[2] * kq,
+            ];
+            let fl = [
+                e.pl[0] + icl[0] + ul[0] * kq,
+                e.pl[1] + icl[1] + ul[1] * kq,
+                e.pl[2] + icl[2] + ul[2] * kq,
+            ];
+            // Into the parent's frame: R = O Rz(q), then the shift by p.
+            let (s, c) = (e.s, e.co);
+            let ra = b.origin.similar(&rz_similar_sym(&ia.a, s, c));
+            let rb = b.origin.similar(&rz_similar(&ia.b, s, c));
+            let rc = b.origin.similar(&rz_similar_sym(&ia.c, s, c));
+            let p = skew3(&b.pos);
+            let pc = m3_mul(&p, &rc);
+            let bp = m3_mul(&rb, &p);
+            let pcp = m3_mul(&pc, &p);
+            let bpt = transpose(&bp);
+            let mut na = ra;
+            for r in 0..3 {
+                for col in 0..3 {
+                    na[r][col] -= bpt[r][col] + bp[r][col] + pcp[r][col];
+                }
+            }
+            let parent = &mut st[k - 1].art;
+            parent.a = m3_add(&parent.a, &na);
+            parent.b = m3_add(&parent.b, &m3_add(&rb, &pc));
+            parent.c = m3_add(&parent.c, &rc);
+            let rz = |x: V3| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
+            let pl = b.origin.mul(&rz(fl));
+            let pa = add(&b.origin.mul(&rz(fa)), &cross(&b.pos, &pl));
+            let pe = &mut st[k - 1];
+            pe.pa = add(&pe.pa, &pa);
+            pe.pl = add(&pe.pl, &pl);
+        }
+        let (mut aw, mut av) = ([0.0; 3], [-gravity.x, -gravity.y, -gravity.z]);
+        for (k, b) in self.bodies.iter().enumerate() {
+            let e = &st[k];
+            let (s, c) = (e.s, e.co);
+            let rz_t = |x: V3| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let aw_o = b.origin.tr_mul(&aw);
+            let av_o = b.origin.tr_mul(&add(&av, &cross(&aw, &b.pos)));
+            aw = add(&rz_t(aw_o), &e.cw);
+            av = add(&rz_t(av_o), &e.cv);
+            let dot = e.ua[0] * aw[0]
+                + e.ua[1] * aw[1]
+                + e.ua[2] * aw[2]
+                + e.ul[0] * av[0]
+                + e.ul[1] * av[1]
+                + e.ul[2] * av[2];
+            let a = (e.u - dot) / e.d;
+            qdd[k] = a;
+            aw[2] += a;
+        }
+    }
+}

@@ -46,8 +46,8 @@ pub use chain::{
     pose, Chain, Flexibility, Frame, Friction, Joint, JointKind, Limits, Link, Stribeck,
 };
 pub use dynamics::{
-    aba, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea,
-    rnea_general,
+    aba, aba_general, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy,
+    rnea, rnea_general,
 };
 pub use error::{IkShape, InertiaError, Result, RobotError};
 pub use files::write_atomic;

@@ -27,6 +27,8 @@ pub struct Workspace {
     pub(crate) c: Vec<Motion>,
     /// Scratch of the specialised RNEA ([`crate::fast`]).
     pub(crate) fast: Vec<f64>,
+    /// Scratch of the specialised ABA.
+    pub(crate) fast_aba: Vec<crate::fast::AbaState>,
 }
 
 impl Workspace {
@@ -48,6 +50,7 @@ impl Workspace {
             u: vec![0.0; n],
             c: vec![Motion::ZERO; n],
             fast: vec![0.0; chain.fast().map_or(0, |p| p.scratch_len())],
+            fast_aba: vec![Default::default(); if chain.fast().is_some() { n } else { 0 }],
         }
     }
 

@@ -231,7 +231,7 @@ fn wrong_lengths_are_errors_not_panics() {
 /// The chains specialised at load time (serial, rotational joints) against the general RNEA:
 /// every built-in arm, every shipped URDF, and random chains with general axes and origins.
 #[test]
-fn the_specialised_rnea_equals_the_general_one() {
+fn the_specialised_rnea_and_aba_equal_the_general_ones() {
     let mut chains: Vec<Chain> = all_models().into_iter().map(|m| m.chain).collect();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/urdf");
     let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
@@ -279,6 +279,7 @@ fn the_specialised_rnea_equals_the_general_one() {
     }
     let g = nalgebra::Vector3::new(0.3, -0.2, -9.81);
     let mut specialised = 0;
+    let (mut worst_rnea, mut worst_aba): (f64, f64) = (0.0, 0.0);
     for chain in &chains {
         let mut ws = Workspace::new(chain);
         let n = chain.dof();
@@ -288,10 +289,30 @@ fn the_specialised_rnea_equals_the_general_one() {
             rnea(chain, &mut ws, &q, &qd, &qdd, &g, &mut a).unwrap();
             rnea_general(chain, &mut ws, &q, &qd, &qdd, &g, &mut b).unwrap();
             for (x, y) in a.iter().zip(&b) {
+                worst_rnea = worst_rnea.max((x - y).abs() / (1.0 + y.abs()));
                 assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{}: {x} vs {y}", chain.name());
+            }
+            // Forward dynamics from those torques: the specialised ABA, the general one, and
+            // both back to q̈.
+            let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
+            aba(chain, &mut ws, &q, &qd, &b, &g, &mut fa).unwrap();
+            aba_general(chain, &mut ws, &q, &qd, &b, &g, &mut fb).unwrap();
+            for ((x, y), z) in fa.iter().zip(&fb).zip(&qdd) {
+                worst_aba = worst_aba.max((x - y).abs() / (1.0 + y.abs()));
+                assert!(
+                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+                    "{}: ABA {x} vs {y}",
+                    chain.name()
+                );
+                assert!(
+                    (x - z).abs() <= 1e-6 * (1.0 + z.abs()),
+                    "{}: ABA {x} vs q̈ {z}",
+                    chain.name()
+                );
             }
         }
         specialised += chain.is_serial() as usize;
     }
+    eprintln!("specialised vs general: RNEA {worst_rnea:.1e}, ABA {worst_aba:.1e} (relative)");
     assert!(specialised >= 25, "{specialised} serial chains compared");
 }
