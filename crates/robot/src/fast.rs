@@ -104,7 +104,8 @@ fn to_axis(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::from_columns(&[x, y, *a])
 }
 
-/// Rounds entries within 1e-12 of 0 or ±1 and recognises a signed permutation.
+/// Rounds entries within 1e-15 of 0 or ±1 (what cos(π/2) leaves) and recognises a signed
+/// permutation.
 fn classify(r: &Matrix3<f64>) -> Origin {
     let mut perm = [0usize; 3];
     let mut sign = [0.0; 3];
@@ -114,11 +115,11 @@ fn classify(r: &Matrix3<f64>) -> Origin {
         let mut hits = 0;
         for row in 0..3 {
             let v = col[row];
-            if (v.abs() - 1.0).abs() < 1e-12 {
+            if (v.abs() - 1.0).abs() < 1e-15 {
                 perm[k] = row;
                 sign[k] = v.signum();
                 hits += 1;
-            } else if v.abs() > 1e-12 {
+            } else if v.abs() > 1e-15 {
                 is_perm = false;
             }
         }
