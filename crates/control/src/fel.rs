@@ -10,6 +10,7 @@ use neuromotor_nn::{
 use crate::controller::{check, Controller, Pid, Reference, State, TermBuf, Terms};
 use crate::error::{config, Result};
 use crate::inputs::FeatureEvaluator;
+use crate::trajectory::Trajectory;
 
 /// The hidden architecture of each joint's network.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -224,6 +225,19 @@ impl Fel {
                 *sk = if pk > 1e-12 { 1.0 / (1.1 * pk) } else { 1.0 };
             }
         }
+    }
+
+    /// [`Fel::calibrate`] on `ticks` samples of `trajectory`, one every `dt` seconds from 0:
+    /// the inputs' scales from an exploratory motion.
+    pub fn calibrate_along(&mut self, trajectory: &mut dyn Trajectory, dt: f64, ticks: usize) {
+        let n = trajectory.dof();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut samples = Vec::with_capacity(ticks);
+        for k in 0..ticks {
+            trajectory.sample(k as f64 * dt, &mut q, &mut qd, &mut qdd);
+            samples.push((q.clone(), qd.clone(), qdd.clone()));
+        }
+        self.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
     }
 
     /// The input scales.

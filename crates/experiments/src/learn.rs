@@ -8,7 +8,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use neuromotor_control::{
     motion_box, simulate, velocity_bounds, Architecture, ArmSetup, FeatureEvaluator, Fel,
-    FelConfig, JointBox, Pid, RandomMoves, RunConfig, Teach, Trajectory,
+    FelConfig, JointBox, Pid, RandomMoves, RunConfig, Teach,
 };
 use neuromotor_robot::{
     models, parse_urdf, to_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError,
@@ -285,14 +285,7 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
     let eval = FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, arm.gravity)))?;
     let mut fel = Fel::new(Pid::new(setup.gains.clone())?, eval, fcfg)?;
     // The inputs' scales from exploratory moves of their own seed.
-    let mut explore = moves(cfg.seed ^ 0x5eed)?;
-    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut samples = Vec::with_capacity(3000);
-    for k in 0..3000 {
-        explore.sample(k as f64 * dt, &mut q, &mut qd, &mut qdd);
-        samples.push((q.clone(), qd.clone(), qdd.clone()));
-    }
-    fel.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
+    fel.calibrate_along(&mut moves(cfg.seed ^ 0x5eed)?, dt, 3000);
     let mut train = moves(cfg.seed)?;
     let trained = simulate(
         &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,

@@ -17,6 +17,35 @@ use crate::network::{Affine, Network, Op};
 
 const LANES: usize = 4;
 
+/// Cephes' rational form of tanh below |x| = 0.625: `P(s) = P0 s² + P1 s + P2`,
+/// `Q(s) = ((s + Q0) s + Q1) s + Q2`.
+const TANH_P: [f64; 3] =
+    [-9.643_991_794_250_523e-1, -9.928_772_310_019_186e1, -1.614_687_684_417_084_5e3];
+const TANH_Q: [f64; 3] =
+    [1.128_116_784_916_329_3e2, 2.235_488_390_601_004_5e3, 4.844_063_053_251_255e3];
+/// ln 2 in two parts (fdlibm) for exp's range reduction.
+const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+/// 1.5 × 2^52: adding it rounds to an integer held in the low mantissa bits.
+const MAGIC: f64 = 6_755_399_441_055_744.0;
+/// Taylor coefficients of e^r after the leading 1/12!, highest first.
+const EXP_TAYLOR: [f64; 12] = [
+    1.0 / 39_916_800.0,
+    1.0 / 3_628_800.0,
+    1.0 / 362_880.0,
+    1.0 / 40_320.0,
+    1.0 / 5_040.0,
+    1.0 / 720.0,
+    1.0 / 120.0,
+    1.0 / 24.0,
+    1.0 / 6.0,
+    0.5,
+    1.0,
+    1.0,
+];
+/// 1/12!, the leading Taylor coefficient.
+const EXP_LEAD: f64 = 1.0 / 479_001_600.0;
+
 fn pad(n: usize) -> usize {
     n.div_ceil(LANES) * LANES
 }
@@ -555,38 +584,16 @@ pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
         let a = xk.abs().min(22.0);
         // Small |x|: x + x s P(s)/Q(s), s = x².
         let s = xk * xk;
-        let p = fma::<F>(
-            fma::<F>(-9.643_991_794_250_523e-1, s, -9.928_772_310_019_186e1),
-            s,
-            -1.614_687_684_417_084_5e3,
-        );
-        let q = fma::<F>(
-            fma::<F>(s + 1.128_116_784_916_329_3e2, s, 2.235_488_390_601_004_5e3),
-            s,
-            4.844_063_053_251_255e3,
-        );
+        let p = fma::<F>(fma::<F>(TANH_P[0], s, TANH_P[1]), s, TANH_P[2]);
+        let q = fma::<F>(fma::<F>(s + TANH_Q[0], s, TANH_Q[1]), s, TANH_Q[2]);
         // Large |x|: e^{2a} = 2^n e^r.
         let y = 2.0 * a;
-        const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 × 2^52: rounds to an integer
         let t = fma::<F>(y, std::f64::consts::LOG2_E, MAGIC);
         let n = t - MAGIC;
-        let r = fma::<F>(n, -6.931_471_803_691_238e-1, y);
-        let r = fma::<F>(n, -1.908_214_929_270_587_7e-10, r);
-        let mut e = 1.0 / 479_001_600.0;
-        for c in [
-            1.0 / 39_916_800.0,
-            1.0 / 3_628_800.0,
-            1.0 / 362_880.0,
-            1.0 / 40_320.0,
-            1.0 / 5_040.0,
-            1.0 / 720.0,
-            1.0 / 120.0,
-            1.0 / 24.0,
-            1.0 / 6.0,
-            0.5,
-            1.0,
-            1.0,
-        ] {
+        let r = fma::<F>(n, -LN2_HI, y);
+        let r = fma::<F>(n, -LN2_LO, r);
+        let mut e = EXP_LEAD;
+        for c in EXP_TAYLOR {
             e = fma::<F>(e, r, c);
         }
         let bits = (t.to_bits().wrapping_sub(MAGIC.to_bits())).wrapping_add(1023) << 52;
@@ -614,41 +621,19 @@ unsafe fn tanh4_avx2(x: [f64; LANES]) -> [f64; LANES] {
     let sign = c(-0.0);
     let a = _mm256_min_pd(_mm256_andnot_pd(sign, xv), c(22.0));
     let s = _mm256_mul_pd(xv, xv);
-    let p = _mm256_fmadd_pd(
-        _mm256_fmadd_pd(c(-9.643_991_794_250_523e-1), s, c(-9.928_772_310_019_186e1)),
-        s,
-        c(-1.614_687_684_417_084_5e3),
-    );
+    let p = _mm256_fmadd_pd(_mm256_fmadd_pd(c(TANH_P[0]), s, c(TANH_P[1])), s, c(TANH_P[2]));
     let q = _mm256_fmadd_pd(
-        _mm256_fmadd_pd(
-            _mm256_add_pd(s, c(1.128_116_784_916_329_3e2)),
-            s,
-            c(2.235_488_390_601_004_5e3),
-        ),
+        _mm256_fmadd_pd(_mm256_add_pd(s, c(TANH_Q[0])), s, c(TANH_Q[1])),
         s,
-        c(4.844_063_053_251_255e3),
+        c(TANH_Q[2]),
     );
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
     let y = _mm256_mul_pd(c(2.0), a);
     let t = _mm256_fmadd_pd(y, c(std::f64::consts::LOG2_E), c(MAGIC));
     let n = _mm256_sub_pd(t, c(MAGIC));
-    let r = _mm256_fmadd_pd(n, c(-6.931_471_803_691_238e-1), y);
-    let r = _mm256_fmadd_pd(n, c(-1.908_214_929_270_587_7e-10), r);
-    let mut e = c(1.0 / 479_001_600.0);
-    for k in [
-        1.0 / 39_916_800.0,
-        1.0 / 3_628_800.0,
-        1.0 / 362_880.0,
-        1.0 / 40_320.0,
-        1.0 / 5_040.0,
-        1.0 / 720.0,
-        1.0 / 120.0,
-        1.0 / 24.0,
-        1.0 / 6.0,
-        0.5,
-        1.0,
-        1.0,
-    ] {
+    let r = _mm256_fmadd_pd(n, c(-LN2_HI), y);
+    let r = _mm256_fmadd_pd(n, c(-LN2_LO), r);
+    let mut e = c(EXP_LEAD);
+    for k in EXP_TAYLOR {
         e = _mm256_fmadd_pd(e, r, c(k));
     }
     let bits = _mm256_slli_epi64::<52>(_mm256_add_epi64(

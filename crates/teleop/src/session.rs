@@ -591,17 +591,10 @@ impl Session {
 /// each joint's range around home, at 0.6 × each joint's velocity limit (0.6 rad/s where it has
 /// none) — the speeds an operator drives at.
 fn calibrate(fel: &mut Fel, arm: &Arm, dt: f64, seed: u64) -> Result<()> {
-    use neuromotor_control::{motion_box, velocity_bounds, JointBox, RandomMoves, Trajectory};
+    use neuromotor_control::{motion_box, velocity_bounds, JointBox, RandomMoves};
     let limits = motion_box(&arm.chain, &arm.home);
-    let n = arm.dof();
     let vmax = velocity_bounds(&arm.chain, 0.6);
     let mut moves = RandomMoves::new(JointBox { limits }, &vmax, 0.5, &arm.home, seed ^ 0x5eed)?;
-    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut samples = Vec::with_capacity(3000);
-    for k in 0..3000 {
-        moves.sample(k as f64 * dt, &mut q, &mut qd, &mut qdd);
-        samples.push((q.clone(), qd.clone(), qdd.clone()));
-    }
-    fel.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
+    fel.calibrate_along(&mut moves, dt, 3000);
     Ok(())
 }
