@@ -496,7 +496,19 @@ impl Chain {
             axes,
             fast: None,
         };
-        chain.fast = crate::fast::RneaPlan::compile(&chain);
+        let data: Vec<crate::fast::JointData<'_>> = chain
+            .joints
+            .iter()
+            .zip(&chain.origins)
+            .zip(&chain.inertias)
+            .map(|((j, origin), inertia)| crate::fast::JointData {
+                rotational: j.kind.is_rotational(),
+                axis: j.axis,
+                origin,
+                inertia,
+            })
+            .collect();
+        chain.fast = crate::fast::RneaPlan::compile(chain.serial, &data);
         Ok(chain)
     }
 
@@ -700,11 +712,6 @@ impl Chain {
             return Err(RobotError::Dimension { what, expected: self.dof(), got: v.len() });
         }
         Ok(())
-    }
-
-    /// Joint `i`'s fixed origin transform (parent link → joint frame at q = 0).
-    pub(crate) fn origin(&self, i: usize) -> &Xform {
-        &self.origins[i]
     }
 
     /// The specialised inverse dynamics, when the chain has one.

@@ -9,7 +9,7 @@
 //! The general [`crate::rnea`] is used for anything else (trees, prismatic joints); both give
 //! the same torques to rounding (tested to 1e-12 relative).
 
-use crate::chain::Chain;
+use crate::spatial::{RigidInertia, Xform};
 use nalgebra::{Matrix3, Vector3};
 
 type V3 = [f64; 3];
@@ -138,23 +138,38 @@ fn classify(r: &Matrix3<f64>) -> Origin {
     }
 }
 
+/// What the plan needs of one joint and its body (the chain builds these; this module does
+/// not know the chain).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct JointData<'a> {
+    /// Revolute or continuous.
+    pub(crate) rotational: bool,
+    /// The unit axis in the joint frame.
+    pub(crate) axis: Vector3<f64>,
+    /// Parent link → joint frame at q = 0.
+    pub(crate) origin: &'a Xform,
+    /// The body's spatial inertia in its own frame.
+    pub(crate) inertia: &'a RigidInertia,
+}
+
 impl RneaPlan {
-    /// The plan of `chain`, or `None` for a tree or a chain with a prismatic joint.
-    pub(crate) fn compile(chain: &Chain) -> Option<RneaPlan> {
-        if !chain.is_serial() || chain.joints().iter().any(|j| !j.kind.is_rotational()) {
+    /// The plan of a chain, or `None` for a tree (`serial` false) or one with a prismatic
+    /// joint.
+    pub(crate) fn compile(serial: bool, joints: &[JointData<'_>]) -> Option<RneaPlan> {
+        if !serial || joints.iter().any(|j| !j.rotational) {
             return None;
         }
-        let n = chain.dof();
+        let n = joints.len();
         // A_i: joint i's frame → its z-axis frame rotation (the frame with S = e_z).
-        let a: Vec<Matrix3<f64>> = chain.joints().iter().map(|j| to_axis(&j.axis)).collect();
+        let a: Vec<Matrix3<f64>> = joints.iter().map(|j| to_axis(&j.axis)).collect();
         let mut bodies = Vec::with_capacity(n);
         for i in 0..n {
-            let o = chain.origin(i);
+            let o = joints[i].origin;
             // In the parent's z-axis frame: parent A_{i−1}ᵀ applies to the origin.
             let pa = if i == 0 { Matrix3::identity() } else { a[i - 1] };
             let rot = pa.transpose() * o.rot * a[i];
             let pos = pa.transpose() * o.pos;
-            let ri = chain.rigid_inertia(i);
+            let ri = joints[i].inertia;
             let h = a[i].transpose() * ri.h;
             let inertia = a[i].transpose() * ri.inertia * a[i];
             bodies.push(Body {
