@@ -653,7 +653,8 @@ unsafe fn tanh4_avx2(x: [f64; LANES]) -> [f64; LANES] {
     o
 }
 
-/// [`tanh4`] on the baseline target (no FMA): the lanes' tanh, within 4 ulp of libm.
+/// The lane tanh of the fused plans on the baseline target (no FMA): four at once, within 4
+/// ulp of libm.
 pub fn tanh_lanes(x: [f64; LANES]) -> [f64; LANES] {
     tanh4::<false>(x)
 }

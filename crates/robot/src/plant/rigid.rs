@@ -24,7 +24,7 @@ impl RigidArm {
     /// A rigid arm at rest at q = 0.
     ///
     /// # Errors
-    /// An invalid configuration, or [`Integrator::ImexEuler`] (a flexible plant's integrator).
+    /// An invalid configuration, or [`crate::Integrator::ImexEuler`] (a flexible plant's integrator).
     pub fn new(chain: Chain, cfg: PlantConfig) -> Result<Self> {
         cfg.validate()?;
         if cfg.integrator == super::Integrator::ImexEuler {
