@@ -11,8 +11,8 @@ use neuromotor_control::{
     FelConfig, JointBox, Pid, RandomMoves, RunConfig, Teach,
 };
 use neuromotor_robot::{
-    models, parse_urdf, to_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError,
-    SensorConfig, UrdfOptions,
+    models, parse_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError, SensorConfig,
+    UrdfOptions,
 };
 use serde::{Deserialize, Serialize};
 
@@ -196,14 +196,13 @@ pub fn plant_of(
 /// and friction, and no mesh files), armature set from our chain.
 #[cfg(feature = "mujoco")]
 fn mujoco_plant(setup: &ArmSetup, gravity: &Vector3<f64>) -> Result<Box<dyn Plant>> {
-    let urdf = to_urdf(&setup.chain);
+    let urdf = neuromotor_robot::to_urdf(&setup.chain);
     let g = [gravity.x, gravity.y, gravity.z];
     Ok(Box::new(neuromotor_robot::MujocoArm::with_gravity(&urdf, setup.chain.clone(), 1e-3, g)?))
 }
 
 #[cfg(not(feature = "mujoco"))]
 fn mujoco_plant(_: &ArmSetup, _: &Vector3<f64>) -> Result<Box<dyn Plant>> {
-    let _ = to_urdf;
     Err(RobotError::InvalidConfig {
         field: "plant",
         message: "this build has no MuJoCo: build with `--features mujoco` after \

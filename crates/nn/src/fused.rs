@@ -259,14 +259,16 @@ impl DensePlan {
         }
         self.act[..self.n_inputs].copy_from_slice(x);
         #[cfg(target_arch = "x86_64")]
-        if self.simd {
+        let done = self.simd && {
             // SAFETY: `simd` is only true when AVX2 and FMA were detected at run time.
             unsafe { forward_avx2(&self.layers, &self.w, &self.b, &mut self.act) };
-            let l = self.layers[self.layers.len() - 1];
-            y.copy_from_slice(&self.act[l.a..l.a + l.n_out]);
-            return Ok(());
+            true
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let done = false;
+        if !done {
+            forward_kernel::<false>(&self.layers, &self.w, &self.b, &mut self.act);
         }
-        forward_kernel::<false>(&self.layers, &self.w, &self.b, &mut self.act);
         let l = self.layers[self.layers.len() - 1];
         y.copy_from_slice(&self.act[l.a..l.a + l.n_out]);
         Ok(())
