@@ -95,18 +95,19 @@ def main():
             f"`{machine['run']}`", machine["minutes"]]
     pcols = ["work", "ours", "peer", "peer's", "ratio", "goal", "met", "note"]
     prow = [[p["work"], human(p["ours_s"]), p["peer"], human(p["peer_s"]), f"{p['ratio']:.3g} ({p['ratio_is']})",
-             p["goal"], "met" if p["met"] else "**not met**", p["note"]] for p in peers]
+             p["goal"], "—" if p["met"] is None else "met" if p["met"] else "**not met**", p["note"]] for p in peers]
     ccols = ["benchmark", "median"]
     crow = [[c["id"], human(c["median_s"])] for c in crit]
     write_csv(os.path.join(out, "machine.csv"), mcols, [mrow])
     write_csv(os.path.join(out, "peers.csv"), ["work", "ours_s", "peer", "peer_s", "ratio", "ratio_is", "goal", "met", "note"],
               [[p[k] for k in ("work", "ours_s", "peer", "peer_s", "ratio", "ratio_is", "goal", "met", "note")] for p in peers])
     write_csv(os.path.join(out, "criterion.csv"), ["benchmark", "median_s"], [[c["id"], c["median_s"]] for c in crit])
-    met = sum(p["met"] for p in peers)
+    met = sum(p["met"] is True for p in peers)
+    goals = sum(p["met"] is not None for p in peers)
     md = "\n".join([
         "# neuromotor performance",
         "",
-        f"Written by `{machine['run']}`; {met} of {len(peers)} peer goals met. Every figure was measured on the machine "
+        f"Written by `{machine['run']}`; {met} of {goals} peer goals met. Every figure was measured on the machine "
         "below in this run; timings vary by about ±15 % from run to run.",
         "",
         table("machine", "Where and when", mcols, [mrow]),

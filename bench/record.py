@@ -7,11 +7,12 @@ import os
 
 def record(work, ours_s, peer, peer_s, ratio, ratio_is, goal, met, note=""):
     """`ratio_is` says what `ratio` is ("peer / ours" — a speed-up — or "ours / peer");
-    `goal` is the target on that ratio, as text; `met` whether the ratio meets it."""
+    `goal` is the target on that ratio, as text; `met` whether the ratio meets it (None for a
+    row reported without a goal, e.g. a throughput)."""
     path = os.environ.get("BENCH_ROWS")
     if not path:
         return
     row = {"work": work, "ours_s": ours_s, "peer": peer, "peer_s": peer_s, "ratio": ratio,
-           "ratio_is": ratio_is, "goal": goal, "met": bool(met), "note": note}
+           "ratio_is": ratio_is, "goal": goal, "met": None if met is None else bool(met), "note": note}
     with open(path, "a") as f:
         f.write(json.dumps(row) + "\n")

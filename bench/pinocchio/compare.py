@@ -32,3 +32,10 @@ for algo, goal in goals.items():
     print(f"{algo:10s} {a:16.1f} {b:15.1f} {a / b:7.2f} {'<= ' + str(goal):>6s}  {'met' if a / b <= goal else 'NOT met'}")
     record(f"{algo.upper()}, {ours['dof']}-DOF URDF, {ours['states']} states (per call)", a * 1e-9,
            f"Pinocchio {version}".strip(), b * 1e-9, a / b, "ours / peer", f"≤ {goal}", a / b <= goal)
+# The batched RNEA (all states in one call, four per SIMD lane group): throughput per state,
+# beside Pinocchio's per-call RNEA (it has no batched call); reported, no goal of its own.
+if "rnea_batch_ns" in ours:
+    a, b = ours["rnea_batch_ns"], pin["rnea_ns"]
+    print(f"{'rnea batch':10s} {a:16.1f} {b:15.1f} {a / b:7.2f}   (per state, {ours['states']} states a call)")
+    record(f"RNEA batched, {ours['dof']}-DOF URDF, {ours['states']} states a call (per state)", a * 1e-9,
+           f"Pinocchio {version}, per call".strip(), b * 1e-9, a / b, "ours / peer", "— (throughput)", None)

@@ -14,6 +14,7 @@
 //! tau = arm.rnea(q, q, q)          # (100000, 3), one call
 //! ```
 
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, Vector3};
@@ -22,7 +23,7 @@ use neuromotor_control::{
     Pid, PidGains, Reference, State, Teach,
 };
 use neuromotor_robot::{
-    aba, load_urdf, mass_matrix, models, regressor, rnea, tool_position, Chain, FlexibleArm,
+    aba, load_urdf, mass_matrix, models, regressor, rnea_batch, tool_position, Chain, FlexibleArm,
     Plant as RsPlant, PlantConfig, RigidArm, Workspace,
 };
 use neuromotor_som::motion::{self, MotionSampler};
@@ -53,13 +54,14 @@ fn anyhow_err(e: anyhow::Error) -> PyErr {
     NeuromotorError::new_err(format!("{e:#}"))
 }
 
-/// Rows of `n` values from a `(N, n)` or `(n,)` array: the values, N, and whether it was
-/// batched (2-D). Non-finite values and wrong shapes are `ValueError`s naming the argument.
-fn rows(
+/// Rows of `n` values from a `(N, n)` or `(n,)` array: the values (borrowed from a
+/// C-contiguous array, copied from any other layout), N, and whether it was batched (2-D).
+/// Non-finite values and wrong shapes are `ValueError`s naming the argument.
+fn rows<'a>(
     name: &str,
-    a: &PyReadonlyArrayDyn<'_, f64>,
+    a: &'a PyReadonlyArrayDyn<'_, f64>,
     n: usize,
-) -> PyResult<(Vec<f64>, usize, bool)> {
+) -> PyResult<(Cow<'a, [f64]>, usize, bool)> {
     let v = a.as_array();
     let shape = v.shape().to_vec();
     let (count, batched) = match shape.as_slice() {
@@ -71,12 +73,13 @@ fn rows(
             )))
         }
     };
-    // A C-contiguous array is copied in one go; any other layout element by element.
-    let data: Vec<f64> = match a.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => v.iter().copied().collect(),
+    let data: Cow<'a, [f64]> = match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(v.iter().copied().collect()),
     };
-    if let Some(i) = data.iter().position(|x| !x.is_finite()) {
+    // One vectorisable pass; the position only when something is wrong.
+    if !data.iter().fold(true, |ok, x| ok & x.is_finite()) {
+        let i = data.iter().position(|x| !x.is_finite()).unwrap_or(0);
         return Err(PyValueError::new_err(format!(
             "{name}: row {}, column {} is not finite ({})",
             i / n.max(1),
@@ -89,9 +92,13 @@ fn rows(
 
 /// Three arrays of rows of `n` (q, q̇ and q̈ or τ), checked as [`rows`] does and for equal
 /// row counts: the three, the count and whether batched.
-type Three = ([Vec<f64>; 3], usize, bool);
+type Three<'a> = ([Cow<'a, [f64]>; 3], usize, bool);
 
-fn rows3(names: [&str; 3], arrays: [&PyReadonlyArrayDyn<'_, f64>; 3], n: usize) -> PyResult<Three> {
+fn rows3<'a>(
+    names: [&str; 3],
+    arrays: [&'a PyReadonlyArrayDyn<'_, f64>; 3],
+    n: usize,
+) -> PyResult<Three<'a>> {
     let (a, c, b) = rows(names[0], arrays[0], n)?;
     let (x, c1, _) = rows(names[1], arrays[1], n)?;
     let (y, c2, _) = rows(names[2], arrays[2], n)?;
@@ -131,6 +138,32 @@ where
             .enumerate()
             .with_min_len(512)
             .try_for_each_init(|| Workspace::new(chain), |ws, (r, o)| f(ws, r, o))
+    })
+    .map_err(err)?;
+    Ok(out)
+}
+
+/// Rows per task of [`per_block`]: enough to size one workspace for many rows and to keep
+/// both SIMD lanes groups and threads busy.
+const BLOCK: usize = 256;
+
+/// As [`per_row`], for functions of a block of rows: `f(ws, first row, out)` fills `out`'s
+/// rows (`out.len() / width` of them) from row `first` on.
+fn per_block<F>(
+    py: Python<'_>,
+    chain: &Chain,
+    count: usize,
+    width: usize,
+    f: F,
+) -> PyResult<Vec<f64>>
+where
+    F: Fn(&mut Workspace, usize, &mut [f64]) -> neuromotor_robot::Result<()> + Sync,
+{
+    let mut out = vec![0.0; count * width];
+    py.detach(|| {
+        out.par_chunks_mut((width * BLOCK).max(1))
+            .enumerate()
+            .try_for_each_init(|| Workspace::new(chain), |ws, (b, o)| f(ws, b * BLOCK, o))
     })
     .map_err(err)?;
     Ok(out)
@@ -205,9 +238,11 @@ impl Arm {
         let n = self.chain.dof();
         let ([q, qd, qdd], c, b) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
         let g = self.gravity;
-        let out = per_row(py, &self.chain, c, n, |ws, r, o| {
-            let s = r * n..(r + 1) * n;
-            rnea(&self.chain, ws, &q[s.clone()], &qd[s.clone()], &qdd[s], &g, o)
+        // Four states per SIMD lane group in each block (`rnea_batch`): each row as `rnea`
+        // gives it alone.
+        let out = per_block(py, &self.chain, c, n, |ws, r, o| {
+            let s = r * n..r * n + o.len();
+            rnea_batch(&self.chain, ws, &q[s.clone()], &qd[s.clone()], &qdd[s], &g, o)
         })?;
         array(py, out, c, b, &[n])
     }

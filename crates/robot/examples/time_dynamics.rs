@@ -1,6 +1,7 @@
 //! Times RNEA, ABA and CRBA of a URDF arm over a CSV of states (header row, then q, q̇, q̈ per
 //! row), per call, minimum over repetitions: the protocol of `bench/pinocchio/pin_bench.cpp`,
-//! so the two print comparable JSON. Also prints our results on the first state.
+//! so the two print comparable JSON; and the batched RNEA (every state in one call, four per
+//! SIMD lane group), per state. Also prints our results on the first state.
 //!
 //! `cargo run --release -p neuromotor-robot --example time_dynamics -- ARM.urdf STATES.csv REPS`
 
@@ -8,7 +9,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use nalgebra::{DMatrix, Vector3};
-use neuromotor_robot::{aba, load_urdf, mass_matrix, rnea, Workspace};
+use neuromotor_robot::{aba, load_urdf, mass_matrix, rnea, rnea_batch, Workspace};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -55,8 +56,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mass_matrix(&chain, &mut ws, &s[..n], &mut m).unwrap();
         m[(0, n - 1)]
     });
+    // The batched call: the states as three row-major N × n arrays, one call per repetition.
+    let column = |part: usize| -> Vec<f64> {
+        states.iter().flat_map(|s| s[part * n..(part + 1) * n].to_vec()).collect()
+    };
+    let (bq, bqd, bqdd) = (column(0), column(1), column(2));
+    let mut btau = vec![0.0; bq.len()];
+    let mut t_batch = f64::INFINITY;
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        rnea_batch(&chain, &mut ws, black_box(&bq), &bqd, &bqdd, &g, &mut btau)?;
+        t_batch = t_batch.min(t0.elapsed().as_secs_f64() * 1e9 / states.len() as f64);
+        sink += btau[0];
+    }
     println!(
-        "{{\"lib\":\"neuromotor\",\"dof\":{n},\"states\":{},\"rnea_ns\":{t_rnea:.2},\"aba_ns\":{t_aba:.2},\"crba_ns\":{t_crba:.2},\"sink\":{sink}}}",
+        "{{\"lib\":\"neuromotor\",\"dof\":{n},\"states\":{},\"rnea_ns\":{t_rnea:.2},\"aba_ns\":{t_aba:.2},\"crba_ns\":{t_crba:.2},\"rnea_batch_ns\":{t_batch:.2},\"sink\":{sink}}}",
         states.len()
     );
     let s = &states[0];

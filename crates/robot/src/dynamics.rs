@@ -66,6 +66,80 @@ pub fn rnea(
     Ok(())
 }
 
+/// [`rnea`] of many states in one call: row `r` of `q`, `qd`, `qdd` (each `N × n`, row-major,
+/// `n` the chain's DOF) gives row `r` of `tau`.
+///
+/// On a chain specialised at load time (serial, rotational joints) four rows are evaluated at
+/// once, one per SIMD lane (AVX2 + FMA when the processor has them, chosen at run time); every
+/// row equals, bit for bit, what [`rnea`] gives for it alone. Other chains run [`rnea`] row by
+/// row. Allocation-free; `N = 0` is allowed.
+///
+/// ```
+/// use neuromotor_robot::{models, rnea, rnea_batch, Workspace};
+/// let arm = models::by_name("seven-dof").unwrap();
+/// let mut ws = Workspace::new(&arm.chain);
+/// let rows = 5;
+/// let q: Vec<f64> = (0..rows * 7).map(|i| (i as f64 * 0.37).sin()).collect();
+/// let (qd, qdd) = (vec![0.5; rows * 7], vec![-1.0; rows * 7]);
+/// let mut tau = vec![0.0; rows * 7];
+/// rnea_batch(&arm.chain, &mut ws, &q, &qd, &qdd, &arm.gravity, &mut tau).unwrap();
+/// let mut one = [0.0; 7];
+/// rnea(&arm.chain, &mut ws, &q[14..21], &qd[14..21], &qdd[14..21], &arm.gravity, &mut one)
+///     .unwrap();
+/// assert_eq!(&tau[14..21], &one);
+/// ```
+///
+/// # Errors
+/// A [`crate::RobotError::Dimension`] if a slice's length is not a multiple of the DOF, the
+/// four lengths differ, or the workspace is another chain's.
+pub fn rnea_batch(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) -> Result<()> {
+    check_workspace(chain, ws)?;
+    let n = chain.dof();
+    if n == 0 || q.len() % n != 0 {
+        return Err(crate::RobotError::Dimension {
+            what: "q (rows × dof)",
+            expected: n * q.len().div_ceil(n.max(1)),
+            got: q.len(),
+        });
+    }
+    for (what, len) in [("qd (rows × dof)", qd.len()), ("qdd (rows × dof)", qdd.len())]
+        .into_iter()
+        .chain([("tau (rows × dof)", tau.len())])
+    {
+        if len != q.len() {
+            return Err(crate::RobotError::Dimension { what, expected: q.len(), got: len });
+        }
+    }
+    match chain.fast() {
+        Some(plan) if ws.fast4.len() == plan.batch_scratch_len() => {
+            plan.rnea_batch(&mut ws.fast4, q, qd, qdd, gravity, tau)
+        }
+        _ => {
+            for r in 0..q.len() / n {
+                let s = r * n..(r + 1) * n;
+                rnea(
+                    chain,
+                    ws,
+                    &q[s.clone()],
+                    &qd[s.clone()],
+                    &qdd[s.clone()],
+                    gravity,
+                    &mut tau[s],
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The general RNEA (any tree, any joint type), whatever specialisation the chain has: what
 /// the specialised path is tested against.
 ///
@@ -164,6 +238,35 @@ pub fn bias_forces(
 /// Composite-rigid-body algorithm: the joint-space mass matrix `M(q)` into `m` (n × n,
 /// symmetric, both triangles filled).
 pub fn mass_matrix(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    m: &mut DMatrix<f64>,
+) -> Result<()> {
+    chain.check_len("q", q)?;
+    check_workspace(chain, ws)?;
+    let n = chain.dof();
+    if m.nrows() != n || m.ncols() != n {
+        return Err(crate::RobotError::Dimension {
+            what: "mass matrix rows",
+            expected: n,
+            got: m.nrows(),
+        });
+    }
+    match chain.fast() {
+        // The chain specialised at load time: the same matrix to rounding.
+        Some(plan) if ws.fast_crba.len() == n => plan.crba(&mut ws.fast_crba, q, m.as_mut_slice()),
+        _ => mass_matrix_unchecked(chain, ws, q, m),
+    }
+    Ok(())
+}
+
+/// The general CRBA (any tree, any joint type), whatever specialisation the chain has: what
+/// the specialised path is tested against.
+///
+/// # Errors
+/// As [`mass_matrix`].
+pub fn mass_matrix_general(
     chain: &Chain,
     ws: &mut Workspace,
     q: &[f64],

@@ -9,26 +9,42 @@
 //! The general [`crate::rnea`] is used for anything else (trees, prismatic joints); both give
 //! the same torques to rounding (tested to 1e-12 relative).
 
+use crate::lanes::{Lane, F4};
 use crate::spatial::{RigidInertia, Xform};
 use nalgebra::{Matrix3, Vector3};
 
 type V3 = [f64; 3];
 
 #[inline(always)]
-fn cross(a: &V3, b: &V3) -> V3 {
+fn cross<L: Lane>(a: &[L; 3], b: &[L; 3]) -> [L; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 #[inline(always)]
-fn add(a: &V3, b: &V3) -> V3 {
+fn add<L: Lane>(a: &[L; 3], b: &[L; 3]) -> [L; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// A constant vector in every lane.
+#[inline(always)]
+fn splat3<L: Lane>(x: &V3) -> [L; 3] {
+    [L::splat(x[0]), L::splat(x[1]), L::splat(x[2])]
 }
 
 /// The fixed rotation of a joint's origin (parent frame ← joint frame with the axis on z).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Origin {
-    /// `R e_k = sign_k e_{perm_k}`: columns are signed unit vectors.
-    Perm { perm: [usize; 3], sign: [f64; 3] },
+    /// `R e_k = sign_k e_{perm_k}`: columns are signed unit vectors. `inv` and `inv_sign` are
+    /// the same map read by rows (`R x = (inv_sign_i x_{inv_i})_i`), so that both products
+    /// are gathers: scattered stores into a vector that is read back whole stall the
+    /// processor's store forwarding (measured: a fifth of the CRBA's time).
+    Perm {
+        perm: [usize; 3],
+        sign: [f64; 3],
+        inv: [usize; 3],
+        inv_sign: [f64; 3],
+        sim: [[f64; 3]; 3],
+    },
     /// A general rotation, row-major.
     General([[f64; 3]; 3]),
 }
@@ -36,34 +52,32 @@ enum Origin {
 impl Origin {
     /// `Rᵀ x` (parent → joint frame).
     #[inline(always)]
-    fn tr_mul(&self, x: &V3) -> V3 {
+    fn tr_mul<L: Lane>(&self, x: &[L; 3]) -> [L; 3] {
+        let k = L::splat;
         match self {
-            Origin::Perm { perm, sign } => {
-                [sign[0] * x[perm[0]], sign[1] * x[perm[1]], sign[2] * x[perm[2]]]
+            Origin::Perm { perm, sign, .. } => {
+                [k(sign[0]) * x[perm[0]], k(sign[1]) * x[perm[1]], k(sign[2]) * x[perm[2]]]
             }
             Origin::General(r) => [
-                r[0][0] * x[0] + r[1][0] * x[1] + r[2][0] * x[2],
-                r[0][1] * x[0] + r[1][1] * x[1] + r[2][1] * x[2],
-                r[0][2] * x[0] + r[1][2] * x[1] + r[2][2] * x[2],
+                k(r[0][0]) * x[0] + k(r[1][0]) * x[1] + k(r[2][0]) * x[2],
+                k(r[0][1]) * x[0] + k(r[1][1]) * x[1] + k(r[2][1]) * x[2],
+                k(r[0][2]) * x[0] + k(r[1][2]) * x[1] + k(r[2][2]) * x[2],
             ],
         }
     }
 
     /// `R x` (joint → parent frame).
     #[inline(always)]
-    fn mul(&self, x: &V3) -> V3 {
+    fn mul<L: Lane>(&self, x: &[L; 3]) -> [L; 3] {
+        let k = L::splat;
         match self {
-            Origin::Perm { perm, sign } => {
-                let mut y = [0.0; 3];
-                for k in 0..3 {
-                    y[perm[k]] = sign[k] * x[k];
-                }
-                y
+            Origin::Perm { inv, inv_sign, .. } => {
+                [k(inv_sign[0]) * x[inv[0]], k(inv_sign[1]) * x[inv[1]], k(inv_sign[2]) * x[inv[2]]]
             }
             Origin::General(r) => [
-                r[0][0] * x[0] + r[0][1] * x[1] + r[0][2] * x[2],
-                r[1][0] * x[0] + r[1][1] * x[1] + r[1][2] * x[2],
-                r[2][0] * x[0] + r[2][1] * x[1] + r[2][2] * x[2],
+                k(r[0][0]) * x[0] + k(r[0][1]) * x[1] + k(r[0][2]) * x[2],
+                k(r[1][0]) * x[0] + k(r[1][1]) * x[1] + k(r[1][2]) * x[2],
+                k(r[2][0]) * x[0] + k(r[2][1]) * x[1] + k(r[2][2]) * x[2],
             ],
         }
     }
@@ -126,7 +140,13 @@ fn classify(r: &Matrix3<f64>) -> Origin {
         is_perm &= hits == 1;
     }
     if is_perm && perm[0] != perm[1] && perm[1] != perm[2] && perm[0] != perm[2] {
-        Origin::Perm { perm, sign }
+        let (mut inv, mut inv_sign) = ([0; 3], [0.0; 3]);
+        for k in 0..3 {
+            inv[perm[k]] = k;
+            inv_sign[perm[k]] = sign[k];
+        }
+        let sim = inv_sign.map(|a| inv_sign.map(|b| a * b));
+        Origin::Perm { perm, sign, inv, inv_sign, sim }
     } else {
         let mut m = [[0.0; 3]; 3];
         for a in 0..3 {
@@ -203,17 +223,123 @@ impl RneaPlan {
     ) {
         let n = self.bodies.len();
         let (forces, sc) = scratch.split_at_mut(6 * n);
-        let (mut w, mut v) = ([0.0; 3], [0.0; 3]);
-        let (mut dw, mut dv) = ([0.0; 3], [-gravity.x, -gravity.y, -gravity.z]);
         crate::sincos::sincos_into(q, sc);
+        self.kernel(forces, sc, qd, qdd, gravity, tau);
+    }
+
+    /// The scratch length [`RneaPlan::rnea`] needs.
+    pub(crate) fn scratch_len(&self) -> usize {
+        8 * self.bodies.len()
+    }
+
+    /// [`RneaPlan::rnea`] of many states: row `r` of `q`, `qd`, `qdd` (each `rows × n`,
+    /// row-major) gives row `r` of `tau`, four rows at a time across SIMD lanes (AVX2 + FMA
+    /// when the processor has them, chosen at run time). Each row equals, bit for bit, what
+    /// [`RneaPlan::rnea`] gives for it alone. `scratch` is sized by
+    /// [`RneaPlan::batch_scratch_len`]; lengths are the caller's to check.
+    pub(crate) fn rnea_batch(
+        &self,
+        scratch: &mut [F4],
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        tau: &mut [f64],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lanes::avx2() {
+            // SAFETY: AVX2 and FMA were detected.
+            return unsafe { self.rnea_batch_avx2(scratch, q, qd, qdd, gravity, tau) };
+        }
+        self.rnea_batch_lanes(scratch, q, qd, qdd, gravity, tau);
+    }
+
+    /// The length of [`RneaPlan::rnea_batch`]'s scratch.
+    pub(crate) fn batch_scratch_len(&self) -> usize {
+        12 * self.bodies.len()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rnea_batch_avx2(
+        &self,
+        scratch: &mut [F4],
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        tau: &mut [f64],
+    ) {
+        self.rnea_batch_lanes(scratch, q, qd, qdd, gravity, tau);
+    }
+
+    /// The batched pass, built for whichever target its caller is compiled for.
+    #[inline(always)]
+    fn rnea_batch_lanes(
+        &self,
+        scratch: &mut [F4],
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        tau: &mut [f64],
+    ) {
+        let n = self.bodies.len();
+        if n == 0 {
+            return;
+        }
+        let rows = q.len() / n;
+        let (forces, rest) = scratch.split_at_mut(6 * n);
+        let (sc, rest) = rest.split_at_mut(2 * n);
+        let (q4, rest) = rest.split_at_mut(n);
+        let (qd4, rest) = rest.split_at_mut(n);
+        let (qdd4, tau4) = rest.split_at_mut(n);
+        for r0 in (0..rows).step_by(4) {
+            // The last group repeats its last row in the unused lanes (finite, discarded).
+            let m = (rows - r0).min(4);
+            for k in 0..n {
+                for l in 0..4 {
+                    let at = (r0 + l.min(m - 1)) * n + k;
+                    q4[k].0[l] = q[at];
+                    qd4[k].0[l] = qd[at];
+                    qdd4[k].0[l] = qdd[at];
+                }
+            }
+            crate::sincos::sincos_lanes(q4, sc);
+            self.kernel(forces, sc, qd4, qdd4, gravity, tau4);
+            for k in 0..n {
+                for l in 0..m {
+                    tau[(r0 + l) * n + k] = tau4[k].0[l];
+                }
+            }
+        }
+    }
+
+    /// The passes of the RNEA on one state or four: `sc` the sines and cosines (interleaved),
+    /// `forces` six numbers a body.
+    #[inline(always)]
+    fn kernel<L: Lane>(
+        &self,
+        forces: &mut [L],
+        sc: &[L],
+        qd: &[L],
+        qdd: &[L],
+        gravity: &Vector3<f64>,
+        tau: &mut [L],
+    ) {
+        let n = self.bodies.len();
+        let z = L::splat(0.0);
+        let (mut w, mut v) = ([z; 3], [z; 3]);
+        let (mut dw, mut dv) = ([z; 3], splat3(&[-gravity.x, -gravity.y, -gravity.z]));
         for (k, b) in self.bodies.iter().enumerate() {
             let (s, c) = (sc[2 * k], sc[2 * k + 1]);
             // Parent → joint frame (origin), then the plane rotation Rz(q)ᵀ.
-            let rz_t = |x: V3| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let rz_t = |x: [L; 3]| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let pos = splat3(&b.pos);
             let w_o = b.origin.tr_mul(&w);
-            let v_o = b.origin.tr_mul(&add(&v, &cross(&w, &b.pos)));
+            let v_o = b.origin.tr_mul(&add(&v, &cross(&w, &pos)));
             let dw_o = b.origin.tr_mul(&dw);
-            let dv_o = b.origin.tr_mul(&add(&dv, &cross(&dw, &b.pos)));
+            let dv_o = b.origin.tr_mul(&add(&dv, &cross(&dw, &pos)));
             let (qdk, qddk) = (qd[k], qdd[k]);
             w = rz_t(w_o);
             v = rz_t(v_o);
@@ -227,17 +353,18 @@ impl RneaPlan {
             dv[1] -= qdk * v[0];
             w[2] += qdk;
             // f = I a + v ×* (I v).
-            let i = &b.i;
-            let imul = |ang: &V3, lin: &V3| -> (V3, V3) {
-                let hl = cross(&b.h, lin);
-                let hw = cross(&b.h, ang);
+            let i = b.i.map(L::splat);
+            let (h, mass) = (splat3(&b.h), L::splat(b.mass));
+            let imul = |ang: &[L; 3], lin: &[L; 3]| -> ([L; 3], [L; 3]) {
+                let hl = cross(&h, lin);
+                let hw = cross(&h, ang);
                 (
                     [
                         i[0] * ang[0] + i[3] * ang[1] + i[4] * ang[2] + hl[0],
                         i[3] * ang[0] + i[1] * ang[1] + i[5] * ang[2] + hl[1],
                         i[4] * ang[0] + i[5] * ang[1] + i[2] * ang[2] + hl[2],
                     ],
-                    [b.mass * lin[0] - hw[0], b.mass * lin[1] - hw[1], b.mass * lin[2] - hw[2]],
+                    [mass * lin[0] - hw[0], mass * lin[1] - hw[1], mass * lin[2] - hw[2]],
                 )
             };
             let (fa, fl) = imul(&dw, &dv);
@@ -248,24 +375,19 @@ impl RneaPlan {
             forces[6 * k + 3..6 * k + 6].copy_from_slice(&nl);
         }
         // Backward: τ_k = n_z; the parent gets Xᵀ f.
-        let (mut ca, mut cl) = ([0.0; 3], [0.0; 3]);
+        let (mut ca, mut cl) = ([z; 3], [z; 3]);
         for k in (0..n).rev() {
             let b = &self.bodies[k];
             let fa = add(&[forces[6 * k], forces[6 * k + 1], forces[6 * k + 2]], &ca);
             let fl = add(&[forces[6 * k + 3], forces[6 * k + 4], forces[6 * k + 5]], &cl);
             tau[k] = fa[2];
             let (s, c) = (sc[2 * k], sc[2 * k + 1]);
-            let rz = |x: V3| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
+            let rz = |x: [L; 3]| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
             let pl = b.origin.mul(&rz(fl));
             let pa = b.origin.mul(&rz(fa));
-            ca = add(&pa, &cross(&b.pos, &pl));
+            ca = add(&pa, &cross(&splat3(&b.pos), &pl));
             cl = pl;
         }
-    }
-
-    /// The scratch length [`RneaPlan::rnea`] needs.
-    pub(crate) fn scratch_len(&self) -> usize {
-        8 * self.bodies.len()
     }
 }
 
@@ -356,16 +478,141 @@ impl Origin {
     #[inline(always)]
     fn similar(&self, m: &M3) -> M3 {
         match self {
-            Origin::Perm { perm, sign } => {
+            Origin::Perm { inv, sim, .. } => {
                 let mut o = [[0.0; 3]; 3];
                 for a in 0..3 {
                     for b in 0..3 {
-                        o[perm[a]][perm[b]] = sign[a] * sign[b] * m[a][b];
+                        o[a][b] = sim[a][b] * m[inv[a]][inv[b]];
                     }
                 }
                 o
             }
             Origin::General(r) => m3_mul(&m3_mul(r, m), &transpose(r)),
+        }
+    }
+}
+
+/// Scratch of the specialised CRBA: the joints' sines and cosines, and the columns
+/// `F_c = I_c e_z` carried towards the base, four columns to a lane group (column `c` in
+/// group `c / 4`, lane `c % 4`; six numbers: moment, then linear part).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CrbaScratch {
+    sc: Vec<f64>,
+    cols: Vec<[F4; 6]>,
+}
+
+impl CrbaScratch {
+    /// Sized for `n` joints.
+    pub(crate) fn new(n: usize) -> CrbaScratch {
+        CrbaScratch { sc: vec![0.0; 2 * n], cols: vec![[F4::default(); 6]; n.div_ceil(4)] }
+    }
+
+    /// The joints it was sized for.
+    pub(crate) fn len(&self) -> usize {
+        self.sc.len() / 2
+    }
+}
+
+/// `ONE_HOT[l]`: 1 in lane `l`, 0 elsewhere (a column joins its group by one add, in registers).
+const ONE_HOT: [F4; 4] = [
+    F4([1.0, 0.0, 0.0, 0.0]),
+    F4([0.0, 1.0, 0.0, 0.0]),
+    F4([0.0, 0.0, 1.0, 0.0]),
+    F4([0.0, 0.0, 0.0, 1.0]),
+];
+
+impl RneaPlan {
+    /// The joint-space mass matrix by composite rigid bodies in the z-axis frames. Going from
+    /// the tip to the base, body `k`'s subtree inertia is complete when `k` is reached: its
+    /// column `F_k = I_c e_z` joins the columns already carried to frame `k`, row `k` is read
+    /// off them all (`M_kc = M_ck = F_c.n_z`), then every carried column and the subtree's
+    /// inertia (a plane rotation and the origin's similarity of a symmetric 3 × 3, then the
+    /// parallel-axis shift) move to the parent's frame together — independent transforms by
+    /// one matrix, not one column's chain of them. `m` is column-major `n × n`, both
+    /// triangles written; `st` has one entry per joint.
+    pub(crate) fn crba(&self, st: &mut CrbaScratch, q: &[f64], m: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lanes::avx2() {
+            // SAFETY: AVX2 and FMA were detected.
+            return unsafe { self.crba_avx2(st, q, m) };
+        }
+        self.crba_impl(st, q, m);
+    }
+
+    /// [`RneaPlan::crba`] built with AVX2 (three-operand instructions, wider moves); the same
+    /// operations in the same order, so the same numbers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn crba_avx2(&self, st: &mut CrbaScratch, q: &[f64], m: &mut [f64]) {
+        self.crba_impl(st, q, m);
+    }
+
+    #[inline(always)]
+    fn crba_impl(&self, st: &mut CrbaScratch, q: &[f64], m: &mut [f64]) {
+        let n = self.bodies.len();
+        let CrbaScratch { sc, cols } = st;
+        crate::sincos::sincos_into(q, sc);
+        for g in cols.iter_mut() {
+            *g = [F4::default(); 6];
+        }
+        // The child's subtree inertia in this body's frame, carried in registers (read back
+        // from memory after scattered updates, it stalled store forwarding).
+        let (mut c_mass, mut c_h, mut c_i) = (0.0, [0.0; 3], [[0.0; 3]; 3]);
+        for k in (0..n).rev() {
+            let b = &self.bodies[k];
+            let bi = &b.i;
+            let own = [[bi[0], bi[3], bi[4]], [bi[3], bi[1], bi[5]], [bi[4], bi[5], bi[2]]];
+            let mass = b.mass + c_mass;
+            let h = add(&b.h, &c_h);
+            let i = m3_add(&own, &c_i);
+            // Column k: F = I_c e_z = (I[:, 2], −h × e_z), into its lane (which held zeros).
+            let (g, hot) = (k / 4, ONE_HOT[k % 4]);
+            let new = [i[0][2], i[1][2], i[2][2], -h[1], h[0], 0.0];
+            for (x, v) in cols[g].iter_mut().zip(new) {
+                *x += hot * F4::splat(v);
+            }
+            // Column k of M below the diagonal (contiguous); the upper triangle is mirrored
+            // at the end.
+            let col = &mut m[k * n..(k + 1) * n];
+            for (c, x) in col.iter_mut().enumerate().skip(k) {
+                *x = cols[c / 4][2].0[c % 4];
+            }
+            if k == 0 {
+                continue;
+            }
+            // Body k's frame → its parent's: R = O Rz(q), then the origin's offset — every
+            // carried column at once.
+            let (s, co) = (sc[2 * k], sc[2 * k + 1]);
+            let (s4, c4) = (F4::splat(s), F4::splat(co));
+            let rz4 = |x: [F4; 3]| [c4 * x[0] - s4 * x[1], s4 * x[0] + c4 * x[1], x[2]];
+            let pos = splat3(&b.pos);
+            for grp in &mut cols[g..] {
+                let fl = b.origin.mul(&rz4([grp[3], grp[4], grp[5]]));
+                let fa = add(&b.origin.mul(&rz4([grp[0], grp[1], grp[2]])), &cross(&pos, &fl));
+                *grp = [fa[0], fa[1], fa[2], fl[0], fl[1], fl[2]];
+            }
+            // The subtree's inertia into the parent's frame.
+            let rz = |x: &V3| [co * x[0] - s * x[1], s * x[0] + co * x[1], x[2]];
+            let i_r = b.origin.similar(&rz_similar_sym(&i, s, co));
+            let h_r = b.origin.mul(&rz(&h));
+            let p = b.pos;
+            // I − [h]ₓ[p]ₓ − [p]ₓ[h + m p]ₓ = I − (p hᵀ + h pᵀ + m p pᵀ) + (2 h·p + m p·p) 1.
+            let d = 2.0 * (h_r[0] * p[0] + h_r[1] * p[1] + h_r[2] * p[2])
+                + mass * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+            for a in 0..3 {
+                for c in a..3 {
+                    let t = p[a] * h_r[c] + h_r[a] * p[c] + mass * p[a] * p[c];
+                    c_i[a][c] = i_r[a][c] - t + if a == c { d } else { 0.0 };
+                    c_i[c][a] = c_i[a][c];
+                }
+            }
+            c_mass = mass;
+            c_h = [h_r[0] + mass * p[0], h_r[1] + mass * p[1], h_r[2] + mass * p[2]];
+        }
+        for j in 1..n {
+            for i in 0..j {
+                m[i + j * n] = m[j + i * n];
+            }
         }
     }
 }

@@ -34,6 +34,7 @@ mod error;
 mod fast;
 mod files;
 mod kinematics;
+mod lanes;
 pub mod models;
 mod plant;
 mod regressor;
@@ -46,8 +47,8 @@ pub use chain::{
     pose, Chain, Flexibility, Frame, Friction, Joint, JointKind, Limits, Link, Stribeck,
 };
 pub use dynamics::{
-    aba, aba_general, bias_forces, gravity_torque, kinetic_energy, mass_matrix, potential_energy,
-    rnea, rnea_general,
+    aba, aba_general, bias_forces, gravity_torque, kinetic_energy, mass_matrix,
+    mass_matrix_general, potential_energy, rnea, rnea_batch, rnea_general,
 };
 pub use error::{IkShape, InertiaError, Result, RobotError};
 pub use files::write_atomic;

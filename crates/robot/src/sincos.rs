@@ -4,6 +4,8 @@
 //! same steps lane by lane otherwise. Within 2.3 × 10⁻¹⁶ (absolute) of libm for |x| ≤ 10⁴ (tested);
 //! larger angles go to libm.
 
+use crate::lanes::F4;
+
 /// Beyond this |x| the reduction's three-part π/2 loses digits: libm takes over.
 const LIMIT: f64 = 1.0e5;
 
@@ -32,52 +34,76 @@ const C: [f64; 6] = [
 /// `out[2k], out[2k+1] = sin q[k], cos q[k]`.
 pub(crate) fn sincos_into(q: &[f64], out: &mut [f64]) {
     debug_assert!(out.len() >= 2 * q.len());
-    if q.iter().any(|x| !(x.abs() <= LIMIT)) {
-        for (k, x) in q.iter().enumerate() {
-            let (s, c) = x.sin_cos();
-            out[2 * k] = s;
-            out[2 * k + 1] = c;
-        }
-        return;
-    }
     #[cfg(target_arch = "x86_64")]
-    if avx2() {
+    if crate::lanes::avx2() {
         let mut k = 0;
-        while k + 4 <= q.len() {
-            // SAFETY: AVX2 and FMA were detected.
-            let (s, c) = unsafe { sincos4_avx2(q[k..k + 4].try_into().expect("four")) };
-            for l in 0..4 {
-                out[2 * (k + l)] = s[l];
-                out[2 * (k + l) + 1] = c[l];
-            }
-            k += 4;
-        }
-        if k < q.len() {
+        while k < q.len() {
+            let m = (q.len() - k).min(4);
             let mut x = [0.0; 4];
-            x[..q.len() - k].copy_from_slice(&q[k..]);
-            // SAFETY: as above.
+            x[..m].copy_from_slice(&q[k..k + m]);
+            // SAFETY: AVX2 and FMA were detected.
             let (s, c) = unsafe { sincos4_avx2(x) };
-            for l in 0..q.len() - k {
+            for l in 0..m {
                 out[2 * (k + l)] = s[l];
                 out[2 * (k + l) + 1] = c[l];
             }
+            k += m;
         }
-        return;
+        return libm_beyond_limit(q, out);
     }
     for (k, &x) in q.iter().enumerate() {
         let (s, c) = sincos1(x);
         out[2 * k] = s;
         out[2 * k + 1] = c;
     }
+    libm_beyond_limit(q, out);
 }
 
-#[cfg(target_arch = "x86_64")]
-fn avx2() -> bool {
-    use std::sync::OnceLock;
-    static HAS: OnceLock<bool> = OnceLock::new();
-    *HAS.get_or_init(|| {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    })
+/// Angles beyond [`LIMIT`] (and NaN) are libm's, element by element, so that a value's sine
+/// does not depend on the values computed beside it.
+#[inline]
+fn libm_beyond_limit(q: &[f64], out: &mut [f64]) {
+    for (k, x) in q.iter().enumerate() {
+        if !(x.abs() <= LIMIT) {
+            let (s, c) = x.sin_cos();
+            out[2 * k] = s;
+            out[2 * k + 1] = c;
+        }
+    }
+}
+
+/// The four-state form: `out[2k], out[2k+1]` = the sines and cosines of the lanes of `q[k]`,
+/// each lane equal to [`sincos_into`] of that value.
+pub(crate) fn sincos_lanes(q: &[F4], out: &mut [F4]) {
+    debug_assert!(out.len() >= 2 * q.len());
+    for (k, x) in q.iter().enumerate() {
+        #[cfg(target_arch = "x86_64")]
+        let (s, c) = if crate::lanes::avx2() {
+            // SAFETY: AVX2 and FMA were detected.
+            unsafe { sincos4_avx2(x.0) }
+        } else {
+            sincos4_scalar(x.0)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let (s, c) = sincos4_scalar(x.0);
+        out[2 * k] = F4(s);
+        out[2 * k + 1] = F4(c);
+        for l in 0..4 {
+            if !(x.0[l].abs() <= LIMIT) {
+                let (s, c) = x.0[l].sin_cos();
+                out[2 * k].0[l] = s;
+                out[2 * k + 1].0[l] = c;
+            }
+        }
+    }
+}
+
+fn sincos4_scalar(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+    let (mut s, mut c) = ([0.0; 4], [0.0; 4]);
+    for l in 0..4 {
+        (s[l], c[l]) = sincos1(x[l]);
+    }
+    (s, c)
 }
 
 /// One lane, the baseline build.

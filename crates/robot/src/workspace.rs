@@ -29,6 +29,10 @@ pub struct Workspace {
     pub(crate) fast: Vec<f64>,
     /// Scratch of the specialised ABA.
     pub(crate) fast_aba: Vec<crate::fast::AbaState>,
+    /// Scratch of the batched specialised RNEA (four states per lane group).
+    pub(crate) fast4: Vec<crate::lanes::F4>,
+    /// Scratch of the specialised CRBA.
+    pub(crate) fast_crba: crate::fast::CrbaScratch,
 }
 
 impl Workspace {
@@ -51,6 +55,8 @@ impl Workspace {
             c: vec![Motion::ZERO; n],
             fast: vec![0.0; chain.fast().map_or(0, |p| p.scratch_len())],
             fast_aba: vec![Default::default(); if chain.fast().is_some() { n } else { 0 }],
+            fast4: vec![Default::default(); chain.fast().map_or(0, |p| p.batch_scratch_len())],
+            fast_crba: crate::fast::CrbaScratch::new(if chain.fast().is_some() { n } else { 0 }),
         }
     }
 

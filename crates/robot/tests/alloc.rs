@@ -58,9 +58,13 @@ fn dynamics_and_plant_steps_allocate_nothing() {
         )
         .unwrap();
         let (mut mq, mut mqd) = (vec![0.0; n], vec![0.0; n]);
+        // Nine states for the batched RNEA: two full lane groups and a partial one.
+        let (bq, bqd, bqdd) = (q.repeat(9), qd.repeat(9), qdd.repeat(9));
+        let mut btau = vec![0.0; 9 * n];
         let count = allocations(|| {
             for _ in 0..100 {
                 rnea(chain, &mut ws, &q, &qd, &qdd, &m.gravity, &mut tau).unwrap();
+                rnea_batch(chain, &mut ws, &bq, &bqd, &bqdd, &m.gravity, &mut btau).unwrap();
                 aba(chain, &mut ws, &q, &qd, &tau, &m.gravity, &mut out).unwrap();
                 mass_matrix(chain, &mut ws, &q, &mut mm).unwrap();
                 bias_forces(chain, &mut ws, &q, &qd, &m.gravity, &mut out).unwrap();

@@ -228,10 +228,9 @@ fn wrong_lengths_are_errors_not_panics() {
     assert!(mass_matrix(&arm.chain, &mut ws, &[0.0; 2], &mut m3).is_err());
 }
 
-/// The chains specialised at load time (serial, rotational joints) against the general RNEA:
-/// every built-in arm, every shipped URDF, and random chains with general axes and origins.
-#[test]
-fn the_specialised_rnea_and_aba_equal_the_general_ones() {
+/// Every built-in arm, every shipped URDF that loads, and twenty random serial chains with
+/// general axes and origins.
+fn test_chains(r: &mut rand_chacha::ChaCha8Rng) -> Vec<Chain> {
     let mut chains: Vec<Chain> = all_models().into_iter().map(|m| m.chain).collect();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/urdf");
     let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
@@ -241,7 +240,6 @@ fn the_specialised_rnea_and_aba_equal_the_general_ones() {
             chains.push(c);
         }
     }
-    let mut r = rng(11);
     for k in 0..20 {
         let n = 1 + k % 7;
         let joints = (0..n)
@@ -277,9 +275,18 @@ fn the_specialised_rnea_and_aba_equal_the_general_ones() {
             (0..n).map(|i| Link::rod(&format!("l{i}"), 0.5 + i as f64, 0.3, 0.02)).collect();
         chains.push(Chain::new("random", "base", joints, links).unwrap());
     }
+    chains
+}
+
+/// The chains specialised at load time (serial, rotational joints) against the general RNEA,
+/// CRBA and ABA.
+#[test]
+fn the_specialised_rnea_crba_and_aba_equal_the_general_ones() {
+    let mut r = rng(11);
+    let chains = test_chains(&mut r);
     let g = nalgebra::Vector3::new(0.3, -0.2, -9.81);
     let mut specialised = 0;
-    let (mut worst_rnea, mut worst_aba): (f64, f64) = (0.0, 0.0);
+    let (mut worst_rnea, mut worst_aba, mut worst_crba): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for chain in &chains {
         let mut ws = Workspace::new(chain);
         let n = chain.dof();
@@ -292,6 +299,15 @@ fn the_specialised_rnea_and_aba_equal_the_general_ones() {
                 worst_rnea = worst_rnea.max((x - y).abs() / (1.0 + y.abs()));
                 assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{}: {x} vs {y}", chain.name());
             }
+            // The mass matrix, relative to its largest entry (both triangles).
+            let (mut ma, mut mb) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+            mass_matrix(chain, &mut ws, &q, &mut ma).unwrap();
+            mass_matrix_general(chain, &mut ws, &q, &mut mb).unwrap();
+            let scale = mb.amax().max(1e-300);
+            let d = (&ma - &mb).amax() / scale;
+            worst_crba = worst_crba.max(d);
+            assert!(d <= 1e-12, "{}: CRBA differs by {d:e} of its largest entry", chain.name());
+            assert_eq!(ma, ma.transpose(), "{}: CRBA not symmetric", chain.name());
             // Forward dynamics from those torques: the specialised ABA, the general one, and
             // both back to q̈.
             let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
@@ -313,6 +329,83 @@ fn the_specialised_rnea_and_aba_equal_the_general_ones() {
         }
         specialised += chain.is_serial() as usize;
     }
-    eprintln!("specialised vs general: RNEA {worst_rnea:.1e}, ABA {worst_aba:.1e} (relative)");
+    eprintln!(
+        "specialised vs general: RNEA {worst_rnea:.1e}, CRBA {worst_crba:.1e}, ABA {worst_aba:.1e} (relative)"
+    );
     assert!(specialised >= 25, "{specialised} serial chains compared");
+}
+
+/// The batched RNEA: every row equal, bit for bit, to the single call on it — on every test
+/// chain (trees included, which run row by row), for row counts around the four-lane groups,
+/// with angles beyond the fast sine's range in some lanes.
+#[test]
+fn batched_rnea_rows_equal_single_calls_bit_for_bit() {
+    let mut r = rng(12);
+    let chains = test_chains(&mut r);
+    let g = nalgebra::Vector3::new(0.3, -0.2, -9.81);
+    let mut rows_checked = 0;
+    for chain in &chains {
+        let n = chain.dof();
+        let mut ws = Workspace::new(chain);
+        for rows in [0, 1, 3, 4, 5, 9] {
+            let (mut q, mut qd, mut qdd) = (vec![], vec![], vec![]);
+            for k in 0..rows {
+                let (a, b, c) = random_state(chain, &mut r);
+                q.extend(a);
+                qd.extend(b);
+                qdd.extend(c);
+                if k == 2 {
+                    q[k * n] = 3.0e5; // libm's, in one lane only
+                }
+            }
+            let mut tau = vec![f64::NAN; rows * n];
+            rnea_batch(chain, &mut ws, &q, &qd, &qdd, &g, &mut tau).unwrap();
+            let mut one = vec![0.0; n];
+            for k in 0..rows {
+                let s = k * n..(k + 1) * n;
+                rnea(chain, &mut ws, &q[s.clone()], &qd[s.clone()], &qdd[s.clone()], &g, &mut one)
+                    .unwrap();
+                for (a, b) in tau[s].iter().zip(&one) {
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "{} row {k}/{rows}: {a} vs {b}",
+                        chain.name()
+                    );
+                }
+                rows_checked += 1;
+            }
+        }
+    }
+    assert!(rows_checked >= 600, "{rows_checked}");
+    // Lengths: not a multiple of the DOF, or unequal, are errors naming the argument.
+    let arm = models::by_name("seven-dof").unwrap();
+    let mut ws = Workspace::new(&arm.chain);
+    let mut tau = vec![0.0; 14];
+    let e =
+        rnea_batch(&arm.chain, &mut ws, &[0.0; 13], &[0.0; 13], &[0.0; 13], &arm.gravity, &mut tau)
+            .unwrap_err();
+    assert!(
+        matches!(e, RobotError::Dimension { what: "q (rows × dof)", expected: 14, got: 13 }),
+        "{e}"
+    );
+    let e =
+        rnea_batch(&arm.chain, &mut ws, &[0.0; 14], &[0.0; 7], &[0.0; 14], &arm.gravity, &mut tau)
+            .unwrap_err();
+    assert!(
+        matches!(e, RobotError::Dimension { what: "qd (rows × dof)", expected: 14, got: 7 }),
+        "{e}"
+    );
+    let other = Workspace::new(&models::tsuji_ito().chain);
+    let mut other = other;
+    assert!(rnea_batch(
+        &arm.chain,
+        &mut other,
+        &[0.0; 14],
+        &[0.0; 14],
+        &[0.0; 14],
+        &arm.gravity,
+        &mut tau
+    )
+    .is_err());
 }
