@@ -165,33 +165,36 @@ impl FeatureRegression {
     }
 
     fn solve(&mut self, data: &Samples) -> Result<()> {
+        use faer::linalg::solvers::DenseSolveCore;
+        use faer::prelude::*;
+        let _clean = crate::simd::CleanUpperOnDrop;
         let d = self.spec.features;
-        let rows = data.len();
-        let mut zm = DMatrix::<f64>::zeros(rows, d);
-        let mut t = DMatrix::<f64>::zeros(rows, data.outputs);
-        let mut z = vec![0.0; d];
-        for r in 0..rows {
-            self.features_of(data.row(r), &mut z);
-            for k in 0..d {
-                zm[(r, k)] = z[k];
-            }
-            for o in 0..data.outputs {
-                t[(r, o)] = data.target(r)[o] - self.y_mean[o];
-            }
+        let (rows, outs) = (data.len(), data.outputs);
+        let mut zrows = vec![0.0; rows * d];
+        for (r, z) in zrows.chunks_exact_mut(d.max(1)).enumerate().take(rows) {
+            self.features_of(data.row(r), z);
         }
-        let a = zm.tr_mul(&zm) + DMatrix::<f64>::identity(d, d) * self.spec.ridge;
-        let b = zm.tr_mul(&t);
-        let chol = a.cholesky().ok_or_else(|| InvdynError::Numerical {
+        let zm = faer::Mat::<f64>::from_fn(rows, d, |r, k| zrows[r * d + k]);
+        let t = faer::Mat::<f64>::from_fn(rows, outs, |r, o| data.target(r)[o] - self.y_mean[o]);
+        // The normal equations by faer's blocked products (nalgebra's `tr_mul` is one dot
+        // product per entry: a tenth of the speed at D = 1000).
+        let mut a = zm.transpose() * &zm;
+        for k in 0..d {
+            a[(k, k)] += self.spec.ridge;
+        }
+        let b = zm.transpose() * &t;
+        let llt = a.llt(faer::Side::Lower).map_err(|_| InvdynError::Numerical {
             what: "random features",
             message: "the feature covariance is not positive definite".into(),
         })?;
-        let w = chol.solve(&b);
+        let w = llt.solve(&b);
         for k in 0..d {
-            for o in 0..data.outputs {
-                self.weights[k * data.outputs + o] = w[(k, o)];
+            for o in 0..outs {
+                self.weights[k * outs + o] = w[(k, o)];
             }
         }
-        self.precision_inverse = Some(chol.inverse());
+        let inv = llt.inverse();
+        self.precision_inverse = Some(DMatrix::from_fn(d, d, |i, j| inv[(i, j)]));
         Ok(())
     }
 
@@ -259,35 +262,14 @@ impl FeatureRegression {
         }
     }
 
-    /// One recursive-least-squares update from a sample.
-    fn update(&mut self, z: &[f64], target: &[f64], pz: &mut [f64], pred: &mut [f64]) {
-        let d = self.spec.features;
-        let ridge = self.spec.ridge;
-        let p =
-            self.precision_inverse.get_or_insert_with(|| DMatrix::identity(d, d) * (1.0 / ridge));
-        // P is symmetric: P z = Pᵀ z, column by column (contiguous in memory).
-        for (i, v) in pz.iter_mut().enumerate() {
-            *v = p.column(i).iter().zip(z).map(|(a, b)| a * b).sum();
-        }
-        let denom = 1.0 + z.iter().zip(pz.iter()).map(|(a, b)| a * b).sum::<f64>();
-        for j in 0..d {
-            let c = pz[j] / denom;
-            for i in 0..d {
-                p[(i, j)] -= pz[i] * c;
-            }
-        }
-        let no = self.outputs;
-        self.combine(z, pred);
-        for k in 0..d {
-            let gain = pz[k] / denom;
-            for o in 0..no {
-                self.weights[k * no + o] += gain * (target[o] - pred[o]);
-            }
-        }
-    }
-
-    /// Over `data` in order: predict each row, then learn from it. The report's predictions
-    /// are those made before each update (the protocol of incremental learning on a stream).
+    /// Over `data` in order: predict each row, then learn from it by recursive least squares.
+    /// The report's predictions are those made before each update (the protocol of
+    /// incremental learning on a stream).
+    ///
+    /// `P = (ZᵀZ + λI)⁻¹` is symmetric and only its lower triangle is read and written; each
+    /// row's rank-one update `P ← P − P z zᵀ P / (1 + zᵀ P z)` and the next row's `P z` share
+    /// one pass over it (at `D` = 1000, `P` is 8 MB: the passes are memory-bound, and three
+    /// full ones a row were the whole cost).
     ///
     /// # Errors
     /// Data with other columns.
@@ -298,17 +280,78 @@ impl FeatureRegression {
                 message: "the stream has other columns than the model".into(),
             });
         }
-        let d = self.spec.features;
-        let (mut z, mut pz) = (vec![0.0; d], vec![0.0; d]);
-        let mut pred = vec![0.0; self.outputs];
+        let (d, no, rows) = (self.spec.features, self.outputs, data.len());
+        let ridge = self.spec.ridge;
+        let mut p = self
+            .precision_inverse
+            .take()
+            .unwrap_or_else(|| DMatrix::identity(d, d) * (1.0 / ridge));
+        let (mut z, mut z_next) = (vec![0.0; d], vec![0.0; d]);
+        let (mut pz, mut pz_next) = (vec![0.0; d], vec![0.0; d]);
+        let mut pred = vec![0.0; no];
         let mut predictions = Vec::with_capacity(data.y.len());
-        for r in 0..data.len() {
-            self.features_of(data.row(r), &mut z);
+        if rows > 0 {
+            self.features_of(data.row(0), &mut z);
+            for j in 0..d {
+                lower_column_product(&p.as_slice()[j * d..(j + 1) * d], j, &z, &mut pz);
+            }
+        }
+        for r in 0..rows {
             self.combine(&z, &mut pred);
             predictions.extend_from_slice(&pred);
-            self.update(&z, data.target(r), &mut pz, &mut pred);
+            let denom = 1.0 + z.iter().zip(&pz).map(|(a, b)| a * b).sum::<f64>();
+            let target = data.target(r);
+            for k in 0..d {
+                let gain = pz[k] / denom;
+                for o in 0..no {
+                    self.weights[k * no + o] += gain * (target[o] - pred[o]);
+                }
+            }
+            let next = r + 1 < rows;
+            if next {
+                self.features_of(data.row(r + 1), &mut z_next);
+            }
+            pz_next.fill(0.0);
+            let ps = p.as_mut_slice();
+            for j in 0..d {
+                let col = &mut ps[j * d..(j + 1) * d];
+                let c = pz[j] / denom;
+                for (x, &v) in col[j..].iter_mut().zip(&pz[j..]) {
+                    *x -= v * c;
+                }
+                if next {
+                    lower_column_product(col, j, &z_next, &mut pz_next);
+                }
+            }
+            std::mem::swap(&mut z, &mut z_next);
+            std::mem::swap(&mut pz, &mut pz_next);
         }
+        self.precision_inverse = Some(p);
         let nmse = crate::nmse(&data.y, &predictions, self.outputs);
         Ok(StreamReport { predictions, nmse })
     }
+}
+
+/// Column `j` of a symmetric matrix held in its lower triangle (`col[i]`, `i ≥ j`) added to
+/// `out = P z`: `out[i] += P_ij z_j` below the diagonal and `out[j] += Σ_{i>j} P_ij z_i` (its
+/// mirror image), the sum over four independent partial sums.
+fn lower_column_product(col: &[f64], j: usize, z: &[f64], out: &mut [f64]) {
+    let zj = z[j];
+    out[j] += col[j] * zj;
+    let (c, zs, o) = (&col[j + 1..], &z[j + 1..], &mut out[j + 1..]);
+    let mut acc = [0.0; 4];
+    let split = c.len() / 4 * 4;
+    for ((cc, zz), oo) in
+        c[..split].chunks_exact(4).zip(zs.chunks_exact(4)).zip(o.chunks_exact_mut(4))
+    {
+        for l in 0..4 {
+            oo[l] += cc[l] * zj;
+            acc[l] += cc[l] * zz[l];
+        }
+    }
+    for k in split..c.len() {
+        o[k] += c[k] * zj;
+        acc[0] += c[k] * zs[k];
+    }
+    out[j] += (acc[0] + acc[1]) + (acc[2] + acc[3]);
 }
