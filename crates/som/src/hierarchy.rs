@@ -92,8 +92,9 @@ impl Hierarchy {
     /// Calls `f(r, h)` for every outer neuron `r` with neighbourhood weight `h > 0` around `s`.
     pub fn spread(&self, s: usize, nb: &Neighbourhood, size: f64, mut f: impl FnMut(usize, f64)) {
         let lat = self.outer.lattice();
-        lat.window(s, nb.reach(size), |r| {
-            let h = nb.weight(lat, s, r, size);
+        let cs = lat.coords(s);
+        lat.window_at(s, nb.reach(size), |r, cr| {
+            let h = nb.weight_at(lat, (s, cs), (r, cr), size);
             if h > 0.0 {
                 f(r, h);
             }

@@ -110,7 +110,11 @@ impl Lattice {
 
     /// Position in the plane (or space) of neuron `i`, used for Euclidean lattice distances.
     pub fn position(&self, i: usize) -> [f64; 3] {
-        let c = self.coords(i);
+        self.position_at(self.coords(i))
+    }
+
+    /// [`Lattice::position`] from integer coordinates.
+    fn position_at(&self, c: [usize; 3]) -> [f64; 3] {
         match self.kind {
             LatticeKind::Square => [c[0] as f64, c[1] as f64, c[2] as f64],
             LatticeKind::Hexagonal => {
@@ -122,7 +126,13 @@ impl Lattice {
 
     /// Euclidean distance between two neurons in the lattice (through the wrap when toroidal).
     pub fn distance(&self, i: usize, j: usize) -> f64 {
-        let (a, b) = (self.position(i), self.position(j));
+        self.distance_at(self.coords(i), self.coords(j))
+    }
+
+    /// [`Lattice::distance`] between neurons given by their integer coordinates (what
+    /// [`Lattice::window_at`] hands out: no division per neuron).
+    pub fn distance_at(&self, i: [usize; 3], j: [usize; 3]) -> f64 {
+        let (a, b) = (self.position_at(i), self.position_at(j));
         let period = self.periods();
         let mut s = 0.0;
         for k in 0..3 {
@@ -154,7 +164,11 @@ impl Lattice {
     /// Step distance: Chebyshev on a square lattice (the "square neighbourhood" of half-width
     /// h is every neuron with step distance ≤ h), hex steps on a hexagonal one.
     pub fn steps(&self, i: usize, j: usize) -> usize {
-        let (a, b) = (self.coords(i), self.coords(j));
+        self.steps_at(self.coords(i), self.coords(j))
+    }
+
+    /// [`Lattice::steps`] between neurons given by their integer coordinates.
+    pub fn steps_at(&self, a: [usize; 3], b: [usize; 3]) -> usize {
         match self.kind {
             LatticeKind::Square => {
                 (0..self.dims.len()).map(|k| self.axis_delta(k, a[k], b[k])).max().unwrap_or(0)
@@ -222,6 +236,12 @@ impl Lattice {
     /// hexagonal lattice, for the row shift) of neuron `c`'s, each once, wrapping when toroidal.
     /// This is how updates touch only a neighbourhood.
     pub fn window(&self, c: usize, radius: usize, mut f: impl FnMut(usize)) {
+        self.window_at(c, radius, |i, _| f(i));
+    }
+
+    /// [`Lattice::window`], handing `f` each neuron's integer coordinates too (for
+    /// [`Lattice::steps_at`] and [`Lattice::distance_at`]).
+    pub fn window_at(&self, c: usize, radius: usize, mut f: impl FnMut(usize, [usize; 3])) {
         let cc = self.coords(c);
         let extra = if self.kind == LatticeKind::Hexagonal { 1 } else { 0 };
         let mut ranges = [(0usize, 0usize, false); 3];
@@ -243,13 +263,15 @@ impl Lattice {
             }
         }
         let dims = [self.dims[0], *self.dims.get(1).unwrap_or(&1), *self.dims.get(2).unwrap_or(&1)];
+        // Start and offset are each below the extent: one conditional subtraction wraps.
+        let wrap = |x: usize, n: usize| if x >= n { x - n } else { x };
         for i0 in 0..ranges[0].1.max(1) {
-            let x0 = (ranges[0].0 + i0) % dims[0];
+            let x0 = wrap(ranges[0].0 + i0, dims[0]);
             for i1 in 0..ranges[1].1.max(1) {
-                let x1 = (ranges[1].0 + i1) % dims[1];
+                let x1 = wrap(ranges[1].0 + i1, dims[1]);
                 for i2 in 0..ranges[2].1.max(1) {
-                    let x2 = (ranges[2].0 + i2) % dims[2];
-                    f(self.index([x0, x1, x2]));
+                    let x2 = wrap(ranges[2].0 + i2, dims[2]);
+                    f((x0 * dims[1] + x1) * dims[2] + x2, [x0, x1, x2]);
                 }
             }
         }

@@ -137,17 +137,29 @@ impl Neighbourhood {
     /// The neighbourhood function `h(c, i)` at size `size` on `lattice` (1 at the winner, 0
     /// outside the window), as [`Som::update`](crate::Som::update) weighs its updates.
     pub fn weight(&self, lattice: &crate::Lattice, c: usize, i: usize, size: f64) -> f64 {
+        self.weight_at(lattice, (c, lattice.coords(c)), (i, lattice.coords(i)), size)
+    }
+
+    /// [`Neighbourhood::weight`] with both neurons' integer coordinates known (as
+    /// [`Lattice::window_at`](crate::Lattice::window_at) gives them).
+    pub fn weight_at(
+        &self,
+        lattice: &crate::Lattice,
+        (c, cc): (usize, [usize; 3]),
+        (i, ci): (usize, [usize; 3]),
+        size: f64,
+    ) -> f64 {
         let radius = self.radius(size);
         match self.shape {
-            Shape::Bubble => (lattice.steps(c, i) <= radius) as u8 as f64,
+            Shape::Bubble => (lattice.steps_at(cc, ci) <= radius) as u8 as f64,
             Shape::Gaussian if size <= 0.0 => (i == c) as u8 as f64,
-            Shape::Gaussian if lattice.steps(c, i) > radius => 0.0,
+            Shape::Gaussian if lattice.steps_at(cc, ci) > radius => 0.0,
             Shape::Gaussian => {
-                let d = lattice.distance(c, i);
+                let d = lattice.distance_at(cc, ci);
                 (-d * d / (2.0 * size * size)).exp()
             }
             Shape::Triangle if size <= 0.0 => (i == c) as u8 as f64,
-            Shape::Triangle => (1.0 - lattice.distance(c, i) / size).max(0.0),
+            Shape::Triangle => (1.0 - lattice.distance_at(cc, ci) / size).max(0.0),
         }
     }
 

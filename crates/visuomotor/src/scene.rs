@@ -276,7 +276,15 @@ impl Scene {
         let point = |i: usize| if i == 6 { palm } else { pts[i] };
         RODS.iter().any(|&(a, b, r)| {
             let (p, e) = (point(a), point(b));
-            let n = (((e - p).norm() / 0.005).ceil() as usize).max(1);
+            let len = (e - p).norm();
+            // The distance to the solid cylinder is 1-Lipschitz: no point of the rod is
+            // nearer than the midpoint's distance less half the rod, so a rod that far away
+            // cannot touch (the same answer as sampling it, without the samples).
+            let mid = distance_to_cylinder((p + e) * 0.5, cyl, self.radius, self.half_length);
+            if mid - 0.5 * len > r + 1e-9 {
+                return false;
+            }
+            let n = ((len / 0.005).ceil() as usize).max(1);
             (0..=n).any(|k| {
                 distance_to_cylinder(
                     p + (e - p) * (k as f64 / n as f64),
@@ -404,4 +412,55 @@ pub fn segment_hits(
     let s = disc.sqrt();
     let (r1, r2) = ((-qb - s) / (2.0 * qa), (-qb + s) / (2.0 * qa));
     r1.max(lo) <= r2.min(hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// What `collides` answered before its cull: every rod sampled every 5 mm.
+    fn sampled(scene: &Scene, ws: &mut Workspace, q: &[f64; JOINTS], cyl: &Cylinder) -> bool {
+        let mut pts = [Vector3::zeros(); JOINTS + 1];
+        joint_positions(&scene.arm.chain, ws, q, &mut pts).unwrap();
+        let pose = tool_pose(&scene.arm.chain, ws, q).unwrap();
+        let palm = pose.translation.vector - (scene.radius + 0.06) * (pose.rotation * Vector3::x());
+        let point = |i: usize| if i == 6 { palm } else { pts[i] };
+        RODS.iter().any(|&(a, b, r)| {
+            let (p, e) = (point(a), point(b));
+            let n = (((e - p).norm() / 0.005).ceil() as usize).max(1);
+            (0..=n).any(|k| {
+                let x = p + (e - p) * (k as f64 / n as f64);
+                distance_to_cylinder(x, cyl, scene.radius, scene.half_length) < r
+            })
+        })
+    }
+
+    #[test]
+    fn the_culled_collision_check_answers_as_the_sampled_one() {
+        let scene = Scene::standard(Sensor::IDEAL);
+        let mut ws = Workspace::new(&scene.arm.chain);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let lim = scene.arm.chain.position_limits();
+        let mut hits = 0;
+        for _ in 0..20_000 {
+            let q: [f64; JOINTS] = std::array::from_fn(|i| rng.random_range(lim[i].0..lim[i].1));
+            let mut cyl = scene.random_target(&mut rng);
+            // Half the cylinders near a random point of the arm, where answers flip.
+            if rng.random_bool(0.5) {
+                let mut pts = [Vector3::zeros(); JOINTS + 1];
+                joint_positions(&scene.arm.chain, &mut ws, &q, &mut pts).unwrap();
+                let k = rng.random_range(1..JOINTS);
+                let t = rng.random_range(0.0..1.0);
+                let off = Vector3::from_fn(|_, _| rng.random_range(-0.08..0.08));
+                cyl.centre = pts[k] + (pts[k + 1] - pts[k]) * t + off;
+            }
+            let c = scene.collides(&mut ws, &q, &cyl);
+            assert_eq!(c, sampled(&scene, &mut ws, &q, &cyl), "q {q:?}");
+            hits += c as usize;
+        }
+        // Both answers occur often enough to mean something.
+        assert!((2_000..18_000).contains(&hits), "{hits} collisions");
+        eprintln!("{hits} of 20000 collide");
+    }
 }

@@ -162,19 +162,20 @@ impl Som {
                 .map(|i| {
                     let mut num = vec![0.0; d];
                     let mut den = vec![0.0; d];
-                    lat.window(i, radius, |c| {
+                    let ci = lat.coords(i);
+                    lat.window_at(i, radius, |c, cc| {
                         let h = match shape {
-                            Shape::Bubble => (lat.steps(c, i) <= radius) as u8 as f64,
+                            Shape::Bubble => (lat.steps_at(cc, ci) <= radius) as u8 as f64,
                             Shape::Gaussian if size > 0.0 => {
-                                if lat.steps(c, i) > radius {
+                                if lat.steps_at(cc, ci) > radius {
                                     0.0
                                 } else {
-                                    let dist = lat.distance(c, i);
+                                    let dist = lat.distance_at(cc, ci);
                                     (-dist * dist / (2.0 * size * size)).exp()
                                 }
                             }
                             Shape::Triangle if size > 0.0 => {
-                                (1.0 - lat.distance(c, i) / size).max(0.0)
+                                (1.0 - lat.distance_at(cc, ci) / size).max(0.0)
                             }
                             _ => (c == i) as u8 as f64,
                         };

@@ -66,17 +66,18 @@ impl Som {
     ) {
         let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
         let dot = self.response == Response::DotProduct;
-        lat.window(c, radius, |i| {
+        let cc = lat.coords(c);
+        lat.window_at(c, radius, |i, ci| {
             let h = match shape {
-                Shape::Bubble => (lat.steps(c, i) <= radius) as u8 as f64,
+                Shape::Bubble => (lat.steps_at(cc, ci) <= radius) as u8 as f64,
                 Shape::Gaussian => {
                     if size <= 0.0 {
                         (i == c) as u8 as f64
                     } else {
-                        if lat.steps(c, i) > radius {
+                        if lat.steps_at(cc, ci) > radius {
                             0.0
                         } else {
-                            let dist = lat.distance(c, i);
+                            let dist = lat.distance_at(cc, ci);
                             (-dist * dist / (2.0 * size * size)).exp()
                         }
                     }
@@ -85,7 +86,7 @@ impl Som {
                     if size <= 0.0 {
                         (i == c) as u8 as f64
                     } else {
-                        (1.0 - lat.distance(c, i) / size).max(0.0)
+                        (1.0 - lat.distance_at(cc, ci) / size).max(0.0)
                     }
                 }
             };
@@ -204,8 +205,9 @@ impl Som {
         let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
         let dot = self.response == Response::DotProduct;
         let mut dw = [0.0; 16];
-        lat.window(c, nb.reach(size), |i| {
-            let g = gain * nb.weight(lat, c, i, size);
+        let cc = lat.coords(c);
+        lat.window_at(c, nb.reach(size), |i, ci| {
+            let g = gain * nb.weight_at(lat, (c, cc), (i, ci), size);
             if g <= 0.0 {
                 return;
             }
