@@ -7,7 +7,8 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::DMatrix;
 use neuromotor_robot::{
-    aba, mass_matrix, models, regressor, rnea, FlexibleArm, Plant, PlantConfig, RigidArm, Workspace,
+    aba, mass_matrix, models, regressor, rnea, rnea_batch, FlexibleArm, Plant, PlantConfig,
+    RigidArm, Workspace,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -62,6 +63,23 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_with_input(BenchmarkId::new("mass_matrix", &label), &n, |b, _| {
             b.iter(|| mass_matrix(&m.chain, &mut ws, black_box(&q), &mut mm).unwrap())
+        });
+        // The batched RNEA: 64 states in one call (four per SIMD lane group).
+        let (bq, bqd, bqdd) = (q.repeat(64), qd.repeat(64), qdd.repeat(64));
+        let mut btau = vec![0.0; 64 * n];
+        c.bench_with_input(BenchmarkId::new("rnea_batch_64_states", &label), &n, |b, _| {
+            b.iter(|| {
+                rnea_batch(
+                    &m.chain,
+                    &mut ws,
+                    black_box(&bq),
+                    black_box(&bqd),
+                    black_box(&bqdd),
+                    &m.gravity,
+                    &mut btau,
+                )
+                .unwrap()
+            })
         });
         c.bench_with_input(BenchmarkId::new("regressor", &label), &n, |b, _| {
             b.iter(|| {
