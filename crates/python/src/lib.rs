@@ -62,6 +62,18 @@ fn rows<'a>(
     a: &'a PyReadonlyArrayDyn<'_, f64>,
     n: usize,
 ) -> PyResult<(Cow<'a, [f64]>, usize, bool)> {
+    let (data, count, batched) = shaped(name, a, n)?;
+    finite(name, &data, n)?;
+    Ok((data, count, batched))
+}
+
+/// [`rows`] without the finiteness check (for callers that check inside their parallel
+/// blocks and call [`finite`] for the message).
+fn shaped<'a>(
+    name: &str,
+    a: &'a PyReadonlyArrayDyn<'_, f64>,
+    n: usize,
+) -> PyResult<(Cow<'a, [f64]>, usize, bool)> {
     let v = a.as_array();
     let shape = v.shape().to_vec();
     let (count, batched) = match shape.as_slice() {
@@ -77,17 +89,26 @@ fn rows<'a>(
         Ok(s) => Cow::Borrowed(s),
         Err(_) => Cow::Owned(v.iter().copied().collect()),
     };
-    // One vectorisable pass; the position only when something is wrong.
-    if !data.iter().fold(true, |ok, x| ok & x.is_finite()) {
-        let i = data.iter().position(|x| !x.is_finite()).unwrap_or(0);
-        return Err(PyValueError::new_err(format!(
-            "{name}: row {}, column {} is not finite ({})",
-            i / n.max(1),
-            i % n.max(1),
-            data[i]
-        )));
-    }
     Ok((data, count, batched))
+}
+
+/// Whether every value is finite, in one vectorisable pass.
+fn all_finite(data: &[f64]) -> bool {
+    data.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
+/// A `ValueError` naming the row and column of the first non-finite value of `name`.
+fn finite(name: &str, data: &[f64], n: usize) -> PyResult<()> {
+    if all_finite(data) {
+        return Ok(());
+    }
+    let i = data.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    Err(PyValueError::new_err(format!(
+        "{name}: row {}, column {} is not finite ({})",
+        i / n.max(1),
+        i % n.max(1),
+        data[i]
+    )))
 }
 
 /// Three arrays of rows of `n` (q, q̇ and q̈ or τ), checked as [`rows`] does and for equal
@@ -102,6 +123,24 @@ fn rows3<'a>(
     let (a, c, b) = rows(names[0], arrays[0], n)?;
     let (x, c1, _) = rows(names[1], arrays[1], n)?;
     let (y, c2, _) = rows(names[2], arrays[2], n)?;
+    if c1 != c || c2 != c {
+        return Err(PyValueError::new_err(format!(
+            "{}, {} and {} have {c}, {c1} and {c2} rows",
+            names[0], names[1], names[2]
+        )));
+    }
+    Ok(([a, x, y], c, b))
+}
+
+/// [`rows3`] without the finiteness check (see [`shaped`]).
+fn shaped3<'a>(
+    names: [&str; 3],
+    arrays: [&'a PyReadonlyArrayDyn<'_, f64>; 3],
+    n: usize,
+) -> PyResult<Three<'a>> {
+    let (a, c, b) = shaped(names[0], arrays[0], n)?;
+    let (x, c1, _) = shaped(names[1], arrays[1], n)?;
+    let (y, c2, _) = shaped(names[2], arrays[2], n)?;
     if c1 != c || c2 != c {
         return Err(PyValueError::new_err(format!(
             "{}, {} and {} have {c}, {c1} and {c2} rows",
@@ -147,26 +186,47 @@ where
 /// both SIMD lanes groups and threads busy.
 const BLOCK: usize = 256;
 
+/// Why a block of [`per_block`] stopped.
+enum BlockError {
+    Robot(neuromotor_robot::RobotError),
+    /// An input of the block is not finite (the caller names the first one).
+    NonFinite,
+}
+
+impl From<neuromotor_robot::RobotError> for BlockError {
+    fn from(e: neuromotor_robot::RobotError) -> Self {
+        BlockError::Robot(e)
+    }
+}
+
 /// As [`per_row`], for functions of a block of rows: `f(ws, first row, out)` fills `out`'s
-/// rows (`out.len() / width` of them) from row `first` on.
+/// rows (`out.len() / width` of them) from row `first` on; `on_non_finite` gives the error
+/// when a block finds a non-finite input.
 fn per_block<F>(
     py: Python<'_>,
     chain: &Chain,
     count: usize,
     width: usize,
     f: F,
+    on_non_finite: impl FnOnce() -> PyResult<()>,
 ) -> PyResult<Vec<f64>>
 where
-    F: Fn(&mut Workspace, usize, &mut [f64]) -> neuromotor_robot::Result<()> + Sync,
+    F: Fn(&mut Workspace, usize, &mut [f64]) -> Result<(), BlockError> + Sync,
 {
     let mut out = vec![0.0; count * width];
-    py.detach(|| {
+    let done = py.detach(|| {
         out.par_chunks_mut((width * BLOCK).max(1))
             .enumerate()
             .try_for_each_init(|| Workspace::new(chain), |ws, (b, o)| f(ws, b * BLOCK, o))
-    })
-    .map_err(err)?;
-    Ok(out)
+    });
+    match done {
+        Ok(()) => Ok(out),
+        Err(BlockError::Robot(e)) => Err(err(e)),
+        Err(BlockError::NonFinite) => {
+            on_non_finite()?;
+            Err(err("a non-finite input (not found again)"))
+        }
+    }
 }
 
 /// An arm: a built-in model or a URDF, and the gravity its dynamics use.
@@ -236,14 +296,30 @@ impl Arm {
         qdd: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
-        let ([q, qd, qdd], c, b) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
+        let ([q, qd, qdd], c, b) = shaped3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
         let g = self.gravity;
         // Four states per SIMD lane group in each block (`rnea_batch`): each row as `rnea`
-        // gives it alone.
-        let out = per_block(py, &self.chain, c, n, |ws, r, o| {
-            let s = r * n..r * n + o.len();
-            rnea_batch(&self.chain, ws, &q[s.clone()], &qd[s.clone()], &qdd[s], &g, o)
-        })?;
+        // gives it alone. Each block checks its own inputs are finite (one pass over the
+        // arrays, shared out over the threads, while they are in cache).
+        let out = per_block(
+            py,
+            &self.chain,
+            c,
+            n,
+            |ws, r, o| {
+                let s = r * n..r * n + o.len();
+                let (a, v, w) = (&q[s.clone()], &qd[s.clone()], &qdd[s]);
+                if !(all_finite(a) && all_finite(v) && all_finite(w)) {
+                    return Err(BlockError::NonFinite);
+                }
+                Ok(rnea_batch(&self.chain, ws, a, v, w, &g, o)?)
+            },
+            || {
+                finite("q", &q, n)?;
+                finite("qd", &qd, n)?;
+                finite("qdd", &qdd, n)
+            },
+        )?;
         array(py, out, c, b, &[n])
     }
 
