@@ -1,5 +1,6 @@
 """Reads the JSON lines of neuromotor's time_dynamics and pin_bench, checks the results agree,
 prints the timings side by side as ratios (ours / Pinocchio; below 1 means we are faster)."""
+import glob
 import json
 import os
 import sys
@@ -7,10 +8,22 @@ import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from record import record  # noqa: E402
 
-def load(path):
-    rows = [json.loads(l) for l in open(path) if l.strip()]
-    timing = next(r for r in rows if "lib" in r)
-    check = next(r for r in rows if "check" in r)
+def load(pattern):
+    """The timings of every file matching `pattern` (one per round), each key's minimum over
+    the rounds; the results check of the first."""
+    timing, check = None, None
+    for path in sorted(glob.glob(pattern)):
+        rows = [json.loads(l) for l in open(path) if l.strip()]
+        t = next(r for r in rows if "lib" in r)
+        check = check or next(r for r in rows if "check" in r)
+        if timing is None:
+            timing = dict(t)
+        else:
+            for k, v in t.items():
+                if k.endswith("_ns"):
+                    timing[k] = min(timing[k], v)
+    if timing is None:
+        sys.exit(f"no timings match {pattern}")
     return timing, check
 
 ours, ours_check = load(sys.argv[1])
@@ -25,7 +38,7 @@ for key in ("rnea", "aba", "mass"):
         sys.exit(1)
 # The goals of the performance issue: the speed class of code-generated dynamics.
 goals = {"rnea": 0.35, "aba": 0.35, "crba": 0.5}
-print(f"\n{ours['dof']}-DOF arm, {ours['states']} states, per call, minimum over repetitions, one core")
+print(f"\n{ours['dof']}-DOF arm, {ours['states']} states, per call, minimum over repetitions and rounds, one core")
 print(f"{'algorithm':10s} {'neuromotor (ns)':>16s} {'pinocchio (ns)':>15s} {'ratio':>7s} {'goal':>6s}")
 for algo, goal in goals.items():
     a, b = ours[f"{algo}_ns"], pin[f"{algo}_ns"]

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # neuromotor vs Pinocchio: RNEA, ABA and CRBA on the same 7-DOF URDF and the same states, one
-# core, per call, minimum over repetitions. Installs Pinocchio from PyPI (`pin`, with
-# `cmeel-eigen` and `cmeel-urdfdom-headers` for the headers) into bench/pinocchio/.venv and
-# builds a small C++ timing program against it (header-only instantiation at -O3).
+# core, per call, minimum over repetitions and over three alternating rounds. Installs Pinocchio
+# from PyPI (`pin`, with `cmeel-eigen` and `cmeel-urdfdom-headers` for the headers) into
+# bench/pinocchio/.venv and builds a small C++ timing program against it (header-only
+# instantiation at -O3).
 #
 #   bench/pinocchio/run.sh [REPS]
 set -euo pipefail
@@ -42,7 +43,12 @@ with open(sys.argv[1], "w") as f:
 PY
 pin=(taskset -c 0)
 command -v taskset >/dev/null || pin=()
-"${pin[@]}" ./target/release/examples/time_dynamics "$build/seven-dof.urdf" "$build/states.csv" "$reps" > "$build/ours.json"
-"${pin[@]}" "$build/pin_bench" "$build/seven-dof.urdf" "$build/states.csv" "$reps" > "$build/pinocchio.json"
-python3 "$here/compare.py" "$build/ours.json" "$build/pinocchio.json" \
+# Three rounds, ours and Pinocchio alternating, each side's minimum over its rounds: a noisy
+# phase of a shared machine then slows both sides, not whichever ran during it.
+rm -f "$build"/ours-*.json "$build"/pinocchio-*.json
+for round in 1 2 3; do
+  "${pin[@]}" ./target/release/examples/time_dynamics "$build/seven-dof.urdf" "$build/states.csv" "$reps" > "$build/ours-$round.json"
+  "${pin[@]}" "$build/pin_bench" "$build/seven-dof.urdf" "$build/states.csv" "$reps" > "$build/pinocchio-$round.json"
+done
+python3 "$here/compare.py" "$build/ours-*.json" "$build/pinocchio-*.json" \
   "$("$venv/bin/python" -c 'import pinocchio; print(pinocchio.__version__)')"

@@ -1,13 +1,15 @@
-//! Inverse dynamics specialised at load time: the RNEA of a serial chain of rotational joints
-//! re-expressed so that every joint turns about its own frame's z axis, with the fixed part of
-//! each joint transform classified once (a signed permutation — what URDF's right-angle `rpy`
-//! gives — or a general rotation), all on plain `[f64; 3]` arithmetic.
+//! Dynamics specialised at load time: the RNEA, CRBA and ABA of a serial chain of rotational
+//! joints re-expressed so that every joint turns about its own frame's z axis, with the fixed
+//! part of each joint transform classified once (a signed permutation — what URDF's
+//! right-angle `rpy` gives — or a general rotation), all on plain `[f64; 3]` arithmetic.
 //!
 //! With the axis on z, the motion subspace is `e_z`: `S q̇` adds to one component, the
-//! velocity-product `v × S q̇` is two multiplies per half, `τ = f.n_z`, and the joint rotation
-//! is a plane rotation of two components. A permutation origin costs no arithmetic at all.
-//! The general [`crate::rnea`] is used for anything else (trees, prismatic joints); both give
-//! the same torques to rounding (tested to 1e-12 relative).
+//! velocity-product `v × S q̇` is two multiplies per half, `τ = f.n_z`, `M_ij = F.n_z`, and
+//! the joint rotation is a plane rotation of two components. A permutation origin costs a
+//! gather and a sign. The RNEA kernel is generic over [`Lane`]: one state in `f64`, or four
+//! states side by side in [`F4`] for the batched call (bit-identical per row). The general
+//! [`crate::rnea`], [`crate::mass_matrix_general`] and ABA serve anything else (trees,
+//! prismatic joints); both agree to rounding (tested to 1e-12 relative).
 
 use crate::lanes::{Lane, F4};
 use crate::spatial::{RigidInertia, Xform};
