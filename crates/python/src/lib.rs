@@ -120,16 +120,11 @@ fn rows3<'a>(
     arrays: [&'a PyReadonlyArrayDyn<'_, f64>; 3],
     n: usize,
 ) -> PyResult<Three<'a>> {
-    let (a, c, b) = rows(names[0], arrays[0], n)?;
-    let (x, c1, _) = rows(names[1], arrays[1], n)?;
-    let (y, c2, _) = rows(names[2], arrays[2], n)?;
-    if c1 != c || c2 != c {
-        return Err(PyValueError::new_err(format!(
-            "{}, {} and {} have {c}, {c1} and {c2} rows",
-            names[0], names[1], names[2]
-        )));
+    let three = shaped3(names, arrays, n)?;
+    for (name, data) in names.iter().zip(&three.0) {
+        finite(name, data, n)?;
     }
-    Ok(([a, x, y], c, b))
+    Ok(three)
 }
 
 /// [`rows3`] without the finiteness check (see [`shaped`]).
@@ -183,7 +178,7 @@ where
 }
 
 /// Rows per task of [`per_block`]: enough to size one workspace for many rows and to keep
-/// both SIMD lanes groups and threads busy.
+/// both the SIMD lane groups and the threads busy.
 const BLOCK: usize = 256;
 
 /// Why a block of [`per_block`] stopped.

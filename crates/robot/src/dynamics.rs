@@ -235,14 +235,8 @@ pub fn bias_forces(
     Ok(())
 }
 
-/// Composite-rigid-body algorithm: the joint-space mass matrix `M(q)` into `m` (n × n,
-/// symmetric, both triangles filled).
-pub fn mass_matrix(
-    chain: &Chain,
-    ws: &mut Workspace,
-    q: &[f64],
-    m: &mut DMatrix<f64>,
-) -> Result<()> {
+/// The lengths of the mass-matrix functions: `q`, the workspace and an `n × n` output.
+fn check_mass(chain: &Chain, ws: &Workspace, q: &[f64], m: &DMatrix<f64>) -> Result<()> {
     chain.check_len("q", q)?;
     check_workspace(chain, ws)?;
     let n = chain.dof();
@@ -253,6 +247,19 @@ pub fn mass_matrix(
             got: m.nrows(),
         });
     }
+    Ok(())
+}
+
+/// Composite-rigid-body algorithm: the joint-space mass matrix `M(q)` into `m` (n × n,
+/// symmetric, both triangles filled).
+pub fn mass_matrix(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    m: &mut DMatrix<f64>,
+) -> Result<()> {
+    check_mass(chain, ws, q, m)?;
+    let n = chain.dof();
     match chain.fast() {
         // The chain specialised at load time: the same matrix to rounding.
         Some(plan) if ws.fast_crba.len() == n => plan.crba(&mut ws.fast_crba, q, m.as_mut_slice()),
@@ -272,16 +279,7 @@ pub fn mass_matrix_general(
     q: &[f64],
     m: &mut DMatrix<f64>,
 ) -> Result<()> {
-    chain.check_len("q", q)?;
-    check_workspace(chain, ws)?;
-    let n = chain.dof();
-    if m.nrows() != n || m.ncols() != n {
-        return Err(crate::RobotError::Dimension {
-            what: "mass matrix rows",
-            expected: n,
-            got: m.nrows(),
-        });
-    }
+    check_mass(chain, ws, q, m)?;
     mass_matrix_unchecked(chain, ws, q, m);
     Ok(())
 }
