@@ -2,10 +2,13 @@
 //! (inputs → dense → … → dense → outputs, each layer fed by the one before, tanh / sigmoid /
 //! linear, biases optional, every parameter trainable), run as one forward pass and one
 //! backward-and-SGD pass with the weights stored input-major and padded to four lanes, so that
-//! each layer is a sequence of 4-wide multiply-adds across its units.
+//! each layer is a sequence of 4-wide multiply-adds across its units. A layer of fewer units
+//! than lanes (the output layer of a per-joint network has one) is stored output-major
+//! instead, each unit a dot product four inputs at a time.
 //!
-//! Two builds of the same kernels: one for AVX2 + FMA, chosen at run time when the processor
-//! has them, and one for the baseline target (no FMA); both give the engine's results up to
+//! Two builds of the same algorithm: AVX2 + FMA intrinsics (module `avx2`, chosen at run time
+//! when the processor has them) and portable kernels for the baseline target (no FMA), with
+//! the same layouts and the same order of every sum; both give the engine's results up to
 //! rounding (tested). The tanh of the lanes is [`tanh4`]: branch-free, within 4 ulp of libm.
 //!
 //! The plan keeps its own copy of the parameters (in its layout): [`DensePlan::load`] takes
@@ -16,6 +19,9 @@ use crate::function::Activation;
 use crate::network::{Affine, Network, Op};
 
 const LANES: usize = 4;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 
 /// Cephes' rational form of tanh below |x| = 0.625: `P(s) = P0 s² + P1 s + P2`,
 /// `Q(s) = ((s + Q0) s + Q1) s + Q2`.
@@ -28,23 +34,23 @@ const LN2_HI: f64 = 6.931_471_803_691_238e-1;
 const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// 1.5 × 2^52: adding it rounds to an integer held in the low mantissa bits.
 const MAGIC: f64 = 6_755_399_441_055_744.0;
-/// Taylor coefficients of e^r after the leading 1/12!, highest first.
-const EXP_TAYLOR: [f64; 12] = [
-    1.0 / 39_916_800.0,
-    1.0 / 3_628_800.0,
-    1.0 / 362_880.0,
-    1.0 / 40_320.0,
-    1.0 / 5_040.0,
-    1.0 / 720.0,
-    1.0 / 120.0,
-    1.0 / 24.0,
-    1.0 / 6.0,
+/// Taylor coefficients of e^r, `1/k!` for k = 0 … 12, evaluated by Estrin's scheme (pairs,
+/// then r², r⁴, r⁸: a dependency chain of six multiply-adds where Horner's has twelve).
+const EXP_TAYLOR: [f64; 13] = [
+    1.0,
+    1.0,
     0.5,
-    1.0,
-    1.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5_040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
+    1.0 / 479_001_600.0,
 ];
-/// 1/12!, the leading Taylor coefficient.
-const EXP_LEAD: f64 = 1.0 / 479_001_600.0;
 
 fn pad(n: usize) -> usize {
     n.div_ceil(LANES) * LANES
@@ -56,9 +62,15 @@ struct Layer {
     n_out: usize,
     /// `n_out` rounded up to a multiple of [`LANES`].
     stride: usize,
+    /// `n_in` rounded up to a multiple of [`LANES`].
+    in_stride: usize,
+    /// Fewer units than lanes: the weights are stored output-major, `W[u * in_stride + i]`,
+    /// and each unit is a dot product across its inputs (four at a time) — a layer of one
+    /// unit stored input-major would run one lane in four along a chain as long as its inputs.
+    narrow: bool,
     act: Activation,
     bias: bool,
-    /// Input-major weights `W[i * stride + u]` start here in `w`.
+    /// Input-major weights `W[i * stride + u]` (output-major when `narrow`) start here in `w`.
     w: usize,
     /// Biases (`stride` of them) start here in `b`.
     b: usize,
@@ -66,6 +78,26 @@ struct Layer {
     a: usize,
     /// The network's parameter offset of this layer (row-major `units × (inputs + bias)`).
     p: usize,
+}
+
+impl Layer {
+    /// Where weight (input `i`, unit `u`) is kept in `w`.
+    fn widx(&self, i: usize, u: usize) -> usize {
+        if self.narrow {
+            self.w + u * self.in_stride + i
+        } else {
+            self.w + i * self.stride + u
+        }
+    }
+
+    /// The length of this layer's weight block.
+    fn w_len(&self) -> usize {
+        if self.narrow {
+            self.n_out * self.in_stride
+        } else {
+            self.n_in * self.stride
+        }
+    }
 }
 
 /// A dense chain compiled to fused passes (see the module docs).
@@ -99,10 +131,14 @@ impl DensePlan {
                 return None;
             }
             let stride = pad(*units);
+            let narrow = *units < LANES;
+            let in_stride = pad(inputs.len());
             layers.push(Layer {
                 n_in: inputs.len(),
                 n_out: *units,
                 stride,
+                in_stride,
+                narrow,
                 act: *act,
                 bias: *bias,
                 w: wl,
@@ -110,7 +146,7 @@ impl DensePlan {
                 a,
                 p: *w,
             });
-            wl += inputs.len() * stride;
+            wl += if narrow { *units * in_stride } else { inputs.len() * stride };
             bl += stride;
             a += stride;
             prev = *out;
@@ -194,7 +230,7 @@ impl DensePlan {
             let row = l.n_in + l.bias as usize;
             for u in 0..l.n_out {
                 for i in 0..l.n_in {
-                    self.w[l.w + i * l.stride + u] = p[l.p + u * row + i];
+                    self.w[l.widx(i, u)] = p[l.p + u * row + i];
                 }
                 if l.bias {
                     self.b[l.b + u] = p[l.p + u * row + l.n_in];
@@ -220,7 +256,7 @@ impl DensePlan {
             let row = l.n_in + l.bias as usize;
             for u in 0..l.n_out {
                 for i in 0..l.n_in {
-                    p[l.p + u * row + i] = self.w[l.w + i * l.stride + u];
+                    p[l.p + u * row + i] = self.w[l.widx(i, u)];
                 }
                 if l.bias {
                     p[l.p + u * row + l.n_in] = self.b[l.b + u];
@@ -337,7 +373,7 @@ fn simd_available() -> bool {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn forward_avx2(layers: &[Layer], w: &[f64], b: &[f64], act: &mut [f64]) {
-    forward_kernel::<true>(layers, w, b, act)
+    avx2::forward(layers, w, b, act)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -350,7 +386,7 @@ unsafe fn backward_avx2(
     delta: &mut [f64],
     rate: &[f64],
 ) -> bool {
-    backward_kernel::<true>(layers, w, b, act, delta, rate)
+    avx2::backward(layers, w, b, act, delta, rate)
 }
 
 #[inline(always)]
@@ -384,16 +420,24 @@ macro_rules! by_chunks {
 /// The most chunks a layer keeps in registers.
 const MAX_CHUNKS: usize = 8;
 
+/// Up to this many chunks, a layer's forward sums run in two accumulators (even and odd
+/// inputs) — halving the dependency chain while the registers last.
+const SPLIT_MAX: usize = 5;
+
 #[inline(always)]
 fn forward_kernel<const F: bool>(layers: &[Layer], w: &[f64], b: &[f64], act: &mut [f64]) {
     let mut x0 = 0usize;
     for l in layers {
         let (lo, hi) = act.split_at_mut(l.a);
-        let x = &lo[x0..x0 + l.n_in];
         let z = &mut hi[..l.stride];
-        let wl = &w[l.w..l.w + l.n_in * l.stride];
+        let wl = &w[l.w..l.w + l.w_len()];
         let bl = &b[l.b..l.b + l.stride];
-        by_chunks!(l.stride / LANES, layer_forward, l, x, wl, bl, z);
+        if l.narrow {
+            narrow_forward::<F>(*l, &lo[x0..x0 + l.in_stride], wl, bl, z);
+        } else {
+            let x = &lo[x0..x0 + l.n_in];
+            by_chunks!(l.stride / LANES, layer_forward, l, x, wl, bl, z);
+        }
         // Padded units stay exactly zero.
         z[l.n_out..].iter_mut().for_each(|v| *v = 0.0);
         x0 = l.a;
@@ -403,10 +447,6 @@ fn forward_kernel<const F: bool>(layers: &[Layer], w: &[f64], b: &[f64], act: &m
 #[inline(always)]
 fn activate<const F: bool>(act: Activation, v: [f64; LANES]) -> [f64; LANES] {
     match act {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the kernels run with F = true only inside the AVX2 + FMA entry points,
-        // called only when those features were detected.
-        Activation::Tanh if F => unsafe { tanh4_avx2(v) },
         Activation::Tanh => tanh4::<F>(v),
         Activation::Sigmoid => v.map(|u| 1.0 / (1.0 + (-u).exp())),
         Activation::Linear => v,
@@ -428,23 +468,30 @@ fn layer_forward<const F: bool, const C: usize>(
     let mut c0 = 0;
     while c0 < total {
         let n = group.min(total - c0);
-        let mut acc = [[0.0; LANES]; MAX_CHUNKS];
+        let split = n <= SPLIT_MAX;
+        let mut acc = [[[0.0; LANES]; MAX_CHUNKS]; 2];
         if l.bias {
             for c in 0..n {
-                acc[c].copy_from_slice(&b[(c0 + c) * LANES..(c0 + c + 1) * LANES]);
+                acc[0][c].copy_from_slice(&b[(c0 + c) * LANES..(c0 + c + 1) * LANES]);
             }
         }
-        for (&xi, row) in x.iter().zip(w.chunks_exact(l.stride)) {
+        for (i, (&xi, row)) in x.iter().zip(w.chunks_exact(l.stride)).enumerate() {
+            let a = &mut acc[(split && i % 2 == 1) as usize];
             for c in 0..n {
                 let wc: &[f64; LANES] =
                     row[(c0 + c) * LANES..(c0 + c + 1) * LANES].try_into().unwrap();
                 for k in 0..LANES {
-                    acc[c][k] = fma::<F>(xi, wc[k], acc[c][k]);
+                    a[c][k] = fma::<F>(xi, wc[k], a[c][k]);
                 }
             }
         }
         for c in 0..n {
-            let out = activate::<F>(l.act, acc[c]);
+            let sum: [f64; LANES] = if split {
+                std::array::from_fn(|k| acc[0][c][k] + acc[1][c][k])
+            } else {
+                acc[0][c]
+            };
+            let out = activate::<F>(l.act, sum);
             z[(c0 + c) * LANES..(c0 + c + 1) * LANES].copy_from_slice(&out);
         }
         c0 += n;
@@ -460,9 +507,10 @@ fn backward_kernel<const F: bool>(
     delta: &mut [f64],
     rate: &[f64],
 ) -> bool {
-    // v − v is 0 for a finite v and NaN otherwise: summed, it flags any non-finite parameter
-    // without a branch in the loops.
-    let mut check = [0.0; LANES];
+    // v − v is +0 for a finite v and NaN otherwise: the bits of it OR-ed together flag any
+    // non-finite parameter without a branch in the loops (and, one accumulator a chunk, without
+    // a long dependency chain).
+    let mut check = [0u64; LANES];
     for li in (0..layers.len()).rev() {
         let l = layers[li];
         // δ = g ⊙ f'(z), with g (this layer's output gradient) already in `delta`.
@@ -485,15 +533,32 @@ fn backward_kernel<const F: bool>(
             d[l.n_out..].iter_mut().for_each(|v| *v = 0.0);
         }
         let x0 = if li == 0 { 0 } else { layers[li - 1].a };
-        let wl = &mut w[l.w..l.w + l.n_in * l.stride];
+        let wl = &mut w[l.w..l.w + l.w_len()];
         let (lo, hi) = delta.split_at_mut(l.a);
         let d = &hi[..l.stride];
-        let g_in = if li > 0 { Some(&mut lo[x0..x0 + l.n_in]) } else { None };
-        let x = &act[x0..x0 + l.n_in];
         let bl = &mut b[l.b..l.b + l.stride];
-        by_chunks!(l.stride / LANES, layer_backward, &l, x, d, wl, bl, g_in, rate[li], &mut check);
+        if l.narrow {
+            let g_in = if li > 0 { Some(&mut lo[x0..x0 + l.in_stride]) } else { None };
+            let x = &act[x0..x0 + l.in_stride];
+            narrow_backward::<F>(&l, x, d, wl, bl, g_in, rate[li], &mut check);
+        } else {
+            let g_in = if li > 0 { Some(&mut lo[x0..x0 + l.n_in]) } else { None };
+            let x = &act[x0..x0 + l.n_in];
+            by_chunks!(
+                l.stride / LANES,
+                layer_backward,
+                &l,
+                x,
+                d,
+                wl,
+                bl,
+                g_in,
+                rate[li],
+                &mut check
+            );
+        }
     }
-    check.iter().all(|c| *c == 0.0)
+    check.iter().all(|c| *c == 0)
 }
 
 /// One layer's backward pass and step over `C` chunks (`C = 0` as in [`layer_forward`]):
@@ -509,8 +574,9 @@ fn layer_backward<const F: bool, const C: usize>(
     b: &mut [f64],
     g_in: Option<&mut [f64]>,
     r: f64,
-    check: &mut [f64; LANES],
+    check: &mut [u64; LANES],
 ) {
+    let mut chk = [[0u64; LANES]; MAX_CHUNKS];
     let total = if C == 0 { l.stride / LANES } else { C };
     let mut dc = [[0.0; LANES]; MAX_CHUNKS];
     let mut g = g_in;
@@ -537,7 +603,7 @@ fn layer_backward<const F: bool, const C: usize>(
                     wc[k] = v;
                     #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
                     {
-                        check[k] += v - v;
+                        chk[c][k] |= (v - v).to_bits();
                     }
                 }
             }
@@ -565,18 +631,113 @@ fn layer_backward<const F: bool, const C: usize>(
                     bc[k] = v;
                     #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
                     {
-                        check[k] += v - v;
+                        chk[c][k] |= (v - v).to_bits();
                     }
                 }
             }
         }
         c0 += n;
     }
+    for c in chk {
+        for k in 0..LANES {
+            check[k] |= c[k];
+        }
+    }
+}
+
+/// A narrow layer's forward pass (weights output-major, `x` padded with zeros to
+/// `in_stride`): each unit's dot product four inputs at a time, in two accumulators (even and
+/// odd chunks), then summed across the lanes as `(a₀ + a₁) + (a₂ + a₃)`.
+#[inline(always)]
+fn narrow_forward<const F: bool>(l: Layer, x: &[f64], w: &[f64], b: &[f64], z: &mut [f64]) {
+    let mut zs = [0.0; LANES];
+    for (u, row) in w.chunks_exact(l.in_stride).enumerate().take(l.n_out) {
+        let mut acc = [[0.0; LANES]; 2];
+        for (c, (xc, wc)) in x.chunks_exact(LANES).zip(row.chunks_exact(LANES)).enumerate() {
+            let a = &mut acc[c & 1];
+            for k in 0..LANES {
+                a[k] = fma::<F>(xc[k], wc[k], a[k]);
+            }
+        }
+        let s: [f64; LANES] = std::array::from_fn(|k| acc[0][k] + acc[1][k]);
+        let dot = (s[0] + s[1]) + (s[2] + s[3]);
+        zs[u] = if l.bias { b[u] + dot } else { dot };
+    }
+    let out = activate::<F>(l.act, zs);
+    z[..LANES].copy_from_slice(&out);
+}
+
+/// A narrow layer's backward pass and step: `g_in[i] = Σ_u W[u][i] δ[u]` (units in order,
+/// four inputs at a time) with the weights before the step, then `W[u][i] −= (r δ[u]) x[i]`,
+/// `b[u] −= r δ[u]`. The padded inputs are zero, so their weights stay zero.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn narrow_backward<const F: bool>(
+    l: &Layer,
+    x: &[f64],
+    d: &[f64],
+    w: &mut [f64],
+    b: &mut [f64],
+    g_in: Option<&mut [f64]>,
+    r: f64,
+    check: &mut [u64; LANES],
+) {
+    let mut g = g_in;
+    if let Some(g) = g.as_deref_mut() {
+        g.iter_mut().for_each(|v| *v = 0.0);
+    }
+    let mut chk = [0u64; LANES];
+    for (u, row) in w.chunks_exact_mut(l.in_stride).enumerate().take(l.n_out) {
+        let du = d[u];
+        let s = -r * du;
+        match g.as_deref_mut() {
+            Some(g) => {
+                for ((wc, xc), gc) in row
+                    .chunks_exact_mut(LANES)
+                    .zip(x.chunks_exact(LANES))
+                    .zip(g.chunks_exact_mut(LANES))
+                {
+                    for k in 0..LANES {
+                        gc[k] = fma::<F>(wc[k], du, gc[k]);
+                        let v = fma::<F>(s, xc[k], wc[k]);
+                        wc[k] = v;
+                        #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                        {
+                            chk[k] |= (v - v).to_bits();
+                        }
+                    }
+                }
+            }
+            None => {
+                for (wc, xc) in row.chunks_exact_mut(LANES).zip(x.chunks_exact(LANES)) {
+                    for k in 0..LANES {
+                        let v = fma::<F>(s, xc[k], wc[k]);
+                        wc[k] = v;
+                        #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                        {
+                            chk[k] |= (v - v).to_bits();
+                        }
+                    }
+                }
+            }
+        }
+        if l.bias {
+            let v = fma::<F>(-r, du, b[u]);
+            b[u] = v;
+            #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+            {
+                chk[0] |= (v - v).to_bits();
+            }
+        }
+    }
+    for k in 0..LANES {
+        check[k] |= chk[k];
+    }
 }
 
 /// `tanh` of four lanes at once, branch-free (so the lanes vectorise): Cephes' rational form
 /// for |x| ≤ 0.625, `1 − 2 / (e^{2|x|} + 1)` above with `e^y` by range reduction to
-/// |r| ≤ ln 2 / 2 and a degree-12 Taylor polynomial, one division serving both forms, |x| clamped at 22 (tanh = 1 in f64).
+/// |r| ≤ ln 2 / 2 and a degree-12 Taylor polynomial (Estrin's scheme), one division serving both forms, |x| clamped at 22 (tanh = 1 in f64).
 /// Within 4 ulp of libm's `tanh` (tested); `F` chooses fused multiply-adds.
 #[inline(always)]
 pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
@@ -594,10 +755,22 @@ pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
         let n = t - MAGIC;
         let r = fma::<F>(n, -LN2_HI, y);
         let r = fma::<F>(n, -LN2_LO, r);
-        let mut e = EXP_LEAD;
-        for c in EXP_TAYLOR {
-            e = fma::<F>(e, r, c);
-        }
+        let c = EXP_TAYLOR;
+        let r2 = r * r;
+        let r4 = r2 * r2;
+        let r8 = r4 * r4;
+        let p01 = fma::<F>(c[1], r, c[0]);
+        let p23 = fma::<F>(c[3], r, c[2]);
+        let p45 = fma::<F>(c[5], r, c[4]);
+        let p67 = fma::<F>(c[7], r, c[6]);
+        let p89 = fma::<F>(c[9], r, c[8]);
+        let p1011 = fma::<F>(c[11], r, c[10]);
+        let q0 = fma::<F>(p23, r2, p01);
+        let q1 = fma::<F>(p67, r2, p45);
+        let q2 = fma::<F>(p1011, r2, p89);
+        let s0 = fma::<F>(q1, r4, q0);
+        let s1 = fma::<F>(c[12], r4, q2);
+        let e = fma::<F>(s1, r8, s0);
         let bits = (t.to_bits().wrapping_sub(MAGIC.to_bits())).wrapping_add(1023) << 52;
         // One division for both forms: P/Q below 0.625, 2/(e^{2a} + 1) above.
         let large = a > 0.625;
@@ -611,47 +784,15 @@ pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
     out
 }
 
-/// [`tanh4`] with AVX2 + FMA intrinsics: the same operations in the same order as
-/// `tanh4::<true>`, so the same bits (tested).
-#[cfg(target_arch = "x86_64")]
+/// [`tanh4`] with AVX2 + FMA intrinsics (`avx2::tanh` on an array, for the tests): the same
+/// operations in the same order as `tanh4::<true>`, so the same bits (tested).
+#[cfg(all(test, target_arch = "x86_64"))]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 unsafe fn tanh4_avx2(x: [f64; LANES]) -> [f64; LANES] {
     use std::arch::x86_64::*;
-    let c = |v: f64| _mm256_set1_pd(v);
-    let xv = _mm256_loadu_pd(x.as_ptr());
-    let sign = c(-0.0);
-    let a = _mm256_min_pd(_mm256_andnot_pd(sign, xv), c(22.0));
-    let s = _mm256_mul_pd(xv, xv);
-    let p = _mm256_fmadd_pd(_mm256_fmadd_pd(c(TANH_P[0]), s, c(TANH_P[1])), s, c(TANH_P[2]));
-    let q = _mm256_fmadd_pd(
-        _mm256_fmadd_pd(_mm256_add_pd(s, c(TANH_Q[0])), s, c(TANH_Q[1])),
-        s,
-        c(TANH_Q[2]),
-    );
-    let y = _mm256_mul_pd(c(2.0), a);
-    let t = _mm256_fmadd_pd(y, c(std::f64::consts::LOG2_E), c(MAGIC));
-    let n = _mm256_sub_pd(t, c(MAGIC));
-    let r = _mm256_fmadd_pd(n, c(-LN2_HI), y);
-    let r = _mm256_fmadd_pd(n, c(-LN2_LO), r);
-    let mut e = c(EXP_LEAD);
-    for k in EXP_TAYLOR {
-        e = _mm256_fmadd_pd(e, r, c(k));
-    }
-    let bits = _mm256_slli_epi64::<52>(_mm256_add_epi64(
-        _mm256_sub_epi64(_mm256_castpd_si256(t), _mm256_set1_epi64x(MAGIC.to_bits() as i64)),
-        _mm256_set1_epi64x(1023),
-    ));
-    let large = _mm256_cmp_pd::<_CMP_GT_OQ>(a, c(0.625));
-    let num = _mm256_blendv_pd(p, c(2.0), large);
-    let den = _mm256_blendv_pd(q, _mm256_fmadd_pd(e, _mm256_castsi256_pd(bits), c(1.0)), large);
-    let ratio = _mm256_div_pd(num, den);
-    let small = _mm256_fmadd_pd(_mm256_mul_pd(xv, s), ratio, xv);
-    let big = _mm256_sub_pd(c(1.0), ratio);
-    let res = _mm256_blendv_pd(small, big, large);
-    let out = _mm256_or_pd(_mm256_andnot_pd(sign, res), _mm256_and_pd(sign, xv));
     let mut o = [0.0; LANES];
-    _mm256_storeu_pd(o.as_mut_ptr(), out);
+    _mm256_storeu_pd(o.as_mut_ptr(), avx2::tanh(_mm256_loadu_pd(x.as_ptr())));
     o
 }
 

@@ -54,6 +54,12 @@ fn the_plan_learns_as_the_engine_does() {
         (chain(5, &[13, 20], 1, Activation::Tanh, true), vec![0.002, 0.002, 0.01]),
         (chain(3, &[7], 2, Activation::Sigmoid, false), vec![0.05, 0.05]),
         (chain(2, &[4, 4, 5], 3, Activation::Tanh, true), vec![0.01, 0.01, 0.01, 0.02]),
+        // Wider than eight chunks (40 units: the grouped path), into a narrow layer of 37
+        // inputs; a sigmoid layer of 33 (nine chunks, one unit in the last).
+        (chain(6, &[37], 2, Activation::Tanh, true), vec![0.002, 0.004]),
+        (chain(3, &[33, 9], 1, Activation::Sigmoid, true), vec![0.01, 0.01, 0.01]),
+        // One narrow layer: no input gradient, no hidden layer.
+        (chain(7, &[], 3, Activation::Tanh, true), vec![0.02]),
     ] {
         let mut engine = net.clone();
         let mut ws = engine.workspace();
@@ -119,4 +125,25 @@ fn load_and_store_round_trip_and_other_graphs_are_refused() {
     let o = b.dense(&[Source::Node(h), Source::AllInputs], 1, Activation::Linear);
     b.output(Source::Node(o));
     assert!(DensePlan::compile(&Network::new(&b.build(), Init::Xavier, 1).unwrap()).is_none());
+}
+
+#[test]
+fn a_diverging_step_is_reported_by_both_kernels() {
+    for baseline in [false, true] {
+        let net = chain(5, &[13, 20], 1, Activation::Tanh, true);
+        let mut plan = DensePlan::compile(&net).unwrap();
+        plan.set_baseline(baseline);
+        let mut y = [0.0];
+        let x = [0.3, -0.2, 0.5, 0.1, 0.9];
+        plan.forward(&x, &mut y).unwrap();
+        assert!(plan.backward_sgd(&[y[0] - 0.1], &[1e-3; 3]).unwrap());
+        // A huge output gradient sends the output layer's weights past f64::MAX.
+        plan.forward(&x, &mut y).unwrap();
+        assert!(!plan.backward_sgd(&[1e306], &[1e5; 3]).unwrap(), "baseline: {baseline}");
+        // A NaN gradient is caught as well.
+        let mut plan = DensePlan::compile(&net).unwrap();
+        plan.set_baseline(baseline);
+        plan.forward(&x, &mut y).unwrap();
+        assert!(!plan.backward_sgd(&[f64::NAN], &[1e-3; 3]).unwrap(), "baseline: {baseline}");
+    }
 }
