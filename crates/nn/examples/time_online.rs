@@ -74,6 +74,12 @@ fn main() {
         .collect();
     let mut y = [0.0];
     let mut plan = DensePlan::compile(&net).expect("a dense chain");
+    let mut others: Vec<DensePlan> = [Kernel::Avx2, Kernel::Portable]
+        .into_iter()
+        .filter(|&k| k != plan.kernel())
+        .filter_map(|k| DensePlan::compile_for(&net, k))
+        .collect();
+    let mut other_ns = vec![f64::INFINITY; others.len()];
     let mut floor = plain::Plain::from_params(net.params());
     let (mut engine_ns, mut best, mut plain_ns) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let lr = 1e-4;
@@ -93,6 +99,14 @@ fn main() {
             plan.backward_sgd(&[y[0] - 0.5 * x[0]], &[lr, lr, lr]).expect("sizes match");
         }
         best = best.min(t.elapsed().as_secs_f64() * 1e9 / updates as f64);
+        for (other, ns) in others.iter_mut().zip(&mut other_ns) {
+            let t = Instant::now();
+            for x in &xs {
+                other.forward(black_box(x), &mut y).expect("sizes match");
+                other.backward_sgd(&[y[0] - 0.5 * x[0]], &[lr, lr, lr]).expect("sizes match");
+            }
+            *ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / updates as f64);
+        }
         let t = Instant::now();
         for x in &xs {
             y[0] = floor.update(black_box(x), 0.5 * x[0], lr);
@@ -112,9 +126,15 @@ fn main() {
         + 2.0 * (w1 + w2 + w3 + biases);
     let peak = scalar_throughput();
     let ideal_ns = flops / peak * 1e9;
+    let kernels: Vec<String> = others
+        .iter()
+        .zip(&other_ns)
+        .map(|(p, ns)| format!("\"{}\":{ns:.1}", p.kernel().name()))
+        .collect();
     println!(
-        "{{\"lib\":\"neuromotor\",\"update_ns\":{best:.1},\"engine_ns\":{engine_ns:.1},\"plain_ns\":{plain_ns:.1},\"simd\":{},\"flops\":{flops},\"scalar_flops_per_s\":{peak:.4e},\"ideal_ns\":{ideal_ns:.1},\"ratio_to_ideal\":{:.2},\"output\":{}}}",
-        plan.uses_simd(),
+        "{{\"lib\":\"neuromotor\",\"update_ns\":{best:.1},\"engine_ns\":{engine_ns:.1},\"plain_ns\":{plain_ns:.1},\"kernel\":\"{}\",\"other_kernels_ns\":{{{}}},\"flops\":{flops},\"scalar_flops_per_s\":{peak:.4e},\"ideal_ns\":{ideal_ns:.1},\"ratio_to_ideal\":{:.2},\"output\":{}}}",
+        plan.kernel().name(),
+        kernels.join(","),
         best / ideal_ns,
         y[0]
     );

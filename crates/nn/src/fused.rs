@@ -6,10 +6,10 @@
 //! than lanes (the output layer of a per-joint network has one) is stored output-major
 //! instead, each unit a dot product four inputs at a time.
 //!
-//! Two builds of the same algorithm: AVX2 + FMA intrinsics (module `avx2`, chosen at run time
-//! when the processor has them) and portable kernels for the baseline target (no FMA), with
-//! the same layouts and the same order of every sum; both give the engine's results up to
-//! rounding (tested). The tanh of the lanes is [`tanh4`]: branch-free, within 4 ulp of libm.
+//! Two builds of the same algorithm ([`Kernel`]): AVX2 + FMA intrinsics (module `simd`, chosen
+//! at run time when the processor has them) and portable kernels for the baseline target (no
+//! FMA), with the same layouts and the same order of every sum; both give the engine's results
+//! up to rounding (tested). The tanh of the lanes is [`tanh4`]: branch-free, within 4 ulp of libm.
 //!
 //! The plan keeps its own copy of the parameters (in its layout): [`DensePlan::load`] takes
 //! them from a [`Network`], [`DensePlan::store`] writes them back.
@@ -21,7 +21,49 @@ use crate::network::{Affine, Network, Op};
 const LANES: usize = 4;
 
 #[cfg(target_arch = "x86_64")]
-mod avx2;
+mod simd;
+
+/// Which build of the passes a plan runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// The portable kernels (any target; no fused multiply-add).
+    Portable,
+    /// AVX2 + FMA, four lanes.
+    Avx2,
+}
+
+impl Kernel {
+    /// The fastest kernel this processor runs.
+    pub fn best() -> Kernel {
+        if Kernel::Avx2.available() {
+            Kernel::Avx2
+        } else {
+            Kernel::Portable
+        }
+    }
+
+    /// Whether this processor has the kernel's instructions.
+    pub fn available(self) -> bool {
+        match self {
+            Kernel::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            Kernel::Avx2 => false,
+        }
+    }
+
+    /// The kernel's name (`portable`, `avx2`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Portable => "portable",
+            Kernel::Avx2 => "avx2",
+        }
+    }
+}
 
 /// Cephes' rational form of tanh below |x| = 0.625: `P(s) = P0 s² + P1 s + P2`,
 /// `Q(s) = ((s + Q0) s + Q1) s + Q2`.
@@ -111,13 +153,26 @@ pub struct DensePlan {
     delta: Vec<f64>,
     n_inputs: usize,
     n_params: usize,
-    simd: bool,
+    /// The kernel chosen at compilation.
+    native: Kernel,
+    /// The kernel that runs: `native` or [`Kernel::Portable`].
+    kernel: Kernel,
 }
 
 impl DensePlan {
-    /// The plan of `net`, or `None` when its graph is not a plain dense chain with every
-    /// parameter trainable (then use the engine's passes).
+    /// The plan of `net` for the fastest kernel of this processor ([`Kernel::best`]), or
+    /// `None` when its graph is not a plain dense chain with every parameter trainable (then
+    /// use the engine's passes).
     pub fn compile(net: &Network) -> Option<DensePlan> {
+        DensePlan::compile_for(net, Kernel::best())
+    }
+
+    /// The plan of `net` for `kernel`; `None` as in [`DensePlan::compile`] or when this
+    /// processor lacks the kernel's instructions.
+    pub fn compile_for(net: &Network, kernel: Kernel) -> Option<DensePlan> {
+        if !kernel.available() {
+            return None;
+        }
         let mut layers = Vec::new();
         let (mut prev, mut prev_len) = (0usize, net.n_inputs);
         let (mut wl, mut bl) = (0, 0);
@@ -171,21 +226,27 @@ impl DensePlan {
             delta: vec![0.0; a],
             n_inputs: net.n_inputs,
             n_params: net.params().len(),
-            simd: simd_available(),
+            native: kernel,
+            kernel,
         };
         plan.load(net).ok()?;
         Some(plan)
     }
 
-    /// Forces the baseline (non-AVX) kernels, or lets the plan pick at run time again (for
-    /// tests comparing the two).
+    /// Forces the portable kernels, or goes back to the vector kernel the plan was compiled
+    /// for (for tests comparing the two).
     pub fn set_baseline(&mut self, baseline: bool) {
-        self.simd = !baseline && simd_available();
+        self.kernel = if baseline { Kernel::Portable } else { self.native };
     }
 
-    /// Whether the AVX2 + FMA kernels run.
+    /// Whether a vector kernel runs.
     pub fn uses_simd(&self) -> bool {
-        self.simd
+        self.kernel != Kernel::Portable
+    }
+
+    /// The kernel that runs.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
     }
 
     /// Inputs.
@@ -293,20 +354,19 @@ impl DensePlan {
                 got: y.len(),
             });
         }
-        self.act[..self.n_inputs].copy_from_slice(x);
-        #[cfg(target_arch = "x86_64")]
-        let done = self.simd && {
-            // SAFETY: `simd` is only true when AVX2 and FMA were detected at run time.
-            unsafe { forward_avx2(&self.layers, &self.w, &self.b, &mut self.act) };
-            true
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let done = false;
-        if !done {
-            forward_kernel::<false>(&self.layers, &self.w, &self.b, &mut self.act);
+        let (layers, w, b, act) = (&self.layers, &self.w, &self.b, &mut self.act);
+        match self.kernel {
+            // SAFETY: a vector kernel is only chosen when its features were detected
+            // (`compile_for`), and the layout was padded for it; the lengths were checked.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => unsafe { simd::forward_avx2(layers, w, b, act, x, y) },
+            _ => {
+                act[..x.len()].copy_from_slice(x);
+                forward_kernel::<false>(layers, w, b, act);
+                let l = layers[layers.len() - 1];
+                y.copy_from_slice(&act[l.a..l.a + l.n_out]);
+            }
         }
-        let l = self.layers[self.layers.len() - 1];
-        y.copy_from_slice(&self.act[l.a..l.a + l.n_out]);
         Ok(())
     }
 
@@ -331,62 +391,20 @@ impl DensePlan {
                 got: rate.len(),
             });
         }
-        let l = self.layers[self.layers.len() - 1];
-        self.delta[l.a..l.a + l.stride].iter_mut().for_each(|d| *d = 0.0);
-        self.delta[l.a..l.a + l.n_out].copy_from_slice(dy);
-        #[cfg(target_arch = "x86_64")]
-        if self.simd {
+        let (layers, w, b, act, delta) =
+            (&self.layers, &mut self.w, &mut self.b, &self.act, &mut self.delta);
+        Ok(match self.kernel {
             // SAFETY: as in `forward`.
-            return Ok(unsafe {
-                backward_avx2(
-                    &self.layers,
-                    &mut self.w,
-                    &mut self.b,
-                    &self.act,
-                    &mut self.delta,
-                    rate,
-                )
-            });
-        }
-        Ok(backward_kernel::<false>(
-            &self.layers,
-            &mut self.w,
-            &mut self.b,
-            &self.act,
-            &mut self.delta,
-            rate,
-        ))
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => unsafe { simd::backward_avx2(layers, w, b, act, delta, dy, rate) },
+            _ => {
+                let l = layers[layers.len() - 1];
+                delta[l.a..l.a + l.stride].iter_mut().for_each(|d| *d = 0.0);
+                delta[l.a..l.a + l.n_out].copy_from_slice(dy);
+                backward_kernel::<false>(layers, w, b, act, delta, rate)
+            }
+        })
     }
-}
-
-fn simd_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn forward_avx2(layers: &[Layer], w: &[f64], b: &[f64], act: &mut [f64]) {
-    avx2::forward(layers, w, b, act)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn backward_avx2(
-    layers: &[Layer],
-    w: &mut [f64],
-    b: &mut [f64],
-    act: &[f64],
-    delta: &mut [f64],
-    rate: &[f64],
-) -> bool {
-    avx2::backward(layers, w, b, act, delta, rate)
 }
 
 #[inline(always)]
@@ -784,18 +802,6 @@ pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
     out
 }
 
-/// [`tanh4`] with AVX2 + FMA intrinsics (`avx2::tanh` on an array, for the tests): the same
-/// operations in the same order as `tanh4::<true>`, so the same bits (tested).
-#[cfg(all(test, target_arch = "x86_64"))]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-unsafe fn tanh4_avx2(x: [f64; LANES]) -> [f64; LANES] {
-    use std::arch::x86_64::*;
-    let mut o = [0.0; LANES];
-    _mm256_storeu_pd(o.as_mut_ptr(), avx2::tanh(_mm256_loadu_pd(x.as_ptr())));
-    o
-}
-
 /// The lane tanh of the fused plans on the baseline target (no FMA): four at once, within 4
 /// ulp of libm.
 pub fn tanh_lanes(x: [f64; LANES]) -> [f64; LANES] {
@@ -826,13 +832,13 @@ mod tests {
         assert!(worst[0] <= 4 && worst[1] <= 4, "worst ulps (plain, fma): {worst:?}");
         assert_eq!(tanh_lanes([0.0, -0.0, 40.0, -40.0]), [0.0, -0.0, 1.0, -1.0]);
         #[cfg(target_arch = "x86_64")]
-        if simd_available() {
-            for i in 0..=20_000 {
-                let x = -30.0 + 60.0 * i as f64 / 20_000.0;
-                let xs = [x, x * 1e-3, -x * 0.37, x * 1e-9];
+        for i in 0..=20_000 {
+            let x = -30.0 + 60.0 * i as f64 / 20_000.0;
+            let xs = [x, x * 1e-3, -x * 0.37, x * 1e-9];
+            let g = tanh4::<true>(xs);
+            if Kernel::Avx2.available() {
                 // SAFETY: AVX2 and FMA were detected.
-                let v = unsafe { tanh4_avx2(xs) };
-                let g = tanh4::<true>(xs);
+                let v = unsafe { simd::tanh_avx2(xs) };
                 assert_eq!(v.map(f64::to_bits), g.map(f64::to_bits), "{xs:?}");
             }
         }
