@@ -1,9 +1,9 @@
-//! Batch training: every sample's winner (the search pruned exactly by the triangle
-//! inequality on weight norms), then the weights as neighbourhood-weighted means, smoothed
-//! separably.
+//! Batch training: every sample's winner (the exact search over the weights by component),
+//! then the weights as neighbourhood-weighted means, smoothed separably.
 
 use rayon::prelude::*;
 
+use super::columns::Columns;
 use super::update::axis_window;
 use super::{Response, Som};
 use crate::error::{config, Result, SomError};
@@ -27,70 +27,23 @@ impl Som {
         Ok(data.len() / self.dim)
     }
 
-    /// Winners of every row of `data` for batch training: exact, pruned by the triangle
-    /// inequality on weight norms (`‖x − w‖ ≥ |‖x‖ − ‖w‖|`), starting from each sample's
-    /// previous winner; ties go to the lower index, as in the plain search.
-    pub(super) fn batch_winners(&self, data: &[f64], prev: &[usize]) -> Vec<usize> {
+    /// Winners of every row of `data` for batch training, in parallel over rows: exact, the
+    /// plain search's answers (ties to the lower index), with the weights by component
+    /// ([`Columns`]) when every component matches under the Euclidean response.
+    pub(super) fn batch_winners(&self, data: &[f64]) -> Vec<usize> {
         let d = self.dim;
         let rows = data.len() / d;
-        if self.response != Response::Euclidean || !self.matching.iter().all(|&m| m) {
-            return (0..rows)
-                .into_par_iter()
-                .with_min_len(256)
-                .map(|r| self.winner(&data[r * d..(r + 1) * d]))
-                .collect();
-        }
-        let mut norms: Vec<(f64, usize)> = (0..self.len())
-            .map(|i| (self.weight(i).iter().map(|v| v * v).sum::<f64>().sqrt(), i))
-            .collect();
-        norms.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let dist = |x: &[f64], i: usize| -> f64 {
-            let mut s = 0.0;
-            for (a, b) in self.weight(i).iter().zip(x) {
-                let e = a - b;
-                s += e * e;
-            }
-            s
-        };
+        let cols = (self.response == Response::Euclidean && self.matching.iter().all(|&m| m))
+            .then(|| Columns::of(self));
         (0..rows)
             .into_par_iter()
             .with_min_len(256)
             .map(|r| {
                 let x = &data[r * d..(r + 1) * d];
-                if x.iter().any(|v| v.is_nan()) {
-                    return self.winner(x);
+                match &cols {
+                    Some(c) if !x.iter().any(|v| v.is_nan()) => c.winner(x),
+                    _ => self.winner(x),
                 }
-                let xn = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-                let mut best_i = prev[r];
-                let mut best = dist(x, best_i);
-                let slack = |b: f64| b * (1.0 + 1e-12) + 1e-300;
-                let start = norms.partition_point(|&(nv, _)| nv < xn);
-                let consider = |i: usize, best: &mut f64, best_i: &mut usize| {
-                    let v = dist(x, i);
-                    if v < *best || (v == *best && i < *best_i) {
-                        *best = v;
-                        *best_i = i;
-                    }
-                };
-                let mut up = start;
-                while up < norms.len() {
-                    let (nv, i) = norms[up];
-                    if (nv - xn) * (nv - xn) > slack(best) {
-                        break;
-                    }
-                    consider(i, &mut best, &mut best_i);
-                    up += 1;
-                }
-                let mut down = start;
-                while down > 0 {
-                    let (nv, i) = norms[down - 1];
-                    if (nv - xn) * (nv - xn) > slack(best) {
-                        break;
-                    }
-                    consider(i, &mut best, &mut best_i);
-                    down -= 1;
-                }
-                best_i
             })
             .collect()
     }
@@ -114,7 +67,7 @@ impl Som {
         let mut winners = vec![0usize; rows];
         for e in 0..epochs {
             let size = neighbourhood.size.value(e, epochs);
-            winners = self.batch_winners(data, &winners);
+            winners = self.batch_winners(data);
             sums.iter_mut().for_each(|s| *s = 0.0);
             counts.iter_mut().for_each(|s| *s = 0.0);
             for (r, &c) in winners.iter().enumerate() {

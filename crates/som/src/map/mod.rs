@@ -8,6 +8,7 @@ use crate::lattice::Lattice;
 use init::normalise;
 
 mod batch;
+mod columns;
 mod file;
 mod init;
 mod update;
@@ -196,7 +197,7 @@ mod tests {
     }
 
     #[test]
-    fn pruned_batch_winners_equal_the_plain_search() {
+    fn batch_winners_equal_the_plain_search() {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let data: Vec<f64> = (0..3000).map(|_| rng.random_range(-1.0..1.0)).collect();
         let som = Som::new(
@@ -207,8 +208,7 @@ mod tests {
             2,
         )
         .unwrap();
-        let prev: Vec<usize> = (0..1000).map(|i| (i * 7) % som.len()).collect();
-        let fast = som.batch_winners(&data, &prev);
+        let fast = som.batch_winners(&data);
         let plain: Vec<usize> = (0..1000).map(|r| som.winner(&data[3 * r..3 * r + 3])).collect();
         assert_eq!(fast, plain);
     }

@@ -6,6 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::columns::Columns;
 use super::init::normalise;
 use super::{Response, Som};
 use crate::error::Result;
@@ -118,14 +119,46 @@ impl Som {
         size: f64,
         radius: usize,
     ) -> bool {
-        const MAX: usize = 65;
+        let mut win = SquareWindow::new();
+        if !self.square_window(x, c, shape, size, radius, &mut win) {
+            return false;
+        }
+        let (d, cols) = (self.dim, self.lattice.dims()[1]);
+        for a in 0..win.nr {
+            let row = win.ri[a] * cols;
+            for b in 0..win.nc {
+                let g = gain * win.fr[a] * win.fc[b];
+                if g == 0.0 {
+                    continue;
+                }
+                let i = row + win.ci[b];
+                let wi = &mut self.weights[i * d..(i + 1) * d];
+                for (wk, &xk) in wi.iter_mut().zip(x) {
+                    *wk += g * (xk - *wk);
+                }
+            }
+        }
+        true
+    }
+
+    /// The window of [`Som::update_square`] around winner `c` into `w`; false (and `w`
+    /// untouched) where that path does not apply.
+    pub(super) fn square_window(
+        &self,
+        x: &[f64],
+        c: usize,
+        shape: Shape,
+        size: f64,
+        radius: usize,
+        w: &mut SquareWindow,
+    ) -> bool {
         let dims = self.lattice.dims();
         if dims.len() != 2
             || self.lattice.kind() != crate::lattice::LatticeKind::Square
             || self.response != Response::Euclidean
             || shape == Shape::Triangle
             || (shape == Shape::Gaussian && size <= 0.0)
-            || 2 * radius + 1 > MAX
+            || 2 * radius + 1 > WINDOW_MAX
             || !self.learning.iter().all(|&l| l)
             || x.iter().any(|v| v.is_nan())
         {
@@ -134,41 +167,24 @@ impl Som {
         let (rows, cols) = (dims[0], dims[1]);
         let toroidal = self.lattice.is_toroidal();
         let (r0, c0) = (c / cols, c % cols);
-        let (mut ri, mut ro, mut ci, mut co) =
-            ([0usize; MAX], [0usize; MAX], [0usize; MAX], [0usize; MAX]);
-        let nr = axis_window(rows, r0, radius, toroidal, &mut ri, &mut ro);
-        let nc = axis_window(cols, c0, radius, toroidal, &mut ci, &mut co);
-        let mut fr = [0.0f64; MAX];
-        let mut fc = [0.0f64; MAX];
+        let (mut ro, mut co) = ([0usize; WINDOW_MAX], [0usize; WINDOW_MAX]);
+        w.nr = axis_window(rows, r0, radius, toroidal, &mut w.ri, &mut ro);
+        w.nc = axis_window(cols, c0, radius, toroidal, &mut w.ci, &mut co);
+        // The factor of each offset 0 ..= radius once (rows and columns share them).
         let inv = if shape == Shape::Gaussian { 1.0 / (2.0 * size * size) } else { 0.0 };
-        for k in 0..nr {
-            fr[k] = if shape == Shape::Gaussian {
-                (-((ro[k] * ro[k]) as f64) * inv).exp()
+        let mut f = [0.0f64; WINDOW_MAX];
+        for (o, fo) in f.iter_mut().enumerate().take(radius + 1) {
+            *fo = if shape == Shape::Gaussian {
+                (-((o * o) as f64) * inv).exp()
             } else {
-                (ro[k] <= radius) as u8 as f64
+                (o <= radius) as u8 as f64
             };
         }
-        for k in 0..nc {
-            fc[k] = if shape == Shape::Gaussian {
-                (-((co[k] * co[k]) as f64) * inv).exp()
-            } else {
-                (co[k] <= radius) as u8 as f64
-            };
+        for k in 0..w.nr {
+            w.fr[k] = f[ro[k]];
         }
-        let d = self.dim;
-        for a in 0..nr {
-            let row = ri[a] * cols;
-            for b in 0..nc {
-                let g = gain * fr[a] * fc[b];
-                if g == 0.0 {
-                    continue;
-                }
-                let i = row + ci[b];
-                let wi = &mut self.weights[i * d..(i + 1) * d];
-                for (wk, &xk) in wi.iter_mut().zip(x) {
-                    *wk += g * (xk - *wk);
-                }
-            }
+        for k in 0..w.nc {
+            w.fc[k] = f[co[k]];
         }
         true
     }
@@ -256,12 +272,49 @@ impl Som {
         sched.validate()?;
         let rows = self.check_data(data)?;
         let mut pick = order.picker(rows);
+        // The common case — Euclidean response, every component matching — runs on the
+        // weights by component (the winner search and the square lattice's update both across
+        // neurons a vector at a time), written back at the end: the same numbers.
+        if self.response == Response::Euclidean && self.matching.iter().all(|&m| m) {
+            let mut cols = Columns::of(self);
+            cols.train(self, data, trials, sched, &mut pick);
+            cols.store(self);
+            return Ok(());
+        }
         for t in 0..trials {
             let r = pick(t);
             let x = &data[r * self.dim..(r + 1) * self.dim];
             self.step(x, t, trials, sched);
         }
         Ok(())
+    }
+}
+
+/// The widest window of the square path (2 · 32 + 1 neurons a side).
+pub(super) const WINDOW_MAX: usize = 65;
+
+/// The rows and columns an update on a square lattice covers: `ri[..nr]`, `ci[..nc]`, with
+/// their separable neighbourhood factors `fr`, `fc`.
+pub(super) struct SquareWindow {
+    pub(super) nr: usize,
+    pub(super) nc: usize,
+    pub(super) ri: [usize; WINDOW_MAX],
+    pub(super) ci: [usize; WINDOW_MAX],
+    pub(super) fr: [f64; WINDOW_MAX],
+    pub(super) fc: [f64; WINDOW_MAX],
+}
+
+impl SquareWindow {
+    /// An empty window, to be filled by [`Som::square_window`].
+    pub(super) fn new() -> SquareWindow {
+        SquareWindow {
+            nr: 0,
+            nc: 0,
+            ri: [0; WINDOW_MAX],
+            ci: [0; WINDOW_MAX],
+            fr: [0.0; WINDOW_MAX],
+            fc: [0.0; WINDOW_MAX],
+        }
     }
 }
 
