@@ -128,6 +128,8 @@ impl FittedModel {
 }
 
 fn run(cli: args::Cli) -> anyhow::Result<()> {
+    // A misspelt kernel choice is an error, not a silent fallback to another kernel's numbers.
+    neuromotor_nn::Kernel::from_env().map_err(anyhow::Error::msg)?;
     match cli.command {
         args::Command::Models(a) => commands::models::run(a),
         args::Command::Dynamics(a) => commands::dynamics::run(a),

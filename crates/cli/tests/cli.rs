@@ -1084,3 +1084,21 @@ fn learn_refuses_an_unknown_plant_a_missing_file_and_bad_settings() {
         assert!(stderr(&o).contains("--features mujoco"), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn the_kernel_can_be_chosen_and_a_misspelt_choice_is_an_error() {
+    let run = |v: &str| {
+        Command::new(env!("CARGO_BIN_EXE_neuromotor"))
+            .args(["models"])
+            .env("NEUROMOTOR_KERNEL", v)
+            .output()
+            .expect("binary runs")
+    };
+    let o = run("avx3");
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("NEUROMOTOR_KERNEL: expected `portable` or `avx2`, got \"avx3\""));
+    assert!(stdout(&o).is_empty());
+    for ok in ["portable", "avx2"] {
+        assert!(run(ok).status.success(), "{ok}");
+    }
+}

@@ -23,6 +23,9 @@ const LANES: usize = 4;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 
+/// The environment variable that picks the plans' kernel ([`Kernel::best`]).
+pub const KERNEL_ENV: &str = "NEUROMOTOR_KERNEL";
+
 /// Which build of the passes a plan runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
@@ -33,12 +36,31 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    /// The fastest kernel this processor runs.
+    /// The kernel plans use: the fastest this processor runs, unless the environment
+    /// variable [`KERNEL_ENV`] names one — `portable` gives the same numbers on every
+    /// processor (the AVX2 kernel's fused multiply-adds round differently), `avx2` is used
+    /// when available. Read once; any other value is ignored here (see [`Kernel::from_env`]).
     pub fn best() -> Kernel {
-        if Kernel::Avx2.available() {
-            Kernel::Avx2
-        } else {
-            Kernel::Portable
+        static CHOSEN: std::sync::OnceLock<Kernel> = std::sync::OnceLock::new();
+        *CHOSEN.get_or_init(|| match Kernel::from_env() {
+            Ok(Some(k)) if k.available() => k,
+            _ if Kernel::Avx2.available() => Kernel::Avx2,
+            _ => Kernel::Portable,
+        })
+    }
+
+    /// The kernel [`KERNEL_ENV`] names, `None` when it is unset.
+    ///
+    /// # Errors
+    /// A value other than `portable` or `avx2`, quoted.
+    pub fn from_env() -> std::result::Result<Option<Kernel>, String> {
+        match std::env::var(KERNEL_ENV) {
+            Err(_) => Ok(None),
+            Ok(v) => match v.as_str() {
+                "portable" => Ok(Some(Kernel::Portable)),
+                "avx2" => Ok(Some(Kernel::Avx2)),
+                other => Err(format!("{KERNEL_ENV}: expected `portable` or `avx2`, got {other:?}")),
+            },
         }
     }
 
