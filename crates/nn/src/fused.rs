@@ -790,8 +790,9 @@ pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
         let p = fma::<F>(fma::<F>(TANH_P[0], s, TANH_P[1]), s, TANH_P[2]);
         let q = fma::<F>(fma::<F>(s + TANH_Q[0], s, TANH_Q[1]), s, TANH_Q[2]);
         // Large |x|: e^{2a} = 2^n e^r.
+        // `a · 2log₂e` is `2a · log₂e` exactly (a power of two moved): t needs not wait for y.
         let y = 2.0 * a;
-        let t = fma::<F>(y, std::f64::consts::LOG2_E, MAGIC);
+        let t = fma::<F>(a, 2.0 * std::f64::consts::LOG2_E, MAGIC);
         let n = t - MAGIC;
         let r = fma::<F>(n, -LN2_HI, y);
         let r = fma::<F>(n, -LN2_LO, r);

@@ -199,7 +199,7 @@ pub(super) unsafe fn tanh<V: Vector>(x: V) -> V {
     let p = c(TANH_P[0]).fma(s, c(TANH_P[1])).fma(s, c(TANH_P[2]));
     let q = s.add(c(TANH_Q[0])).fma(s, c(TANH_Q[1])).fma(s, c(TANH_Q[2]));
     let y = c(2.0).mul(a);
-    let t = y.fma(c(std::f64::consts::LOG2_E), c(MAGIC));
+    let t = a.fma(c(2.0 * std::f64::consts::LOG2_E), c(MAGIC));
     let n = t.sub(c(MAGIC));
     let r = n.fma(c(-LN2_HI), y);
     let r = n.fma(c(-LN2_LO), r);
