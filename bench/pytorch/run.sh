@@ -27,7 +27,7 @@ ours, theirs = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 ratio = theirs["update_ns"] / ours["update_ns"]
 floor = ours["plain_ns"] / ours["update_ns"]
 print("on-line update of a 5-13-20-1 tanh network, one sample, float64, one core")
-print(f"  neuromotor, fused plan : {ours['update_ns']:9.1f} ns  (SIMD: {ours['simd']})")
+print(f"  neuromotor, fused plan : {ours['update_ns']:9.1f} ns  (kernel: {ours['kernel']}; others: {ours['other_kernels_ns']})")
 print(f"  neuromotor, engine     : {ours['engine_ns']:9.1f} ns")
 print(f"  plain hand-written loop: {ours['plain_ns']:9.1f} ns  (bench/floor/plain_update.rs)")
 print(f"  PyTorch {theirs['version']}: {theirs['update_ns']:9.1f} ns")
@@ -36,7 +36,8 @@ print(f"  plain loop / fused plan = {floor:.2f}x   (goal >= 3x: {'met' if floor 
 print(f"  {ours['flops']:.0f} flop per update; at the measured scalar rate of {ours['scalar_flops_per_s'] / 1e9:.2f} Gflop/s "
       f"that is {ours['ideal_ns']:.0f} ns, so neuromotor runs at {ours['ratio_to_ideal']:.2f}x that")
 work = "on-line update, 5-13-20-1 tanh network, one sample, float64"
-note = f"fused plan; the general engine {ours['engine_ns']:.0f} ns"
+others = ", ".join(f"{k} {v:.0f} ns" for k, v in ours["other_kernels_ns"].items())
+note = f"fused plan ({ours['kernel']}; {others}); the general engine {ours['engine_ns']:.0f} ns"
 record(work, ours["update_ns"] * 1e-9, f"PyTorch {theirs['version']} (CPU, 1 thread)", theirs["update_ns"] * 1e-9,
        ratio, "peer / ours", "≥ 50", ratio >= 50, note)
 record(work, ours["update_ns"] * 1e-9, "target 0.3 µs", 0.3e-6, ours["update_ns"] * 1e-9 / 0.3e-6, "ours / target", "≤ 1",
