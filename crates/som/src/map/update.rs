@@ -261,7 +261,8 @@ impl Som {
     }
 
     /// On-line training on `data` (row-major `n × dim`) for `trials` trials: a loop over
-    /// [`Som::winner`] and [`Som::update`].
+    /// [`Som::winner`] and [`Som::update`] (on a 2-D square lattice run on the weights by
+    /// component, with the same results).
     pub fn train(
         &mut self,
         data: &[f64],
@@ -272,10 +273,19 @@ impl Som {
         sched.validate()?;
         let rows = self.check_data(data)?;
         let mut pick = order.picker(rows);
-        // The common case — Euclidean response, every component matching — runs on the
-        // weights by component (the winner search and the square lattice's update both across
-        // neurons a vector at a time), written back at the end: the same numbers.
-        if self.response == Response::Euclidean && self.matching.iter().all(|&m| m) {
+        // The common case — a 2-D square lattice, Euclidean response, every component
+        // matching and learning, a separable shape — runs on the weights by component (the
+        // winner search and the update both across neurons a vector at a time), written back
+        // at the end: the same numbers. (Elsewhere the update is the general one, which the
+        // columns would have to follow by a copy each trial.)
+        let dims = self.lattice.dims();
+        if dims.len() == 2
+            && self.lattice.kind() == crate::lattice::LatticeKind::Square
+            && sched.neighbourhood.shape != Shape::Triangle
+            && self.response == Response::Euclidean
+            && self.matching.iter().all(|&m| m)
+            && self.learning.iter().all(|&l| l)
+        {
             let mut cols = Columns::of(self);
             cols.train(self, data, trials, sched, &mut pick);
             cols.store(self);
