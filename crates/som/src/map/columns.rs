@@ -9,7 +9,7 @@
 //! index). A padded neuron's distance is NaN and never wins. The kernel is compiled twice —
 //! for AVX2, chosen at run time, and for the baseline target — with the same results.
 
-use super::update::{SquareWindow, WINDOW_MAX};
+use super::window::{SquareWindow, WINDOW_MAX};
 use super::Som;
 use crate::schedule::TrainSchedule;
 

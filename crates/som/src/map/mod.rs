@@ -12,6 +12,7 @@ mod columns;
 mod file;
 mod init;
 mod update;
+mod window;
 mod winner;
 
 pub use file::{MAP_FORMAT, MAP_VERSION};

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::columns::Columns;
 use super::init::normalise;
+use super::window::{SquareWindow, WINDOW_MAX};
 use super::{Response, Som};
 use crate::error::Result;
 use crate::schedule::{Neighbourhood, Shape, TrainSchedule};
@@ -297,34 +298,6 @@ impl Som {
             self.step(x, t, trials, sched);
         }
         Ok(())
-    }
-}
-
-/// The widest window of the square path (2 · 32 + 1 neurons a side).
-pub(super) const WINDOW_MAX: usize = 65;
-
-/// The rows and columns an update on a square lattice covers: `ri[..nr]`, `ci[..nc]`, with
-/// their separable neighbourhood factors `fr`, `fc`.
-pub(super) struct SquareWindow {
-    pub(super) nr: usize,
-    pub(super) nc: usize,
-    pub(super) ri: [usize; WINDOW_MAX],
-    pub(super) ci: [usize; WINDOW_MAX],
-    pub(super) fr: [f64; WINDOW_MAX],
-    pub(super) fc: [f64; WINDOW_MAX],
-}
-
-impl SquareWindow {
-    /// An empty window, to be filled by [`Som::square_window`].
-    pub(super) fn new() -> SquareWindow {
-        SquareWindow {
-            nr: 0,
-            nc: 0,
-            ri: [0; WINDOW_MAX],
-            ci: [0; WINDOW_MAX],
-            fr: [0.0; WINDOW_MAX],
-            fc: [0.0; WINDOW_MAX],
-        }
     }
 }
 
