@@ -99,7 +99,8 @@ const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// 1.5 × 2^52: adding it rounds to an integer held in the low mantissa bits.
 const MAGIC: f64 = 6_755_399_441_055_744.0;
 /// Taylor coefficients of e^r, `1/k!` for k = 0 … 12, evaluated by Estrin's scheme (pairs,
-/// then r², r⁴, r⁸: a dependency chain of six multiply-adds where Horner's has twelve).
+/// then r², r⁴, r⁸: a dependency chain four operations deep after r, where Horner's is
+/// twelve).
 const EXP_TAYLOR: [f64; 13] = [
     1.0,
     1.0,
