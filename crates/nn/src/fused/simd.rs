@@ -10,9 +10,9 @@
 //! no copy becomes a call to `memcpy`.
 //!
 //! An AVX-512 build of the same code (eight lanes, the layout padded to eight) was tried and
-//! measured no faster: 208–228 ns an update of the 5-13-20-1 network against the AVX2 build's
-//! 219–229 ns in the same runs, and slower with four outputs (265 against 241 ns); it is not
-//! kept.
+//! measured no faster: 208–230 ns an update of the 5-13-20-1 network against the AVX2 build's
+//! 219–228 ns in the same runs, and slower with four outputs (265–267 against 236–252 ns); it
+//! is not kept.
 //!
 //! Every function here is `unsafe`: callable only when AVX2 and FMA were detected, and with
 //! the buffers of a compiled plan (the `debug_assert!`s restate what compilation guarantees).
