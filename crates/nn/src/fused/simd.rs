@@ -468,8 +468,9 @@ unsafe fn backward<V: Vector>(
         debug_assert!(l.a + l.stride <= act.len() && act.len() == delta.len());
         let (y, d) = (ap.add(l.a), dp.add(l.a));
         let chunks = l.stride / n;
-        let act = if li + 1 == layers.len() { Activation::Linear } else { l.act };
-        match act {
+        // The output layer's δ is done (above); the others' derivative is applied here.
+        let derivative = if li + 1 == layers.len() { Activation::Linear } else { l.act };
+        match derivative {
             Activation::Tanh => {
                 for c in 0..chunks {
                     let (yc, dc) = (V::load(y.add(c * n)), d.add(c * n));
