@@ -385,7 +385,7 @@ impl DensePlan {
             Kernel::Avx2 => unsafe { simd::forward_avx2(layers, w, b, act, x, y) },
             _ => {
                 act[..x.len()].copy_from_slice(x);
-                forward_kernel::<false>(layers, w, b, act);
+                forward_kernel(layers, w, b, act);
                 let l = layers[layers.len() - 1];
                 y.copy_from_slice(&act[l.a..l.a + l.n_out]);
             }
@@ -424,7 +424,7 @@ impl DensePlan {
                 let l = layers[layers.len() - 1];
                 delta[l.a..l.a + l.stride].iter_mut().for_each(|d| *d = 0.0);
                 delta[l.a..l.a + l.n_out].copy_from_slice(dy);
-                backward_kernel::<false>(layers, w, b, act, delta, rate)
+                backward_kernel(layers, w, b, act, delta, rate)
             }
         })
     }
@@ -439,21 +439,21 @@ fn fma<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// Calls `$f::<F, C>($args)` with `C` the layer's chunk count as a constant (1 to 8, layers of
-/// up to 32 units: accumulators in registers, loops unrolled), or `$f::<F, 0>` — the same code
+/// Calls `$f::<C>($args)` with `C` the layer's chunk count as a constant (1 to 8, layers of
+/// up to 32 units: accumulators in registers, loops unrolled), or `$f::<0>` — the same code
 /// with the count read at run time — for wider layers.
 macro_rules! by_chunks {
     ($chunks:expr, $f:ident, $($args:expr),*) => {
         match $chunks {
-            1 => $f::<F, 1>($($args),*),
-            2 => $f::<F, 2>($($args),*),
-            3 => $f::<F, 3>($($args),*),
-            4 => $f::<F, 4>($($args),*),
-            5 => $f::<F, 5>($($args),*),
-            6 => $f::<F, 6>($($args),*),
-            7 => $f::<F, 7>($($args),*),
-            8 => $f::<F, 8>($($args),*),
-            _ => $f::<F, 0>($($args),*),
+            1 => $f::<1>($($args),*),
+            2 => $f::<2>($($args),*),
+            3 => $f::<3>($($args),*),
+            4 => $f::<4>($($args),*),
+            5 => $f::<5>($($args),*),
+            6 => $f::<6>($($args),*),
+            7 => $f::<7>($($args),*),
+            8 => $f::<8>($($args),*),
+            _ => $f::<0>($($args),*),
         }
     };
 }
@@ -466,7 +466,7 @@ const MAX_CHUNKS: usize = 8;
 const SPLIT_MAX: usize = 5;
 
 #[inline(always)]
-fn forward_kernel<const F: bool>(layers: &[Layer], w: &[f64], b: &[f64], act: &mut [f64]) {
+fn forward_kernel(layers: &[Layer], w: &[f64], b: &[f64], act: &mut [f64]) {
     let mut x0 = 0usize;
     for l in layers {
         let (lo, hi) = act.split_at_mut(l.a);
@@ -474,7 +474,7 @@ fn forward_kernel<const F: bool>(layers: &[Layer], w: &[f64], b: &[f64], act: &m
         let wl = &w[l.w..l.w + l.w_len()];
         let bl = &b[l.b..l.b + l.stride];
         if l.narrow {
-            narrow_forward::<F>(*l, &lo[x0..x0 + l.in_stride], wl, bl, z);
+            narrow_forward(*l, &lo[x0..x0 + l.in_stride], wl, bl, z);
         } else {
             let x = &lo[x0..x0 + l.n_in];
             by_chunks!(l.stride / LANES, layer_forward, l, x, wl, bl, z);
@@ -486,9 +486,9 @@ fn forward_kernel<const F: bool>(layers: &[Layer], w: &[f64], b: &[f64], act: &m
 }
 
 #[inline(always)]
-fn activate<const F: bool>(act: Activation, v: [f64; LANES]) -> [f64; LANES] {
+fn activate(act: Activation, v: [f64; LANES]) -> [f64; LANES] {
     match act {
-        Activation::Tanh => tanh4::<F>(v),
+        Activation::Tanh => tanh4::<false>(v),
         Activation::Sigmoid => v.map(|u| 1.0 / (1.0 + (-u).exp())),
         Activation::Linear => v,
     }
@@ -497,13 +497,7 @@ fn activate<const F: bool>(act: Activation, v: [f64; LANES]) -> [f64; LANES] {
 /// One layer's forward pass over `C` chunks of four units (`C = 0`: as many as `z` holds,
 /// in groups of [`MAX_CHUNKS`]).
 #[inline(always)]
-fn layer_forward<const F: bool, const C: usize>(
-    l: &Layer,
-    x: &[f64],
-    w: &[f64],
-    b: &[f64],
-    z: &mut [f64],
-) {
+fn layer_forward<const C: usize>(l: &Layer, x: &[f64], w: &[f64], b: &[f64], z: &mut [f64]) {
     let total = if C == 0 { l.stride / LANES } else { C };
     let group = if C == 0 { MAX_CHUNKS } else { C };
     let mut c0 = 0;
@@ -522,7 +516,7 @@ fn layer_forward<const F: bool, const C: usize>(
                 let wc: &[f64; LANES] =
                     row[(c0 + c) * LANES..(c0 + c + 1) * LANES].try_into().unwrap();
                 for k in 0..LANES {
-                    a[c][k] = fma::<F>(xi, wc[k], a[c][k]);
+                    a[c][k] = fma::<false>(xi, wc[k], a[c][k]);
                 }
             }
         }
@@ -532,7 +526,7 @@ fn layer_forward<const F: bool, const C: usize>(
             } else {
                 acc[0][c]
             };
-            let out = activate::<F>(l.act, sum);
+            let out = activate(l.act, sum);
             z[(c0 + c) * LANES..(c0 + c + 1) * LANES].copy_from_slice(&out);
         }
         c0 += n;
@@ -540,7 +534,7 @@ fn layer_forward<const F: bool, const C: usize>(
 }
 
 #[inline(always)]
-fn backward_kernel<const F: bool>(
+fn backward_kernel(
     layers: &[Layer],
     w: &mut [f64],
     b: &mut [f64],
@@ -581,7 +575,7 @@ fn backward_kernel<const F: bool>(
         if l.narrow {
             let g_in = if li > 0 { Some(&mut lo[x0..x0 + l.in_stride]) } else { None };
             let x = &act[x0..x0 + l.in_stride];
-            narrow_backward::<F>(&l, x, d, wl, bl, g_in, rate[li], &mut check);
+            narrow_backward(&l, x, d, wl, bl, g_in, rate[li], &mut check);
         } else {
             let g_in = if li > 0 { Some(&mut lo[x0..x0 + l.n_in]) } else { None };
             let x = &act[x0..x0 + l.n_in];
@@ -607,7 +601,7 @@ fn backward_kernel<const F: bool>(
 /// `W[i][u] −= r x[i] δ[u]`, `b[u] −= r δ[u]`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn layer_backward<const F: bool, const C: usize>(
+fn layer_backward<const C: usize>(
     l: &Layer,
     x: &[f64],
     d: &[f64],
@@ -640,7 +634,7 @@ fn layer_backward<const F: bool, const C: usize>(
                     (&mut row[(c0 + c) * LANES..(c0 + c + 1) * LANES]).try_into().unwrap();
                 for k in 0..LANES {
                     prod[c][k] = wc[k] * dc[c][k];
-                    let v = fma::<F>(s, dc[c][k], wc[k]);
+                    let v = fma::<false>(s, dc[c][k], wc[k]);
                     wc[k] = v;
                     #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
                     {
@@ -668,7 +662,7 @@ fn layer_backward<const F: bool, const C: usize>(
                 let bc: &mut [f64; LANES] =
                     (&mut b[(c0 + c) * LANES..(c0 + c + 1) * LANES]).try_into().unwrap();
                 for k in 0..LANES {
-                    let v = fma::<F>(-r, dc[c][k], bc[k]);
+                    let v = fma::<false>(-r, dc[c][k], bc[k]);
                     bc[k] = v;
                     #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
                     {
@@ -690,21 +684,21 @@ fn layer_backward<const F: bool, const C: usize>(
 /// `in_stride`): each unit's dot product four inputs at a time, in two accumulators (even and
 /// odd chunks), then summed across the lanes as `(a₀ + a₁) + (a₂ + a₃)`.
 #[inline(always)]
-fn narrow_forward<const F: bool>(l: Layer, x: &[f64], w: &[f64], b: &[f64], z: &mut [f64]) {
+fn narrow_forward(l: Layer, x: &[f64], w: &[f64], b: &[f64], z: &mut [f64]) {
     let mut zs = [0.0; LANES];
     for (u, row) in w.chunks_exact(l.in_stride).enumerate().take(l.n_out) {
         let mut acc = [[0.0; LANES]; 2];
         for (c, (xc, wc)) in x.chunks_exact(LANES).zip(row.chunks_exact(LANES)).enumerate() {
             let a = &mut acc[c & 1];
             for k in 0..LANES {
-                a[k] = fma::<F>(xc[k], wc[k], a[k]);
+                a[k] = fma::<false>(xc[k], wc[k], a[k]);
             }
         }
         let s: [f64; LANES] = std::array::from_fn(|k| acc[0][k] + acc[1][k]);
         let dot = (s[0] + s[1]) + (s[2] + s[3]);
         zs[u] = if l.bias { b[u] + dot } else { dot };
     }
-    let out = activate::<F>(l.act, zs);
+    let out = activate(l.act, zs);
     z[..LANES].copy_from_slice(&out);
 }
 
@@ -713,7 +707,7 @@ fn narrow_forward<const F: bool>(l: Layer, x: &[f64], w: &[f64], b: &[f64], z: &
 /// `b[u] −= r δ[u]`. The padded inputs are zero, so their weights stay zero.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn narrow_backward<const F: bool>(
+fn narrow_backward(
     l: &Layer,
     x: &[f64],
     d: &[f64],
@@ -739,8 +733,8 @@ fn narrow_backward<const F: bool>(
                     .zip(g.chunks_exact_mut(LANES))
                 {
                     for k in 0..LANES {
-                        gc[k] = fma::<F>(wc[k], du, gc[k]);
-                        let v = fma::<F>(s, xc[k], wc[k]);
+                        gc[k] = fma::<false>(wc[k], du, gc[k]);
+                        let v = fma::<false>(s, xc[k], wc[k]);
                         wc[k] = v;
                         #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
                         {
@@ -752,7 +746,7 @@ fn narrow_backward<const F: bool>(
             None => {
                 for (wc, xc) in row.chunks_exact_mut(LANES).zip(x.chunks_exact(LANES)) {
                     for k in 0..LANES {
-                        let v = fma::<F>(s, xc[k], wc[k]);
+                        let v = fma::<false>(s, xc[k], wc[k]);
                         wc[k] = v;
                         #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
                         {
@@ -763,7 +757,7 @@ fn narrow_backward<const F: bool>(
             }
         }
         if l.bias {
-            let v = fma::<F>(-r, du, b[u]);
+            let v = fma::<false>(-r, du, b[u]);
             b[u] = v;
             #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
             {

@@ -1,5 +1,5 @@
-//! The fused plan's passes with AVX2 + FMA (`__m256d`, four lanes), written over [`Vector`]
-//! and compiled inside `#[target_feature]` entry points chosen at run time. The algorithm is
+//! The fused plan's passes with AVX2 + FMA (`__m256d`, four lanes, wrapped as `V256`) and
+//! compiled inside `#[target_feature]` entry points chosen at run time. The algorithm is
 //! the portable kernels' (the same layouts and the same order of every sum; only the
 //! multiply-adds are fused), with the layer loops over raw offsets that
 //! [`DensePlan::compile`](super::DensePlan::compile) checked once, so the loop bodies are the
@@ -40,52 +40,17 @@ macro_rules! each_chunk {
     };
 }
 
-/// A vector of `N` f64 lanes and the operations the passes need, each one IEEE operation per
-/// lane (no reassociation), so the lanes' tanh is bit-for-bit `tanh4::<true>`'s.
-///
-/// # Safety
-/// Every method needs the target features of its implementation.
-pub(super) trait Vector: Copy {
-    /// Lanes.
-    const N: usize;
-    unsafe fn zero() -> Self;
-    unsafe fn splat(v: f64) -> Self;
-    unsafe fn load(p: *const f64) -> Self;
-    unsafe fn store(self, p: *mut f64);
-    unsafe fn add(self, o: Self) -> Self;
-    unsafe fn sub(self, o: Self) -> Self;
-    unsafe fn mul(self, o: Self) -> Self;
-    unsafe fn div_by(self, o: Self) -> Self;
-    /// `self · b + c`, one rounding.
-    unsafe fn fma(self, b: Self, c: Self) -> Self;
-    unsafe fn min(self, o: Self) -> Self;
-    /// `|self|`.
-    unsafe fn abs(self) -> Self;
-    /// `|self|` with the sign of `s`.
-    unsafe fn copysign(self, s: Self) -> Self;
-    /// Per lane `self > t ? yes : no`.
-    unsafe fn select_gt(self, t: Self, yes: Self, no: Self) -> Self;
-    /// `2^n` from `t = n + MAGIC` (the integer in the low mantissa bits).
-    unsafe fn pow2_of_magic(t: Self) -> Self;
-    unsafe fn or_bits(self, o: Self) -> Self;
-    /// Whether every bit is zero.
-    unsafe fn is_clear(self) -> bool;
-    /// The lanes summed as a pairwise tree.
-    unsafe fn hsum(self) -> f64;
-    /// Lane `k` is `v[k].hsum()` (the same sums), for `k < N`.
-    unsafe fn hsum4(v: [Self; 4]) -> Self;
-    /// Lanes `n..` set to zero.
-    unsafe fn keep_first(self, n: usize) -> Self;
-    /// The first `N` of `a`, built in registers.
-    unsafe fn from_first(a: [f64; 4]) -> Self;
-    /// The logistic function per lane (libm's `exp`).
-    unsafe fn sigmoid(self) -> Self;
-}
-
+/// Four f64 lanes and the operations the passes need, each one IEEE operation per lane (no
+/// reassociation), so the lanes' tanh is bit-for-bit `tanh4::<true>`'s. Every method needs AVX2
+/// and FMA.
 #[derive(Clone, Copy)]
-pub(super) struct V256(__m256d);
+struct V256(__m256d);
 
-impl Vector for V256 {
+/// The vector the passes run on.
+type V = V256;
+
+impl V256 {
+    /// Lanes.
     const N: usize = 4;
     #[inline(always)]
     unsafe fn zero() -> Self {
@@ -193,7 +158,7 @@ impl Vector for V256 {
 /// `tanh` per lane: the operations of `tanh4::<true>` in the same order, so the same bits
 /// (tested in the parent module).
 #[inline(always)]
-pub(super) unsafe fn tanh<V: Vector>(x: V) -> V {
+unsafe fn tanh(x: V) -> V {
     let c = |v: f64| V::splat(v);
     let a = x.abs().min(c(22.0));
     let s = x.mul(x);
@@ -230,7 +195,7 @@ pub(super) unsafe fn tanh<V: Vector>(x: V) -> V {
 }
 
 #[inline(always)]
-unsafe fn activate<V: Vector>(act: Activation, v: V) -> V {
+unsafe fn activate(act: Activation, v: V) -> V {
     match act {
         Activation::Tanh => tanh(v),
         Activation::Sigmoid => v.sigmoid(),
@@ -257,7 +222,7 @@ pub(super) unsafe fn forward_avx2(
     x: &[f64],
     y: &mut [f64],
 ) {
-    forward::<V256>(layers, w, b, act, x, y)
+    forward(layers, w, b, act, x, y)
 }
 
 /// The backward pass and step, AVX2 + FMA.
@@ -271,13 +236,13 @@ pub(super) unsafe fn backward_avx2(
     dy: &[f64],
     rate: &[f64],
 ) -> bool {
-    backward::<V256>(layers, w, b, act, delta, dy, rate)
+    backward(layers, w, b, act, delta, dy, rate)
 }
 
 /// Zeroes a layer's padded units `n_out .. stride` in `v` (they lie in its last chunk): a
 /// masked vector store, where a loop would become a call to `memset`.
 #[inline(always)]
-unsafe fn zero_padding<V: Vector>(l: Layer, v: *mut f64) {
+unsafe fn zero_padding(l: Layer, v: *mut f64) {
     if l.n_out < l.stride {
         let last = v.add(l.stride - V::N);
         V::load(last).keep_first(l.n_out + V::N - l.stride).store(last);
@@ -287,19 +252,19 @@ unsafe fn zero_padding<V: Vector>(l: Layer, v: *mut f64) {
 /// Calls `$f::<V, C>(…, c0, …)` for the layer's chunks: one call of `C` chunks up to
 /// [`MAX_CHUNKS`], groups of [`MAX_CHUNKS`] (the last one smaller) beyond.
 macro_rules! by_chunks {
-    ($chunks:expr, $f:ident, $V:ty, ($($pre:expr),*), ($($post:expr),*)) => {{
+    ($chunks:expr, $f:ident, ($($pre:expr),*), ($($post:expr),*)) => {{
         let chunks = $chunks;
         let mut c0 = 0;
         while c0 < chunks {
             match chunks - c0 {
-                1 => $f::<$V, 1>($($pre),*, c0, $($post),*),
-                2 => $f::<$V, 2>($($pre),*, c0, $($post),*),
-                3 => $f::<$V, 3>($($pre),*, c0, $($post),*),
-                4 => $f::<$V, 4>($($pre),*, c0, $($post),*),
-                5 => $f::<$V, 5>($($pre),*, c0, $($post),*),
-                6 => $f::<$V, 6>($($pre),*, c0, $($post),*),
-                7 => $f::<$V, 7>($($pre),*, c0, $($post),*),
-                _ => $f::<$V, 8>($($pre),*, c0, $($post),*),
+                1 => $f::<1>($($pre),*, c0, $($post),*),
+                2 => $f::<2>($($pre),*, c0, $($post),*),
+                3 => $f::<3>($($pre),*, c0, $($post),*),
+                4 => $f::<4>($($pre),*, c0, $($post),*),
+                5 => $f::<5>($($pre),*, c0, $($post),*),
+                6 => $f::<6>($($pre),*, c0, $($post),*),
+                7 => $f::<7>($($pre),*, c0, $($post),*),
+                _ => $f::<8>($($pre),*, c0, $($post),*),
             }
             c0 += MAX_CHUNKS;
         }
@@ -307,7 +272,7 @@ macro_rules! by_chunks {
 }
 
 #[inline(always)]
-unsafe fn forward<V: Vector>(
+unsafe fn forward(
     layers: &[Layer],
     w: &[f64],
     b: &[f64],
@@ -327,12 +292,12 @@ unsafe fn forward<V: Vector>(
         debug_assert!(l.stride % V::N == 0 && l.in_stride % V::N == 0);
         let (x, wl, bl, z) = (ap.add(x0) as *const f64, wp.add(l.w), bp.add(l.b), ap.add(l.a));
         if l.narrow {
-            narrow_forward::<V>(l, x, wl, bl, z);
+            narrow_forward(l, x, wl, bl, z);
         } else {
-            by_chunks!(l.stride / V::N, wide_forward, V, (l, x, wl, bl), (z));
+            by_chunks!(l.stride / V::N, wide_forward, (l, x, wl, bl), (z));
         }
         // Padded units stay exactly zero (a sigmoid would make them ½).
-        zero_padding::<V>(l, z);
+        zero_padding(l, z);
         x0 = l.a;
     }
     debug_assert!(y.len() == layers[layers.len() - 1].n_out);
@@ -353,7 +318,7 @@ unsafe fn copy_scalars(src: *const f64, dst: *mut f64, n: usize) {
 /// Chunks `c0 .. c0 + C` of a wide layer: the portable `layer_forward`'s sums (even and odd
 /// inputs in two accumulators when `C ≤ SPLIT_MAX`, added at the end).
 #[inline(always)]
-unsafe fn wide_forward<V: Vector, const C: usize>(
+unsafe fn wide_forward<const C: usize>(
     l: Layer,
     x: *const f64,
     w: *const f64,
@@ -399,13 +364,7 @@ unsafe fn wide_forward<V: Vector, const C: usize>(
 /// A narrow layer: each unit's dot product a vector of inputs at a time, in two accumulators
 /// (even and odd chunks; see `narrow_forward`).
 #[inline(always)]
-unsafe fn narrow_forward<V: Vector>(
-    l: Layer,
-    x: *const f64,
-    w: *const f64,
-    b: *const f64,
-    z: *mut f64,
-) {
+unsafe fn narrow_forward(l: Layer, x: *const f64, w: *const f64, b: *const f64, z: *mut f64) {
     let n = V::N;
     let mut zs = [0.0; 4];
     let chunks = l.in_stride / n;
@@ -430,7 +389,7 @@ unsafe fn narrow_forward<V: Vector>(
 }
 
 #[inline(always)]
-unsafe fn backward<V: Vector>(
+unsafe fn backward(
     layers: &[Layer],
     w: &mut [f64],
     b: &mut [f64],
@@ -486,17 +445,17 @@ unsafe fn backward<V: Vector>(
             Activation::Linear => {}
         }
         if li + 1 < layers.len() {
-            zero_padding::<V>(l, d);
+            zero_padding(l, d);
         }
         let x0 = if li == 0 { 0 } else { layers[li - 1].a };
         let x = ap.add(x0);
         let g = if li > 0 { dp.add(x0) } else { std::ptr::null_mut() };
         let (wl, bl, r) = (wp.add(l.w), bp.add(l.b), rate[li]);
         if l.narrow {
-            narrow_backward::<V>(l, x, d, wl, bl, g, r, &mut check);
+            narrow_backward(l, x, d, wl, bl, g, r, &mut check);
         } else {
             let k = &mut check;
-            by_chunks!(chunks, wide_backward, V, (l, x, d, wl, bl, g, r), (k));
+            by_chunks!(chunks, wide_backward, (l, x, d, wl, bl, g, r), (k));
         }
     }
     check.is_clear()
@@ -505,7 +464,7 @@ unsafe fn backward<V: Vector>(
 /// The portable kernel's tree over `C` chunks (halves added pairwise until one is left),
 /// written out for each `C`.
 #[inline(always)]
-unsafe fn tree<V: Vector, const C: usize>(p: &[V; C]) -> V {
+unsafe fn tree<const C: usize>(p: &[V; C]) -> V {
     let q = |k: usize| p[k.min(C - 1)];
     match C {
         1 => q(0),
@@ -521,7 +480,7 @@ unsafe fn tree<V: Vector, const C: usize>(p: &[V; C]) -> V {
 
 /// `v − v`: +0 for a finite `v`, NaN otherwise; OR-ed into `check`.
 #[inline(always)]
-unsafe fn flag<V: Vector>(check: V, v: V) -> V {
+unsafe fn flag(check: V, v: V) -> V {
     check.or_bits(v.sub(v))
 }
 
@@ -530,7 +489,7 @@ unsafe fn flag<V: Vector>(check: V, v: V) -> V {
 /// the layer is wider than one call (`c0 > 0`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn wide_backward<V: Vector, const C: usize>(
+unsafe fn wide_backward<const C: usize>(
     l: Layer,
     x: *const f64,
     d: *const f64,
@@ -592,7 +551,7 @@ unsafe fn wide_backward<V: Vector, const C: usize>(
 /// A narrow layer's backward pass and step (see `narrow_backward`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn narrow_backward<V: Vector>(
+unsafe fn narrow_backward(
     l: Layer,
     x: *const f64,
     d: *const f64,
