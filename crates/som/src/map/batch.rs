@@ -27,25 +27,25 @@ impl Som {
         Ok(data.len() / self.dim)
     }
 
-    /// Winners of every row of `data` for batch training, in parallel over rows: exact, the
-    /// plain search's answers (ties to the lower index), with the weights by component
-    /// ([`Columns`]) when every component matches under the Euclidean response.
-    pub(super) fn batch_winners(&self, data: &[f64]) -> Vec<usize> {
+    /// The weights by component for the batch winner search, where it applies (Euclidean
+    /// response, every component matching).
+    pub(super) fn batch_columns(&self) -> Option<Columns> {
+        (self.response == Response::Euclidean && self.matching.iter().all(|&m| m))
+            .then(|| Columns::of(self))
+    }
+
+    /// Winners of every row of `data` into `out`, in parallel over rows: exact, the plain
+    /// search's answers (ties to the lower index), searched in `cols` (this map's weights by
+    /// component, [`Som::batch_columns`]) when given.
+    pub(super) fn batch_winners(&self, data: &[f64], cols: Option<&Columns>, out: &mut [usize]) {
         let d = self.dim;
-        let rows = data.len() / d;
-        let cols = (self.response == Response::Euclidean && self.matching.iter().all(|&m| m))
-            .then(|| Columns::of(self));
-        (0..rows)
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|r| {
-                let x = &data[r * d..(r + 1) * d];
-                match &cols {
-                    Some(c) if !x.iter().any(|v| v.is_nan()) => c.winner(x),
-                    _ => self.winner(x),
-                }
-            })
-            .collect()
+        out.par_iter_mut().with_min_len(256).enumerate().for_each(|(r, w)| {
+            let x = &data[r * d..(r + 1) * d];
+            *w = match cols {
+                Some(c) if !x.iter().any(|v| v.is_nan()) => c.winner(x),
+                _ => self.winner(x),
+            };
+        });
     }
 
     /// Batch training (Kohonen's batch map): each epoch assigns every sample to its winner (in
@@ -65,9 +65,13 @@ impl Som {
         let mut sums = vec![0.0; n * d];
         let mut counts = vec![0.0; n * d];
         let mut winners = vec![0usize; rows];
+        let mut cols = self.batch_columns();
         for e in 0..epochs {
             let size = neighbourhood.size.value(e, epochs);
-            winners = self.batch_winners(data);
+            if let Some(c) = cols.as_mut() {
+                c.refresh(self);
+            }
+            self.batch_winners(data, cols.as_ref(), &mut winners);
             sums.iter_mut().for_each(|s| *s = 0.0);
             counts.iter_mut().for_each(|s| *s = 0.0);
             for (r, &c) in winners.iter().enumerate() {

@@ -209,7 +209,8 @@ mod tests {
             2,
         )
         .unwrap();
-        let fast = som.batch_winners(&data);
+        let mut fast = vec![0; 1000];
+        som.batch_winners(&data, som.batch_columns().as_ref(), &mut fast);
         let plain: Vec<usize> = (0..1000).map(|r| som.winner(&data[3 * r..3 * r + 3])).collect();
         assert_eq!(fast, plain);
     }
