@@ -532,6 +532,10 @@ pub(crate) struct ReproduceArgs {
     /// No progress bars.
     #[arg(long)]
     pub(crate) quiet: bool,
+    /// One experiment at a time (each still on every thread), so that its timings are not
+    /// shared with another experiment's; by default independent experiments run side by side.
+    #[arg(long)]
+    pub(crate) sequential: bool,
     /// Folders where experiments look for the data sets they read but the project does not
     /// ship (the iCub logs in `icub-arm-dynamics/`), searched after the project's `data/`;
     /// repeatable, or ':'-separated in NEUROMOTOR_DATA.

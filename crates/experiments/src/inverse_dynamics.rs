@@ -16,6 +16,7 @@ use neuromotor_invdyn::{
 };
 use neuromotor_nn::Activation;
 use neuromotor_robot::models;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome, Scale};
@@ -258,6 +259,9 @@ pub fn automatic_layer(teach: &ArmData) -> Result<AutomaticLayer> {
     Ok((units, ranks, unpruned))
 }
 
+/// The rows of the tyings table.
+const TYINGS: usize = 10;
+
 /// The tyings and joint training on the tsuji-arm experiment's data.
 // Over 80 lines: a table of fits; each row's settings and its fit read together.
 pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
@@ -283,7 +287,7 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
         ..spec.clone()
     };
     let dbd = TrainSpec { optimizer: OptimizerKind::DELTA_BAR_DELTA, ..spec.clone() };
-    let cases: Vec<(&str, Option<KnownLayer>, bool, &TrainSpec)> = vec![
+    let cases: [(&str, Option<KnownLayer>, bool, &TrainSpec); TYINGS] = [
         (
             "free (Fig. 4 units), rigid body only",
             Some(tsuji_layer(Terms::NONE, Tying::Free, true)?),
@@ -340,24 +344,30 @@ pub fn tyings(ctx: &Context<'_>) -> Result<Vec<TyingRun>> {
         ),
         ("sigmoid network alone (7×2), G(k) stop", None, true, &spec),
     ];
-    ctx.progress.stage("inverse-dynamics: tyings", cases.len() as u64);
-    let mut out = Vec::new();
-    for (label, layer, net, spec) in cases {
-        let parameters = layer.as_ref().map_or(0, |l| l.n_params());
-        let m =
-            Preorganized::fit(layer, net.then_some(&residual), &train, Some(&validation), spec)?;
-        let mut e = 0.0;
-        for h in &held {
-            let p = m.predict(&h.inputs)?;
-            e += normalized_error(&h.targets, &p) / held.len() as f64;
-        }
-        let consistent = m
-            .standard_parameters()
-            .map(|phi| (0..2).all(|l| is_physically_consistent(&phi[10 * l..10 * l + 10], 1e-9)));
-        out.push(TyingRun { label: label.into(), parameters, held_out_error: e, consistent });
-        ctx.progress.advance(1);
-    }
-    Ok(out)
+    // The fits are independent and seeded: in parallel, in order.
+    cases
+        .into_par_iter()
+        .map(|(label, layer, net, spec)| {
+            let parameters = layer.as_ref().map_or(0, |l| l.n_params());
+            let m = Preorganized::fit(
+                layer,
+                net.then_some(&residual),
+                &train,
+                Some(&validation),
+                spec,
+            )?;
+            let mut e = 0.0;
+            for h in &held {
+                let p = m.predict(&h.inputs)?;
+                e += normalized_error(&h.targets, &p) / held.len() as f64;
+            }
+            let consistent = m.standard_parameters().map(|phi| {
+                (0..2).all(|l| is_physically_consistent(&phi[10 * l..10 * l + 10], 1e-9))
+            });
+            ctx.progress.advance(1);
+            Ok(TyingRun { label: label.into(), parameters, held_out_error: e, consistent })
+        })
+        .collect()
 }
 
 /// The settings of `neuromotor fit` with its defaults (so that the command gives the report's
@@ -403,21 +413,24 @@ fn run_methods(
 ) -> Result<Vec<DataRun>> {
     let (fit, val, test) = parts;
     let rigid = settings.layer.is_some();
-    let mut runs = Vec::new();
-    for &m in methods {
-        let o = evaluate(m, settings, fit, val, test)?;
-        runs.push(DataRun {
-            method: m.name(rigid).into(),
-            validation: o.validation,
-            choices: o.choices,
-            mse: o.mse,
-            nmse: o.nmse,
-            fit_seconds: o.fit_seconds,
-            predict_micros: o.predict_micros,
-        });
-        ctx.progress.advance(1);
-    }
-    Ok(runs)
+    // Each method's fit is seeded and its own: in parallel, in order.
+    methods
+        .par_iter()
+        .with_max_len(1)
+        .map(|&m| {
+            let o = evaluate(m, settings, fit, val, test)?;
+            ctx.progress.advance(1);
+            Ok(DataRun {
+                method: m.name(rigid).into(),
+                validation: o.validation,
+                choices: o.choices,
+                mse: o.mse,
+                nmse: o.nmse,
+                fit_seconds: o.fit_seconds,
+                predict_micros: o.predict_micros,
+            })
+        })
+        .collect()
 }
 
 /// The file name of the project's copy of the DeLaN character data (in `data/`).
@@ -439,7 +452,6 @@ pub fn delan(ctx: &Context<'_>, methods: &[Method]) -> Result<Option<DataSetRuns
     let (fit, val) = validation_rows(&train, log.groups.as_deref(), 0.2);
     let s = &log.samples;
     let (f, v, t) = (s.select(&fit), s.select(&val), s.select(&test));
-    ctx.progress.stage("inverse-dynamics: DeLaN characters", methods.len() as u64);
     let runs =
         run_methods(methods, &scaled(settings(ctx.seed, 500), ctx.scale), (&f, Some(&v), &t), ctx)?;
     Ok(Some(((f.len(), v.len(), t.len()), runs)))
@@ -493,7 +505,6 @@ fn icub(ctx: &Context<'_>) -> Result<Availability<Vec<DataRun>>> {
     let (f, v) = (train.select(&fit), train.select(&val));
     let mut methods = FIT_METHODS.to_vec();
     methods.push(Method::FeaturesOnline);
-    ctx.progress.stage("inverse-dynamics: iCub", methods.len() as u64);
     Ok(Availability::Ran(run_methods(
         &methods,
         &scaled(settings(ctx.seed, 1000), ctx.scale),
@@ -574,7 +585,6 @@ fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
     let (fit, val) = validation_rows(&rows[..cut], None, 0.2);
     let (f, v, t) = (log.select(&fit), log.select(&val), log.select(&rows[cut..]));
     let e = TrainingRange::of(&log.select(&rows[..cut]))?.check(&t.x);
-    ctx.progress.stage("inverse-dynamics: simulated 7-joint arm", FIT_METHODS.len() as u64 + 2);
     let base = scaled(settings(ctx.seed, 500), ctx.scale);
     let mut runs = run_methods(&FIT_METHODS, &base, (&f, Some(&v), &t), ctx)?;
     let arm = models::seven_dof();
@@ -604,14 +614,25 @@ fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
 pub fn run(ctx: &Context<'_>) -> Result<InverseDynamicsResults> {
     let teach = arm_data(ctx.seed * 1000 + 1);
     let (units, span_ranks, unpruned_units) = automatic_layer(&teach)?;
+    // One bar over every fit of the four parts, which run side by side.
+    let fits = TYINGS
+        + ctx.find_data(DELAN_FILE).map_or(0, |_| FIT_METHODS.len())
+        + ctx.find_data(ICUB_DIR).map_or(0, |_| FIT_METHODS.len() + 1)
+        + FIT_METHODS.len()
+        + 2;
+    ctx.progress.stage("inverse-dynamics: fits", fits as u64);
+    let ((tyings, delan), (icub, seven_dof)) = rayon::join(
+        || rayon::join(|| tyings(ctx), || delan(ctx, &FIT_METHODS)),
+        || rayon::join(|| icub(ctx), || seven_dof(ctx)),
+    );
     Ok(InverseDynamicsResults {
         units,
         span_ranks,
         unpruned_units,
-        tyings: tyings(ctx)?,
-        delan: delan(ctx, &FIT_METHODS)?,
-        icub: icub(ctx)?,
-        seven_dof: seven_dof(ctx)?,
+        tyings: tyings?,
+        delan: delan?,
+        icub: icub?,
+        seven_dof: seven_dof?,
     })
 }
 

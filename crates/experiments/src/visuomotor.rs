@@ -17,6 +17,7 @@ use neuromotor_visuomotor::{
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
@@ -318,118 +319,162 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
         .filter(|&c| c <= trials)
         .chain([trials])
         .collect();
-    let mut reacher = Reacher::new(&ideal, config.clone())?;
-    let mut curve = vec![CurvePoint {
-        trials: 0,
-        movements: 0,
-        summary: evaluate(&reacher, &ideal, &opts, tests, seed + 100),
-    }];
     let budget = 2 * config.outer.iter().product::<usize>();
-    let mut at_budget = Summary::default();
-    reacher.train(&ideal, trials, seed + 1, |t, r| {
-        ctx.progress.advance(1);
-        if t == budget.min(trials) {
-            at_budget = evaluate(r, &ideal, &ReachOptions { moves: 12, ..opts }, tests, seed + 100);
-        }
-        if checkpoints.contains(&t) && curve.last().is_none_or(|c| c.trials != t) {
-            curve.push(CurvePoint {
-                trials: t,
-                movements: r.movements(),
-                summary: evaluate(r, &ideal, &opts, tests, seed + 100),
-            });
-        }
-    });
-    let mut scenarios = Vec::new();
-    let mut add = |group: &str, setting: String, summary: Summary| {
-        scenarios.push(Scenario { group: group.into(), setting, summary })
-    };
     let ev =
         |r: &Reacher, scene: &Scene, o: &ReachOptions| evaluate(r, scene, o, tests, seed + 200);
-    add(
-        "output",
-        "the winner's expansion θ_s + A_s(u − w_s) and A_s".into(),
-        ev(&reacher, &ideal, &opts),
-    );
-    add(
-        "output",
-        "the neighbours' expansions and matrices blended, σ = 1".into(),
-        ev(&reacher, &ideal, &ReachOptions { blend: Blend::Neighbours { sigma: 1.0 }, ..opts }),
-    );
-    add("corrective moves", "positioning and wrist together".into(), ev(&reacher, &ideal, &opts));
-    add(
-        "corrective moves",
-        "positioning and wrist alternating, as in training".into(),
-        ev(&reacher, &ideal, &ReachOptions { together: false, ..opts }),
-    );
+    let scenario = |group: &str, setting: String, summary: Summary| Scenario {
+        group: group.into(),
+        setting,
+        summary,
+    };
+    // The learning curve and the settings compared on the main run.
+    let main = || -> Result<_> {
+        let mut reacher = Reacher::new(&ideal, config.clone())?;
+        let mut curve = vec![CurvePoint {
+            trials: 0,
+            movements: 0,
+            summary: evaluate(&reacher, &ideal, &opts, tests, seed + 100),
+        }];
+        let mut at_budget = Summary::default();
+        reacher.train(&ideal, trials, seed + 1, |t, r| {
+            ctx.progress.advance(1);
+            if t == budget.min(trials) {
+                at_budget =
+                    evaluate(r, &ideal, &ReachOptions { moves: 12, ..opts }, tests, seed + 100);
+            }
+            if checkpoints.contains(&t) && curve.last().is_none_or(|c| c.trials != t) {
+                curve.push(CurvePoint {
+                    trials: t,
+                    movements: r.movements(),
+                    summary: evaluate(r, &ideal, &opts, tests, seed + 100),
+                });
+            }
+        });
+        let imagine = |imagine: usize| {
+            let o =
+                ReachOptions { moves: 16, tolerance_px: 0.5, tolerance_deg: 0.2, imagine, ..opts };
+            let label = if imagine == 0 {
+                "no imagined corrections".to_string()
+            } else {
+                format!("{imagine} imagined corrections before each move")
+            };
+            ("imagine (stop within 0.5 px and 0.2°)", label, o)
+        };
+        let settings = [
+            ("output", "the winner's expansion θ_s + A_s(u − w_s) and A_s".into(), opts),
+            (
+                "output",
+                "the neighbours' expansions and matrices blended, σ = 1".into(),
+                ReachOptions { blend: Blend::Neighbours { sigma: 1.0 }, ..opts },
+            ),
+            ("corrective moves", "positioning and wrist together".into(), opts),
+            (
+                "corrective moves",
+                "positioning and wrist alternating, as in training".into(),
+                ReachOptions { together: false, ..opts },
+            ),
+            // The path through the cylinder.
+            ("approach", "through the tucked posture".into(), opts),
+            ("approach", "straight from home".into(), ReachOptions { tuck: 0.0, ..opts }),
+            // Imagine: movements to reach 0.5 px and 0.2° with and without imagined
+            // corrections.
+            imagine(0),
+            imagine(3),
+        ];
+        let rows: Vec<Scenario> = settings
+            .into_par_iter()
+            .map(|(group, setting, o)| scenario(group, setting, ev(&reacher, &ideal, &o)))
+            .collect();
+        Ok((reacher, curve, at_budget, rows))
+    };
     // The budget of the goal: a run of exactly two trials per outer neuron (its schedules
     // annealed over those trials), reaching with 6 and with 12 corrective moves.
-    let mut rb = Reacher::new(&ideal, config.clone())?;
-    rb.train(&ideal, ctx.scale.pick(budget, budget.min(trials)), seed + 1, |_, _| {});
-    for moves in [6usize, 12] {
-        for (bl, blend) in
-            [("winner", Blend::Winner), ("blended, σ = 1", Blend::Neighbours { sigma: 1.0 })]
-        {
-            add(
-                BUDGET,
-                format!("{moves} corrective moves, {bl}"),
-                ev(&rb, &ideal, &ReachOptions { moves, blend, ..opts }),
-            );
-        }
-    }
+    let two_per_neuron = || -> Result<Vec<Scenario>> {
+        let mut rb = Reacher::new(&ideal, config.clone())?;
+        rb.train(&ideal, ctx.scale.pick(budget, budget.min(trials)), seed + 1, |_, _| {});
+        let settings: Vec<(usize, &str, Blend)> = [6usize, 12]
+            .into_iter()
+            .flat_map(|moves| {
+                [("winner", Blend::Winner), ("blended, σ = 1", Blend::Neighbours { sigma: 1.0 })]
+                    .map(|(bl, blend)| (moves, bl, blend))
+            })
+            .collect();
+        Ok(settings
+            .into_par_iter()
+            .map(|(moves, bl, blend)| {
+                let summary = ev(&rb, &ideal, &ReachOptions { moves, blend, ..opts });
+                scenario(BUDGET, format!("{moves} corrective moves, {bl}"), summary)
+            })
+            .collect())
+    };
     // The cameras: each trained and reaching under its own sensor.
     let sensors = [
         ("ideal", Sensor::IDEAL, 0.0),
         ("σ = 0.1 px", Sensor { noise_px: 0.1, quantize: false }, 0.1),
         ("quantized to 1 px", Sensor { noise_px: 0.0, quantize: true }, 1.0 / 12f64.sqrt()),
     ];
-    let mut floors = Vec::new();
-    for (label, sensor, sigma) in sensors {
-        let scene = Scene::standard(sensor);
-        floors.push((
-            label.to_string(),
-            sigma,
-            1e3 * scene.floor(&workspace_centre(&scene), sigma),
-        ));
-        if sigma == 0.0 {
-            continue;
-        }
-        let mut r = Reacher::new(&scene, config.clone())?;
-        r.train(&scene, trials, seed + 1, |_, _| {});
-        add("cameras", label.to_string(), ev(&r, &scene, &opts));
-    }
+    let floors: Vec<(String, f64, f64)> = sensors
+        .iter()
+        .map(|&(label, sensor, sigma)| {
+            let scene = Scene::standard(sensor);
+            (label.to_string(), sigma, 1e3 * scene.floor(&workspace_centre(&scene), sigma))
+        })
+        .collect();
+    let cameras = || -> Result<Vec<Scenario>> {
+        sensors
+            .into_par_iter()
+            .filter(|&(_, _, sigma)| sigma != 0.0)
+            .map(|(label, sensor, _)| {
+                let scene = Scene::standard(sensor);
+                let mut r = Reacher::new(&scene, config.clone())?;
+                r.train(&scene, trials, seed + 1, |_, _| {});
+                Ok(scenario("cameras", label.to_string(), ev(&r, &scene, &opts)))
+            })
+            .collect()
+    };
     // Occlusion: short fingers whose markers the target often hides.
-    let mut short = Scene::standard(Sensor::IDEAL);
-    short.marker_reach = 0.02;
-    let mut rs = Reacher::new(&short, config.clone())?;
-    rs.train(&short, trials, seed + 1, |_, _| {});
-    add(
-        "occlusion (markers 20 mm beyond the ends)",
-        "lost view filled by the forward map".into(),
-        ev(&rs, &short, &opts),
-    );
-    add(
-        "occlusion (markers 20 mm beyond the ends)",
-        "reach stops at a lost view".into(),
-        ev(&rs, &short, &ReachOptions { recover: false, ..opts }),
-    );
-    // The path through the cylinder.
-    add("approach", "through the tucked posture".into(), ev(&reacher, &ideal, &opts));
-    add(
-        "approach",
-        "straight from home".into(),
-        ev(&reacher, &ideal, &ReachOptions { tuck: 0.0, ..opts }),
-    );
-    // Imagine: movements to reach 0.5 px and 0.2° with and without imagined corrections.
-    for imagine in [0usize, 3] {
-        let o = ReachOptions { moves: 16, tolerance_px: 0.5, tolerance_deg: 0.2, imagine, ..opts };
-        let label = if imagine == 0 {
-            "no imagined corrections".to_string()
-        } else {
-            format!("{imagine} imagined corrections before each move")
-        };
-        add("imagine (stop within 0.5 px and 0.2°)", label, ev(&reacher, &ideal, &o));
-    }
-    let coarse_fine = coarse_fine(seed + 300, smoke)?;
+    let occlusion = || -> Result<Vec<Scenario>> {
+        let mut short = Scene::standard(Sensor::IDEAL);
+        short.marker_reach = 0.02;
+        let mut rs = Reacher::new(&short, config.clone())?;
+        rs.train(&short, trials, seed + 1, |_, _| {});
+        let group = "occlusion (markers 20 mm beyond the ends)";
+        let (filled, stopped) = rayon::join(
+            || ev(&rs, &short, &opts),
+            || ev(&rs, &short, &ReachOptions { recover: false, ..opts }),
+        );
+        Ok(vec![
+            scenario(group, "lost view filled by the forward map".into(), filled),
+            scenario(group, "reach stops at a lost view".into(), stopped),
+        ])
+    };
+    // Every run is seeded on its own: side by side, the scenarios in the report's order.
+    let views = ctx.scale.pick(10_000, 1_000);
+    let ((main, budget_rows), ((camera_rows, occlusion_rows), (coarse_fine, redundant))) =
+        rayon::join(
+            || rayon::join(main, two_per_neuron),
+            || {
+                rayon::join(
+                    || rayon::join(cameras, occlusion),
+                    || {
+                        rayon::join(
+                            || coarse_fine(seed + 300, smoke),
+                            || redundant_rows(seed + 400, trials, tests, views),
+                        )
+                    },
+                )
+            },
+        );
+    let (reacher, curve, at_budget, mut main_rows) = main?;
+    let later = main_rows.split_off(4);
+    let scenarios: Vec<Scenario> = main_rows
+        .into_iter()
+        .chain(budget_rows?)
+        .chain(camera_rows?)
+        .chain(occlusion_rows?)
+        .chain(later)
+        .collect();
+    let (coarse_fine, (redundant, redundant_slot_distance)) = (coarse_fine?, redundant?);
     // Pictures: the outer lattice's postures in the workspace, and one inner map.
     let mut ws = Workspace::new(&ideal.arm.chain);
     let h = reacher.hierarchy();
@@ -442,8 +487,6 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
         })
         .collect::<Result<Vec<_>>>()?;
     let inner_weights = h.inner(h.outer().len() / 2).map().weights().to_vec();
-    let (redundant, redundant_slot_distance) =
-        redundant_rows(seed + 400, trials, tests, ctx.scale.pick(10_000, 1_000))?;
     Ok((
         VisuomotorResults {
             outer: config.outer,
