@@ -445,6 +445,31 @@ fn skew3(p: &V3) -> M3 {
     [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]]
 }
 
+/// `[p]ₓ M`: [`m3_mul`]`(&skew3(p), m)` without its products by zero — the same sums in the
+/// same order, so the same numbers (but for the sign of an exact zero).
+#[inline(always)]
+fn skew_mul(p: &V3, m: &M3) -> M3 {
+    let mut o = [[0.0; 3]; 3];
+    for j in 0..3 {
+        o[0][j] = -(p[2] * m[1][j]) + p[1] * m[2][j];
+        o[1][j] = p[2] * m[0][j] - p[0] * m[2][j];
+        o[2][j] = -(p[1] * m[0][j]) + p[0] * m[1][j];
+    }
+    o
+}
+
+/// `M [p]ₓ`: [`m3_mul`]`(m, &skew3(p))` without its products by zero (as [`skew_mul`]).
+#[inline(always)]
+fn mul_skew(m: &M3, p: &V3) -> M3 {
+    let mut o = [[0.0; 3]; 3];
+    for i in 0..3 {
+        o[i][0] = m[i][1] * p[2] - m[i][2] * p[1];
+        o[i][1] = -(m[i][0] * p[2]) + m[i][2] * p[0];
+        o[i][2] = m[i][0] * p[1] - m[i][1] * p[0];
+    }
+    o
+}
+
 /// `Rz(q) M Rz(q)ᵀ`.
 #[inline(always)]
 fn rz_similar(m: &M3, s: f64, c: f64) -> M3 {
@@ -699,20 +724,18 @@ impl RneaPlan {
             e.pl = cross(&w, &gl);
         }
         for k in (0..n).rev() {
-            let b = self.bodies[k];
-            let e = st[k];
+            let b = &self.bodies[k];
+            let (head, tail) = st.split_at_mut(k);
+            let e = &mut tail[0];
             // U = I_A e_z: the third column of [[a, b], [bᵀ, c]].
             let ua = [e.art.a[0][2], e.art.a[1][2], e.art.a[2][2]];
             let ul = [e.art.b[2][0], e.art.b[2][1], e.art.b[2][2]];
             let d = ua[2] + armature.map_or(0.0, |a| a[k]);
             let u = tau[k] - e.pa[2];
-            st[k].ua = ua;
-            st[k].ul = ul;
-            st[k].d = d;
-            st[k].u = u;
-            if k == 0 {
+            (e.ua, e.ul, e.d, e.u) = (ua, ul, d, u);
+            let Some(pe) = head.last_mut() else {
                 continue;
-            }
+            };
             let inv = 1.0 / d;
             let mut ia = e.art;
             let (uai, uli) =
@@ -747,10 +770,9 @@ impl RneaPlan {
             let ra = b.origin.similar(&rz_similar_sym(&ia.a, s, c));
             let rb = b.origin.similar(&rz_similar(&ia.b, s, c));
             let rc = b.origin.similar(&rz_similar_sym(&ia.c, s, c));
-            let p = skew3(&b.pos);
-            let pc = m3_mul(&p, &rc);
-            let bp = m3_mul(&rb, &p);
-            let pcp = m3_mul(&pc, &p);
+            let pc = skew_mul(&b.pos, &rc);
+            let bp = mul_skew(&rb, &b.pos);
+            let pcp = mul_skew(&pc, &b.pos);
             let bpt = transpose(&bp);
             let mut na = ra;
             for r in 0..3 {
@@ -758,14 +780,13 @@ impl RneaPlan {
                     na[r][col] -= bpt[r][col] + bp[r][col] + pcp[r][col];
                 }
             }
-            let parent = &mut st[k - 1].art;
+            let parent = &mut pe.art;
             parent.a = m3_add(&parent.a, &na);
             parent.b = m3_add(&parent.b, &m3_add(&rb, &pc));
             parent.c = m3_add(&parent.c, &rc);
             let rz = |x: V3| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
             let pl = b.origin.mul(&rz(fl));
             let pa = add(&b.origin.mul(&rz(fa)), &cross(&b.pos, &pl));
-            let pe = &mut st[k - 1];
             pe.pa = add(&pe.pa, &pa);
             pe.pl = add(&pe.pl, &pl);
         }
