@@ -128,22 +128,27 @@ pub(super) fn log_marginal_likelihood(
         g.iter_mut().for_each(|v| *v = 0.0);
         let inv2: Vec<f64> = h.log_length.iter().map(|l| (-2.0 * l).exp()).collect();
         let mut trace_w = 0.0;
+        let a: Vec<f64> = (0..n).map(|i| alpha[(i, 0)]).collect();
         for i in 0..n {
-            for j in 0..n {
-                let w = alpha[(i, 0)] * alpha[(j, 0)] - kinv[(i, j)];
-                let kf = if i == j { k[(i, j)] - noise } else { k[(i, j)] };
-                if i == j {
-                    trace_w += w;
-                }
-                let wk = w * kf;
+            // Row i read as column i (contiguous): K and K⁻¹ are symmetric to the bit (the
+            // Gram mirrored, the inverse filled from its lower triangle).
+            let (kc, ic) = (k.col_as_slice(i), kinv.col_as_slice(i));
+            let ai = a[i];
+            for j in 0..i {
+                g[din] += (ai * a[j] - ic[j]) * kc[j];
+            }
+            let w = ai * ai - ic[i];
+            trace_w += w;
+            g[din] += w * (kc[i] - noise);
+            let x = &xs[i * din..(i + 1) * din];
+            for j in i + 1..n {
+                let wk = (ai * a[j] - ic[j]) * kc[j];
                 g[din] += wk;
-                if i < j {
-                    // Symmetric: the pair (i, j) and (j, i) each contribute ½ w k d².
-                    let (x, z) = (&xs[i * din..(i + 1) * din], &xs[j * din..(j + 1) * din]);
-                    for d in 0..din {
-                        let diff = x[d] - z[d];
-                        g[d] += wk * diff * diff * inv2[d];
-                    }
+                // Symmetric: the pair (i, j) and (j, i) each contribute ½ w k d².
+                let z = &xs[j * din..(j + 1) * din];
+                for d in 0..din {
+                    let diff = x[d] - z[d];
+                    g[d] += wk * diff * diff * inv2[d];
                 }
             }
         }
