@@ -15,7 +15,7 @@
 use crate::error::{config, Result, SomError};
 use crate::lattice::{Lattice, LatticeKind};
 use crate::map::{Order, Som};
-use crate::schedule::TrainSchedule;
+use crate::schedule::{TrainSchedule, WeightCache};
 
 /// A coarse map and, per coarse neuron, the fine neurons it selects.
 #[derive(Debug, Clone)]
@@ -239,8 +239,15 @@ impl CoarseToFine {
             let win = fine.winner_in(x, section);
             let gain = sched.gain.value(t, trials);
             let size = sched.neighbourhood.size.value(t, trials);
+            let (cw, mut cache) = (lat.coords(win), WeightCache::new());
             for &i in section {
-                let h = sched.neighbourhood.weight(&lat, win, i, size);
+                let h = cache.weight_at(
+                    &sched.neighbourhood,
+                    &lat,
+                    (win, cw),
+                    (i, lat.coords(i)),
+                    size,
+                );
                 if h > 0.0 {
                     fine.pull(i, x, gain * h);
                 }

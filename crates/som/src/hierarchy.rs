@@ -91,10 +91,7 @@ impl Hierarchy {
 
     /// Calls `f(r, h)` for every outer neuron `r` with neighbourhood weight `h > 0` around `s`.
     pub fn spread(&self, s: usize, nb: &Neighbourhood, size: f64, mut f: impl FnMut(usize, f64)) {
-        let lat = self.outer.lattice();
-        let cs = lat.coords(s);
-        lat.window_at(s, nb.reach(size), |r, cr| {
-            let h = nb.weight_at(lat, (s, cs), (r, cr), size);
+        nb.each_weight(self.outer.lattice(), s, size, |r, _, h| {
             if h > 0.0 {
                 f(r, h);
             }

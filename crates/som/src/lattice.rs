@@ -196,6 +196,15 @@ impl Lattice {
         }
     }
 
+    /// The squared Euclidean distance between two neurons of a square lattice, an exact
+    /// integer (`distance_at` is its square root); `None` on a hexagonal lattice.
+    pub(crate) fn squared_steps_at(&self, a: [usize; 3], b: [usize; 3]) -> Option<usize> {
+        if self.kind != LatticeKind::Square {
+            return None;
+        }
+        Some((0..self.dims.len()).map(|k| self.axis_delta(k, a[k], b[k]).pow(2)).sum())
+    }
+
     fn axis_delta(&self, axis: usize, a: usize, b: usize) -> usize {
         let d = a.abs_diff(b);
         if self.toroidal {

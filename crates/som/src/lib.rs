@@ -40,4 +40,4 @@ pub use hierarchy::Hierarchy;
 pub use lattice::{Connectivity, Lattice, LatticeKind};
 pub use llm::{widrow_hoff_step, Blend, LlmSchedule, LocalLinearMap};
 pub use map::{ComponentInit, Init, Order, Response, Som, MAP_FORMAT, MAP_VERSION};
-pub use schedule::{Neighbourhood, Schedule, Shape, TrainSchedule};
+pub use schedule::{Neighbourhood, Schedule, Shape, TrainSchedule, WeightCache};

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{config, Result, SomError};
 use crate::lattice::Lattice;
 use crate::map::Som;
-use crate::schedule::{Neighbourhood, Shape, TrainSchedule};
+use crate::schedule::{Neighbourhood, Shape, TrainSchedule, WeightCache};
 
 /// How the map's output for an input is formed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -290,9 +290,10 @@ impl LocalLinearMap {
         let radius =
             sched.output.neighbourhood.reach(so).max(sched.jacobian.neighbourhood.reach(sa));
         let lat = self.map.lattice();
-        lat.window(s, radius, |r| {
-            let ho = go * sched.output.neighbourhood.weight(lat, s, r, so);
-            let ha = ga * sched.jacobian.neighbourhood.weight(lat, s, r, sa);
+        let (cs, mut co, mut ca) = (lat.coords(s), WeightCache::new(), WeightCache::new());
+        lat.window_at(s, radius, |r, cr| {
+            let ho = go * co.weight_at(&sched.output.neighbourhood, lat, (s, cs), (r, cr), so);
+            let ha = ga * ca.weight_at(&sched.jacobian.neighbourhood, lat, (s, cs), (r, cr), sa);
             if ho <= 0.0 && ha <= 0.0 {
                 return;
             }
@@ -374,9 +375,10 @@ impl LocalLinearMap {
             sched.output.neighbourhood.reach(so).max(sched.jacobian.neighbourhood.reach(sa));
         let lat = self.map.lattice();
         let mut goal = [0.0; 16];
-        lat.window(s, radius, |r| {
-            let ho = go * sched.output.neighbourhood.weight(lat, s, r, so);
-            let ha = ga * sched.jacobian.neighbourhood.weight(lat, s, r, sa);
+        let (cs, mut co, mut ca) = (lat.coords(s), WeightCache::new(), WeightCache::new());
+        lat.window_at(s, radius, |r, cr| {
+            let ho = go * co.weight_at(&sched.output.neighbourhood, lat, (s, cs), (r, cr), so);
+            let ha = ga * ca.weight_at(&sched.jacobian.neighbourhood, lat, (s, cs), (r, cr), sa);
             if ho > 0.0 {
                 if m <= 16 {
                     target(self.map.weight(r), &mut goal[..m]);

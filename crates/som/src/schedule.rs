@@ -163,9 +163,89 @@ impl Neighbourhood {
         }
     }
 
+    /// Calls `f(i, coordinates, h(c, i))` for each neuron of the window around `c` at size
+    /// `size` (zeros included), each weight as [`Neighbourhood::weight_at`] gives it, through
+    /// a [`WeightCache`]. Allocation-free.
+    pub fn each_weight(
+        &self,
+        lattice: &crate::Lattice,
+        c: usize,
+        size: f64,
+        mut f: impl FnMut(usize, [usize; 3], f64),
+    ) {
+        let cc = lattice.coords(c);
+        let mut cache = WeightCache::new();
+        lattice.window_at(c, self.radius(size), |i, ci| {
+            f(i, ci, cache.weight_at(self, lattice, (c, cc), (i, ci), size));
+        });
+    }
+
     /// The window radius, in lattice steps, outside which the weight is 0 at size `size`.
     pub fn reach(&self, size: f64) -> usize {
         self.radius(size)
+    }
+}
+
+/// [`Neighbourhood::weight_at`] for many neurons around one winner at one size. On a square
+/// lattice a Gaussian depends only on the squared distance, an exact integer: each value's
+/// exponential is computed once (the same numbers, a fraction of the exponentials). Make a
+/// new one for another winner or size.
+#[derive(Debug, Clone)]
+pub struct WeightCache {
+    /// `exp(−s / 2σ²)` by squared distance `s` (NaN: not yet computed).
+    by_squared: [f64; WeightCache::CACHED],
+    /// The neighbourhood's radius at the size (once known).
+    radius: Option<usize>,
+}
+
+impl Default for WeightCache {
+    fn default() -> Self {
+        WeightCache::new()
+    }
+}
+
+impl WeightCache {
+    /// Squared distances remembered (larger ones are computed each time).
+    const CACHED: usize = 512;
+
+    /// Empty.
+    pub fn new() -> Self {
+        WeightCache { by_squared: [f64::NAN; WeightCache::CACHED], radius: None }
+    }
+
+    /// `nb.weight_at(lattice, (c, cc), (i, ci), size)`, the same number; every call to one
+    /// cache must pass the same `nb`, `lattice`, winner and `size`.
+    pub fn weight_at(
+        &mut self,
+        nb: &Neighbourhood,
+        lattice: &crate::Lattice,
+        (c, cc): (usize, [usize; 3]),
+        (i, ci): (usize, [usize; 3]),
+        size: f64,
+    ) -> f64 {
+        if nb.shape != Shape::Gaussian || size <= 0.0 {
+            return nb.weight_at(lattice, (c, cc), (i, ci), size);
+        }
+        let radius = *self.radius.get_or_insert_with(|| nb.radius(size));
+        if lattice.steps_at(cc, ci) > radius {
+            return 0.0;
+        }
+        let Some(s) = lattice.squared_steps_at(cc, ci) else {
+            return nb.weight_at(lattice, (c, cc), (i, ci), size);
+        };
+        let gauss = || {
+            // As `weight_at`: the distance is √s to the bit.
+            let d = (s as f64).sqrt();
+            (-d * d / (2.0 * size * size)).exp()
+        };
+        match self.by_squared.get_mut(s) {
+            Some(v) if v.is_nan() => {
+                *v = gauss();
+                *v
+            }
+            Some(v) => *v,
+            None => gauss(),
+        }
     }
 }
 

@@ -717,3 +717,45 @@ mod local_linear {
         assert!(c2f.train_piecewise(&mut small, &data, 10, &sched, Order::Cyclic).is_err());
     }
 }
+
+#[test]
+fn the_weight_cache_gives_weight_at_s_numbers_to_the_bit() {
+    use neuromotor_som::{LatticeKind, Neighbourhood, Schedule, Shape, WeightCache};
+    let lattices = [
+        Lattice::new(&[9, 11], LatticeKind::Square, false).unwrap(),
+        Lattice::new(&[9, 11], LatticeKind::Square, true).unwrap(),
+        Lattice::new(&[40], LatticeKind::Square, false).unwrap(),
+        Lattice::new(&[5, 6, 7], LatticeKind::Square, true).unwrap(),
+        Lattice::new(&[8, 9], LatticeKind::Hexagonal, false).unwrap(),
+        // Squared distances past the cache's 512 entries.
+        Lattice::new(&[60, 60], LatticeKind::Square, false).unwrap(),
+    ];
+    let mut checked = 0;
+    for lat in &lattices {
+        for shape in [Shape::Gaussian, Shape::Bubble, Shape::Triangle] {
+            for size in [0.0, 0.4, 1.3, 2.5, 9.0] {
+                let nb = Neighbourhood { shape, size: Schedule::Constant(size) };
+                for c in [0, lat.len() / 2, lat.len() - 1] {
+                    let cc = lat.coords(c);
+                    let mut cache = WeightCache::new();
+                    let mut from_each = Vec::new();
+                    nb.each_weight(lat, c, size, |i, _, h| from_each.push((i, h)));
+                    let mut k = 0;
+                    lat.window_at(c, nb.reach(size), |i, ci| {
+                        let want = nb.weight_at(lat, (c, cc), (i, ci), size);
+                        // Twice: computed, then remembered.
+                        for _ in 0..2 {
+                            let got = cache.weight_at(&nb, lat, (c, cc), (i, ci), size);
+                            assert_eq!(got.to_bits(), want.to_bits(), "{shape:?} {size} {c}→{i}");
+                        }
+                        assert_eq!(from_each[k], (i, want));
+                        k += 1;
+                        checked += 1;
+                    });
+                    assert_eq!(k, from_each.len());
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000, "{checked}");
+}

@@ -11,7 +11,7 @@ use super::init::normalise;
 use super::window::{SquareWindow, WINDOW_MAX};
 use super::{Response, Som};
 use crate::error::Result;
-use crate::schedule::{Neighbourhood, Shape, TrainSchedule};
+use crate::schedule::{Neighbourhood, Schedule, Shape, TrainSchedule, WeightCache};
 
 /// The order in which training samples are presented.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -69,29 +69,13 @@ impl Som {
         let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
         let dot = self.response == Response::DotProduct;
         let cc = lat.coords(c);
+        // `radius` is the neighbourhood's at `size` (every caller's): the window and weights
+        // of `weight_at`, a Gaussian's exponentials once per squared distance.
+        let nb = Neighbourhood { shape, size: Schedule::Constant(size) };
+        debug_assert_eq!(nb.radius(size), radius);
+        let mut cache = WeightCache::new();
         lat.window_at(c, radius, |i, ci| {
-            let h = match shape {
-                Shape::Bubble => (lat.steps_at(cc, ci) <= radius) as u8 as f64,
-                Shape::Gaussian => {
-                    if size <= 0.0 {
-                        (i == c) as u8 as f64
-                    } else {
-                        if lat.steps_at(cc, ci) > radius {
-                            0.0
-                        } else {
-                            let dist = lat.distance_at(cc, ci);
-                            (-dist * dist / (2.0 * size * size)).exp()
-                        }
-                    }
-                }
-                Shape::Triangle => {
-                    if size <= 0.0 {
-                        (i == c) as u8 as f64
-                    } else {
-                        (1.0 - lat.distance_at(cc, ci) / size).max(0.0)
-                    }
-                }
-            };
+            let h = cache.weight_at(&nb, lat, (c, cc), (i, ci), size);
             if h > 0.0 {
                 let g = gain * h;
                 let wi = &mut w[i * d..(i + 1) * d];
@@ -222,9 +206,8 @@ impl Som {
         let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
         let dot = self.response == Response::DotProduct;
         let mut dw = [0.0; 16];
-        let cc = lat.coords(c);
-        lat.window_at(c, nb.reach(size), |i, ci| {
-            let g = gain * nb.weight_at(lat, (c, cc), (i, ci), size);
+        nb.each_weight(lat, c, size, |i, _, h| {
+            let g = gain * h;
             if g <= 0.0 {
                 return;
             }
