@@ -40,15 +40,55 @@ enum Origin {
     /// the same map read by rows (`R x = (inv_sign_i x_{inv_i})_i`), so that both products
     /// are gathers: scattered stores into a vector that is read back whole stall the
     /// processor's store forwarding (measured: a fifth of the CRBA's time).
+    ///
+    /// The permutations are held as indices into [`PERMS`] so that each product runs with
+    /// its indices constant (a gather in registers, not through memory).
     Perm {
-        perm: [usize; 3],
+        /// `PERMS[perm]`: where each column's unit vector lies.
+        perm: u8,
         sign: [f64; 3],
-        inv: [usize; 3],
+        /// `PERMS[inv]`: the inverse permutation.
+        inv: u8,
         inv_sign: [f64; 3],
         sim: [[f64; 3]; 3],
     },
     /// A general rotation, row-major.
     General([[f64; 3]; 3]),
+}
+
+/// The six permutations of three axes.
+const PERMS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+
+/// Evaluates `$body` with `$p` the constant permutation `PERMS[$k]`.
+macro_rules! with_perm {
+    ($k:expr, $p:ident => $body:expr) => {
+        match $k {
+            0 => {
+                const $p: [usize; 3] = PERMS[0];
+                $body
+            }
+            1 => {
+                const $p: [usize; 3] = PERMS[1];
+                $body
+            }
+            2 => {
+                const $p: [usize; 3] = PERMS[2];
+                $body
+            }
+            3 => {
+                const $p: [usize; 3] = PERMS[3];
+                $body
+            }
+            4 => {
+                const $p: [usize; 3] = PERMS[4];
+                $body
+            }
+            _ => {
+                const $p: [usize; 3] = PERMS[5];
+                $body
+            }
+        }
+    };
 }
 
 impl Origin {
@@ -57,9 +97,11 @@ impl Origin {
     fn tr_mul<L: Lane>(&self, x: &[L; 3]) -> [L; 3] {
         let k = L::splat;
         match self {
-            Origin::Perm { perm, sign, .. } => {
-                [k(sign[0]) * x[perm[0]], k(sign[1]) * x[perm[1]], k(sign[2]) * x[perm[2]]]
-            }
+            Origin::Perm { perm, sign, .. } => with_perm!(*perm, P => [
+                k(sign[0]) * x[P[0]],
+                k(sign[1]) * x[P[1]],
+                k(sign[2]) * x[P[2]],
+            ]),
             Origin::General(r) => [
                 k(r[0][0]) * x[0] + k(r[1][0]) * x[1] + k(r[2][0]) * x[2],
                 k(r[0][1]) * x[0] + k(r[1][1]) * x[1] + k(r[2][1]) * x[2],
@@ -73,9 +115,11 @@ impl Origin {
     fn mul<L: Lane>(&self, x: &[L; 3]) -> [L; 3] {
         let k = L::splat;
         match self {
-            Origin::Perm { inv, inv_sign, .. } => {
-                [k(inv_sign[0]) * x[inv[0]], k(inv_sign[1]) * x[inv[1]], k(inv_sign[2]) * x[inv[2]]]
-            }
+            Origin::Perm { inv, inv_sign, .. } => with_perm!(*inv, P => [
+                k(inv_sign[0]) * x[P[0]],
+                k(inv_sign[1]) * x[P[1]],
+                k(inv_sign[2]) * x[P[2]],
+            ]),
             Origin::General(r) => [
                 k(r[0][0]) * x[0] + k(r[0][1]) * x[1] + k(r[0][2]) * x[2],
                 k(r[1][0]) * x[0] + k(r[1][1]) * x[1] + k(r[1][2]) * x[2],
@@ -148,7 +192,8 @@ fn classify(r: &Matrix3<f64>) -> Origin {
             inv_sign[perm[k]] = sign[k];
         }
         let sim = inv_sign.map(|a| inv_sign.map(|b| a * b));
-        Origin::Perm { perm, sign, inv, inv_sign, sim }
+        let kind = |p: [usize; 3]| PERMS.iter().position(|&q| q == p).expect("a permutation") as u8;
+        Origin::Perm { perm: kind(perm), sign, inv: kind(inv), inv_sign, sim }
     } else {
         let mut m = [[0.0; 3]; 3];
         for a in 0..3 {
@@ -505,15 +550,15 @@ impl Origin {
     #[inline(always)]
     fn similar(&self, m: &M3) -> M3 {
         match self {
-            Origin::Perm { inv, sim, .. } => {
+            Origin::Perm { inv, sim, .. } => with_perm!(*inv, P => {
                 let mut o = [[0.0; 3]; 3];
                 for a in 0..3 {
                     for b in 0..3 {
-                        o[a][b] = sim[a][b] * m[inv[a]][inv[b]];
+                        o[a][b] = sim[a][b] * m[P[a]][P[b]];
                     }
                 }
                 o
-            }
+            }),
             Origin::General(r) => m3_mul(&m3_mul(r, m), &transpose(r)),
         }
     }
@@ -598,11 +643,12 @@ impl RneaPlan {
             for (x, v) in cols[g].iter_mut().zip(new) {
                 *x += hot * F4::splat(v);
             }
-            // Column k of M below the diagonal (contiguous); the upper triangle is mirrored
-            // at the end.
-            let col = &mut m[k * n..(k + 1) * n];
-            for (c, x) in col.iter_mut().enumerate().skip(k) {
-                *x = cols[c / 4][2].0[c % 4];
+            // Column k of M from the diagonal down, and row k from the diagonal right (the
+            // symmetric entries: no pass to mirror them afterwards).
+            for c in k..n {
+                let z = cols[c / 4][2].0[c % 4];
+                m[c + k * n] = z;
+                m[k + c * n] = z;
             }
             if k == 0 {
                 continue;
@@ -635,11 +681,6 @@ impl RneaPlan {
             }
             c_mass = mass;
             c_h = [h_r[0] + mass * p[0], h_r[1] + mass * p[1], h_r[2] + mass * p[2]];
-        }
-        for j in 1..n {
-            for i in 0..j {
-                m[i + j * n] = m[j + i * n];
-            }
         }
     }
 }

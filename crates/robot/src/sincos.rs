@@ -36,20 +36,8 @@ pub(crate) fn sincos_into(q: &[f64], out: &mut [f64]) {
     debug_assert!(out.len() >= 2 * q.len());
     #[cfg(target_arch = "x86_64")]
     if crate::lanes::avx2() {
-        let mut k = 0;
-        while k < q.len() {
-            let m = (q.len() - k).min(4);
-            let mut x = [0.0; 4];
-            x[..m].copy_from_slice(&q[k..k + m]);
-            // SAFETY: AVX2 and FMA were detected.
-            let (s, c) = unsafe { sincos4_avx2(x) };
-            for l in 0..m {
-                out[2 * (k + l)] = s[l];
-                out[2 * (k + l) + 1] = c[l];
-            }
-            k += m;
-        }
-        return libm_beyond_limit(q, out);
+        // SAFETY: AVX2 and FMA were detected.
+        return unsafe { sincos_into_avx2(q, out) };
     }
     for (k, &x) in q.iter().enumerate() {
         let (s, c) = sincos1(x);
@@ -123,12 +111,73 @@ fn sincos1(x: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// [`sincos_into`] with AVX2: four angles a step read and written in place (masked at the
+/// end: a vector read of numbers just stored one by one would stall the processor's store
+/// forwarding), the pairs interleaved in registers; the angles beyond [`LIMIT`] (rare)
+/// found by one compare a step.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn sincos_into_avx2(q: &[f64], out: &mut [f64]) {
+    use std::arch::x86_64::*;
+    let n = q.len();
+    assert!(out.len() >= 2 * n);
+    let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let limit = _mm256_set1_pd(LIMIT);
+    let lanes =
+        |m: usize| _mm256_setr_epi64x(-1, -((m > 1) as i64), -((m > 2) as i64), -((m > 3) as i64));
+    let (mut beyond, mut k) = (0, 0);
+    while k < n {
+        let m = (n - k).min(4);
+        // SAFETY: lanes k..k + m of q, and 2k..2(k + m) of out (asserted), are in bounds;
+        // the masked lanes are neither read nor written.
+        let xv = if m == 4 {
+            _mm256_loadu_pd(q.as_ptr().add(k))
+        } else {
+            _mm256_maskload_pd(q.as_ptr().add(k), lanes(m))
+        };
+        // NaN compares "not ≤" too.
+        beyond |= _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(_mm256_and_pd(xv, abs), limit));
+        let (s, c) = sincos4_v(xv);
+        let (lo, hi) = (_mm256_unpacklo_pd(s, c), _mm256_unpackhi_pd(s, c));
+        let first = _mm256_permute2f128_pd::<0x20>(lo, hi);
+        let second = _mm256_permute2f128_pd::<0x31>(lo, hi);
+        let o = out.as_mut_ptr().add(2 * k);
+        if m == 4 {
+            _mm256_storeu_pd(o, first);
+            _mm256_storeu_pd(o.add(4), second);
+        } else {
+            _mm256_maskstore_pd(o, lanes(2 * m), first);
+            if m > 2 {
+                _mm256_maskstore_pd(o.add(4), lanes(2 * m - 4), second);
+            }
+        }
+        k += m;
+    }
+    if beyond != 0 {
+        libm_beyond_limit(q, out);
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn sincos4_avx2(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
     use std::arch::x86_64::*;
+    let (s, c) = sincos4_v(_mm256_loadu_pd(x.as_ptr()));
+    let (mut so, mut co) = ([0.0; 4], [0.0; 4]);
+    _mm256_storeu_pd(so.as_mut_ptr(), s);
+    _mm256_storeu_pd(co.as_mut_ptr(), c);
+    (so, co)
+}
+
+/// The four-lane sine and cosine: Cody–Waite reduction and Cephes' polynomials.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn sincos4_v(
+    xv: std::arch::x86_64::__m256d,
+) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
+    use std::arch::x86_64::*;
     let v = |a: f64| _mm256_set1_pd(a);
-    let xv = _mm256_loadu_pd(x.as_ptr());
     let t = _mm256_fmadd_pd(xv, v(std::f64::consts::FRAC_2_PI), v(MAGIC));
     let k = _mm256_sub_pd(t, v(MAGIC));
     let quadrant = _mm256_and_si256(_mm256_castpd_si256(t), _mm256_set1_epi64x(3));
@@ -154,15 +203,35 @@ unsafe fn sincos4_avx2(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
     let sign = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MIN));
     let s = _mm256_xor_pd(s, _mm256_and_pd(sign, _mm256_castsi256_pd(neg_s)));
     let c = _mm256_xor_pd(c, _mm256_and_pd(sign, _mm256_castsi256_pd(neg_c)));
-    let (mut so, mut co) = ([0.0; 4], [0.0; 4]);
-    _mm256_storeu_pd(so.as_mut_ptr(), s);
-    _mm256_storeu_pd(co.as_mut_ptr(), c);
-    (so, co)
+    (s, c)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_length_gives_each_angle_its_own_numbers_and_writes_only_its_pairs() {
+        let values = [0.3, -2.0, 1e6, 7.5, f64::NAN, -0.0, 1e-9, 3.2, -1e5 - 1.0];
+        for n in 0..=values.len() {
+            for shift in 0..values.len() {
+                let q: Vec<f64> = (0..n).map(|k| values[(k + shift) % values.len()]).collect();
+                let mut out = vec![42.0; 2 * n + 3];
+                sincos_into(&q, &mut out);
+                for (k, x) in q.iter().enumerate() {
+                    let mut one = [0.0; 2];
+                    sincos_into(&[*x], &mut one);
+                    let same =
+                        |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+                    assert!(
+                        same(out[2 * k], one[0]) && same(out[2 * k + 1], one[1]),
+                        "{n} {k} {x}"
+                    );
+                }
+                assert!(out[2 * n..].iter().all(|&v| v == 42.0), "{n}: wrote past its pairs");
+            }
+        }
+    }
 
     #[test]
     fn batched_sincos_is_within_2_3e_16_of_libm() {
