@@ -46,6 +46,7 @@ enum Origin {
     Perm {
         /// `PERMS[perm]`: where each column's unit vector lies.
         perm: u8,
+        /// ±1 per column (applied by [`Lane::flip`]).
         sign: [f64; 3],
         /// `PERMS[inv]`: the inverse permutation.
         inv: u8,
@@ -98,9 +99,9 @@ impl Origin {
         let k = L::splat;
         match self {
             Origin::Perm { perm, sign, .. } => with_perm!(*perm, P => [
-                k(sign[0]) * x[P[0]],
-                k(sign[1]) * x[P[1]],
-                k(sign[2]) * x[P[2]],
+                x[P[0]].flip(sign[0]),
+                x[P[1]].flip(sign[1]),
+                x[P[2]].flip(sign[2]),
             ]),
             Origin::General(r) => [
                 k(r[0][0]) * x[0] + k(r[1][0]) * x[1] + k(r[2][0]) * x[2],
@@ -116,9 +117,9 @@ impl Origin {
         let k = L::splat;
         match self {
             Origin::Perm { inv, inv_sign, .. } => with_perm!(*inv, P => [
-                k(inv_sign[0]) * x[P[0]],
-                k(inv_sign[1]) * x[P[1]],
-                k(inv_sign[2]) * x[P[2]],
+                x[P[0]].flip(inv_sign[0]),
+                x[P[1]].flip(inv_sign[1]),
+                x[P[2]].flip(inv_sign[2]),
             ]),
             Origin::General(r) => [
                 k(r[0][0]) * x[0] + k(r[0][1]) * x[1] + k(r[0][2]) * x[2],

@@ -21,12 +21,22 @@ pub(crate) trait Lane:
 {
     /// A constant in every lane.
     fn splat(x: f64) -> Self;
+
+    /// `self · sign` for a `sign` of ±1, to the bit (NaN aside): a product for one number, the
+    /// sign bits flipped for four (a flip is quicker than a product on a vector; moving a
+    /// single number to the integer unit and back is not).
+    fn flip(self, sign: f64) -> Self;
 }
 
 impl Lane for f64 {
     #[inline(always)]
     fn splat(x: f64) -> f64 {
         x
+    }
+
+    #[inline(always)]
+    fn flip(self, sign: f64) -> f64 {
+        self * sign
     }
 }
 
@@ -39,6 +49,12 @@ impl Lane for F4 {
     #[inline(always)]
     fn splat(x: f64) -> F4 {
         F4([x; 4])
+    }
+
+    #[inline(always)]
+    fn flip(self, sign: f64) -> F4 {
+        let bits = sign.to_bits() & (1 << 63);
+        F4(self.0.map(|x| f64::from_bits(x.to_bits() ^ bits)))
     }
 }
 
