@@ -1,11 +1,12 @@
 //! `neuromotor reproduce`: run experiments, write the report.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::MultiProgress;
 use neuromotor_experiments::{Context, Entry, EXPERIMENTS};
-use rayon::prelude::*;
 
 use crate::args::ReproduceArgs;
 use crate::progress::Bars;
@@ -51,7 +52,27 @@ pub(crate) fn run(a: ReproduceArgs) -> anyhow::Result<()> {
     let texts: Vec<anyhow::Result<String>> = if a.sequential {
         entries.iter().map(|e| one(e)).collect()
     } else {
-        entries.par_iter().with_max_len(1).map(|e| one(e)).collect()
+        // One runner per thread takes the next experiment, the longest first (so that a
+        // long one does not start last); the reports are kept in their order.
+        let mut order: Vec<usize> = (0..entries.len()).collect();
+        order.sort_by_key(|&k| std::cmp::Reverse(entries[k].cost));
+        let next = AtomicUsize::new(0);
+        let slots: Vec<Mutex<Option<anyhow::Result<String>>>> =
+            entries.iter().map(|_| Mutex::new(None)).collect();
+        rayon::scope(|s| {
+            for _ in 0..rayon::current_num_threads().min(entries.len()) {
+                s.spawn(|_| {
+                    while let Some(&k) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                        let r = one(entries[k]);
+                        *slots[k].lock().expect("no runner panicked") = Some(r);
+                    }
+                });
+            }
+        });
+        slots
+            .into_iter()
+            .map(|m| m.into_inner().expect("no runner panicked").expect("every experiment ran"))
+            .collect()
     };
     // Reports to stdout in report order, whatever order the runs ended in.
     for text in texts {
