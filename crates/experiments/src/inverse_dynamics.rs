@@ -811,7 +811,10 @@ fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
         "Every method is fitted as `neuromotor fit` fits it: hyper-parameters, early stops and \
          regularisation chosen on the validation rows with models fitted without them; the \
          closed-form methods then solved again on training and validation rows with those \
-         choices. Held-out rows are only scored."
+         choices. Held-out rows are only scored. The methods of a table are fitted side by \
+         side (each seeded, its numbers independent of the threads), so `fit (s)` is the wall \
+         time of a fit that shared the cores with the others; `RAYON_NUM_THREADS=1 neuromotor \
+         reproduce inverse-dynamics` times each alone."
             .into(),
     )];
     match &r.delan {

@@ -775,7 +775,10 @@ fn curves(r: &NewtonXuResults) -> Figure {
 fn speed(r: &NewtonXuResults) -> Table {
     Table {
         name: "speed".into(),
-        caption: "Simulated time / wall time of each run (training and test runs included)".into(),
+        caption: "Simulated time / wall time of each run (training and test runs included; \
+                  wall time while the other runs, and `reproduce`'s other experiments, share the \
+                  cores — `RAYON_NUM_THREADS=1` runs each alone)"
+            .into(),
         columns: vec!["controller".into(), "wall (s)".into(), "simulated / wall".into()],
         rows: r
             .runs
