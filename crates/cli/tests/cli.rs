@@ -172,6 +172,54 @@ fn reproduce_writes_the_whole_report() {
     assert!(!o.status.success() && stderr(&o).contains("no experiment named 'nope'"));
 }
 
+#[test]
+fn reproduce_side_by_side_or_one_at_a_time_gives_the_same_report_in_order() {
+    // Two experiments: run side by side (the default) and with --sequential, their reports
+    // printed in the order asked for either way (the quick one would finish first), and the
+    // same numbers.
+    let (a, b) = (tmpdir("side-by-side"), tmpdir("sequential"));
+    let run = |dir: &Path, extra: &[&str]| {
+        let mut args =
+            vec!["reproduce", "tsuji-table1", "dynamics", "--out", dir.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = neuromotor(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    for (dir, extra) in [(&a, &[][..]), (&b, &["--sequential"][..])] {
+        let text = run(dir, extra);
+        let t = text.find("== Tsuji & Ito, Table 1").unwrap();
+        let d = text.find("== Rigid-body dynamics").unwrap();
+        assert!(t < d, "Table 1's report first, as asked:\n{text}");
+    }
+    for e in ["dynamics", "tsuji-table1"] {
+        let read = |dir: &Path| std::fs::read_to_string(dir.join(e).join("results.json")).unwrap();
+        if e == "dynamics" {
+            assert_eq!(read(&a), read(&b), "{e}");
+        } else {
+            // Table 1's results hold wall times: compare the rest.
+            let strip = |t: String| -> serde_json::Value {
+                let mut v: serde_json::Value = serde_json::from_str(&t).unwrap();
+                drop_timings(&mut v);
+                v
+            };
+            assert_eq!(strip(read(&a)), strip(read(&b)), "{e}");
+        }
+    }
+}
+
+/// Removes the fields that measure the machine (`*seconds*`, `*wall*`, `*_ms`).
+fn drop_timings(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.retain(|k, _| !(k.contains("seconds") || k.contains("wall") || k.ends_with("_ms")));
+            m.values_mut().for_each(drop_timings);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(drop_timings),
+        _ => {}
+    }
+}
+
 fn tsuji_log(dir: &Path, friction: bool) -> PathBuf {
     // A log of the Tsuji–Ito arm: rigid-body torques (plus the model's friction if asked).
     let m = models::tsuji_ito();
