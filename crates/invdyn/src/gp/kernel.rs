@@ -1,11 +1,10 @@
 //! The ARD squared-exponential kernel, its Gram matrices, and the log marginal likelihood
 //! with its gradient (GPML Eqs. 5.8–5.9).
 
-use faer::prelude::*;
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
-use super::{cholesky_with_jitter, inverse};
+use super::factor::Factor;
 use crate::error::Result;
 
 /// One output's kernel hyper-parameters, as logarithms.
@@ -105,26 +104,65 @@ pub(super) fn gram(h: &Hyper, a: &[f64], b: &[f64], din: usize, noise: f64) -> M
     k
 }
 
+/// The buffers of [`log_marginal_likelihood`] on `n` rows, kept between evaluations
+/// ([`Factor`]'s reason).
+pub(super) struct Work {
+    k: Mat<f64>,
+    factor: Factor,
+}
+
+impl Work {
+    pub(super) fn new(n: usize) -> Work {
+        Work { k: Mat::zeros(n, n), factor: Factor::new(n) }
+    }
+}
+
+/// [`gram`]`(h, xs, xs, din, noise)` into `k`: every entry written, the same numbers.
+fn gram_into(h: &Hyper, xs: &[f64], din: usize, noise: f64, k: &mut Mat<f64>) {
+    let n = xs.len() / din;
+    let inv: Vec<f64> = h.log_length.iter().map(|l| (-l).exp()).collect();
+    let sx: Vec<f64> = xs.iter().enumerate().map(|(i, v)| v * inv[i % din]).collect();
+    let s2 = (2.0 * h.log_signal).exp();
+    for j in 0..n {
+        let y = &sx[j * din..(j + 1) * din];
+        for i in j..n {
+            let x = &sx[i * din..(i + 1) * din];
+            let d2: f64 = x.iter().zip(y).map(|(p, q)| (p - q) * (p - q)).sum();
+            let v = if d2 < super::UNDERFLOW { s2 * (-0.5 * d2).exp() } else { 0.0 };
+            k[(i, j)] = v;
+            k[(j, i)] = v;
+        }
+    }
+    if noise > 0.0 {
+        for i in 0..n {
+            k[(i, i)] += noise;
+        }
+    }
+}
+
 /// `log p(y | X, h) = −½ yᵀα − Σ log L_ii − n/2 log 2π`; with `grad`, its gradient in
-/// `(log ℓ, log σ_f, log σ_n)`: `½ tr((ααᵀ − K⁻¹) ∂K/∂θ)`.
+/// `(log ℓ, log σ_f, log σ_n)`: `½ tr((ααᵀ − K⁻¹) ∂K/∂θ)`. `work` is sized for `y.len()` rows.
 pub(super) fn log_marginal_likelihood(
     h: &Hyper,
     xs: &[f64],
     y: &[f64],
     din: usize,
     grad: Option<&mut [f64]>,
+    work: &mut Work,
 ) -> Result<f64> {
     let n = y.len();
     let noise = h.noise_variance();
-    let k = gram(h, xs, xs, din, noise);
-    let llt = cholesky_with_jitter(k.clone())?;
-    let alpha = llt.solve(Mat::from_fn(n, 1, |r, _| y[r]));
-    let l = llt.L();
+    gram_into(h, xs, din, noise, &mut work.k);
+    let (k, factor) = (&work.k, &mut work.factor);
+    factor.factor(k.as_ref())?;
+    let mut alpha = Mat::from_fn(n, 1, |r, _| y[r]);
+    factor.solve_in_place(alpha.as_mut());
+    let l = factor.l();
     let logdet: f64 = (0..n).map(|i| l[(i, i)].ln()).sum();
     let fit: f64 = (0..n).map(|i| y[i] * alpha[(i, 0)]).sum();
     let value = -0.5 * fit - logdet - 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
     if let Some(g) = grad {
-        let kinv = inverse(&llt);
+        let kinv = factor.inverse();
         g.iter_mut().for_each(|v| *v = 0.0);
         let inv2: Vec<f64> = h.log_length.iter().map(|l| (-2.0 * l).exp()).collect();
         let mut trace_w = 0.0;

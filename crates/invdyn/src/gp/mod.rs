@@ -12,10 +12,10 @@
 //! is fitted first and the GP learns what it leaves; far from the training rows the
 //! prediction returns to the mean function instead of to a constant.
 
+mod factor;
 mod kernel;
 mod lbfgs;
 
-use faer::linalg::solvers::DenseSolveCore;
 use faer::prelude::*;
 use faer::{Mat, Side};
 use rand::seq::index::sample;
@@ -455,9 +455,10 @@ fn fit_output(
     let sy: Vec<f64> = opt_rows.iter().map(|&r| ys[r]).collect();
     let start = Hyper::start(din);
     let n = sy.len() as f64;
-    let objective = |p: &[f64], g: &mut [f64]| -> f64 {
+    let mut work = kernel::Work::new(sy.len());
+    let mut objective = |p: &[f64], g: &mut [f64]| -> f64 {
         let h = Hyper::from_vector(p);
-        match log_marginal_likelihood(&h, &sx, &sy, din, Some(g)) {
+        match log_marginal_likelihood(&h, &sx, &sy, din, Some(g), &mut work) {
             Ok(l) => {
                 g.iter_mut().for_each(|v| *v = -*v / n);
                 -l / n
@@ -465,9 +466,9 @@ fn fit_output(
             Err(_) => f64::INFINITY,
         }
     };
-    let p = lbfgs::minimize(objective, start.to_vector(), spec.iterations, Hyper::bounds(din));
+    let p = lbfgs::minimize(&mut objective, start.to_vector(), spec.iterations, Hyper::bounds(din));
     let hyper = Hyper::from_vector(&p);
-    let log_likelihood = log_marginal_likelihood(&hyper, &sx, &sy, din, None)? / n;
+    let log_likelihood = log_marginal_likelihood(&hyper, &sx, &sy, din, None, &mut work)? / n;
     let weights = solve_weights(&hyper, xs, &ys, din, sparse)?;
     Ok(OutputGp { hyper, y_mean, y_scale, weights, log_likelihood, active: true })
 }
@@ -535,11 +536,6 @@ pub(crate) fn cholesky_with_jitter(mut a: Mat<f64>) -> Result<faer::linalg::solv
     })
 }
 
-/// `K⁻¹` from its factor (for the likelihood gradient).
-pub(crate) fn inverse(llt: &faer::linalg::solvers::Llt<f64>) -> Mat<f64> {
-    llt.inverse()
-}
-
 #[cfg(test)]
 mod tests {
     use super::kernel::{log_marginal_likelihood, Hyper};
@@ -563,17 +559,54 @@ mod tests {
         let s = data(25);
         let h = Hyper { log_length: vec![0.2, -0.3, 0.5], log_signal: 0.1, log_noise: -1.5 };
         let mut g = vec![0.0; 5];
-        log_marginal_likelihood(&h, &s.x, &s.y, 3, Some(&mut g)).unwrap();
+        let w = &mut super::kernel::Work::new(s.len());
+        log_marginal_likelihood(&h, &s.x, &s.y, 3, Some(&mut g), w).unwrap();
         let p = h.to_vector();
         for k in 0..5 {
             let e = 1e-6;
             let (mut a, mut b) = (p.clone(), p.clone());
             a[k] += e;
             b[k] -= e;
-            let fa = log_marginal_likelihood(&Hyper::from_vector(&a), &s.x, &s.y, 3, None).unwrap();
-            let fb = log_marginal_likelihood(&Hyper::from_vector(&b), &s.x, &s.y, 3, None).unwrap();
+            let fa = log_marginal_likelihood(&Hyper::from_vector(&a), &s.x, &s.y, 3, None, w);
+            let fb = log_marginal_likelihood(&Hyper::from_vector(&b), &s.x, &s.y, 3, None, w);
+            let (fa, fb) = (fa.unwrap(), fb.unwrap());
             let fd = (fa - fb) / (2.0 * e);
             assert!((fd - g[k]).abs() < 1e-6 * fd.abs().max(1.0), "{k}: {fd} vs {}", g[k]);
+        }
+    }
+
+    #[test]
+    fn the_kept_buffers_give_faer_s_factor_solve_and_inverse_to_the_bit() {
+        use super::factor::Factor;
+        use faer::linalg::solvers::{DenseSolveCore, Solve};
+        use faer::{Mat, MatRef, Side};
+        // Positive definite at sizes from one to past faer's blocking, and a rank-3 matrix
+        // that needs jitter.
+        for (n, ridge) in [(1, 0.1), (7, 0.1), (130, 0.1), (40, 0.0)] {
+            let x = |i: usize, d: usize| ((i * 3 + d) as f64 * 0.77).sin();
+            let a = Mat::from_fn(n, n, |i, j| {
+                (0..3).map(|d| x(i, d) * x(j, d)).sum::<f64>() + if i == j { ridge } else { 0.0 }
+            });
+            // The rank-3 case does need the jitter.
+            assert_eq!(a.llt(Side::Lower).is_err(), ridge == 0.0, "n = {n}");
+            let llt = super::cholesky_with_jitter(a.clone()).unwrap();
+            let rhs = Mat::from_fn(n, 1, |i, _| (i as f64 * 1.3).cos());
+            let (want_x, want_inv) = (llt.solve(&rhs), llt.inverse());
+            let mut f = Factor::new(n);
+            // A different matrix first: the buffers hold its numbers when `a` comes.
+            f.factor(Mat::<f64>::identity(n, n).as_ref()).unwrap();
+            let _ = f.inverse();
+            f.factor(a.as_ref()).unwrap();
+            let bits = |m: MatRef<'_, f64>| -> Vec<u64> {
+                (0..m.ncols())
+                    .flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)].to_bits()))
+                    .collect()
+            };
+            assert_eq!(bits(f.l()), bits(llt.L()), "factor, n = {n}");
+            let mut got_x = rhs.clone();
+            f.solve_in_place(got_x.as_mut());
+            assert_eq!(bits(got_x.as_ref()), bits(want_x.as_ref()), "solve, n = {n}");
+            assert_eq!(bits(f.inverse().as_ref()), bits(want_inv.as_ref()), "inverse, n = {n}");
         }
     }
 
@@ -604,8 +637,9 @@ mod tests {
         };
         let xs: Vec<f64> = (0..n).flat_map(|r| z(s.row(r))).collect();
         let ys: Vec<f64> = s.y.iter().map(|y| (y - ymean) / ysd).collect();
-        let start = log_marginal_likelihood(&Hyper::start(3), &xs, &ys, 3, None).unwrap();
-        let end = log_marginal_likelihood(&h, &xs, &ys, 3, None).unwrap();
+        let w = &mut super::kernel::Work::new(n);
+        let start = log_marginal_likelihood(&Hyper::start(3), &xs, &ys, 3, None, w).unwrap();
+        let end = log_marginal_likelihood(&h, &xs, &ys, 3, None, w).unwrap();
         assert!(end > start, "{end} ≤ {start}");
     }
 
