@@ -812,8 +812,8 @@ fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
          regularisation chosen on the validation rows with models fitted without them; the \
          closed-form methods then solved again on training and validation rows with those \
          choices. Held-out rows are only scored. The methods of a table are fitted side by \
-         side (each seeded, its numbers independent of the threads), so `fit (s)` is the wall \
-         time of a fit that shared the cores with the others; `RAYON_NUM_THREADS=1 neuromotor \
+         side (each seeded, its numbers independent of the threads), so `fit (s)` and `predict \
+         (µs/row)` are timed while the others share the cores; `RAYON_NUM_THREADS=1 neuromotor \
          reproduce inverse-dynamics` times each alone."
             .into(),
     )];

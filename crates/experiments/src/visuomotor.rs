@@ -360,7 +360,8 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
             };
             ("imagine (stop within 0.5 px and 0.2°)", label, o)
         };
-        let settings = [
+        // The settings reported before the other runs' rows, then those after them.
+        let before = [
             ("output", "the winner's expansion θ_s + A_s(u − w_s) and A_s".into(), opts),
             (
                 "output",
@@ -373,6 +374,8 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
                 "positioning and wrist alternating, as in training".into(),
                 ReachOptions { together: false, ..opts },
             ),
+        ];
+        let after = [
             // The path through the cylinder.
             ("approach", "through the tucked posture".into(), opts),
             ("approach", "straight from home".into(), ReachOptions { tuck: 0.0, ..opts }),
@@ -381,11 +384,16 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
             imagine(0),
             imagine(3),
         ];
-        let rows: Vec<Scenario> = settings
+        let split = before.len();
+        let mut rows: Vec<Scenario> = before
+            .into_iter()
+            .chain(after)
+            .collect::<Vec<_>>()
             .into_par_iter()
             .map(|(group, setting, o)| scenario(group, setting, ev(&reacher, &ideal, &o)))
             .collect();
-        Ok((reacher, curve, at_budget, rows))
+        let after = rows.split_off(split);
+        Ok((reacher, curve, at_budget, rows, after))
     };
     // The budget of the goal: a run of exactly two trials per outer neuron (its schedules
     // annealed over those trials), reaching with 6 and with 12 corrective moves.
@@ -465,8 +473,7 @@ fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
                 )
             },
         );
-    let (reacher, curve, at_budget, mut main_rows) = main?;
-    let later = main_rows.split_off(4);
+    let (reacher, curve, at_budget, main_rows, later) = main?;
     let scenarios: Vec<Scenario> = main_rows
         .into_iter()
         .chain(budget_rows?)
