@@ -68,11 +68,16 @@ impl Hyper {
 /// `K(a, b) + noise·I` (the noise only on a square Gram of one set).
 pub(super) fn gram(h: &Hyper, a: &[f64], b: &[f64], din: usize, noise: f64) -> Mat<f64> {
     let (na, nb) = (a.len() / din, b.len() / din);
+    if std::ptr::eq(a, b) {
+        let mut k = Mat::<f64>::zeros(na, na);
+        gram_into(h, a, din, noise, &mut k);
+        return k;
+    }
     let inv: Vec<f64> = h.log_length.iter().map(|l| (-l).exp()).collect();
     let sa: Vec<f64> = a.iter().enumerate().map(|(i, v)| v * inv[i % din]).collect();
     let sb: Vec<f64> = b.iter().enumerate().map(|(i, v)| v * inv[i % din]).collect();
     let s2 = (2.0 * h.log_signal).exp();
-    let entry = |i: usize, j: usize| {
+    let mut k = Mat::from_fn(na, nb, |i, j| {
         let (x, y) = (&sa[i * din..(i + 1) * din], &sb[j * din..(j + 1) * din]);
         let d2: f64 = x.iter().zip(y).map(|(p, q)| (p - q) * (p - q)).sum();
         if d2 < super::UNDERFLOW {
@@ -80,22 +85,7 @@ pub(super) fn gram(h: &Hyper, a: &[f64], b: &[f64], din: usize, noise: f64) -> M
         } else {
             0.0
         }
-    };
-    // The Gram of one set is symmetric to the bit ((p − q)² = (q − p)²): half the
-    // exponentials, the upper triangle mirrored.
-    let mut k = if std::ptr::eq(a, b) {
-        let mut k = Mat::<f64>::zeros(na, na);
-        for j in 0..na {
-            for i in j..na {
-                let v = entry(i, j);
-                k[(i, j)] = v;
-                k[(j, i)] = v;
-            }
-        }
-        k
-    } else {
-        Mat::from_fn(na, nb, entry)
-    };
+    });
     if noise > 0.0 && na == nb {
         for i in 0..na {
             k[(i, i)] += noise;
@@ -117,7 +107,8 @@ impl Work {
     }
 }
 
-/// [`gram`]`(h, xs, xs, din, noise)` into `k`: every entry written, the same numbers.
+/// The Gram of one set, `K(xs, xs) + noise·I`, into `k` (every entry written). Symmetric to
+/// the bit ((p − q)² = (q − p)²): half the exponentials, the upper triangle mirrored.
 fn gram_into(h: &Hyper, xs: &[f64], din: usize, noise: f64, k: &mut Mat<f64>) {
     let n = xs.len() / din;
     let inv: Vec<f64> = h.log_length.iter().map(|l| (-l).exp()).collect();

@@ -119,7 +119,7 @@ impl Columns {
                 true => self.pull_window(&win, cols, x, gain),
                 false => {
                     self.store(som);
-                    som.update_general(x, c, gain, nb.shape, size, radius);
+                    som.update_general(x, c, gain, nb, size);
                     self.refresh(som);
                 }
             }

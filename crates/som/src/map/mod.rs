@@ -146,7 +146,8 @@ mod tests {
             let som = Som::new(lat, 3, &Init::Random { low: -1.0, high: 1.0 }, None, case).unwrap();
             let shape = if rng.random_bool(0.5) { Shape::Gaussian } else { Shape::Bubble };
             let size = rng.random_range(0.3..4.0);
-            let radius = Neighbourhood { shape, size: Schedule::Constant(size) }.radius(size);
+            let nb = Neighbourhood { shape, size: Schedule::Constant(size) };
+            let radius = nb.radius(size);
             let c = rng.random_range(0..som.len());
             let x = [
                 rng.random_range(-1.0..1.0),
@@ -155,7 +156,7 @@ mod tests {
             ];
             let (mut a, mut b) = (som.clone(), som.clone());
             assert!(a.update_square(&x, c, 0.3, shape, size, radius));
-            b.update_general(&x, c, 0.3, shape, size, radius);
+            b.update_general(&x, c, 0.3, &nb, size);
             for (u, v) in a.weights().iter().zip(b.weights()) {
                 assert!((u - v).abs() < 1e-14, "case {case}: {u} vs {v} ({rows}×{cols}, toroidal {toroidal}, {shape:?} {size})");
             }

@@ -11,7 +11,7 @@ use super::init::normalise;
 use super::window::{SquareWindow, WINDOW_MAX};
 use super::{Response, Som};
 use crate::error::Result;
-use crate::schedule::{Neighbourhood, Schedule, Shape, TrainSchedule, WeightCache};
+use crate::schedule::{Neighbourhood, Shape, TrainSchedule};
 
 /// The order in which training samples are presented.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -53,7 +53,7 @@ impl Som {
         if self.update_square(x, c, gain, neighbourhood.shape, size, radius) {
             return;
         }
-        self.update_general(x, c, gain, neighbourhood.shape, size, radius);
+        self.update_general(x, c, gain, neighbourhood, size);
     }
 
     /// The update for any lattice, mask and response.
@@ -62,20 +62,12 @@ impl Som {
         x: &[f64],
         c: usize,
         gain: f64,
-        shape: Shape,
+        nb: &Neighbourhood,
         size: f64,
-        radius: usize,
     ) {
         let (lat, w, d, learn) = (&self.lattice, &mut self.weights, self.dim, &self.learning);
         let dot = self.response == Response::DotProduct;
-        let cc = lat.coords(c);
-        // `radius` is the neighbourhood's at `size` (every caller's): the window and weights
-        // of `weight_at`, a Gaussian's exponentials once per squared distance.
-        let nb = Neighbourhood { shape, size: Schedule::Constant(size) };
-        debug_assert_eq!(nb.radius(size), radius);
-        let mut cache = WeightCache::new();
-        lat.window_at(c, radius, |i, ci| {
-            let h = cache.weight_at(&nb, lat, (c, cc), (i, ci), size);
+        nb.each_weight(lat, c, size, |i, _, h| {
             if h > 0.0 {
                 let g = gain * h;
                 let wi = &mut w[i * d..(i + 1) * d];
