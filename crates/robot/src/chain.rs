@@ -714,6 +714,35 @@ impl Chain {
         Ok(())
     }
 
+    /// This chain with its RNEA, CRBA and ABA run by `code`, straight-line code generated for
+    /// it by [`crate::codegen::generate`] and compiled into the program: the same numbers (but
+    /// for the sign of an exact zero), sooner. The built-in `sm2` and `seven-dof` arms, and
+    /// any chain with their constants, have theirs already.
+    ///
+    /// # Errors
+    /// [`RobotError::InvalidModel`] unless `code` was generated from this chain's constants
+    /// (to the bit) — a chain edited or loaded differently since needs its code generated
+    /// again.
+    pub fn with_generated(mut self, code: &'static crate::codegen::Generated) -> Result<Chain> {
+        if self.fast.as_mut().is_some_and(|plan| plan.attach(code)) {
+            return Ok(self);
+        }
+        Err(RobotError::InvalidModel {
+            element: "chain",
+            name: self.name.clone(),
+            message: format!(
+                "the generated dynamics of '{}' were not generated from this chain \
+                     (generate them again for it)",
+                code.name
+            ),
+        })
+    }
+
+    /// The generated dynamics this chain runs ([`Chain::with_generated`]), if any.
+    pub fn generated(&self) -> Option<&'static crate::codegen::Generated> {
+        self.fast.as_ref().and_then(|p| p.generated())
+    }
+
     /// The specialised inverse dynamics, when the chain has one.
     pub(crate) fn fast(&self) -> Option<&crate::fast::RneaPlan> {
         self.fast.as_ref()

@@ -11,7 +11,8 @@
 //! [`crate::rnea`], [`crate::mass_matrix_general`] and ABA serve anything else (trees,
 //! prismatic joints); both agree to rounding (tested to 1e-12 relative).
 
-use crate::lanes::{Lane, F4};
+use crate::codegen::Generated;
+use crate::lanes::{Field, Lane, F4};
 use crate::spatial::{RigidInertia, Xform};
 use nalgebra::{Matrix3, Vector3};
 
@@ -144,9 +145,18 @@ struct Body {
 }
 
 /// A serial chain of rotational joints, specialised for inverse dynamics (module docs).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub(crate) struct RneaPlan {
     bodies: Vec<Body>,
+    /// Straight-line code generated from these bodies ([`crate::codegen`]), when there is some.
+    generated: Option<&'static Generated>,
+}
+
+impl PartialEq for RneaPlan {
+    /// The same bodies (generated code for them changes no number).
+    fn eq(&self, o: &RneaPlan) -> bool {
+        self.bodies == o.bodies
+    }
 }
 
 /// A rotation taking `e_z` to the unit vector `a`.
@@ -255,7 +265,55 @@ impl RneaPlan {
                 ],
             });
         }
-        Some(RneaPlan { bodies })
+        let mut plan = RneaPlan { bodies, generated: None };
+        plan.generated =
+            crate::generated::BUILT_IN.iter().copied().find(|g| crate::codegen::matches(g, &plan));
+        Some(plan)
+    }
+
+    /// Uses `g` for this plan's RNEA, CRBA and ABA; false (and nothing changed) unless `g` was
+    /// generated from these bodies.
+    pub(crate) fn attach(&mut self, g: &'static Generated) -> bool {
+        let ok = crate::codegen::matches(g, self) && self.bodies.len() <= crate::codegen::MAX_DOF;
+        if ok {
+            self.generated = Some(g);
+        }
+        ok
+    }
+
+    /// This plan on its own kernels, without generated code (what that code is tested
+    /// against).
+    #[cfg(test)]
+    pub(crate) fn without_generated(&self) -> RneaPlan {
+        RneaPlan { bodies: self.bodies.clone(), generated: None }
+    }
+
+    /// The generated code this plan runs, if any.
+    pub(crate) fn generated(&self) -> Option<&'static Generated> {
+        self.generated
+    }
+
+    /// Every constant of the bodies, in order (what generated code is checked against).
+    pub(crate) fn constants(&self) -> Vec<f64> {
+        let mut c = Vec::new();
+        for b in &self.bodies {
+            match b.origin {
+                Origin::Perm { perm, sign, inv, inv_sign, .. } => {
+                    c.extend([0.0, f64::from(perm), f64::from(inv)]);
+                    c.extend(sign);
+                    c.extend(inv_sign);
+                }
+                Origin::General(r) => {
+                    c.push(1.0);
+                    c.extend(r.iter().flatten());
+                }
+            }
+            c.extend(b.pos);
+            c.push(b.mass);
+            c.extend(b.h);
+            c.extend(b.i);
+        }
+        c
     }
 
     /// `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`; `scratch` holds 6 numbers and a sine–cosine pair per
@@ -272,7 +330,11 @@ impl RneaPlan {
         let n = self.bodies.len();
         let (forces, sc) = scratch.split_at_mut(6 * n);
         crate::sincos::sincos_into(q, sc);
-        self.kernel(forces, sc, qd, qdd, gravity, tau);
+        let g = [gravity.x, gravity.y, gravity.z];
+        match self.generated {
+            Some(gen) => (gen.rnea)(sc, qd, qdd, &g, tau),
+            None => self.kernel(forces, sc, qd, qdd, g, tau),
+        }
     }
 
     /// The scratch length [`RneaPlan::rnea`] needs.
@@ -354,7 +416,7 @@ impl RneaPlan {
                 }
             }
             crate::sincos::sincos_lanes(q4, sc);
-            self.kernel(forces, sc, qd4, qdd4, gravity, tau4);
+            self.kernel(forces, sc, qd4, qdd4, splat3(&[gravity.x, gravity.y, gravity.z]), tau4);
             for k in 0..n {
                 for l in 0..m {
                     tau[(r0 + l) * n + k] = tau4[k].0[l];
@@ -366,19 +428,19 @@ impl RneaPlan {
     /// The passes of the RNEA on one state or four: `sc` the sines and cosines (interleaved),
     /// `forces` six numbers a body.
     #[inline(always)]
-    fn kernel<L: Lane>(
+    pub(crate) fn kernel<L: Lane>(
         &self,
         forces: &mut [L],
         sc: &[L],
         qd: &[L],
         qdd: &[L],
-        gravity: &Vector3<f64>,
+        gravity: [L; 3],
         tau: &mut [L],
     ) {
         let n = self.bodies.len();
         let z = L::splat(0.0);
         let (mut w, mut v) = ([z; 3], [z; 3]);
-        let (mut dw, mut dv) = ([z; 3], splat3(&[-gravity.x, -gravity.y, -gravity.z]));
+        let (mut dw, mut dv) = ([z; 3], [-gravity[0], -gravity[1], -gravity[2]]);
         for (k, b) in self.bodies.iter().enumerate() {
             let (s, c) = (sc[2 * k], sc[2 * k + 1]);
             // Parent → joint frame (origin), then the plane rotation Rz(q)ᵀ.
@@ -439,11 +501,11 @@ impl RneaPlan {
     }
 }
 
-type M3 = [[f64; 3]; 3];
+type M3<L = f64> = [[L; 3]; 3];
 
 #[inline(always)]
-fn m3_add(a: &M3, b: &M3) -> M3 {
-    let mut o = [[0.0; 3]; 3];
+fn m3_add<L: Lane>(a: &M3<L>, b: &M3<L>) -> M3<L> {
+    let mut o = *a;
     for i in 0..3 {
         for j in 0..3 {
             o[i][j] = a[i][j] + b[i][j];
@@ -453,8 +515,8 @@ fn m3_add(a: &M3, b: &M3) -> M3 {
 }
 
 #[inline(always)]
-fn m3_mul(a: &M3, b: &M3) -> M3 {
-    let mut o = [[0.0; 3]; 3];
+fn m3_mul<L: Lane>(a: &M3<L>, b: &M3<L>) -> M3<L> {
+    let mut o = *a;
     for i in 0..3 {
         for j in 0..3 {
             o[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
@@ -464,7 +526,7 @@ fn m3_mul(a: &M3, b: &M3) -> M3 {
 }
 
 #[inline(always)]
-fn m3_vec(a: &M3, x: &V3) -> V3 {
+fn m3_vec<L: Lane>(a: &M3<L>, x: &[L; 3]) -> [L; 3] {
     [
         a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2],
         a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2],
@@ -473,7 +535,7 @@ fn m3_vec(a: &M3, x: &V3) -> V3 {
 }
 
 #[inline(always)]
-fn m3_tr_vec(a: &M3, x: &V3) -> V3 {
+fn m3_tr_vec<L: Lane>(a: &M3<L>, x: &[L; 3]) -> [L; 3] {
     [
         a[0][0] * x[0] + a[1][0] * x[1] + a[2][0] * x[2],
         a[0][1] * x[0] + a[1][1] * x[1] + a[2][1] * x[2],
@@ -482,20 +544,21 @@ fn m3_tr_vec(a: &M3, x: &V3) -> V3 {
 }
 
 #[inline(always)]
-fn transpose(a: &M3) -> M3 {
+fn transpose<L: Lane>(a: &M3<L>) -> M3<L> {
     [[a[0][0], a[1][0], a[2][0]], [a[0][1], a[1][1], a[2][1]], [a[0][2], a[1][2], a[2][2]]]
 }
 
 #[inline(always)]
-fn skew3(p: &V3) -> M3 {
-    [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]]
+fn skew3<L: Lane>(p: &[L; 3]) -> M3<L> {
+    let z = L::splat(0.0);
+    [[z, -p[2], p[1]], [p[2], z, -p[0]], [-p[1], p[0], z]]
 }
 
 /// `[p]ₓ M`: [`m3_mul`]`(&skew3(p), m)` without its products by zero — the same sums in the
 /// same order, so the same numbers (but for the sign of an exact zero).
 #[inline(always)]
-fn skew_mul(p: &V3, m: &M3) -> M3 {
-    let mut o = [[0.0; 3]; 3];
+fn skew_mul<L: Lane>(p: &[L; 3], m: &M3<L>) -> M3<L> {
+    let mut o = *m;
     for j in 0..3 {
         o[0][j] = -(p[2] * m[1][j]) + p[1] * m[2][j];
         o[1][j] = p[2] * m[0][j] - p[0] * m[2][j];
@@ -506,8 +569,8 @@ fn skew_mul(p: &V3, m: &M3) -> M3 {
 
 /// `M [p]ₓ`: [`m3_mul`]`(m, &skew3(p))` without its products by zero (as [`skew_mul`]).
 #[inline(always)]
-fn mul_skew(m: &M3, p: &V3) -> M3 {
-    let mut o = [[0.0; 3]; 3];
+fn mul_skew<L: Lane>(m: &M3<L>, p: &[L; 3]) -> M3<L> {
+    let mut o = *m;
     for i in 0..3 {
         o[i][0] = m[i][1] * p[2] - m[i][2] * p[1];
         o[i][1] = -(m[i][0] * p[2]) + m[i][2] * p[0];
@@ -518,14 +581,14 @@ fn mul_skew(m: &M3, p: &V3) -> M3 {
 
 /// `Rz(q) M Rz(q)ᵀ`.
 #[inline(always)]
-fn rz_similar(m: &M3, s: f64, c: f64) -> M3 {
-    let mut t = [[0.0; 3]; 3];
+fn rz_similar<L: Lane>(m: &M3<L>, s: L, c: L) -> M3<L> {
+    let mut t = *m;
     for j in 0..3 {
         t[0][j] = c * m[0][j] - s * m[1][j];
         t[1][j] = s * m[0][j] + c * m[1][j];
         t[2][j] = m[2][j];
     }
-    let mut o = [[0.0; 3]; 3];
+    let mut o = t;
     for i in 0..3 {
         o[i][0] = c * t[i][0] - s * t[i][1];
         o[i][1] = s * t[i][0] + c * t[i][1];
@@ -536,10 +599,11 @@ fn rz_similar(m: &M3, s: f64, c: f64) -> M3 {
 
 /// `Rz(q) M Rz(q)ᵀ` for a symmetric `M` (the upper triangle computed, mirrored).
 #[inline(always)]
-fn rz_similar_sym(m: &M3, s: f64, c: f64) -> M3 {
+fn rz_similar_sym<L: Lane>(m: &M3<L>, s: L, c: L) -> M3<L> {
     let (cc, ss, cs) = (c * c, s * s, c * s);
-    let m00 = cc * m[0][0] - 2.0 * cs * m[0][1] + ss * m[1][1];
-    let m11 = ss * m[0][0] + 2.0 * cs * m[0][1] + cc * m[1][1];
+    let two = L::splat(2.0);
+    let m00 = cc * m[0][0] - two * cs * m[0][1] + ss * m[1][1];
+    let m11 = ss * m[0][0] + two * cs * m[0][1] + cc * m[1][1];
     let m01 = cs * (m[0][0] - m[1][1]) + (cc - ss) * m[0][1];
     let m02 = c * m[0][2] - s * m[1][2];
     let m12 = s * m[0][2] + c * m[1][2];
@@ -549,18 +613,21 @@ fn rz_similar_sym(m: &M3, s: f64, c: f64) -> M3 {
 impl Origin {
     /// `R M Rᵀ`.
     #[inline(always)]
-    fn similar(&self, m: &M3) -> M3 {
+    fn similar<L: Lane>(&self, m: &M3<L>) -> M3<L> {
         match self {
             Origin::Perm { inv, sim, .. } => with_perm!(*inv, P => {
-                let mut o = [[0.0; 3]; 3];
+                let mut o = *m;
                 for a in 0..3 {
                     for b in 0..3 {
-                        o[a][b] = sim[a][b] * m[P[a]][P[b]];
+                        o[a][b] = L::splat(sim[a][b]) * m[P[a]][P[b]];
                     }
                 }
                 o
             }),
-            Origin::General(r) => m3_mul(&m3_mul(r, m), &transpose(r)),
+            Origin::General(r) => {
+                let r = r.map(|row| row.map(L::splat));
+                m3_mul(&m3_mul(&r, m), &transpose(&r))
+            }
         }
     }
 }
@@ -604,6 +671,10 @@ impl RneaPlan {
     /// one matrix, not one column's chain of them. `m` is column-major `n × n`, both
     /// triangles written; `st` has one entry per joint.
     pub(crate) fn crba(&self, st: &mut CrbaScratch, q: &[f64], m: &mut [f64]) {
+        if let Some(gen) = self.generated {
+            crate::sincos::sincos_into(q, &mut st.sc);
+            return (gen.crba)(&st.sc, m);
+        }
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx2() {
             // SAFETY: AVX2 and FMA were detected.
@@ -686,31 +757,89 @@ impl RneaPlan {
     }
 }
 
+impl RneaPlan {
+    /// [`RneaPlan::crba`] one column at a time, generic so that [`crate::codegen`] can trace
+    /// it: each column goes through the operations its lane goes through there (tested
+    /// equal), the lanes' scratch replaced by a vector (not for the hot path).
+    pub(crate) fn crba_columns<L: Lane>(&self, sc: &[L], m: &mut [L]) {
+        let n = self.bodies.len();
+        let z = L::splat(0.0);
+        let mut cols = vec![[z; 6]; n];
+        let (mut c_mass, mut c_h, mut c_i) = (z, [z; 3], [[z; 3]; 3]);
+        for k in (0..n).rev() {
+            let b = &self.bodies[k];
+            let bi = b.i.map(L::splat);
+            let own = [[bi[0], bi[3], bi[4]], [bi[3], bi[1], bi[5]], [bi[4], bi[5], bi[2]]];
+            let mass = L::splat(b.mass) + c_mass;
+            let h = add(&splat3(&b.h), &c_h);
+            let i = m3_add(&own, &c_i);
+            // The lane held zeros; the column joins it by one product and one sum.
+            cols[k] = [i[0][2], i[1][2], i[2][2], -h[1], h[0], z].map(|v| z + L::splat(1.0) * v);
+            for c in k..n {
+                m[c + k * n] = cols[c][2];
+                m[k + c * n] = cols[c][2];
+            }
+            if k == 0 {
+                continue;
+            }
+            let (s, co) = (sc[2 * k], sc[2 * k + 1]);
+            let rz = |x: [L; 3]| [co * x[0] - s * x[1], s * x[0] + co * x[1], x[2]];
+            let pos = splat3(&b.pos);
+            for col in &mut cols[k..] {
+                let fl = b.origin.mul(&rz([col[3], col[4], col[5]]));
+                let fa = add(&b.origin.mul(&rz([col[0], col[1], col[2]])), &cross(&pos, &fl));
+                *col = [fa[0], fa[1], fa[2], fl[0], fl[1], fl[2]];
+            }
+            let i_r = b.origin.similar(&rz_similar_sym(&i, s, co));
+            let h_r = b.origin.mul(&rz(h));
+            let p = pos;
+            let d = L::splat(2.0) * (h_r[0] * p[0] + h_r[1] * p[1] + h_r[2] * p[2])
+                + mass * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+            for a in 0..3 {
+                for c in a..3 {
+                    let t = p[a] * h_r[c] + h_r[a] * p[c] + mass * p[a] * p[c];
+                    c_i[a][c] = i_r[a][c] - t + if a == c { d } else { z };
+                    c_i[c][a] = c_i[a][c];
+                }
+            }
+            c_mass = mass;
+            c_h = [h_r[0] + mass * p[0], h_r[1] + mass * p[1], h_r[2] + mass * p[2]];
+        }
+    }
+}
+
 /// An articulated-body inertia `[[a, b], [bᵀ, c]]` on `(ω, v)`.
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Art {
-    a: M3,
-    b: M3,
-    c: M3,
+pub(crate) struct Art<L = f64> {
+    a: M3<L>,
+    b: M3<L>,
+    c: M3<L>,
 }
 
 /// Per-joint scratch of the specialised ABA.
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct AbaState {
-    s: f64,
-    co: f64,
+pub(crate) struct AbaState<L = f64> {
+    s: L,
+    co: L,
     /// Velocity-product acceleration `v × S q̇`.
-    cw: V3,
-    cv: V3,
-    art: Art,
+    cw: [L; 3],
+    cv: [L; 3],
+    art: Art<L>,
     /// Bias force.
-    pa: V3,
-    pl: V3,
+    pa: [L; 3],
+    pl: [L; 3],
     /// `U = I_A S`, `D`, `u`.
-    ua: V3,
-    ul: V3,
-    d: f64,
-    u: f64,
+    ua: [L; 3],
+    ul: [L; 3],
+    d: L,
+    u: L,
+}
+
+impl<L: Copy> AbaState<L> {
+    /// Sets joint `k`'s sine and cosine (the traced and generated kernels take them as given).
+    pub(crate) fn set_angle(&mut self, s: L, co: L) {
+        (self.s, self.co) = (s, co);
+    }
 }
 
 impl RneaPlan {
@@ -728,40 +857,62 @@ impl RneaPlan {
         qdd: &mut [f64],
     ) {
         let n = self.bodies.len();
+        if let Some(gen) = self.generated {
+            // At most MAX_DOF joints (checked when the code was attached).
+            let mut sc = [0.0; 2 * crate::codegen::MAX_DOF];
+            const NO_ARMATURE: [f64; crate::codegen::MAX_DOF] = [0.0; crate::codegen::MAX_DOF];
+            let sc = &mut sc[..2 * n];
+            crate::sincos::sincos_into(q, sc);
+            let arm = armature.unwrap_or(&NO_ARMATURE[..n]);
+            return (gen.aba)(sc, qd, tau, &[gravity.x, gravity.y, gravity.z], arm, qdd);
+        }
         let mut sc = [0.0; 16];
-        let (mut w, mut v) = ([0.0; 3], [0.0; 3]);
         for k0 in (0..n).step_by(8) {
             let m = (n - k0).min(8);
             crate::sincos::sincos_into(&q[k0..k0 + m], &mut sc[..2 * m]);
             for l in 0..m {
-                st[k0 + l].s = sc[2 * l];
-                st[k0 + l].co = sc[2 * l + 1];
+                st[k0 + l].set_angle(sc[2 * l], sc[2 * l + 1]);
             }
         }
+        self.aba_kernel(st, qd, tau, &[gravity.x, gravity.y, gravity.z], armature, qdd);
+    }
+
+    /// The passes of the ABA, each joint's sine and cosine already in `st`: generic so that
+    /// [`crate::codegen`] can trace it.
+    #[inline(always)]
+    pub(crate) fn aba_kernel<L: Field>(
+        &self,
+        st: &mut [AbaState<L>],
+        qd: &[L],
+        tau: &[L],
+        gravity: &[L; 3],
+        armature: Option<&[L]>,
+        qdd: &mut [L],
+    ) {
+        let n = self.bodies.len();
+        let z = L::splat(0.0);
+        let (mut w, mut v) = ([z; 3], [z; 3]);
         for (k, b) in self.bodies.iter().enumerate() {
             let (s, c) = (st[k].s, st[k].co);
-            let rz_t = |x: V3| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let rz_t = |x: [L; 3]| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let pos = splat3(&b.pos);
             let w_o = b.origin.tr_mul(&w);
-            let v_o = b.origin.tr_mul(&add(&v, &cross(&w, &b.pos)));
+            let v_o = b.origin.tr_mul(&add(&v, &cross(&w, &pos)));
             w = rz_t(w_o);
             v = rz_t(v_o);
             let qdk = qd[k];
             let e = &mut st[k];
-            e.cw = [qdk * w[1], -qdk * w[0], 0.0];
-            e.cv = [qdk * v[1], -qdk * v[0], 0.0];
+            e.cw = [qdk * w[1], -qdk * w[0], z];
+            e.cv = [qdk * v[1], -qdk * v[0], z];
             w[2] += qdk;
-            let i = &b.i;
+            let i = b.i.map(L::splat);
             let ibar = [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]];
-            let hs = skew3(&b.h);
-            e.art = Art {
-                a: ibar,
-                b: hs,
-                c: [[b.mass, 0.0, 0.0], [0.0, b.mass, 0.0], [0.0, 0.0, b.mass]],
-            };
+            let (h, mass) = (splat3(&b.h), L::splat(b.mass));
+            e.art = Art { a: ibar, b: skew3(&h), c: [[mass, z, z], [z, mass, z], [z, z, mass]] };
             // p = v ×* (I v).
-            let ga = add(&m3_vec(&ibar, &w), &cross(&b.h, &v));
-            let hw = cross(&b.h, &w);
-            let gl = [b.mass * v[0] - hw[0], b.mass * v[1] - hw[1], b.mass * v[2] - hw[2]];
+            let ga = add(&m3_vec(&ibar, &w), &cross(&h, &v));
+            let hw = cross(&h, &w);
+            let gl = [mass * v[0] - hw[0], mass * v[1] - hw[1], mass * v[2] - hw[2]];
             e.pa = add(&cross(&w, &ga), &cross(&v, &gl));
             e.pl = cross(&w, &gl);
         }
@@ -772,13 +923,13 @@ impl RneaPlan {
             // U = I_A e_z: the third column of [[a, b], [bᵀ, c]].
             let ua = [e.art.a[0][2], e.art.a[1][2], e.art.a[2][2]];
             let ul = [e.art.b[2][0], e.art.b[2][1], e.art.b[2][2]];
-            let d = ua[2] + armature.map_or(0.0, |a| a[k]);
+            let d = ua[2] + armature.map_or(z, |a| a[k]);
             let u = tau[k] - e.pa[2];
             (e.ua, e.ul, e.d, e.u) = (ua, ul, d, u);
             let Some(pe) = head.last_mut() else {
                 continue;
             };
-            let inv = 1.0 / d;
+            let inv = L::splat(1.0) / d;
             let mut ia = e.art;
             let (uai, uli) =
                 ([ua[0] * inv, ua[1] * inv, ua[2] * inv], [ul[0] * inv, ul[1] * inv, ul[2] * inv]);
@@ -809,12 +960,13 @@ impl RneaPlan {
             ];
             // Into the parent's frame: R = O Rz(q), then the shift by p.
             let (s, c) = (e.s, e.co);
+            let pos = splat3(&b.pos);
             let ra = b.origin.similar(&rz_similar_sym(&ia.a, s, c));
             let rb = b.origin.similar(&rz_similar(&ia.b, s, c));
             let rc = b.origin.similar(&rz_similar_sym(&ia.c, s, c));
-            let pc = skew_mul(&b.pos, &rc);
-            let bp = mul_skew(&rb, &b.pos);
-            let pcp = mul_skew(&pc, &b.pos);
+            let pc = skew_mul(&pos, &rc);
+            let bp = mul_skew(&rb, &pos);
+            let pcp = mul_skew(&pc, &pos);
             let bpt = transpose(&bp);
             let mut na = ra;
             for r in 0..3 {
@@ -826,19 +978,19 @@ impl RneaPlan {
             parent.a = m3_add(&parent.a, &na);
             parent.b = m3_add(&parent.b, &m3_add(&rb, &pc));
             parent.c = m3_add(&parent.c, &rc);
-            let rz = |x: V3| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
+            let rz = |x: [L; 3]| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
             let pl = b.origin.mul(&rz(fl));
-            let pa = add(&b.origin.mul(&rz(fa)), &cross(&b.pos, &pl));
+            let pa = add(&b.origin.mul(&rz(fa)), &cross(&pos, &pl));
             pe.pa = add(&pe.pa, &pa);
             pe.pl = add(&pe.pl, &pl);
         }
-        let (mut aw, mut av) = ([0.0; 3], [-gravity.x, -gravity.y, -gravity.z]);
+        let (mut aw, mut av) = ([z; 3], [-gravity[0], -gravity[1], -gravity[2]]);
         for (k, b) in self.bodies.iter().enumerate() {
             let e = &st[k];
             let (s, c) = (e.s, e.co);
-            let rz_t = |x: V3| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
+            let rz_t = |x: [L; 3]| [c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]];
             let aw_o = b.origin.tr_mul(&aw);
-            let av_o = b.origin.tr_mul(&add(&av, &cross(&aw, &b.pos)));
+            let av_o = b.origin.tr_mul(&add(&av, &cross(&aw, &splat3(&b.pos))));
             aw = add(&rz_t(aw_o), &e.cw);
             av = add(&rz_t(av_o), &e.cv);
             let dot = e.ua[0] * aw[0]

@@ -7,7 +7,7 @@
 //! bit, the single evaluation of its state. Built inside a function compiled for AVX2 (chosen
 //! at run time), the lane-wise arithmetic becomes 256-bit vector instructions.
 
-use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// What the generic kernels need of a number: the four operations and constants.
 pub(crate) trait Lane:
@@ -39,6 +39,11 @@ impl Lane for f64 {
         self * sign
     }
 }
+
+/// A [`Lane`] that also divides: what the ABA needs (one `f64`, or a traced symbol).
+pub(crate) trait Field: Lane + Div<Output = Self> {}
+
+impl Field for f64 {}
 
 /// Four `f64`, one state's value per lane.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

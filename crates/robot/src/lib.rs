@@ -29,10 +29,12 @@
 #![deny(missing_docs)]
 
 mod chain;
+pub mod codegen;
 mod dynamics;
 mod error;
 mod fast;
 mod files;
+pub mod generated;
 mod kinematics;
 mod lanes;
 pub mod models;
