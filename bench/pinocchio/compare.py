@@ -43,9 +43,18 @@ print(f"{'algorithm':10s} {'neuromotor (ns)':>16s} {'pinocchio (ns)':>15s} {'rat
 for algo, goal in goals.items():
     a, b = ours[f"{algo}_ns"], pin[f"{algo}_ns"]
     print(f"{algo:10s} {a:16.1f} {b:15.1f} {a / b:7.2f} {'<= ' + str(goal):>6s}  {'met' if a / b <= goal else 'NOT met'}")
-    record(f"{algo.upper()}, {ours['dof']}-DOF URDF, {ours['states']} states (per call)", a * 1e-9,
+    what = "generated code" if ours.get("generated") else "specialised kernels"
+    record(f"{algo.upper()}, {ours['dof']}-DOF URDF, {ours['states']} states (per call, {what})", a * 1e-9,
            f"Pinocchio {version}".strip(), b * 1e-9, a / b, "ours / peer", f"≤ {goal}", a / b <= goal)
-# The batched RNEA (all states in one call, four per SIMD lane group): throughput per state,
+# The same URDF on the kernels specialised at load time, without generated code: what an arm
+# of one's own runs until `neuromotor models codegen` has written code for it.
+if ours.get("generated"):
+    for algo in goals:
+        a, b = ours[f"specialised_{algo}_ns"], pin[f"{algo}_ns"]
+        print(f"{algo + ' spec.':10s} {a:16.1f} {b:15.1f} {a / b:7.2f}   (no generated code)")
+        record(f"{algo.upper()}, same URDF, specialised kernels without generated code", a * 1e-9,
+               f"Pinocchio {version}".strip(), b * 1e-9, a / b, "ours / peer", "— (reported)", None)
+# The batched RNEA (all states in one call): throughput per state,
 # beside Pinocchio's per-call RNEA (it has no batched call); reported, no goal of its own.
 if "rnea_batch_ns" in ours:
     a, b = ours["rnea_batch_ns"], pin["rnea_ns"]

@@ -469,6 +469,31 @@ pub(crate) enum ModelsAction {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Write straight-line Rust for an arm's RNEA, CRBA and ABA, its constants folded in (a
+    /// module to compile into a program and attach with `Chain::with_generated`; the same
+    /// numbers as the built-in kernels, sooner). Also reports whether the arm already runs
+    /// generated code.
+    Codegen {
+        /// A built-in model's name (or give --urdf).
+        #[arg(value_parser = values::arm, required_unless_present = "urdf", conflicts_with = "urdf")]
+        model: Option<Model>,
+        /// A URDF arm.
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// With --urdf: a tip link (the joints on the way to it kept, the others locked).
+        #[arg(long, requires = "urdf")]
+        tip: Option<String>,
+        /// With --urdf: hold a joint at a value (JOINT=VALUE, repeatable).
+        #[arg(long = "lock", value_parser = values::lock, requires = "urdf")]
+        lock: Vec<(String, f64)>,
+        /// The module of a built-in arm inside neuromotor-robot (crates/robot/src/generated/),
+        /// naming that crate `crate`.
+        #[arg(long, requires = "model")]
+        built_in: bool,
+        /// Output file (written atomically); stdout when absent.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// Which dynamics quantity to compute.

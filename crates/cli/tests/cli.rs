@@ -1150,3 +1150,49 @@ fn the_kernel_can_be_chosen_and_a_misspelt_choice_is_an_error() {
         assert!(run(ok).status.success(), "{ok}");
     }
 }
+
+#[test]
+fn models_codegen_writes_the_shipped_modules_and_a_urdf_arms_own() {
+    let dir = tmpdir("codegen");
+    // A built-in arm's module is the one the robot crate ships.
+    let o = neuromotor(&["models", "codegen", "sm2", "--built-in"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o) == include_str!("../../robot/src/generated/sm2.rs"), "shipped sm2 module");
+    assert!(stderr(&o).contains("'sm2' already runs generated code"), "{}", stderr(&o));
+    // A real arm's URDF, cut at its hand: a module naming the crate, written atomically.
+    let panda = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot/tests/data/urdf/panda.urdf");
+    let out = dir.join("panda.rs");
+    let o = neuromotor(&[
+        "models",
+        "codegen",
+        "--urdf",
+        panda,
+        "--tip",
+        "panda_hand",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("runs no generated code yet"), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("use neuromotor_robot::codegen::Generated;"));
+    assert!(text.contains("fn crba(sc: &[f64], m: &mut [f64])") && text.contains("m[48] = "));
+    // Down to a finger, the chain has a prismatic joint: refused, by name, nothing written.
+    let finger = dir.join("finger.rs");
+    let o = neuromotor(&[
+        "models",
+        "codegen",
+        "--urdf",
+        panda,
+        "--tip",
+        "panda_leftfinger",
+        "--out",
+        finger.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("revolute joints only"), "{}", stderr(&o));
+    assert!(!finger.exists());
+    // A name or a URDF, not both.
+    let o = neuromotor(&["models", "codegen", "sm2", "--urdf", panda]);
+    assert!(!o.status.success());
+}

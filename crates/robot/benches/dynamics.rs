@@ -1,4 +1,5 @@
-//! Criterion benches of the dynamics algorithms and a plant step on 2-, 3- and 7-DOF chains.
+//! Criterion benches of the dynamics algorithms and a plant step on 2-, 3- and 7-DOF chains
+//! (the built-in arms, on their generated code; `*_specialised` on the kernels without it).
 //!
 //! `cargo bench -p neuromotor-robot --bench dynamics`
 
@@ -64,7 +65,27 @@ fn bench(c: &mut Criterion) {
         c.bench_with_input(BenchmarkId::new("mass_matrix", &label), &n, |b, _| {
             b.iter(|| mass_matrix(&m.chain, &mut ws, black_box(&q), &mut mm).unwrap())
         });
-        // The batched RNEA: 64 states in one call (four per SIMD lane group).
+        // The same arm on the kernels specialised at load time, without its generated code
+        // (what a URDF of one's own runs until code is generated for it).
+        let plain = m.chain.clone().without_generated();
+        let mut pws = Workspace::new(&plain);
+        c.bench_with_input(BenchmarkId::new("rnea_specialised", &label), &n, |b, _| {
+            b.iter(|| {
+                let (q, qd, qdd) = (black_box(&q), black_box(&qd), black_box(&qdd));
+                rnea(&plain, &mut pws, q, qd, qdd, &m.gravity, &mut out).unwrap()
+            })
+        });
+        c.bench_with_input(BenchmarkId::new("aba_specialised", &label), &n, |b, _| {
+            b.iter(|| {
+                let (q, qd, tau) = (black_box(&q), black_box(&qd), black_box(&qdd));
+                aba(&plain, &mut pws, q, qd, tau, &m.gravity, &mut out).unwrap()
+            })
+        });
+        c.bench_with_input(BenchmarkId::new("mass_matrix_specialised", &label), &n, |b, _| {
+            b.iter(|| mass_matrix(&plain, &mut pws, black_box(&q), &mut mm).unwrap())
+        });
+        // The batched RNEA: 64 states in one call (the generated code row by row on these
+        // built-in arms; four per SIMD lane group on other specialised chains).
         let (bq, bqd, bqdd) = (q.repeat(64), qd.repeat(64), qdd.repeat(64));
         let mut btau = vec![0.0; 64 * n];
         c.bench_with_input(BenchmarkId::new("rnea_batch_64_states", &label), &n, |b, _| {

@@ -1,7 +1,8 @@
 //! Times RNEA, ABA and CRBA of a URDF arm over a CSV of states (header row, then q, q̇, q̈ per
 //! row), per call, minimum over repetitions: the protocol of `bench/pinocchio/pin_bench.cpp`,
-//! so the two print comparable JSON; and the batched RNEA (every state in one call, four per
-//! SIMD lane group), per state. Also prints our results on the first state.
+//! so the two print comparable JSON — on the chain as loaded (generated code when its
+//! constants are a built-in arm's) and on the kernels specialised at load time; and the
+//! batched RNEA (every state in one call), per state. Also prints our results on the first state.
 //!
 //! `cargo run --release -p neuromotor-robot --example time_dynamics -- ARM.urdf STATES.csv REPS`
 
@@ -44,18 +45,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         best
     };
-    let t_rnea = time(&mut |s| {
-        rnea(&chain, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut out).unwrap();
-        out[0]
-    });
-    let t_aba = time(&mut |s| {
-        aba(&chain, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut out).unwrap();
-        out[0]
-    });
-    let t_crba = time(&mut |s| {
-        mass_matrix(&chain, &mut ws, &s[..n], &mut m).unwrap();
-        m[(0, n - 1)]
-    });
+    // The chain as loaded (the built-in arms' constants run their generated code), then the
+    // same chain on the kernels specialised at load time (what any other URDF runs).
+    let plain = chain.clone().without_generated();
+    let mut times = [[0.0; 3]; 2];
+    for (t, c) in times.iter_mut().zip([&chain, &plain]) {
+        t[0] = time(&mut |s| {
+            rnea(c, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut out).unwrap();
+            out[0]
+        });
+        t[1] = time(&mut |s| {
+            aba(c, &mut ws, &s[..n], &s[n..2 * n], &s[2 * n..], &g, &mut out).unwrap();
+            out[0]
+        });
+        t[2] = time(&mut |s| {
+            mass_matrix(c, &mut ws, &s[..n], &mut m).unwrap();
+            m[(0, n - 1)]
+        });
+    }
+    let [[t_rnea, t_aba, t_crba], [s_rnea, s_aba, s_crba]] = times;
     // The batched call: the states as three row-major N × n arrays, one call per repetition.
     let column = |part: usize| -> Vec<f64> {
         states.iter().flat_map(|s| s[part * n..(part + 1) * n].to_vec()).collect()
@@ -70,8 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sink += btau[0];
     }
     println!(
-        "{{\"lib\":\"neuromotor\",\"dof\":{n},\"states\":{},\"rnea_ns\":{t_rnea:.2},\"aba_ns\":{t_aba:.2},\"crba_ns\":{t_crba:.2},\"rnea_batch_ns\":{t_batch:.2},\"sink\":{sink}}}",
-        states.len()
+        "{{\"lib\":\"neuromotor\",\"dof\":{n},\"states\":{},\"generated\":{},\"rnea_ns\":{t_rnea:.2},\"aba_ns\":{t_aba:.2},\"crba_ns\":{t_crba:.2},\"specialised_rnea_ns\":{s_rnea:.2},\"specialised_aba_ns\":{s_aba:.2},\"specialised_crba_ns\":{s_crba:.2},\"rnea_batch_ns\":{t_batch:.2},\"sink\":{sink}}}",
+        states.len(),
+        chain.generated().is_some()
     );
     let s = &states[0];
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");

@@ -738,6 +738,15 @@ impl Chain {
         })
     }
 
+    /// This chain on the kernels specialised at load time, without generated code (what a
+    /// chain of its own runs until code is generated for it; for comparisons).
+    pub fn without_generated(mut self) -> Chain {
+        if let Some(plan) = self.fast.as_mut() {
+            plan.detach();
+        }
+        self
+    }
+
     /// The generated dynamics this chain runs ([`Chain::with_generated`]), if any.
     pub fn generated(&self) -> Option<&'static crate::codegen::Generated> {
         self.fast.as_ref().and_then(|p| p.generated())

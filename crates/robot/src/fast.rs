@@ -288,6 +288,11 @@ impl RneaPlan {
         RneaPlan { bodies: self.bodies.clone(), generated: None }
     }
 
+    /// Drops the generated code: the kernels run.
+    pub(crate) fn detach(&mut self) {
+        self.generated = None;
+    }
+
     /// The generated code this plan runs, if any.
     pub(crate) fn generated(&self) -> Option<&'static Generated> {
         self.generated
@@ -343,7 +348,8 @@ impl RneaPlan {
     }
 
     /// [`RneaPlan::rnea`] of many states: row `r` of `q`, `qd`, `qdd` (each `rows × n`,
-    /// row-major) gives row `r` of `tau`, four rows at a time across SIMD lanes (AVX2 + FMA
+    /// row-major) gives row `r` of `tau`: through the generated code row by row when the plan has
+    /// some, else four rows at a time across SIMD lanes (AVX2 + FMA
     /// when the processor has them, chosen at run time). Each row equals, bit for bit, what
     /// [`RneaPlan::rnea`] gives for it alone. `scratch` is sized by
     /// [`RneaPlan::batch_scratch_len`]; lengths are the caller's to check.
@@ -356,6 +362,20 @@ impl RneaPlan {
         gravity: &Vector3<f64>,
         tau: &mut [f64],
     ) {
+        if let Some(gen) = self.generated {
+            // Generated code, row by row: fewer operations than four rows in lanes (measured
+            // 140 against 150 ns a state on the 7-DOF arm), and each row the single call's.
+            let n = self.bodies.len();
+            let mut sc = [0.0; 2 * crate::codegen::MAX_DOF];
+            let sc = &mut sc[..2 * n];
+            let g = [gravity.x, gravity.y, gravity.z];
+            let rows = q.chunks_exact(n).zip(qd.chunks_exact(n)).zip(qdd.chunks_exact(n));
+            for (((q, qd), qdd), tau) in rows.zip(tau.chunks_exact_mut(n)) {
+                crate::sincos::sincos_into(q, sc);
+                (gen.rnea)(sc, qd, qdd, &g, tau);
+            }
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx2() {
             // SAFETY: AVX2 and FMA were detected.

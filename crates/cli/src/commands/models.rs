@@ -1,8 +1,8 @@
-//! `neuromotor models [export NAME]`.
+//! `neuromotor models [export NAME | codegen NAME | codegen --urdf FILE]`.
 
 use std::io::Write;
 
-use neuromotor_robot::{models, to_urdf};
+use neuromotor_robot::{codegen, models, to_urdf, UrdfOptions};
 
 use crate::args::{ModelsAction, ModelsArgs};
 use crate::output::write_atomic;
@@ -17,16 +17,39 @@ pub(crate) fn run(a: ModelsArgs) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Some(ModelsAction::Export { model, out }) => {
-            let text = to_urdf(&model.chain);
-            match out {
-                Some(path) => {
-                    write_atomic(&path, text.as_bytes())?;
-                    eprintln!("wrote {}", path.display());
+        Some(ModelsAction::Export { model, out }) => emit(&to_urdf(&model.chain), out.as_deref()),
+        Some(ModelsAction::Codegen { model, urdf, tip, lock, built_in, out }) => {
+            let chain = match (model, urdf) {
+                (Some(m), _) => m.chain,
+                (None, Some(path)) => {
+                    super::load_arm(&path, &UrdfOptions { tip, lock, drop_branches: false })?
                 }
-                None => std::io::stdout().lock().write_all(text.as_bytes())?,
+                (None, None) => anyhow::bail!("give a model name or --urdf"),
+            };
+            let text = if built_in {
+                codegen::generate_built_in(&chain)?
+            } else {
+                codegen::generate(&chain)?
+            };
+            match chain.generated() {
+                Some(g) => {
+                    eprintln!("'{}' already runs generated code ('{}')", chain.name(), g.name)
+                }
+                None => eprintln!("'{}' runs no generated code yet", chain.name()),
             }
-            Ok(())
+            emit(&text, out.as_deref())
         }
     }
+}
+
+/// `text` to `out` (atomically), or to stdout.
+fn emit(text: &str, out: Option<&std::path::Path>) -> anyhow::Result<()> {
+    match out {
+        Some(path) => {
+            write_atomic(path, text.as_bytes())?;
+            eprintln!("wrote {}", path.display());
+        }
+        None => std::io::stdout().lock().write_all(text.as_bytes())?,
+    }
+    Ok(())
 }

@@ -325,9 +325,13 @@ mod tests {
     #[test]
     fn the_built_in_arms_generated_code_is_current() {
         let files = [
+            ("tsuji-ito", include_str!("../generated/tsuji_ito.rs")),
             ("sm2", include_str!("../generated/sm2.rs")),
+            ("sayers", include_str!("../generated/sayers.rs")),
+            ("reach5", include_str!("../generated/reach5.rs")),
             ("seven-dof", include_str!("../generated/seven_dof.rs")),
         ];
+        assert_eq!(files.map(|f| f.0), models::NAMES, "every built-in arm");
         for (name, text) in files {
             let chain = models::by_name(name).unwrap().chain;
             let fresh = generate_built_in(&chain).unwrap();
@@ -344,7 +348,7 @@ mod tests {
     #[test]
     fn generated_code_gives_the_specialised_kernels_numbers() {
         let mut r = ChaCha8Rng::seed_from_u64(3);
-        for name in ["sm2", "seven-dof"] {
+        for name in models::NAMES {
             let m = models::by_name(name).unwrap();
             let plan = m.chain.fast().unwrap();
             let gen = plan.generated().expect("built-in code");
@@ -392,8 +396,15 @@ mod tests {
     fn code_attaches_only_to_the_chain_it_was_generated_from() {
         let sm2 = models::sm2().chain;
         let code = sm2.generated().unwrap();
-        let err = models::tsuji_ito().chain.with_generated(code).unwrap_err().to_string();
+        let other = models::tsuji_ito().chain.without_generated();
+        assert!(other.generated().is_none());
+        let err = other.clone().with_generated(code).unwrap_err().to_string();
         assert!(err.contains("'sm2'") && err.contains("not generated from this chain"), "{err}");
+        let own = models::tsuji_ito().chain.generated().unwrap();
+        assert_eq!(
+            other.with_generated(own).unwrap().generated().map(|g| g.name),
+            Some("tsuji-ito")
+        );
         // The same arm with one mass changed no longer matches; attached again, it is refused.
         let mut links = sm2.links().to_vec();
         links[2].mass += 1e-9;
