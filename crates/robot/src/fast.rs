@@ -11,7 +11,7 @@
 //! [`crate::rnea`], [`crate::mass_matrix_general`] and ABA serve anything else (trees,
 //! prismatic joints); both agree to rounding (tested to 1e-12 relative).
 
-use crate::codegen::Generated;
+use crate::codegen::code::{Generated, MAX_DOF};
 use crate::lanes::{Field, Lane, F4};
 use crate::spatial::{RigidInertia, Xform};
 use nalgebra::{Matrix3, Vector3};
@@ -266,15 +266,14 @@ impl RneaPlan {
             });
         }
         let mut plan = RneaPlan { bodies, generated: None };
-        plan.generated =
-            crate::generated::BUILT_IN.iter().copied().find(|g| crate::codegen::matches(g, &plan));
+        plan.generated = crate::generated::BUILT_IN.iter().copied().find(|g| plan.matches(g));
         Some(plan)
     }
 
     /// Uses `g` for this plan's RNEA, CRBA and ABA; false (and nothing changed) unless `g` was
     /// generated from these bodies.
     pub(crate) fn attach(&mut self, g: &'static Generated) -> bool {
-        let ok = crate::codegen::matches(g, self) && self.bodies.len() <= crate::codegen::MAX_DOF;
+        let ok = self.matches(g) && self.bodies.len() <= MAX_DOF;
         if ok {
             self.generated = Some(g);
         }
@@ -291,6 +290,12 @@ impl RneaPlan {
     /// Drops the generated code: the kernels run.
     pub(crate) fn detach(&mut self) {
         self.generated = None;
+    }
+
+    /// Whether `g` was generated from these bodies' constants (to the bit).
+    pub(crate) fn matches(&self, g: &Generated) -> bool {
+        let c = self.constants();
+        c.len() == g.plan.len() && c.iter().zip(g.plan).all(|(a, b)| a.to_bits() == b.to_bits())
     }
 
     /// The generated code this plan runs, if any.
@@ -366,7 +371,7 @@ impl RneaPlan {
             // Generated code, row by row: fewer operations than four rows in lanes (measured
             // 140 against 150 ns a state on the 7-DOF arm), and each row the single call's.
             let n = self.bodies.len();
-            let mut sc = [0.0; 2 * crate::codegen::MAX_DOF];
+            let mut sc = [0.0; 2 * MAX_DOF];
             let sc = &mut sc[..2 * n];
             let g = [gravity.x, gravity.y, gravity.z];
             let rows = q.chunks_exact(n).zip(qd.chunks_exact(n)).zip(qdd.chunks_exact(n));
@@ -879,8 +884,8 @@ impl RneaPlan {
         let n = self.bodies.len();
         if let Some(gen) = self.generated {
             // At most MAX_DOF joints (checked when the code was attached).
-            let mut sc = [0.0; 2 * crate::codegen::MAX_DOF];
-            const NO_ARMATURE: [f64; crate::codegen::MAX_DOF] = [0.0; crate::codegen::MAX_DOF];
+            let mut sc = [0.0; 2 * MAX_DOF];
+            const NO_ARMATURE: [f64; MAX_DOF] = [0.0; MAX_DOF];
             let sc = &mut sc[..2 * n];
             crate::sincos::sincos_into(q, sc);
             let arm = armature.unwrap_or(&NO_ARMATURE[..n]);

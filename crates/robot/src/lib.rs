@@ -8,6 +8,9 @@
 //! - Dynamics on a [`Workspace`] sized once, allocation-free: [`rnea`], [`mass_matrix`]
 //!   (CRBA), [`bias_forces`], [`gravity_torque`], [`aba`], [`kinetic_energy`],
 //!   [`potential_energy`], the regressor [`regressor`] with [`BaseParameters`].
+//! - [`codegen`]: straight-line RNEA, CRBA and ABA generated for one arm (its constants
+//!   folded in), attached with [`Chain::with_generated`]; every built-in arm ships its own
+//!   ([`generated`]).
 //! - Kinematics: [`forward_kinematics`], [`jacobian`], closed-form [`PlanarTwoLinkIk`] and
 //!   [`YawPitchPitchIk`], and [`dls_ik`] for any chain.
 //! - Plants behind [`Plant`]: [`RigidArm`] and [`FlexibleArm`], with friction, torque limits,

@@ -1,5 +1,5 @@
 //! Dynamics generated for one arm: the specialised RNEA, CRBA and ABA run once on symbols
-//! (the tape of [`tape`]), the arm's constants folded in, and written out as straight-line
+//! (a tape of operations), the arm's constants folded in, and written out as straight-line
 //! Rust — what RobCoGen and Pinocchio's code generation do, here from the kernels the chain
 //! already runs, so the generated code performs the same operations in the same order and
 //! gives the same numbers (but for the sign of an exact zero), only fewer of them: no
@@ -12,41 +12,16 @@
 //! writes them; a test keeps them current) and any chain with the same constants — one
 //! loaded from their exported URDF, say — uses them.
 
+pub(crate) mod code;
 pub(crate) mod tape;
+
+pub use code::{AbaFn, Generated, RneaFn, MAX_DOF};
 
 use std::fmt::Write as _;
 
 use crate::fast::{AbaState, RneaPlan};
 use crate::{Chain, Result, RobotError};
 use tape::{Node, Sym};
-
-/// The most joints [`generate`] writes code for (the calls keep the sines and cosines on
-/// the stack).
-pub const MAX_DOF: usize = 32;
-
-/// A generated RNEA: `(sc, q̇, q̈, gravity, τ)`.
-pub type RneaFn = fn(&[f64], &[f64], &[f64], &[f64], &mut [f64]);
-
-/// A generated ABA: `(sc, q̇, τ, gravity, armature, q̈)`.
-pub type AbaFn = fn(&[f64], &[f64], &[f64], &[f64], &[f64], &mut [f64]);
-
-/// Dynamics generated for one chain by [`generate`]. Each function takes the joints' sines
-/// and cosines interleaved (`sin q₀, cos q₀, sin q₁, …`, computed by the caller) and slices of
-/// the chain's lengths; the chain calls them, not the user.
-#[derive(Debug)]
-pub struct Generated {
-    /// The chain's name.
-    pub name: &'static str,
-    /// The constants of the specialised chain the code was generated from (checked when it is
-    /// attached to a chain).
-    pub plan: &'static [f64],
-    /// RNEA: `(sc, q̇, q̈, gravity, τ)`.
-    pub rnea: RneaFn,
-    /// CRBA: `(sc, M)`, `M` column-major `n × n`, both triangles written.
-    pub crba: fn(&[f64], &mut [f64]),
-    /// ABA: `(sc, q̇, τ, gravity, armature, q̈)`.
-    pub aba: AbaFn,
-}
 
 /// Rust source of a module holding `pub static DYNAMICS: Generated` for `chain`, to be
 /// compiled into a program (as a module file of its own) and attached with
@@ -301,12 +276,6 @@ impl Kernel {
         }
         out.push_str("}\n");
     }
-}
-
-/// Whether `g` was generated from `plan`'s constants (to the bit).
-pub(crate) fn matches(g: &Generated, plan: &RneaPlan) -> bool {
-    let c = plan.constants();
-    c.len() == g.plan.len() && c.iter().zip(g.plan).all(|(a, b)| a.to_bits() == b.to_bits())
 }
 
 #[cfg(test)]
