@@ -7,6 +7,7 @@
 //! Networks with temporal filters have state across rows and are refused.
 
 use crate::error::{check_len, NnError, Result};
+use crate::function::{tanh_slice, Activation};
 use crate::network::{product_backward, product_forward, Affine, Network, Op};
 
 /// Scratch for [`Network::batch_forward`] and [`Network::batch_backward`] on up to
@@ -187,6 +188,7 @@ impl Network {
                             }
                         }
                         match kind {
+                            Affine::Dense(Activation::Tanh) => tanh_slice(z, a),
                             Affine::Dense(f) => {
                                 a.iter_mut().zip(z.iter()).for_each(|(a, &z)| *a = f.apply(z))
                             }

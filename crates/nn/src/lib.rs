@@ -59,7 +59,7 @@ mod train;
 
 pub use batch::BatchWorkspace;
 pub use error::{NnError, Result};
-pub use function::{tanh, Activation, Function, UserFunction};
+pub use function::{tanh, tanh_slice, Activation, Function, UserFunction};
 pub use fused::{tanh_lanes, DensePlan, Kernel, KERNEL_ENV};
 pub use lm::LevenbergMarquardt;
 pub use model::MODEL_FORMAT;

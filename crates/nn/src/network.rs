@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, NnError, Result};
-use crate::function::{Activation, Function, Resolved, UserFunction};
+use crate::function::{tanh_slice, Activation, Function, Resolved, UserFunction};
 use crate::spec::{FilterKind, NetworkSpec, NodeSpec, Source, SPEC_VERSION};
 
 /// How weights without given values are initialised.
@@ -564,10 +564,19 @@ impl Network {
                             z += row[n_in];
                         }
                         ws.pre[*pre + u] = z;
-                        ws.act[*out + u] = match kind {
-                            Affine::Dense(a) => a.apply(z),
-                            Affine::Known(fs) => fs[u].apply(z),
-                        };
+                    }
+                    let z = &ws.pre[*pre..*pre + units];
+                    let a = &mut ws.act[*out..*out + units];
+                    match kind {
+                        Affine::Dense(Activation::Tanh) => tanh_slice(z, a),
+                        Affine::Dense(f) => {
+                            a.iter_mut().zip(z).for_each(|(a, &z)| *a = f.apply(z));
+                        }
+                        Affine::Known(fs) => {
+                            for ((a, &z), f) in a.iter_mut().zip(z).zip(fs) {
+                                *a = f.apply(z);
+                            }
+                        }
                     }
                 }
                 Op::Product { factors, out } => product_forward(factors, *out, &mut ws.act),
