@@ -84,6 +84,48 @@ fn gemm(
     }
 }
 
+/// `dz = g ⊙ f′` from the outputs `a`, the activation matched once, not per entry (so the
+/// loop vectorises).
+fn dense_gradient(f: Activation, g: &[f64], a: &[f64], dz: &mut [f64]) {
+    let each = |f: Activation, dz: &mut [f64]| {
+        for ((dz, &g), &a) in dz.iter_mut().zip(g).zip(a) {
+            *dz = g * f.derivative_from_output(a);
+        }
+    };
+    match f {
+        Activation::Tanh => each(Activation::Tanh, dz),
+        Activation::Sigmoid => each(Activation::Sigmoid, dz),
+        Activation::Linear => each(Activation::Linear, dz),
+    }
+}
+
+/// `Σ_r dz[r · pl + u]` for each unit `u < units`, handed to `add(u, sum)`: each sum over
+/// the rows in order, from −0 (as `Iterator::sum` takes them), so the numbers of a sum per
+/// unit — but read row by row, a group of units at a time, instead of down each unit's
+/// column (one cache line a row for every unit).
+fn bias_gradient(
+    dz: &[f64],
+    pl: usize,
+    rows: usize,
+    units: usize,
+    mut add: impl FnMut(usize, f64),
+) {
+    const GROUP: usize = 64;
+    for u0 in (0..units).step_by(GROUP) {
+        let n = GROUP.min(units - u0);
+        let mut acc = [-0.0; GROUP];
+        for r in 0..rows {
+            let row = &dz[r * pl + u0..r * pl + u0 + n];
+            for (a, &d) in acc.iter_mut().zip(row) {
+                *a += d;
+            }
+        }
+        for (k, &s) in acc[..n].iter().enumerate() {
+            add(u0 + k, s);
+        }
+    }
+}
+
 /// The first index when `inputs` are consecutive (read in place, no gather).
 fn contiguous(inputs: &[usize]) -> Option<usize> {
     let first = *inputs.first()?;
@@ -253,13 +295,7 @@ impl Network {
                         let g = &ws.dact[o..o + units];
                         let dz = &mut ws.dpre[q..q + units];
                         match kind {
-                            Affine::Dense(f) => {
-                                for ((dz, &g), &a) in
-                                    dz.iter_mut().zip(g).zip(&ws.act[o..o + units])
-                                {
-                                    *dz = g * f.derivative_from_output(a);
-                                }
-                            }
+                            Affine::Dense(f) => dense_gradient(*f, g, &ws.act[o..o + units], dz),
                             Affine::Known(fs) => {
                                 for (((dz, &g), &z), f) in
                                     dz.iter_mut().zip(g).zip(&ws.pre[q..q + units]).zip(fs)
@@ -296,9 +332,7 @@ impl Network {
                         ),
                     }
                     if *bias {
-                        for u in 0..units {
-                            gw[u * stride + ni] += (0..rows).map(|r| dz[r * pl + u]).sum::<f64>();
-                        }
+                        bias_gradient(dz, pl, rows, units, |u, s| gw[u * stride + ni] += s);
                     }
                     // ∂X = dZ W, added into the inputs' gradients.
                     let wt = &p[*w..*w + units * stride];
@@ -329,5 +363,44 @@ impl Network {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bias_gradient;
+
+    #[test]
+    fn bias_gradient_is_the_per_unit_sum_to_the_bit() {
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let x = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            // Every seventh entry an exact zero of either sign.
+            if seed % 7 == 0 {
+                if seed % 2 == 0 {
+                    -0.0
+                } else {
+                    0.0
+                }
+            } else {
+                x * 10f64.powi((seed % 9) as i32 - 4)
+            }
+        };
+        for (rows, units) in [(0, 3), (1, 1), (7, 5), (100, 64), (33, 65), (50, 130)] {
+            let pl = units + 3;
+            let dz: Vec<f64> = (0..rows * pl).map(|_| next()).collect();
+            let mut got = vec![f64::NAN; units];
+            bias_gradient(&dz, pl, rows, units, |u, s| got[u] = s);
+            for (u, g) in got.iter().enumerate() {
+                let want = (0..rows).map(|r| dz[r * pl + u]).sum::<f64>();
+                assert_eq!(want.to_bits(), g.to_bits(), "rows {rows}, unit {u}");
+            }
+        }
+        // All zeros of one sign: the sign of the empty and all-zero sums too.
+        let dz = vec![-0.0; 8];
+        let mut got = [f64::NAN; 2];
+        bias_gradient(&dz, 2, 4, 2, |u, s| got[u] = s);
+        assert_eq!(got[0].to_bits(), [-0.0f64; 4].iter().sum::<f64>().to_bits());
     }
 }

@@ -178,7 +178,7 @@ where
 }
 
 /// Rows per task of [`per_block`]: enough to size one workspace for many rows and to keep
-/// the SIMD lane groups (where the chain runs them) and the threads busy.
+/// both the SIMD lane groups and the threads busy.
 const BLOCK: usize = 256;
 
 /// Why a block of [`per_block`] stopped.
@@ -293,9 +293,8 @@ impl Arm {
         let n = self.chain.dof();
         let ([q, qd, qdd], c, b) = shaped3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
         let g = self.gravity;
-        // Each block in one `rnea_batch` (generated code row by row on a built-in arm, four
-        // states per SIMD lane group on another specialised chain): each row as `rnea` gives
-        // it alone. Each block checks its own inputs are finite (one pass over the
+        // Four states per SIMD lane group in each block (`rnea_batch`): each row as `rnea`
+        // gives it alone. Each block checks its own inputs are finite (one pass over the
         // arrays, shared out over the threads, while they are in cache).
         let out = per_block(
             py,

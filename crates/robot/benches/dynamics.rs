@@ -84,8 +84,8 @@ fn bench(c: &mut Criterion) {
         c.bench_with_input(BenchmarkId::new("mass_matrix_specialised", &label), &n, |b, _| {
             b.iter(|| mass_matrix(&plain, &mut pws, black_box(&q), &mut mm).unwrap())
         });
-        // The batched RNEA: 64 states in one call (the generated code row by row on these
-        // built-in arms; four per SIMD lane group on other specialised chains).
+        // The batched RNEA: 64 states in one call, four per SIMD lane group (the generated
+        // four-lane code on these built-in arms).
         let (bq, bqd, bqdd) = (q.repeat(64), qd.repeat(64), qdd.repeat(64));
         let mut btau = vec![0.0; 64 * n];
         c.bench_with_input(BenchmarkId::new("rnea_batch_64_states", &label), &n, |b, _| {

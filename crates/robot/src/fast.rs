@@ -353,8 +353,8 @@ impl RneaPlan {
     }
 
     /// [`RneaPlan::rnea`] of many states: row `r` of `q`, `qd`, `qdd` (each `rows × n`,
-    /// row-major) gives row `r` of `tau`: through the generated code row by row when the plan has
-    /// some, else four rows at a time across SIMD lanes (AVX2 + FMA
+    /// row-major) gives row `r` of `tau`, four rows at a time across SIMD lanes: through the
+    /// generated four-lane RNEA when the plan has generated code, else the kernel (AVX2 + FMA
     /// when the processor has them, chosen at run time). Each row equals, bit for bit, what
     /// [`RneaPlan::rnea`] gives for it alone. `scratch` is sized by
     /// [`RneaPlan::batch_scratch_len`]; lengths are the caller's to check.
@@ -368,18 +368,7 @@ impl RneaPlan {
         tau: &mut [f64],
     ) {
         if let Some(gen) = self.generated {
-            // Generated code, row by row: fewer operations than four rows in lanes (measured
-            // 140 against 150 ns a state on the 7-DOF arm), and each row the single call's.
-            let n = self.bodies.len();
-            let mut sc = [0.0; 2 * MAX_DOF];
-            let sc = &mut sc[..2 * n];
-            let g = [gravity.x, gravity.y, gravity.z];
-            let rows = q.chunks_exact(n).zip(qd.chunks_exact(n)).zip(qdd.chunks_exact(n));
-            for (((q, qd), qdd), tau) in rows.zip(tau.chunks_exact_mut(n)) {
-                crate::sincos::sincos_into(q, sc);
-                (gen.rnea)(sc, qd, qdd, &g, tau);
-            }
-            return;
+            return self.rnea_batch_generated(gen, scratch, q, qd, qdd, gravity, tau);
         }
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx2() {
@@ -387,6 +376,48 @@ impl RneaPlan {
             return unsafe { self.rnea_batch_avx2(scratch, q, qd, qdd, gravity, tau) };
         }
         self.rnea_batch_lanes(scratch, q, qd, qdd, gravity, tau);
+    }
+
+    /// [`RneaPlan::rnea_batch`] on generated code: four rows a call of its four-lane RNEA
+    /// (the last group repeating its last row in the unused lanes), each lane the numbers of
+    /// the single call.
+    #[allow(clippy::too_many_arguments)]
+    fn rnea_batch_generated(
+        &self,
+        gen: &Generated,
+        scratch: &mut [F4],
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        tau: &mut [f64],
+    ) {
+        let n = self.bodies.len();
+        let rows = q.len() / n;
+        let g = [gravity.x, gravity.y, gravity.z];
+        let (sc, rest) = scratch.split_at_mut(2 * n);
+        let (q4, rest) = rest.split_at_mut(n);
+        let (qd4, rest) = rest.split_at_mut(n);
+        let (qdd4, rest) = rest.split_at_mut(n);
+        let tau4 = &mut rest[..n];
+        for r0 in (0..rows).step_by(4) {
+            let m = (rows - r0).min(4);
+            for k in 0..n {
+                for l in 0..4 {
+                    let at = (r0 + l.min(m - 1)) * n + k;
+                    q4[k].0[l] = q[at];
+                    qd4[k].0[l] = qd[at];
+                    qdd4[k].0[l] = qdd[at];
+                }
+            }
+            crate::sincos::sincos_lanes(q4, sc);
+            (gen.rnea4)(lanes(sc), lanes(qd4), lanes(qdd4), &g, lanes_mut(tau4));
+            for k in 0..n {
+                for l in 0..m {
+                    tau[(r0 + l) * n + k] = tau4[k].0[l];
+                }
+            }
+        }
     }
 
     /// The length of [`RneaPlan::rnea_batch`]'s scratch.
@@ -655,6 +686,18 @@ impl Origin {
             }
         }
     }
+}
+
+/// Lane groups as the four-number arrays generated code takes.
+fn lanes(x: &[F4]) -> &[[f64; 4]] {
+    // SAFETY: `F4` is `repr(C)` around one `[f64; 4]` (size 32, alignment 32 ≥ 8).
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<[f64; 4]>(), x.len()) }
+}
+
+/// [`lanes`], writable.
+fn lanes_mut(x: &mut [F4]) -> &mut [[f64; 4]] {
+    // SAFETY: as in `lanes`.
+    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<[f64; 4]>(), x.len()) }
 }
 
 /// Scratch of the specialised CRBA: the joints' sines and cosines, and the columns

@@ -9,6 +9,10 @@ pub const MAX_DOF: usize = 32;
 /// A generated RNEA: `(sc, q̇, q̈, gravity, τ)`.
 pub type RneaFn = fn(&[f64], &[f64], &[f64], &[f64], &mut [f64]);
 
+/// A generated RNEA of four states side by side, one per lane: `(sc, q̇, q̈, gravity, τ)`,
+/// each lane the numbers [`RneaFn`] gives for its state.
+pub type Rnea4Fn = fn(&[[f64; 4]], &[[f64; 4]], &[[f64; 4]], &[f64], &mut [[f64; 4]]);
+
 /// A generated ABA: `(sc, q̇, τ, gravity, armature, q̈)`.
 pub type AbaFn = fn(&[f64], &[f64], &[f64], &[f64], &[f64], &mut [f64]);
 
@@ -24,6 +28,8 @@ pub struct Generated {
     pub plan: &'static [f64],
     /// RNEA: `(sc, q̇, q̈, gravity, τ)`.
     pub rnea: RneaFn,
+    /// The RNEA of four states at once (the batched call), AVX2 when the processor has it.
+    pub rnea4: Rnea4Fn,
     /// CRBA: `(sc, M)`, `M` column-major `n × n`, both triangles written.
     pub crba: fn(&[f64], &mut [f64]),
     /// ABA: `(sc, q̇, τ, gravity, armature, q̈)`.

@@ -15,7 +15,7 @@
 pub(crate) mod code;
 pub(crate) mod tape;
 
-pub use code::{AbaFn, Generated, RneaFn, MAX_DOF};
+pub use code::{AbaFn, Generated, Rnea4Fn, RneaFn, MAX_DOF};
 
 use std::fmt::Write as _;
 
@@ -85,7 +85,7 @@ pub(crate) fn generate_for(chain: &Chain, krate: &str, command: &str) -> Result<
          use {krate}::codegen::Generated;\n\
          \n\
          /// The dynamics of `{name}`, to attach with `Chain::with_generated`.\n\
-         pub static DYNAMICS: Generated = Generated {{ name: {name:?}, plan: &PLAN, rnea, crba, aba }};\n"
+         pub static DYNAMICS: Generated =\n    Generated {{ name: {name:?}, plan: &PLAN, rnea, rnea4, crba, aba }};\n"
     );
     let constants = plan.constants();
     let _ = writeln!(
@@ -100,10 +100,55 @@ pub(crate) fn generate_for(chain: &Chain, krate: &str, command: &str) -> Result<
     out.push_str("];\n");
     for k in &kernels {
         out.push('\n');
-        k.emit(&mut out);
+        k.emit(&mut out, false);
+    }
+    // The RNEA again on four states a call, for the batched call.
+    out.push('\n');
+    let used = kernels[0].emit(&mut out, true);
+    out.push_str(LANES.trim_end());
+    out.push('\n');
+    // The lane operations it uses: each the scalar operation on every lane, so every lane
+    // gives the scalar code's numbers.
+    out.push_str("\ntype L4 = [f64; 4];\n");
+    for (k, (name, op)) in
+        [("add", "+"), ("sub", "-"), ("mul", "*"), ("div", "/")].iter().enumerate()
+    {
+        if used[k] > 0 {
+            let lanes: Vec<String> = (0..4).map(|l| format!("a[{l}] {op} b[{l}]")).collect();
+            let _ = writeln!(
+                out,
+                "\n#[inline(always)]\nfn {name}(a: L4, b: L4) -> L4 {{\n    [{}]\n}}",
+                lanes.join(", ")
+            );
+        }
+    }
+    if used[4] > 0 {
+        out.push_str(
+            "\n#[inline(always)]\nfn neg(a: L4) -> L4 {\n    [-a[0], -a[1], -a[2], -a[3]]\n}\n",
+        );
     }
     Ok(out)
 }
+
+/// The four-lane RNEA's entry (AVX2 chosen at run time).
+const LANES: &str = r#"
+/// [`rnea4_body`], built for AVX2 when the processor has it.
+fn rnea4(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was detected.
+        return unsafe { rnea4_avx2(sc, qd, qdd, g, tau) };
+    }
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rnea4_avx2(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+"#;
 
 /// One traced kernel: its inputs (named slices, in order), its output slice, the tape.
 struct Kernel {
@@ -194,25 +239,33 @@ fn literal(x: f64) -> String {
 }
 
 impl Kernel {
-    /// The operand's text: a slice entry, a literal or an earlier `let`.
-    fn operand(&self, s: u32) -> String {
+    /// The operand's text: a slice entry, a literal or an earlier `let` (on four lanes, the
+    /// gravity and the constants broadcast).
+    fn operand(&self, s: u32, lanes: bool) -> String {
         match self.nodes[s as usize] {
             Node::Input(k) => {
                 let mut k = k as usize;
                 for (name, len) in &self.inputs {
                     if k < *len {
-                        return format!("{name}[{k}]");
+                        return if lanes && *name == "g" {
+                            format!("[g[{k}]; 4]")
+                        } else {
+                            format!("{name}[{k}]")
+                        };
                     }
                     k -= len;
                 }
                 unreachable!("an input of the kernel")
             }
+            Node::Const(b) if lanes => format!("[{}; 4]", literal(f64::from_bits(b))),
             Node::Const(b) => literal(f64::from_bits(b)),
             _ => format!("t{s}"),
         }
     }
 
-    fn emit(&self, out: &mut String) {
+    /// Writes the kernel as a function of slices of numbers, or (`lanes`) of four-lane
+    /// arrays, `NAME4_body`, the gravity still one vector.
+    fn emit(&self, out: &mut String, lanes: bool) -> [usize; 5] {
         // Keep what the outputs need.
         let mut live = vec![false; self.nodes.len()];
         for s in &self.outputs {
@@ -244,37 +297,59 @@ impl Kernel {
                 Node::Div(a, b) => ("/", a, b),
                 Node::Neg(a) => {
                     counts[4] += 1;
-                    let _ = writeln!(body, "    let t{i} = -{};", self.operand(a));
+                    let a = self.operand(a, lanes);
+                    let _ = if lanes {
+                        writeln!(body, "    let t{i} = neg({a});")
+                    } else {
+                        writeln!(body, "    let t{i} = -{a};")
+                    };
                     continue;
                 }
                 Node::Input(_) | Node::Const(_) => continue,
             };
-            counts[["+", "-", "*", "/"].iter().position(|&o| o == op).unwrap_or(0)] += 1;
-            let _ = writeln!(body, "    let t{i} = {} {op} {};", self.operand(a), self.operand(b));
+            let k = ["+", "-", "*", "/"].iter().position(|&o| o == op).unwrap_or(0);
+            counts[k] += 1;
+            let (a, b) = (self.operand(a, lanes), self.operand(b, lanes));
+            let _ = if lanes {
+                writeln!(body, "    let t{i} = {}({a}, {b});", ["add", "sub", "mul", "div"][k])
+            } else {
+                writeln!(body, "    let t{i} = {a} {op} {b};")
+            };
         }
         let (oname, olen) = self.output;
-        let params: Vec<String> = self.inputs.iter().map(|(p, _)| format!("{p}: &[f64]")).collect();
+        let ty = |p: &str| if lanes && p != "g" { "&[[f64; 4]]" } else { "&[f64]" };
+        let params: Vec<String> =
+            self.inputs.iter().map(|(p, _)| format!("{p}: {}", ty(p))).collect();
         let checks: Vec<String> =
             self.inputs.iter().map(|(p, len)| format!("{p}.len() == {len}")).collect();
+        let (name, doc, inline, oty) = if lanes {
+            (
+                format!("{}4_body", self.name),
+                "Four states, one per lane:",
+                "#[inline(always)]\n",
+                "[[f64; 4]]",
+            )
+        } else {
+            (self.name.to_string(), self.doc, "", "[f64]")
+        };
         let _ = writeln!(
             out,
-            "/// {} {} sums, {} differences, {} products, {} quotients, {} negations.\n\
-             fn {}({}, {oname}: &mut [f64]) {{\n    assert!({} && {oname}.len() == {olen});",
-            self.doc,
+            "/// {doc} {} sums, {} differences, {} products, {} quotients, {} negations.\n\
+             {inline}fn {name}({}, {oname}: &mut {oty}) {{\n    assert!({} && {oname}.len() == {olen});",
             counts[0],
             counts[1],
             counts[2],
             counts[3],
             counts[4],
-            self.name,
             params.join(", "),
             checks.join(" && "),
         );
         out.push_str(&body);
         for (k, s) in self.outputs.iter().enumerate() {
-            let _ = writeln!(out, "    {oname}[{k}] = {};", self.operand(s.0));
+            let _ = writeln!(out, "    {oname}[{k}] = {};", self.operand(s.0, lanes));
         }
         out.push_str("}\n");
+        counts
     }
 }
 
@@ -354,6 +429,21 @@ mod tests {
                 plain.crba(&mut crate::fast::CrbaScratch::new(n), &q, &mut ma);
                 (gen.crba)(&sc, &mut mb);
                 assert!(same(&ma, &mb), "{name} crba {q:?}");
+                // Four states a call: each lane the single call's bits (this state in lane
+                // `trial % 4`, the others at other angles and rates).
+                let lane = trial % 4;
+                let spread = |x: &[f64], k: usize| -> [f64; 4] {
+                    std::array::from_fn(|l| if l == lane { x[k] } else { x[k] * (1.0 + l as f64) })
+                };
+                let sc4: Vec<[f64; 4]> = (0..2 * n).map(|k| spread(&sc, k)).collect();
+                let (qd4, x4): (Vec<[f64; 4]>, Vec<[f64; 4]>) =
+                    (0..n).map(|k| (spread(&qd, k), spread(&x, k))).unzip();
+                let mut tau4 = vec![[f64::NAN; 4]; n];
+                (gen.rnea4)(&sc4, &qd4, &x4, &g, &mut tau4);
+                (gen.rnea)(&sc, &qd, &x, &g, &mut b);
+                for k in 0..n {
+                    assert_eq!(tau4[k][lane].to_bits(), b[k].to_bits(), "{name} rnea4 lane {lane}");
+                }
                 // The traced form, on numbers, is the lanes' CRBA too.
                 plain.crba_columns(&sc, &mut mb);
                 assert!(same(&ma, &mb), "{name} crba by columns {q:?}");

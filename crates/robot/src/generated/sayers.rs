@@ -7,7 +7,8 @@
 use crate::codegen::Generated;
 
 /// The dynamics of `sayers`, to attach with `Chain::with_generated`.
-pub static DYNAMICS: Generated = Generated { name: "sayers", plan: &PLAN, rnea, crba, aba };
+pub static DYNAMICS: Generated =
+    Generated { name: "sayers", plan: &PLAN, rnea, rnea4, crba, aba };
 
 /// The specialised chain's constants.
 const PLAN: [f64; 44] = [
@@ -184,4 +185,99 @@ fn aba(sc: &[f64], qd: &[f64], tau: &[f64], g: &[f64], arm: &[f64], qdd: &mut [f
     let t148 = t147 / t44;
     qdd[0] = t134;
     qdd[1] = t148;
+}
+
+/// Four states, one per lane: 14 sums, 6 differences, 24 products, 0 quotients, 5 negations.
+#[inline(always)]
+fn rnea4_body(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    assert!(sc.len() == 4 && qd.len() == 2 && qdd.len() == 2 && g.len() == 3 && tau.len() == 2);
+    let t12 = neg([g[0]; 4]);
+    let t13 = neg([g[1]; 4]);
+    let t16 = mul(sc[1], t12);
+    let t17 = mul(sc[0], t13);
+    let t18 = add(t16, t17);
+    let t19 = mul(sc[1], t13);
+    let t20 = mul(sc[0], t12);
+    let t21 = sub(t19, t20);
+    let t27 = mul([0.5; 4], t21);
+    let t30 = mul([0.33343333333333336; 4], qdd[0]);
+    let t31 = add(t30, t27);
+    let t39 = add(t21, qdd[0]);
+    let t40 = mul(sc[2], qd[0]);
+    let t41 = mul(sc[3], qd[0]);
+    let t42 = mul(sc[3], t18);
+    let t43 = mul(sc[2], t39);
+    let t44 = add(t42, t43);
+    let t45 = mul(sc[3], t39);
+    let t46 = mul(sc[2], t18);
+    let t47 = sub(t45, t46);
+    let t48 = add(qdd[0], qdd[1]);
+    let t49 = mul(qd[1], t41);
+    let t50 = add(t44, t49);
+    let t51 = mul(qd[1], t40);
+    let t52 = sub(t47, t51);
+    let t53 = add(qd[0], qd[1]);
+    let t54 = mul([0.5; 4], t52);
+    let t55 = mul([0.5; 4], t48);
+    let t56 = neg(t55);
+    let t57 = mul([0.33343333333333336; 4], t48);
+    let t58 = add(t57, t54);
+    let t59 = sub(t52, t56);
+    let t61 = mul([0.5; 4], t53);
+    let t62 = neg(t61);
+    let t65 = sub(t41, t62);
+    let t66 = mul(t40, t65);
+    let t67 = mul(t41, t40);
+    let t68 = sub(t66, t67);
+    let t69 = add(t58, t68);
+    let t70 = mul(t53, t65);
+    let t71 = neg(t70);
+    let t72 = mul(t53, t40);
+    let t73 = add(t50, t71);
+    let t74 = add(t59, t72);
+    let t78 = mul(sc[2], t73);
+    let t79 = mul(sc[3], t74);
+    let t80 = add(t78, t79);
+    let t85 = add(t69, t80);
+    let t87 = add(t31, t85);
+    tau[0] = t87;
+    tau[1] = t69;
+}
+
+/// [`rnea4_body`], built for AVX2 when the processor has it.
+fn rnea4(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was detected.
+        return unsafe { rnea4_avx2(sc, qd, qdd, g, tau) };
+    }
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rnea4_avx2(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+type L4 = [f64; 4];
+
+#[inline(always)]
+fn add(a: L4, b: L4) -> L4 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+}
+
+#[inline(always)]
+fn sub(a: L4, b: L4) -> L4 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+}
+
+#[inline(always)]
+fn mul(a: L4, b: L4) -> L4 {
+    [a[0] * b[0], a[1] * b[1], a[2] * b[2], a[3] * b[3]]
+}
+
+#[inline(always)]
+fn neg(a: L4) -> L4 {
+    [-a[0], -a[1], -a[2], -a[3]]
 }

@@ -7,7 +7,8 @@
 use crate::codegen::Generated;
 
 /// The dynamics of `sm2`, to attach with `Chain::with_generated`.
-pub static DYNAMICS: Generated = Generated { name: "sm2", plan: &PLAN, rnea, crba, aba };
+pub static DYNAMICS: Generated =
+    Generated { name: "sm2", plan: &PLAN, rnea, rnea4, crba, aba };
 
 /// The specialised chain's constants.
 const PLAN: [f64; 66] = [
@@ -524,4 +525,228 @@ fn aba(sc: &[f64], qd: &[f64], tau: &[f64], g: &[f64], arm: &[f64], qdd: &mut [f
     qdd[0] = t378;
     qdd[1] = t394;
     qdd[2] = t420;
+}
+
+/// Four states, one per lane: 37 sums, 27 differences, 99 products, 0 quotients, 14 negations.
+#[inline(always)]
+fn rnea4_body(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    assert!(sc.len() == 6 && qd.len() == 3 && qdd.len() == 3 && g.len() == 3 && tau.len() == 3);
+    let t16 = neg([g[0]; 4]);
+    let t17 = neg([g[1]; 4]);
+    let t18 = neg([g[2]; 4]);
+    let t21 = mul(sc[1], t16);
+    let t22 = mul(sc[0], t17);
+    let t23 = add(t21, t22);
+    let t24 = mul(sc[1], t17);
+    let t25 = mul(sc[0], t16);
+    let t26 = sub(t24, t25);
+    let t34 = mul([0.008; 4], qdd[0]);
+    let t39 = mul(sc[3], qd[0]);
+    let t40 = mul(sc[2], qd[0]);
+    let t41 = neg(t40);
+    let t42 = mul(sc[3], qdd[0]);
+    let t43 = mul(sc[2], qdd[0]);
+    let t44 = neg(t43);
+    let t45 = mul(sc[3], t18);
+    let t46 = mul(sc[2], t23);
+    let t47 = add(t45, t46);
+    let t48 = mul(sc[3], t23);
+    let t49 = mul(sc[2], t18);
+    let t50 = sub(t48, t49);
+    let t51 = mul(qd[1], t41);
+    let t52 = add(t42, t51);
+    let t53 = mul(qd[1], t39);
+    let t54 = sub(t44, t53);
+    let t59 = mul([1.0499999999999998; 4], t26);
+    let t60 = mul([1.0499999999999998; 4], t47);
+    let t61 = neg(t60);
+    let t65 = mul([0.4906749999999999; 4], t52);
+    let t66 = add(t65, t59);
+    let t67 = mul([0.0013499999999999999; 4], t54);
+    let t68 = mul([0.4906749999999999; 4], qdd[1]);
+    let t69 = add(t68, t61);
+    let t78 = mul([0.4906749999999999; 4], t39);
+    let t79 = mul([0.0013499999999999999; 4], t41);
+    let t80 = mul([0.4906749999999999; 4], qd[1]);
+    let t82 = mul(t41, t80);
+    let t83 = mul(qd[1], t79);
+    let t84 = sub(t82, t83);
+    let t85 = mul(qd[1], t78);
+    let t86 = mul(t39, t80);
+    let t87 = sub(t85, t86);
+    let t88 = mul(t39, t79);
+    let t89 = mul(t41, t78);
+    let t90 = sub(t88, t89);
+    let t91 = add(t66, t84);
+    let t92 = add(t67, t87);
+    let t93 = add(t69, t90);
+    let t104 = mul(qd[1], [0.7; 4]);
+    let t105 = neg(t104);
+    let t106 = mul(t39, [0.7; 4]);
+    let t107 = mul(qdd[1], [0.7; 4]);
+    let t108 = neg(t107);
+    let t109 = mul(t52, [0.7; 4]);
+    let t110 = add(t47, t108);
+    let t111 = add(t26, t109);
+    let t112 = mul(sc[5], t39);
+    let t113 = mul(sc[4], t41);
+    let t114 = add(t112, t113);
+    let t115 = mul(sc[5], t41);
+    let t116 = mul(sc[4], t39);
+    let t117 = sub(t115, t116);
+    let t118 = mul(sc[5], t105);
+    let t119 = mul(sc[4], t105);
+    let t120 = neg(t119);
+    let t121 = mul(sc[5], t52);
+    let t122 = mul(sc[4], t54);
+    let t123 = add(t121, t122);
+    let t124 = mul(sc[5], t54);
+    let t125 = mul(sc[4], t52);
+    let t126 = sub(t124, t125);
+    let t127 = mul(sc[5], t110);
+    let t128 = mul(sc[4], t50);
+    let t129 = add(t127, t128);
+    let t130 = mul(sc[5], t50);
+    let t131 = mul(sc[4], t110);
+    let t132 = sub(t130, t131);
+    let t133 = mul(qd[2], t117);
+    let t134 = add(t123, t133);
+    let t135 = mul(qd[2], t114);
+    let t136 = sub(t126, t135);
+    let t137 = add(qdd[1], qdd[2]);
+    let t138 = mul(qd[2], t120);
+    let t139 = add(t129, t138);
+    let t140 = mul(qd[2], t118);
+    let t141 = sub(t132, t140);
+    let t142 = add(qd[1], qd[2]);
+    let t147 = mul([2.8; 4], t111);
+    let t148 = mul([2.8; 4], t139);
+    let t149 = neg(t148);
+    let t150 = mul([2.8; 4], t137);
+    let t151 = mul([2.8; 4], t134);
+    let t152 = neg(t151);
+    let t153 = mul([1.8066666666666662; 4], t134);
+    let t154 = add(t153, t147);
+    let t155 = mul([0.02; 4], t136);
+    let t156 = mul([1.8066666666666662; 4], t137);
+    let t157 = add(t156, t149);
+    let t158 = mul([5.0; 4], t139);
+    let t159 = sub(t158, t150);
+    let t160 = mul([5.0; 4], t141);
+    let t161 = mul([5.0; 4], t111);
+    let t162 = sub(t161, t152);
+    let t163 = mul([2.8; 4], t106);
+    let t164 = mul([2.8; 4], t118);
+    let t165 = neg(t164);
+    let t166 = mul([2.8; 4], t142);
+    let t167 = mul([2.8; 4], t114);
+    let t168 = neg(t167);
+    let t169 = mul([1.8066666666666662; 4], t114);
+    let t170 = add(t169, t163);
+    let t171 = mul([0.02; 4], t117);
+    let t172 = mul([1.8066666666666662; 4], t142);
+    let t173 = add(t172, t165);
+    let t174 = mul([5.0; 4], t118);
+    let t175 = sub(t174, t166);
+    let t176 = mul([5.0; 4], t120);
+    let t177 = mul([5.0; 4], t106);
+    let t178 = sub(t177, t168);
+    let t179 = mul(t117, t173);
+    let t180 = mul(t142, t171);
+    let t181 = sub(t179, t180);
+    let t182 = mul(t142, t170);
+    let t183 = mul(t114, t173);
+    let t184 = sub(t182, t183);
+    let t185 = mul(t114, t171);
+    let t186 = mul(t117, t170);
+    let t187 = sub(t185, t186);
+    let t188 = add(t154, t181);
+    let t189 = add(t155, t184);
+    let t190 = add(t157, t187);
+    let t191 = mul(t120, t178);
+    let t192 = mul(t106, t176);
+    let t193 = sub(t191, t192);
+    let t194 = mul(t106, t175);
+    let t195 = mul(t118, t178);
+    let t196 = sub(t194, t195);
+    let t197 = mul(t118, t176);
+    let t198 = mul(t120, t175);
+    let t199 = sub(t197, t198);
+    let t200 = add(t188, t193);
+    let t201 = add(t189, t196);
+    let t202 = add(t190, t199);
+    let t203 = mul(t117, t178);
+    let t204 = mul(t142, t176);
+    let t205 = sub(t203, t204);
+    let t206 = mul(t142, t175);
+    let t207 = mul(t114, t178);
+    let t208 = sub(t206, t207);
+    let t209 = mul(t114, t176);
+    let t210 = mul(t117, t175);
+    let t211 = sub(t209, t210);
+    let t212 = add(t159, t205);
+    let t213 = add(t160, t208);
+    let t214 = add(t162, t211);
+    let t215 = mul(sc[5], t212);
+    let t216 = mul(sc[4], t213);
+    let t217 = sub(t215, t216);
+    let t221 = mul(sc[5], t200);
+    let t222 = mul(sc[4], t201);
+    let t223 = sub(t221, t222);
+    let t224 = mul(sc[4], t200);
+    let t225 = mul(sc[5], t201);
+    let t226 = add(t224, t225);
+    let t227 = mul([0.7; 4], t214);
+    let t228 = mul([0.7; 4], t217);
+    let t229 = neg(t228);
+    let t230 = add(t223, t227);
+    let t231 = add(t202, t229);
+    let t232 = add(t91, t230);
+    let t233 = add(t92, t226);
+    let t234 = add(t93, t231);
+    let t244 = mul(sc[3], t232);
+    let t245 = mul(sc[2], t233);
+    let t246 = sub(t244, t245);
+    let t257 = add(t34, t246);
+    tau[0] = t257;
+    tau[1] = t234;
+    tau[2] = t202;
+}
+
+/// [`rnea4_body`], built for AVX2 when the processor has it.
+fn rnea4(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was detected.
+        return unsafe { rnea4_avx2(sc, qd, qdd, g, tau) };
+    }
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rnea4_avx2(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+type L4 = [f64; 4];
+
+#[inline(always)]
+fn add(a: L4, b: L4) -> L4 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+}
+
+#[inline(always)]
+fn sub(a: L4, b: L4) -> L4 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+}
+
+#[inline(always)]
+fn mul(a: L4, b: L4) -> L4 {
+    [a[0] * b[0], a[1] * b[1], a[2] * b[2], a[3] * b[3]]
+}
+
+#[inline(always)]
+fn neg(a: L4) -> L4 {
+    [-a[0], -a[1], -a[2], -a[3]]
 }

@@ -7,7 +7,8 @@
 use crate::codegen::Generated;
 
 /// The dynamics of `tsuji-ito`, to attach with `Chain::with_generated`.
-pub static DYNAMICS: Generated = Generated { name: "tsuji-ito", plan: &PLAN, rnea, crba, aba };
+pub static DYNAMICS: Generated =
+    Generated { name: "tsuji-ito", plan: &PLAN, rnea, rnea4, crba, aba };
 
 /// The specialised chain's constants.
 const PLAN: [f64; 44] = [
@@ -204,4 +205,106 @@ fn aba(sc: &[f64], qd: &[f64], tau: &[f64], g: &[f64], arm: &[f64], qdd: &mut [f
     let t173 = t172 / t56;
     qdd[0] = t158;
     qdd[1] = t173;
+}
+
+/// Four states, one per lane: 14 sums, 6 differences, 31 products, 0 quotients, 5 negations.
+#[inline(always)]
+fn rnea4_body(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    assert!(sc.len() == 4 && qd.len() == 2 && qdd.len() == 2 && g.len() == 3 && tau.len() == 2);
+    let t12 = neg([g[0]; 4]);
+    let t13 = neg([g[1]; 4]);
+    let t16 = mul(sc[1], t12);
+    let t17 = mul(sc[0], t13);
+    let t18 = add(t16, t17);
+    let t19 = mul(sc[1], t13);
+    let t20 = mul(sc[0], t12);
+    let t21 = sub(t19, t20);
+    let t29 = mul([0.55; 4], t21);
+    let t32 = mul([0.1405; 4], qdd[0]);
+    let t33 = add(t32, t29);
+    let t45 = mul(qd[0], [0.25; 4]);
+    let t46 = mul(qdd[0], [0.25; 4]);
+    let t47 = add(t21, t46);
+    let t48 = mul(sc[2], t45);
+    let t49 = mul(sc[3], t45);
+    let t50 = mul(sc[3], t18);
+    let t51 = mul(sc[2], t47);
+    let t52 = add(t50, t51);
+    let t53 = mul(sc[3], t47);
+    let t54 = mul(sc[2], t18);
+    let t55 = sub(t53, t54);
+    let t56 = add(qdd[0], qdd[1]);
+    let t57 = mul(qd[1], t49);
+    let t58 = add(t52, t57);
+    let t59 = mul(qd[1], t48);
+    let t60 = sub(t55, t59);
+    let t61 = add(qd[0], qd[1]);
+    let t69 = mul([0.24; 4], t60);
+    let t70 = mul([0.24; 4], t56);
+    let t71 = neg(t70);
+    let t72 = mul([0.048799999999999996; 4], t56);
+    let t73 = add(t72, t69);
+    let t74 = mul([2.0; 4], t58);
+    let t75 = mul([2.0; 4], t60);
+    let t76 = sub(t75, t71);
+    let t79 = mul([0.24; 4], t61);
+    let t80 = neg(t79);
+    let t83 = mul([2.0; 4], t48);
+    let t84 = mul([2.0; 4], t49);
+    let t85 = sub(t84, t80);
+    let t86 = mul(t48, t85);
+    let t87 = mul(t49, t83);
+    let t88 = sub(t86, t87);
+    let t89 = add(t73, t88);
+    let t90 = mul(t61, t85);
+    let t91 = neg(t90);
+    let t92 = mul(t61, t83);
+    let t93 = add(t74, t91);
+    let t94 = add(t76, t92);
+    let t98 = mul(sc[2], t93);
+    let t99 = mul(sc[3], t94);
+    let t100 = add(t98, t99);
+    let t106 = mul([0.25; 4], t100);
+    let t108 = add(t89, t106);
+    let t110 = add(t33, t108);
+    tau[0] = t110;
+    tau[1] = t89;
+}
+
+/// [`rnea4_body`], built for AVX2 when the processor has it.
+fn rnea4(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was detected.
+        return unsafe { rnea4_avx2(sc, qd, qdd, g, tau) };
+    }
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rnea4_avx2(sc: &[[f64; 4]], qd: &[[f64; 4]], qdd: &[[f64; 4]], g: &[f64], tau: &mut [[f64; 4]]) {
+    rnea4_body(sc, qd, qdd, g, tau)
+}
+
+type L4 = [f64; 4];
+
+#[inline(always)]
+fn add(a: L4, b: L4) -> L4 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+}
+
+#[inline(always)]
+fn sub(a: L4, b: L4) -> L4 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+}
+
+#[inline(always)]
+fn mul(a: L4, b: L4) -> L4 {
+    [a[0] * b[0], a[1] * b[1], a[2] * b[2], a[3] * b[3]]
+}
+
+#[inline(always)]
+fn neg(a: L4) -> L4 {
+    [-a[0], -a[1], -a[2], -a[3]]
 }
