@@ -392,31 +392,12 @@ impl RneaPlan {
         gravity: &Vector3<f64>,
         tau: &mut [f64],
     ) {
-        let n = self.bodies.len();
-        let rows = q.len() / n;
-        let g = [gravity.x, gravity.y, gravity.z];
-        let (sc, rest) = scratch.split_at_mut(2 * n);
-        let (q4, rest) = rest.split_at_mut(n);
-        let (qd4, rest) = rest.split_at_mut(n);
-        let (qdd4, rest) = rest.split_at_mut(n);
-        let tau4 = &mut rest[..n];
-        for r0 in (0..rows).step_by(4) {
-            let m = (rows - r0).min(4);
-            for k in 0..n {
-                for l in 0..4 {
-                    let at = (r0 + l.min(m - 1)) * n + k;
-                    q4[k].0[l] = q[at];
-                    qd4[k].0[l] = qd[at];
-                    qdd4[k].0[l] = qdd[at];
-                }
-            }
-            crate::sincos::sincos_lanes(q4, sc);
-            (gen.rnea4)(lanes(sc), lanes(qd4), lanes(qdd4), &g, lanes_mut(tau4));
-            for k in 0..n {
-                for l in 0..m {
-                    tau[(r0 + l) * n + k] = tau4[k].0[l];
-                }
-            }
+        let (n, g) = (self.bodies.len(), [gravity.x, gravity.y, gravity.z]);
+        let mut x = Groups::new(n, scratch);
+        for r0 in (0..q.len() / n).step_by(4) {
+            let m = x.gather(r0, q, qd, qdd);
+            (gen.rnea4)(lanes(x.sc), lanes(x.qd), lanes(x.qdd), &g, lanes_mut(x.tau));
+            x.scatter(r0, m, tau);
         }
     }
 
@@ -454,30 +435,13 @@ impl RneaPlan {
         if n == 0 {
             return;
         }
-        let rows = q.len() / n;
         let (forces, rest) = scratch.split_at_mut(6 * n);
-        let (sc, rest) = rest.split_at_mut(2 * n);
-        let (q4, rest) = rest.split_at_mut(n);
-        let (qd4, rest) = rest.split_at_mut(n);
-        let (qdd4, tau4) = rest.split_at_mut(n);
-        for r0 in (0..rows).step_by(4) {
-            // The last group repeats its last row in the unused lanes (finite, discarded).
-            let m = (rows - r0).min(4);
-            for k in 0..n {
-                for l in 0..4 {
-                    let at = (r0 + l.min(m - 1)) * n + k;
-                    q4[k].0[l] = q[at];
-                    qd4[k].0[l] = qd[at];
-                    qdd4[k].0[l] = qdd[at];
-                }
-            }
-            crate::sincos::sincos_lanes(q4, sc);
-            self.kernel(forces, sc, qd4, qdd4, splat3(&[gravity.x, gravity.y, gravity.z]), tau4);
-            for k in 0..n {
-                for l in 0..m {
-                    tau[(r0 + l) * n + k] = tau4[k].0[l];
-                }
-            }
+        let g = splat3(&[gravity.x, gravity.y, gravity.z]);
+        let mut x = Groups::new(n, rest);
+        for r0 in (0..q.len() / n).step_by(4) {
+            let m = x.gather(r0, q, qd, qdd);
+            self.kernel(forces, x.sc, x.qd, x.qdd, g, x.tau);
+            x.scatter(r0, m, tau);
         }
     }
 
@@ -683,6 +647,57 @@ impl Origin {
             Origin::General(r) => {
                 let r = r.map(|row| row.map(L::splat));
                 m3_mul(&m3_mul(&r, m), &transpose(&r))
+            }
+        }
+    }
+}
+
+/// The lane groups of the batched calls: the sines and cosines, then `q`, `q̇`, `q̈` and `τ`
+/// of four rows, `n` groups each (`6 n` in all).
+struct Groups<'a> {
+    sc: &'a mut [F4],
+    q: &'a mut [F4],
+    qd: &'a mut [F4],
+    qdd: &'a mut [F4],
+    tau: &'a mut [F4],
+}
+
+impl<'a> Groups<'a> {
+    #[inline(always)]
+    fn new(n: usize, scratch: &'a mut [F4]) -> Groups<'a> {
+        let (sc, rest) = scratch.split_at_mut(2 * n);
+        let (q, rest) = rest.split_at_mut(n);
+        let (qd, rest) = rest.split_at_mut(n);
+        let (qdd, rest) = rest.split_at_mut(n);
+        Groups { sc, q, qd, qdd, tau: &mut rest[..n] }
+    }
+
+    /// Rows `r0 .. r0 + 4` of `q`, `qd`, `qdd` (each `rows × n`) into the lanes — the last
+    /// group repeating its last row in the unused lanes (finite, discarded) — and their sines
+    /// and cosines; returns how many rows are real.
+    #[inline(always)]
+    fn gather(&mut self, r0: usize, q: &[f64], qd: &[f64], qdd: &[f64]) -> usize {
+        let n = self.q.len();
+        let m = (q.len() / n - r0).min(4);
+        for k in 0..n {
+            for l in 0..4 {
+                let at = (r0 + l.min(m - 1)) * n + k;
+                self.q[k].0[l] = q[at];
+                self.qd[k].0[l] = qd[at];
+                self.qdd[k].0[l] = qdd[at];
+            }
+        }
+        crate::sincos::sincos_lanes(self.q, self.sc);
+        m
+    }
+
+    /// The first `m` lanes of `τ` back to rows `r0 ..`.
+    #[inline(always)]
+    fn scatter(&self, r0: usize, m: usize, tau: &mut [f64]) {
+        let n = self.tau.len();
+        for k in 0..n {
+            for l in 0..m {
+                tau[(r0 + l) * n + k] = self.tau[k].0[l];
             }
         }
     }
