@@ -369,23 +369,17 @@ impl Network {
 #[cfg(test)]
 mod tests {
     use super::bias_gradient;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn bias_gradient_is_the_per_unit_sum_to_the_bit() {
-        let mut seed = 12345u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let x = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            // Every seventh entry an exact zero of either sign.
-            if seed % 7 == 0 {
-                if seed % 2 == 0 {
-                    -0.0
-                } else {
-                    0.0
-                }
-            } else {
-                x * 10f64.powi((seed % 9) as i32 - 4)
-            }
+        let mut r = ChaCha8Rng::seed_from_u64(12345);
+        // Magnitudes over eight decades, and every seventh entry an exact zero of either sign.
+        let mut next = || match r.random_range(0..14) {
+            0 => -0.0,
+            1 => 0.0,
+            _ => r.random_range(-0.5..0.5) * 10f64.powi(r.random_range(-4..5)),
         };
         for (rows, units) in [(0, 3), (1, 1), (7, 5), (100, 64), (33, 65), (50, 130)] {
             let pl = units + 3;

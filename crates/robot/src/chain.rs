@@ -716,8 +716,8 @@ impl Chain {
 
     /// This chain with its RNEA, CRBA and ABA run by `code`, straight-line code generated for
     /// it by [`crate::codegen::generate`] and compiled into the program: the same numbers (but
-    /// for the sign of an exact zero), sooner. The built-in `sm2` and `seven-dof` arms, and
-    /// any chain with their constants, have theirs already.
+    /// for the sign of an exact zero), sooner. Every built-in arm, and any chain with its
+    /// constants, has its own already.
     ///
     /// # Errors
     /// [`RobotError::InvalidModel`] unless `code` was generated from this chain's constants

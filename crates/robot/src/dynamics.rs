@@ -69,11 +69,11 @@ pub fn rnea(
 /// [`rnea`] of many states in one call: row `r` of `q`, `qd`, `qdd` (each `N × n`, row-major,
 /// `n` the chain's DOF) gives row `r` of `tau`.
 ///
-/// A chain with generated code ([`crate::codegen`]; every built-in arm) runs its four-lane RNEA,
-/// four rows a call; a chain specialised at load time (serial, rotational joints) otherwise
-/// evaluates four rows at once in its kernel, one per SIMD lane (AVX2 + FMA when the processor has them, chosen at run time); every
-/// row equals, bit for bit, what [`rnea`] gives for it alone. Other chains run [`rnea`] row by
-/// row. Allocation-free; `N = 0` is allowed.
+/// A chain with generated code ([`crate::codegen`]; every built-in arm) runs its four-lane
+/// RNEA, four rows a call; a chain specialised at load time (serial, rotational joints)
+/// otherwise evaluates four rows at once in its kernel, one per SIMD lane (AVX2 + FMA when the
+/// processor has them, chosen at run time); every row equals, bit for bit, what [`rnea`] gives
+/// for it alone. Other chains run [`rnea`] row by row. Allocation-free; `N = 0` is allowed.
 ///
 /// ```
 /// use neuromotor_robot::{models, rnea, rnea_batch, Workspace};

@@ -159,6 +159,11 @@ impl PartialEq for RneaPlan {
     }
 }
 
+/// Whether two lists of numbers are equal to the bit.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// A rotation taking `e_z` to the unit vector `a`.
 fn to_axis(a: &Vector3<f64>) -> Matrix3<f64> {
     let z = Vector3::z();
@@ -266,7 +271,8 @@ impl RneaPlan {
             });
         }
         let mut plan = RneaPlan { bodies, generated: None };
-        plan.generated = crate::generated::BUILT_IN.iter().copied().find(|g| plan.matches(g));
+        let c = plan.constants();
+        plan.generated = crate::generated::BUILT_IN.iter().copied().find(|g| same_bits(&c, g.plan));
         Some(plan)
     }
 
@@ -280,13 +286,6 @@ impl RneaPlan {
         ok
     }
 
-    /// This plan on its own kernels, without generated code (what that code is tested
-    /// against).
-    #[cfg(test)]
-    pub(crate) fn without_generated(&self) -> RneaPlan {
-        RneaPlan { bodies: self.bodies.clone(), generated: None }
-    }
-
     /// Drops the generated code: the kernels run.
     pub(crate) fn detach(&mut self) {
         self.generated = None;
@@ -294,8 +293,7 @@ impl RneaPlan {
 
     /// Whether `g` was generated from these bodies' constants (to the bit).
     pub(crate) fn matches(&self, g: &Generated) -> bool {
-        let c = self.constants();
-        c.len() == g.plan.len() && c.iter().zip(g.plan).all(|(a, b)| a.to_bits() == b.to_bits())
+        same_bits(&self.constants(), g.plan)
     }
 
     /// The generated code this plan runs, if any.

@@ -8,9 +8,9 @@
 //! [`generate`] writes a module for a chain; compiled into a program and attached with
 //! [`crate::Chain::with_generated`] (which checks it was generated from that chain's
 //! constants), it serves [`crate::rnea`], [`crate::mass_matrix`], [`crate::aba`] and the
-//! plants. The built-in `sm2` and `seven-dof` arms ship theirs (`neuromotor models codegen`
-//! writes them; a test keeps them current) and any chain with the same constants — one
-//! loaded from their exported URDF, say — uses them.
+//! plants. Every built-in arm ships its module (`neuromotor models codegen NAME --built-in`
+//! writes them into [`crate::generated`]; a test keeps them current) and any chain with the
+//! same constants — one loaded from their exported URDF, say — uses it.
 
 pub(crate) mod code;
 pub(crate) mod tape;
@@ -110,9 +110,7 @@ pub(crate) fn generate_for(chain: &Chain, krate: &str, command: &str) -> Result<
     // The lane operations it uses: each the scalar operation on every lane, so every lane
     // gives the scalar code's numbers.
     out.push_str("\ntype L4 = [f64; 4];\n");
-    for (k, (name, op)) in
-        [("add", "+"), ("sub", "-"), ("mul", "*"), ("div", "/")].iter().enumerate()
-    {
+    for (k, (op, name)) in OPS.iter().enumerate() {
         if used[k] > 0 {
             let lanes: Vec<String> = (0..4).map(|l| format!("a[{l}] {op} b[{l}]")).collect();
             let _ = writeln!(
@@ -129,6 +127,10 @@ pub(crate) fn generate_for(chain: &Chain, krate: &str, command: &str) -> Result<
     }
     Ok(out)
 }
+
+/// The binary operations: the operator, and the lane function that applies it on four lanes
+/// (the order of [`Kernel::emit`]'s counts).
+const OPS: [(&str, &str); 4] = [("+", "add"), ("-", "sub"), ("*", "mul"), ("/", "div")];
 
 /// The four-lane RNEA's entry (AVX2 chosen at run time).
 const LANES: &str = r#"
@@ -290,11 +292,11 @@ impl Kernel {
             if !live[i] {
                 continue;
             }
-            let (op, a, b) = match *node {
-                Node::Add(a, b) => ("+", a, b),
-                Node::Sub(a, b) => ("-", a, b),
-                Node::Mul(a, b) => ("*", a, b),
-                Node::Div(a, b) => ("/", a, b),
+            let (k, a, b) = match *node {
+                Node::Add(a, b) => (0, a, b),
+                Node::Sub(a, b) => (1, a, b),
+                Node::Mul(a, b) => (2, a, b),
+                Node::Div(a, b) => (3, a, b),
                 Node::Neg(a) => {
                     counts[4] += 1;
                     let a = self.operand(a, lanes);
@@ -307,11 +309,10 @@ impl Kernel {
                 }
                 Node::Input(_) | Node::Const(_) => continue,
             };
-            let k = ["+", "-", "*", "/"].iter().position(|&o| o == op).unwrap_or(0);
             counts[k] += 1;
-            let (a, b) = (self.operand(a, lanes), self.operand(b, lanes));
+            let ((op, lane_op), a, b) = (OPS[k], self.operand(a, lanes), self.operand(b, lanes));
             let _ = if lanes {
-                writeln!(body, "    let t{i} = {}({a}, {b});", ["add", "sub", "mul", "div"][k])
+                writeln!(body, "    let t{i} = {lane_op}({a}, {b});")
             } else {
                 writeln!(body, "    let t{i} = {a} {op} {b};")
             };
@@ -396,7 +397,8 @@ mod tests {
             let m = models::by_name(name).unwrap();
             let plan = m.chain.fast().unwrap();
             let gen = plan.generated().expect("built-in code");
-            let plain = plan.without_generated();
+            let mut plain = plan.clone();
+            plain.detach();
             let n = m.chain.dof();
             let v = |r: &mut ChaCha8Rng, scale: f64| {
                 (0..n).map(|_| r.random_range(-scale..scale)).collect::<Vec<f64>>()
