@@ -7,7 +7,8 @@
 //! Networks with temporal filters have state across rows and are refused.
 
 use crate::error::{check_len, NnError, Result};
-use crate::function::{tanh_slice, Activation};
+use crate::function::Activation;
+use crate::fused::Kernel;
 use crate::network::{product_backward, product_forward, Affine, Network, Op};
 
 /// Scratch for [`Network::batch_forward`] and [`Network::batch_backward`] on up to
@@ -178,7 +179,9 @@ impl Network {
     }
 
     /// Forward pass over `x` (`rows × inputs`, row-major, `rows ≤ capacity`): writes
-    /// `rows × outputs` into `y`. Equal to [`Network::evaluate`] row by row, up to rounding.
+    /// `rows × outputs` into `y`. Equal to [`Network::evaluate`] row by row, up to rounding:
+    /// tanh layers take their tanh from [`Kernel::best`] ([`Kernel::tanh_slice`]; within 4 ulp
+    /// of libm, the same bits on every processor with `NEUROMOTOR_KERNEL=portable`).
     ///
     /// # Errors
     /// Lengths that are not whole rows, more rows than the workspace holds, or a workspace of
@@ -196,6 +199,7 @@ impl Network {
         }
         check_len("batch output", rows * n_out, y.len())?;
         ws.rows = rows;
+        let kernel = Kernel::best();
         let (al, pl, xl) = (ws.act_len, ws.pre_len, ws.x_len);
         for r in 0..rows {
             ws.act[r * al..r * al + n_in].copy_from_slice(&x[r * n_in..(r + 1) * n_in]);
@@ -230,7 +234,7 @@ impl Network {
                             }
                         }
                         match kind {
-                            Affine::Dense(Activation::Tanh) => tanh_slice(z, a),
+                            Affine::Dense(Activation::Tanh) => kernel.tanh_slice(z, a),
                             Affine::Dense(f) => {
                                 a.iter_mut().zip(z.iter()).for_each(|(a, &z)| *a = f.apply(z))
                             }

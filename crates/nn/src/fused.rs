@@ -64,6 +64,24 @@ impl Kernel {
         }
     }
 
+    /// `tanh` of every entry of `z` into `a` (of the same length) as this kernel computes a
+    /// layer's: the AVX2 kernel runs the plans' branch-free lane tanh, four entries a step
+    /// (within 4 ulp of libm, tested; the entries are independent of the slice's length and
+    /// alignment), the portable one [`tanh_slice`](crate::tanh_slice) (the bits of
+    /// [`tanh`](crate::tanh)). A kernel this processor lacks runs the portable form.
+    ///
+    /// # Panics
+    /// When the lengths differ.
+    pub fn tanh_slice(self, z: &[f64], a: &mut [f64]) {
+        assert_eq!(z.len(), a.len(), "Kernel::tanh_slice: lengths");
+        #[cfg(target_arch = "x86_64")]
+        if self == Kernel::Avx2 && self.available() {
+            // SAFETY: AVX2 and FMA were detected.
+            return unsafe { simd::tanh_slice_avx2(z, a) };
+        }
+        crate::function::tanh_slice(z, a);
+    }
+
     /// Whether this processor has the kernel's instructions.
     pub fn available(self) -> bool {
         match self {
@@ -773,13 +791,15 @@ fn narrow_backward(
 /// `tanh` of four lanes at once, branch-free (so the lanes vectorise): Cephes' rational form
 /// for |x| ≤ 0.625, `1 − 2 / (e^{2|x|} + 1)` above with `e^y` by range reduction to
 /// |r| ≤ ln 2 / 2 and a degree-12 Taylor polynomial (Estrin's scheme), one division serving both forms, |x| clamped at 22 (tanh = 1 in f64).
-/// Within 4 ulp of libm's `tanh` (tested); `F` chooses fused multiply-adds.
+/// Within 4 ulp of libm's `tanh` (tested), NaN for NaN; `F` chooses fused multiply-adds.
 #[inline(always)]
 pub(crate) fn tanh4<const F: bool>(x: [f64; LANES]) -> [f64; LANES] {
     let mut out = [0.0; LANES];
     for k in 0..LANES {
         let xk = x[k];
-        let a = xk.abs().min(22.0);
+        // The clamp as `minpd(22, |x|)` computes it: a NaN stays NaN.
+        let ax = xk.abs();
+        let a = if 22.0 < ax { 22.0 } else { ax };
         // Small |x|: x + x s P(s)/Q(s), s = x².
         let s = xk * xk;
         let p = fma::<F>(fma::<F>(TANH_P[0], s, TANH_P[1]), s, TANH_P[2]);
@@ -835,6 +855,64 @@ mod tests {
     }
 
     #[test]
+    fn a_kernels_slice_tanh_is_its_lane_tanh_entry_by_entry() {
+        // Every length across the four- and eight-entry steps and the padded tail; entries
+        // from both forms, the clamp, signed zeros, infinities and NaN.
+        let pool = [
+            0.3,
+            -0.7,
+            0.625,
+            -0.6250000000000001,
+            2.5,
+            -19.0,
+            22.5,
+            -40.0,
+            0.0,
+            -0.0,
+            1e-300,
+            -3e-9,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            5.0,
+            -0.01,
+            1.25,
+            f64::NAN,
+        ];
+        for n in 0..=pool.len() {
+            for shift in 0..3 {
+                let z: Vec<f64> = (0..n).map(|i| pool[(i + shift) % pool.len()]).collect();
+                let mut portable = vec![7.0; n];
+                Kernel::Portable.tanh_slice(&z, &mut portable);
+                for (k, (&x, &t)) in z.iter().zip(&portable).enumerate() {
+                    assert_eq!(t.to_bits(), crate::tanh(x).to_bits(), "portable, n {n}, entry {k}");
+                }
+                let mut vector = vec![7.0; n];
+                Kernel::Avx2.tanh_slice(&z, &mut vector);
+                for (k, (&x, &t)) in z.iter().zip(&vector).enumerate() {
+                    let want = if Kernel::Avx2.available() {
+                        tanh4::<true>([x; 4])[0]
+                    } else {
+                        crate::tanh(x)
+                    };
+                    assert!(
+                        t.to_bits() == want.to_bits() || (t.is_nan() && want.is_nan()),
+                        "avx2, n {n}, entry {k}: {t} vs {want}"
+                    );
+                    if x.is_nan() {
+                        assert!(t.is_nan());
+                    } else {
+                        assert!(
+                            ulps(t, x.tanh()) <= 4,
+                            "avx2, n {n}, entry {k}: {t} vs libm {}",
+                            x.tanh()
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn lane_tanh_is_within_four_ulp_of_libm() {
         let mut worst = [0u64; 2];
         for i in 0..=200_000 {
@@ -849,6 +927,7 @@ mod tests {
         }
         assert!(worst[0] <= 4 && worst[1] <= 4, "worst ulps (plain, fma): {worst:?}");
         assert_eq!(tanh_lanes([0.0, -0.0, 40.0, -40.0]), [0.0, -0.0, 1.0, -1.0]);
+        assert!(tanh_lanes([f64::NAN; 4]).iter().all(|t| t.is_nan()), "NaN stays NaN");
         #[cfg(target_arch = "x86_64")]
         for i in 0..=20_000 {
             let x = -30.0 + 60.0 * i as f64 / 20_000.0;

@@ -160,7 +160,8 @@ impl V256 {
 #[inline(always)]
 unsafe fn tanh(x: V) -> V {
     let c = |v: f64| V::splat(v);
-    let a = x.abs().min(c(22.0));
+    // `minpd` returns its second operand when either is NaN: a NaN stays NaN.
+    let a = c(22.0).min(x.abs());
     let s = x.mul(x);
     let p = c(TANH_P[0]).fma(s, c(TANH_P[1])).fma(s, c(TANH_P[2]));
     let q = s.add(c(TANH_Q[0])).fma(s, c(TANH_Q[1])).fma(s, c(TANH_Q[2]));
@@ -210,6 +211,33 @@ pub(super) unsafe fn tanh_avx2(x: [f64; 4]) -> [f64; 4] {
     let mut o = [0.0; 4];
     tanh(V256::load(x.as_ptr())).store(o.as_mut_ptr());
     o
+}
+
+/// [`tanh`] of every entry of `z` into `a` (of the same length), four entries a step, the last
+/// ones padded: each entry the bits the plans' lane tanh gives it.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn tanh_slice_avx2(z: &[f64], a: &mut [f64]) {
+    debug_assert_eq!(z.len(), a.len());
+    let n = z.len().min(a.len());
+    let (zp, ap) = (z.as_ptr(), a.as_mut_ptr());
+    let mut i = 0;
+    while i + 2 * V::N <= n {
+        let (u, v) = (V::load(zp.add(i)), V::load(zp.add(i + V::N)));
+        tanh(u).store(ap.add(i));
+        tanh(v).store(ap.add(i + V::N));
+        i += 2 * V::N;
+    }
+    if i + V::N <= n {
+        tanh(V::load(zp.add(i))).store(ap.add(i));
+        i += V::N;
+    }
+    if i < n {
+        let mut t = [0.0; 4];
+        t[..n - i].copy_from_slice(&z[i..n]);
+        let mut o = [0.0; 4];
+        tanh(V::load(t.as_ptr())).store(o.as_mut_ptr());
+        a[i..n].copy_from_slice(&o[..n - i]);
+    }
 }
 
 /// The forward pass, AVX2 + FMA (a plan padded to four lanes or a multiple).
