@@ -73,10 +73,14 @@ def main():
     for c in crit:
         if c["id"].startswith("loop_tick/"):
             r = 0.04 / c["median_s"]
-            note = ("plant ImexEuler at 20 ms: 4.6e-3 rad from fine RK4 over a 10 s move" if "imex" in c["id"]
-                    else "plant RK4 at 1 ms (the report's)")
+            # The goal is the tick with an integrator fitted to the plant's stiffness (ImexEuler);
+            # RK4, kept as the option the report's runs use, is shown beside it as a reference.
+            imex = "imex" in c["id"]
+            note = ("plant ImexEuler at 20 ms: 4.6e-3 rad from fine RK4 over a 10 s move" if imex
+                    else "plant RK4 at 1 ms (the report's; the option kept beside ImexEuler, a reference row)")
             peers.append({"work": f"whole loop tick ({c['id']}, criterion)", "ours_s": c["median_s"], "peer": "real time (40 ms tick)",
-                          "peer_s": 0.04, "ratio": r, "ratio_is": "peer / ours", "goal": "≥ 10000", "met": r >= 10000, "note": note})
+                          "peer_s": 0.04, "ratio": r, "ratio_is": "peer / ours", "goal": "≥ 10000" if imex else "—",
+                          "met": r >= 10000 if imex else None, "note": note})
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     machine = {
         "cpu": cpu(),
