@@ -65,9 +65,9 @@ impl Kernel {
     }
 
     /// `tanh` of every entry of `z` into `a` (of the same length) as this kernel computes a
-    /// layer's: the AVX2 kernel runs the plans' branch-free lane tanh, four entries a step
-    /// (within 4 ulp of libm, tested; the entries are independent of the slice's length and
-    /// alignment), the portable one [`tanh_slice`](crate::tanh_slice) (the bits of
+    /// layer's: the AVX2 kernel runs the plans' branch-free lane tanh, a vector of four entries
+    /// at a time (within 4 ulp of libm, tested; an entry's value does not depend on the slice's
+    /// length or its place in it), the portable one [`tanh_slice`](crate::tanh_slice) (the bits of
     /// [`tanh`](crate::tanh)). A kernel this processor lacks runs the portable form.
     ///
     /// # Panics

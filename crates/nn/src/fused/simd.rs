@@ -213,8 +213,8 @@ pub(super) unsafe fn tanh_avx2(x: [f64; 4]) -> [f64; 4] {
     o
 }
 
-/// [`tanh`] of every entry of `z` into `a` (of the same length), four entries a step, the last
-/// ones padded: each entry the bits the plans' lane tanh gives it.
+/// [`tanh`] of every entry of `z` into `a` (of the same length), two vectors a step, then one,
+/// the last entries padded to a vector: each entry the bits the plans' lane tanh gives it.
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn tanh_slice_avx2(z: &[f64], a: &mut [f64]) {
     debug_assert_eq!(z.len(), a.len());
