@@ -213,21 +213,15 @@ pub(super) unsafe fn tanh_avx2(x: [f64; 4]) -> [f64; 4] {
     o
 }
 
-/// [`tanh`] of every entry of `z` into `a` (of the same length), two vectors a step, then one,
-/// the last entries padded to a vector: each entry the bits the plans' lane tanh gives it.
+/// [`tanh`] of every entry of `z` into `a` (of the same length), a vector at a time, the last
+/// entries padded to a vector: each entry the bits the plans' lane tanh gives it.
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn tanh_slice_avx2(z: &[f64], a: &mut [f64]) {
     debug_assert_eq!(z.len(), a.len());
     let n = z.len().min(a.len());
     let (zp, ap) = (z.as_ptr(), a.as_mut_ptr());
     let mut i = 0;
-    while i + 2 * V::N <= n {
-        let (u, v) = (V::load(zp.add(i)), V::load(zp.add(i + V::N)));
-        tanh(u).store(ap.add(i));
-        tanh(v).store(ap.add(i + V::N));
-        i += 2 * V::N;
-    }
-    if i + V::N <= n {
+    while i + V::N <= n {
         tanh(V::load(zp.add(i))).store(ap.add(i));
         i += V::N;
     }
