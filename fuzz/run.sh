@@ -2,8 +2,8 @@
 # Fuzzes every parser entry point of neuromotor-fuzzkit with cargo-fuzz (libFuzzer, nightly
 # toolchain; cargo-fuzz is installed from crates.io when missing), each for a stated number of
 # executions — by default urdf 600,000, log_csv 1,400,000, model 3,000,000, network, som_map
-# reacher and options 2,000,000 each, teleop 200,000 (a replay per accepted recording), and the CLI's own parsers (cli_options, cli_states 1,000,000,
-# cli_model 500,000): 1.55 × 10⁷ in all, about 20 minutes on two cores (the URDF target runs
+# reacher and options 2,000,000 each, teleop 200,000 (a replay per accepted recording), model_file 500,000, and the CLI's own parsers (cli_options, cli_states 1,000,000):
+# 1.55 × 10⁷ in all, about 20 minutes on two cores (the URDF target runs
 # about 1,000 inputs a second, the others 2,000 to 40,000); RUNS=N sets every target's count —
 # two targets at a time, from corpora
 # seeded with real inputs (crates/fuzzkit's seeds). Prints and writes fuzz/results/summary.md:
@@ -16,11 +16,11 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
 declare -A default=([urdf]=600000 [log_csv]=1400000 [model]=3000000 [network]=2000000 [som_map]=2000000 [reacher]=2000000 [teleop]=200000 [options]=2000000
-  [cli_options]=1000000 [cli_states]=1000000 [cli_model]=500000)
+  [cli_options]=1000000 [cli_states]=1000000 [model_file]=500000)
 summary_only=0
 if [ "${1:-}" = --summary ]; then summary_only=1; shift; fi
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(urdf log_csv model network som_map reacher teleop options cli_options cli_states cli_model)
+[ ${#targets[@]} -gt 0 ] || targets=(urdf log_csv model network som_map reacher teleop options model_file cli_options cli_states)
 if [ $summary_only = 0 ]; then
 cargo +nightly fuzz --version >/dev/null 2>&1 || cargo install -q cargo-fuzz --locked
 cd "$root"

@@ -1,8 +1,8 @@
 //! The CLI's own input parsers as entry points that take arbitrary bytes, for the cargo-fuzz
 //! targets of `fuzz/` (the library parsers' entry points are in `neuromotor-fuzzkit`): the
-//! option values (`--obstacle`, `--coulomb`, vectors, sizes, locks, arms, experiments…), the
-//! states CSV of `dynamics`, and the model file of `fit` / `predict`. Each returns whatever the
-//! input is; a panic is a finding.
+//! option values (`--obstacle`, `--coulomb`, vectors, sizes, locks, arms, experiments…) and the
+//! states CSV of `dynamics` (the model file of `fit` / `predict` is invdyn's, fuzzed there).
+//! Each returns whatever the input is; a panic is a finding.
 
 use std::path::Path;
 
@@ -33,14 +33,7 @@ pub fn states_csv(data: &[u8]) {
     }
 }
 
-/// The model file reader of `predict`.
-pub fn model_file(data: &[u8]) {
-    let Some(t) = text(data) else { return };
-    let _ = commands::fit::parse_model(t, Path::new("fuzz.json"));
-}
-
-/// Seed inputs of the option and states targets (the model-file target's seeds are the
-/// models of `neuromotor-fuzzkit` in [`model_file_of`]).
+/// Seed inputs of the option and states targets.
 pub fn seeds() -> Vec<(&'static str, Vec<Vec<u8>>)> {
     vec![
         (
@@ -49,9 +42,4 @@ pub fn seeds() -> Vec<(&'static str, Vec<Vec<u8>>)> {
         ),
         ("cli_states", vec![b"q0,q1,q2\n0.1,0.2,0.3\n-1,0,1e-3\n".to_vec(), b"a,b,c,d,e,f\n1,2,3,4,5,6\n".to_vec()]),
     ]
-}
-
-/// A model (as JSON) in the model file `fit` would write for it; `None` if it is not a model.
-pub fn model_file_of(model_json: &[u8]) -> Option<String> {
-    commands::fit::model_file_text(serde_json::from_slice(model_json).ok()?)
 }

@@ -83,50 +83,6 @@ pub fn sweep_cells(path: &std::path::Path) -> anyhow::Result<Vec<SweepCell>> {
     commands::sweep::cells(path)
 }
 
-/// A model file written by `neuromotor fit`, read and checked as `predict` reads it.
-#[derive(Debug)]
-pub struct FittedModel {
-    file: commands::fit::ModelFileHandle,
-}
-
-impl FittedModel {
-    /// Reads a model file; every field checked (errors name the file and field).
-    ///
-    /// # Errors
-    /// As `neuromotor predict`.
-    pub fn load(path: &std::path::Path) -> anyhow::Result<Self> {
-        Ok(FittedModel { file: commands::fit::ModelFileHandle::read(path)? })
-    }
-
-    /// Joints.
-    pub fn dof(&self) -> usize {
-        self.file.dof()
-    }
-
-    /// Outputs (torques) per row.
-    pub fn outputs(&self) -> usize {
-        self.file.outputs()
-    }
-
-    /// The method that made it.
-    pub fn method(&self) -> &str {
-        self.file.method()
-    }
-
-    /// Torques for rows of `[q, q̇, q̈]` (3 · dof values a row), `outputs` values a row.
-    ///
-    /// # Errors
-    /// A wrong length, or a non-finite prediction.
-    pub fn predict(&self, x: &[f64]) -> anyhow::Result<Vec<f64>> {
-        self.file.predict(x)
-    }
-
-    /// Where rows of `[q, q̇, q̈]` leave the training range, described (`None` when inside).
-    pub fn extrapolation(&self, x: &[f64]) -> Option<String> {
-        self.file.extrapolation(x)
-    }
-}
-
 fn run(cli: args::Cli) -> anyhow::Result<()> {
     // A misspelt kernel choice is an error, not a silent fallback to another kernel's numbers.
     neuromotor_nn::Kernel::from_env().map_err(anyhow::Error::msg)?;

@@ -295,28 +295,11 @@ impl MethodArg {
     /// The methods a list of choices names, `all` expanded, each once: the baselines (mean,
     /// linear) first and always, then the others in the order given.
     pub(crate) fn methods(args: &[MethodArg]) -> Vec<Method> {
-        let mut out = vec![Method::Mean, Method::Linear];
-        for a in args {
-            let add: &[Method] = match a {
-                MethodArg::Mean => &[Method::Mean],
-                MethodArg::Linear => &[Method::Linear],
-                MethodArg::Known => &[Method::Known],
-                MethodArg::Mlp => &[Method::Mlp],
-                MethodArg::Preorganized => &[Method::Preorganized],
-                MethodArg::Features => &[Method::Features],
-                MethodArg::FeaturesOnline => &[Method::FeaturesOnline],
-                MethodArg::Gp => &[Method::Gp],
-                MethodArg::LinearGp => &[Method::LinearGp],
-                MethodArg::KnownGp => &[Method::KnownGp],
-                MethodArg::All => &Method::FIT_ALL,
-            };
-            for m in add {
-                if !out.contains(m) {
-                    out.push(*m);
-                }
-            }
-        }
-        out
+        let names: Vec<String> = args
+            .iter()
+            .map(|a| a.to_possible_value().expect("no skipped value").get_name().to_string())
+            .collect();
+        Method::list(names.iter().map(String::as_str)).expect("every value names a method")
     }
 }
 

@@ -90,6 +90,23 @@ pub fn model(data: &[u8]) {
     }
 }
 
+/// A model file of `fit` as `predict` and the Python package read it
+/// ([`neuromotor_invdyn::fit::ModelFile::parse`]): its kind, version and sizes checked; an
+/// accepted file must predict a row of zeros with finite values or fail with an error.
+pub fn model_file(data: &[u8]) {
+    let Some(t) = text(data) else { return };
+    let Ok(f) = neuromotor_invdyn::fit::ModelFile::parse(t, Path::new("fuzz.json")) else {
+        return;
+    };
+    let n = f.dof();
+    if n == 0 || n > 64 {
+        return;
+    }
+    if let Ok(y) = f.predict(&vec![0.0; 3 * n]) {
+        finite("model file prediction", &y);
+    }
+}
+
 /// A network file (spec and weights) as `Network::from_json` reads it, then one forward pass.
 pub fn network(data: &[u8]) {
     let Some(t) = text(data) else { return };
@@ -193,10 +210,11 @@ impl std::fmt::Debug for Target {
 }
 
 /// Every target.
-pub const TARGETS: [Target; 8] = [
+pub const TARGETS: [Target; 9] = [
     Target { name: "urdf", run: urdf },
     Target { name: "log_csv", run: log_csv },
     Target { name: "model", run: model },
+    Target { name: "model_file", run: model_file },
     Target { name: "network", run: network },
     Target { name: "som_map", run: som_map },
     Target { name: "reacher", run: reacher },

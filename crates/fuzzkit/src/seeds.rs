@@ -186,6 +186,16 @@ fn reacher() -> Option<String> {
     r.to_json().ok()
 }
 
+/// Each seed model in the model file `fit` would write for it.
+fn model_files() -> Vec<String> {
+    models()
+        .iter()
+        .filter_map(|m| serde_json::from_str(m).ok())
+        .filter_map(neuromotor_invdyn::fit::ModelFile::example)
+        .map(|f| f.to_json())
+        .collect()
+}
+
 /// Each target with its seed inputs.
 pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
     let bytes = |v: Vec<String>| v.into_iter().map(String::into_bytes).collect::<Vec<_>>();
@@ -208,6 +218,7 @@ pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
                     bytes(vec![log(30, true, false), log(30, false, false), log(30, true, true)])
                 }
                 "model" => bytes(models()),
+                "model_file" => bytes(model_files()),
                 "network" => bytes(network().into_iter().collect()),
                 "som_map" => bytes(map().into_iter().collect()),
                 "reacher" => bytes(reacher().into_iter().collect()),

@@ -70,6 +70,51 @@ impl Method {
         }
     }
 
+    /// The method a name of [`Method::name`] (either spelling of the known layer) names.
+    pub fn from_name(name: &str) -> Option<Method> {
+        Some(match name {
+            "mean" => Method::Mean,
+            "linear" => Method::Linear,
+            "rigid-body" | "known-functions" | "known" => Method::Known,
+            "mlp" => Method::Mlp,
+            "preorganized" => Method::Preorganized,
+            "features" => Method::Features,
+            "features-online" => Method::FeaturesOnline,
+            "gp" => Method::Gp,
+            "linear-gp" => Method::LinearGp,
+            "known-gp" | "rigid-body-gp" => Method::KnownGp,
+            _ => return None,
+        })
+    }
+
+    /// The methods a list of names gives (`all` is [`Method::FIT_ALL`]), each once: the
+    /// baselines (mean, linear) first and always, then the others in the order given — what
+    /// `neuromotor fit --method` runs.
+    ///
+    /// # Errors
+    /// A name that is no method, listing the valid ones.
+    pub fn list<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Vec<Method>> {
+        let mut out = vec![Method::Mean, Method::Linear];
+        for name in names {
+            let add: Vec<Method> = match name.trim() {
+                "all" => Method::FIT_ALL.to_vec(),
+                n => vec![Method::from_name(n).ok_or_else(|| {
+                    let known: Vec<&str> = Method::ALL.iter().map(|m| m.name(true)).collect();
+                    crate::error::config(
+                        "method",
+                        format!("'{n}' is not a method (one of: {}, all)", known.join(", ")),
+                    )
+                })?],
+            };
+            for m in add {
+                if !out.contains(&m) {
+                    out.push(m);
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// What `neuromotor fit --method all` fits: every method but the on-line one (which
     /// learns from the held-out stream), baselines first.
     pub const FIT_ALL: [Method; 9] = [
@@ -502,4 +547,52 @@ fn pick_length_scale(
         }
     }
     Ok(best.1)
+}
+
+/// One method's outcome, named as tables name it.
+#[derive(Debug, Clone)]
+pub struct Scored {
+    /// The method's name ([`Method::name`]).
+    pub name: &'static str,
+    /// What it gave.
+    pub outcome: Outcome,
+}
+
+/// The mean over outputs of a method's validation nMSE (∞ without validation rows).
+pub fn validation_mean(o: &Outcome) -> f64 {
+    o.validation.as_deref().map_or(f64::INFINITY, mean_of)
+}
+
+/// What the selection chose among scored methods.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    /// The index of the method of least mean validation nMSE (the first of equals).
+    pub best: usize,
+    /// The methods (other than the baselines) that lose to linear regression on validation.
+    pub losers: Vec<&'static str>,
+}
+
+/// The method of least mean validation nMSE (the first of equals), and the methods that lose
+/// to linear regression on validation. Only validation scores are read: the held-out rows
+/// never decide.
+///
+/// # Errors
+/// No method scored.
+pub fn choose(scored: &[Scored]) -> Result<Choice> {
+    let best = (0..scored.len())
+        .min_by(|&a, &b| {
+            validation_mean(&scored[a].outcome).total_cmp(&validation_mean(&scored[b].outcome))
+        })
+        .ok_or_else(|| crate::error::config("methods", "no method given"))?;
+    let linear = scored
+        .iter()
+        .find(|s| s.outcome.method == Method::Linear)
+        .map(|s| validation_mean(&s.outcome));
+    let losers = scored
+        .iter()
+        .filter(|s| !matches!(s.outcome.method, Method::Mean | Method::Linear))
+        .filter(|s| linear.is_some_and(|l| validation_mean(&s.outcome) > l))
+        .map(|s| s.name)
+        .collect();
+    Ok(Choice { best, losers })
 }

@@ -93,6 +93,25 @@ pub enum InvdynError {
         /// What is inconsistent.
         message: String,
     },
+    /// A model file cannot be read, or is not one this build reads.
+    #[error("{}: {message}", .file.display())]
+    ModelFile {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong (not JSON, another format or version, inconsistent sizes).
+        message: String,
+    },
+    /// A method of a comparison failed.
+    #[error("{method}: {source}")]
+    Method {
+        /// The method's name.
+        method: &'static str,
+        /// Why.
+        source: Box<InvdynError>,
+    },
+    /// A file could not be written (atomically: the old file, if any, is kept).
+    #[error(transparent)]
+    Write(#[from] neuromotor_files::WriteError),
     /// From the arm model and its dynamics.
     #[error(transparent)]
     Robot(#[from] neuromotor_robot::RobotError),

@@ -15,6 +15,9 @@
 //!   on-line (predict, then update) over a stream.
 //! - [`compare`]: the methods run side by side on one split, as `neuromotor fit` and the
 //!   experiments do.
+//! - [`fit`]: the front door of `neuromotor fit` — a log and a [`fit::FitConfig`] in, the
+//!   methods compared, the model of least validation error chosen, and the model file
+//!   ([`fit::ModelFile`]) with its comparison out; `predict` on a model file.
 //! - [`log`]: reading the user's logs (CSV by header name), deriving `q̈`, splitting off
 //!   contiguous blocks or whole trajectories.
 //!
@@ -53,6 +56,7 @@
 pub mod compare;
 mod error;
 mod extrapolation;
+pub mod fit;
 mod gp;
 mod known;
 pub mod log;

@@ -1,6 +1,5 @@
 //! Saving and loading a network with its parameters: versioned JSON, written atomically.
 
-use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -113,25 +112,8 @@ impl Network {
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let text = self.to_json()?;
-        let io = |cause| NnError::Io { path: path.to_path_buf(), cause };
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let tmp = dir.join(format!(
-            ".{}.tmp{}",
-            path.file_name().and_then(|n| n.to_str()).unwrap_or("network"),
-            std::process::id()
-        ));
-        // (nn sits beside robot, not on it, so this is its own copy of robot's write_atomic.)
-        let written = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(text.as_bytes())?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        })();
-        if written.is_err() {
-            // Never leave the temporary file behind.
-            let _ = std::fs::remove_file(&tmp);
-        }
-        written.map_err(io)
+        neuromotor_files::write_atomic(path, text.as_bytes())
+            .map_err(|e| NnError::Io { path: path.to_path_buf(), cause: e.into() })
     }
 
     /// Reads a network saved by [`Network::save`].

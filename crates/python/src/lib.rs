@@ -22,9 +22,13 @@ use neuromotor_control::{
     newton_xu_features, regressor_features, Controller, FeatureEvaluator, Fel as RsFel, FelConfig,
     Pid, PidGains, Reference, State, Teach,
 };
+use neuromotor_invdyn::compare::Method;
+use neuromotor_invdyn::fit::{fit_methods, FitArm, FitConfig, Fitted, ModelFile, Parts};
+use neuromotor_invdyn::log::ReadOptions;
+use neuromotor_invdyn::{Samples, Tying};
 use neuromotor_robot::{
-    aba, load_urdf, mass_matrix, models, regressor, rnea_batch, tool_position, Chain, FlexibleArm,
-    Plant as RsPlant, PlantConfig, RigidArm, Workspace,
+    aba, load_urdf, load_urdf_with, mass_matrix, models, regressor, rnea_batch, tool_position,
+    Chain, FlexibleArm, Plant as RsPlant, PlantConfig, RigidArm, UrdfOptions, Workspace,
 };
 use neuromotor_som::motion::{self, MotionSampler};
 use neuromotor_som::plan::{plan, Obstacle, PlanConfig};
@@ -795,7 +799,7 @@ impl MotionMap {
 /// A model written by `fit`, loaded: predicts torques from numpy arrays.
 #[pyclass(module = "neuromotor", name = "Model")]
 struct Model {
-    model: neuromotor_cli::FittedModel,
+    model: ModelFile,
     path: PathBuf,
 }
 
@@ -804,7 +808,7 @@ impl Model {
     /// Reads a model file of `neuromotor fit` (checked as `neuromotor predict` checks it).
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Model> {
-        let model = neuromotor_cli::FittedModel::load(&path).map_err(anyhow_err)?;
+        let model = ModelFile::read(&path).map_err(err)?;
         Ok(Model { model, path })
     }
 
@@ -837,13 +841,7 @@ impl Model {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         let ([q, qd, qdd], c, b) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
-        let mut x = Vec::with_capacity(c * 3 * n);
-        for r in 0..c {
-            let s = r * n..(r + 1) * n;
-            x.extend_from_slice(&q[s.clone()]);
-            x.extend_from_slice(&qd[s.clone()]);
-            x.extend_from_slice(&qdd[s]);
-        }
+        let x = interleave(&q, &qd, &qdd, c, n);
         if let Some(w) = self.model.extrapolation(&x) {
             let warnings = py.import("warnings")?;
             warnings.call_method1(
@@ -851,7 +849,8 @@ impl Model {
                 (format!("the inputs leave the model's training range: {w}"),),
             )?;
         }
-        let out = self.model.predict(&x).map_err(anyhow_err)?;
+        let out =
+            self.model.predict(&x).map_err(|e| err(format!("{}: {e}", self.path.display())))?;
         array(py, out, c, b, &[self.model.outputs()])
     }
 
@@ -863,6 +862,147 @@ impl Model {
             self.model.dof()
         )
     }
+}
+
+/// Rows of `[q, q̇, q̈]` from three `(count, n)` blocks.
+fn interleave(q: &[f64], qd: &[f64], qdd: &[f64], count: usize, n: usize) -> Vec<f64> {
+    let mut x = Vec::with_capacity(count * 3 * n);
+    for r in 0..count {
+        let s = r * n..(r + 1) * n;
+        x.extend_from_slice(&q[s.clone()]);
+        x.extend_from_slice(&qd[s.clone()]);
+        x.extend_from_slice(&qdd[s]);
+    }
+    x
+}
+
+/// The keyword options `fit_arrays` takes, as the library's configuration (each checked
+/// here, where it enters).
+const FIT_OPTIONS: [&str; 10] = [
+    "method",
+    "urdf",
+    "tip",
+    "split",
+    "validation",
+    "seed",
+    "tying",
+    "iterations",
+    "hidden",
+    "gravity",
+];
+
+fn fit_config(options: Option<&Bound<'_, pyo3::types::PyDict>>) -> PyResult<FitConfig> {
+    let mut c = FitConfig::default();
+    let Some(options) = options else { return Ok(c) };
+    let mut tip = None;
+    let mut urdf = None;
+    for (key, value) in options.iter() {
+        let key: String = key.extract()?;
+        let bad = |what: &str| PyValueError::new_err(format!("{key}: {what}"));
+        match key.as_str() {
+            "method" => {
+                let names: Vec<String> = match value.extract::<String>() {
+                    Ok(s) => s.split(',').map(str::to_string).collect(),
+                    Err(_) => value.extract().map_err(|_| bad("a name or a list of names"))?,
+                };
+                c.methods = Method::list(names.iter().map(String::as_str)).map_err(err)?;
+            }
+            "urdf" => urdf = Some(value.extract::<PathBuf>()?),
+            "tip" => tip = Some(value.extract::<String>()?),
+            "split" => {
+                let s: String = value.extract()?;
+                c.split = s.parse().map_err(err)?;
+            }
+            "validation" => {
+                let v: f64 = value.extract()?;
+                if !(v > 0.0 && v < 1.0) {
+                    return Err(bad("a fraction in (0, 1)"));
+                }
+                c.validation = v;
+            }
+            "seed" => {
+                let seed: u64 = value.extract()?;
+                (c.seed, c.train.seed, c.features.seed, c.gp.seed) = (seed, seed, seed, seed);
+            }
+            "tying" => {
+                let s: String = value.extract()?;
+                let all = [Tying::Free, Tying::Base, Tying::Physical, Tying::Consistent];
+                c.tying = Some(
+                    all.into_iter()
+                        .find(|t| t.name() == s)
+                        .ok_or_else(|| bad("one of free, base, physical, consistent"))?,
+                );
+            }
+            "iterations" => c.train.iterations = value.extract()?,
+            "hidden" => {
+                let h: Vec<usize> = value.extract()?;
+                if h.contains(&0) {
+                    return Err(bad("layer sizes ≥ 1"));
+                }
+                c.residual.hidden = h;
+            }
+            "gravity" => {
+                let g: [f64; 3] = value.extract()?;
+                if g.iter().any(|v| !v.is_finite()) {
+                    return Err(bad("three finite numbers"));
+                }
+                c.gravity = g;
+            }
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "fit_arrays takes no option '{key}' (it takes {}; fit() on a CSV log takes \
+                     every option of `neuromotor fit`)",
+                    FIT_OPTIONS.join(", ")
+                )))
+            }
+        }
+    }
+    if let Some(path) = urdf {
+        let opt = UrdfOptions { tip, ..UrdfOptions::default() };
+        let chain = load_urdf_with(&path, &opt).map_err(err)?;
+        c.arm = Some(FitArm { chain, file: path.display().to_string() });
+    } else if tip.is_some() {
+        return Err(PyValueError::new_err("tip: needs urdf"));
+    }
+    Ok(c)
+}
+
+/// `fit` on arrays, straight to the library: `q`, `qd`, `qdd`, `tau` of shape (N, n), rows in
+/// time order (the held-out part is the last block); writes the model file, its comparison
+/// and parameters beside it, and returns the model.
+#[pyfunction]
+#[pyo3(signature = (q, qd, qdd, tau, out, **options))]
+fn fit_arrays(
+    py: Python<'_>,
+    q: PyReadonlyArrayDyn<'_, f64>,
+    qd: PyReadonlyArrayDyn<'_, f64>,
+    qdd: PyReadonlyArrayDyn<'_, f64>,
+    tau: PyReadonlyArrayDyn<'_, f64>,
+    out: PathBuf,
+    options: Option<&Bound<'_, pyo3::types::PyDict>>,
+) -> PyResult<Model> {
+    let config = fit_config(options)?;
+    let n = match q.as_array().shape() {
+        [_, n] => *n,
+        s => return Err(PyValueError::new_err(format!("q: expected shape (N, n), got {s:?}"))),
+    };
+    let ([q, qd, qdd], c, _) = rows3(["q", "qd", "qdd"], [&q, &qd, &qdd], n)?;
+    let (tau, ct, _) = rows("tau", &tau, n)?;
+    if ct != c {
+        return Err(PyValueError::new_err(format!("tau: {ct} rows, q has {c}")));
+    }
+    let samples =
+        Samples { dof: n, outputs: n, x: interleave(&q, &qd, &qdd, c, n), y: tau.to_vec() };
+    let read = ReadOptions::default();
+    py.detach(|| -> neuromotor_invdyn::Result<()> {
+        let log = neuromotor_invdyn::fit::log_of(samples);
+        let parts = Parts::of(&config, &log, std::path::Path::new("arrays"))?;
+        let scored = fit_methods(&config, &parts, |_| {})?;
+        let fitted = Fitted::new(parts, scored)?;
+        fitted.save(&out, &read)
+    })
+    .map_err(err)?;
+    Model::load(out)
 }
 
 /// Runs a `neuromotor` command in this process, as the CLI would (its output printed): e.g.
@@ -907,6 +1047,7 @@ fn _neuromotor(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(models_list, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_cells, m)?)?;
     Ok(())
 }

@@ -56,7 +56,7 @@ pub use dynamics::{
     mass_matrix_general, potential_energy, rnea, rnea_batch, rnea_general,
 };
 pub use error::{IkShape, InertiaError, Result, RobotError};
-pub use files::write_atomic;
+pub use files::{write_atomic, WriteError};
 pub use kinematics::{
     dls_ik, forward_kinematics, frame_jacobian, frame_pose, jacobian, joint_positions,
     tool_jacobian, tool_pose, tool_position, DlsOptions, DlsResult, IkChoice, PlanarTwoLinkIk,
@@ -70,8 +70,8 @@ pub use plant::{
 };
 pub use regressor::{regressor, BaseParameters};
 pub use urdf::{
-    load_urdf, load_urdf_with, load_urdf_with_notes, parse_urdf, parse_urdf_with_notes, to_urdf,
-    UrdfNote, UrdfOptions,
+    load_urdf, load_urdf_with, load_urdf_with_notes, parameter_changes_csv, parse_urdf,
+    parse_urdf_with_notes, to_urdf, write_parameters, ParameterChange, UrdfNote, UrdfOptions,
 };
 pub use workspace::Workspace;
 

@@ -132,7 +132,7 @@ impl Recording {
     /// I/O.
     pub fn save(&self, path: &Path) -> Result<()> {
         neuromotor_robot::write_atomic(path, self.to_json()?.as_bytes())
-            .map_err(|e| TeleopError::Io { path: path.display().to_string(), source: e })
+            .map_err(|e| TeleopError::Io { path: path.display().to_string(), source: e.into() })
     }
 
     /// Reads a recording: the format, the version, and that events and checkpoints are in

@@ -768,7 +768,7 @@ impl Reacher {
         let path = path.as_ref();
         let text = self.to_json()?;
         neuromotor_robot::write_atomic(path, text.as_bytes())
-            .map_err(|cause| VisuomotorError::Io { path: path.to_path_buf(), cause })
+            .map_err(|e| VisuomotorError::Io { path: path.to_path_buf(), cause: e.into() })
     }
 
     /// Loads a file written by [`Reacher::save`].
@@ -778,7 +778,7 @@ impl Reacher {
     pub fn load(path: impl AsRef<Path>) -> Result<Reacher> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path)
-            .map_err(|cause| VisuomotorError::Io { path: path.to_path_buf(), cause })?;
+            .map_err(|e| VisuomotorError::Io { path: path.to_path_buf(), cause: e })?;
         Reacher::from_json(&text, &path.display().to_string())
     }
 }

@@ -11,7 +11,6 @@ pub(crate) mod reproduce;
 pub(crate) mod serve;
 pub(crate) mod som;
 pub(crate) mod sweep;
-pub(crate) mod urdf_write;
 
 use std::path::Path;
 

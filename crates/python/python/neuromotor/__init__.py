@@ -16,8 +16,6 @@ the ``neuromotor`` command line; a wrong shape or a non-finite input is a ``Valu
 from __future__ import annotations
 
 import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
@@ -29,6 +27,7 @@ from ._neuromotor import (
     NeuromotorError,
     Plant,
     Som,
+    fit_arrays as _fit_arrays,
     models_list,
     run,
     sweep_cells,
@@ -82,20 +81,22 @@ def fit(data: str | os.PathLike, out: str | os.PathLike, **options) -> Model:
 
 
 def fit_arrays(q, qd, qdd, tau, out: str | os.PathLike, **options) -> Model:
-    """:func:`fit` on arrays: ``q``, ``qd``, ``qdd``, ``tau`` of shape (N, n) (rows in time
-    order; the held-out part is the last block)."""
-    arrays = [np.asarray(a, dtype=float) for a in (q, qd, qdd, tau)]
+    """Fits inverse-dynamics models to arrays, in this process and without a file in between:
+    ``q``, ``qd``, ``qdd``, ``tau`` of shape (N, n), rows in time order (the held-out part is
+    the last block). Writes the model of least validation error to ``out`` (and its comparison
+    and parameters beside it, as ``fit`` does) and returns it. Options: ``method`` (a name, a
+    comma-separated list or a list), ``urdf``, ``tip``, ``split``, ``validation``, ``seed``,
+    ``tying``, ``iterations``, ``hidden``, ``gravity``; :func:`fit` on a CSV log takes every
+    option of ``neuromotor fit``."""
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (q, qd, qdd, tau)]
     if any(a.ndim != 2 for a in arrays) or len({a.shape for a in arrays}) != 1:
         raise ValueError(
             "q, qd, qdd and tau must be 2-D arrays of one shape (N, n), got "
             + ", ".join(str(a.shape) for a in arrays)
         )
-    n = arrays[0].shape[1]
-    header = ",".join(f"{g}{j + 1}" for g in ("q", "qd", "qdd", "tau") for j in range(n))
-    with tempfile.TemporaryDirectory() as d:
-        path = Path(d) / "log.csv"
-        np.savetxt(path, np.hstack(arrays), delimiter=",", header=header, comments="", fmt="%.17g")
-        return fit(path, out, **options)
+    if "urdf" in options:
+        options["urdf"] = str(options["urdf"])
+    return _fit_arrays(*arrays, str(out), **options)
 
 
 def sweep(config: str | os.PathLike, engine: str = "local", jobs: int = 1, **ray_init) -> list[dict]:

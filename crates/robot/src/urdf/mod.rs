@@ -12,10 +12,12 @@ mod build;
 mod export;
 mod scan;
 mod tree;
+mod write;
 
 use std::path::Path;
 
 pub use export::to_urdf;
+pub use write::{parameter_changes_csv, write_parameters, ParameterChange};
 
 use crate::chain::Chain;
 use crate::error::{Result, RobotError};

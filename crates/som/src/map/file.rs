@@ -103,7 +103,7 @@ impl Som {
         let path = path.as_ref();
         let text = self.to_json()?;
         neuromotor_robot::write_atomic(path, text.as_bytes())
-            .map_err(|cause| SomError::Io { path: path.to_path_buf(), cause })
+            .map_err(|e| SomError::Io { path: path.to_path_buf(), cause: e.into() })
     }
 
     /// Loads a map saved by [`Som::save`].

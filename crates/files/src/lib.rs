@@ -1,0 +1,216 @@
+//! # neuromotor-files
+//!
+//! Atomic file output, the one implementation every crate of neuromotor writes through: the
+//! bytes go to a staging file in the target's directory, are flushed to disk, renamed over the
+//! target, and the directory is flushed — so a reader (or a crash, a power loss, a `kill -9` at
+//! any point) finds the old file or the new one, never a torn one.
+//!
+//! - [`write_atomic`]: one file.
+//! - [`write_set`]: several files as one result — all staged first, then all renamed (a
+//!   failure before the renames leaves the earlier set untouched).
+//!
+//! Staging files are named `.NAME.PID.neuromotor-tmp`. A process killed between staging and
+//! rename leaves its staging file; every later write into the same folder removes those of
+//! processes that no longer run (on Linux, where `/proc` tells), so nothing accumulates.
+//!
+//! A leaf crate (no dependency but `thiserror`), so that the network engine, which depends on
+//! no other crate of the workspace, writes its files the same way as the others.
+//!
+//! ```
+//! let dir = std::env::temp_dir().join(format!("neuromotor-files-doc-{}", std::process::id()));
+//! let path = dir.join("a.txt");
+//! neuromotor_files::write_atomic(&path, b"one").unwrap();
+//! neuromotor_files::write_set(&[(path.clone(), b"two".to_vec())]).unwrap();
+//! assert_eq!(std::fs::read(&path).unwrap(), b"two");
+//! assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1); // no staging file left
+//! std::fs::remove_dir_all(&dir).unwrap();
+//! ```
+
+#![deny(missing_docs)]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The suffix of staging files.
+pub const STAGING_SUFFIX: &str = ".neuromotor-tmp";
+
+/// A write that failed: the step, the file, and the operating system's reason.
+#[derive(Debug, thiserror::Error)]
+#[error("{step} {}: {cause}", .path.display())]
+pub struct WriteError {
+    /// What was being done (`creating`, `writing`, `flushing`, `renaming into`).
+    pub step: &'static str,
+    /// The file or directory it was done to.
+    pub path: PathBuf,
+    /// The I/O error.
+    #[source]
+    pub cause: std::io::Error,
+}
+
+impl From<WriteError> for std::io::Error {
+    /// The same kind of I/O error, its message naming the step and the file.
+    fn from(e: WriteError) -> Self {
+        std::io::Error::new(e.cause.kind(), e.to_string())
+    }
+}
+
+fn failed<'a>(
+    step: &'static str,
+    path: &'a Path,
+) -> impl FnOnce(std::io::Error) -> WriteError + 'a {
+    move |cause| WriteError { step, path: path.to_path_buf(), cause }
+}
+
+/// Removes the staging files in `dir` of processes that have ended (Linux: no `/proc/PID`;
+/// elsewhere nothing is removed).
+fn sweep(dir: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(stem) = name.strip_suffix(STAGING_SUFFIX) else { continue };
+        let Some(pid) = stem.rsplit('.').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// A staged file: removed on drop unless renamed into place.
+struct Staged {
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+fn dir_of(path: &Path) -> &Path {
+    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+}
+
+/// `bytes` written and flushed to a staging file beside `path` (its directory created).
+fn stage(path: &Path, bytes: &[u8]) -> Result<Staged, WriteError> {
+    let dir = dir_of(path);
+    std::fs::create_dir_all(dir).map_err(failed("creating", dir))?;
+    sweep(dir);
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let staged = Staged {
+        tmp: dir.join(format!(".{name}.{}{STAGING_SUFFIX}", std::process::id())),
+        done: false,
+    };
+    let mut f = std::fs::File::create(&staged.tmp).map_err(failed("creating", &staged.tmp))?;
+    f.write_all(bytes).map_err(failed("writing", path))?;
+    f.sync_all().map_err(failed("flushing", path))?;
+    Ok(staged)
+}
+
+/// Renames a staged file over `path` and flushes the directory entry.
+fn commit(mut staged: Staged, path: &Path) -> Result<(), WriteError> {
+    std::fs::rename(&staged.tmp, path).map_err(failed("renaming into", path))?;
+    staged.done = true;
+    // The rename itself reaches the disk when the directory is flushed (POSIX; a directory
+    // cannot be opened for this on Windows, where the rename is already durable).
+    if cfg!(unix) {
+        if let Ok(d) = std::fs::File::open(dir_of(path)) {
+            d.sync_all().map_err(failed("flushing", dir_of(path)))?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` atomically (never a half-written file); the directory is created
+/// when missing.
+///
+/// # Errors
+/// The step that failed, with the file and the I/O error; the staging file is removed.
+pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), WriteError> {
+    let path = path.as_ref();
+    commit(stage(path, bytes)?, path)
+}
+
+/// Writes a set of files as one result: every file is written and flushed to a staging file
+/// beside its target first, and only when all are written are they renamed into place.
+///
+/// # Errors
+/// As [`write_atomic`]; a failure while staging leaves every target as it was.
+pub fn write_set<B: AsRef<[u8]>>(files: &[(PathBuf, B)]) -> Result<(), WriteError> {
+    let staged = files
+        .iter()
+        .map(|(path, bytes)| Ok((stage(path, bytes.as_ref())?, path)))
+        .collect::<Result<Vec<_>, WriteError>>()?;
+    for (s, path) in staged {
+        commit(s, path)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fresh_dir(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("neuromotor-files-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn writes_replaces_and_leaves_nothing_behind() {
+        let dir = fresh_dir("replace");
+        let p = dir.join("a.json");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        // A folder where the file should be: an error naming it, and no staging file left.
+        std::fs::create_dir(dir.join("sub")).unwrap();
+        let e = write_atomic(dir.join("sub"), b"x").unwrap_err();
+        assert!(e.to_string().contains("sub"), "{e}");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_set_that_fails_while_staging_changes_nothing() {
+        let dir = fresh_dir("set");
+        let (a, b) = (dir.join("a"), dir.join("b"));
+        write_set(&[(a.clone(), "old a"), (b.clone(), "old b")]).unwrap();
+        std::fs::create_dir(dir.join("c")).unwrap();
+        // The third target is a directory: staging succeeds for all, the rename fails on it;
+        // a staging failure (a file as a folder) must leave a and b untouched.
+        let blocked = dir.join("a").join("x");
+        assert!(write_set(&[(a.clone(), "new a"), (blocked, "x")]).is_err());
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old a");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "old b");
+        let staging = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().ends_with(STAGING_SUFFIX))
+            .count();
+        assert_eq!(staging, 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn staging_files_of_ended_processes_are_swept() {
+        let dir = fresh_dir("sweep");
+        // A PID above the kernel's maximum never runs.
+        let stale = dir.join(format!(".a.json.4194399{STAGING_SUFFIX}"));
+        std::fs::write(&stale, b"torn").unwrap();
+        write_atomic(dir.join("a.json"), b"whole").unwrap();
+        assert_eq!(stale.exists(), !Path::new("/proc/self").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,3 +1,0 @@
-#![no_main]
-//! cargo-fuzz target: `neuromotor_cli::inputs::model_file` (the CLI's own parser).
-libfuzzer_sys::fuzz_target!(|data: &[u8]| neuromotor_cli::inputs::model_file(data));
