@@ -49,7 +49,10 @@ ROWS=$gp_rows "$here/sklearn/gp.sh"
 step "reproduce, every experiment"
 cd "$root"
 cargo build --release -q -p neuromotor
-/usr/bin/time -f "%e %M" -o "$out/reproduce.time" ./target/release/neuromotor reproduce --out "$out/report-run" --quiet
+# The data sets the project does not ship (the iCub logs) from ../shared/data when it is there,
+# as the records before the default data folder became the project's own data/ alone.
+NEUROMOTOR_DATA="${NEUROMOTOR_DATA:-data:../shared/data}" \
+  /usr/bin/time -f "%e %M" -o "$out/reproduce.time" ./target/release/neuromotor reproduce --out "$out/report-run" --quiet
 read -r secs kib <"$out/reproduce.time"
 rm -rf "$out/report-run" "$out/reproduce.time"
 PYTHONPATH="$here" python3 -c "from record import record; record('reproduce, every experiment, $(nproc) cores', $secs, 'target 60 s', 60.0, $secs / 60.0, 'ours / target', '≤ 1', $secs <= 60, 'peak memory $((kib / 1024)) MiB')"

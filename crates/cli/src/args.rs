@@ -86,8 +86,8 @@ pub(crate) enum EmitArg {
 #[derive(Debug, Args)]
 pub(crate) struct ServeArgs {
     /// A built-in arm (`neuromotor models` lists them).
-    #[arg(long, default_value = "sm2", conflicts_with = "urdf")]
-    pub(crate) arm: String,
+    #[arg(long, value_enum, default_value = "sm2", conflicts_with = "urdf")]
+    pub(crate) arm: values::ArmArg,
     /// A URDF arm instead (moving gravity-compensated, as the SM² testbed did; gains from its
     /// inertia at home).
     #[arg(long)]
@@ -120,14 +120,14 @@ pub(crate) struct ServeArgs {
 #[derive(Debug, Args)]
 pub(crate) struct LearnArgs {
     /// A built-in arm (`neuromotor models` lists them), under its own gravity.
-    #[arg(long, default_value = "seven-dof", conflicts_with = "urdf")]
-    pub(crate) arm: String,
+    #[arg(long, value_enum, default_value = "seven-dof", conflicts_with = "urdf")]
+    pub(crate) arm: values::ArmArg,
     /// A URDF arm instead, under −9.81 m/s² along z.
     #[arg(long)]
     pub(crate) urdf: Option<PathBuf>,
     /// The simulator: ours, or MuJoCo (a build with `--features mujoco`).
-    #[arg(long, default_value = "ours")]
-    pub(crate) plant: neuromotor_experiments::learn::PlantKind,
+    #[arg(long, value_enum, default_value = "ours")]
+    pub(crate) plant: values::PlantArg,
     /// Simulated seconds of on-line training.
     #[arg(long, default_value_t = 300.0, value_parser = values::non_negative)]
     pub(crate) train: f64,
@@ -561,14 +561,15 @@ pub(crate) struct ReproduceArgs {
     /// shared with another experiment's; by default independent experiments run side by side.
     #[arg(long)]
     pub(crate) sequential: bool,
-    /// Folders where experiments look for the data sets they read but the project does not
-    /// ship (the iCub logs in `icub-arm-dynamics/`), searched after the project's `data/`;
+    /// Folders where experiments look for the data sets they read: the project's `data/` (the
+    /// DeLaN characters it ships) by default; add the folders of data sets it does not ship
+    /// (the iCub logs in `icub-arm-dynamics/`), e.g. `--data-dir data --data-dir ~/datasets`;
     /// repeatable, or ':'-separated in NEUROMOTOR_DATA.
     #[arg(
         long = "data-dir",
         env = "NEUROMOTOR_DATA",
         value_delimiter = ':',
-        default_value = "data:../shared/data"
+        default_value = "data"
     )]
     pub(crate) data_dirs: Vec<PathBuf>,
 }

@@ -428,6 +428,52 @@ pub(crate) enum FrictionArg {
     Coulomb,
 }
 
+/// A built-in arm (`neuromotor models` lists them with their joints).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum ArmArg {
+    /// Tsuji & Ito's 2-link direct-drive arm (horizontal plane).
+    TsujiIto,
+    /// An SM²-like flexible, high-friction 3-DOF arm (Newton & Xu).
+    Sm2,
+    /// Sayers' 2-link arm with unit links.
+    Sayers,
+    /// A 5-DOF reaching arm (Martinez & Schulten's set-up).
+    Reach5,
+    /// A 7-DOF arm.
+    SevenDof,
+}
+
+impl ArmArg {
+    /// The model's name in `neuromotor_robot::models`.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            ArmArg::TsujiIto => "tsuji-ito",
+            ArmArg::Sm2 => "sm2",
+            ArmArg::Sayers => "sayers",
+            ArmArg::Reach5 => "reach5",
+            ArmArg::SevenDof => "seven-dof",
+        }
+    }
+}
+
+/// A simulator of `learn`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum PlantArg {
+    /// Ours (RK4 of the rigid-body dynamics, friction, armature).
+    Ours,
+    /// MuJoCo (a build with `--features mujoco`).
+    Mujoco,
+}
+
+impl From<PlantArg> for neuromotor_experiments::learn::PlantKind {
+    fn from(p: PlantArg) -> Self {
+        match p {
+            PlantArg::Ours => Self::Ours,
+            PlantArg::Mujoco => Self::Mujoco,
+        }
+    }
+}
+
 /// A path search over the map's lattice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub(crate) enum SearchArg {
@@ -465,6 +511,15 @@ mod tests {
         ] {
             let e = obstacle(bad).unwrap_err().to_string();
             assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_arm_choices_are_the_built_in_models() {
+        let ours: Vec<&str> = ArmArg::value_variants().iter().map(|a| a.name()).collect();
+        assert_eq!(ours, neuromotor_robot::models::NAMES);
+        for a in ArmArg::value_variants() {
+            assert_eq!(a.to_possible_value().unwrap().get_name(), a.name());
         }
     }
 

@@ -47,17 +47,6 @@ impl PlantKind {
     }
 }
 
-impl std::str::FromStr for PlantKind {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "ours" => Ok(PlantKind::Ours),
-            "mujoco" => Ok(PlantKind::Mujoco),
-            other => Err(format!("'{other}' is not a plant: ours, mujoco")),
-        }
-    }
-}
-
 /// An arm to learn on: its model under gravity, from a built-in model or a URDF.
 #[derive(Debug, Clone)]
 pub struct LearnArm {

@@ -89,9 +89,84 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
     s / n.max(1) as f64
 }
 
-/// The report.
+/// A subject's mean task time under PID.
+fn pid(s: &SubjectResult) -> f64 {
+    s.mean_time(Mode::Pid)
+}
+
+/// A subject's mean task time under PID + NN.
+fn nn(s: &SubjectResult) -> f64 {
+    s.mean_time(Mode::PidNn)
+}
+
+/// A subject's improvement, %.
+fn imp(s: &SubjectResult) -> f64 {
+    improvement(s.mean_time(Mode::Pid), s.mean_time(Mode::PidNn))
+}
+
+/// A subject's mean settling pause under PID.
+fn pause_pid(s: &SubjectResult) -> f64 {
+    s.mean_pause(Mode::Pid)
+}
+
+/// A subject's mean settling pause under PID + NN.
+fn pause_nn(s: &SubjectResult) -> f64 {
+    s.mean_pause(Mode::PidNn)
+}
+
+/// The mean of `f` over subjects.
+fn m(f: &dyn Fn(&SubjectResult) -> f64, v: &[SubjectResult]) -> f64 {
+    mean(v.iter().map(f))
+}
+
+/// Subjects faster under PID + NN.
+fn faster(v: &[SubjectResult]) -> usize {
+    v.iter().filter(|s| imp(s) > 0.0).count()
+}
+
+/// The paper's subjects' improvements, %.
+fn paper_improvements() -> Vec<f64> {
+    PAPER_TABLE3.iter().map(|(p, n)| improvement(*p, *n)).collect()
+}
+
+/// The paper's mean PID and PID + NN times, s.
+fn paper_means() -> (f64, f64) {
+    (mean(PAPER_TABLE3.iter().map(|p| p.0)), mean(PAPER_TABLE3.iter().map(|p| p.1)))
+}
+
+/// The report: Table 3 and what it says, then how the subjects are simulated.
 pub fn report(r: &TeleopResults) -> Report {
-    let paper_imp: Vec<f64> = PAPER_TABLE3.iter().map(|(p, n)| improvement(*p, *n)).collect();
+    let text = verdict_text(r);
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: text.clone(),
+        sections: vec![
+            Section {
+                heading: "Table 3: task completion times".into(),
+                blocks: vec![
+                    Block::Text(text),
+                    Block::Table(table3(r)),
+                    Block::Table(summary_table(r)),
+                    Block::Figure(runs_figure(r)),
+                ],
+            },
+            Section {
+                heading: "How the subjects are simulated".into(),
+                blocks: vec![
+                    Block::Text(how_text(r)),
+                    Block::Table(subjects_table(r)),
+                    Block::Table(training_table(r)),
+                    Block::Table(hands_table(r)),
+                ],
+            },
+        ],
+    }
+}
+
+/// Table 3: the paper's subjects beside ours, and the means.
+fn table3(r: &TeleopResults) -> Table {
+    let paper_imp = paper_improvements();
     let mut rows = Vec::new();
     for (k, s) in r.subjects.iter().enumerate() {
         let (pp, pn) =
@@ -111,14 +186,7 @@ pub fn report(r: &TeleopResults) -> Report {
             Cell::Int(s.abandoned as i64),
         ]);
     }
-    let m = |f: &dyn Fn(&SubjectResult) -> f64, v: &[SubjectResult]| mean(v.iter().map(f));
-    let pid = |s: &SubjectResult| s.mean_time(Mode::Pid);
-    let nn = |s: &SubjectResult| s.mean_time(Mode::PidNn);
-    let imp = |s: &SubjectResult| improvement(s.mean_time(Mode::Pid), s.mean_time(Mode::PidNn));
-    let pause_pid = |s: &SubjectResult| s.mean_pause(Mode::Pid);
-    let pause_nn = |s: &SubjectResult| s.mean_pause(Mode::PidNn);
-    let paper_pid = mean(PAPER_TABLE3.iter().map(|p| p.0));
-    let paper_nn = mean(PAPER_TABLE3.iter().map(|p| p.1));
+    let (paper_pid, paper_nn) = paper_means();
     rows.push(vec![
         Cell::text("mean"),
         Cell::Num(paper_pid, 3),
@@ -131,7 +199,7 @@ pub fn report(r: &TeleopResults) -> Report {
         Cell::Num(m(&pause_nn, &r.subjects), 3),
         Cell::Int(r.subjects.iter().map(|s| s.abandoned as i64).sum()),
     ]);
-    let table3 = Table {
+    Table {
         name: "table3".into(),
         caption: format!(
             "Average task completion times (s) under PID and PID + NN: the paper's five subjects beside five simulated ones ({} runs per block, blocks PID, PID + NN, PID + NN, PID; {:.0} s of teleoperated training, pressing, before each PID + NN block); ours also give each move's mean settling pause",
@@ -152,8 +220,11 @@ pub fn report(r: &TeleopResults) -> Report {
         .map(String::from)
         .to_vec(),
         rows,
-    };
-    let faster = |v: &[SubjectResult]| v.iter().filter(|s| imp(s) > 0.0).count();
+    }
+}
+
+/// The training period's length: the short period beside the protocol's.
+fn training_table(r: &TeleopResults) -> Table {
     let training_row = |label: f64, v: &[SubjectResult]| {
         let share = mean(v.iter().filter_map(|s| s.network_share.last().copied()));
         let err0 = mean(v.iter().filter_map(|s| s.training_error.first().copied()));
@@ -172,7 +243,7 @@ pub fn report(r: &TeleopResults) -> Report {
             Cell::Int(v.iter().filter(|s| s.diverged).count() as i64),
         ]
     };
-    let training = Table {
+    Table {
         name: "training".into(),
         caption: "The length of the teleoperated training period: the same subjects and protocol with the shorter period (learning rate 0.01 at full pressure, the rate of the Newton–Xu runs)".into(),
         columns: [
@@ -191,7 +262,13 @@ pub fn report(r: &TeleopResults) -> Report {
         .map(String::from)
         .to_vec(),
         rows: vec![training_row(r.short_training, &r.short), training_row(r.protocol.training, &r.subjects)],
-    };
+    }
+}
+
+/// The operators' hand speed: ours, ours with slower hands, beside the paper's means.
+fn hands_table(r: &TeleopResults) -> Table {
+    let paper_imp = paper_improvements();
+    let (paper_pid, paper_nn) = paper_means();
     let hands_row = |label: &str, v: &[SubjectResult]| {
         vec![
             Cell::text(label),
@@ -203,7 +280,7 @@ pub fn report(r: &TeleopResults) -> Report {
             Cell::Num(m(&pause_nn, v), 3),
         ]
     };
-    let hands = Table {
+    Table {
         name: "hands".into(),
         caption: format!(
             "How fast the operators' hands move: the same subjects and protocol, every hand movement {SLOWER_HANDS} s longer — PID times near Table 3's PID row — beside the paper's means"
@@ -232,7 +309,12 @@ pub fn report(r: &TeleopResults) -> Report {
             hands_row("ours", &r.subjects),
             hands_row(&format!("ours, hands {SLOWER_HANDS} s slower"), &r.slow),
         ],
-    };
+    }
+}
+
+/// What Table 3 and Section 5.2 say, and whether our subjects show it.
+fn summary_table(r: &TeleopResults) -> Table {
+    let paper_imp = paper_improvements();
     let all_pauses: Vec<f64> = r.subjects.iter().map(pause_pid).collect();
     let (pmin, pmax) = all_pauses
         .iter()
@@ -244,7 +326,7 @@ pub fn report(r: &TeleopResults) -> Report {
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let yes = |b: bool| Cell::text(if b { "yes" } else { "no" });
-    let summary = Table {
+    Table {
         name: "summary".into(),
         caption: "What Table 3 and Section 5.2 say, and whether our simulated subjects show it"
             .into(),
@@ -278,8 +360,12 @@ pub fn report(r: &TeleopResults) -> Report {
                 yes(shrinks == n),
             ],
         ],
-    };
-    let people = Table {
+    }
+}
+
+/// The simulated subjects' parameters.
+fn subjects_table(r: &TeleopResults) -> Table {
+    Table {
         name: "subjects".into(),
         caption: "The simulated subjects (drawn from the run's seed)".into(),
         columns: [
@@ -308,8 +394,12 @@ pub fn report(r: &TeleopResults) -> Report {
                 ]
             })
             .collect(),
-    };
-    let runs = Figure {
+    }
+}
+
+/// Every run's task time.
+fn runs_figure(r: &TeleopResults) -> Figure {
+    Figure {
         name: "runs".into(),
         caption:
             "Task time of every run, in the order done (blocks of PID, PID + NN, PID + NN, PID)"
@@ -327,7 +417,16 @@ pub fn report(r: &TeleopResults) -> Report {
             })
             .collect(),
         ..Figure::default()
-    };
+    }
+}
+
+/// Whether our subjects show the paper's speed-up, with the numbers behind it.
+fn verdict_text(r: &TeleopResults) -> String {
+    let paper_imp = paper_improvements();
+    let (paper_pid, paper_nn) = paper_means();
+    let n = r.subjects.len();
+    let ours_imp = m(&imp, &r.subjects);
+    let shrinks = r.subjects.iter().filter(|s| pause_nn(s) < pause_pid(s)).count();
     let verdict = if faster(&r.subjects) == n && shrinks == n {
         "As in Table 3, every simulated subject finishes faster under PID + NN, and the settling pause after each move shrinks"
     } else if faster(&r.subjects) > n / 2 {
@@ -335,7 +434,7 @@ pub fn report(r: &TeleopResults) -> Report {
     } else {
         "Our simulated subjects do not show the paper's speed-up"
     };
-    let text = format!(
+    format!(
         "{verdict}: mean task time {:.1} s under PID and {:.1} s under PID + NN, {:.1} % faster (the paper's subjects: {:.1} and {:.1} s, {:.1} %); the mean settling pause falls from {:.2} s to {:.2} s (the paper saw 0.25–1 s under PID). With {:.0} s of training instead of {:.0}, the improvement is {:.1} % ({} of {n} subjects faster). With hands {SLOWER_HANDS} s slower on every move, PID times come to {:.1} s and the improvement to {:.1} % ({} of {n} faster){}.",
         m(&pid, &r.subjects),
         m(&nn, &r.subjects),
@@ -357,36 +456,15 @@ pub fn report(r: &TeleopResults) -> Report {
         } else {
             ""
         },
-    );
-    let how = format!(
+    )
+}
+
+/// How the subjects are simulated.
+fn how_text(r: &TeleopResults) -> String {
+    format!(
         "Each simulated subject drives the SM²-like arm (25 Hz PID + per-joint networks, the Newton–Xu set-up) through a Cartesian target and inverse kinematics, as the paper's operators did with the Bird: it reacts after its reaction time, moves its hand to the next mark in a minimum-jerk movement whose duration follows Fitts' law (with aiming noise), then waits until it sees the arm on the mark (move-and-wait), correcting by the offset it sees when the arm stops short. A touch is the tool within the 5 × 5 cm mark (±2.5 cm in height) for 0.12 s; the settling pause of a move is the time from the hand's target coming onto the mark to the touch. The order of the marks (1→2→3→4→1→3→2→4→1) is ours: Fig. 12 is not in the text. Learning happens only in the training periods (pressure 1, learning rate {} at full pressure); the timed runs press nothing. The subjects' hands are slower than free pointing (table `subjects`), as people pace a lagging arm; the same subjects with slower hands are run too (table `hands`). The training period is 'brief' in the paper; {:.0} s here (with {:.0} s the improvement is {:.1} %, table `training`).",
         r.session.max_learning_rate, r.protocol.training, r.short_training, m(&imp, &r.short)
-    );
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: text.clone(),
-        sections: vec![
-            Section {
-                heading: "Table 3: task completion times".into(),
-                blocks: vec![
-                    Block::Text(text),
-                    Block::Table(table3),
-                    Block::Table(summary),
-                    Block::Figure(runs),
-                ],
-            },
-            Section {
-                heading: "How the subjects are simulated".into(),
-                blocks: vec![
-                    Block::Text(how),
-                    Block::Table(people),
-                    Block::Table(training),
-                    Block::Table(hands),
-                ],
-            },
-        ],
-    }
+    )
 }
 
 /// Runs the experiment and builds its outcome.

@@ -304,214 +304,267 @@ pub fn run(ctx: &Context<'_>) -> Result<VisuomotorResults> {
     run_all(ctx).map(|r| r.0)
 }
 
-fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
-    let smoke = ctx.scale.pick(false, true);
-    let trials = ctx.scale.pick(5_000, 150);
-    let tests = ctx.scale.pick(200, 20);
-    let seed = ctx.seed;
-    let config =
-        ReacherConfig { views: ctx.scale.pick(20_000, 2_000), seed, ..ReacherConfig::default() };
-    let opts = ReachOptions::default();
-    let ideal = Scene::standard(Sensor::IDEAL);
-    ctx.progress.stage("visuomotor: learning to reach", trials as u64);
+/// What every run of the experiment shares: the scale's sizes, the seed, the reacher's
+/// configuration and reach options, the ideal scene.
+struct Plan<'a, 'c> {
+    ctx: &'a Context<'c>,
+    trials: usize,
+    tests: usize,
+    seed: u64,
+    config: ReacherConfig,
+    opts: ReachOptions,
+    ideal: Scene,
+    /// Two trials per outer neuron.
+    budget: usize,
+}
+
+impl Plan<'_, '_> {
+    /// A reacher's summary over the fixed test targets.
+    fn ev(&self, r: &Reacher, scene: &Scene, o: &ReachOptions) -> Summary {
+        evaluate(r, scene, o, self.tests, self.seed + 200)
+    }
+}
+
+fn scenario(group: &str, setting: String, summary: Summary) -> Scenario {
+    Scenario { group: group.into(), setting, summary }
+}
+
+/// The main run: its learning curve, the summary at the budget, and the settings compared on
+/// it (reported before and after the other runs' rows).
+struct MainRun {
+    reacher: Reacher,
+    curve: Vec<CurvePoint>,
+    at_budget: Summary,
+    before: Vec<Scenario>,
+    after: Vec<Scenario>,
+}
+
+/// Trains the main reacher, evaluating it at the curve's checkpoints and at the budget.
+fn main_run(p: &Plan<'_, '_>) -> Result<MainRun> {
+    let (ideal, opts, trials, tests, seed) = (&p.ideal, p.opts, p.trials, p.tests, p.seed);
     let checkpoints: Vec<usize> = [0usize, 50, 100, 144, 288, 500, 1000, 2000, 5000]
         .into_iter()
         .filter(|&c| c <= trials)
         .chain([trials])
         .collect();
-    let budget = 2 * config.outer.iter().product::<usize>();
-    let ev =
-        |r: &Reacher, scene: &Scene, o: &ReachOptions| evaluate(r, scene, o, tests, seed + 200);
-    let scenario = |group: &str, setting: String, summary: Summary| Scenario {
-        group: group.into(),
-        setting,
-        summary,
-    };
-    // The learning curve and the settings compared on the main run.
-    let main = || -> Result<_> {
-        let mut reacher = Reacher::new(&ideal, config.clone())?;
-        let mut curve = vec![CurvePoint {
-            trials: 0,
-            movements: 0,
-            summary: evaluate(&reacher, &ideal, &opts, tests, seed + 100),
-        }];
-        let mut at_budget = Summary::default();
-        reacher.train(&ideal, trials, seed + 1, |t, r| {
-            ctx.progress.advance(1);
-            if t == budget.min(trials) {
-                at_budget =
-                    evaluate(r, &ideal, &ReachOptions { moves: 12, ..opts }, tests, seed + 100);
-            }
-            if checkpoints.contains(&t) && curve.last().is_none_or(|c| c.trials != t) {
-                curve.push(CurvePoint {
-                    trials: t,
-                    movements: r.movements(),
-                    summary: evaluate(r, &ideal, &opts, tests, seed + 100),
-                });
-            }
-        });
-        let imagine = |imagine: usize| {
-            let o =
-                ReachOptions { moves: 16, tolerance_px: 0.5, tolerance_deg: 0.2, imagine, ..opts };
-            let label = if imagine == 0 {
-                "no imagined corrections".to_string()
-            } else {
-                format!("{imagine} imagined corrections before each move")
-            };
-            ("imagine (stop within 0.5 px and 0.2°)", label, o)
+    let mut reacher = Reacher::new(ideal, p.config.clone())?;
+    let mut curve = vec![CurvePoint {
+        trials: 0,
+        movements: 0,
+        summary: evaluate(&reacher, ideal, &opts, tests, seed + 100),
+    }];
+    let mut at_budget = Summary::default();
+    reacher.train(ideal, trials, seed + 1, |t, r| {
+        p.ctx.progress.advance(1);
+        if t == p.budget.min(trials) {
+            at_budget = evaluate(r, ideal, &ReachOptions { moves: 12, ..opts }, tests, seed + 100);
+        }
+        if checkpoints.contains(&t) && curve.last().is_none_or(|c| c.trials != t) {
+            curve.push(CurvePoint {
+                trials: t,
+                movements: r.movements(),
+                summary: evaluate(r, ideal, &opts, tests, seed + 100),
+            });
+        }
+    });
+    let (settings, split) = main_settings(opts);
+    let mut before: Vec<Scenario> = settings
+        .into_par_iter()
+        .map(|(group, setting, o)| scenario(group, setting, p.ev(&reacher, ideal, &o)))
+        .collect();
+    let after = before.split_off(split);
+    Ok(MainRun { reacher, curve, at_budget, before, after })
+}
+
+/// The settings compared on the main run, and how many of them the report gives before the
+/// other runs' rows.
+fn main_settings(opts: ReachOptions) -> (Vec<(&'static str, String, ReachOptions)>, usize) {
+    let imagine = |imagine: usize| {
+        let o = ReachOptions { moves: 16, tolerance_px: 0.5, tolerance_deg: 0.2, imagine, ..opts };
+        let label = if imagine == 0 {
+            "no imagined corrections".to_string()
+        } else {
+            format!("{imagine} imagined corrections before each move")
         };
-        // The settings reported before the other runs' rows, then those after them.
-        let before = [
-            ("output", "the winner's expansion θ_s + A_s(u − w_s) and A_s".into(), opts),
-            (
-                "output",
-                "the neighbours' expansions and matrices blended, σ = 1".into(),
-                ReachOptions { blend: Blend::Neighbours { sigma: 1.0 }, ..opts },
-            ),
-            ("corrective moves", "positioning and wrist together".into(), opts),
-            (
-                "corrective moves",
-                "positioning and wrist alternating, as in training".into(),
-                ReachOptions { together: false, ..opts },
-            ),
-        ];
-        let after = [
-            // The path through the cylinder.
-            ("approach", "through the tucked posture".into(), opts),
-            ("approach", "straight from home".into(), ReachOptions { tuck: 0.0, ..opts }),
-            // Imagine: movements to reach 0.5 px and 0.2° with and without imagined
-            // corrections.
-            imagine(0),
-            imagine(3),
-        ];
-        let split = before.len();
-        let mut rows: Vec<Scenario> = before
-            .into_iter()
-            .chain(after)
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|(group, setting, o)| scenario(group, setting, ev(&reacher, &ideal, &o)))
-            .collect();
-        let after = rows.split_off(split);
-        Ok((reacher, curve, at_budget, rows, after))
+        ("imagine (stop within 0.5 px and 0.2°)", label, o)
     };
-    // The budget of the goal: a run of exactly two trials per outer neuron (its schedules
-    // annealed over those trials), reaching with 6 and with 12 corrective moves.
-    let two_per_neuron = || -> Result<Vec<Scenario>> {
-        let mut rb = Reacher::new(&ideal, config.clone())?;
-        rb.train(&ideal, ctx.scale.pick(budget, budget.min(trials)), seed + 1, |_, _| {});
-        let settings: Vec<(usize, &str, Blend)> = [6usize, 12]
-            .into_iter()
-            .flat_map(|moves| {
-                [("winner", Blend::Winner), ("blended, σ = 1", Blend::Neighbours { sigma: 1.0 })]
-                    .map(|(bl, blend)| (moves, bl, blend))
-            })
-            .collect();
-        Ok(settings
-            .into_par_iter()
-            .map(|(moves, bl, blend)| {
-                let summary = ev(&rb, &ideal, &ReachOptions { moves, blend, ..opts });
-                scenario(BUDGET, format!("{moves} corrective moves, {bl}"), summary)
-            })
-            .collect())
-    };
-    // The cameras: each trained and reaching under its own sensor.
-    let sensors = [
+    let before = [
+        ("output", "the winner's expansion θ_s + A_s(u − w_s) and A_s".into(), opts),
+        (
+            "output",
+            "the neighbours' expansions and matrices blended, σ = 1".into(),
+            ReachOptions { blend: Blend::Neighbours { sigma: 1.0 }, ..opts },
+        ),
+        ("corrective moves", "positioning and wrist together".into(), opts),
+        (
+            "corrective moves",
+            "positioning and wrist alternating, as in training".into(),
+            ReachOptions { together: false, ..opts },
+        ),
+    ];
+    let after = [
+        // The path through the cylinder.
+        ("approach", "through the tucked posture".into(), opts),
+        ("approach", "straight from home".into(), ReachOptions { tuck: 0.0, ..opts }),
+        // Imagine: movements to reach 0.5 px and 0.2° with and without imagined corrections.
+        imagine(0),
+        imagine(3),
+    ];
+    let split = before.len();
+    (before.into_iter().chain(after).collect(), split)
+}
+
+/// The budget of the goal: a run of exactly two trials per outer neuron (its schedules
+/// annealed over those trials), reaching with 6 and with 12 corrective moves.
+fn two_per_neuron(p: &Plan<'_, '_>) -> Result<Vec<Scenario>> {
+    let mut rb = Reacher::new(&p.ideal, p.config.clone())?;
+    let n = p.ctx.scale.pick(p.budget, p.budget.min(p.trials));
+    rb.train(&p.ideal, n, p.seed + 1, |_, _| {});
+    let settings: Vec<(usize, &str, Blend)> = [6usize, 12]
+        .into_iter()
+        .flat_map(|moves| {
+            [("winner", Blend::Winner), ("blended, σ = 1", Blend::Neighbours { sigma: 1.0 })]
+                .map(|(bl, blend)| (moves, bl, blend))
+        })
+        .collect();
+    Ok(settings
+        .into_par_iter()
+        .map(|(moves, bl, blend)| {
+            let summary = p.ev(&rb, &p.ideal, &ReachOptions { moves, blend, ..p.opts });
+            scenario(BUDGET, format!("{moves} corrective moves, {bl}"), summary)
+        })
+        .collect())
+}
+
+/// The cameras compared: a label, the sensor, and σ per image coordinate (px; a uniform
+/// rounding error of 1 px has σ = 1/√12).
+fn sensors() -> [(&'static str, Sensor, f64); 3] {
+    [
         ("ideal", Sensor::IDEAL, 0.0),
         ("σ = 0.1 px", Sensor { noise_px: 0.1, quantize: false }, 0.1),
         ("quantized to 1 px", Sensor { noise_px: 0.0, quantize: true }, 1.0 / 12f64.sqrt()),
-    ];
-    let floors: Vec<(String, f64, f64)> = sensors
+    ]
+}
+
+/// The error floor each camera sets at the workspace centre, mm.
+fn floors() -> Vec<(String, f64, f64)> {
+    sensors()
         .iter()
         .map(|&(label, sensor, sigma)| {
             let scene = Scene::standard(sensor);
             (label.to_string(), sigma, 1e3 * scene.floor(&workspace_centre(&scene), sigma))
         })
-        .collect();
-    let cameras = || -> Result<Vec<Scenario>> {
-        sensors
-            .into_par_iter()
-            .filter(|&(_, _, sigma)| sigma != 0.0)
-            .map(|(label, sensor, _)| {
-                let scene = Scene::standard(sensor);
-                let mut r = Reacher::new(&scene, config.clone())?;
-                r.train(&scene, trials, seed + 1, |_, _| {});
-                Ok(scenario("cameras", label.to_string(), ev(&r, &scene, &opts)))
-            })
-            .collect()
-    };
-    // Occlusion: short fingers whose markers the target often hides.
-    let occlusion = || -> Result<Vec<Scenario>> {
-        let mut short = Scene::standard(Sensor::IDEAL);
-        short.marker_reach = 0.02;
-        let mut rs = Reacher::new(&short, config.clone())?;
-        rs.train(&short, trials, seed + 1, |_, _| {});
-        let group = "occlusion (markers 20 mm beyond the ends)";
-        let (filled, stopped) = rayon::join(
-            || ev(&rs, &short, &opts),
-            || ev(&rs, &short, &ReachOptions { recover: false, ..opts }),
-        );
-        Ok(vec![
-            scenario(group, "lost view filled by the forward map".into(), filled),
-            scenario(group, "reach stops at a lost view".into(), stopped),
-        ])
-    };
-    // Every run is seeded on its own: side by side, the scenarios in the report's order.
-    let views = ctx.scale.pick(10_000, 1_000);
-    let ((main, budget_rows), ((camera_rows, occlusion_rows), (coarse_fine, redundant))) =
-        rayon::join(
-            || rayon::join(main, two_per_neuron),
-            || {
-                rayon::join(
-                    || rayon::join(cameras, occlusion),
-                    || {
-                        rayon::join(
-                            || coarse_fine(seed + 300, smoke),
-                            || redundant_rows(seed + 400, trials, tests, views),
-                        )
-                    },
-                )
-            },
-        );
-    let (reacher, curve, at_budget, main_rows, later) = main?;
-    let scenarios: Vec<Scenario> = main_rows
-        .into_iter()
-        .chain(budget_rows?)
-        .chain(camera_rows?)
-        .chain(occlusion_rows?)
-        .chain(later)
-        .collect();
-    let (coarse_fine, (redundant, redundant_slot_distance)) = (coarse_fine?, redundant?);
-    // Pictures: the outer lattice's postures in the workspace, and one inner map.
+        .collect()
+}
+
+/// The cameras: each trained and reaching under its own sensor.
+fn cameras(p: &Plan<'_, '_>) -> Result<Vec<Scenario>> {
+    sensors()
+        .into_par_iter()
+        .filter(|&(_, _, sigma)| sigma != 0.0)
+        .map(|(label, sensor, _)| {
+            let scene = Scene::standard(sensor);
+            let mut r = Reacher::new(&scene, p.config.clone())?;
+            r.train(&scene, p.trials, p.seed + 1, |_, _| {});
+            Ok(scenario("cameras", label.to_string(), p.ev(&r, &scene, &p.opts)))
+        })
+        .collect()
+}
+
+/// Occlusion: short fingers whose markers the target often hides.
+fn occlusion(p: &Plan<'_, '_>) -> Result<Vec<Scenario>> {
+    let mut short = Scene::standard(Sensor::IDEAL);
+    short.marker_reach = 0.02;
+    let mut rs = Reacher::new(&short, p.config.clone())?;
+    rs.train(&short, p.trials, p.seed + 1, |_, _| {});
+    let group = "occlusion (markers 20 mm beyond the ends)";
+    let (filled, stopped) = rayon::join(
+        || p.ev(&rs, &short, &p.opts),
+        || p.ev(&rs, &short, &ReachOptions { recover: false, ..p.opts }),
+    );
+    Ok(vec![
+        scenario(group, "lost view filled by the forward map".into(), filled),
+        scenario(group, "reach stops at a lost view".into(), stopped),
+    ])
+}
+
+/// Where each outer neuron's positioning posture puts the jaws (the wrist at home).
+fn lattice_points(reacher: &Reacher, ideal: &Scene) -> Result<Vec<[f64; 3]>> {
     let mut ws = Workspace::new(&ideal.arm.chain);
     let h = reacher.hierarchy();
-    let lattice_points = (0..h.outer().len())
+    (0..h.outer().len())
         .map(|r| {
             let t = h.outer().theta(r);
             let q = [t[0], t[1], t[2], ideal.home[3], ideal.home[4]];
             let p = tool_position(&ideal.arm.chain, &mut ws, &q)?;
             Ok([p.x, p.y, p.z])
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect()
+}
+
+/// Every run, side by side (each seeded on its own), gathered in the report's order.
+fn run_all(ctx: &Context<'_>) -> Result<(VisuomotorResults, Reacher)> {
+    let smoke = ctx.scale.pick(false, true);
+    let seed = ctx.seed;
+    let config =
+        ReacherConfig { views: ctx.scale.pick(20_000, 2_000), seed, ..ReacherConfig::default() };
+    let p = Plan {
+        ctx,
+        trials: ctx.scale.pick(5_000, 150),
+        tests: ctx.scale.pick(200, 20),
+        seed,
+        budget: 2 * config.outer.iter().product::<usize>(),
+        config,
+        opts: ReachOptions::default(),
+        ideal: Scene::standard(Sensor::IDEAL),
+    };
+    ctx.progress.stage("visuomotor: learning to reach", p.trials as u64);
+    let views = ctx.scale.pick(10_000, 1_000);
+    let ((main, budget_rows), ((camera_rows, occlusion_rows), (coarse_fine, redundant))) =
+        rayon::join(
+            || rayon::join(|| main_run(&p), || two_per_neuron(&p)),
+            || {
+                rayon::join(
+                    || rayon::join(|| cameras(&p), || occlusion(&p)),
+                    || {
+                        rayon::join(
+                            || coarse_fine(seed + 300, smoke),
+                            || redundant_rows(seed + 400, p.trials, p.tests, views),
+                        )
+                    },
+                )
+            },
+        );
+    let main = main?;
+    let scenarios: Vec<Scenario> = main
+        .before
+        .into_iter()
+        .chain(budget_rows?)
+        .chain(camera_rows?)
+        .chain(occlusion_rows?)
+        .chain(main.after)
+        .collect();
+    let (coarse_fine, (redundant, redundant_slot_distance)) = (coarse_fine?, redundant?);
+    let h = main.reacher.hierarchy();
     let inner_weights = h.inner(h.outer().len() / 2).map().weights().to_vec();
     Ok((
         VisuomotorResults {
-            outer: config.outer,
-            inner: config.inner,
-            trials,
-            corrections: config.corrections,
-            workspace_m: ideal.workspace_size(),
-            curve,
-            at_budget,
+            outer: p.config.outer,
+            inner: p.config.inner,
+            trials: p.trials,
+            corrections: p.config.corrections,
+            workspace_m: p.ideal.workspace_size(),
+            curve: main.curve,
+            at_budget: main.at_budget,
             scenarios,
-            floors,
+            floors: floors(),
             coarse_fine,
-            lattice_points,
+            lattice_points: lattice_points(&main.reacher, &p.ideal)?,
             inner_weights,
             redundant,
             redundant_slot_distance,
         },
-        reacher,
+        main.reacher,
     ))
 }
 
@@ -581,24 +634,167 @@ fn pct(mm: f64, ws_m: f64) -> f64 {
 }
 
 /// The report.
-pub fn report(r: &VisuomotorResults) -> Report {
-    let outer_n: usize = r.outer.iter().product();
-    let inner_n: usize = r.inner.iter().product();
-    let ws = r.workspace_m;
-    let per_neuron = |t: usize| t as f64 / outer_n as f64;
-    let at_two = r.curve.iter().rfind(|c| per_neuron(c.trials) <= 2.0);
-    let last = r.curve.last();
-    let meets =
-        |c: &CurvePoint| pct(c.summary.final_mm, ws) <= GOAL.0 && c.summary.final_deg <= GOAL.1;
-    let first_meeting = r.curve.iter().find(|c| c.trials > 0 && meets(c));
-    // The run of only two trials per outer neuron, reached with the default (winner) at the
-    // stated move counts: a fixed setting, not the best of several on the test targets.
-    let two_trial = |moves: &str| {
-        r.scenarios.iter().find(|s| {
+/// The quantities the report's parts share: the workspace, the lattice sizes, the curve's
+/// points at two trials per neuron and at the end.
+struct View<'a> {
+    r: &'a VisuomotorResults,
+    ws: f64,
+    outer_n: usize,
+    inner_n: usize,
+}
+
+impl<'a> View<'a> {
+    fn new(r: &'a VisuomotorResults) -> Self {
+        View {
+            r,
+            ws: r.workspace_m,
+            outer_n: r.outer.iter().product(),
+            inner_n: r.inner.iter().product(),
+        }
+    }
+
+    fn per_neuron(&self, t: usize) -> f64 {
+        t as f64 / self.outer_n as f64
+    }
+
+    /// The last point of the curve within two trials per outer neuron.
+    fn at_two(&self) -> Option<&'a CurvePoint> {
+        self.r.curve.iter().rfind(|c| self.per_neuron(c.trials) <= 2.0)
+    }
+
+    fn meets(&self, c: &CurvePoint) -> bool {
+        pct(c.summary.final_mm, self.ws) <= GOAL.0 && c.summary.final_deg <= GOAL.1
+    }
+
+    /// The run of only two trials per outer neuron, reached with the default (winner) at the
+    /// stated move counts: a fixed setting, not the best of several on the test targets.
+    fn two_trial(&self, moves: &str) -> Option<&'a Scenario> {
+        self.r.scenarios.iter().find(|s| {
             s.group == BUDGET && s.setting.starts_with(moves) && s.setting.ends_with("winner")
         })
+    }
+
+    /// A scenario's summary by its group and setting (empty when it was not run).
+    fn scenario(&self, group: &str, setting_prefix: &str) -> Summary {
+        self.r
+            .scenarios
+            .iter()
+            .find(|s| s.group.starts_with(group) && s.setting.starts_with(setting_prefix))
+            .map(|s| s.summary.clone())
+            .unwrap_or_default()
+    }
+}
+
+/// The report: the learning run, the settings and Sayers' objections, the maps, and the
+/// coarse-to-fine lookup — each part a function below.
+pub fn report(r: &VisuomotorResults) -> Report {
+    let v = View::new(r);
+    let mut learning = vec![
+        Block::Text(setup_text(&v)),
+        Block::Table(curve_table(&v)),
+        Block::Text(goal_text(&v)),
+        Block::Table(per_move_table(&v)),
+        Block::Figure(curve_figure(r)),
+    ];
+    if let Some(f) = per_move_figure(r) {
+        learning.push(Block::Figure(f));
+    }
+    learning.push(Block::Table(anchors_table(&v)));
+    learning.push(Block::Table(floor_table(&v)));
+    let settings = vec![
+        Block::Table(scenarios_table(r)),
+        Block::Text(objections_text(&v)),
+        Block::Table(redundant_table(r)),
+        Block::Text(redundant_text(r)),
+    ];
+    let maps = vec![
+        Block::Text("Where each outer neuron's positioning posture θ_r puts the jaws (through the true kinematics, the wrist at its home posture): the layer in the middle of the lattice axis that runs along the line of sight, its lattice neighbours joined. Then one inner map's neurons in the space of the two image angles.".into()),
+        Block::Figure(lattice_figure(r, "lattice", "seen from above", 2, (0, 1), ("x (m)", "y (m)"))),
+        Block::Figure(lattice_figure(r, "lattice_side", "seen from the side", 1, (0, 2), ("x (m)", "z (m)"))),
+        Block::Figure(inner_figure(r)),
+    ];
+    let (c2f_table, c2f_timing) = coarse_fine_tables(&r.coarse_fine);
+    let c2f = vec![
+        Block::Table(c2f_table),
+        Block::Text(coarse_fine_text(&r.coarse_fine)),
+        Block::Table(c2f_timing),
+    ];
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: "A hierarchy of local linear maps learns to reach and orient a gripper from two cameras' views alone: the coarse move from the maps, corrective moves from the image errors, every movement refining the Jacobians.".into(),
+        sections: vec![
+            Section { heading: "Learning to reach".into(), blocks: learning },
+            Section { heading: "Settings and Sayers' objections".into(), blocks: settings },
+            Section { heading: "The maps".into(), blocks: maps },
+            Section { heading: "Coarse-to-fine lookup".into(), blocks: c2f },
+        ],
+    }
+}
+
+/// The arm, the cameras, the lattices and the training, in a paragraph.
+fn setup_text(v: &View<'_>) -> String {
+    let (r, ws, outer_n, inner_n) = (v.r, v.ws, v.outer_n, v.inner_n);
+    format!(
+        "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, one in front). The learner sees the target's two end images and the gripper's three fingertip markers in each camera — image positions and axis angles — and its own joint commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered from views of targets alone before the first movement. {} trials with {} corrective moves each (alternating positioning and wrist, so each movement teaches one Jacobian); test reaches make 6 corrective moves, positioning and wrist together.",
+        ws, r.outer[0], r.outer[1], r.outer[2], outer_n, r.inner[0], r.inner[1], outer_n * inner_n, r.trials, r.corrections
+    )
+}
+
+/// Whether the goal is met within two trials per neuron, then what more corrective moves and
+/// a run of only those trials give.
+fn goal_text(v: &View<'_>) -> String {
+    let (r, ws) = (v.r, v.ws);
+    let per_neuron = |t: usize| v.per_neuron(t);
+    let meets = |c: &CurvePoint| v.meets(c);
+    let at_two = v.at_two();
+    let first_meeting = r.curve.iter().find(|c| c.trials > 0 && meets(c));
+    let goal: String = match (at_two, first_meeting) {
+        (Some(c), _) if meets(c) => format!(
+            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}°.",
+            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg
+        ),
+        (Some(c), Some(m)) => format!(
+            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %); the mean first meets it after {} trials ({:.1} per neuron).{}",
+            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws), m.trials, per_neuron(m.trials), tail_text(&c.summary)
+        ),
+        (Some(c), None) => format!(
+            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %), and no point of the curve meets it.",
+            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws)
+        ),
+        _ => "No point of the learning curve is within two trials per neuron.".into(),
     };
-    let budget_text = match (two_trial("6 "), two_trial("12 ")) {
+    goal + &more_moves_text(v) + &budget_text(v)
+}
+
+/// What more corrective moves give at two trials per neuron.
+fn more_moves_text(v: &View<'_>) -> String {
+    let ws = v.ws;
+    let ab = &v.r.at_budget;
+    let first_move = ab
+        .per_move_mm
+        .iter()
+        .zip(&ab.per_move_deg)
+        .position(|(mm, deg)| pct(*mm, ws) <= GOAL.0 && *deg <= GOAL.1);
+    match first_move {
+        Some(k) => format!(
+            " With more corrective moves it is: at two trials per neuron the mean errors fall within both bounds after {k} corrective moves ({:.3} %, {:.2}°; table below).",
+            pct(ab.per_move_mm[k], ws),
+            ab.per_move_deg[k]
+        ),
+        None => format!(
+            " Nor with more corrective moves: at two trials per neuron, after {} corrective moves the mean errors are {:.3} % and {:.2}° (table below).",
+            ab.per_move_mm.len().saturating_sub(1),
+            pct(ab.per_move_mm.last().copied().unwrap_or(f64::NAN), ws),
+            ab.per_move_deg.last().copied().unwrap_or(f64::NAN)
+        ),
+    }
+}
+
+/// What a run of only two trials per neuron reaches after 6 and 12 corrective moves.
+fn budget_text(v: &View<'_>) -> String {
+    let ws = v.ws;
+    match (v.two_trial("6 "), v.two_trial("12 ")) {
         (Some(six), Some(twelve)) => {
             let ok = |m: &Summary| pct(m.final_mm, ws) <= GOAL.0 && m.final_deg <= GOAL.1;
             format!(
@@ -612,31 +808,17 @@ pub fn report(r: &VisuomotorResults) -> Report {
             )
         }
         _ => String::new(),
-    };
-    let ab = &r.at_budget;
-    let first_move = ab
-        .per_move_mm
-        .iter()
-        .zip(&ab.per_move_deg)
-        .position(|(mm, deg)| pct(*mm, ws) <= GOAL.0 && *deg <= GOAL.1);
-    let move_text = match first_move {
-        Some(k) => format!(
-            " With more corrective moves it is: at two trials per neuron the mean errors fall within both bounds after {k} corrective moves ({:.3} %, {:.2}°; table below).",
-            pct(ab.per_move_mm[k], ws),
-            ab.per_move_deg[k]
-        ),
-        None => format!(
-            " Nor with more corrective moves: at two trials per neuron, after {} corrective moves the mean errors are {:.3} % and {:.2}° (table below).",
-            ab.per_move_mm.len().saturating_sub(1),
-            pct(ab.per_move_mm.last().copied().unwrap_or(f64::NAN), ws),
-            ab.per_move_deg.last().copied().unwrap_or(f64::NAN)
-        ),
-    };
+    }
+}
+
+/// Two trials per outer neuron: the mean errors after each corrective move.
+fn per_move_table(v: &View<'_>) -> Table {
+    let (r, ws, ab) = (v.r, v.ws, &v.r.at_budget);
     let budget_run = r
         .scenarios
         .iter()
         .find(|s| s.group == BUDGET && s.setting.starts_with("12 corrective moves, winner"));
-    let per_move_table = Table {
+    Table {
         name: "per_move_at_budget".into(),
         caption: "Two trials per outer neuron: mean errors after each corrective move (0 = the coarse move), at that point of the learning run and for a run of only those trials".into(),
         columns: ["move", "learning run (mm)", "(% of workspace)", "(°)", "two-trial run (mm)", "(% of workspace)", "(°)"].map(String::from).to_vec(),
@@ -655,24 +837,14 @@ pub fn report(r: &VisuomotorResults) -> Report {
                 ]
             })
             .collect(),
-    };
-    let goal_text = match (at_two, first_meeting) {
-        (Some(c), _) if meets(c) => format!(
-            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}°.",
-            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg
-        ),
-        (Some(c), Some(m)) => format!(
-            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %); the mean first meets it after {} trials ({:.1} per neuron).{}",
-            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws), m.trials, per_neuron(m.trials), tail_text(&c.summary)
-        ),
-        (Some(c), None) => format!(
-            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %), and no point of the curve meets it.",
-            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws)
-        ),
-        _ => "No point of the learning curve is within two trials per neuron.".into(),
-    } + &move_text
-        + &budget_text;
-    let curve_table = Table {
+    }
+}
+
+/// The learning curve's points.
+fn curve_table(v: &View<'_>) -> Table {
+    let (r, ws) = (v.r, v.ws);
+    let per_neuron = |t: usize| v.per_neuron(t);
+    Table {
         name: "learning_curve".into(),
         caption: format!("Learning curve, ideal cameras: mean errors over {} fixed test targets after the coarse move and after {} corrective moves", r.curve.first().map_or(0, |c| c.summary.reaches), ReachOptions::default().moves),
         columns: ["trials", "trials per outer neuron", "movements per outer neuron", "coarse (mm)", "final (mm)", "final (% of workspace)", "median final (mm)", "90th percentile (mm)", "coarse (°)", "final (°)", "lost a view", "path touched cylinder"].map(String::from).to_vec(),
@@ -697,8 +869,15 @@ pub fn report(r: &VisuomotorResults) -> Report {
                 ]
             })
             .collect(),
-    };
-    let anchors = Table {
+    }
+}
+
+/// Ours beside the published numbers.
+fn anchors_table(v: &View<'_>) -> Table {
+    let ws = v.ws;
+    let per_neuron = |t: usize| v.per_neuron(t);
+    let (at_two, last) = (v.at_two(), v.r.curve.last());
+    Table {
         name: "anchors".into(),
         caption: "Ours beside the published numbers".into(),
         columns: ["system", "position", "orientation", "trials"].map(String::from).to_vec(),
@@ -738,8 +917,12 @@ pub fn report(r: &VisuomotorResults) -> Report {
             }
             rows
         },
-    };
-    let scen = Table {
+    }
+}
+
+/// The settings compared on the same test targets.
+fn scenarios_table(r: &VisuomotorResults) -> Table {
+    Table {
         name: "scenarios".into(),
         caption: format!("After {} trials: settings compared on the same test targets", r.trials),
         columns: [
@@ -771,24 +954,27 @@ pub fn report(r: &VisuomotorResults) -> Report {
                 ]
             })
             .collect(),
-    };
-    let floor_table = Table {
+    }
+}
+
+/// The error floor the cameras set.
+fn floor_table(v: &View<'_>) -> Table {
+    let (r, ws) = (v.r, v.ws);
+    Table {
         name: "floor".into(),
         caption: "The error floor the cameras set at the workspace centre: σ · sqrt(trace((JᵀJ)⁻¹)), J the two cameras' 4 × 3 projection Jacobian".into(),
         columns: ["cameras", "σ per image coordinate (px)", "floor (mm)", "floor (% of workspace)"].map(String::from).to_vec(),
         rows: r.floors.iter().map(|(l, s, f)| vec![Cell::text(l), Cell::Num(*s, 3), Cell::Num(*f, 3), Cell::Num(pct(*f, ws), 3)]).collect(),
-    };
-    let find = |group: &str, setting_prefix: &str| {
-        r.scenarios
-            .iter()
-            .find(|s| s.group.starts_with(group) && s.setting.starts_with(setting_prefix))
-            .map(|s| s.summary.clone())
-            .unwrap_or_default()
-    };
+    }
+}
+
+/// Sayers' objections (occlusion, the path, imagined corrections), measured.
+fn objections_text(v: &View<'_>) -> String {
+    let find = |group: &str, setting_prefix: &str| v.scenario(group, setting_prefix);
     let (tuck, direct) = (find("approach", "through"), find("approach", "straight"));
     let (rec, stop) = (find("occlusion", "lost view filled"), find("occlusion", "reach stops"));
     let (no_im, im) = (find("imagine", "no"), find("imagine", "3"));
-    let objections = format!(
+    format!(
         "Sayers' objections, measured. Occlusion: with markers 20 mm beyond the target's ends, {:.0} % of reaches lose a camera's view of the gripper behind the target (detected: the camera reports the marker missing); filling the lost view from the forward map ends at {:.2} mm mean against {:.2} mm when the reach stops at the lost view. The path: {} ({:.1} % of paths touch the cylinder through the tucked posture against {:.1} % straight from home). Imagine: stopping within 0.5 px and 0.2°, reaches take {:.2} movements with imagined corrections against {:.2} without ({}).",
         100.0 * rec.hidden_share,
         rec.final_mm,
@@ -799,34 +985,43 @@ pub fn report(r: &VisuomotorResults) -> Report {
         im.movements,
         no_im.movements,
         if im.movements < no_im.movements { "imagining saves movements" } else { "imagining saves no movements" },
-    );
-    let red_table = Table {
+    )
+}
+
+/// The redundant arm's two postures per neuron.
+fn redundant_table(r: &VisuomotorResults) -> Table {
+    Table {
         name: "redundant".into(),
         caption: format!("Redundant postures: the 7-DOF arm positioning its flange, a 5×5×4 map keeping two postures per neuron, learned from trials anchored to two home postures (upper-arm roll ±0.5 rad; anchor {ANCHOR}); a neuron's two postures end {:.2} rad apart on average. Each test reach starts in one of the two home postures, drawn at random", r.redundant_slot_distance),
         columns: ["choice of posture", "coarse (mm)", "final (mm)", "joint travel (rad)", "second posture used"].map(String::from).to_vec(),
         rows: r.redundant.iter().map(|x| vec![Cell::text(&x.choice), Cell::Num(x.coarse_mm, 3), Cell::Num(x.final_mm, 3), Cell::Num(x.travel, 3), Cell::Num(x.second_share, 2)]).collect(),
-    };
-    let red_text = {
-        let fixed = r
-            .redundant
-            .iter()
-            .filter(|x| x.choice.starts_with("always"))
-            .map(|x| x.travel)
-            .fold(f64::INFINITY, f64::min);
-        let least = r
-            .redundant
-            .iter()
-            .find(|x| x.choice.starts_with("the least"))
-            .map_or(f64::NAN, |x| x.travel);
-        format!(
+    }
+}
+
+/// Whether choosing the nearer posture saves joint travel.
+fn redundant_text(r: &VisuomotorResults) -> String {
+    let fixed = r
+        .redundant
+        .iter()
+        .filter(|x| x.choice.starts_with("always"))
+        .map(|x| x.travel)
+        .fold(f64::INFINITY, f64::min);
+    let least = r
+        .redundant
+        .iter()
+        .find(|x| x.choice.starts_with("the least"))
+        .map_or(f64::NAN, |x| x.travel);
+    format!(
             "Choosing, per reach, the posture nearest the arm's current one {} joint travel: {:.3} rad against {:.3} rad for the better fixed posture ({:+.1} %).",
             if least < fixed { "saves" } else { "does not save" },
             least,
             fixed,
             100.0 * (least / fixed - 1.0)
         )
-    };
-    let cf = &r.coarse_fine;
+}
+
+/// The coarse-to-fine lookup against the full search, and its timing.
+fn coarse_fine_tables(cf: &CoarseFine) -> (Table, Table) {
     let c2f_table = Table {
         name: "coarse_to_fine".into(),
         caption: format!("Coarse-to-fine lookup (§4.2.3): a {0} × {0} map selects a subsection of a {1} × {1} map (2-D uniform data)", cf.coarse_side, cf.fine_side),
@@ -851,7 +1046,12 @@ pub fn report(r: &VisuomotorResults) -> Report {
             vec![Cell::text("coarse-to-fine"), Cell::Num(cf.wall_c2f_ns, 3)],
         ],
     };
-    let c2f_text = format!(
+    (c2f_table, c2f_timing)
+}
+
+/// What the coarse-to-fine lookup saves and costs.
+fn coarse_fine_text(cf: &CoarseFine) -> String {
+    format!(
         "The coarse-to-fine search evaluates {:.0} neurons instead of {} ({:.1} % of the cost) and finds the full search's winner on {:.1} % of queries, adding {:.2} % to the quantization error. Trained piecewise through overlapping subsections from the coarse map's interpolation, the large map {} (topographic error {:.3}, against {:.3} trained whole; ordered here means at most {ORDERED}).",
         cf.c2f_evaluated,
         cf.full_evaluated,
@@ -861,8 +1061,12 @@ pub fn report(r: &VisuomotorResults) -> Report {
         if cf.te_piecewise <= ORDERED { "stays ordered" } else { "does not stay ordered" },
         cf.te_piecewise,
         cf.te_whole
-    );
-    let curve_fig = Figure {
+    )
+}
+
+/// Mean position error over trials.
+fn curve_figure(r: &VisuomotorResults) -> Figure {
+    Figure {
         name: "learning_curve".into(),
         caption:
             "Mean position error over trials: after the coarse move and after the corrective moves"
@@ -886,8 +1090,12 @@ pub fn report(r: &VisuomotorResults) -> Report {
             },
         ],
         ..Figure::default()
-    };
-    let moves_fig = last.map(|c| Figure {
+    }
+}
+
+/// After the last trials: the error after each move.
+fn per_move_figure(r: &VisuomotorResults) -> Option<Figure> {
+    r.curve.last().map(|c| Figure {
         name: "per_move".into(),
         caption: format!(
             "After {} trials: mean position error after each move (0 = coarse)",
@@ -901,24 +1109,35 @@ pub fn report(r: &VisuomotorResults) -> Report {
             c.summary.per_move_mm.iter().enumerate().map(|(k, v)| (k as f64, *v)).collect(),
         )],
         ..Figure::default()
-    });
-    let lattice_fig =
-        |name: &str, view: &str, along: usize, plot: (usize, usize), labels: (&str, &str)| Figure {
-            name: name.into(),
-            caption: format!(
+    })
+}
+
+/// One layer of the outer lattice seen along a world axis.
+fn lattice_figure(
+    r: &VisuomotorResults,
+    name: &str,
+    view: &str,
+    along: usize,
+    plot: (usize, usize),
+    labels: (&str, &str),
+) -> Figure {
+    Figure {
+        name: name.into(),
+        caption: format!(
             "The {}×{}×{} outer lattice {view} (middle layer): the jaws at each neuron's posture",
             r.outer[0], r.outer[1], r.outer[2]
         ),
-            x_label: labels.0.into(),
-            y_label: labels.1.into(),
-            equal_axes: true,
-            series: lattice_lines(&r.lattice_points, r.outer, along, plot),
-            ..Figure::default()
-        };
-    let lattice_top = lattice_fig("lattice", "seen from above", 2, (0, 1), ("x (m)", "y (m)"));
-    let lattice_side =
-        lattice_fig("lattice_side", "seen from the side", 1, (0, 2), ("x (m)", "z (m)"));
-    let inner_fig = Figure {
+        x_label: labels.0.into(),
+        y_label: labels.1.into(),
+        equal_axes: true,
+        series: lattice_lines(&r.lattice_points, r.outer, along, plot),
+        ..Figure::default()
+    }
+}
+
+/// One inner map's neurons in the space of the two image angles.
+fn inner_figure(r: &VisuomotorResults) -> Figure {
+    Figure {
         name: "inner_map".into(),
         caption: format!(
             "One {}×{} inner map: its neurons' image angles (camera 1 against camera 2)",
@@ -928,32 +1147,6 @@ pub fn report(r: &VisuomotorResults) -> Report {
         y_label: "camera 2 angle (rad)".into(),
         series: inner_lines(&r.inner_weights, r.inner),
         ..Figure::default()
-    };
-    let mut learning = vec![
-        Block::Text(format!(
-            "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, one in front). The learner sees the target's two end images and the gripper's three fingertip markers in each camera — image positions and axis angles — and its own joint commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered from views of targets alone before the first movement. {} trials with {} corrective moves each (alternating positioning and wrist, so each movement teaches one Jacobian); test reaches make 6 corrective moves, positioning and wrist together.",
-            ws, r.outer[0], r.outer[1], r.outer[2], outer_n, r.inner[0], r.inner[1], outer_n * inner_n, r.trials, r.corrections
-        )),
-        Block::Table(curve_table),
-        Block::Text(goal_text),
-        Block::Table(per_move_table),
-        Block::Figure(curve_fig),
-    ];
-    if let Some(f) = moves_fig {
-        learning.push(Block::Figure(f));
-    }
-    learning.push(Block::Table(anchors));
-    learning.push(Block::Table(floor_table));
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: "A hierarchy of local linear maps learns to reach and orient a gripper from two cameras' views alone: the coarse move from the maps, corrective moves from the image errors, every movement refining the Jacobians.".into(),
-        sections: vec![
-            Section { heading: "Learning to reach".into(), blocks: learning },
-            Section { heading: "Settings and Sayers' objections".into(), blocks: vec![Block::Table(scen), Block::Text(objections), Block::Table(red_table), Block::Text(red_text)] },
-            Section { heading: "The maps".into(), blocks: vec![Block::Text("Where each outer neuron's positioning posture θ_r puts the jaws (through the true kinematics, the wrist at its home posture): the layer in the middle of the lattice axis that runs along the line of sight, its lattice neighbours joined. Then one inner map's neurons in the space of the two image angles.".into()), Block::Figure(lattice_top), Block::Figure(lattice_side), Block::Figure(inner_fig)] },
-            Section { heading: "Coarse-to-fine lookup".into(), blocks: vec![Block::Table(c2f_table), Block::Text(c2f_text), Block::Table(c2f_timing)] },
-        ],
     }
 }
 

@@ -563,7 +563,6 @@ mod learn {
             let e = learn(&arm, &short(PlantKind::Mujoco)).unwrap_err().to_string();
             assert!(e.contains("no MuJoCo") && e.contains("--features mujoco"), "{e}");
         }
-        assert!("bullet".parse::<PlantKind>().unwrap_err().contains("ours, mujoco"));
         let e = LearnArm::from_urdf(std::path::Path::new("/nonexistent/arm.urdf")).unwrap_err();
         assert!(e.to_string().contains("/nonexistent/arm.urdf"), "{e}");
     }

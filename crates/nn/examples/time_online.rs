@@ -15,7 +15,11 @@ use std::time::Instant;
 use neuromotor_nn::*;
 
 #[path = "../../../bench/floor/plain_update.rs"]
-#[allow(missing_docs, unreachable_pub)]
+#[allow(
+    missing_docs,
+    unreachable_pub,
+    reason = "the plain loop of bench/floor, shared as its source file; which lints fire depends on what this example uses of it"
+)]
 mod plain;
 
 fn network() -> Network {

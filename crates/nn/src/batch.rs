@@ -36,7 +36,10 @@ impl BatchWorkspace {
 }
 
 /// `C ← α A B + β C` for strided `A` (m × k), `B` (k × n), `C` (m × n), bounds checked.
-#[allow(clippy::too_many_arguments)] // BLAS's dgemm signature: shape, α, A and its strides, B, β, C
+#[expect(
+    clippy::too_many_arguments,
+    reason = "BLAS's dgemm signature: shape, α, A and its strides, B, β, C"
+)]
 fn gemm(
     (m, k, n): (usize, usize, usize),
     a: &[f64],

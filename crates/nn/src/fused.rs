@@ -618,7 +618,10 @@ fn backward_kernel(
 /// the input gradient `g_in[i] = Σ_u W[i][u] δ[u]` with the weights before the step, then
 /// `W[i][u] −= r x[i] δ[u]`, `b[u] −= r δ[u]`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "a layer, its input and output slices, the step's rate and the gradient buffers, each borrowed differently"
+)]
 fn layer_backward<const C: usize>(
     l: &Layer,
     x: &[f64],
@@ -654,7 +657,7 @@ fn layer_backward<const C: usize>(
                     prod[c][k] = wc[k] * dc[c][k];
                     let v = fma::<false>(s, dc[c][k], wc[k]);
                     wc[k] = v;
-                    #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                    #[expect(clippy::eq_op, reason = "NaN for a non-finite v: the point")]
                     {
                         chk[c][k] |= (v - v).to_bits();
                     }
@@ -682,7 +685,7 @@ fn layer_backward<const C: usize>(
                 for k in 0..LANES {
                     let v = fma::<false>(-r, dc[c][k], bc[k]);
                     bc[k] = v;
-                    #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                    #[expect(clippy::eq_op, reason = "NaN for a non-finite v: the point")]
                     {
                         chk[c][k] |= (v - v).to_bits();
                     }
@@ -724,7 +727,10 @@ fn narrow_forward(l: Layer, x: &[f64], w: &[f64], b: &[f64], z: &mut [f64]) {
 /// four inputs at a time) with the weights before the step, then `W[u][i] −= (r δ[u]) x[i]`,
 /// `b[u] −= r δ[u]`. The padded inputs are zero, so their weights stay zero.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "a layer, its input and output slices, the step's rate and the gradient buffers, each borrowed differently"
+)]
 fn narrow_backward(
     l: &Layer,
     x: &[f64],
@@ -754,7 +760,7 @@ fn narrow_backward(
                         gc[k] = fma::<false>(wc[k], du, gc[k]);
                         let v = fma::<false>(s, xc[k], wc[k]);
                         wc[k] = v;
-                        #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                        #[expect(clippy::eq_op, reason = "NaN for a non-finite v: the point")]
                         {
                             chk[k] |= (v - v).to_bits();
                         }
@@ -766,7 +772,7 @@ fn narrow_backward(
                     for k in 0..LANES {
                         let v = fma::<false>(s, xc[k], wc[k]);
                         wc[k] = v;
-                        #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+                        #[expect(clippy::eq_op, reason = "NaN for a non-finite v: the point")]
                         {
                             chk[k] |= (v - v).to_bits();
                         }
@@ -777,7 +783,7 @@ fn narrow_backward(
         if l.bias {
             let v = fma::<false>(-r, du, b[u]);
             b[u] = v;
-            #[allow(clippy::eq_op)] // NaN for a non-finite v: the point
+            #[expect(clippy::eq_op, reason = "NaN for a non-finite v: the point")]
             {
                 chk[0] |= (v - v).to_bits();
             }

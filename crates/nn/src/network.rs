@@ -342,7 +342,10 @@ impl Compiler<'_> {
         Ok(())
     }
 
-    #[allow(clippy::too_many_arguments)] // one node spec's fields, unpacked by the caller's match
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "one node spec's fields, unpacked by the caller's match"
+    )]
     fn affine(
         &mut self,
         kind: Affine,

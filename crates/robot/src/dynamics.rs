@@ -341,7 +341,7 @@ pub fn aba(
 
 /// ABA with an optional per-joint armature (reflected rotor inertia) added to the joint's
 /// own inertia.
-#[allow(clippy::too_many_arguments)] // the public `aba`'s arguments plus the armature
+#[expect(clippy::too_many_arguments, reason = "the public `aba`'s arguments plus the armature")]
 pub(crate) fn aba_unchecked(
     chain: &Chain,
     ws: &mut Workspace,
@@ -362,7 +362,7 @@ pub(crate) fn aba_unchecked(
 }
 
 /// The general ABA (any tree, any joint type).
-#[allow(clippy::too_many_arguments)]
+#[expect(clippy::too_many_arguments, reason = "the public `aba`'s arguments plus the armature")]
 pub(crate) fn aba_general_unchecked(
     chain: &Chain,
     ws: &mut Workspace,

@@ -379,7 +379,10 @@ impl RneaPlan {
     /// [`RneaPlan::rnea_batch`] on generated code: four rows a call of its four-lane RNEA
     /// (the last group repeating its last row in the unused lanes), each lane the numbers of
     /// the single call.
-    #[allow(clippy::too_many_arguments)]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the batched call's arguments (states, gravity, outputs) plus the generated code and its scratch"
+    )]
     fn rnea_batch_generated(
         &self,
         gen: &Generated,
@@ -926,7 +929,10 @@ impl<L: Copy> AbaState<L> {
 impl RneaPlan {
     /// Articulated-body forward dynamics on the specialised chain: `q̈ = M⁻¹ (τ − C q̇ − g)`,
     /// `armature` added to each joint's own inertia. `st` has one entry per joint.
-    #[allow(clippy::too_many_arguments)]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the public `aba`'s arguments plus the specialised state and the armature"
+    )]
     pub(crate) fn aba(
         &self,
         st: &mut [AbaState],

@@ -24,7 +24,7 @@ pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
-#[allow(dead_code, reason = "used by some test modules only")]
+#[allow(dead_code, reason = "used by some test binaries only (an expect would fail in the others)")]
 pub(crate) fn mat(n: usize) -> DMatrix<f64> {
     DMatrix::zeros(n, n)
 }

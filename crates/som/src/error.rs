@@ -51,9 +51,34 @@ pub enum SomError {
     /// Planning failed; the variant says why (unreachable goal, start inside an obstacle…).
     #[error("planning: {0}")]
     Plan(#[from] PlanError),
+    /// A map whose parts disagree.
+    #[error("invalid map: {0}")]
+    InvalidMap(#[from] InvalidMap),
     /// From the arm model.
     #[error(transparent)]
     Robot(#[from] neuromotor_robot::RobotError),
+}
+
+/// A map whose parts disagree (read from a file, or assembled from parts): the field, as a
+/// path from the map (`map.weights[3]`, `inner[2]: theta`), and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct InvalidMap {
+    /// The field, a path from the outermost map.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl InvalidMap {
+    pub(crate) fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        InvalidMap { field: field.into(), message: message.into() }
+    }
+
+    /// The same error one level down: `part` prefixed to the field.
+    pub fn within(self, part: &str) -> Self {
+        InvalidMap { field: format!("{part}: {}", self.field), message: self.message }
+    }
 }
 
 /// Why a plan could not be made.

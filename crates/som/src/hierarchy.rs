@@ -11,6 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::InvalidMap;
 use crate::llm::{Blend, LocalLinearMap};
 use crate::schedule::Neighbourhood;
 
@@ -32,7 +33,10 @@ impl Hierarchy {
     ///
     /// # Errors
     /// The counts differ, or the inner maps differ in input or output size.
-    pub fn from_parts(outer: LocalLinearMap, inner: Vec<LocalLinearMap>) -> Result<Self, String> {
+    pub fn from_parts(
+        outer: LocalLinearMap,
+        inner: Vec<LocalLinearMap>,
+    ) -> Result<Self, InvalidMap> {
         let h = Hierarchy { outer, inner };
         h.validate()?;
         Ok(h)
@@ -102,20 +106,20 @@ impl Hierarchy {
     ///
     /// # Errors
     /// The message names the part.
-    pub fn validate(&self) -> Result<(), String> {
-        self.outer.validate().map_err(|e| format!("outer: {e}"))?;
+    pub fn validate(&self) -> Result<(), InvalidMap> {
+        self.outer.validate().map_err(|e| e.within("outer"))?;
         if self.inner.len() != self.outer.len() {
-            return Err(format!(
-                "inner: {} maps for {} outer neurons",
-                self.inner.len(),
-                self.outer.len()
+            return Err(InvalidMap::new(
+                "inner",
+                format!("{} maps for {} outer neurons", self.inner.len(), self.outer.len()),
             ));
         }
         let (d, m) = (self.inner[0].inputs(), self.inner[0].outputs());
         for (s, map) in self.inner.iter().enumerate() {
-            map.validate().map_err(|e| format!("inner[{s}]: {e}"))?;
+            let part = format!("inner[{s}]");
+            map.validate().map_err(|e| e.within(&part))?;
             if map.inputs() != d || map.outputs() != m {
-                return Err(format!("inner[{s}]: sizes differ from inner[0]"));
+                return Err(InvalidMap::new(part, "sizes differ from inner[0]"));
             }
         }
         Ok(())

@@ -35,7 +35,7 @@ pub mod plan;
 mod schedule;
 
 pub use coarse::CoarseToFine;
-pub use error::{PlanError, Result, SomError};
+pub use error::{InvalidMap, PlanError, Result, SomError};
 pub use hierarchy::Hierarchy;
 pub use lattice::{Connectivity, Lattice, LatticeKind};
 pub use llm::{widrow_hoff_step, Blend, LlmSchedule, LocalLinearMap};

@@ -19,7 +19,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{config, Result, SomError};
+use crate::error::{config, InvalidMap, Result, SomError};
 use crate::lattice::Lattice;
 use crate::map::Som;
 use crate::schedule::{Neighbourhood, Shape, TrainSchedule, WeightCache};
@@ -350,7 +350,10 @@ impl LocalLinearMap {
     /// `target(w_r, θ*_r)`, and, when `a_star` is given, `A_r += ε_A h_A (A* − A_r)`; then,
     /// when `u` is given, `w` by Kohonen's rule towards `u` ([`shift_centres`](Self::shift_centres)). `scale` multiplies every gain (a
     /// weight for updates spread over an outer lattice, say; 1 otherwise).
-    #[allow(clippy::too_many_arguments)]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the neuron, the target and Jacobian, both gains and neighbourhoods, and the input: the learning rule's terms"
+    )]
     pub fn adapt(
         &mut self,
         s: usize,
@@ -411,31 +414,29 @@ impl LocalLinearMap {
     ///
     /// # Errors
     /// The message names the field.
-    pub fn validate(&self) -> std::result::Result<(), String> {
+    pub fn validate(&self) -> std::result::Result<(), InvalidMap> {
         self.map.validate()?;
         let (n, d, m) = (self.len(), self.inputs(), self.outputs);
         if m == 0 {
-            return Err("outputs: must be at least 1".into());
+            return Err(InvalidMap::new("outputs", "must be at least 1"));
         }
         if self.theta.len() != n * m {
-            return Err(format!(
-                "theta has {} values; {n} neurons × {m} outputs need {}",
-                self.theta.len(),
-                n * m
+            return Err(InvalidMap::new(
+                "theta",
+                format!("{} values; {n} neurons × {m} outputs need {}", self.theta.len(), n * m),
             ));
         }
         if self.a.len() != n * m * d {
-            return Err(format!(
-                "a has {} values; {n} neurons × {m} × {d} need {}",
-                self.a.len(),
-                n * m * d
+            return Err(InvalidMap::new(
+                "a",
+                format!("{} values; {n} neurons × {m} × {d} need {}", self.a.len(), n * m * d),
             ));
         }
         if let Some(i) = self.theta.iter().position(|v| !v.is_finite()) {
-            return Err(format!("theta[{i}] is not finite"));
+            return Err(InvalidMap::new(format!("theta[{i}]"), "not finite"));
         }
         if let Some(i) = self.a.iter().position(|v| !v.is_finite()) {
-            return Err(format!("a[{i}] is not finite"));
+            return Err(InvalidMap::new(format!("a[{i}]"), "not finite"));
         }
         Ok(())
     }

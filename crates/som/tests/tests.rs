@@ -293,7 +293,7 @@ fn files_round_trip_and_bad_files_are_named() {
     assert!(e.starts_with("m.json:") && e.contains("line"), "{e}");
     let e =
         Som::from_json(&text.replace("\"dim\":2", "\"dim\":3"), "m.json").unwrap_err().to_string();
-    assert!(e.contains("map.weights has 24 values"), "{e}");
+    assert!(e.contains("map.weights: 24 values"), "{e}");
     let e =
         Som::from_json(&text.replace("\"kind\":\"square\"", "\"kind\":\"triangular\""), "m.json")
             .unwrap_err()

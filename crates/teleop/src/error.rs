@@ -20,6 +20,12 @@ pub enum TeleopError {
         /// What is wrong, naming the field.
         message: String,
     },
+    /// A client's message is not one the server takes (not JSON, an unknown type or field).
+    #[error("bad message: {message}")]
+    Message {
+        /// What is wrong.
+        message: String,
+    },
     /// A replay did not reproduce its recording.
     #[error("replay diverged from the recording at tick {tick}: {message}")]
     Replay {

@@ -38,6 +38,7 @@ mod record;
 pub mod server;
 mod session;
 mod task;
+mod weights;
 
 pub use arm::{Arm, ArmSource, Ik, MAX_JOINTS, SM2_HOME};
 pub use error::{Result, TeleopError};
@@ -46,3 +47,4 @@ pub use protocol::{run_subject, Protocol, SubjectResult};
 pub use record::{replay, Checkpoint, Event, Recorder, Recording, ReplayReport, FORMAT, VERSION};
 pub use session::{Input, Session, SessionConfig, Telemetry};
 pub use task::{Beam, Mode, MoveRecord, TaskResult, TaskRun, MOVES, SEQUENCE};
+pub use weights::{read_weights, WeightsName, WeightsStore, WEIGHTS_FORMAT};

@@ -385,7 +385,7 @@ fn bad_recording_files_are_refused_naming_the_file_and_field() {
 #[test]
 fn messages_are_parsed_and_checked() {
     let ok = parse_message(r#"{"type":"target","x":0.9,"y":0.1,"z":0.2}"#, 1.5).unwrap();
-    assert_eq!(ok, server::ClientMessage::Target { x: 0.9, y: 0.1, z: 0.2 });
+    assert_eq!(ok, server::ClientMessage::Input(Input::Target { x: 0.9, y: 0.1, z: 0.2 }));
     assert!(parse_message(r#"{"type":"pressure","value":0.3}"#, 1.5).is_ok());
     assert!(parse_message(r#"{"type":"start_task","mode":"pid_nn"}"#, 1.5).is_ok());
     for (text, want) in [
@@ -400,8 +400,10 @@ fn messages_are_parsed_and_checked() {
         (r#"{"type":"save","name":"../etc/passwd"}"#, "'name'"),
         (r#"{"type":"load","name":""}"#, "'name'"),
         (r#"{"type":"start_task","mode":"fast"}"#, "unknown variant"),
+        (r#"{"type":"weights","weights":[[0.0]]}"#, "loaded by name"),
+        (r#"{"type":"drive","x":1}"#, "unknown field `x`"),
     ] {
-        let e = parse_message(text, 1.5).unwrap_err();
+        let e = parse_message(text, 1.5).unwrap_err().to_string();
         assert!(e.contains(want), "{text}: {e}");
     }
 }

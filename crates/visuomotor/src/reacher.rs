@@ -326,7 +326,7 @@ impl Reacher {
             inners.push(llm);
         }
         let hierarchy = Hierarchy::from_parts(outer, inners)
-            .map_err(|m| crate::error::config("hierarchy", m))?;
+            .map_err(|m| crate::error::config("hierarchy", m.to_string()))?;
         // The forward map's centres spread over the joint limits (its inputs are postures).
         let flat = Lattice::new(&config.forward, LatticeKind::Square, false)?;
         let lims: Vec<(f64, f64)> = scene
@@ -696,8 +696,8 @@ impl Reacher {
     /// # Errors
     /// A value that is not finite.
     pub fn to_json(&self) -> Result<String> {
-        self.hierarchy.validate().map_err(|m| config("hierarchy", m))?;
-        self.forward.validate().map_err(|m| config("forward", m))?;
+        self.hierarchy.validate().map_err(|m| config("hierarchy", m.to_string()))?;
+        self.forward.validate().map_err(|m| config("forward", m.to_string()))?;
         let v = serde_json::json!({ "format": REACHER_FORMAT, "version": REACHER_VERSION, "reacher": self });
         serde_json::to_string(&v).map_err(|e| config("reacher", e.to_string()))
     }

@@ -9,10 +9,10 @@ use crate::output::write_atomic;
 pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
     let arm = match &a.urdf {
         Some(p) => LearnArm::from_urdf(p)?,
-        None => LearnArm::builtin(&a.arm)?,
+        None => LearnArm::builtin(a.arm.name())?,
     };
     let cfg = LearnConfig {
-        plant: a.plant,
+        plant: a.plant.into(),
         train_seconds: a.train,
         test_moves: a.test_moves as usize,
         rate_hz: a.rate,

@@ -9,7 +9,7 @@ use crate::args::{ReplayArgs, ServeArgs};
 pub(crate) fn serve(a: ServeArgs) -> anyhow::Result<()> {
     let arm = match &a.urdf {
         Some(path) => Arm::from_urdf(path)?,
-        None => Arm::builtin(&a.arm)?,
+        None => Arm::builtin(a.arm.name())?,
     };
     let cfg = SessionConfig {
         max_learning_rate: a.max_learning_rate,

@@ -98,7 +98,10 @@ impl Rigid {
     }
 
     /// The augmented regressor `[Y | armature | viscous | Coulomb]` at one state.
-    #[allow(clippy::too_many_arguments)] // the state (q, q̇, q̈), the terms and three outputs
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the state (q, q̇, q̈), the terms and three outputs"
+    )]
     pub(super) fn augmented(
         &self,
         ws: &mut Workspace,

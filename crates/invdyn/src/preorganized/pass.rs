@@ -94,7 +94,10 @@ impl Pass<'_> {
 impl Pass<'_> {
     /// The Jacobian of the normalised residuals `r = (τ̂ − t) / (σ √(N L))` with respect to
     /// the parameters listed in `cols` (known θ' first, then the network's), and `r`.
-    #[allow(clippy::too_many_arguments)] // the joint stage's state, each borrowed differently
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the joint stage's state, each borrowed differently"
+    )]
     pub(super) fn jacobian(
         &self,
         c: &Cached<'_>,

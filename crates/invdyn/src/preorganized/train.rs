@@ -522,7 +522,10 @@ impl<'a> Joint<'a> {
 
     /// One Levenberg–Marquardt step from `all` (λ ×10 on rejection, ÷10 on acceptance, give
     /// up past 1e10); whether a step was accepted. The network holds `all` afterwards.
-    #[allow(clippy::too_many_arguments)] // the step's state is the optimizer's, not Joint's
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the step's state is the optimizer's, not Joint's"
+    )]
     fn lm_step(
         &mut self,
         tc: &Cached<'_>,

@@ -510,7 +510,10 @@ unsafe fn flag(check: V, v: V) -> V {
 /// `g` (null for the first layer) receives `Σ_u W[i][u] δ[u]`, added to what it holds when
 /// the layer is wider than one call (`c0 > 0`).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "a layer's shape, its inputs, outputs and gradients as raw pointers: the hot loop's registers"
+)]
 unsafe fn wide_backward<const C: usize>(
     l: Layer,
     x: *const f64,
@@ -572,7 +575,10 @@ unsafe fn wide_backward<const C: usize>(
 
 /// A narrow layer's backward pass and step (see `narrow_backward`).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "a layer's shape, its inputs, outputs and gradients as raw pointers: the hot loop's registers"
+)]
 unsafe fn narrow_backward(
     l: Layer,
     x: *const f64,

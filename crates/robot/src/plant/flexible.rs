@@ -167,7 +167,10 @@ impl Plant for FlexibleArm {
 }
 
 /// One step of [`Integrator::ImexEuler`] (see there).
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the plant's model, configuration, state, input and step: the integrator is a free function so that both integrators share nothing mutable"
+)]
 fn imex_step(
     chain: &Chain,
     cfg: &PlantConfig,

@@ -160,7 +160,10 @@ pub(super) fn chain(
 
 /// Depth-first from `link`, which sits at `pose` in body `body`'s frame (`None`: the base);
 /// `sink` collects the inertia of what is rigidly attached to that body.
-#[allow(clippy::too_many_arguments)] // the traversal's position, its outputs, and the file
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the traversal's position, its outputs, and the file"
+)]
 fn visit(
     link: &str,
     body: Option<usize>,

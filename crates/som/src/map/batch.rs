@@ -166,7 +166,7 @@ impl Som {
 
 /// Separable neighbourhood smoothing on a 2-D square lattice: `out_i = Σ_c h(c, i) v_c` with
 /// `h = f(dr) f(dc)`, as two one-dimensional passes.
-#[allow(clippy::too_many_arguments)] // the lattice's shape, the kernel, and the buffers
+#[expect(clippy::too_many_arguments, reason = "the lattice's shape, the kernel, and the buffers")]
 pub(super) fn smooth_square(
     rows: usize,
     cols: usize,

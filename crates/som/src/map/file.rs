@@ -5,7 +5,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::Som;
-use crate::error::{config, Result, SomError};
+use crate::error::{config, InvalidMap, Result, SomError};
 use crate::lattice::Lattice;
 
 /// Version of the map file format.
@@ -70,30 +70,33 @@ impl Som {
             });
         }
         let m = f.map;
-        m.validate().map_err(|message| SomError::Parse { file: file.into(), message })?;
+        m.validate().map_err(|e| SomError::Parse { file: file.into(), message: e.to_string() })?;
         Ok(m)
     }
 
     /// Re-checks what deserialisation cannot (the lattice, the sizes, finite weights); the
     /// message names the field under `map.`. For maps read inside other files.
-    pub fn validate(&self) -> std::result::Result<(), String> {
+    pub fn validate(&self) -> std::result::Result<(), InvalidMap> {
         let n = self.lattice.len();
         Lattice::new(self.lattice.dims(), self.lattice.kind(), self.lattice.is_toroidal())
-            .map_err(|e| format!("map.lattice: {e}"))?;
+            .map_err(|e| InvalidMap::new("map.lattice", e.to_string()))?;
         if self.weights.len() != n * self.dim
             || self.matching.len() != self.dim
             || self.learning.len() != self.dim
         {
-            return Err(format!(
-                "map.weights has {} values; {} neurons × {} components need {}",
-                self.weights.len(),
-                n,
-                self.dim,
-                n * self.dim
+            return Err(InvalidMap::new(
+                "map.weights",
+                format!(
+                    "{} values; {} neurons × {} components need {}",
+                    self.weights.len(),
+                    n,
+                    self.dim,
+                    n * self.dim
+                ),
             ));
         }
         if let Some(i) = self.weights.iter().position(|w| !w.is_finite()) {
-            return Err(format!("map.weights[{i}] is not finite"));
+            return Err(InvalidMap::new(format!("map.weights[{i}]"), "not finite"));
         }
         Ok(())
     }
