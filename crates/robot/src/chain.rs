@@ -225,6 +225,21 @@ enum AxisKind {
     General,
 }
 
+impl AxisKind {
+    /// The kind of a joint axis (exactly a unit axis, or general).
+    fn of(axis: &Vector3<f64>) -> Self {
+        if *axis == Vector3::x() {
+            AxisKind::X
+        } else if *axis == Vector3::y() {
+            AxisKind::Y
+        } else if *axis == Vector3::z() {
+            AxisKind::Z
+        } else {
+            AxisKind::General
+        }
+    }
+}
+
 /// The serialised form of a [`Chain`].
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct ChainSpec {
@@ -295,6 +310,40 @@ pub(crate) fn check_inertia(i: &Matrix3<f64>) -> std::result::Result<(), Inertia
     }
     if e[0] + e[1] < e[2] * (1.0 - 1e-9) {
         return Err(InertiaError::Triangle(e));
+    }
+    Ok(())
+}
+
+/// The counts of a tree's parts and its parents' order.
+fn check_shape(
+    name: &str,
+    joints: &[Joint],
+    links: &[Link],
+    parents: &[Option<usize>],
+) -> Result<()> {
+    if parents.len() != joints.len() {
+        return Err(invalid(
+            "chain",
+            name,
+            format!("{} parents for {} joints", parents.len(), joints.len()),
+        ));
+    }
+    if let Some(i) = parents.iter().enumerate().position(|(i, p)| p.is_some_and(|p| p >= i)) {
+        return Err(invalid(
+            "joint",
+            &joints[i].name,
+            "its parent body must come before it (depth-first order)",
+        ));
+    }
+    if joints.is_empty() {
+        return Err(invalid("chain", name, "has no movable joint"));
+    }
+    if joints.len() != links.len() {
+        return Err(invalid(
+            "chain",
+            name,
+            format!("{} joints but {} links: joint i must move link i", joints.len(), links.len()),
+        ));
     }
     Ok(())
 }
@@ -416,34 +465,7 @@ impl Chain {
         links: Vec<Link>,
         parents: Vec<Option<usize>>,
     ) -> Result<Chain> {
-        if parents.len() != joints.len() {
-            return Err(invalid(
-                "chain",
-                name,
-                format!("{} parents for {} joints", parents.len(), joints.len()),
-            ));
-        }
-        if let Some(i) = parents.iter().enumerate().position(|(i, p)| p.is_some_and(|p| p >= i)) {
-            return Err(invalid(
-                "joint",
-                &joints[i].name,
-                "its parent body must come before it (depth-first order)",
-            ));
-        }
-        if joints.is_empty() {
-            return Err(invalid("chain", name, "has no movable joint"));
-        }
-        if joints.len() != links.len() {
-            return Err(invalid(
-                "chain",
-                name,
-                format!(
-                    "{} joints but {} links: joint i must move link i",
-                    joints.len(),
-                    links.len()
-                ),
-            ));
-        }
+        check_shape(name, &joints, &links, &parents)?;
         let mut names = std::collections::HashSet::new();
         for j in &mut joints {
             if !names.insert(("j", j.name.clone())) {
@@ -466,20 +488,7 @@ impl Chain {
             .collect();
         let inertias =
             links.iter().map(|l| RigidInertia::from_com(l.mass, &l.com, &l.inertia)).collect();
-        let axes = joints
-            .iter()
-            .map(|j| {
-                if j.axis == Vector3::x() {
-                    AxisKind::X
-                } else if j.axis == Vector3::y() {
-                    AxisKind::Y
-                } else if j.axis == Vector3::z() {
-                    AxisKind::Z
-                } else {
-                    AxisKind::General
-                }
-            })
-            .collect();
+        let axes = joints.iter().map(|j| AxisKind::of(&j.axis)).collect();
         let serial = parents == serial_parents(joints.len());
         let mut chain = Chain {
             name: name.to_string(),
@@ -496,11 +505,17 @@ impl Chain {
             axes,
             fast: None,
         };
-        let data: Vec<crate::fast::JointData<'_>> = chain
+        chain.fast = chain.compile_plan();
+        Ok(chain)
+    }
+
+    /// The specialised kernels' plan of this chain, if it has one.
+    fn compile_plan(&self) -> Option<crate::fast::RneaPlan> {
+        let data: Vec<crate::fast::JointData<'_>> = self
             .joints
             .iter()
-            .zip(&chain.origins)
-            .zip(&chain.inertias)
+            .zip(&self.origins)
+            .zip(&self.inertias)
             .map(|((j, origin), inertia)| crate::fast::JointData {
                 rotational: j.kind.is_rotational(),
                 axis: j.axis,
@@ -508,8 +523,7 @@ impl Chain {
                 inertia,
             })
             .collect();
-        chain.fast = crate::fast::RneaPlan::compile(chain.serial, &data);
-        Ok(chain)
+        crate::fast::RneaPlan::compile(self.serial, &data)
     }
 
     /// Sets the tool frame: a pose in body `link`'s frame.

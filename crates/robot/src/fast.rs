@@ -926,6 +926,19 @@ impl<L: Copy> AbaState<L> {
     }
 }
 
+impl<L: Field> AbaState<L> {
+    /// The joint's `U = I_A e_z` (the third column of `[[a, b], [bᵀ, c]]`), `D = U_z +
+    /// armature` and `u = τ − p_z`.
+    #[inline(always)]
+    fn joint_terms(&mut self, tau: L, armature: L) {
+        let ua = [self.art.a[0][2], self.art.a[1][2], self.art.a[2][2]];
+        let ul = [self.art.b[2][0], self.art.b[2][1], self.art.b[2][2]];
+        let d = ua[2] + armature;
+        let u = tau - self.pa[2];
+        (self.ua, self.ul, self.d, self.u) = (ua, ul, d, u);
+    }
+}
+
 impl RneaPlan {
     /// Articulated-body forward dynamics on the specialised chain: `q̈ = M⁻¹ (τ − C q̇ − g)`,
     /// `armature` added to each joint's own inertia. `st` has one entry per joint.
@@ -965,7 +978,9 @@ impl RneaPlan {
     }
 
     /// The passes of the ABA, each joint's sine and cosine already in `st`: generic so that
-    /// [`crate::codegen`] can trace it.
+    /// [`crate::codegen`] can trace it. Three passes — velocities and bias forces out from the
+    /// base, articulated inertias in from the tip, accelerations out again — each its own
+    /// function, inlined, in the same order of operations (so the traced code is the same).
     #[inline(always)]
     pub(crate) fn aba_kernel<L: Field>(
         &self,
@@ -976,7 +991,23 @@ impl RneaPlan {
         armature: Option<&[L]>,
         qdd: &mut [L],
     ) {
-        let n = self.bodies.len();
+        self.aba_velocities(st, qd);
+        for k in (0..self.bodies.len()).rev() {
+            let (head, tail) = st.split_at_mut(k);
+            let e = &mut tail[0];
+            let d = armature.map_or(L::splat(0.0), |a| a[k]);
+            e.joint_terms(tau[k], d);
+            if let Some(parent) = head.last_mut() {
+                self.aba_into_parent(&self.bodies[k], e, parent);
+            }
+        }
+        self.aba_accelerations(st, gravity, qdd);
+    }
+
+    /// The first pass: each body's velocity, its velocity-product accelerations, its
+    /// rigid-body inertia as the articulated one's start, and its bias force `v ×* (I v)`.
+    #[inline(always)]
+    fn aba_velocities<L: Field>(&self, st: &mut [AbaState<L>], qd: &[L]) {
         let z = L::splat(0.0);
         let (mut w, mut v) = ([z; 3], [z; 3]);
         for (k, b) in self.bodies.iter().enumerate() {
@@ -1003,74 +1034,74 @@ impl RneaPlan {
             e.pa = add(&cross(&w, &ga), &cross(&v, &gl));
             e.pl = cross(&w, &gl);
         }
-        for k in (0..n).rev() {
-            let b = &self.bodies[k];
-            let (head, tail) = st.split_at_mut(k);
-            let e = &mut tail[0];
-            // U = I_A e_z: the third column of [[a, b], [bᵀ, c]].
-            let ua = [e.art.a[0][2], e.art.a[1][2], e.art.a[2][2]];
-            let ul = [e.art.b[2][0], e.art.b[2][1], e.art.b[2][2]];
-            let d = ua[2] + armature.map_or(z, |a| a[k]);
-            let u = tau[k] - e.pa[2];
-            (e.ua, e.ul, e.d, e.u) = (ua, ul, d, u);
-            let Some(pe) = head.last_mut() else {
-                continue;
-            };
-            let inv = L::splat(1.0) / d;
-            let mut ia = e.art;
-            let (uai, uli) =
-                ([ua[0] * inv, ua[1] * inv, ua[2] * inv], [ul[0] * inv, ul[1] * inv, ul[2] * inv]);
-            for r in 0..3 {
-                for col in 0..3 {
-                    ia.b[r][col] -= uai[r] * ul[col];
-                }
-                for col in r..3 {
-                    ia.a[r][col] -= uai[r] * ua[col];
-                    ia.c[r][col] -= uli[r] * ul[col];
-                    ia.a[col][r] = ia.a[r][col];
-                    ia.c[col][r] = ia.c[r][col];
-                }
+    }
+
+    /// Body `b`'s articulated inertia with its joint projected out, and its bias force, added
+    /// into its parent's (in the parent's frame: `R = O Rz(q)`, then the shift by the origin).
+    #[inline(always)]
+    fn aba_into_parent<L: Field>(&self, b: &Body, e: &AbaState<L>, pe: &mut AbaState<L>) {
+        let (ua, ul, u) = (e.ua, e.ul, e.u);
+        let inv = L::splat(1.0) / e.d;
+        let mut ia = e.art;
+        let (uai, uli) =
+            ([ua[0] * inv, ua[1] * inv, ua[2] * inv], [ul[0] * inv, ul[1] * inv, ul[2] * inv]);
+        for r in 0..3 {
+            for col in 0..3 {
+                ia.b[r][col] -= uai[r] * ul[col];
             }
-            // pa = p + Ia c + U u / D.
-            let icw = add(&m3_vec(&ia.a, &e.cw), &m3_vec(&ia.b, &e.cv));
-            let icl = add(&m3_tr_vec(&ia.b, &e.cw), &m3_vec(&ia.c, &e.cv));
-            let kq = u * inv;
-            let fa = [
-                e.pa[0] + icw[0] + ua[0] * kq,
-                e.pa[1] + icw[1] + ua[1] * kq,
-                e.pa[2] + icw[2] + ua[2] * kq,
-            ];
-            let fl = [
-                e.pl[0] + icl[0] + ul[0] * kq,
-                e.pl[1] + icl[1] + ul[1] * kq,
-                e.pl[2] + icl[2] + ul[2] * kq,
-            ];
-            // Into the parent's frame: R = O Rz(q), then the shift by p.
-            let (s, c) = (e.s, e.co);
-            let pos = splat3(&b.pos);
-            let ra = b.origin.similar(&rz_similar_sym(&ia.a, s, c));
-            let rb = b.origin.similar(&rz_similar(&ia.b, s, c));
-            let rc = b.origin.similar(&rz_similar_sym(&ia.c, s, c));
-            let pc = skew_mul(&pos, &rc);
-            let bp = mul_skew(&rb, &pos);
-            let pcp = mul_skew(&pc, &pos);
-            let bpt = transpose(&bp);
-            let mut na = ra;
-            for r in 0..3 {
-                for col in 0..3 {
-                    na[r][col] -= bpt[r][col] + bp[r][col] + pcp[r][col];
-                }
+            for col in r..3 {
+                ia.a[r][col] -= uai[r] * ua[col];
+                ia.c[r][col] -= uli[r] * ul[col];
+                ia.a[col][r] = ia.a[r][col];
+                ia.c[col][r] = ia.c[r][col];
             }
-            let parent = &mut pe.art;
-            parent.a = m3_add(&parent.a, &na);
-            parent.b = m3_add(&parent.b, &m3_add(&rb, &pc));
-            parent.c = m3_add(&parent.c, &rc);
-            let rz = |x: [L; 3]| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
-            let pl = b.origin.mul(&rz(fl));
-            let pa = add(&b.origin.mul(&rz(fa)), &cross(&pos, &pl));
-            pe.pa = add(&pe.pa, &pa);
-            pe.pl = add(&pe.pl, &pl);
         }
+        // pa = p + Ia c + U u / D.
+        let icw = add(&m3_vec(&ia.a, &e.cw), &m3_vec(&ia.b, &e.cv));
+        let icl = add(&m3_tr_vec(&ia.b, &e.cw), &m3_vec(&ia.c, &e.cv));
+        let kq = u * inv;
+        let fa = [
+            e.pa[0] + icw[0] + ua[0] * kq,
+            e.pa[1] + icw[1] + ua[1] * kq,
+            e.pa[2] + icw[2] + ua[2] * kq,
+        ];
+        let fl = [
+            e.pl[0] + icl[0] + ul[0] * kq,
+            e.pl[1] + icl[1] + ul[1] * kq,
+            e.pl[2] + icl[2] + ul[2] * kq,
+        ];
+        // Into the parent's frame: R = O Rz(q), then the shift by p.
+        let (s, c) = (e.s, e.co);
+        let pos = splat3(&b.pos);
+        let ra = b.origin.similar(&rz_similar_sym(&ia.a, s, c));
+        let rb = b.origin.similar(&rz_similar(&ia.b, s, c));
+        let rc = b.origin.similar(&rz_similar_sym(&ia.c, s, c));
+        let pc = skew_mul(&pos, &rc);
+        let bp = mul_skew(&rb, &pos);
+        let pcp = mul_skew(&pc, &pos);
+        let bpt = transpose(&bp);
+        let mut na = ra;
+        for r in 0..3 {
+            for col in 0..3 {
+                na[r][col] -= bpt[r][col] + bp[r][col] + pcp[r][col];
+            }
+        }
+        let parent = &mut pe.art;
+        parent.a = m3_add(&parent.a, &na);
+        parent.b = m3_add(&parent.b, &m3_add(&rb, &pc));
+        parent.c = m3_add(&parent.c, &rc);
+        let rz = |x: [L; 3]| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
+        let pl = b.origin.mul(&rz(fl));
+        let pa = add(&b.origin.mul(&rz(fa)), &cross(&pos, &pl));
+        pe.pa = add(&pe.pa, &pa);
+        pe.pl = add(&pe.pl, &pl);
+    }
+
+    /// The last pass: each joint's acceleration from its parent's, out from the base (gravity
+    /// as the base's acceleration).
+    #[inline(always)]
+    fn aba_accelerations<L: Field>(&self, st: &[AbaState<L>], gravity: &[L; 3], qdd: &mut [L]) {
+        let z = L::splat(0.0);
         let (mut aw, mut av) = ([z; 3], [-gravity[0], -gravity[1], -gravity[2]]);
         for (k, b) in self.bodies.iter().enumerate() {
             let e = &st[k];

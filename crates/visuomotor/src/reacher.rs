@@ -262,6 +262,120 @@ fn coarse_posture(base: &[f64; POSITIONING], inner: &[f64; JOINTS]) -> [f64; JOI
     q
 }
 
+/// Whether the path from `from` to `to` touches the cylinder: straight, or through the tucked
+/// postures of both ends when `tuck` > 0.
+fn approach_collides(
+    scene: &Scene,
+    ws: &mut Workspace,
+    from: &[f64; JOINTS],
+    to: &[f64; JOINTS],
+    cyl: &Cylinder,
+    tuck_by: f64,
+) -> bool {
+    if tuck_by > 0.0 {
+        let (a, b) = (tuck(scene, from, tuck_by), tuck(scene, to, tuck_by));
+        scene.path_collides(ws, from, &a, cyl)
+            || scene.path_collides(ws, &a, &b, cyl)
+            || scene.path_collides(ws, &b, to, cyl)
+    } else {
+        scene.path_collides(ws, from, to, cyl)
+    }
+}
+
+impl ReachRecord {
+    /// Records the position and orientation errors after a move.
+    fn record(&mut self, (position, orientation): (f64, f64)) {
+        self.position.push(position);
+        self.orientation.push(orientation);
+    }
+}
+
+/// A training trial's coarse move and the Jacobians its corrective moves refine.
+struct TrialMove {
+    /// The target's image positions and axis angles.
+    u: [f64; 4],
+    a: [f64; 2],
+    /// The outer winner.
+    s: usize,
+    /// The outer map's expansion at `u` (the positioning base).
+    base: [f64; POSITIONING],
+    /// The coarse posture.
+    q: [f64; JOINTS],
+    /// The positioning Jacobian (image → joints) and the wrist's, learnt during the trial.
+    a_star: [f64; POSITIONING * 4],
+    b_star: [f64; WRIST * 2],
+}
+
+impl TrialMove {
+    /// The coarse move from the winners' expansions, and their Jacobians.
+    fn coarse(h: &Hierarchy, view: View, scene: &Scene) -> Self {
+        let (u, a) = (view.pos, view.angle);
+        let s = h.outer().winner(&u);
+        let ti = h.inner(s).winner(&a);
+        let (mut base, mut inner) = ([0.0; POSITIONING], [0.0; JOINTS]);
+        h.outer().expand(s, &u, &mut base);
+        h.inner(s).expand(ti, &a, &mut inner);
+        let mut q = coarse_posture(&base, &inner);
+        scene.clamp(&mut q);
+        let mut a_star = [0.0; POSITIONING * 4];
+        a_star.copy_from_slice(h.outer().jacobian(s));
+        let mut b_star = [0.0; WRIST * 2];
+        b_star.copy_from_slice(&h.inner(s).jacobian(ti)[POSITIONING * 2..]);
+        TrialMove { u, a, s, base, q, a_star, b_star }
+    }
+
+    /// Corrective move `k` from `q0` seen as `v0`: positioning on even moves, the wrist on
+    /// odd ones, each with exploration noise of `sigma`.
+    fn explore(
+        &self,
+        k: usize,
+        q0: &[f64; JOINTS],
+        v0: &View,
+        sigma: f64,
+        scene: &Scene,
+        rng: &mut ChaCha8Rng,
+    ) -> [f64; JOINTS] {
+        let mut q1 = *q0;
+        let mut step = [0.0; 3];
+        if k % 2 == 0 {
+            let du: [f64; 4] = std::array::from_fn(|i| self.u[i] - v0.pos[i]);
+            mat_vec(&self.a_star, POSITIONING, &du, &mut step);
+            for i in 0..POSITIONING {
+                let n: f64 = StandardNormal.sample(rng);
+                q1[i] += step[i] + sigma * n;
+            }
+        } else {
+            let db = angle_diff(&self.a, &v0.angle);
+            mat_vec(&self.b_star, WRIST, &db, &mut step);
+            for i in 0..WRIST {
+                let n: f64 = StandardNormal.sample(rng);
+                q1[POSITIONING + i] += step[i] + sigma * n;
+            }
+        }
+        scene.clamp(&mut q1);
+        q1
+    }
+
+    /// The Widrow–Hoff step of move `k`'s Jacobian from the posture and image changes.
+    fn learn_jacobian(
+        &mut self,
+        k: usize,
+        (q0, v0): (&[f64; JOINTS], &View),
+        (q1, v1): (&[f64; JOINTS], &View),
+    ) {
+        if k % 2 == 0 {
+            let dq: [f64; POSITIONING] = std::array::from_fn(|i| q1[i] - q0[i]);
+            let dv: [f64; 4] = std::array::from_fn(|i| v1.pos[i] - v0.pos[i]);
+            widrow_hoff_step(&mut self.a_star, POSITIONING, &dq, &dv);
+        } else {
+            let dq: [f64; WRIST] =
+                std::array::from_fn(|i| q1[POSITIONING + i] - q0[POSITIONING + i]);
+            let db = angle_diff(&v1.angle, &v0.angle);
+            widrow_hoff_step(&mut self.b_star, WRIST, &dq, &db);
+        }
+    }
+}
+
 fn angle_diff(a: &[f64; 2], b: &[f64; 2]) -> [f64; 2] {
     [wrap_line(a[0] - b[0]), wrap_line(a[1] - b[1])]
 }
@@ -404,6 +518,8 @@ impl Reacher {
         stats
     }
 
+    /// One training trial: a target seen, the coarse move from the maps, corrective moves
+    /// that each teach a Jacobian, then the maps adapted towards what the last move saw.
     fn trial(
         &mut self,
         scene: &Scene,
@@ -413,73 +529,33 @@ impl Reacher {
         t: usize,
         total: usize,
     ) -> TrialStats {
-        let Schedules { outer: outer_s, inner: inner_s, spread, forward: fwd_s } = sched;
         let (cyl, view) = loop {
             let c = scene.random_target(rng);
             if let Some(v) = scene.see_target(&c, rng) {
                 break (c, v);
             }
         };
-        let (u, a) = (view.pos, view.angle);
-        let h = &self.hierarchy;
-        let s = h.outer().winner(&u);
-        let ti = h.inner(s).winner(&a);
-        let (mut base, mut inner) = ([0.0; POSITIONING], [0.0; JOINTS]);
-        h.outer().expand(s, &u, &mut base);
-        h.inner(s).expand(ti, &a, &mut inner);
-        let mut q = coarse_posture(&base, &inner);
-        scene.clamp(&mut q);
-        let mut a_star = [0.0; POSITIONING * 4];
-        a_star.copy_from_slice(h.outer().jacobian(s));
-        let mut b_star = [0.0; WRIST * 2];
-        b_star.copy_from_slice(&h.inner(s).jacobian(ti)[POSITIONING * 2..]);
+        let mut tr = TrialMove::coarse(&self.hierarchy, view, scene);
         let frac = if total > 1 { t as f64 / (total - 1) as f64 } else { 0.0 };
         let sigma = self.config.explore * (1.0f64 / 20.0).powf(frac);
         let mut stats = TrialStats { movements: 1, hidden: false };
-        let mut seen = match scene.see_gripper(ws, &q, Some(&cyl), rng) {
-            GripperView::Seen(v) => Some((q, v)),
+        let mut seen = match scene.see_gripper(ws, &tr.q, Some(&cyl), rng) {
+            GripperView::Seen(v) => Some((tr.q, v)),
             GripperView::Hidden(_) => None,
         };
         // The forward map learns every observed (posture, image) pair (it is not read during
         // the trial, so learning each at once equals learning them after it).
         if let Some((q0, v0)) = seen {
-            self.forward.learn(&q0, &v0.pos, t, total, fwd_s);
+            self.forward.learn(&q0, &v0.pos, t, total, &sched.forward);
         }
         for k in 0..self.config.corrections {
             let Some((q0, v0)) = seen else { break };
-            let mut q1 = q0;
-            let mut step = [0.0; 3];
-            let positioning = k % 2 == 0;
-            if positioning {
-                let du: [f64; 4] = std::array::from_fn(|i| u[i] - v0.pos[i]);
-                mat_vec(&a_star, POSITIONING, &du, &mut step);
-                for i in 0..POSITIONING {
-                    let n: f64 = StandardNormal.sample(rng);
-                    q1[i] += step[i] + sigma * n;
-                }
-            } else {
-                let db = angle_diff(&a, &v0.angle);
-                mat_vec(&b_star, WRIST, &db, &mut step);
-                for i in 0..WRIST {
-                    let n: f64 = StandardNormal.sample(rng);
-                    q1[POSITIONING + i] += step[i] + sigma * n;
-                }
-            }
-            scene.clamp(&mut q1);
+            let q1 = tr.explore(k, &q0, &v0, sigma, scene, rng);
             stats.movements += 1;
             match scene.see_gripper(ws, &q1, Some(&cyl), rng) {
                 GripperView::Seen(v1) => {
-                    if positioning {
-                        let dq: [f64; POSITIONING] = std::array::from_fn(|i| q1[i] - q0[i]);
-                        let dv: [f64; 4] = std::array::from_fn(|i| v1.pos[i] - v0.pos[i]);
-                        widrow_hoff_step(&mut a_star, POSITIONING, &dq, &dv);
-                    } else {
-                        let dq: [f64; WRIST] =
-                            std::array::from_fn(|i| q1[POSITIONING + i] - q0[POSITIONING + i]);
-                        let db = angle_diff(&v1.angle, &v0.angle);
-                        widrow_hoff_step(&mut b_star, WRIST, &dq, &db);
-                    }
-                    self.forward.learn(&q1, &v1.pos, t, total, fwd_s);
+                    tr.learn_jacobian(k, (&q0, &v0), (&q1, &v1));
+                    self.forward.learn(&q1, &v1.pos, t, total, &sched.forward);
                     seen = Some((q1, v1));
                 }
                 GripperView::Hidden(_) => {
@@ -492,44 +568,71 @@ impl Reacher {
             stats.hidden = true;
             return stats;
         };
+        self.adapt_outer(&tr, (&ql, &vl), t, total, &sched.outer);
+        self.adapt_inner(&tr, (&ql, &vl), t, total, sched);
+        stats
+    }
+
+    /// The outer map's neuron towards the posture the last move reached, corrected by its
+    /// Jacobian for the remaining image error, and its Jacobian towards the trial's.
+    fn adapt_outer(
+        &mut self,
+        tr: &TrialMove,
+        (ql, vl): (&[f64; JOINTS], &View),
+        t: usize,
+        total: usize,
+        sched: &LlmSchedule,
+    ) {
         self.hierarchy.outer_mut().adapt(
-            s,
+            tr.s,
             t,
             total,
-            outer_s,
+            sched,
             1.0,
-            Some(&u),
+            Some(&tr.u),
             |w, out| {
                 let dw: [f64; 4] = std::array::from_fn(|i| w[i] - vl.pos[i]);
-                mat_vec(&a_star, POSITIONING, &dw, out);
+                mat_vec(&tr.a_star, POSITIONING, &dw, out);
                 for i in 0..POSITIONING {
                     out[i] += ql[i];
                 }
             },
-            Some(&a_star),
+            Some(&tr.a_star),
         );
+    }
+
+    /// The inner maps of the outer neurons the learning spreads to: each winner towards the
+    /// reached posture's remainder over the coarse base and the wrist's correction.
+    fn adapt_inner(
+        &mut self,
+        tr: &TrialMove,
+        (ql, vl): (&[f64; JOINTS], &View),
+        t: usize,
+        total: usize,
+        sched: &Schedules,
+    ) {
         let mut spread_to = Vec::new();
-        let size = spread.size.value(t, total);
-        self.hierarchy.spread(s, spread, size, |r, g| spread_to.push((r, g)));
+        let size = sched.spread.size.value(t, total);
+        self.hierarchy.spread(tr.s, &sched.spread, size, |r, g| spread_to.push((r, g)));
         for (r, g) in spread_to {
             let inner = self.hierarchy.inner_mut(r);
-            let tr = inner.winner(&a);
+            let winner = inner.winner(&tr.a);
             let mut a_full = [0.0; JOINTS * 2];
-            a_full.copy_from_slice(inner.jacobian(tr));
-            a_full[POSITIONING * 2..].copy_from_slice(&b_star);
+            a_full.copy_from_slice(inner.jacobian(winner));
+            a_full[POSITIONING * 2..].copy_from_slice(&tr.b_star);
             inner.adapt(
-                tr,
+                winner,
                 t,
                 total,
-                inner_s,
+                &sched.inner,
                 g,
-                Some(&a),
+                Some(&tr.a),
                 |w, out| {
                     for i in 0..POSITIONING {
-                        out[i] = ql[i] - base[i];
+                        out[i] = ql[i] - tr.base[i];
                     }
                     let dw = angle_diff(&[w[0], w[1]], &vl.angle);
-                    mat_vec(&b_star, WRIST, &dw, &mut out[POSITIONING..]);
+                    mat_vec(&tr.b_star, WRIST, &dw, &mut out[POSITIONING..]);
                     for i in 0..WRIST {
                         out[POSITIONING + i] += ql[POSITIONING + i];
                     }
@@ -537,7 +640,6 @@ impl Reacher {
                 Some(&a_full),
             );
         }
-        stats
     }
 
     /// The forward map's prediction of the gripper's image position at `q`.
@@ -547,7 +649,9 @@ impl Reacher {
         out
     }
 
-    /// Reaches for `cyl` from the scene's home posture (no learning).
+    /// Reaches for `cyl` from the scene's home posture (no learning): the coarse move from
+    /// the maps, then corrective moves from the image errors until the options' tolerance or
+    /// move count.
     pub fn reach(
         &self,
         scene: &Scene,
@@ -575,34 +679,18 @@ impl Reacher {
             final_touches: false,
             posture: q,
         };
-        // The approach: straight from home, or through the tucked posture.
-        let home = scene.home;
-        let path_collides = |ws: &mut Workspace, from: &[f64; JOINTS], to: &[f64; JOINTS]| {
-            if opts.tuck > 0.0 {
-                let (a, b) = (tuck(scene, from, opts.tuck), tuck(scene, to, opts.tuck));
-                scene.path_collides(ws, from, &a, cyl)
-                    || scene.path_collides(ws, &a, &b, cyl)
-                    || scene.path_collides(ws, &b, to, cyl)
-            } else {
-                scene.path_collides(ws, from, to, cyl)
-            }
-        };
-        if path_collides(ws, &home, &q) {
+        if approach_collides(scene, ws, &scene.home, &q, cyl, opts.tuck) {
             rec.collided = true;
             rec.touched_at = Some(0);
         }
-        let record = |rec: &mut ReachRecord, ws: &mut Workspace, q: &[f64; JOINTS]| {
-            let (p, o) = scene.errors(ws, q, cyl);
-            rec.position.push(p);
-            rec.orientation.push(o);
-        };
-        record(&mut rec, ws, &q);
+        rec.record(scene.errors(ws, &q, cyl));
         // The Jacobians of the corrective moves, blended as the coarse move is.
         let mut a_s = [0.0; POSITIONING * 4];
         h.outer().blended_jacobian(s, opts.blend, &mut a_s);
         let mut inner_a = [0.0; JOINTS * 2];
         h.inner(s).blended_jacobian(h.inner(s).winner(&a), opts.blend, &mut inner_a);
-        let b_s = &inner_a[POSITIONING * 2..];
+        let mut b_s = [0.0; WRIST * 2];
+        b_s.copy_from_slice(&inner_a[POSITIONING * 2..]);
         let mut last_clear: Option<([f64; JOINTS], View)> = None;
         for k in 0..opts.moves {
             // What the cameras say now (or, when hidden, what the forward map says).
@@ -617,20 +705,7 @@ impl Reacher {
                         break;
                     }
                     rec.recovered += 1;
-                    let now = self.imagine(&q);
-                    match last_clear {
-                        // The last clear view, moved on by the forward map's change.
-                        Some((qc, vc)) => {
-                            let then = self.imagine(&qc);
-                            let mut v = vc;
-                            for i in 0..4 {
-                                v.pos[i] += now[i] - then[i];
-                            }
-                            (v, false)
-                        }
-                        // No clear view yet: the forward map's own prediction.
-                        None => (View { pos: now, angle: a }, false),
-                    }
+                    (self.recovered_view(&q, last_clear, a), false)
                 }
             };
             let du: [f64; 4] = std::array::from_fn(|i| u[i] - v.pos[i]);
@@ -651,44 +726,79 @@ impl Reacher {
                 (false, true) => (k % 2 == 0, k % 2 == 1),
             };
             if position {
-                let mut step = [0.0; 3];
-                mat_vec(&a_s, POSITIONING, &du, &mut step);
-                for i in 0..POSITIONING {
-                    q[i] += step[i];
-                }
-                // Imagined corrections: the forward map's local Jacobian at the current posture
-                // stands in for the cameras (v̂(q) = v + F (q − q_now)).
-                let f = self.forward.jacobian(self.forward.winner(&prev));
-                for _ in 0..opts.imagine {
-                    let dq: [f64; JOINTS] = std::array::from_fn(|i| q[i] - prev[i]);
-                    let dv: [f64; 4] = std::array::from_fn(|i| {
-                        u[i] - (v.pos[i]
-                            + (0..JOINTS).map(|j| f[i * JOINTS + j] * dq[j]).sum::<f64>())
-                    });
-                    mat_vec(&a_s, POSITIONING, &dv, &mut step);
-                    for i in 0..POSITIONING {
-                        q[i] += step[i];
-                    }
-                }
+                self.correct_position(&mut q, &a_s, &u, &v, opts.imagine);
             }
             if wrist {
                 let mut step = [0.0; 2];
-                mat_vec(b_s, WRIST, &db, &mut step);
+                mat_vec(&b_s, WRIST, &db, &mut step);
                 for i in 0..WRIST {
                     q[POSITIONING + i] += step[i];
                 }
             }
             scene.clamp(&mut q);
-            if path_collides(ws, &prev, &q) && !rec.collided {
+            if approach_collides(scene, ws, &prev, &q, cyl, opts.tuck) && !rec.collided {
                 rec.collided = true;
                 rec.touched_at = Some(k + 1);
             }
             rec.movements += 1;
-            record(&mut rec, ws, &q);
+            rec.record(scene.errors(ws, &q, cyl));
         }
         rec.posture = q;
         rec.final_touches = scene.collides(ws, &q, cyl);
         Some(rec)
+    }
+
+    /// The gripper's view when the cameras lose it: the last clear view moved on by the
+    /// forward map's change since, or (no clear view yet) the forward map's own prediction.
+    fn recovered_view(
+        &self,
+        q: &[f64; JOINTS],
+        last_clear: Option<([f64; JOINTS], View)>,
+        a: [f64; 2],
+    ) -> View {
+        let now = self.imagine(q);
+        match last_clear {
+            Some((qc, vc)) => {
+                let then = self.imagine(&qc);
+                let mut v = vc;
+                for i in 0..4 {
+                    v.pos[i] += now[i] - then[i];
+                }
+                v
+            }
+            None => View { pos: now, angle: a },
+        }
+    }
+
+    /// The positioning correction `A_s (u − v)`, then `imagine` more from the forward map's
+    /// local Jacobian at the posture before the move standing in for the cameras
+    /// (`v̂(q) = v + F (q − q_now)`).
+    fn correct_position(
+        &self,
+        q: &mut [f64; JOINTS],
+        a_s: &[f64; POSITIONING * 4],
+        u: &[f64; 4],
+        v: &View,
+        imagine: usize,
+    ) {
+        let prev = *q;
+        let du: [f64; 4] = std::array::from_fn(|i| u[i] - v.pos[i]);
+        let mut step = [0.0; 3];
+        mat_vec(a_s, POSITIONING, &du, &mut step);
+        for i in 0..POSITIONING {
+            q[i] += step[i];
+        }
+        let f = self.forward.jacobian(self.forward.winner(&prev));
+        for _ in 0..imagine {
+            let dq: [f64; JOINTS] = std::array::from_fn(|i| q[i] - prev[i]);
+            let dv: [f64; 4] = std::array::from_fn(|i| {
+                u[i] - (v.pos[i] + (0..JOINTS).map(|j| f[i * JOINTS + j] * dq[j]).sum::<f64>())
+            });
+            mat_vec(a_s, POSITIONING, &dv, &mut step);
+            for i in 0..POSITIONING {
+                q[i] += step[i];
+            }
+        }
     }
 
     /// The reacher as JSON (versioned).

@@ -76,7 +76,175 @@ pub(crate) struct Solved {
     pub(crate) condition: f64,
 }
 
-/// Solves `a w ≈ b` for every column of `b`, regularised as `select` says.
+/// The unit-RMS design's thin SVD and what the selection reads of it.
+struct Decomposition {
+    /// Each column's RMS (1 for a column that is zero or not finite).
+    scale: Vec<f64>,
+    /// `V` of the SVD, `columns × rank`.
+    v: Mat<f64>,
+    /// The singular values.
+    s: Vec<f64>,
+    /// The largest singular value.
+    smax: f64,
+    /// `Uᵀ b`, `rank × outputs`.
+    utb: Mat<f64>,
+    /// `s_max / s_min` (∞ when a column is never excited).
+    condition: f64,
+}
+
+impl Decomposition {
+    /// Scales `a`'s columns to unit RMS, checks every value finite, and decomposes.
+    fn new(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Self> {
+        let (rows, cols) = (a.nrows(), a.ncols());
+        let scale: Vec<f64> = (0..cols)
+            .map(|k| {
+                let s = (a.col(k).iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt();
+                if s > 0.0 && s.is_finite() {
+                    s
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let dead = (0..cols).any(|k| a.col(k).iter().all(|v| *v == 0.0));
+        let an = Mat::from_fn(rows, cols, |r, c| a[(r, c)] / scale[c]);
+        if an.col_iter().any(|c| c.iter().any(|v| !v.is_finite()))
+            || b.col_iter().any(|c| c.iter().any(|v| !v.is_finite()))
+        {
+            return Err(InvdynError::Numerical {
+                what: "regression",
+                message: "a design or target value is not finite".into(),
+            });
+        }
+        let svd = an.thin_svd().map_err(|e| InvdynError::Numerical {
+            what: "regression",
+            message: format!("the SVD did not converge ({e:?})"),
+        })?;
+        let s: Vec<f64> = svd.S().column_vector().iter().copied().collect();
+        let smax = s.iter().copied().fold(0.0, f64::max);
+        let smin = s.iter().copied().fold(f64::INFINITY, f64::min);
+        let condition = if dead || smin <= 0.0 { f64::INFINITY } else { smax / smin };
+        let utb = svd.U().transpose() * b;
+        Ok(Decomposition { scale, v: svd.V().to_owned(), s, smax, utb, condition })
+    }
+
+    /// The candidates: every ridge of the grid, every truncation threshold (with its rank).
+    fn candidates(&self) -> Vec<Regularization> {
+        ridge_grid()
+            .into_iter()
+            .map(|lambda| Regularization::Ridge { lambda })
+            .chain(truncation_grid().into_iter().map(|threshold| Regularization::Truncated {
+                threshold,
+                rank: self.s.iter().filter(|&&x| x >= threshold * self.smax).count(),
+            }))
+            .collect()
+    }
+
+    /// The filter factor of singular value `i` under `reg` (`rows` scale the ridge).
+    fn filter(&self, reg: Regularization, i: usize, rows: usize) -> f64 {
+        let si = self.s[i];
+        match reg {
+            Regularization::Ridge { lambda } => {
+                let d = si * si + lambda * rows as f64;
+                if d > 0.0 {
+                    si / d
+                } else {
+                    0.0
+                }
+            }
+            Regularization::Truncated { threshold, .. } => {
+                if si >= threshold * self.smax && si > 0.0 {
+                    1.0 / si
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Output `o`'s coefficients in the SVD's basis under `reg`.
+    fn coefficients(&self, reg: Regularization, o: usize, rows: usize) -> Vec<f64> {
+        (0..self.s.len()).map(|i| self.filter(reg, i, rows) * self.utb[(i, o)]).collect()
+    }
+
+    /// Per output, the candidate of least squared error on the validation rows.
+    fn by_validation(
+        &self,
+        va: MatRef<'_, f64>,
+        vb: MatRef<'_, f64>,
+        rows: usize,
+    ) -> Vec<Regularization> {
+        let candidates = self.candidates();
+        let avn = Mat::from_fn(va.nrows(), self.scale.len(), |r, c| va[(r, c)] / self.scale[c]);
+        let p = &avn * &self.v;
+        (0..self.utb.ncols())
+            .map(|o| {
+                let mut best = (f64::INFINITY, candidates[0]);
+                for &reg in &candidates {
+                    let g = self.coefficients(reg, o, rows);
+                    let mut err = 0.0;
+                    for r in 0..va.nrows() {
+                        let pred: f64 = (0..self.s.len()).map(|i| p[(r, i)] * g[i]).sum();
+                        err += (pred - vb[(r, o)]).powi(2);
+                    }
+                    if err < best.0 {
+                        best = (err, reg);
+                    }
+                }
+                best.1
+            })
+            .collect()
+    }
+
+    /// Per output, the ridge of least generalised cross-validation score on the fitting rows.
+    fn by_gcv(&self, b: MatRef<'_, f64>, rows: usize) -> Vec<Regularization> {
+        let candidates = self.candidates();
+        let s = &self.s;
+        (0..b.ncols())
+            .map(|o| {
+                let btb: f64 = b.col(o).iter().map(|x| x * x).sum();
+                let proj: f64 = (0..s.len()).map(|i| self.utb[(i, o)].powi(2)).sum();
+                let mut best = (f64::INFINITY, candidates[0]);
+                for &reg in candidates.iter().filter(|c| matches!(c, Regularization::Ridge { .. }))
+                {
+                    let Regularization::Ridge { lambda } = reg else { continue };
+                    let l = lambda * rows as f64;
+                    let mut rss = (btb - proj).max(0.0);
+                    let mut df = 0.0;
+                    for i in 0..s.len() {
+                        let d = s[i] * s[i] + l;
+                        let shrink = if d > 0.0 { l / d } else { 1.0 };
+                        rss += (shrink * self.utb[(i, o)]).powi(2);
+                        df += if d > 0.0 { s[i] * s[i] / d } else { 0.0 };
+                    }
+                    let gcv = rows as f64 * rss / (rows as f64 - df).max(1e-9).powi(2);
+                    if gcv < best.0 {
+                        best = (gcv, reg);
+                    }
+                }
+                best.1
+            })
+            .collect()
+    }
+
+    /// The weights in the design's own units, each output regularised by its choice.
+    fn weights(&self, choices: &[Regularization], rows: usize) -> Mat<f64> {
+        let cols = self.scale.len();
+        let mut weights = Mat::zeros(cols, choices.len());
+        for (o, &reg) in choices.iter().enumerate() {
+            let g = self.coefficients(reg, o, rows);
+            for c in 0..cols {
+                let w: f64 = (0..self.s.len()).map(|i| self.v[(c, i)] * g[i]).sum();
+                weights[(c, o)] = w / self.scale[c];
+            }
+        }
+        weights
+    }
+}
+
+/// Solves `a w ≈ b` for every column of `b`, regularised as `select` says: the design scaled
+/// to unit-RMS columns and decomposed once, each output's regularisation chosen on it, then
+/// the weights.
 ///
 /// # Errors
 /// Mismatched sizes, no rows, non-finite values, or an SVD that does not converge.
@@ -89,64 +257,7 @@ pub(crate) fn solve(a: MatRef<'_, f64>, b: MatRef<'_, f64>, select: Select<'_>) 
             needed: format!("a design of {rows} × {cols} for {} target rows", b.nrows()),
         });
     }
-    let scale: Vec<f64> = (0..cols)
-        .map(|k| {
-            let s = (a.col(k).iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt();
-            if s > 0.0 && s.is_finite() {
-                s
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    let dead = (0..cols).any(|k| a.col(k).iter().all(|v| *v == 0.0));
-    let an = Mat::from_fn(rows, cols, |r, c| a[(r, c)] / scale[c]);
-    if an.col_iter().any(|c| c.iter().any(|v| !v.is_finite()))
-        || b.col_iter().any(|c| c.iter().any(|v| !v.is_finite()))
-    {
-        return Err(InvdynError::Numerical {
-            what: "regression",
-            message: "a design or target value is not finite".into(),
-        });
-    }
-    let svd = an.thin_svd().map_err(|e| InvdynError::Numerical {
-        what: "regression",
-        message: format!("the SVD did not converge ({e:?})"),
-    })?;
-    let (u, v) = (svd.U(), svd.V());
-    let s: Vec<f64> = svd.S().column_vector().iter().copied().collect();
-    let smax = s.iter().copied().fold(0.0, f64::max);
-    let smin = s.iter().copied().fold(f64::INFINITY, f64::min);
-    let condition = if dead || smin <= 0.0 { f64::INFINITY } else { smax / smin };
-    let utb = u.transpose() * b;
-    let candidates: Vec<Regularization> = ridge_grid()
-        .into_iter()
-        .map(|lambda| Regularization::Ridge { lambda })
-        .chain(truncation_grid().into_iter().map(|threshold| Regularization::Truncated {
-            threshold,
-            rank: s.iter().filter(|&&x| x >= threshold * smax).count(),
-        }))
-        .collect();
-    let filter = |reg: Regularization, i: usize| -> f64 {
-        let si = s[i];
-        match reg {
-            Regularization::Ridge { lambda } => {
-                let d = si * si + lambda * rows as f64;
-                if d > 0.0 {
-                    si / d
-                } else {
-                    0.0
-                }
-            }
-            Regularization::Truncated { threshold, .. } => {
-                if si >= threshold * smax && si > 0.0 {
-                    1.0 / si
-                } else {
-                    0.0
-                }
-            }
-        }
-    };
+    let d = Decomposition::new(a, b)?;
     let choices: Vec<Regularization> = match select {
         Select::Fixed(c) => {
             if c.len() != outs {
@@ -157,63 +268,10 @@ pub(crate) fn solve(a: MatRef<'_, f64>, b: MatRef<'_, f64>, select: Select<'_>) 
             }
             c.to_vec()
         }
-        Select::Validation(va, vb) => {
-            let avn = Mat::from_fn(va.nrows(), cols, |r, c| va[(r, c)] / scale[c]);
-            let p = &avn * v;
-            (0..outs)
-                .map(|o| {
-                    let mut best = (f64::INFINITY, candidates[0]);
-                    for &reg in &candidates {
-                        let g: Vec<f64> =
-                            (0..s.len()).map(|i| filter(reg, i) * utb[(i, o)]).collect();
-                        let mut err = 0.0;
-                        for r in 0..va.nrows() {
-                            let pred: f64 = (0..s.len()).map(|i| p[(r, i)] * g[i]).sum();
-                            err += (pred - vb[(r, o)]).powi(2);
-                        }
-                        if err < best.0 {
-                            best = (err, reg);
-                        }
-                    }
-                    best.1
-                })
-                .collect()
-        }
-        Select::Gcv => (0..outs)
-            .map(|o| {
-                let btb: f64 = b.col(o).iter().map(|x| x * x).sum();
-                let proj: f64 = (0..s.len()).map(|i| utb[(i, o)].powi(2)).sum();
-                let mut best = (f64::INFINITY, candidates[0]);
-                for &reg in candidates.iter().filter(|c| matches!(c, Regularization::Ridge { .. }))
-                {
-                    let Regularization::Ridge { lambda } = reg else { continue };
-                    let l = lambda * rows as f64;
-                    let mut rss = (btb - proj).max(0.0);
-                    let mut df = 0.0;
-                    for i in 0..s.len() {
-                        let d = s[i] * s[i] + l;
-                        let shrink = if d > 0.0 { l / d } else { 1.0 };
-                        rss += (shrink * utb[(i, o)]).powi(2);
-                        df += if d > 0.0 { s[i] * s[i] / d } else { 0.0 };
-                    }
-                    let gcv = rows as f64 * rss / (rows as f64 - df).max(1e-9).powi(2);
-                    if gcv < best.0 {
-                        best = (gcv, reg);
-                    }
-                }
-                best.1
-            })
-            .collect(),
+        Select::Validation(va, vb) => d.by_validation(va, vb, rows),
+        Select::Gcv => d.by_gcv(b, rows),
     };
-    let mut weights = Mat::zeros(cols, outs);
-    for (o, &reg) in choices.iter().enumerate() {
-        let g: Vec<f64> = (0..s.len()).map(|i| filter(reg, i) * utb[(i, o)]).collect();
-        for c in 0..cols {
-            let w: f64 = (0..s.len()).map(|i| v[(c, i)] * g[i]).sum();
-            weights[(c, o)] = w / scale[c];
-        }
-    }
-    Ok(Solved { weights, choices, condition })
+    Ok(Solved { weights: d.weights(&choices, rows), choices, condition: d.condition })
 }
 
 /// A row-major block (`rows × width`) as a matrix.
