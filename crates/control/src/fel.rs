@@ -123,6 +123,9 @@ fn joint_network(inputs: usize, cfg: &FelConfig) -> Result<Network> {
 
 impl Fel {
     /// A controller: `pid` for feedback, one network per joint over `features`.
+    // Over 80 lines: every setting is checked against the joint count, then
+    // each joint's network, plan and buffers are built in one pass (config apart from state,
+    // allocated once).
     pub fn new(pid: Pid, features: FeatureEvaluator, cfg: FelConfig) -> Result<Self> {
         let n = pid.dof();
         if features.features().len() != n {
@@ -406,6 +409,59 @@ impl Fel {
         }
         self.status.frozen = true;
     }
+
+    /// Joint `j`'s network torque on its present inputs; a non-finite or too large one trips
+    /// the guard and gives 0.
+    #[inline]
+    fn network_torque(&mut self, j: usize) -> Result<f64> {
+        let mut y = [0.0];
+        match &mut self.plans[j] {
+            Some(p) if self.fused => p.forward(&self.x[j], &mut y)?,
+            _ => self.nets[j].forward(&mut self.ws[j], &self.x[j], &mut y)?,
+        }
+        let tn = y[0];
+        if !tn.is_finite() || tn.abs() > self.cfg.max_network_torque[j] {
+            self.trip(j);
+            return Ok(0.0);
+        }
+        Ok(tn)
+    }
+
+    /// One step of joint `j`'s network toward `τ_net + s` (`dL/dy = −s`, `s` the teaching
+    /// signal) at rate `lr`; parameters that go non-finite are put back to their initial
+    /// values and trip the guard.
+    #[inline]
+    fn learn_joint(&mut self, j: usize, lr: f64) -> Result<()> {
+        let finite = if let (Some(plan), true) = (&mut self.plans[j], self.fused) {
+            let steps = &mut self.steps[..self.layer_rates[j].len()];
+            for (st, r) in steps.iter_mut().zip(&self.layer_rates[j]) {
+                *st = lr * r;
+            }
+            plan.backward_sgd(&[-self.teach[j]], steps)?
+        } else {
+            let g = &mut self.grads[j];
+            g.iter_mut().for_each(|v| *v = 0.0);
+            self.nets[j].backward(&mut self.ws[j], &[-self.teach[j]], g)?;
+            let (p, mask) = self.nets[j].params_and_mask();
+            let mut finite = true;
+            for ((pi, (&gi, &ri)), &t) in p.iter_mut().zip(g.iter().zip(&self.rates[j])).zip(mask) {
+                if t {
+                    *pi -= lr * ri * gi;
+                    finite &= pi.is_finite();
+                }
+            }
+            finite
+        };
+        if !finite {
+            let init = &self.initial[j];
+            self.nets[j].params_mut().copy_from_slice(init);
+            if let (Some(plan), true) = (&mut self.plans[j], self.fused) {
+                plan.load_params(init)?;
+            }
+            self.trip(j);
+        }
+        Ok(())
+    }
 }
 
 impl Controller for Fel {
@@ -430,24 +486,12 @@ impl Controller for Fel {
         self.eval.prepare(r.q, r.qd, r.qdd);
         let shock = if self.time < self.cfg.shock.1 { self.cfg.shock.0 } else { 1.0 };
         let lr = self.lr * shock;
-        let mut y = [0.0];
         for j in 0..n {
             for k in 0..self.x[j].len() {
                 self.x[j][k] = self.eval.value(j, k, r.q, r.qd, r.qdd) * self.scales[j][k];
             }
             let net_on = self.network_on && self.status.diverged.is_none();
-            let mut tn = 0.0;
-            if net_on {
-                match &mut self.plans[j] {
-                    Some(p) if self.fused => p.forward(&self.x[j], &mut y)?,
-                    _ => self.nets[j].forward(&mut self.ws[j], &self.x[j], &mut y)?,
-                }
-                tn = y[0];
-                if !tn.is_finite() || tn.abs() > self.cfg.max_network_torque[j] {
-                    self.trip(j);
-                    tn = 0.0;
-                }
-            }
+            let tn = if net_on { self.network_torque(j)? } else { 0.0 };
             let u = self.pid.terms().feedback[j];
             let total = (tn + u).clamp(-self.cfg.torque_limit[j], self.cfg.torque_limit[j]);
             tau[j] = if total.is_finite() {
@@ -467,36 +511,7 @@ impl Controller for Fel {
             let held = self.pid.holding();
             if net_on && !held && !self.status.frozen && lr > 0.0 && self.status.diverged.is_none()
             {
-                let finite = if let (Some(plan), true) = (&mut self.plans[j], self.fused) {
-                    let steps = &mut self.steps[..self.layer_rates[j].len()];
-                    for (st, r) in steps.iter_mut().zip(&self.layer_rates[j]) {
-                        *st = lr * r;
-                    }
-                    plan.backward_sgd(&[-self.teach[j]], steps)?
-                } else {
-                    let g = &mut self.grads[j];
-                    g.iter_mut().for_each(|v| *v = 0.0);
-                    self.nets[j].backward(&mut self.ws[j], &[-self.teach[j]], g)?;
-                    let (p, mask) = self.nets[j].params_and_mask();
-                    let mut finite = true;
-                    for ((pi, (&gi, &ri)), &t) in
-                        p.iter_mut().zip(g.iter().zip(&self.rates[j])).zip(mask)
-                    {
-                        if t {
-                            *pi -= lr * ri * gi;
-                            finite &= pi.is_finite();
-                        }
-                    }
-                    finite
-                };
-                if !finite {
-                    let init = &self.initial[j];
-                    self.nets[j].params_mut().copy_from_slice(init);
-                    if let (Some(plan), true) = (&mut self.plans[j], self.fused) {
-                        plan.load_params(init)?;
-                    }
-                    self.trip(j);
-                }
+                self.learn_joint(j, lr)?;
             }
         }
         if !self.status.frozen && self.network_on && lr > 0.0 {

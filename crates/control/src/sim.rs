@@ -282,6 +282,8 @@ pub fn run_realtime_with(
 ///
 /// # Errors
 /// Mismatched sizes; a brake with the wrong number of joints; the controller's and plant's.
+// Over 80 lines: a tick — wait for the deadline, measure, control, step,
+// check the watchdog — is one loop body whose timing would be harder to audit spread out.
 pub fn run_realtime_watched(
     plant: &mut dyn Plant,
     controller: &mut dyn Controller,

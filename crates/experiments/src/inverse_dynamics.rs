@@ -807,16 +807,28 @@ fn tyings_table(r: &InverseDynamicsResults) -> Table {
 
 /// The methods on logs nobody here generated (DeLaN, iCub), and the simulated 7-joint arm.
 fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
-    let mut real = vec![Block::Text(
-        "Every method is fitted as `neuromotor fit` fits it: hyper-parameters, early stops and \
+    let mut real = vec![Block::Text(protocol_text())];
+    real.extend(delan_blocks(r));
+    real.extend(icub_blocks(r));
+    real.extend(seven_dof_blocks(r));
+    real
+}
+
+/// How every method of the data tables is fitted and timed.
+fn protocol_text() -> String {
+    "Every method is fitted as `neuromotor fit` fits it: hyper-parameters, early stops and \
          regularisation chosen on the validation rows with models fitted without them; the \
          closed-form methods then solved again on training and validation rows with those \
          choices. Held-out rows are only scored. The methods of a table are fitted side by \
          side (each seeded, its numbers independent of the threads), so `fit (s)` and `predict \
          (µs/row)` are timed while the others share the cores; `RAYON_NUM_THREADS=1 neuromotor \
          reproduce inverse-dynamics` times each alone."
-            .into(),
-    )];
+        .into()
+}
+
+/// The DeLaN characters: the text and the table, or why they were skipped.
+fn delan_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
+    let mut real = Vec::new();
     match &r.delan {
         Some(((f, v, t), runs)) => {
             let best = runs.iter().map(|x| x.mse).fold(f64::INFINITY, f64::min);
@@ -849,6 +861,12 @@ fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
         }
         None => real.push(Block::Text("DeLaN data not found in data/; skipped.".into())),
     }
+    real
+}
+
+/// The iCub arm: the text and the table, or why they were skipped.
+fn icub_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
+    let mut real = Vec::new();
     match &r.icub {
         Availability::Ran(runs) => {
             let offline = saved(runs);
@@ -878,6 +896,12 @@ fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
             real.push(Block::Text(format!("iCub data not available ({e}); skipped.")))
         }
     }
+    real
+}
+
+/// The simulated 7-joint arm whose held-out block leaves the training range.
+fn seven_dof_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
+    let mut real = Vec::new();
     let sd = &r.seven_dof;
     real.push(Block::Text(format!(
         "Simulated 7-joint arm (the built-in `seven-dof`, `seven_dof_log`): 3,000 rows whose \

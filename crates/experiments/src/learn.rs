@@ -207,25 +207,7 @@ fn mujoco_plant(_: &ArmSetup, _: &Vector3<f64>) -> Result<Box<dyn Plant>> {
 /// A settings value out of range, the plant refused (e.g. MuJoCo not built in), a diverging
 /// plant or learner (named by the lower layers).
 pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
-    let check = |ok: bool, field: &'static str, message: &str| -> Result<()> {
-        if ok {
-            Ok(())
-        } else {
-            Err(RobotError::InvalidConfig { field, message: message.into() }.into())
-        }
-    };
-    check(
-        cfg.train_seconds >= 0.0 && cfg.train_seconds.is_finite(),
-        "train_seconds",
-        "must be finite and ≥ 0",
-    )?;
-    check(cfg.test_moves > 0, "test_moves", "must be at least 1")?;
-    check(cfg.rate_hz > 0.0 && cfg.rate_hz <= 1000.0, "rate_hz", "must be in (0, 1000] Hz")?;
-    check(
-        cfg.learning_rate >= 0.0 && cfg.learning_rate.is_finite(),
-        "learning_rate",
-        "must be finite and ≥ 0",
-    )?;
+    check_config(cfg)?;
     let wall = std::time::Instant::now();
     let mut setup = ArmSetup::for_chain(arm.chain.clone(), &arm.gravity)?;
     let n = setup.chain.dof();
@@ -257,19 +239,7 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
         &run(d, false),
     )?;
 
-    let limit = setup.gains.torque_limit.clone();
-    let fcfg = FelConfig {
-        architecture: Architecture::Standard,
-        hidden: [13, 20],
-        init_limit: 0.05,
-        learning_rate: cfg.learning_rate,
-        hidden_rate_ratio: 0.2,
-        shock: (1.0, 0.0),
-        teach: Teach::Pd,
-        max_network_torque: limit.iter().map(|l| 2.5 * l).collect(),
-        torque_limit: limit,
-        seed: cfg.seed,
-    };
+    let fcfg = fel_config(&setup, cfg);
     let eval = FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, arm.gravity)))?;
     let mut fel = Fel::new(Pid::new(setup.gains.clone())?, eval, fcfg)?;
     // The inputs' scales from exploratory moves of their own seed.
@@ -306,4 +276,45 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
         test_seconds: d,
         wall_seconds: wall.elapsed().as_secs_f64(),
     })
+}
+
+/// Every setting of `cfg` in range.
+fn check_config(cfg: &LearnConfig) -> Result<()> {
+    let check = |ok: bool, field: &'static str, message: &str| -> Result<()> {
+        if ok {
+            Ok(())
+        } else {
+            Err(RobotError::InvalidConfig { field, message: message.into() }.into())
+        }
+    };
+    check(
+        cfg.train_seconds >= 0.0 && cfg.train_seconds.is_finite(),
+        "train_seconds",
+        "must be finite and ≥ 0",
+    )?;
+    check(cfg.test_moves > 0, "test_moves", "must be at least 1")?;
+    check(cfg.rate_hz > 0.0 && cfg.rate_hz <= 1000.0, "rate_hz", "must be in (0, 1000] Hz")?;
+    check(
+        cfg.learning_rate >= 0.0 && cfg.learning_rate.is_finite(),
+        "learning_rate",
+        "must be finite and ≥ 0",
+    )
+}
+
+/// Newton & Xu's networks (13 and 20 tanh units, the PD teaching signal) on the arm's
+/// features, their torque bounded by 2.5 times the joint's limit.
+fn fel_config(setup: &ArmSetup, cfg: &LearnConfig) -> FelConfig {
+    let limit = setup.gains.torque_limit.clone();
+    FelConfig {
+        architecture: Architecture::Standard,
+        hidden: [13, 20],
+        init_limit: 0.05,
+        learning_rate: cfg.learning_rate,
+        hidden_rate_ratio: 0.2,
+        shock: (1.0, 0.0),
+        teach: Teach::Pd,
+        max_network_torque: limit.iter().map(|l| 2.5 * l).collect(),
+        torque_limit: limit,
+        seed: cfg.seed,
+    }
 }

@@ -99,7 +99,25 @@ fn mean(v: &[f64]) -> f64 {
 
 /// The report: the cross-check, the learning table and what they show (computed).
 pub fn report(r: &MujocoResults) -> Report {
-    let rne = Table {
+    let text = summary_text(r);
+    Report {
+        name: NAME.into(),
+        title: TITLE.into(),
+        summary: text.clone(),
+        sections: vec![Section {
+            heading: "MuJoCo and our plant".into(),
+            blocks: vec![
+                Block::Text(text),
+                Block::Table(rne_table(r)),
+                Block::Table(learning_table(r)),
+            ],
+        }],
+    }
+}
+
+/// MuJoCo's inverse dynamics against our RNEA.
+fn rne_table(r: &MujocoResults) -> Table {
+    Table {
         name: "rne".into(),
         caption: "MuJoCo's inverse dynamics (mj_rne) against our RNEA on the same exported URDF, armature included".into(),
         columns: vec!["arm".into(), "states".into(), "max relative difference".into()],
@@ -108,8 +126,12 @@ pub fn report(r: &MujocoResults) -> Report {
             .iter()
             .map(|c| vec![Cell::Text(c.arm.clone()), Cell::Int(c.states as i64), Cell::Num(c.max_relative, 2)])
             .collect(),
-    };
-    let learning = Table {
+    }
+}
+
+/// Feedback-error learning on both plants.
+fn learning_table(r: &MujocoResults) -> Table {
+    Table {
         name: "learning".into(),
         caption: "Feedback-error learning on both plants: RMS tracking error on held-out random moves (mean over joints, mrad), PID alone and PID + the trained networks".into(),
         columns: vec![
@@ -139,7 +161,11 @@ pub fn report(r: &MujocoResults) -> Report {
                 ]
             })
             .collect(),
-    };
+    }
+}
+
+/// What the two tables show, computed from them.
+fn summary_text(r: &MujocoResults) -> String {
     let worst = r.rne.iter().map(|c| c.max_relative).fold(0.0, f64::max);
     let pairs: Vec<(&LearnResult, &LearnResult)> =
         r.runs.chunks(2).filter(|c| c.len() == 2).map(|c| (&c[0], &c[1])).collect();
@@ -163,7 +189,7 @@ pub fn report(r: &MujocoResults) -> Report {
         .fold(0.0, f64::max);
     let list = |v: &[&str]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
     let cfg = r.runs.first().map(|x| x.config).unwrap_or_default();
-    let text = format!(
+    format!(
         "The same model, exported by us as URDF, compiled by MuJoCo 3.17 and read by our parser: MuJoCo's `mj_rne` equals our RNEA to a relative {worst:.1e} at worst (table `rne`). Each arm then gets the generic feedback-error-learning set-up (`neuromotor learn`: PID gains from the inertia at home, per-joint 13-20 tanh networks on the arm's regressor inputs) and runs the same protocol on both plants from the same seed: PID alone along {} held-out random moves, {:.0} s of on-line training along other moves at {:.0} Hz, the same test with the networks frozen (table `learning`). The two plants differ in Coulomb friction (a smoothed sign function in ours, MuJoCo's dry-friction constraint) and MuJoCo enforces the joint limits; under PID alone their errors differ by {:.1} % at most, and the improvement from learning by {:.1} points at most. The networks improve tracking on both plants for: {}; on neither for: {}.",
         cfg.test_moves,
         cfg.train_seconds,
@@ -172,16 +198,7 @@ pub fn report(r: &MujocoResults) -> Report {
         gap,
         list(&both),
         list(&neither),
-    );
-    Report {
-        name: NAME.into(),
-        title: TITLE.into(),
-        summary: text.clone(),
-        sections: vec![Section {
-            heading: "MuJoCo and our plant".into(),
-            blocks: vec![Block::Text(text), Block::Table(rne), Block::Table(learning)],
-        }],
-    }
+    )
 }
 
 /// Runs the experiment and builds its outcome.

@@ -133,6 +133,8 @@ impl SimulatedOperator {
 
     /// The operator's inputs for the tick about to run, seeing the session as the last tick
     /// left it; pushed onto `out`.
+    // Over 80 lines: the operator's state machine (react, move, wait, correct)
+    // is one match over its phases, each arm a few lines that hand over to the next.
     pub fn act(&mut self, s: &Session, activity: Activity, out: &mut Vec<Input>) {
         let t = s.time();
         let dt = s.config().dt;

@@ -75,6 +75,8 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 ///
 /// # Errors
 /// A bad setting; the session's errors.
+// Over 80 lines: the protocol is one sequence — blocks, training periods,
+// timed runs — over one session and one operator, read top to bottom as the paper states it.
 pub fn run_subject(
     arm: Arm,
     cfg: SessionConfig,

@@ -387,6 +387,8 @@ impl Reacher {
     ///
     /// # Errors
     /// An invalid configuration.
+    // Over 80 lines: the maps are built in the order their sizes depend on
+    // (the views order the input maps before the outer and inner maps take their postures).
     pub fn new(scene: &Scene, config: ReacherConfig) -> Result<Reacher> {
         config.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
@@ -652,6 +654,10 @@ impl Reacher {
     /// Reaches for `cyl` from the scene's home posture (no learning): the coarse move from
     /// the maps, then corrective moves from the image errors until the options' tolerance or
     /// move count.
+    // Over 80 lines: each corrective move reads the view, the tolerance test,
+    // the choice of correction and the path check in an order the record depends on; its
+    // steps that stand alone (the recovered view, the position correction, the approach
+    // check) are functions of their own.
     pub fn reach(
         &self,
         scene: &Scene,

@@ -342,13 +342,34 @@ fn extremes<'a>(v: impl Iterator<Item = (f64, &'a str)>) -> Option<(Labelled<'a>
     })
 }
 
+/// A check's "holds" cell.
+fn yes(b: bool) -> Cell {
+    Cell::text(if b { "yes" } else { "**no**" })
+}
+
 /// One row per check: what, the result, what is expected and whether it holds — each
 /// computed from the run.
 fn summary_section(r: &DynamicsResults) -> Section {
-    let yes = |b: bool| Cell::text(if b { "yes" } else { "**no**" });
-    let mut rows = Vec::new();
+    let mut rows = vec![closed_form_row(r)];
+    rows.extend(round_trip_rows(r));
+    rows.extend(energy_rows(r));
+    rows.extend(sm2_rows(r));
+    rows.push(real_arms_row(r));
+    Section {
+        heading: "Summary".into(),
+        blocks: vec![Block::Table(Table {
+            name: "checks".into(),
+            caption: "Each check, its result and whether it holds".into(),
+            columns: vec!["check".into(), "result".into(), "expected".into(), "holds".into()],
+            rows,
+        })],
+    }
+}
+
+/// RNEA against the closed-form Tsuji–Ito model.
+fn closed_form_row(r: &DynamicsResults) -> Vec<Cell> {
     let cf = &r.closed_form;
-    rows.push(vec![
+    vec![
         Cell::text(format!(
             "RNEA vs the closed-form Tsuji–Ito model, {} random states",
             cf.samples
@@ -356,7 +377,12 @@ fn summary_section(r: &DynamicsResults) -> Section {
         Cell::text(format!("max error {:.1e} N·m", cf.max_abs_error)),
         Cell::text("≤ 1e-12 (rounding)"),
         yes(cf.max_abs_error <= 1e-12),
-    ]);
+    ]
+}
+
+/// ABA against RNEA, and the regressor against RNEA, on every built-in arm.
+fn round_trip_rows(r: &DynamicsResults) -> Vec<Vec<Cell>> {
+    let mut rows = Vec::new();
     let worst = |f: fn(&RoundTrip) -> f64| r.round_trips.iter().map(f).fold(0.0, f64::max);
     let states = r.round_trips.iter().map(|t| t.samples).min().unwrap_or(0);
     let aba_err = worst(|t| t.max_aba_rnea_error);
@@ -381,6 +407,12 @@ fn summary_section(r: &DynamicsResults) -> Section {
         yes(reg_err <= 1e-9
             && r.round_trips.iter().all(|t| t.base_parameters < t.standard_parameters)),
     ]);
+    rows
+}
+
+/// Energy drift of a frictionless swing under each integrator.
+fn energy_rows(r: &DynamicsResults) -> Vec<Vec<Cell>> {
+    let mut rows = Vec::new();
     for (integrator, what, expected, holds) in [
         (Integrator::Rk4, "RK4", "≤ 1e-6 (fourth order)", 1e-6),
         (Integrator::SemiImplicitEuler, "semi-implicit Euler", "≥ 1e-4 (first order)", 1e-4),
@@ -403,6 +435,12 @@ fn summary_section(r: &DynamicsResults) -> Section {
             ]);
         }
     }
+    rows
+}
+
+/// The SM²-like arm's friction share and elastic modes.
+fn sm2_rows(r: &DynamicsResults) -> Vec<Vec<Cell>> {
+    let mut rows = Vec::new();
     let d = &r.sm2;
     let list = |v: &[f64], digits: usize| {
         v.iter().map(|x| format!("{x:.digits$}")).collect::<Vec<_>>().join(" / ")
@@ -425,8 +463,13 @@ fn summary_section(r: &DynamicsResults) -> Section {
                 .fold(f64::INFINITY, f64::min)
                 < 12.5),
     ]);
+    rows
+}
+
+/// The real arms' URDFs against Pinocchio.
+fn real_arms_row(r: &DynamicsResults) -> Vec<Cell> {
     let worst_real = r.real_arms.iter().map(|a| a.rnea.max(a.mass).max(a.aba)).fold(0.0, f64::max);
-    rows.push(vec![
+    vec![
         Cell::text(format!(
             "{} real arms' URDFs against Pinocchio (RNEA, M, ABA)",
             r.real_arms.len()
@@ -434,16 +477,7 @@ fn summary_section(r: &DynamicsResults) -> Section {
         Cell::text(format!("≤ {worst_real:.1e} relative")),
         Cell::text("≤ 1e-12"),
         yes(worst_real <= 1e-12),
-    ]);
-    Section {
-        heading: "Summary".into(),
-        blocks: vec![Block::Table(Table {
-            name: "checks".into(),
-            caption: "Each check, its result and whether it holds".into(),
-            columns: vec!["check".into(), "result".into(), "expected".into(), "holds".into()],
-            rows,
-        })],
-    }
+    ]
 }
 
 /// Real arms' description files against Pinocchio.

@@ -6,6 +6,8 @@
 /// Minimises `f` (value; gradient into its second argument) from `x0` for at most
 /// `iterations` steps; returns the best point seen. A non-finite value is treated as a
 /// failed step.
+// Over 80 lines: the two-loop recursion, the backtracking line search and
+// the curvature-pair update share the iteration's state, as in Nocedal & Wright's Alg. 7.5.
 pub(super) fn minimize<F>(
     mut f: F,
     x0: Vec<f64>,

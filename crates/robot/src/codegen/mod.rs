@@ -265,10 +265,8 @@ impl Kernel {
         }
     }
 
-    /// Writes the kernel as a function of slices of numbers, or (`lanes`) of four-lane
-    /// arrays, `NAME4_body`, the gravity still one vector.
-    fn emit(&self, out: &mut String, lanes: bool) -> [usize; 5] {
-        // Keep what the outputs need.
+    /// The nodes the outputs need.
+    fn live(&self) -> Vec<bool> {
         let mut live = vec![false; self.nodes.len()];
         for s in &self.outputs {
             live[s.0 as usize] = true;
@@ -286,6 +284,13 @@ impl Kernel {
                 Node::Input(_) | Node::Const(_) => {}
             }
         }
+        live
+    }
+
+    /// One `let` a live operation, in the tape's order; the sums, differences, products,
+    /// quotients and negations written.
+    fn body(&self, lanes: bool) -> (String, [usize; 5]) {
+        let live = self.live();
         let mut body = String::new();
         let mut counts = [0usize; 5];
         for (i, node) in self.nodes.iter().enumerate() {
@@ -317,6 +322,14 @@ impl Kernel {
                 writeln!(body, "    let t{i} = {a} {op} {b};")
             };
         }
+        (body, counts)
+    }
+
+    /// Writes the kernel as a function of slices of numbers, or (`lanes`) of four-lane
+    /// arrays, `NAME4_body`, the gravity still one vector: its doc line with the operation
+    /// counts, the size checks, the body, the outputs.
+    fn emit(&self, out: &mut String, lanes: bool) -> [usize; 5] {
+        let (body, counts) = self.body(lanes);
         let (oname, olen) = self.output;
         let ty = |p: &str| if lanes && p != "g" { "&[[f64; 4]]" } else { "&[f64]" };
         let params: Vec<String> =

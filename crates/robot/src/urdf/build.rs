@@ -160,6 +160,8 @@ pub(super) fn chain(
 
 /// Depth-first from `link`, which sits at `pose` in body `body`'s frame (`None`: the base);
 /// `sink` collects the inertia of what is rigidly attached to that body.
+// Over 80 lines: the depth-first walk keeps a moving joint, lumps a fixed or
+// locked one, or drops a branch, each sharing the traversal's position and outputs.
 #[expect(
     clippy::too_many_arguments,
     reason = "the traversal's position, its outputs, and the file"

@@ -192,17 +192,7 @@ impl std::fmt::Debug for Running {
 /// A non-loopback address without a token; a token that is empty or not printable ASCII; the
 /// address cannot be bound; the data directory cannot be made.
 pub fn start(session: Session, cfg: ServerConfig) -> Result<Running> {
-    if !cfg.bind.ip().is_loopback() && cfg.token.is_none() {
-        return Err(config(
-            "bind",
-            format!("{} is not a loopback address: serving it needs --token", cfg.bind),
-        ));
-    }
-    if let Some(t) = &cfg.token {
-        if t.len() < 8 || !t.bytes().all(|b| b.is_ascii_graphic()) {
-            return Err(config("token", "needs at least 8 printable ASCII characters, no spaces"));
-        }
-    }
+    check_access(&cfg)?;
     let weights = WeightsStore::new(&cfg.data_dir)?;
     let arm_json = arm_description(&session).to_string();
     let reach = session.arm().reach;
@@ -225,14 +215,7 @@ pub fn start(session: Session, cfg: ServerConfig) -> Result<Running> {
         rejected: AtomicU64::new(0),
         failure: Mutex::new(None),
     });
-    let listener = std::net::TcpListener::bind(cfg.bind)
-        .map_err(|e| TeleopError::Io { path: cfg.bind.to_string(), source: e })?;
-    listener
-        .set_nonblocking(true)
-        .map_err(|e| TeleopError::Io { path: cfg.bind.to_string(), source: e })?;
-    let addr = listener
-        .local_addr()
-        .map_err(|e| TeleopError::Io { path: cfg.bind.to_string(), source: e })?;
+    let (listener, addr) = bind(&cfg)?;
     let control = {
         let (shared, stop) = (shared.clone(), stop.clone());
         std::thread::Builder::new()
@@ -249,8 +232,50 @@ pub fn start(session: Session, cfg: ServerConfig) -> Result<Running> {
             .map_err(|e| TeleopError::Io { path: "control thread".into(), source: e })?
     };
     let (http_stop, stopped) = oneshot::channel::<()>();
-    let app = routes::router(shared.clone());
-    let http = std::thread::Builder::new()
+    let http = serve_http(listener, routes::router(shared.clone()), stopped)?;
+    Ok(Running {
+        shared,
+        addr,
+        stop,
+        control: Some(control),
+        http: Some(http),
+        http_stop: Some(http_stop),
+    })
+}
+
+/// Who may connect: any address but loopback needs a token, and a token is 8 or more
+/// printable ASCII characters.
+fn check_access(cfg: &ServerConfig) -> Result<()> {
+    if !cfg.bind.ip().is_loopback() && cfg.token.is_none() {
+        return Err(config(
+            "bind",
+            format!("{} is not a loopback address: serving it needs --token", cfg.bind),
+        ));
+    }
+    if let Some(t) = &cfg.token {
+        if t.len() < 8 || !t.bytes().all(|b| b.is_ascii_graphic()) {
+            return Err(config("token", "needs at least 8 printable ASCII characters, no spaces"));
+        }
+    }
+    Ok(())
+}
+
+/// The listening socket (non-blocking, for tokio) and the address it got.
+fn bind(cfg: &ServerConfig) -> Result<(std::net::TcpListener, SocketAddr)> {
+    let io = |e| TeleopError::Io { path: cfg.bind.to_string(), source: e };
+    let listener = std::net::TcpListener::bind(cfg.bind).map_err(io)?;
+    listener.set_nonblocking(true).map_err(io)?;
+    let addr = listener.local_addr().map_err(io)?;
+    Ok((listener, addr))
+}
+
+/// The HTTP server on a thread of its own (a two-worker tokio runtime), until `stopped`.
+fn serve_http(
+    listener: std::net::TcpListener,
+    app: axum::Router,
+    stopped: oneshot::Receiver<()>,
+) -> Result<JoinHandle<()>> {
+    std::thread::Builder::new()
         .name("teleop-http".into())
         .spawn(move || {
             let rt = tokio::runtime::Builder::new_multi_thread()
@@ -268,15 +293,7 @@ pub fn start(session: Session, cfg: ServerConfig) -> Result<Running> {
                     .await;
             });
         })
-        .map_err(|e| TeleopError::Io { path: "http thread".into(), source: e })?;
-    Ok(Running {
-        shared,
-        addr,
-        stop,
-        control: Some(control),
-        http: Some(http),
-        http_stop: Some(http_stop),
-    })
+        .map_err(|e| TeleopError::Io { path: "http thread".into(), source: e })
 }
 
 impl Running {
