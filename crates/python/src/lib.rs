@@ -496,7 +496,10 @@ struct Fel {
 impl Fel {
     #[new]
     #[pyo3(signature = (arm, kp, kd, ki = None, torque_limit = None, window = 25, features = "regressor", hidden = (13, 20), learning_rate = 0.01, seed = 1))]
-    #[expect(clippy::too_many_arguments, reason = "Python's keyword arguments, each a controller setting")]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "Python's keyword arguments, each a controller setting"
+    )]
     fn new(
         arm: &Arm,
         kp: Vec<f64>,
@@ -564,7 +567,6 @@ impl Fel {
 
     /// One control tick: the torques for the measured state and the reference; learns at the
     /// present learning rate.
-    #[expect(clippy::too_many_arguments, reason = "Python's positional arguments: the measured and reference states")]
     fn control(
         &mut self,
         q: Vec<f64>,

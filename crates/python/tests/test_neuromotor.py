@@ -112,6 +112,23 @@ def test_fit_on_arrays_recovers_the_arm_and_predict_agrees(tmp_path):
         model.predict(q[:3] * 10, qd[:3], qdd[:3])
 
 
+def test_fit_arrays_is_fit_on_the_same_rows(tmp_path):
+    # The same rows as arrays (straight to the library) and as a CSV log (through the
+    # command line): the same saved model and the same predictions, to the bit.
+    arm, q, qd, qdd, tau = two_link_log(600, 2)
+    log = tmp_path / "log.csv"
+    header = ",".join(f"{g}{j + 1}" for g in ("q", "qd", "qdd", "tau") for j in range(2))
+    np.savetxt(log, np.hstack([q, qd, qdd, tau]), delimiter=",", header=header, comments="", fmt="%.17g")
+    a = nm.fit_arrays(q, qd, qdd, tau, tmp_path / "a.json", method="linear,features", seed=3)
+    b = nm.fit(log, tmp_path / "b.json", method="linear,features", seed=3)
+    assert a.method == b.method
+    np.testing.assert_array_equal(a.predict(q[:50], qd[:50], qdd[:50]), b.predict(q[:50], qd[:50], qdd[:50]))
+    with pytest.raises(ValueError, match="takes no option 'colums'"):
+        nm.fit_arrays(q, qd, qdd, tau, tmp_path / "c.json", colums="x")
+    with pytest.raises(nm.NeuromotorError, match="'magic' is not a method"):
+        nm.fit_arrays(q, qd, qdd, tau, tmp_path / "c.json", method="magic")
+
+
 def test_fit_errors_carry_the_clis_messages(tmp_path):
     log = tmp_path / "bad.csv"
     log.write_text("q1,qd1,qdd1,tau1\n0,0,0,1\n0,0,x,1\n")

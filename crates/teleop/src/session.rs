@@ -196,6 +196,31 @@ impl Input {
     }
 }
 
+/// An operator input whose values have been checked ([`Input::validate`]) for an arm of a
+/// given reach: what the server queues for the loop thread, so that [`Session::apply_valid`]
+/// does not check them again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidInput {
+    input: Input,
+    reach: f64,
+}
+
+impl ValidInput {
+    /// Checks `input`'s values for an arm of reach `reach` (m).
+    ///
+    /// # Errors
+    /// As [`Input::validate`].
+    pub fn new(input: Input, reach: f64) -> Result<Self> {
+        input.validate(reach)?;
+        Ok(ValidInput { input, reach })
+    }
+
+    /// The input.
+    pub fn input(&self) -> &Input {
+        &self.input
+    }
+}
+
 /// What the session reports each tick; fixed-size, so publishing it allocates nothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Telemetry {
@@ -415,6 +440,11 @@ impl Session {
     /// The field that is wrong.
     pub fn check(&self, input: &Input) -> Result<()> {
         input.validate(self.arm.reach)?;
+        self.check_sizes(input)
+    }
+
+    /// What only the session can check: weights of the networks' sizes.
+    fn check_sizes(&self, input: &Input) -> Result<()> {
         if let Input::Weights { weights } = input {
             let counts = self.fel.weight_counts();
             if weights.len() != counts.len() {
@@ -444,6 +474,30 @@ impl Session {
     /// As [`Session::check`].
     pub fn apply(&mut self, input: &Input) -> Result<()> {
         self.check(input)?;
+        self.act(input)
+    }
+
+    /// [`Session::apply`] of an input whose values were checked where it entered (the
+    /// server's door): only what the session alone can check is checked here.
+    ///
+    /// # Errors
+    /// The input was checked for an arm of another reach; weights of the wrong sizes.
+    pub fn apply_valid(&mut self, input: &ValidInput) -> Result<()> {
+        if input.reach != self.arm.reach {
+            return Err(config(
+                "input",
+                format!(
+                    "checked for a reach of {} m, not this arm's {}",
+                    input.reach, self.arm.reach
+                ),
+            ));
+        }
+        self.check_sizes(&input.input)?;
+        self.act(&input.input)
+    }
+
+    /// Carries out a checked input.
+    fn act(&mut self, input: &Input) -> Result<()> {
         match input {
             Input::Target { x, y, z } => {
                 self.target = Vector3::new(*x, *y, *z);

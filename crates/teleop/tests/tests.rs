@@ -385,7 +385,8 @@ fn bad_recording_files_are_refused_naming_the_file_and_field() {
 #[test]
 fn messages_are_parsed_and_checked() {
     let ok = parse_message(r#"{"type":"target","x":0.9,"y":0.1,"z":0.2}"#, 1.5).unwrap();
-    assert_eq!(ok, server::ClientMessage::Input(Input::Target { x: 0.9, y: 0.1, z: 0.2 }));
+    let server::ClientMessage::Input(ok) = ok else { panic!("{ok:?}") };
+    assert_eq!(ok.input(), &Input::Target { x: 0.9, y: 0.1, z: 0.2 });
     assert!(parse_message(r#"{"type":"pressure","value":0.3}"#, 1.5).is_ok());
     assert!(parse_message(r#"{"type":"start_task","mode":"pid_nn"}"#, 1.5).is_ok());
     for (text, want) in [
@@ -726,4 +727,23 @@ mod live {
         assert_eq!(report.ticks, rec.ticks);
         assert!(report.checkpoints >= 1);
     }
+}
+
+#[test]
+fn an_input_checked_at_the_servers_door_is_applied_without_a_second_check_for_its_arm_only() {
+    let mut s = sm2();
+    let reach = s.arm().reach;
+    let v = ValidInput::new(Input::Pressure { value: 0.5 }, reach).unwrap();
+    s.apply_valid(&v).unwrap();
+    let mut t = Session::blank_telemetry();
+    s.telemetry(&mut t);
+    assert_eq!(t.pressure, 0.5);
+    // Checked for another arm's reach: refused, nothing changed.
+    let other = ValidInput::new(Input::Pressure { value: 1.0 }, reach + 1.0).unwrap();
+    let e = s.apply_valid(&other).unwrap_err().to_string();
+    assert!(e.contains("reach"), "{e}");
+    s.telemetry(&mut t);
+    assert_eq!(t.pressure, 0.5);
+    // Values out of range never become a ValidInput.
+    assert!(ValidInput::new(Input::Pressure { value: 1.5 }, reach).is_err());
 }

@@ -57,7 +57,7 @@ impl ModelFile {
             range,
             model,
         };
-        f.check().map_err(|message| InvdynError::Mismatch { what: "model file", message })?;
+        f.check(|message| InvdynError::Mismatch { what: "model file", message })?;
         Ok(f)
     }
 
@@ -100,31 +100,34 @@ impl ModelFile {
         }
         let f: ModelFile = serde_json::from_value(head)
             .map_err(|e| bad(path, format!("not a valid model file: {e}")))?;
-        f.check().map_err(|m| bad(path, m))?;
+        f.check(|m| bad(path, m))?;
         Ok(f)
     }
 
-    /// Every size field against the model and the range.
-    fn check(&self) -> std::result::Result<(), String> {
+    /// Every size field against the model and the range; `bad` makes the error of a message.
+    fn check(&self, bad: impl Fn(String) -> InvdynError) -> Result<()> {
         if self.dof == 0 || self.outputs == 0 {
-            return Err(format!("dof {} and outputs {} must both be ≥ 1", self.dof, self.outputs));
+            return Err(bad(format!(
+                "dof {} and outputs {} must both be ≥ 1",
+                self.dof, self.outputs
+            )));
         }
         if self.model.dof() != self.dof || self.model.outputs() != self.outputs {
-            return Err(format!(
+            return Err(bad(format!(
                 "the file says {} joints and {} outputs, its model has {} and {}",
                 self.dof,
                 self.outputs,
                 self.model.dof(),
                 self.model.outputs()
-            ));
+            )));
         }
-        self.range.validate().map_err(|e| e.to_string())?;
+        self.range.validate().map_err(|e| bad(e.to_string()))?;
         if self.range.dof() != self.dof {
-            return Err(format!(
+            return Err(bad(format!(
                 "the training range is for {} joints, not {}",
                 self.range.dof(),
                 self.dof
-            ));
+            )));
         }
         Ok(())
     }

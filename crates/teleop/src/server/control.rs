@@ -68,9 +68,9 @@ impl Owned<'_> {
     fn command(&mut self, cmd: Command, clock: &Clock, stats: &mut LoopStats) -> bool {
         match cmd {
             Command::Input { input, wall_ms } => {
-                match self.session.apply(&input) {
+                match self.session.apply_valid(&input) {
                     Ok(()) => {
-                        self.recorder.input(&self.session, wall_ms, &input);
+                        self.recorder.input(&self.session, wall_ms, input.input());
                         stats.inputs += 1;
                     }
                     Err(_) => stats.refused += 1,

@@ -7,15 +7,15 @@ use std::time::Instant;
 use serde::Deserialize;
 
 use crate::error::{Result, TeleopError};
-use crate::session::Input;
+use crate::session::{Input, ValidInput};
 use crate::weights::WeightsName;
 
 /// A client's message, parsed and checked.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ClientMessage {
     /// An operator input for the session (a target, the pressure, reset, the networks, a
-    /// timed run), its values checked.
-    Input(Input),
+    /// timed run), its values checked here, once.
+    Input(ValidInput),
     /// Asks to be the operator (granted when no one else is).
     Drive,
     /// Gives the operator's role up.
@@ -38,11 +38,13 @@ pub enum ClientMessage {
 #[derive(Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 enum Request {
-    Drive,
-    Release,
+    // Braced, so that an unknown field is refused for these too (serde lets a unit variant
+    // of an internally tagged enum carry any).
+    Drive {},
+    Release {},
     Save { name: WeightsName },
     Load { name: WeightsName },
-    SaveRecording,
+    SaveRecording {},
 }
 
 /// The `type`s of [`Request`].
@@ -63,19 +65,18 @@ pub fn parse_message(text: &str, reach: f64) -> Result<ClientMessage> {
     let kind = v.get("type").and_then(|t| t.as_str()).unwrap_or("");
     if REQUESTS.contains(&kind) {
         return Ok(match serde_json::from_value::<Request>(v).map_err(bad)? {
-            Request::Drive => ClientMessage::Drive,
-            Request::Release => ClientMessage::Release,
+            Request::Drive {} => ClientMessage::Drive,
+            Request::Release {} => ClientMessage::Release,
             Request::Save { name } => ClientMessage::Save { name },
             Request::Load { name } => ClientMessage::Load { name },
-            Request::SaveRecording => ClientMessage::SaveRecording,
+            Request::SaveRecording {} => ClientMessage::SaveRecording,
         });
     }
     let input: Input = serde_json::from_value(v).map_err(bad)?;
     if matches!(input, Input::Weights { .. }) {
         return Err(bad("weights are loaded by name ({\"type\":\"load\",\"name\":…})"));
     }
-    input.validate(reach)?;
-    Ok(ClientMessage::Input(input))
+    Ok(ClientMessage::Input(ValidInput::new(input, reach)?))
 }
 
 /// A token bucket: `rate` per second, `burst` at most.

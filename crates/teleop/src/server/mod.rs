@@ -141,7 +141,7 @@ pub struct Frame {
 /// What the routes ask of the loop thread (it owns the session).
 enum Command {
     /// An operator input, with the wall time it arrived.
-    Input { input: crate::session::Input, wall_ms: f64 },
+    Input { input: crate::session::ValidInput, wall_ms: f64 },
     /// Save the weights under a name; the file written.
     Save { name: crate::weights::WeightsName, reply: Reply },
     /// Load the weights saved under a name.

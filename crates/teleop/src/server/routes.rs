@@ -19,7 +19,7 @@ use tokio::sync::oneshot;
 
 use super::message::{parse_message, Bucket, ClientMessage};
 use super::{frame_json, Command, Reply, Shared};
-use crate::session::Input;
+use crate::session::ValidInput;
 
 pub(super) fn router(shared: Arc<Shared>) -> Router {
     // The page, the API and the socket need the token (when one is set); the script, the
@@ -282,7 +282,7 @@ fn role(operator: bool) -> Message {
 }
 
 /// Queues an operator input for the loop; an error message when the queue is full.
-fn send_input(s: &Shared, input: Input, start: Instant) -> Option<Message> {
+fn send_input(s: &Shared, input: ValidInput, start: Instant) -> Option<Message> {
     let wall_ms = 1e3 * start.elapsed().as_secs_f64();
     match s.tx.try_send(Command::Input { input, wall_ms }) {
         Ok(()) => None,
