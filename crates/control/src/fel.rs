@@ -60,6 +60,27 @@ pub struct FelConfig {
     pub seed: u64,
 }
 
+impl FelConfig {
+    /// Newton & Xu's networks on any arm: the standard architecture, 13 and 20 tanh units,
+    /// initial weights within ±0.05, the hidden layers at a fifth of `learning_rate`, no
+    /// start-up boost, the PD teaching signal; outputs saturated at `torque_limit` and a network
+    /// torque above 2.5 times it counted as divergence.
+    pub fn newton_xu(torque_limit: Vec<f64>, learning_rate: f64, seed: u64) -> Self {
+        FelConfig {
+            architecture: Architecture::Standard,
+            hidden: [13, 20],
+            init_limit: 0.05,
+            learning_rate,
+            hidden_rate_ratio: 0.2,
+            shock: (1.0, 0.0),
+            teach: Teach::Pd,
+            max_network_torque: torque_limit.iter().map(|l| 2.5 * l).collect(),
+            torque_limit,
+            seed,
+        }
+    }
+}
+
 /// What the divergence guard has seen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FelStatus {

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 use neuromotor_control::{
-    motion_box, simulate, velocity_bounds, Architecture, ArmSetup, FeatureEvaluator, Fel,
-    FelConfig, JointBox, Pid, RandomMoves, RunConfig, Teach,
+    motion_box, simulate, velocity_bounds, ArmSetup, FeatureEvaluator, Fel, FelConfig, JointBox,
+    Pid, RandomMoves, RunConfig,
 };
 use neuromotor_robot::{
     models, parse_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError, SensorConfig,
@@ -239,7 +239,7 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
         &run(d, false),
     )?;
 
-    let fcfg = fel_config(&setup, cfg);
+    let fcfg = FelConfig::newton_xu(setup.gains.torque_limit.clone(), cfg.learning_rate, cfg.seed);
     let eval = FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, arm.gravity)))?;
     let mut fel = Fel::new(Pid::new(setup.gains.clone())?, eval, fcfg)?;
     // The inputs' scales from exploratory moves of their own seed.
@@ -299,22 +299,4 @@ fn check_config(cfg: &LearnConfig) -> Result<()> {
         "learning_rate",
         "must be finite and ≥ 0",
     )
-}
-
-/// Newton & Xu's networks (13 and 20 tanh units, the PD teaching signal) on the arm's
-/// features, their torque bounded by 2.5 times the joint's limit.
-fn fel_config(setup: &ArmSetup, cfg: &LearnConfig) -> FelConfig {
-    let limit = setup.gains.torque_limit.clone();
-    FelConfig {
-        architecture: Architecture::Standard,
-        hidden: [13, 20],
-        init_limit: 0.05,
-        learning_rate: cfg.learning_rate,
-        hidden_rate_ratio: 0.2,
-        shock: (1.0, 0.0),
-        teach: Teach::Pd,
-        max_network_torque: limit.iter().map(|l| 2.5 * l).collect(),
-        torque_limit: limit,
-        seed: cfg.seed,
-    }
 }

@@ -119,12 +119,20 @@ pub fn report(r: &MujocoResults) -> Report {
 fn rne_table(r: &MujocoResults) -> Table {
     Table {
         name: "rne".into(),
-        caption: "MuJoCo's inverse dynamics (mj_rne) against our RNEA on the same exported URDF, armature included".into(),
+        caption: "MuJoCo's inverse dynamics (mj_rne) against our RNEA on the same exported URDF, \
+            armature included"
+            .into(),
         columns: vec!["arm".into(), "states".into(), "max relative difference".into()],
         rows: r
             .rne
             .iter()
-            .map(|c| vec![Cell::Text(c.arm.clone()), Cell::Int(c.states as i64), Cell::Num(c.max_relative, 2)])
+            .map(|c| {
+                vec![
+                    Cell::Text(c.arm.clone()),
+                    Cell::Int(c.states as i64),
+                    Cell::Num(c.max_relative, 2),
+                ]
+            })
             .collect(),
     }
 }
@@ -133,7 +141,9 @@ fn rne_table(r: &MujocoResults) -> Table {
 fn learning_table(r: &MujocoResults) -> Table {
     Table {
         name: "learning".into(),
-        caption: "Feedback-error learning on both plants: RMS tracking error on held-out random moves (mean over joints, mrad), PID alone and PID + the trained networks".into(),
+        caption: "Feedback-error learning on both plants: RMS tracking error on held-out random \
+            moves (mean over joints, mrad), PID alone and PID + the trained networks"
+            .into(),
         columns: vec![
             "arm".into(),
             "plant".into(),
@@ -190,7 +200,17 @@ fn summary_text(r: &MujocoResults) -> String {
     let list = |v: &[&str]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
     let cfg = r.runs.first().map(|x| x.config).unwrap_or_default();
     format!(
-        "The same model, exported by us as URDF, compiled by MuJoCo 3.17 and read by our parser: MuJoCo's `mj_rne` equals our RNEA to a relative {worst:.1e} at worst (table `rne`). Each arm then gets the generic feedback-error-learning set-up (`neuromotor learn`: PID gains from the inertia at home, per-joint 13-20 tanh networks on the arm's regressor inputs) and runs the same protocol on both plants from the same seed: PID alone along {} held-out random moves, {:.0} s of on-line training along other moves at {:.0} Hz, the same test with the networks frozen (table `learning`). The two plants differ in Coulomb friction (a smoothed sign function in ours, MuJoCo's dry-friction constraint) and MuJoCo enforces the joint limits; under PID alone their errors differ by {:.1} % at most, and the improvement from learning by {:.1} points at most. The networks improve tracking on both plants for: {}; on neither for: {}.",
+        "The same model, exported by us as URDF, compiled by MuJoCo 3.17 and read by our parser: \
+            MuJoCo's `mj_rne` equals our RNEA to a relative {worst:.1e} at worst (table `rne`). \
+            Each arm then gets the generic feedback-error-learning set-up (`neuromotor learn`: PID \
+            gains from the inertia at home, per-joint 13-20 tanh networks on the arm's regressor \
+            inputs) and runs the same protocol on both plants from the same seed: PID alone along \
+            {} held-out random moves, {:.0} s of on-line training along other moves at {:.0} Hz, \
+            the same test with the networks frozen (table `learning`). The two plants differ in \
+            Coulomb friction (a smoothed sign function in ours, MuJoCo's dry-friction constraint) \
+            and MuJoCo enforces the joint limits; under PID alone their errors differ by {:.1} % \
+            at most, and the improvement from learning by {:.1} points at most. The networks \
+            improve tracking on both plants for: {}; on neither for: {}.",
         cfg.test_moves,
         cfg.train_seconds,
         cfg.rate_hz,

@@ -22,7 +22,8 @@ use crate::Result;
 /// Registry name.
 pub const NAME: &str = "sayers";
 /// Registry title.
-pub const TITLE: &str = "Sayers, Figs. 3.2–3.4 and 5.3–5.6: Kohonen maps, the motion map of a 2-link arm, path planning";
+pub const TITLE: &str = "Sayers, Figs. 3.2–3.4 and 5.3–5.6: Kohonen maps, the motion map of a \
+    2-link arm, path planning";
 
 /// Side of the unit-square map (Figs. 3.x).
 pub const SQUARE_MAP: usize = 10;
@@ -228,8 +229,13 @@ fn plasticity(base: &Som, seed: u64, test: &[f64], k: usize) -> Result<Plasticit
         }
     }
     let run55 = MapRun {
-        label: "Fig. 5.5: continued with motion restricted to y > 0 (gain 0.005, 3 × 3, 400,000 trials)".into(),
-        snapshots: vec![Snapshot { trial: 0, weights: base.weights().to_vec() }, Snapshot { trial: trials, weights: a.weights().to_vec() }],
+        label: "Fig. 5.5: continued with motion restricted to y > 0 (gain 0.005, 3 × 3, 400,000 \
+            trials)"
+            .into(),
+        snapshots: vec![
+            Snapshot { trial: 0, weights: base.weights().to_vec() },
+            Snapshot { trial: trials, weights: a.weights().to_vec() },
+        ],
         curve,
     };
     // Fig. 5.6: every tenth sample on θ1 = θ2, 0 < θ1 < π/3; gain 0.002, 3 × 3, 20,000 trials.
@@ -253,8 +259,13 @@ fn plasticity(base: &Som, seed: u64, test: &[f64], k: usize) -> Result<Plasticit
         }
     }
     let run56 = MapRun {
-        label: "Fig. 5.6: every tenth sample on θ1 = θ2, 0 < θ1 < π/3 (gain 0.002, 3 × 3, 20,000 trials)".into(),
-        snapshots: vec![Snapshot { trial: 0, weights: base.weights().to_vec() }, Snapshot { trial: trials, weights: b.weights().to_vec() }],
+        label: "Fig. 5.6: every tenth sample on θ1 = θ2, 0 < θ1 < π/3 (gain 0.002, 3 × 3, 20,000 \
+            trials)"
+            .into(),
+        snapshots: vec![
+            Snapshot { trial: 0, weights: base.weights().to_vec() },
+            Snapshot { trial: trials, weights: b.weights().to_vec() },
+        ],
         curve,
     };
     Ok((vec![run55, run56], (upper(base), upper(&a)), (near_line(base), near_line(&b))))
@@ -487,8 +498,10 @@ pub fn report(r: &SayersResults) -> Report {
         name: NAME.into(),
         title: TITLE.into(),
         summary: "Kohonen maps as Sayers describes them, his Figs. 3.2–3.4 and 5.3–5.6 reproduced with the stated gains and \
-                  neighbourhoods, and path planning around obstacles on the motion map, checked against the arm's true geometry. \
-                  The paper shows these qualitatively; here each comes with quantization and topographic error."
+                  neighbourhoods, and path planning around obstacles on the motion map, checked \
+                  against the arm's true geometry. \
+                  The paper shows these qualitatively; here each comes with quantization and \
+                  topographic error."
             .into(),
         sections: vec![
             Section { heading: "Summary".into(), blocks: summary_blocks(r) },
@@ -517,7 +530,10 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
         let te = slash(r.square.iter().map(|m| format!("{:.3}", last(m).2)).collect());
         let te_early = slash(r.square.iter().map(|m| format!("{:.3}", at(m, early).1)).collect());
         rows.push(vec![
-            Cell::text(format!("unit square, {SQUARE_MAP} × {SQUARE_MAP}, gains 0.01 / 0.1 / 0.1 → 0.01, {trials} trials")),
+            Cell::text(format!(
+                "unit square, {SQUARE_MAP} × {SQUARE_MAP}, gains 0.01 / 0.1 / 0.1 → \
+                0.01, {trials} trials"
+            )),
             Cell::text(format!("QE {qe}, topographic error {te} (at {early} trials: {te_early})")),
             Cell::text("0.1 unfolds fast but unevenly, 0.01 slowly (shown, not measured)"),
             shows(at(&r.square[1], early).1 > at(&r.square[0], early).1),
@@ -537,7 +553,8 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
         rows.push(vec![
             Cell::text("prior-knowledge start (joint weights on a grid, frozen to 30,000)"),
             Cell::text(format!(
-                "reaches the random start's final QE (+5 %) at {} trials vs {}; final QE {pqe:.3}, TE {pte:.3}",
+                "reaches the random start's final QE (+5 %) at {} trials vs {}; final QE {pqe:.3}, \
+                    TE {pte:.3}",
                 fmt(reach(1)),
                 fmt(reach(0))
             )),
@@ -567,7 +584,8 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
     rows.push(vec![
         Cell::text(format!("planning, {} random problems (1–3 obstacles)", p.problems)),
         Cell::text(format!(
-            "{} solved (grid search: {} solvable), {} / {} collision-free by the exact check; length / optimum median {median:.2}, mean {mean:.2}",
+            "{} solved (grid search: {} solvable), {} / {} collision-free by the exact check; \
+                length / optimum median {median:.2}, mean {mean:.2}",
             p.solved, p.solvable, p.collision_free, p.solved
         )),
         Cell::text("paths around obstacles on the map"),
@@ -585,8 +603,10 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
 fn square_blocks(r: &SayersResults) -> Vec<Block> {
     let mut sq_blocks = vec![Block::Text(format!(
         "A {SQUARE_MAP} × {SQUARE_MAP} map, weights started at small random values (uniform in [0, 0.05)), learns inputs uniform on \
-         the unit square; square neighbourhood 7 × 7 → 3 × 3 (linear). Each panel shows the point each neuron responds to most, \
-         joined to its lattice neighbours. Paper: with gain 0.01 the grid unfolds smoothly but slowly; with 0.1 it is square \
+         the unit square; square neighbourhood 7 × 7 → 3 × 3 (linear). Each panel shows the point \
+         each neuron responds to most, \
+         joined to its lattice neighbours. Paper: with gain 0.01 the grid unfolds smoothly but \
+         slowly; with 0.1 it is square \
          within 20,000 trials but uneven; 0.1 then 0.01 gives the best of both."
     ))];
     for (k, run) in r.square.iter().enumerate() {
@@ -618,7 +638,8 @@ fn square_blocks(r: &SayersResults) -> Vec<Block> {
 fn motion_blocks(r: &SayersResults) -> Vec<Block> {
     let mut mm = vec![Block::Text(format!(
         "A {MOTION_MAP} × {MOTION_MAP} map over (θ1, θ2, x, y) of random postures of Sayers' unit 2-link arm (θ1 ∈ [−π/2, π/2], \
-         θ2 ∈ [−π/6, 5π/6]); gain 0.5 → 0.001 exponential, neighbourhood 7 × 7 → 3 × 3 linear, {MOTION_TRIALS} trials. Each \
+         θ2 ∈ [−π/6, 5π/6]); gain 0.5 → 0.001 exponential, neighbourhood 7 × 7 → 3 × 3 linear, \
+         {MOTION_TRIALS} trials. Each \
          snapshot in joint space (θ1, θ2 weights) and Cartesian space (x, y weights)."
     ))];
     for run in &r.motion {
@@ -663,8 +684,10 @@ fn motion_blocks(r: &SayersResults) -> Vec<Block> {
 fn plasticity_blocks(r: &SayersResults) -> Vec<Block> {
     let mut pl = vec![Block::Text(format!(
         "Plasticity, continuing from the Fig. 5.3 map. Restricting motion to y > 0 moves neurons into the upper half: the share \
-         of neurons whose Cartesian weights lie at y > 0 goes from {:.2} to {:.2}. Presenting every tenth sample on θ1 = θ2 \
-         draws neurons to that line: neurons within 0.1 rad of it (0 < θ1 < π/3) go from {} to {}. Paper: both adapt the map \
+         of neurons whose Cartesian weights lie at y > 0 goes from {:.2} to {:.2}. Presenting \
+         every tenth sample on θ1 = θ2 \
+         draws neurons to that line: neurons within 0.1 rad of it (0 < θ1 < π/3) go from {} to {}. \
+         Paper: both adapt the map \
          while it stays ordered.",
         r.upper_half_share.0, r.upper_half_share.1, r.line_density.0, r.line_density.1
     ))];
@@ -718,10 +741,14 @@ fn planning_blocks(r: &SayersResults) -> Vec<Block> {
     let mut plan_blocks = vec![
         Block::Text(format!(
             "On the Fig. 5.3 map: {} random problems (1–3 circles or boxes, random start posture and reachable goal point, both \
-             clear), each also solved by Dijkstra over a 241 × 241 grid of the joint limits for the optimum. Neurons are disabled \
-             where obstacle points win with the Cartesian components, and where the neuron's own posture comes within 2 cm of an \
-             obstacle; a lattice move counts only if the straight joint-space move between the two postures is clear. The exact \
-             check samples every path every 0.002 rad and tests both arm segments against every obstacle.",
+             clear), each also solved by Dijkstra over a 241 × 241 grid of the joint limits for \
+             the optimum. Neurons are disabled \
+             where obstacle points win with the Cartesian components, and where the neuron's own \
+             posture comes within 2 cm of an \
+             obstacle; a lattice move counts only if the straight joint-space move between the two \
+             postures is clear. The exact \
+             check samples every path every 0.002 rad and tests both arm segments against every \
+             obstacle.",
             p.problems
         )),
         Block::Table(Table {
@@ -734,7 +761,8 @@ fn planning_blocks(r: &SayersResults) -> Vec<Block> {
             ],
         }),
         Block::Text(format!(
-            "Mean planning time {:.2} ms (wavefront, including the obstacle lookup and the exact check). Failures: {}.",
+            "Mean planning time {:.2} ms (wavefront, including the obstacle lookup and the exact \
+                check). Failures: {}.",
             p.mean_plan_ms,
             if p.failures.is_empty() { "none".to_string() } else { p.failures.iter().map(|(m, c)| format!("{c} × “{m}”")).collect::<Vec<_>>().join("; ") }
         )),
@@ -819,7 +847,8 @@ pub fn square_text(at: impl Fn(usize, usize) -> (f64, f64)) -> String {
     let order = if fast > slow {
         format!(
             "The paper's contrast shows in the ordering: after 10,000 trials gain 0.1 leaves a topographic error of \
-             {fast:.3} against {slow:.3} for gain 0.01 — the faster, less even unfolding it describes."
+             {fast:.3} against {slow:.3} for gain 0.01 — the faster, less even unfolding it \
+             describes."
         )
     } else {
         format!(
@@ -827,5 +856,8 @@ pub fn square_text(at: impl Fn(usize, usize) -> (f64, f64)) -> String {
              error of {fast:.3} against {slow:.3} for gain 0.01."
         )
     };
-    format!("Where ours differs: with the neighbourhood shrinking as in Sayers' Fig. 5.3, {ending}. {order}")
+    format!(
+        "Where ours differs: with the neighbourhood shrinking as in Sayers' Fig. 5.3, \
+        {ending}. {order}"
+    )
 }

@@ -15,7 +15,8 @@ use crate::Result;
 pub const NAME: &str = "teleop";
 /// Registry title.
 pub const TITLE: &str =
-    "Newton & Xu, Table 3: teleoperated learning — simulated operators time the beam task under PID and PID + NN";
+    "Newton & Xu, Table 3: teleoperated learning — simulated operators time the beam task under \
+        PID and PID + NN";
 
 /// Table 3: average task completion times (s) under PID and PID/NN, subjects 1–5.
 pub const PAPER_TABLE3: [(f64, f64); 5] =
@@ -202,7 +203,10 @@ fn table3(r: &TeleopResults) -> Table {
     Table {
         name: "table3".into(),
         caption: format!(
-            "Average task completion times (s) under PID and PID + NN: the paper's five subjects beside five simulated ones ({} runs per block, blocks PID, PID + NN, PID + NN, PID; {:.0} s of teleoperated training, pressing, before each PID + NN block); ours also give each move's mean settling pause",
+            "Average task completion times (s) under PID and PID + NN: the paper's five subjects \
+                beside five simulated ones ({} runs per block, blocks PID, PID + NN, PID + NN, \
+                PID; {:.0} s of teleoperated training, pressing, before each PID + NN block); ours \
+                also give each move's mean settling pause",
             r.protocol.runs_per_block, r.protocol.training
         ),
         columns: [
@@ -245,7 +249,10 @@ fn training_table(r: &TeleopResults) -> Table {
     };
     Table {
         name: "training".into(),
-        caption: "The length of the teleoperated training period: the same subjects and protocol with the shorter period (learning rate 0.01 at full pressure, the rate of the Newton–Xu runs)".into(),
+        caption: "The length of the teleoperated training period: the same subjects and protocol \
+            with the shorter period (learning rate 0.01 at full pressure, the rate of the \
+            Newton–Xu runs)"
+            .into(),
         columns: [
             "training per block, s",
             "PID, s",
@@ -261,7 +268,10 @@ fn training_table(r: &TeleopResults) -> Table {
         ]
         .map(String::from)
         .to_vec(),
-        rows: vec![training_row(r.short_training, &r.short), training_row(r.protocol.training, &r.subjects)],
+        rows: vec![
+            training_row(r.short_training, &r.short),
+            training_row(r.protocol.training, &r.subjects),
+        ],
     }
 }
 
@@ -283,7 +293,9 @@ fn hands_table(r: &TeleopResults) -> Table {
     Table {
         name: "hands".into(),
         caption: format!(
-            "How fast the operators' hands move: the same subjects and protocol, every hand movement {SLOWER_HANDS} s longer — PID times near Table 3's PID row — beside the paper's means"
+            "How fast the operators' hands move: the same subjects and protocol, every hand \
+                movement {SLOWER_HANDS} s longer — PID times near Table 3's PID row — beside the \
+                paper's means"
         ),
         columns: [
             "subjects",
@@ -428,14 +440,20 @@ fn verdict_text(r: &TeleopResults) -> String {
     let ours_imp = m(&imp, &r.subjects);
     let shrinks = r.subjects.iter().filter(|s| pause_nn(s) < pause_pid(s)).count();
     let verdict = if faster(&r.subjects) == n && shrinks == n {
-        "As in Table 3, every simulated subject finishes faster under PID + NN, and the settling pause after each move shrinks"
+        "As in Table 3, every simulated subject finishes faster under PID + NN, and the settling \
+            pause after each move shrinks"
     } else if faster(&r.subjects) > n / 2 {
         "Most simulated subjects finish faster under PID + NN, not all"
     } else {
         "Our simulated subjects do not show the paper's speed-up"
     };
     format!(
-        "{verdict}: mean task time {:.1} s under PID and {:.1} s under PID + NN, {:.1} % faster (the paper's subjects: {:.1} and {:.1} s, {:.1} %); the mean settling pause falls from {:.2} s to {:.2} s (the paper saw 0.25–1 s under PID). With {:.0} s of training instead of {:.0}, the improvement is {:.1} % ({} of {n} subjects faster). With hands {SLOWER_HANDS} s slower on every move, PID times come to {:.1} s and the improvement to {:.1} % ({} of {n} faster){}.",
+        "{verdict}: mean task time {:.1} s under PID and {:.1} s under PID + NN, {:.1} % faster \
+            (the paper's subjects: {:.1} and {:.1} s, {:.1} %); the mean settling pause falls from \
+            {:.2} s to {:.2} s (the paper saw 0.25–1 s under PID). With {:.0} s of training \
+            instead of {:.0}, the improvement is {:.1} % ({} of {n} subjects faster). With hands \
+            {SLOWER_HANDS} s slower on every move, PID times come to {:.1} s and the improvement \
+            to {:.1} % ({} of {n} faster){}.",
         m(&pid, &r.subjects),
         m(&nn, &r.subjects),
         ours_imp,
@@ -462,8 +480,24 @@ fn verdict_text(r: &TeleopResults) -> String {
 /// How the subjects are simulated.
 fn how_text(r: &TeleopResults) -> String {
     format!(
-        "Each simulated subject drives the SM²-like arm (25 Hz PID + per-joint networks, the Newton–Xu set-up) through a Cartesian target and inverse kinematics, as the paper's operators did with the Bird: it reacts after its reaction time, moves its hand to the next mark in a minimum-jerk movement whose duration follows Fitts' law (with aiming noise), then waits until it sees the arm on the mark (move-and-wait), correcting by the offset it sees when the arm stops short. A touch is the tool within the 5 × 5 cm mark (±2.5 cm in height) for 0.12 s; the settling pause of a move is the time from the hand's target coming onto the mark to the touch. The order of the marks (1→2→3→4→1→3→2→4→1) is ours: Fig. 12 is not in the text. Learning happens only in the training periods (pressure 1, learning rate {} at full pressure); the timed runs press nothing. The subjects' hands are slower than free pointing (table `subjects`), as people pace a lagging arm; the same subjects with slower hands are run too (table `hands`). The training period is 'brief' in the paper; {:.0} s here (with {:.0} s the improvement is {:.1} %, table `training`).",
-        r.session.max_learning_rate, r.protocol.training, r.short_training, m(&imp, &r.short)
+        "Each simulated subject drives the SM²-like arm (25 Hz PID + per-joint networks, the \
+            Newton–Xu set-up) through a Cartesian target and inverse kinematics, as the paper's \
+            operators did with the Bird: it reacts after its reaction time, moves its hand to the \
+            next mark in a minimum-jerk movement whose duration follows Fitts' law (with aiming \
+            noise), then waits until it sees the arm on the mark (move-and-wait), correcting by \
+            the offset it sees when the arm stops short. A touch is the tool within the 5 × 5 cm \
+            mark (±2.5 cm in height) for 0.12 s; the settling pause of a move is the time from the \
+            hand's target coming onto the mark to the touch. The order of the marks \
+            (1→2→3→4→1→3→2→4→1) is ours: Fig. 12 is not in the text. Learning happens only in the \
+            training periods (pressure 1, learning rate {} at full pressure); the timed runs press \
+            nothing. The subjects' hands are slower than free pointing (table `subjects`), as \
+            people pace a lagging arm; the same subjects with slower hands are run too (table \
+            `hands`). The training period is 'brief' in the paper; {:.0} s here (with {:.0} s the \
+            improvement is {:.1} %, table `training`).",
+        r.session.max_learning_rate,
+        r.protocol.training,
+        r.short_training,
+        m(&imp, &r.short)
     )
 }
 

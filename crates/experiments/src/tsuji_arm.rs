@@ -379,7 +379,8 @@ pub fn report(r: &TsujiArmResults) -> Report {
         name: NAME.into(),
         title: TITLE.into(),
         summary: "The preorganized layer of Fig. 4 learns the arm's dynamics as least-squares identification; with a hidden \
-                  layer beside it, it generalizes better than a sigmoid network of about the same size, and learns faster \
+                  layer beside it, it generalizes better than a sigmoid network of about the same \
+                  size, and learns faster \
                   where the known functions explain most of the torque."
             .into(),
         sections: vec![
@@ -424,19 +425,33 @@ fn fig5(r: &TsujiArmResults) -> Figure {
 fn fig6(h: &History, name: &str, label: &str) -> Figure {
     {
         Figure {
-        name: name.into(),
-        caption: format!("Fig. 6: generalization index G(k) on the validation set and its normalized error — {label}"),
-        x_label: "iteration".into(),
-        y_label: "G(k) (scaled to [0, 1]) / validation E".into(),
-        series: {
-            let (lo, hi) = h.g.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| (a.0.min(v), a.1.max(v)));
-            vec![
-                Series::line("G(k), rescaled", h.g.iter().enumerate().map(|(i, g)| (i as f64, (g - lo) / (hi - lo).max(1e-12))).collect()),
-                Series::line("validation E", h.validation.iter().enumerate().map(|(i, e)| (i as f64, *e)).collect()),
-            ]
-        },
-        ..Figure::default()
-    }
+            name: name.into(),
+            caption: format!(
+                "Fig. 6: generalization index G(k) on the validation set and its \
+            normalized error — {label}"
+            ),
+            x_label: "iteration".into(),
+            y_label: "G(k) (scaled to [0, 1]) / validation E".into(),
+            series: {
+                let (lo, hi) =
+                    h.g.iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| (a.0.min(v), a.1.max(v)));
+                vec![
+                    Series::line(
+                        "G(k), rescaled",
+                        h.g.iter()
+                            .enumerate()
+                            .map(|(i, g)| (i as f64, (g - lo) / (hi - lo).max(1e-12)))
+                            .collect(),
+                    ),
+                    Series::line(
+                        "validation E",
+                        h.validation.iter().enumerate().map(|(i, e)| (i as f64, *e)).collect(),
+                    ),
+                ]
+            },
+            ..Figure::default()
+        }
     }
 }
 
@@ -460,9 +475,27 @@ fn weights_table(r: &TsujiArmResults) -> Table {
     let (dbd, ls, fin, truth) = &r.weights;
     Table {
         name: "fig8_weights".into(),
-        caption: "Fig. 8 / Table 2: the ten output weights — after 100 stage-1 iterations, closed-form least squares, after stage 2 (at min G), true".into(),
-        columns: vec!["weight".into(), "stage 1 (DBD)".into(), "least squares".into(), "stage 2".into(), "true".into()],
-        rows: (0..10).map(|k| vec![Cell::text(&names[k]), Cell::Num(dbd[k], 4), Cell::Num(ls[k], 4), Cell::Num(fin[k], 4), Cell::Num(truth[k], 4)]).collect(),
+        caption: "Fig. 8 / Table 2: the ten output weights — after 100 stage-1 iterations, \
+            closed-form least squares, after stage 2 (at min G), true"
+            .into(),
+        columns: vec![
+            "weight".into(),
+            "stage 1 (DBD)".into(),
+            "least squares".into(),
+            "stage 2".into(),
+            "true".into(),
+        ],
+        rows: (0..10)
+            .map(|k| {
+                vec![
+                    Cell::text(&names[k]),
+                    Cell::Num(dbd[k], 4),
+                    Cell::Num(ls[k], 4),
+                    Cell::Num(fin[k], 4),
+                    Cell::Num(truth[k], 4),
+                ]
+            })
+            .collect(),
     }
 }
 
@@ -565,12 +598,18 @@ fn setup_text(r: &TsujiArmResults) -> String {
     let max_ls = dbd.iter().zip(ls).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     format!(
         "Data: the built-in Tsuji–Ito arm (p1 = {:.4}, p2 = {:.4}, p3 = {:.4} kg·m²) along random cycloidal moves, sampled every \
-         125 ms; torques are the rigid-body model plus the arm's viscous and Coulomb friction (which the preorganized layer does \
-         not model), with Gaussian noise of {:?} on q, q̇, q̈, τ. A teaching set, a validation set for G(k), and nine held-out sets \
-         of 100 samples each (CSV beside this report). Training: full-batch delta-bar-delta η₀ = {}, κ = {}, φ = {}, θ = {}, \
-         {ITERATIONS} iterations; the preorganized network trains only its ten output weights for the first {STAGE2_AT} \
-         (least-squares identification: after those 100 iterations the weights are within {max_ls:.2e} of the closed-form \
-         least-squares solution), then its 7 × 2 sigmoid hidden layer joins (115 trainable weights against the baseline's 105).",
+         125 ms; torques are the rigid-body model plus the arm's viscous and Coulomb friction \
+         (which the preorganized layer does \
+         not model), with Gaussian noise of {:?} on q, q̇, q̈, τ. A teaching set, a validation set \
+         for G(k), and nine held-out sets \
+         of 100 samples each (CSV beside this report). Training: full-batch delta-bar-delta η₀ = \
+         {}, κ = {}, φ = {}, θ = {}, \
+         {ITERATIONS} iterations; the preorganized network trains only its ten output weights for \
+         the first {STAGE2_AT} \
+         (least-squares identification: after those 100 iterations the weights are within \
+         {max_ls:.2e} of the closed-form \
+         least-squares solution), then its 7 × 2 sigmoid hidden layer joins (115 trainable weights \
+         against the baseline's 105).",
         tp::P1, tp::P2, tp::P3, NOISE, DBD.0, DBD.1, DBD.2, DBD.3
     )
 }
@@ -579,7 +618,8 @@ fn setup_text(r: &TsujiArmResults) -> String {
 fn minima_text(r: &TsujiArmResults) -> String {
     format!(
         "Minimum of G(k) at iteration {} and of the validation error at {} for the preorganized network; {} and {} for the \
-         sigmoid-only one. G(k) on data not used for the gradient tracks the held-out error, so its minimum is a stopping rule.",
+         sigmoid-only one. G(k) on data not used for the gradient tracks the held-out error, so \
+         its minimum is a stopping rule.",
         r.minima[0].0, r.minima[0].1, r.minima[1].0, r.minima[1].1
     )
 }

@@ -452,7 +452,8 @@ pub fn report(r: &Table1Results) -> Report {
         name: NAME.into(),
         title: TITLE.into(),
         summary: "Networks with known-function units (sin, cos, x²) learn Eq. 5 from nine points faster and interpolate it better \
-                  than a sigmoid-only network; the table sets our runs beside the paper's, with Adam and Levenberg–Marquardt as \
+                  than a sigmoid-only network; the table sets our runs beside the paper's, with \
+                  Adam and Levenberg–Marquardt as \
                   extra columns."
             .into(),
         sections: vec![
@@ -462,7 +463,8 @@ pub fn report(r: &Table1Results) -> Report {
                 blocks: vec![
                     Block::Text(
                         "The paper's two networks (sigmoid-type 10×2 and preorganized type C), first converged delta-bar-delta run \
-                         of each, against Eq. 5 between and on the training points. The last table column is the RMS error over a \
+                         of each, against Eq. 5 between and on the training points. The last table \
+                         column is the RMS error over a \
                          41 × 41 grid on [−1, 1]², averaged over each row's converged runs."
                             .into(),
                     ),
@@ -517,7 +519,8 @@ fn table1(r: &Table1Results) -> Table {
     Table {
         name: "table1".into(),
         caption: format!(
-            "Table 1: success rate within {MAX_ITERATIONS} iterations and mean iteration number (MIN) to E < {TARGET_ERROR:e}, 10 initial weight sets per row"
+            "Table 1: success rate within {MAX_ITERATIONS} iterations and mean iteration number \
+                (MIN) to E < {TARGET_ERROR:e}, 10 initial weight sets per row"
         ),
         columns,
         rows,
@@ -538,17 +541,28 @@ pub fn remarks_text(r: &Table1Results) -> String {
     } else if ours < 1.0 {
         format!("the preorganized A (2+2) 10×2 is not faster here ({ours:.1}×; paper {paper:.0}×)")
     } else if ours < paper {
-        format!("the preorganized networks' lead is smaller here than in the paper ({ours:.1}× over A (2+2) 10×2 against the paper's {paper:.0}×)")
+        format!(
+            "the preorganized networks' lead is smaller here than in the paper ({ours:.1}× \
+            over A (2+2) 10×2 against the paper's {paper:.0}×)"
+        )
     } else {
-        format!("the preorganized networks' lead is as large here as in the paper or larger ({ours:.1}× over A (2+2) 10×2 against the paper's {paper:.0}×)")
+        format!(
+            "the preorganized networks' lead is as large here as in the paper or larger \
+            ({ours:.1}× over A (2+2) 10×2 against the paper's {paper:.0}×)"
+        )
     };
     format!(
         "Type D 10×1 converges in {:.0} % of our runs (paper: 0 %): a bias-free one-hidden-layer sigmoid network obeys \
-         y(x) + y(−x) = 2 y(0), and Eq. 5's nine points break that symmetry, so no weights fit them. \
-         Type C (2+2+2) — exactly the units Eq. 5 is made of — converges in {:.0} % of runs with delta-bar-delta (paper: 60 %). \
-         Our sigmoid-only network D 10×2 needs {d:.0} iterations on average against the paper's {:.0}, so {lead}. \
-         Where they differ, likely causes: the unstated delta-bar-delta constants (see the sensitivity table below), the \
-         OCR-garbled exponents of the threshold and cap (we read E < 10⁻³ and 10⁴), and whether the paper's E carries a \
+         y(x) + y(−x) = 2 y(0), and Eq. 5's nine points break that symmetry, so no weights fit \
+         them. \
+         Type C (2+2+2) — exactly the units Eq. 5 is made of — converges in {:.0} % of runs with \
+         delta-bar-delta (paper: 60 %). \
+         Our sigmoid-only network D 10×2 needs {d:.0} iterations on average against the paper's \
+         {:.0}, so {lead}. \
+         Where they differ, likely causes: the unstated delta-bar-delta constants (see the \
+         sensitivity table below), the \
+         OCR-garbled exponents of the threshold and cap (we read E < 10⁻³ and 10⁴), and whether \
+         the paper's E carries a \
          factor ½.",
         d1.success, c2.success, paper_d,
     )
@@ -558,7 +572,8 @@ pub fn remarks_text(r: &Table1Results) -> String {
 fn settings_text() -> String {
     format!(
         "Delta-bar-delta constants: η₀ = {}, κ = {}, φ = {}, θ = {} (full batch, gradient of E = Σ (t − y)²). \
-         Adam: learning rate {ADAM_LR}, β = (0.9, 0.999). Levenberg–Marquardt: λ₀ = 1e-3, ×10 / ÷10. \
+         Adam: learning rate {ADAM_LR}, β = (0.9, 0.999). Levenberg–Marquardt: λ₀ = 1e-3, ×10 / \
+         ÷10. \
          The three methods start from the same ten weight sets per row.",
         DBD.0, DBD.1, DBD.2, DBD.3
     )
@@ -674,9 +689,11 @@ pub fn sensitivity_text(r: &Table1Results) -> String {
     let slower: Vec<bool> =
         SENSITIVITY_RATES.iter().filter_map(|&e| Some(at(e, 11)? > at(e, 1)?)).collect();
     let d_vs_a = if !slower.is_empty() && slower.iter().all(|s| *s) {
-        "the sigmoid-only network D 10×2 stays slower than the preorganized A (2+2) 10×2 at every rate"
+        "the sigmoid-only network D 10×2 stays slower than the preorganized A (2+2) 10×2 at every \
+            rate"
     } else {
-        "the sigmoid-only network D 10×2 is not slower than the preorganized A (2+2) 10×2 at every rate"
+        "the sigmoid-only network D 10×2 is not slower than the preorganized A (2+2) 10×2 at every \
+            rate"
     };
     format!(
         "The paper does not give its delta-bar-delta constants. The same ten weight sets per row, with the initial rate η₀ \

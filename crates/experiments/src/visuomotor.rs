@@ -27,7 +27,8 @@ use crate::Result;
 /// Registry name.
 pub const NAME: &str = "visuomotor";
 /// Registry title.
-pub const TITLE: &str = "Martinez & Schulten (Sayers §4): camera-guided reaching with a hierarchy of local linear maps, and the coarse-to-fine lookup";
+pub const TITLE: &str = "Martinez & Schulten (Sayers §4): camera-guided reaching with a hierarchy \
+    of local linear maps, and the coarse-to-fine lookup";
 
 /// The goal of the visuomotor issue: position error (% of the workspace) and orientation error
 /// (degrees) after the corrective moves, within two trials per outer neuron.
@@ -618,7 +619,8 @@ fn redundant_rows(
 fn tail_text(s: &Summary) -> String {
     if s.median_mm < 0.5 * s.final_mm {
         format!(
-            " The mean is held up by a few reaches that end far off: the median is {:.2} mm against a mean of {:.2} mm (90th percentile {:.2} mm).",
+            " The mean is held up by a few reaches that end far off: the median is {:.2} mm \
+                against a mean of {:.2} mm (90th percentile {:.2} mm).",
             s.median_mm, s.final_mm, s.p90_mm
         )
     } else {
@@ -708,9 +710,29 @@ pub fn report(r: &VisuomotorResults) -> Report {
         Block::Text(redundant_text(r)),
     ];
     let maps = vec![
-        Block::Text("Where each outer neuron's positioning posture θ_r puts the jaws (through the true kinematics, the wrist at its home posture): the layer in the middle of the lattice axis that runs along the line of sight, its lattice neighbours joined. Then one inner map's neurons in the space of the two image angles.".into()),
-        Block::Figure(lattice_figure(r, "lattice", "seen from above", 2, (0, 1), ("x (m)", "y (m)"))),
-        Block::Figure(lattice_figure(r, "lattice_side", "seen from the side", 1, (0, 2), ("x (m)", "z (m)"))),
+        Block::Text(
+            "Where each outer neuron's positioning posture θ_r puts the jaws (through the \
+            true kinematics, the wrist at its home posture): the layer in the middle of the \
+            lattice axis that runs along the line of sight, its lattice neighbours joined. Then \
+            one inner map's neurons in the space of the two image angles."
+                .into(),
+        ),
+        Block::Figure(lattice_figure(
+            r,
+            "lattice",
+            "seen from above",
+            2,
+            (0, 1),
+            ("x (m)", "y (m)"),
+        )),
+        Block::Figure(lattice_figure(
+            r,
+            "lattice_side",
+            "seen from the side",
+            1,
+            (0, 2),
+            ("x (m)", "z (m)"),
+        )),
         Block::Figure(inner_figure(r)),
     ];
     let (c2f_table, c2f_timing) = coarse_fine_tables(&r.coarse_fine);
@@ -722,7 +744,10 @@ pub fn report(r: &VisuomotorResults) -> Report {
     Report {
         name: NAME.into(),
         title: TITLE.into(),
-        summary: "A hierarchy of local linear maps learns to reach and orient a gripper from two cameras' views alone: the coarse move from the maps, corrective moves from the image errors, every movement refining the Jacobians.".into(),
+        summary: "A hierarchy of local linear maps learns to reach and orient a gripper from two \
+            cameras' views alone: the coarse move from the maps, corrective moves from the image \
+            errors, every movement refining the Jacobians."
+            .into(),
         sections: vec![
             Section { heading: "Learning to reach".into(), blocks: learning },
             Section { heading: "Settings and Sayers' objections".into(), blocks: settings },
@@ -736,8 +761,27 @@ pub fn report(r: &VisuomotorResults) -> Report {
 fn setup_text(v: &View<'_>) -> String {
     let (r, ws, outer_n, inner_n) = (v.r, v.ws, v.outer_n, v.inner_n);
     format!(
-        "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, one in front). The learner sees the target's two end images and the gripper's three fingertip markers in each camera — image positions and axis angles — and its own joint commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered from views of targets alone before the first movement. {} trials with {} corrective moves each (alternating positioning and wrist, so each movement teaches one Jacobian); test reaches make 6 corrective moves, positioning and wrist together.",
-        ws, r.outer[0], r.outer[1], r.outer[2], outer_n, r.inner[0], r.inner[1], outer_n * inner_n, r.trials, r.corrections
+        "The built-in 5-DOF arm (base yaw, shoulder and elbow pitch, wrist pitch and roll; the \
+            jaws' centre 0.15 m beyond the wrist axes) grasps cylinders of 25 mm radius and 100 mm \
+            length by their ends, centres in a {:.3} m-diagonal box, axes up to 40° from vertical, \
+            seen by two pinhole cameras (1000 px focal length, 1280 × 960 px; one beside the arm, \
+            one in front). The learner sees the target's two end images and the gripper's three \
+            fingertip markers in each camera — image positions and axis angles — and its own joint \
+            commands: no model of the arm or the cameras. Outer lattice {}×{}×{} ({} neurons), an \
+            inner {}×{} map per outer neuron ({} inner neurons in all); the input maps are ordered \
+            from views of targets alone before the first movement. {} trials with {} corrective \
+            moves each (alternating positioning and wrist, so each movement teaches one Jacobian); \
+            test reaches make 6 corrective moves, positioning and wrist together.",
+        ws,
+        r.outer[0],
+        r.outer[1],
+        r.outer[2],
+        outer_n,
+        r.inner[0],
+        r.inner[1],
+        outer_n * inner_n,
+        r.trials,
+        r.corrections
     )
 }
 
@@ -751,16 +795,41 @@ fn goal_text(v: &View<'_>) -> String {
     let first_meeting = r.curve.iter().find(|c| c.trials > 0 && meets(c));
     let goal: String = match (at_two, first_meeting) {
         (Some(c), _) if meets(c) => format!(
-            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}°.",
-            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg
+            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is met: after {} \
+                trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}°.",
+            GOAL.0,
+            GOAL.1,
+            c.trials,
+            per_neuron(c.trials),
+            pct(c.summary.final_mm, ws),
+            c.summary.final_deg
         ),
         (Some(c), Some(m)) => format!(
-            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %); the mean first meets it after {} trials ({:.1} per neuron).{}",
-            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws), m.trials, per_neuron(m.trials), tail_text(&c.summary)
+            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} \
+                trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %); \
+                the mean first meets it after {} trials ({:.1} per neuron).{}",
+            GOAL.0,
+            GOAL.1,
+            c.trials,
+            per_neuron(c.trials),
+            pct(c.summary.final_mm, ws),
+            c.summary.final_deg,
+            pct(c.summary.median_mm, ws),
+            m.trials,
+            per_neuron(m.trials),
+            tail_text(&c.summary)
         ),
         (Some(c), None) => format!(
-            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %), and no point of the curve meets it.",
-            GOAL.0, GOAL.1, c.trials, per_neuron(c.trials), pct(c.summary.final_mm, ws), c.summary.final_deg, pct(c.summary.median_mm, ws)
+            "The goal (≤ {} % and ≤ {}° within two trials per outer neuron) is not met: after {} \
+                trials ({:.2} per neuron) the mean errors are {:.3} % and {:.2}° (median {:.3} %), \
+                and no point of the curve meets it.",
+            GOAL.0,
+            GOAL.1,
+            c.trials,
+            per_neuron(c.trials),
+            pct(c.summary.final_mm, ws),
+            c.summary.final_deg,
+            pct(c.summary.median_mm, ws)
         ),
         _ => "No point of the learning curve is within two trials per neuron.".into(),
     };
@@ -778,12 +847,14 @@ fn more_moves_text(v: &View<'_>) -> String {
         .position(|(mm, deg)| pct(*mm, ws) <= GOAL.0 && *deg <= GOAL.1);
     match first_move {
         Some(k) => format!(
-            " With more corrective moves it is: at two trials per neuron the mean errors fall within both bounds after {k} corrective moves ({:.3} %, {:.2}°; table below).",
+            " With more corrective moves it is: at two trials per neuron the mean errors fall \
+                within both bounds after {k} corrective moves ({:.3} %, {:.2}°; table below).",
             pct(ab.per_move_mm[k], ws),
             ab.per_move_deg[k]
         ),
         None => format!(
-            " Nor with more corrective moves: at two trials per neuron, after {} corrective moves the mean errors are {:.3} % and {:.2}° (table below).",
+            " Nor with more corrective moves: at two trials per neuron, after {} corrective moves \
+                the mean errors are {:.3} % and {:.2}° (table below).",
             ab.per_move_mm.len().saturating_sub(1),
             pct(ab.per_move_mm.last().copied().unwrap_or(f64::NAN), ws),
             ab.per_move_deg.last().copied().unwrap_or(f64::NAN)
@@ -798,7 +869,9 @@ fn budget_text(v: &View<'_>) -> String {
         (Some(six), Some(twelve)) => {
             let ok = |m: &Summary| pct(m.final_mm, ws) <= GOAL.0 && m.final_deg <= GOAL.1;
             format!(
-                " A run of only those trials (schedules annealed over them) ends at {:.3} % and {:.2}° after 6 corrective moves (goal {}) and {:.3} % and {:.2}° after 12 (goal {}).",
+                " A run of only those trials (schedules annealed over them) ends at {:.3} % and \
+                    {:.2}° after 6 corrective moves (goal {}) and {:.3} % and {:.2}° after 12 \
+                    (goal {}).",
                 pct(six.summary.final_mm, ws),
                 six.summary.final_deg,
                 if ok(&six.summary) { "met" } else { "not met" },
@@ -820,11 +893,25 @@ fn per_move_table(v: &View<'_>) -> Table {
         .find(|s| s.group == BUDGET && s.setting.starts_with("12 corrective moves, winner"));
     Table {
         name: "per_move_at_budget".into(),
-        caption: "Two trials per outer neuron: mean errors after each corrective move (0 = the coarse move), at that point of the learning run and for a run of only those trials".into(),
-        columns: ["move", "learning run (mm)", "(% of workspace)", "(°)", "two-trial run (mm)", "(% of workspace)", "(°)"].map(String::from).to_vec(),
+        caption: "Two trials per outer neuron: mean errors after each corrective move (0 = the \
+            coarse move), at that point of the learning run and for a run of only those trials"
+            .into(),
+        columns: [
+            "move",
+            "learning run (mm)",
+            "(% of workspace)",
+            "(°)",
+            "two-trial run (mm)",
+            "(% of workspace)",
+            "(°)",
+        ]
+        .map(String::from)
+        .to_vec(),
         rows: (0..ab.per_move_mm.len())
             .map(|k| {
-                let other = budget_run.map(|b| (b.summary.per_move_mm.get(k).copied(), b.summary.per_move_deg.get(k).copied()));
+                let other = budget_run.map(|b| {
+                    (b.summary.per_move_mm.get(k).copied(), b.summary.per_move_deg.get(k).copied())
+                });
                 let num = |v: Option<f64>, d: usize| v.map_or(Cell::Empty, |x| Cell::Num(x, d));
                 vec![
                     Cell::Int(k as i64),
@@ -846,8 +933,28 @@ fn curve_table(v: &View<'_>) -> Table {
     let per_neuron = |t: usize| v.per_neuron(t);
     Table {
         name: "learning_curve".into(),
-        caption: format!("Learning curve, ideal cameras: mean errors over {} fixed test targets after the coarse move and after {} corrective moves", r.curve.first().map_or(0, |c| c.summary.reaches), ReachOptions::default().moves),
-        columns: ["trials", "trials per outer neuron", "movements per outer neuron", "coarse (mm)", "final (mm)", "final (% of workspace)", "median final (mm)", "90th percentile (mm)", "coarse (°)", "final (°)", "lost a view", "path touched cylinder"].map(String::from).to_vec(),
+        caption: format!(
+            "Learning curve, ideal cameras: mean errors over {} fixed test targets \
+            after the coarse move and after {} corrective moves",
+            r.curve.first().map_or(0, |c| c.summary.reaches),
+            ReachOptions::default().moves
+        ),
+        columns: [
+            "trials",
+            "trials per outer neuron",
+            "movements per outer neuron",
+            "coarse (mm)",
+            "final (mm)",
+            "final (% of workspace)",
+            "median final (mm)",
+            "90th percentile (mm)",
+            "coarse (°)",
+            "final (°)",
+            "lost a view",
+            "path touched cylinder",
+        ]
+        .map(String::from)
+        .to_vec(),
         rows: r
             .curve
             .iter()
@@ -962,9 +1069,19 @@ fn floor_table(v: &View<'_>) -> Table {
     let (r, ws) = (v.r, v.ws);
     Table {
         name: "floor".into(),
-        caption: "The error floor the cameras set at the workspace centre: σ · sqrt(trace((JᵀJ)⁻¹)), J the two cameras' 4 × 3 projection Jacobian".into(),
-        columns: ["cameras", "σ per image coordinate (px)", "floor (mm)", "floor (% of workspace)"].map(String::from).to_vec(),
-        rows: r.floors.iter().map(|(l, s, f)| vec![Cell::text(l), Cell::Num(*s, 3), Cell::Num(*f, 3), Cell::Num(pct(*f, ws), 3)]).collect(),
+        caption: "The error floor the cameras set at the workspace centre: σ · \
+            sqrt(trace((JᵀJ)⁻¹)), J the two cameras' 4 × 3 projection Jacobian"
+            .into(),
+        columns: ["cameras", "σ per image coordinate (px)", "floor (mm)", "floor (% of workspace)"]
+            .map(String::from)
+            .to_vec(),
+        rows: r
+            .floors
+            .iter()
+            .map(|(l, s, f)| {
+                vec![Cell::text(l), Cell::Num(*s, 3), Cell::Num(*f, 3), Cell::Num(pct(*f, ws), 3)]
+            })
+            .collect(),
     }
 }
 
@@ -975,16 +1092,31 @@ fn objections_text(v: &View<'_>) -> String {
     let (rec, stop) = (find("occlusion", "lost view filled"), find("occlusion", "reach stops"));
     let (no_im, im) = (find("imagine", "no"), find("imagine", "3"));
     format!(
-        "Sayers' objections, measured. Occlusion: with markers 20 mm beyond the target's ends, {:.0} % of reaches lose a camera's view of the gripper behind the target (detected: the camera reports the marker missing); filling the lost view from the forward map ends at {:.2} mm mean against {:.2} mm when the reach stops at the lost view. The path: {} ({:.1} % of paths touch the cylinder through the tucked posture against {:.1} % straight from home). Imagine: stopping within 0.5 px and 0.2°, reaches take {:.2} movements with imagined corrections against {:.2} without ({}).",
+        "Sayers' objections, measured. Occlusion: with markers 20 mm beyond the target's ends, \
+            {:.0} % of reaches lose a camera's view of the gripper behind the target (detected: \
+            the camera reports the marker missing); filling the lost view from the forward map \
+            ends at {:.2} mm mean against {:.2} mm when the reach stops at the lost view. The \
+            path: {} ({:.1} % of paths touch the cylinder through the tucked posture against {:.1} \
+            % straight from home). Imagine: stopping within 0.5 px and 0.2°, reaches take {:.2} \
+            movements with imagined corrections against {:.2} without ({}).",
         100.0 * rec.hidden_share,
         rec.final_mm,
         stop.final_mm,
-        if tuck.collided_share < direct.collided_share { "the tucked approach touches the cylinder less often" } else { "the tucked approach does not touch the cylinder less often" },
+        if tuck.collided_share < direct.collided_share {
+            "the tucked approach touches the cylinder less often"
+        } else {
+            "the \
+            tucked approach does not touch the cylinder less often"
+        },
         100.0 * tuck.collided_share,
         100.0 * direct.collided_share,
         im.movements,
         no_im.movements,
-        if im.movements < no_im.movements { "imagining saves movements" } else { "imagining saves no movements" },
+        if im.movements < no_im.movements {
+            "imagining saves movements"
+        } else {
+            "imagining saves no movements"
+        },
     )
 }
 
@@ -992,9 +1124,36 @@ fn objections_text(v: &View<'_>) -> String {
 fn redundant_table(r: &VisuomotorResults) -> Table {
     Table {
         name: "redundant".into(),
-        caption: format!("Redundant postures: the 7-DOF arm positioning its flange, a 5×5×4 map keeping two postures per neuron, learned from trials anchored to two home postures (upper-arm roll ±0.5 rad; anchor {ANCHOR}); a neuron's two postures end {:.2} rad apart on average. Each test reach starts in one of the two home postures, drawn at random", r.redundant_slot_distance),
-        columns: ["choice of posture", "coarse (mm)", "final (mm)", "joint travel (rad)", "second posture used"].map(String::from).to_vec(),
-        rows: r.redundant.iter().map(|x| vec![Cell::text(&x.choice), Cell::Num(x.coarse_mm, 3), Cell::Num(x.final_mm, 3), Cell::Num(x.travel, 3), Cell::Num(x.second_share, 2)]).collect(),
+        caption: format!(
+            "Redundant postures: the 7-DOF arm positioning its flange, a 5×5×4 map \
+            keeping two postures per neuron, learned from trials anchored to two home postures \
+            (upper-arm roll ±0.5 rad; anchor {ANCHOR}); a neuron's two postures end {:.2} rad \
+            apart on average. Each test reach starts in one of the two home postures, drawn at \
+            random",
+            r.redundant_slot_distance
+        ),
+        columns: [
+            "choice of posture",
+            "coarse (mm)",
+            "final (mm)",
+            "joint travel (rad)",
+            "second posture used",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: r
+            .redundant
+            .iter()
+            .map(|x| {
+                vec![
+                    Cell::text(&x.choice),
+                    Cell::Num(x.coarse_mm, 3),
+                    Cell::Num(x.final_mm, 3),
+                    Cell::Num(x.travel, 3),
+                    Cell::Num(x.second_share, 2),
+                ]
+            })
+            .collect(),
     }
 }
 
@@ -1012,26 +1171,53 @@ fn redundant_text(r: &VisuomotorResults) -> String {
         .find(|x| x.choice.starts_with("the least"))
         .map_or(f64::NAN, |x| x.travel);
     format!(
-            "Choosing, per reach, the posture nearest the arm's current one {} joint travel: {:.3} rad against {:.3} rad for the better fixed posture ({:+.1} %).",
-            if least < fixed { "saves" } else { "does not save" },
-            least,
-            fixed,
-            100.0 * (least / fixed - 1.0)
-        )
+        "Choosing, per reach, the posture nearest the arm's current one {} joint travel: {:.3} \
+                rad against {:.3} rad for the better fixed posture ({:+.1} %).",
+        if least < fixed { "saves" } else { "does not save" },
+        least,
+        fixed,
+        100.0 * (least / fixed - 1.0)
+    )
 }
 
 /// The coarse-to-fine lookup against the full search, and its timing.
 fn coarse_fine_tables(cf: &CoarseFine) -> (Table, Table) {
     let c2f_table = Table {
         name: "coarse_to_fine".into(),
-        caption: format!("Coarse-to-fine lookup (§4.2.3): a {0} × {0} map selects a subsection of a {1} × {1} map (2-D uniform data)", cf.coarse_side, cf.fine_side),
-        columns: ["quantity", "full search / trained whole", "coarse-to-fine / trained piecewise"].map(String::from).to_vec(),
+        caption: format!(
+            "Coarse-to-fine lookup (§4.2.3): a {0} × {0} map selects a subsection of \
+            a {1} × {1} map (2-D uniform data)",
+            cf.coarse_side, cf.fine_side
+        ),
+        columns: ["quantity", "full search / trained whole", "coarse-to-fine / trained piecewise"]
+            .map(String::from)
+            .to_vec(),
         rows: vec![
-            vec![Cell::text("neurons evaluated per query"), Cell::Int(cf.full_evaluated as i64), Cell::Num(cf.c2f_evaluated, 4)],
-            vec![Cell::text("share of queries with the same winner"), Cell::Num(1.0, 3), Cell::Num(cf.agree, 4)],
-            vec![Cell::text("quantization error of the winners"), Cell::Num(cf.qe_full, 4), Cell::Num(cf.qe_c2f, 4)],
-            vec![Cell::text("topographic error of the large map"), Cell::Num(cf.te_whole, 3), Cell::Num(cf.te_piecewise, 3)],
-            vec![Cell::text("quantization error of the large map"), Cell::Num(cf.qe_whole, 4), Cell::Num(cf.qe_piecewise, 4)],
+            vec![
+                Cell::text("neurons evaluated per query"),
+                Cell::Int(cf.full_evaluated as i64),
+                Cell::Num(cf.c2f_evaluated, 4),
+            ],
+            vec![
+                Cell::text("share of queries with the same winner"),
+                Cell::Num(1.0, 3),
+                Cell::Num(cf.agree, 4),
+            ],
+            vec![
+                Cell::text("quantization error of the winners"),
+                Cell::Num(cf.qe_full, 4),
+                Cell::Num(cf.qe_c2f, 4),
+            ],
+            vec![
+                Cell::text("topographic error of the large map"),
+                Cell::Num(cf.te_whole, 3),
+                Cell::Num(cf.te_piecewise, 3),
+            ],
+            vec![
+                Cell::text("quantization error of the large map"),
+                Cell::Num(cf.qe_whole, 4),
+                Cell::Num(cf.qe_piecewise, 4),
+            ],
         ],
     };
     let c2f_timing = Table {
@@ -1052,7 +1238,11 @@ fn coarse_fine_tables(cf: &CoarseFine) -> (Table, Table) {
 /// What the coarse-to-fine lookup saves and costs.
 fn coarse_fine_text(cf: &CoarseFine) -> String {
     format!(
-        "The coarse-to-fine search evaluates {:.0} neurons instead of {} ({:.1} % of the cost) and finds the full search's winner on {:.1} % of queries, adding {:.2} % to the quantization error. Trained piecewise through overlapping subsections from the coarse map's interpolation, the large map {} (topographic error {:.3}, against {:.3} trained whole; ordered here means at most {ORDERED}).",
+        "The coarse-to-fine search evaluates {:.0} neurons instead of {} ({:.1} % of the cost) and \
+            finds the full search's winner on {:.1} % of queries, adding {:.2} % to the \
+            quantization error. Trained piecewise through overlapping subsections from the coarse \
+            map's interpolation, the large map {} (topographic error {:.3}, against {:.3} trained \
+            whole; ordered here means at most {ORDERED}).",
         cf.c2f_evaluated,
         cf.full_evaluated,
         100.0 * cf.c2f_evaluated / cf.full_evaluated as f64,

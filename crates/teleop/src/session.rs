@@ -7,7 +7,7 @@
 //! inputs at the same ticks give the same numbers bit for bit.
 
 use nalgebra::Vector3;
-use neuromotor_control::{Controller, Fel, FelConfig, Pid, Reference, State, Teach};
+use neuromotor_control::{Controller, Fel, FelConfig, Pid, Reference, State};
 use neuromotor_robot::{joint_positions, Plant, SensorConfig, Sensors, Workspace};
 use serde::{Deserialize, Serialize};
 
@@ -315,18 +315,7 @@ impl Session {
         let n = arm.dof();
         let plant = arm.plant()?;
         let limit = arm.gains.torque_limit.clone();
-        let fcfg = FelConfig {
-            architecture: neuromotor_control::Architecture::Standard,
-            hidden: [13, 20],
-            init_limit: 0.05,
-            learning_rate: 0.0,
-            hidden_rate_ratio: 0.2,
-            shock: (1.0, 0.0),
-            teach: Teach::Pd,
-            max_network_torque: limit.iter().map(|l| 2.5 * l).collect(),
-            torque_limit: limit,
-            seed: cfg.seed,
-        };
+        let fcfg = FelConfig::newton_xu(limit, 0.0, cfg.seed);
         let mut fel = Fel::new(Pid::new(arm.gains.clone())?, arm.evaluator()?, fcfg)?;
         calibrate(&mut fel, &arm, cfg.dt, cfg.seed)?;
         let mut ws = Workspace::new(&arm.chain);

@@ -315,8 +315,10 @@ pub fn report(r: &DynamicsResults) -> Report {
         name: NAME.into(),
         title: TITLE.into(),
         summary: "Checks that the rigid-body algorithms mean what they mean elsewhere: RNEA equals the paper's closed form, \
-                  forward and inverse dynamics undo each other, the regressor reproduces RNEA, and energy is conserved \
-                  without friction. It also measures the SM²-like arm's structural modes and friction share."
+                  forward and inverse dynamics undo each other, the regressor reproduces RNEA, and \
+                  energy is conserved \
+                  without friction. It also measures the SM²-like arm's structural modes and \
+                  friction share."
             .into(),
         sections: vec![
             summary_section(r),
@@ -488,8 +490,10 @@ fn real_arms_section(r: &DynamicsResults) -> Section {
         blocks: vec![
             Block::Text(format!(
                 "Eight makers' URDFs (the robot crate's test data, `crates/robot/tests/data/urdf/`, with their \
-                 licences), as kinematic trees with their grippers and with the grippers locked, against Pinocchio 4.1's \
-                 RNEA, CRBA and ABA (`bench/pinocchio/truth.sh`) at {states} seeded states each; largest difference \
+                 licences), as kinematic trees with their grippers and with the grippers locked, \
+                 against Pinocchio 4.1's \
+                 RNEA, CRBA and ABA (`bench/pinocchio/truth.sh`) at {states} seeded states each; \
+                 largest difference \
                  relative to the largest entry of Pinocchio's."
             )),
             Block::Table(Table {
@@ -522,7 +526,8 @@ fn closed_form_section(r: &DynamicsResults) -> Section {
         blocks: vec![
             Block::Text(format!(
                 "Over {} random states (q within limits, |q̇| < 2, |q̈| < 3) the largest difference between our RNEA and \
-                 `τ = M(θ) θ̈ + h(θ, θ̇)` with p1 = {:.4}, p2 = {:.4}, p3 = {:.4} kg·m² is **{:.2e} N·m** (largest torque {:.3} N·m).",
+                 `τ = M(θ) θ̈ + h(θ, θ̇)` with p1 = {:.4}, p2 = {:.4}, p3 = {:.4} kg·m² is \
+                 **{:.2e} N·m** (largest torque {:.3} N·m).",
                 cf.samples, tp::P1, tp::P2, tp::P3, cf.max_abs_error, cf.max_torque
             )),
         ],
@@ -554,7 +559,8 @@ fn energy_section(r: &DynamicsResults) -> Section {
         blocks: vec![
             Block::Text(
                 "Each arm starts at q = 0.3 rad (clamped to its limits) with q̇ᵢ = 1 − 0.3 i rad/s, no torque, no friction, \
-                 under its own gravity; the SM²-like arm also as a flexible-joint plant with the joint damping removed. \
+                 under its own gravity; the SM²-like arm also as a flexible-joint plant with the \
+                 joint damping removed. \
                  Relative drift is |E(t) − E(0)| / max(|E(0)|, T(0))."
                     .into(),
             ),
@@ -628,7 +634,8 @@ fn sm2_section(r: &DynamicsResults) -> Section {
             )),
             Block::Table(Table {
                 name: "sm2_friction_share".into(),
-                caption: "Friction share Σ|τf| / (Σ|τf| + Σ|τ_rigid|) of the joint effort along a 3 s cycloidal move (Δq = 1.0, 0.8, 1.0 rad); Newton & Xu: more than 30 %".into(),
+                caption: "Friction share Σ|τf| / (Σ|τf| + Σ|τ_rigid|) of the joint effort along a \
+                    3 s cycloidal move (Δq = 1.0, 0.8, 1.0 rad); Newton & Xu: more than 30 %".into(),
                 columns: vec!["joint".into(), "friction share".into(), "paper".into()],
                 rows: d.friction_share.iter().enumerate().map(|(i, s)| vec![Cell::Int(i as i64), Cell::Num(*s, 3), Cell::text("> 0.30")]).collect(),
             }),

@@ -458,7 +458,8 @@ pub fn report(r: &NewtonXuResults) -> Report {
         name: NAME.into(),
         title: TITLE.into(),
         summary: "On-line feedback-error learning beside PID on a flexible, high-friction arm: networks learn the feedforward torque \
-                  from the feedback signal alone, and the tracking error falls by an order of magnitude."
+                  from the feedback signal alone, and the tracking error falls by an order of \
+                  magnitude."
             .into(),
         sections: vec![
             Section { heading: "Table 2".into(), blocks: vec![Block::Text(setup_text(r)), Block::Table(table2(r)), Block::Table(reductions(r)), Block::Text(findings_text(r))] },
@@ -514,7 +515,8 @@ pub fn faults_text(r: &NewtonXuResults) -> String {
     };
     format!(
         "Experiment I trained for {:.0} s, then each fault injected {FAULT_AT:.0} s into a {RUN:.0} s copy of the trained loop and \
-         compared tick by tick with the same copy without it (same trajectory and sensor noise). Under {} faults {limits}; \
+         compared tick by tick with the same copy without it (same trajectory and sensor noise). \
+         Under {} faults {limits}; \
          {guard}; {back}.",
         r.setup.train_time,
         f.len()
@@ -813,12 +815,18 @@ fn setup_text(r: &NewtonXuResults) -> String {
     let s = &r.setup;
     format!(
         "The SM²-like arm (`neuromotor models`: flexible joints and high friction, gravity compensated; its modes and its \
-         friction's share of the drive effort are measured by the dynamics experiment) under control at {} Hz; sensors: noise, encoder quantization, a {} Hz low-pass filter. \
-         PID gains kp = {:?}, kd = {:?}, ki = {:?} with a {}-tick moving-sum integral. Each network: the five Table 1 inputs \
-         scaled to |x| < 1 from an exploratory motion, 13 and 20 tanh units, linear output, initial weights |w| < 0.05, output \
-         rate {} (hidden layers 0.2 of it, ×5 for the first 20 s), taught by the PD part of the feedback. Training: {} simulated \
-         seconds of the stochastic scheme (polar workspace θ ∈ ±60°, φ ∈ ±0.5 rad, R ∈ [0.6, 1.25] m, critical differences \
-         0.35 rad, velocity bounds 0.35/0.35/0.45 rad/s); then the fixed {}-move test sequence with learning off (every \
+         friction's share of the drive effort are measured by the dynamics experiment) under \
+         control at {} Hz; sensors: noise, encoder quantization, a {} Hz low-pass filter. \
+         PID gains kp = {:?}, kd = {:?}, ki = {:?} with a {}-tick moving-sum integral. Each \
+         network: the five Table 1 inputs \
+         scaled to |x| < 1 from an exploratory motion, 13 and 20 tanh units, linear output, \
+         initial weights |w| < 0.05, output \
+         rate {} (hidden layers 0.2 of it, ×5 for the first 20 s), taught by the PD part of the \
+         feedback. Training: {} simulated \
+         seconds of the stochastic scheme (polar workspace θ ∈ ±60°, φ ∈ ±0.5 rad, R ∈ [0.6, 1.25] \
+         m, critical differences \
+         0.35 rad, velocity bounds 0.35/0.35/0.45 rad/s); then the fixed {}-move test sequence \
+         with learning off (every \
          run checks that the test changed no weight).",
         1.0 / s.dt, s.lowpass_hz, s.kp, s.kd, s.ki, s.window, s.learning_rate, s.train_time, s.test_moves
     )
@@ -841,7 +849,10 @@ pub fn findings_text(r: &NewtonXuResults) -> String {
     );
     let verdict = |ok: bool| if ok { "reproduces" } else { "does not reproduce" };
     let recurrent = if rec <= -25.0 {
-        format!("the recurrent copy of Experiment II reproduces the paper's gain: {rec:+.0} % against Experiment I (paper: −50 %)")
+        format!(
+            "the recurrent copy of Experiment II reproduces the paper's gain: {rec:+.0} % \
+            against Experiment I (paper: −50 %)"
+        )
     } else {
         format!(
             "the recurrent copy of Experiment II does not: {rec:+.0} % against Experiment I (paper: −50 %), the literal \
@@ -850,11 +861,13 @@ pub fn findings_text(r: &NewtonXuResults) -> String {
     };
     let scaled = match run_named(r, "PID + recurrent NN, 12 ·") {
         Some(c) if c.diverged => "; the ×12 scaled copy — whose inputs are twelve times larger — drove its network past the \
-             divergence guard at the common learning rate (the guard froze learning and the arm finished on PID alone, as \
+             divergence guard at the common learning rate (the guard froze learning and the arm \
+             finished on PID alone, as \
              designed)"
             .to_string(),
         Some(c) => format!(
-            "; the ×12 scaled copy trained without tripping the divergence guard ({:+.0} % against Experiment I)",
+            "; the ×12 scaled copy trained without tripping the divergence guard ({:+.0} % against \
+                Experiment I)",
             -reduction(&c.mse, &mse_of(r, 2))
         ),
         None => String::new(),
@@ -862,10 +875,14 @@ pub fn findings_text(r: &NewtonXuResults) -> String {
     let speed = r.runs.get(2).map_or(f64::NAN, |c| c.speed_ratio);
     format!(
         "Integral action cuts PD's error by {pid:.0} % (paper 74 %; the direction {}), and the learned feedforward cuts \
-         PID's by {nn:.0} % (paper 85 %; {}), after {:.0} simulated seconds of training. Then {recurrent}{scaled}. Absolute \
-         MSEs are smaller than the paper's because our test moves are slower and our arm is a model; compare the ratios. \
-         The four paper controllers take {:.1} s of wall time together, training included (goal < 10 s: {}); a control \
-         step with three learning networks and 40 plant substeps runs at {speed:.0}× the paper's real time (goal \
+         PID's by {nn:.0} % (paper 85 %; {}), after {:.0} simulated seconds of training. Then \
+         {recurrent}{scaled}. Absolute \
+         MSEs are smaller than the paper's because our test moves are slower and our arm is a \
+         model; compare the ratios. \
+         The four paper controllers take {:.1} s of wall time together, training included (goal < \
+         10 s: {}); a control \
+         step with three learning networks and 40 plant substeps runs at {speed:.0}× the paper's \
+         real time (goal \
          {SPEED_GOAL:.0}×: {}).",
         verdict(pid > 0.0),
         verdict(nn > 0.0),
@@ -880,7 +897,8 @@ pub fn findings_text(r: &NewtonXuResults) -> String {
 fn rigid_text(r: &NewtonXuResults) -> String {
     format!(
         "The rigid, fast direct-drive arm at 1 kHz with PD gains (60, 20) / (4, 1.5), random cycloidal moves, 300 s of training: \
-         the network lowers PID's test MSE by a factor of {:.0} on joint 0 and {:.0} on joint 1 (simulated/wall time {:.0}).",
+         the network lowers PID's test MSE by a factor of {:.0} on joint 0 and {:.0} on joint 1 \
+         (simulated/wall time {:.0}).",
         r.rigid.mse[1].1[0] / r.rigid.mse[2].1[0],
         r.rigid.mse[1].1[1] / r.rigid.mse[2].1[1],
         r.rigid.speed_ratio
