@@ -516,11 +516,36 @@ pub fn report(r: &SayersResults) -> Report {
 /// One row per result beside the paper's (qualitative) statement, with whether ours shows it —
 /// each computed from the run.
 fn summary_blocks(r: &SayersResults) -> Vec<Block> {
-    let shows = |b: bool| Cell::text(if b { "yes" } else { "**no**" });
-    let last = |run: &MapRun| run.curve.last().map_or((0, f64::NAN, f64::NAN), |c| *c);
-    let at = |run: &MapRun, t: usize| {
-        run.curve.iter().find(|c| c.0 == t).map_or((f64::NAN, f64::NAN), |c| (c.1, c.2))
-    };
+    let mut rows = square_rows(r);
+    rows.extend(motion_rows(r));
+    rows.extend(plasticity_rows(r));
+    rows.push(planning_row(r));
+    vec![Block::Table(Table {
+        name: "summary".into(),
+        caption: "Each result beside the paper's statement".into(),
+        columns: vec!["result".into(), "ours".into(), "paper".into(), "shows".into()],
+        rows,
+    })]
+}
+
+/// A summary row's "shows" cell.
+fn shows(b: bool) -> Cell {
+    Cell::text(if b { "yes" } else { "**no**" })
+}
+
+/// A map run's last point of its curve: trials, QE, TE.
+fn last_point(run: &MapRun) -> (usize, f64, f64) {
+    run.curve.last().map_or((0, f64::NAN, f64::NAN), |c| *c)
+}
+
+/// A map run's QE and TE after `t` trials.
+fn point_at(run: &MapRun, t: usize) -> (f64, f64) {
+    run.curve.iter().find(|c| c.0 == t).map_or((f64::NAN, f64::NAN), |c| (c.1, c.2))
+}
+
+/// The unit square's three gains.
+fn square_rows(r: &SayersResults) -> Vec<Vec<Cell>> {
+    let (last, at) = (last_point, point_at);
     let slash = |v: Vec<String>| v.join(" / ");
     let mut rows = Vec::new();
     if r.square.len() == 3 {
@@ -539,6 +564,13 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
             shows(at(&r.square[1], early).1 > at(&r.square[0], early).1),
         ]);
     }
+    rows
+}
+
+/// The motion map from a random start and from prior knowledge.
+fn motion_rows(r: &SayersResults) -> Vec<Vec<Cell>> {
+    let last = last_point;
+    let mut rows = Vec::new();
     if let [random, prior] = &r.motion[..] {
         let (t, qe, te) = last(random);
         rows.push(vec![
@@ -562,6 +594,12 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
             shows(matches!((reach(1), reach(0)), (Some(a), Some(b)) if a < b)),
         ]);
     }
+    rows
+}
+
+/// The plasticity runs.
+fn plasticity_rows(r: &SayersResults) -> Vec<Vec<Cell>> {
+    let mut rows = Vec::new();
     let (b, a) = r.upper_half_share;
     rows.push(vec![
         Cell::text("plasticity: motion restricted to y > 0"),
@@ -576,12 +614,17 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
         Cell::text("more neurons near the line"),
         shows(a > b),
     ]);
+    rows
+}
+
+/// Planning on the motion map.
+fn planning_row(r: &SayersResults) -> Vec<Cell> {
     let p = &r.planning;
     let mut ratios = p.length_ratios.clone();
     ratios.sort_by(f64::total_cmp);
     let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
     let mean = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
-    rows.push(vec![
+    vec![
         Cell::text(format!("planning, {} random problems (1–3 obstacles)", p.problems)),
         Cell::text(format!(
             "{} solved (grid search: {} solvable), {} / {} collision-free by the exact check; \
@@ -590,13 +633,7 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
         )),
         Cell::text("paths around obstacles on the map"),
         shows(p.collision_free == p.solved && p.solved > 0),
-    ]);
-    vec![Block::Table(Table {
-        name: "summary".into(),
-        caption: "Each result beside the paper's statement".into(),
-        columns: vec!["result".into(), "ours".into(), "paper".into(), "shows".into()],
-        rows,
-    })]
+    ]
 }
 
 /// Figs. 3.2–3.4: the unit square learnt with three gains.
