@@ -187,9 +187,8 @@ mod tests {
         let dir = fresh_dir("set");
         let (a, b) = (dir.join("a"), dir.join("b"));
         write_set(&[(a.clone(), "old a"), (b.clone(), "old b")]).unwrap();
-        std::fs::create_dir(dir.join("c")).unwrap();
-        // The third target is a directory: staging succeeds for all, the rename fails on it;
-        // a staging failure (a file as a folder) must leave a and b untouched.
+        // The second target's folder is a file, so staging it fails after `a` was staged:
+        // nothing may be renamed, and `a`'s staging file must be gone.
         let blocked = dir.join("a").join("x");
         assert!(write_set(&[(a.clone(), "new a"), (blocked, "x")]).is_err());
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "old a");

@@ -20,7 +20,7 @@ use std::path::PathBuf;
 use nalgebra::{DMatrix, Vector3};
 use neuromotor_control::{
     newton_xu_features, regressor_features, Controller, FeatureEvaluator, Fel as RsFel, FelConfig,
-    Pid, PidGains, Reference, State, Teach,
+    Pid, PidGains, Reference, State,
 };
 use neuromotor_invdyn::compare::Method;
 use neuromotor_invdyn::fit::{fit_methods, FitArm, FitConfig, Fitted, ModelFile, Parts};
@@ -533,16 +533,8 @@ impl Fel {
         };
         let eval = FeatureEvaluator::new(feats, Some((&arm.chain, arm.gravity))).map_err(err)?;
         let cfg = FelConfig {
-            architecture: neuromotor_control::Architecture::Standard,
             hidden: [hidden.0, hidden.1],
-            init_limit: 0.05,
-            learning_rate,
-            hidden_rate_ratio: 0.2,
-            shock: (1.0, 0.0),
-            teach: Teach::Pd,
-            max_network_torque: limit.iter().map(|l| 2.5 * l).collect(),
-            torque_limit: limit,
-            seed,
+            ..FelConfig::newton_xu(limit, learning_rate, seed)
         };
         let fel = RsFel::new(Pid::new(gains).map_err(err)?, eval, cfg).map_err(err)?;
         Ok(Fel { fel, tau: vec![0.0; n] })
@@ -923,8 +915,7 @@ fn fit_config(options: Option<&Bound<'_, pyo3::types::PyDict>>) -> PyResult<FitC
                 c.validation = v;
             }
             "seed" => {
-                let seed: u64 = value.extract()?;
-                (c.seed, c.train.seed, c.features.seed, c.gp.seed) = (seed, seed, seed, seed);
+                c.set_seed(value.extract()?);
             }
             "tying" => {
                 let s: String = value.extract()?;

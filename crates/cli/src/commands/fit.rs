@@ -192,7 +192,8 @@ fn write_outputs(
     fitted: &Fitted,
 ) -> anyhow::Result<()> {
     let mut set = fitted.files(&a.out, read)?;
-    let has_params = set.len() == 3;
+    let (cmp, par) = (companion(&a.out, "comparison.csv"), companion(&a.out, "parameters.csv"));
+    let has_params = set.iter().any(|(p, _)| *p == par);
     if let Some(u) = urdf {
         set.extend(urdf_files(a, u, &fitted.scored)?);
     }
@@ -200,7 +201,6 @@ fn write_outputs(
         eprintln!("note: {l} loses to linear regression on validation");
     }
     write_set(&set)?;
-    let (cmp, par) = (companion(&a.out, "comparison.csv"), companion(&a.out, "parameters.csv"));
     let mut saved = format!("the comparison to {}", cmp.display());
     if has_params {
         saved.push_str(&format!(" and the known layer's parameters to {}", par.display()));

@@ -101,6 +101,12 @@ impl Default for FitConfig {
 }
 
 impl FitConfig {
+    /// Seeds every random choice (the layer's states, the networks, the features, the GP's
+    /// subsets) with `seed`.
+    pub fn set_seed(&mut self, seed: u64) {
+        (self.seed, self.train.seed, self.features.seed, self.gp.seed) = (seed, seed, seed, seed);
+    }
+
     /// The methods' shared settings: the known layer of the arm (tied as asked), or none for
     /// the generic layer.
     ///
@@ -329,9 +335,6 @@ impl Fitted {
         }
         Ok(set)
     }
-}
-
-impl Fitted {
     /// Writes the result set of [`Fitted::files`] as one: every file staged first, then all
     /// renamed.
     ///
