@@ -287,6 +287,11 @@ pub(crate) enum MethodArg {
     /// A Gaussian process on the known layer's residual.
     #[value(name = "known-gp", aliases = ["rigid-body-gp"])]
     KnownGp,
+    /// Locally weighted projection regression (receptive fields with partial least squares).
+    Lwpr,
+    /// A deep Lagrangian network: mass matrix and potential learned, τ from Euler–Lagrange.
+    #[value(aliases = ["delan"])]
+    Lagrangian,
     /// Every method but features-online.
     All,
 }

@@ -10,9 +10,9 @@ use nalgebra::DMatrix;
 use neuromotor_invdyn::compare::{evaluate, Method, Settings};
 use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
 use neuromotor_invdyn::{
-    is_physically_consistent, Coulomb, FeatureSpec, GpSpec, KnownLayer, LayerSource, LayerSpec,
-    OptimizerKind, Preorganized, ResidualSpec, Samples, Stopping, Terms, TrainSpec, TrainingRange,
-    Tying,
+    is_physically_consistent, Coulomb, FeatureSpec, GpSpec, KnownLayer, LagrangianSpec,
+    LayerSource, LayerSpec, LwprSpec, OptimizerKind, Preorganized, ResidualSpec, Samples, Stopping,
+    Terms, TrainSpec, TrainingRange, Tying,
 };
 use neuromotor_nn::Activation;
 use neuromotor_robot::models;
@@ -387,6 +387,8 @@ pub fn settings(seed: u64, features: usize) -> Settings {
         },
         features: FeatureSpec { features, length_scale: 0.0, ridge: 1e-3, seed },
         gp: GpSpec { seed, ..GpSpec::default() },
+        lwpr: LwprSpec { seed, ..LwprSpec::default() },
+        lagrangian: LagrangianSpec { seed, ..LagrangianSpec::default() },
     }
 }
 

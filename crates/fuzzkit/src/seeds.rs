@@ -5,7 +5,8 @@
 
 use neuromotor_invdyn::compare::{evaluate, Method, Settings};
 use neuromotor_invdyn::{
-    Coulomb, FeatureSpec, GpSpec, OptimizerKind, ResidualSpec, Samples, Stopping, Terms, TrainSpec,
+    Coulomb, FeatureSpec, GpSpec, LagrangianSpec, LwprSpec, OptimizerKind, ResidualSpec, Samples,
+    Stopping, Terms, TrainSpec,
 };
 use neuromotor_nn::{Activation, Init, Network, NetworkBuilder, Source};
 use neuromotor_som::{Lattice, Som};
@@ -92,6 +93,8 @@ fn settings() -> Settings {
         },
         features: FeatureSpec { features: 8, length_scale: 0.0, ridge: 1e-3, seed: 1 },
         gp: GpSpec { iterations: 3, seed: 1, ..GpSpec::default() },
+        lwpr: LwprSpec { init_d: 4.0, passes: 1, max_fields: 20, ..LwprSpec::default() },
+        lagrangian: LagrangianSpec { hidden: 4, epochs: 3, every: 1, ..LagrangianSpec::default() },
     }
 }
 
@@ -107,6 +110,8 @@ fn models() -> Vec<String> {
         Method::Preorganized,
         Method::Features,
         Method::Gp,
+        Method::Lwpr,
+        Method::Lagrangian,
     ]
     .iter()
     .filter_map(|&m| evaluate(m, &s, &fit, Some(&val), &test).ok())

@@ -14,8 +14,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::{InvdynError, Result};
 use crate::{
     nmse, Baseline, FeatureRegression, FeatureSpec, GaussianProcess, GenericBasis, GpSpec,
-    KnownLayer, LayerSource, LayerSpec, Linear, MeanFunction, Model, Preorganized, Regularization,
-    RegularizedFit, ResidualSpec, Samples, Terms, TrainSpec, Tying,
+    KnownLayer, Lagrangian, LagrangianSpec, LayerSource, LayerSpec, Linear, Lwpr, LwprSpec,
+    MeanFunction, Model, Preorganized, Regularization, RegularizedFit, ResidualSpec, Samples,
+    Terms, TrainSpec, Tying,
 };
 
 /// A way to learn inverse dynamics.
@@ -49,6 +50,11 @@ pub enum Method {
     /// A Gaussian process on the known layer's residual (the layer as its mean function);
     /// per output never worse than the known layer on validation.
     KnownGp,
+    /// Locally weighted projection regression (Vijayakumar, D'Souza & Schaal 2005).
+    Lwpr,
+    /// A deep Lagrangian network (Lutter, Ritter & Peters 2019): the torque from a learned
+    /// mass matrix and potential through the Euler–Lagrange equation, no URDF needed.
+    Lagrangian,
 }
 
 impl Method {
@@ -67,6 +73,8 @@ impl Method {
             Method::LinearGp => "linear-gp",
             Method::KnownGp if rigid => "rigid-body-gp",
             Method::KnownGp => "known-gp",
+            Method::Lwpr => "lwpr",
+            Method::Lagrangian => "lagrangian",
         }
     }
 
@@ -83,6 +91,8 @@ impl Method {
             "gp" => Method::Gp,
             "linear-gp" => Method::LinearGp,
             "known-gp" | "rigid-body-gp" => Method::KnownGp,
+            "lwpr" => Method::Lwpr,
+            "lagrangian" | "delan" => Method::Lagrangian,
             _ => return None,
         })
     }
@@ -130,7 +140,7 @@ impl Method {
     ];
 
     /// Every method, baselines first.
-    pub const ALL: [Method; 10] = [
+    pub const ALL: [Method; 12] = [
         Method::Mean,
         Method::Linear,
         Method::Known,
@@ -141,6 +151,8 @@ impl Method {
         Method::Gp,
         Method::LinearGp,
         Method::KnownGp,
+        Method::Lwpr,
+        Method::Lagrangian,
     ];
 }
 
@@ -163,6 +175,10 @@ pub struct Settings {
     pub features: FeatureSpec,
     /// Gaussian processes.
     pub gp: GpSpec,
+    /// LWPR.
+    pub lwpr: LwprSpec,
+    /// The Lagrangian network.
+    pub lagrangian: LagrangianSpec,
 }
 
 /// One method's result.
@@ -407,6 +423,25 @@ fn fit_method(
         }
         Method::LinearGp => linear_gp(settings, train, validation, all),
         Method::KnownGp => known_gp(settings, train, validation, all),
+        Method::Lwpr => {
+            let (m, passes) = Lwpr::fit(settings.lwpr, train, validation)?;
+            let val = score(validation, |x| m.predict(x))?;
+            let kept = (0..passes.len())
+                .min_by(|&a, &b| passes[a].validation.total_cmp(&passes[b].validation))
+                .map_or(passes.len(), |k| k + 1);
+            let spec = LwprSpec { passes: kept, ..*m.spec() };
+            let choices =
+                format!("metric {} / input; kept pass {kept}; {} fields", spec.init_d, m.fields());
+            let (final_model, _) = Lwpr::fit(spec, all, None)?;
+            Ok(plain(Model::Lwpr(Box::new(final_model)), val, choices))
+        }
+        Method::Lagrangian => {
+            let m = Lagrangian::fit(settings.lagrangian, train, validation)?;
+            let val = score(validation, |x| m.predict(x))?;
+            let (epochs, kept) = m.epochs();
+            let choices = format!("kept epoch {kept} of {epochs}");
+            Ok(plain(Model::Lagrangian(Box::new(m)), val, choices))
+        }
     }
 }
 

@@ -59,9 +59,12 @@ mod extrapolation;
 pub mod fit;
 mod gp;
 mod known;
+pub mod lagrangian;
 pub mod log;
+pub mod lwpr;
 mod metrics;
 mod model;
+mod predictor;
 mod preorganized;
 mod random_features;
 mod regression;
@@ -70,13 +73,16 @@ mod simd;
 
 pub use error::{InvdynError, Result};
 pub use extrapolation::{input_name, Extrapolation, TrainingRange};
-pub use gp::{GaussianProcess, GpSpec, Hyper, MeanFunction};
+pub use gp::{GaussianProcess, GpRows, GpSpec, Hyper, MeanFunction};
 pub use known::{
     is_physically_consistent, pseudo_inertia, Coulomb, GenericBasis, KnownLayer, LayerSource,
     LayerSpec, LayerWorkspace, RegularizedFit, Terms, Tying,
 };
+pub use lagrangian::{Lagrangian, LagrangianScratch, LagrangianSpec};
+pub use lwpr::{Lwpr, LwprPass, LwprScratch, LwprSpec};
 pub use metrics::{column_moments, mse, nmse};
-pub use model::Model;
+pub use model::{Model, PerOutput};
+pub use predictor::Predictor;
 pub use preorganized::{
     Epoch, FitReport, OptimizerKind, Preorganized, PreorganizedWorkspace, ResidualSpec, Stopping,
     TrainSpec,

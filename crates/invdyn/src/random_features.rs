@@ -221,6 +221,18 @@ impl FeatureRegression {
         self.phase = (0..d).map(|_| rng.random_range(0.0..std::f64::consts::TAU)).collect();
     }
 
+    /// The prediction of one row `(q, q̇, q̈)` into `out`, with `z` (`features` values) as
+    /// scratch: allocation-free; the lengths are the caller's to check.
+    pub fn predict_row(&self, row: &[f64], z: &mut [f64], out: &mut [f64]) {
+        self.features_of(row, z);
+        self.combine(z, out);
+    }
+
+    /// Random features per row.
+    pub fn features(&self) -> usize {
+        self.spec.features
+    }
+
     fn features_of(&self, x: &[f64], z: &mut [f64]) {
         let din = 3 * self.dof;
         let d = self.spec.features;

@@ -687,6 +687,8 @@ mod fit_protocol {
             },
             features: FeatureSpec { features: 40, length_scale: 0.0, ridge: 1e-3, seed: 3 },
             gp: GpSpec { optimize_rows: 60, iterations: 8, seed: 3, ..GpSpec::default() },
+            lwpr: LwprSpec { init_d: 4.0, passes: 2, max_fields: 50, ..LwprSpec::default() },
+            lagrangian: LagrangianSpec { hidden: 8, epochs: 20, every: 5, ..Default::default() },
         }
     }
 

@@ -12,7 +12,10 @@ use anyhow::{bail, Context as _};
 use neuromotor_invdyn::compare::{validation_mean, Outcome, Scored};
 use neuromotor_invdyn::fit::{companion, fit_methods, FitArm, FitConfig, Fitted, ModelFile, Parts};
 use neuromotor_invdyn::log::{read_csv, ReadOptions};
-use neuromotor_invdyn::{Coulomb, FeatureSpec, GpSpec, ResidualSpec, Stopping, Terms, TrainSpec};
+use neuromotor_invdyn::{
+    Coulomb, FeatureSpec, GpSpec, LagrangianSpec, LwprSpec, ResidualSpec, Stopping, Terms,
+    TrainSpec,
+};
 use neuromotor_robot::{parse_urdf_with_notes, UrdfOptions};
 
 use crate::args::{FitArgs, PredictArgs};
@@ -82,6 +85,8 @@ fn config(a: &FitArgs, arm: Option<FitArm>) -> FitConfig {
             iterations: a.gp_iterations,
             seed: a.seed,
         },
+        lwpr: LwprSpec { seed: a.seed, ..LwprSpec::default() },
+        lagrangian: LagrangianSpec { seed: a.seed, ..LagrangianSpec::default() },
         seed: a.seed,
     }
 }

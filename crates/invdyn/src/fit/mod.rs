@@ -65,6 +65,10 @@ pub struct FitConfig {
     pub features: FeatureSpec,
     /// Gaussian processes.
     pub gp: GpSpec,
+    /// LWPR.
+    pub lwpr: crate::LwprSpec,
+    /// The Lagrangian network.
+    pub lagrangian: crate::LagrangianSpec,
     /// The seed of every random choice.
     pub seed: u64,
 }
@@ -95,6 +99,8 @@ impl Default for FitConfig {
             },
             features: FeatureSpec { length_scale: 0.0, seed, ..FeatureSpec::default() },
             gp: GpSpec { seed, ..GpSpec::default() },
+            lwpr: crate::LwprSpec { seed, ..Default::default() },
+            lagrangian: crate::LagrangianSpec { seed, ..Default::default() },
             seed,
         }
     }
@@ -105,6 +111,7 @@ impl FitConfig {
     /// subsets) with `seed`.
     pub fn set_seed(&mut self, seed: u64) {
         (self.seed, self.train.seed, self.features.seed, self.gp.seed) = (seed, seed, seed, seed);
+        (self.lwpr.seed, self.lagrangian.seed) = (seed, seed);
     }
 
     /// The methods' shared settings: the known layer of the arm (tied as asked), or none for
@@ -145,6 +152,8 @@ impl FitConfig {
             train: self.train.clone(),
             features: self.features,
             gp: self.gp,
+            lwpr: self.lwpr,
+            lagrangian: self.lagrangian,
         })
     }
 }

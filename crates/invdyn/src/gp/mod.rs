@@ -344,46 +344,97 @@ impl GaussianProcess {
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
         let din = 3 * self.dof;
         let rows = crate::samples::input_rows(x, self.dof)?;
-        let mut out = match &self.mean {
-            Some(m) => m.predict(x)?,
-            None => vec![0.0; rows * self.outputs],
-        };
-        let nb = self.basis.len() / din;
-        // Per output: inputs and basis rows divided by the length scales, so that a kernel
-        // value is one exp of a squared distance.
-        let scaled: Vec<(Vec<f64>, Vec<f64>, f64)> = self
+        let mut out = vec![0.0; rows * self.outputs];
+        let mut p = self.row_predictor();
+        for (row, o) in x.chunks_exact(din).zip(out.chunks_exact_mut(self.outputs)) {
+            p.predict_row(row, o)?;
+        }
+        Ok(out)
+    }
+
+    /// A predictor of single rows, allocation-free once made: the basis rows divided by each
+    /// output's length scales, so that a kernel value is one exp of a squared distance.
+    pub fn row_predictor(&self) -> GpRows {
+        let din = 3 * self.dof;
+        let scaled = self
             .per_output
             .iter()
             .map(|g| {
                 let inv: Vec<f64> = g.hyper.log_length.iter().map(|l| (-l).exp()).collect();
                 let b = self.basis.iter().enumerate().map(|(i, v)| v * inv[i % din]).collect();
-                (inv, b, (2.0 * g.hyper.log_signal).exp())
+                ScaledOutput {
+                    inv,
+                    basis: b,
+                    weight: g.y_scale * (2.0 * g.hyper.log_signal).exp(),
+                    weights: g.weights.clone(),
+                    y_mean: g.y_mean,
+                    active: g.active,
+                }
             })
             .collect();
-        let mut xs = vec![0.0; din];
-        for r in 0..rows {
-            for (o, g) in self.per_output.iter().enumerate() {
-                if !g.active {
-                    continue;
-                }
-                let (inv, basis, s2) = &scaled[o];
-                for d in 0..din {
-                    xs[d] = (x[r * din + d] - self.x_mean[d]) / self.x_scale[d] * inv[d];
-                }
-                let mut f = 0.0;
-                for (b, w) in basis.chunks_exact(din).zip(&g.weights) {
-                    let d2: f64 = xs.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum();
-                    // Past e⁻⁷⁰⁰ the term is below 1e-304 of the weight, and libm's exp
-                    // takes a slow path near underflow: far rows are skipped.
-                    if d2 < UNDERFLOW {
-                        f += w * (-0.5 * d2).exp();
-                    }
-                }
-                out[r * self.outputs + o] += g.y_mean + g.y_scale * s2 * f;
-            }
+        GpRows {
+            din,
+            x_mean: self.x_mean.clone(),
+            x_scale: self.x_scale.clone(),
+            scaled,
+            mean: self.mean.as_ref().map(|m| Box::new(crate::predictor::Predictor::of_mean(m))),
+            xs: vec![0.0; din],
         }
-        debug_assert_eq!(nb, scaled.first().map_or(nb, |s| s.1.len() / din));
-        Ok(out)
+    }
+}
+
+/// One output's GP as [`GpRows`] evaluates it.
+#[derive(Debug, Clone)]
+struct ScaledOutput {
+    inv: Vec<f64>,
+    basis: Vec<f64>,
+    weight: f64,
+    weights: Vec<f64>,
+    y_mean: f64,
+    active: bool,
+}
+
+/// A GP's predictor of single rows ([`GaussianProcess::row_predictor`]).
+#[derive(Debug, Clone)]
+pub struct GpRows {
+    din: usize,
+    x_mean: Vec<f64>,
+    x_scale: Vec<f64>,
+    scaled: Vec<ScaledOutput>,
+    mean: Option<Box<crate::predictor::Predictor>>,
+    xs: Vec<f64>,
+}
+
+impl GpRows {
+    /// The predictive mean of one row `(q, q̇, q̈)` into `out`, allocation-free.
+    ///
+    /// # Errors
+    /// Those of the mean function's prediction (wrong lengths).
+    pub fn predict_row(&mut self, row: &[f64], out: &mut [f64]) -> Result<()> {
+        match self.mean.as_mut() {
+            Some(m) => m.predict_row(row, out)?,
+            None => out.iter_mut().for_each(|v| *v = 0.0),
+        }
+        let din = self.din;
+        for (o, g) in self.scaled.iter().enumerate() {
+            if !g.active {
+                continue;
+            }
+            for d in 0..din {
+                self.xs[d] = (row[d] - self.x_mean[d]) / self.x_scale[d] * g.inv[d];
+            }
+            let mut f = 0.0;
+            for (b, w) in g.basis.chunks_exact(din).zip(&g.weights) {
+                let d2: f64 = self.xs.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum();
+                // Past e⁻⁷⁰⁰ the term is below 1e-304 of the weight, and libm's exp takes a
+                // slow path near underflow: far rows are skipped.
+                if d2 < UNDERFLOW {
+                    f += w * (-0.5 * d2).exp();
+                }
+            }
+            out[o] += g.y_mean + g.weight * f;
+        }
+        Ok(())
     }
 }
 

@@ -180,16 +180,22 @@ impl Linear {
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>> {
         let din = 3 * self.dof;
         let rows = crate::samples::input_rows(x, self.dof)?;
-        let mut out = Vec::with_capacity(rows * self.outputs);
-        for row in x.chunks(din) {
-            for o in 0..self.outputs {
-                let mut t = self.intercept[o];
-                for c in 0..din {
-                    t += self.weights[c * self.outputs + o] * (row[c] - self.x_mean[c]);
-                }
-                out.push(t);
-            }
+        let mut out = vec![0.0; rows * self.outputs];
+        for (row, o) in x.chunks(din).zip(out.chunks_mut(self.outputs)) {
+            self.predict_row(row, o);
         }
         Ok(out)
+    }
+
+    /// The prediction of one row `(q, q̇, q̈)` into `out` (`outputs` values), allocation-free;
+    /// the lengths are the caller's to check.
+    pub fn predict_row(&self, row: &[f64], out: &mut [f64]) {
+        let din = 3 * self.dof;
+        for (o, t) in out.iter_mut().enumerate().take(self.outputs) {
+            *t = self.intercept[o];
+            for c in 0..din {
+                *t += self.weights[c * self.outputs + o] * (row[c] - self.x_mean[c]);
+            }
+        }
     }
 }

@@ -1,0 +1,104 @@
+//! Predicting one row at a time without allocating: what a controller does every tick with a
+//! fitted model as its feedforward.
+
+use crate::error::{InvdynError, Result};
+use crate::gp::GpRows;
+use crate::{MeanFunction, Model, PreorganizedWorkspace};
+
+/// A model made ready to predict single rows `(q, q̇, q̈)` with every buffer allocated once
+/// ([`Model::predictor`]); [`Predictor::predict_row`] then allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Predictor {
+    dof: usize,
+    outputs: usize,
+    kind: Kind,
+}
+
+#[derive(Debug, Clone)]
+enum Kind {
+    Linear(Box<crate::Linear>),
+    Preorganized(Box<crate::Preorganized>, Box<PreorganizedWorkspace>),
+    Features(Box<crate::FeatureRegression>, Vec<f64>),
+    Gp(Box<GpRows>),
+    Lwpr(Box<crate::Lwpr>, Box<crate::lwpr::LwprScratch>),
+    Lagrangian(Box<crate::Lagrangian>, Box<crate::lagrangian::LagrangianScratch>),
+    /// Each part's predictor and a buffer of its outputs; output `o` is taken from part
+    /// `source[o]`.
+    PerOutput {
+        parts: Vec<(Predictor, Vec<f64>)>,
+        source: Vec<usize>,
+    },
+}
+
+impl Predictor {
+    /// The predictor of `model` (the model is copied in).
+    pub fn new(model: &Model) -> Predictor {
+        let kind = match model {
+            Model::Linear(m) => Kind::Linear(m.clone()),
+            Model::Preorganized(m) => Kind::Preorganized(m.clone(), Box::new(m.workspace())),
+            Model::Features(m) => Kind::Features(m.clone(), vec![0.0; m.features()]),
+            Model::Gp(m) => Kind::Gp(Box::new(m.row_predictor())),
+            Model::Lwpr(m) => Kind::Lwpr(m.clone(), Box::new(m.scratch())),
+            Model::Lagrangian(m) => Kind::Lagrangian(m.clone(), Box::new(m.scratch())),
+            Model::PerOutput(p) => Kind::PerOutput {
+                parts: p
+                    .parts()
+                    .iter()
+                    .map(|(_, m)| (Predictor::new(m), vec![0.0; m.outputs()]))
+                    .collect(),
+                source: p.source().to_vec(),
+            },
+        };
+        Predictor { dof: model.dof(), outputs: model.outputs(), kind }
+    }
+
+    /// The predictor of a GP's mean function.
+    pub(crate) fn of_mean(m: &MeanFunction) -> Predictor {
+        match m {
+            MeanFunction::Linear(l) => Predictor::new(&Model::Linear(l.clone())),
+            MeanFunction::Known(k) => Predictor::new(&Model::Preorganized(k.clone())),
+        }
+    }
+
+    /// Joints of the inputs.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Outputs per row.
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// The prediction of one row `x = (q, q̇, q̈)` (`3 dof` values) into `out` (`outputs`
+    /// values), allocation-free.
+    ///
+    /// # Errors
+    /// Wrong lengths.
+    pub fn predict_row(&mut self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        if x.len() != 3 * self.dof || out.len() != self.outputs {
+            return Err(InvdynError::Dimension {
+                what: "inverse-dynamics row",
+                expected: 3 * self.dof,
+                got: x.len(),
+            });
+        }
+        match &mut self.kind {
+            Kind::Linear(m) => m.predict_row(x, out),
+            Kind::Preorganized(m, ws) => m.predict_into(ws, x, out)?,
+            Kind::Features(m, z) => m.predict_row(x, z, out),
+            Kind::Gp(g) => g.predict_row(x, out)?,
+            Kind::Lwpr(m, s) => m.predict_row(x, s, out),
+            Kind::Lagrangian(m, s) => m.predict_row(x, s, out),
+            Kind::PerOutput { parts, source } => {
+                for (p, buf) in parts.iter_mut() {
+                    p.predict_row(x, buf)?;
+                }
+                for (o, &k) in source.iter().enumerate() {
+                    out[o] = parts[k].1[o];
+                }
+            }
+        }
+        Ok(())
+    }
+}
