@@ -204,10 +204,19 @@ pub(crate) struct FitArgs {
     /// (whole trajectories; the last 30 % of them are held out).
     #[arg(long, default_value = "blocks:0.7")]
     pub(crate) split: Split,
-    /// Fraction of the training part (its last rows or trajectories) kept aside for early
-    /// stopping and hyper-parameters.
-    #[arg(long, default_value_t = 0.2, value_parser = values::fraction)]
+    /// Fraction of the training part (its last rows or trajectories) that validates every
+    /// choice (hyper-parameters, early stops, the saved method per output), split into
+    /// --folds forward-chaining blocks.
+    #[arg(long, default_value_t = 0.3, value_parser = values::fraction)]
     pub(crate) validation: f64,
+    /// Forward-chaining folds: each validates on one block of the validation part with
+    /// models fitted on every training row before it (scikit-learn's TimeSeriesSplit).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20))]
+    pub(crate) folds: u32,
+    /// Rows left out between a fold's fitting rows and its block (default 1 % of the
+    /// training rows; none between whole trajectories).
+    #[arg(long)]
+    pub(crate) gap: Option<usize>,
     /// Sample step (s), to derive absent qd (from q) or qdd (from qd, or q) columns.
     #[arg(long, value_parser = values::positive)]
     pub(crate) dt: Option<f64>,

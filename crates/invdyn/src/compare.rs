@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{InvdynError, Result};
+use crate::error::{config, InvdynError, Result};
 use crate::{
     nmse, Baseline, FeatureRegression, FeatureSpec, GaussianProcess, GenericBasis, GpSpec,
     KnownLayer, Lagrangian, LagrangianSpec, LayerSource, LayerSpec, Linear, Lwpr, LwprSpec,
@@ -193,8 +193,11 @@ pub struct Outcome {
     /// Prediction time per held-out row, µs (for the on-line method: predict and update).
     pub predict_micros: f64,
     /// nMSE per output on the validation rows, of the model fitted without them (`None`
-    /// without validation rows).
+    /// without validation rows); with several folds, the mean over the folds.
     pub validation: Option<Vec<f64>>,
+    /// nMSE per output of each fold's validation block (earliest first), each of a model
+    /// fitted on the rows before it.
+    pub folds: Vec<Vec<f64>>,
     /// nMSE per output on the held-out rows.
     pub nmse: Vec<f64>,
     /// MSE over all outputs on the held-out rows.
@@ -320,16 +323,67 @@ pub fn evaluate(
     validation: Option<&Samples>,
     test: &Samples,
 ) -> Result<Outcome> {
+    let validation = validation.filter(|v| !v.is_empty());
+    let all = joined(train, validation);
+    fit_and_score(method, settings, train, validation, &all, test, Vec::new(), Instant::now())
+}
+
+/// A fold of forward-chaining validation: the rows a model is fitted on, and the later rows
+/// it is validated on.
+#[derive(Debug, Clone, Copy)]
+pub struct Fold<'a> {
+    /// The rows before the block (less the gap).
+    pub fit: &'a Samples,
+    /// The validation block.
+    pub validation: &'a Samples,
+}
+
+/// Fits `method` on each fold's rows and validates it on the fold's block (every choice of
+/// the fold made on it); the validation error is the mean over the folds. The model kept is
+/// that of the last fold, with its choices: a closed-form method solved again on `all` (every
+/// training row), an iterative one keeping its early-stopped weights. Scored on `test`.
+///
+/// # Errors
+/// No folds, those of the method's fit, or no held-out rows.
+pub fn evaluate_folds(
+    method: Method,
+    settings: &Settings,
+    folds: &[Fold<'_>],
+    all: &Samples,
+    test: &Samples,
+) -> Result<Outcome> {
+    let Some((last, earlier)) = folds.split_last() else {
+        return Err(config("folds", "no validation fold"));
+    };
+    let t0 = Instant::now();
+    let mut scores = Vec::with_capacity(folds.len());
+    for f in earlier {
+        let joined = joined(f.fit, Some(f.validation));
+        let fitted =
+            fit_method(method, settings, f.fit, Some(f.validation), &joined, f.validation)?;
+        scores.push(fitted.validation.unwrap_or_default());
+    }
+    fit_and_score(method, settings, last.fit, Some(last.validation), all, test, scores, t0)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fit_and_score(
+    method: Method,
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+    all: &Samples,
+    test: &Samples,
+    mut folds: Vec<Vec<f64>>,
+    t0: Instant,
+) -> Result<Outcome> {
     if test.is_empty() {
         return Err(InvdynError::TooFewRows {
             rows: 0,
             needed: "no held-out rows to score".into(),
         });
     }
-    let validation = validation.filter(|v| !v.is_empty());
-    let t0 = Instant::now();
-    let all = joined(train, validation);
-    let f = fit_method(method, settings, train, validation, &all, test)?;
+    let f = fit_method(method, settings, train, validation, all, test)?;
     let fit_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let predictions = match f.stream {
@@ -337,6 +391,14 @@ pub fn evaluate(
         None => f.model.predict(&test.x)?,
     };
     let predict_micros = t1.elapsed().as_secs_f64() * 1e6 / test.len() as f64;
+    if let Some(v) = &f.validation {
+        folds.push(v.clone());
+    }
+    let validation = (!folds.is_empty()).then(|| {
+        (0..test.outputs)
+            .map(|o| folds.iter().map(|f| f[o]).sum::<f64>() / folds.len() as f64)
+            .collect()
+    });
     Ok(Outcome {
         method,
         nmse: nmse(&test.y, &predictions, test.outputs),
@@ -344,7 +406,8 @@ pub fn evaluate(
         model: f.model,
         fit_seconds,
         predict_micros,
-        validation: f.validation,
+        validation,
+        folds,
         predictions,
         choices: f.choices,
     })
@@ -603,13 +666,16 @@ pub fn validation_mean(o: &Outcome) -> f64 {
 pub struct Choice {
     /// The index of the method of least mean validation nMSE (the first of equals).
     pub best: usize,
+    /// Per output, the index of the method of least validation nMSE on that output (the
+    /// first of equals): the saved model takes each output from its method.
+    pub per_output: Vec<usize>,
     /// The methods (other than the baselines) that lose to linear regression on validation.
     pub losers: Vec<&'static str>,
 }
 
-/// The method of least mean validation nMSE (the first of equals), and the methods that lose
-/// to linear regression on validation. Only validation scores are read: the held-out rows
-/// never decide.
+/// The method of least mean validation nMSE and, per output, the method of least validation
+/// nMSE on it (the first of equals); and the methods that lose to linear regression on
+/// validation. Only validation scores are read: the held-out rows never decide.
 ///
 /// # Errors
 /// No method scored.
@@ -619,6 +685,12 @@ pub fn choose(scored: &[Scored]) -> Result<Choice> {
             validation_mean(&scored[a].outcome).total_cmp(&validation_mean(&scored[b].outcome))
         })
         .ok_or_else(|| crate::error::config("methods", "no method given"))?;
+    let on =
+        |k: usize, o: usize| scored[k].outcome.validation.as_ref().map_or(f64::INFINITY, |v| v[o]);
+    let outputs = scored[best].outcome.nmse.len();
+    let per_output = (0..outputs)
+        .map(|o| (0..scored.len()).min_by(|&a, &b| on(a, o).total_cmp(&on(b, o))).unwrap_or(best))
+        .collect();
     let linear = scored
         .iter()
         .find(|s| s.outcome.method == Method::Linear)
@@ -629,5 +701,47 @@ pub fn choose(scored: &[Scored]) -> Result<Choice> {
         .filter(|s| linear.is_some_and(|l| validation_mean(&s.outcome) > l))
         .map(|s| s.name)
         .collect();
-    Ok(Choice { best, losers })
+    Ok(Choice { best, per_output, losers })
+}
+
+/// The model of a per-output choice: the one method's model when every output chose it,
+/// else a [`PerOutput`](crate::PerOutput) of the methods chosen (in the order scored), named
+/// `per-output (gp: 1, 3; known-gp: 2)`.
+///
+/// # Errors
+/// None in practice (the methods' models share inputs and outputs).
+pub fn chosen_model(scored: &[Scored], per_output: &[usize]) -> Result<(String, Model)> {
+    let mut used: Vec<usize> = per_output.to_vec();
+    used.sort_unstable();
+    used.dedup();
+    if let [only] = used[..] {
+        return Ok((scored[only].name.to_string(), scored[only].outcome.model.clone()));
+    }
+    let parts: Vec<(String, Model)> = used
+        .iter()
+        .map(|&k| (scored[k].name.to_string(), scored[k].outcome.model.clone()))
+        .collect();
+    let source: Vec<usize> =
+        per_output.iter().map(|k| used.iter().position(|u| u == k).expect("used")).collect();
+    let name = used
+        .iter()
+        .map(|&k| {
+            let outs: Vec<String> = (0..per_output.len())
+                .filter(|&o| per_output[o] == k)
+                .map(|o| (o + 1).to_string())
+                .collect();
+            format!("{}: {}", scored[k].name, outs.join(", "))
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    Ok((
+        format!("per-output ({name})"),
+        Model::PerOutput(Box::new(crate::PerOutput::new(parts, source)?)),
+    ))
+}
+
+/// The held-out nMSE per output of a per-output choice: each output scored by its method's
+/// held-out predictions (what the saved model predicts there).
+pub fn chosen_heldout(scored: &[Scored], per_output: &[usize]) -> Vec<f64> {
+    per_output.iter().enumerate().map(|(o, &k)| scored[k].outcome.nmse[o]).collect()
 }

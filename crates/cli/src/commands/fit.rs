@@ -60,6 +60,8 @@ fn config(a: &FitArgs, arm: Option<FitArm>) -> FitConfig {
         methods: MethodArg::methods(&a.method),
         split: a.split.clone(),
         validation: a.validation,
+        folds: a.folds as usize,
+        gap: a.gap,
         tying: a.tying.map(Into::into),
         terms,
         prune_zero: a.prune_zero,
@@ -113,8 +115,11 @@ fn read_options(a: &FitArgs) -> anyhow::Result<ReadOptions> {
 fn print_header(parts: &Parts) {
     let s = &parts.all;
     println!(
-        "{} rows: {} fit, {} validation, {} held out; {} joints, {} outputs",
+        "{} rows: {} train ({} forward-chaining folds, the last fitting {} and validating {}), \
+         {} held out; {} joints, {} outputs",
         s.len(),
+        parts.train.len(),
+        parts.folds.len(),
         parts.fit.len(),
         parts.validation.len(),
         parts.test.len(),
@@ -214,8 +219,15 @@ fn write_outputs(
             format!("{}: cannot remove the earlier run's parameters", par.display())
         })?;
     }
-    let method = fitted.chosen().0;
-    eprintln!("saved the {method} model (least validation nMSE) to {}, {saved}", a.out.display());
+    let method = fitted.chosen()?.0;
+    let held = fitted.chosen_heldout();
+    eprintln!(
+        "saved the {method} model (per output, least validation nMSE over {} folds; held-out \
+         nMSE {}) to {}, {saved}",
+        fitted.parts.folds.len(),
+        joined(&held),
+        a.out.display()
+    );
     Ok(())
 }
 
@@ -232,7 +244,9 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     print_header(&parts);
     let scored = fit_methods(&config, &parts, |s| print_row(s.name, &s.outcome))
         .with_context(|| format!("fitting {}", a.data.display()))?;
-    let fitted = Fitted::new(parts, scored)?;
+    let joints =
+        urdf.as_ref().map(|u| u.arm.chain.joints().iter().map(|j| j.name.clone()).collect());
+    let fitted = Fitted::new(parts, scored)?.with_joints(joints);
     write_outputs(&a, &read, urdf.as_ref(), &fitted)
 }
 

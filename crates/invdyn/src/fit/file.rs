@@ -12,7 +12,7 @@ use crate::{Model, Samples, TrainingRange};
 /// The `format` field of every model file.
 pub const FORMAT: &str = "neuromotor-inverse-dynamics";
 /// The version this build reads and writes.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// A model file: the model, and everything `predict` needs to read a log as `fit` read its
 /// own. Read with [`ModelFile::read`], which checks its kind, version and every size field.
@@ -24,6 +24,10 @@ pub struct ModelFile {
     dof: usize,
     outputs: usize,
     method: String,
+    /// The joints of the inputs by name, in input order (the arm's, or a log's `q_<joint>`
+    /// columns), when known: a controller maps its arm's joints to the model's by them.
+    #[serde(default)]
+    joints: Option<Vec<String>>,
     /// How the log was read: column names, derivative filter, dt, trajectory column.
     read: ReadOptions,
     /// The training inputs' range, for extrapolation warnings.
@@ -53,12 +57,28 @@ impl ModelFile {
             dof: model.dof(),
             outputs: model.outputs(),
             method: method.into(),
+            joints: None,
             read: ReadOptions { need_targets: false, ..read.clone() },
             range,
             model,
         };
         f.check(|message| InvdynError::Mismatch { what: "model file", message })?;
         Ok(f)
+    }
+
+    /// Names the joints of the inputs (input order).
+    ///
+    /// # Errors
+    /// Not one distinct, non-empty name per joint.
+    pub fn with_joints(mut self, joints: Option<Vec<String>>) -> Result<Self> {
+        self.joints = joints;
+        self.check(|message| InvdynError::Mismatch { what: "model file", message })?;
+        Ok(self)
+    }
+
+    /// The joints of the inputs by name, in input order, when the file names them.
+    pub fn joints(&self) -> Option<&[String]> {
+        self.joints.as_deref()
     }
 
     /// Reads and checks a model file.
@@ -120,6 +140,16 @@ impl ModelFile {
                 self.model.dof(),
                 self.model.outputs()
             )));
+        }
+        if let Some(j) = &self.joints {
+            let mut seen = std::collections::HashSet::new();
+            if j.len() != self.dof || j.iter().any(|n| n.is_empty() || !seen.insert(n)) {
+                return Err(bad(format!(
+                    "joints must be {} distinct names, one per joint (got {})",
+                    self.dof,
+                    j.join(", ")
+                )));
+            }
         }
         self.range.validate().map_err(|e| bad(e.to_string()))?;
         if self.range.dof() != self.dof {
@@ -234,7 +264,8 @@ mod tests {
         for (from, to, want) in [
             ("\"dof\":2", "\"dof\":3", "the file says 3 joints"),
             ("\"outputs\":2", "\"outputs\":0", "must both be ≥ 1"),
-            ("\"version\":3", "\"version\":2", "version 2"),
+            ("\"version\":4", "\"version\":2", "version 2"),
+            ("\"joints\":null", "\"joints\":[\"a\",\"a\"]", "2 distinct names"),
             ("neuromotor-inverse-dynamics", "something-else", "not a model file"),
         ] {
             assert!(text.contains(from), "{from}");

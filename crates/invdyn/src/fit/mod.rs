@@ -17,9 +17,11 @@ use std::path::{Path, PathBuf};
 
 pub use file::{companion, ModelFile, FORMAT, VERSION};
 
-use crate::compare::{choose, evaluate, Choice, Method, Scored, Settings};
+use crate::compare::{
+    choose, chosen_heldout, chosen_model, evaluate_folds, Choice, Fold, Method, Scored, Settings,
+};
 use crate::error::{InvdynError, Result};
-use crate::log::{validation_rows, Log, ReadOptions, Split};
+use crate::log::{forward_folds, Log, ReadOptions, Split};
 use crate::{
     Coulomb, Extrapolation, FeatureSpec, GenericBasis, GpSpec, LayerSource, LayerSpec, Model,
     ResidualSpec, Samples, Terms, TrainSpec, TrainingRange, Tying,
@@ -47,8 +49,16 @@ pub struct FitConfig {
     pub methods: Vec<Method>,
     /// How the held-out rows are split off.
     pub split: Split,
-    /// The fraction of the training rows (or trajectories) that validates, in (0, 1).
+    /// The fraction of the training rows (or trajectories) that validates, in (0, 1): the
+    /// last part of them, split into `folds` blocks.
     pub validation: f64,
+    /// Forward-chaining folds: each validates on one block of the validation part and fits
+    /// on every training row before it (less `gap`).
+    pub folds: usize,
+    /// Rows left out between a fold's fitting rows and its block (neighbouring rows of a log
+    /// are near-copies, and derivative filters reach across them); `None` is 1 % of the
+    /// training rows.
+    pub gap: Option<usize>,
     /// The known layer's tying; `None` is base with an arm, free without.
     pub tying: Option<Tying>,
     /// Per-joint friction and armature columns.
@@ -81,7 +91,9 @@ impl Default for FitConfig {
             gravity: [0.0, 0.0, -9.81],
             methods: Method::list(["all"]).expect("`all` is a method list"),
             split: Split::Blocks { train: 0.7 },
-            validation: 0.2,
+            validation: 0.3,
+            folds: 3,
+            gap: None,
             tying: None,
             terms: Terms {
                 viscous: true,
@@ -163,9 +175,14 @@ impl FitConfig {
 pub struct Parts {
     /// Every row.
     pub all: Samples,
-    /// The rows the models are fitted on.
+    /// Every training row (what the final closed-form models are solved on).
+    pub train: Samples,
+    /// The forward-chaining folds, earliest first: the rows fitted on, and the later block
+    /// validated on.
+    pub folds: Vec<(Samples, Samples)>,
+    /// The last fold's fitting rows (the iterative models' final training rows).
     pub fit: Samples,
-    /// The rows every choice is made on.
+    /// The last fold's validation block.
     pub validation: Samples,
     /// The held-out rows, only scored.
     pub test: Samples,
@@ -206,9 +223,19 @@ impl Parts {
             }
         }
         let (train_rows, test_rows) = config.split.rows(log)?;
-        let (fit_rows, val_rows) =
-            validation_rows(&train_rows, log.groups.as_deref(), config.validation);
-        if val_rows.is_empty() {
+        if !(config.validation > 0.0 && config.validation < 1.0) || config.folds == 0 {
+            return Err(crate::error::config(
+                "validation",
+                format!(
+                    "the validation fraction must be in (0, 1) and folds ≥ 1 (got {} and {})",
+                    config.validation, config.folds
+                ),
+            ));
+        }
+        let gap = config.gap.unwrap_or(train_rows.len() / 100);
+        let folds =
+            forward_folds(&train_rows, log.groups.as_deref(), config.validation, config.folds, gap);
+        if folds.is_empty() {
             return Err(InvdynError::TooFewRows {
                 rows: train_rows.len(),
                 needed: format!(
@@ -221,9 +248,14 @@ impl Parts {
         let train = s.select(&train_rows);
         let test = s.select(&test_rows);
         let range = TrainingRange::of(&train)?;
+        let folds: Vec<(Samples, Samples)> =
+            folds.iter().map(|(f, v)| (s.select(f), s.select(v))).collect();
+        let (fit, validation) = folds.last().cloned().expect("a fold");
         Ok(Parts {
-            fit: s.select(&fit_rows),
-            validation: s.select(&val_rows),
+            fit,
+            validation,
+            folds,
+            train,
             extrapolation: range.check(&test.x),
             test,
             range,
@@ -249,7 +281,9 @@ pub fn fit_methods(
         .iter()
         .map(|&m| {
             let name = m.name(rigid);
-            let outcome = evaluate(m, &settings, &parts.fit, Some(&parts.validation), &parts.test)
+            let folds: Vec<Fold<'_>> =
+                parts.folds.iter().map(|(f, v)| Fold { fit: f, validation: v }).collect();
+            let outcome = evaluate_folds(m, &settings, &folds, &parts.train, &parts.test)
                 .map_err(|e| InvdynError::Method { method: name, source: Box::new(e) })?;
             let s = Scored { name, outcome };
             each(&s);
@@ -267,6 +301,8 @@ pub struct Fitted {
     pub scored: Vec<Scored>,
     /// The saved method and the methods that lose to linear regression.
     pub choice: Choice,
+    /// The joints of the inputs, by name, if known (the arm's).
+    pub joints: Option<Vec<String>>,
 }
 
 impl Fitted {
@@ -276,22 +312,38 @@ impl Fitted {
     /// No method scored.
     pub fn new(parts: Parts, scored: Vec<Scored>) -> Result<Self> {
         let choice = choose(&scored)?;
-        Ok(Fitted { parts, scored, choice })
+        Ok(Fitted { parts, scored, choice, joints: None })
     }
 
-    /// The chosen method's name and model.
-    pub fn chosen(&self) -> (&'static str, &Model) {
-        let s = &self.scored[self.choice.best];
-        (s.name, &s.outcome.model)
+    /// Names the joints of the inputs (the arm's joint names).
+    pub fn with_joints(mut self, joints: Option<Vec<String>>) -> Self {
+        self.joints = joints;
+        self
     }
 
-    /// The model file of the chosen model; `read` is how the log was read.
+    /// The saved model and its name: each output's method of least validation error (one
+    /// method's model when every output chose it, else a per-output model).
     ///
     /// # Errors
-    /// None in practice (the range is of the model's own joints).
+    /// None in practice (the methods' models share inputs and outputs).
+    pub fn chosen(&self) -> Result<(String, Model)> {
+        chosen_model(&self.scored, &self.choice.per_output)
+    }
+
+    /// The saved model's held-out nMSE per output.
+    pub fn chosen_heldout(&self) -> Vec<f64> {
+        chosen_heldout(&self.scored, &self.choice.per_output)
+    }
+
+    /// The model file of the chosen model; `read` is how the log was read, `joints` the
+    /// joints its input columns are of (the arm's, or the log's column names), if known.
+    ///
+    /// # Errors
+    /// As [`Fitted::chosen`]; joint names not one per joint.
     pub fn model_file(&self, read: &ReadOptions) -> Result<ModelFile> {
-        let (name, model) = self.chosen();
-        ModelFile::new(name, model.clone(), read, self.parts.range.clone())
+        let (name, model) = self.chosen()?;
+        let joints = self.joints.clone();
+        ModelFile::new(&name, model, read, self.parts.range.clone())?.with_joints(joints)
     }
 
     /// The comparison as CSV, one row per method.
@@ -300,8 +352,9 @@ impl Fitted {
         let per = |p: &str| (1..=outputs).map(|k| format!("{p}_{k}")).collect::<Vec<_>>().join(",");
         let list = |v: &[f64]| v.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",");
         let mut table = format!(
-            "method,saved,loses_to_linear_on_validation,fit_s,predict_us_per_sample,mse,{},{},\
-             heldout_outside_range_share,heldout_beyond_distance_share,choices\n",
+            "method,saved_outputs,loses_to_linear_on_validation,fit_s,predict_us_per_sample,mse,\
+             {},{},heldout_outside_range_share,heldout_beyond_distance_share,choices,\
+             fold_validation_nmse\n",
             per("validation_nmse"),
             per("nmse")
         );
@@ -311,10 +364,19 @@ impl Fitted {
                 Some(v) => list(v),
                 None => vec![""; outputs].join(","),
             };
+            let saved: Vec<String> = (0..outputs)
+                .filter(|&o| self.choice.per_output[o] == i)
+                .map(|o| (o + 1).to_string())
+                .collect();
+            let folds: Vec<String> = o
+                .folds
+                .iter()
+                .map(|f| f.iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>().join(" "))
+                .collect();
             let _ = writeln!(
                 table,
-                "{name},{},{},{:?},{:?},{:?},{val},{},{:?},{:?},\"{}\"",
-                i == self.choice.best,
+                "{name},{},{},{:?},{:?},{:?},{val},{},{:?},{:?},\"{}\",\"{}\"",
+                saved.join(" "),
                 self.choice.losers.contains(name),
                 o.fit_seconds,
                 o.predict_micros,
@@ -322,7 +384,8 @@ impl Fitted {
                 list(&o.nmse),
                 e.outside_share(),
                 e.beyond_share(),
-                o.choices.replace('"', "'")
+                o.choices.replace('"', "'"),
+                folds.join(" | ")
             );
         }
         table
@@ -339,7 +402,7 @@ impl Fitted {
             (out.to_path_buf(), self.model_file(read)?.to_json()),
             (companion(out, "comparison.csv"), self.comparison_csv()),
         ];
-        if let Some(t) = parameter_table(self.chosen().1) {
+        if let Some(t) = parameter_table(&self.chosen()?.1) {
             set.push((companion(out, "parameters.csv"), t));
         }
         Ok(set)

@@ -21,7 +21,7 @@ mod split;
 
 pub use columns::{ColumnMap, Selector};
 pub use derivative::Derivative;
-pub use split::{group_order, validation_rows, Split};
+pub use split::{forward_folds, group_order, validation_rows, Split};
 
 /// How to read a log; a model file stores it, so that `predict` derives the same columns.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

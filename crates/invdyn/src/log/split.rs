@@ -128,3 +128,56 @@ pub fn validation_rows(
         }
     }
 }
+
+/// Forward-chaining folds of training rows (scikit-learn's `TimeSeriesSplit` with a gap):
+/// the last `fraction` of the rows (or of the trajectories, when `groups` are given) split
+/// into `folds` consecutive validation blocks, each fold fitting on every row before its
+/// block less the `gap` rows just before it (no gap between whole trajectories). Earliest
+/// fold first; a fold whose fitting rows would be empty is left out.
+pub fn forward_folds(
+    rows: &[usize],
+    groups: Option<&[String]>,
+    fraction: f64,
+    folds: usize,
+    gap: usize,
+) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let folds = folds.max(1);
+    match groups {
+        Some(g) => {
+            let sub: Vec<String> = rows.iter().map(|&r| g[r].clone()).collect();
+            let order = group_order(&sub);
+            if order.len() < 2 {
+                return vec![];
+            }
+            let val = ((order.len() as f64 * fraction).round() as usize).clamp(1, order.len() - 1);
+            let folds = folds.min(val);
+            let start = order.len() - val;
+            (0..folds)
+                .map(|k| {
+                    let (a, b) = (start + k * val / folds, start + (k + 1) * val / folds);
+                    let block: std::collections::HashSet<&str> =
+                        order[a..b].iter().map(String::as_str).collect();
+                    let before: std::collections::HashSet<&str> =
+                        order[..a].iter().map(String::as_str).collect();
+                    let fit = rows.iter().copied().filter(|&r| before.contains(g[r].as_str()));
+                    let v = rows.iter().copied().filter(|&r| block.contains(g[r].as_str()));
+                    (fit.collect(), v.collect())
+                })
+                .filter(|(f, v): &(Vec<usize>, Vec<usize>)| !f.is_empty() && !v.is_empty())
+                .collect()
+        }
+        None => {
+            let n = rows.len();
+            let val = ((n as f64 * fraction).round() as usize).clamp(1, n.saturating_sub(1).max(1));
+            let folds = folds.min(val);
+            let start = n - val;
+            (0..folds)
+                .map(|k| {
+                    let (a, b) = (start + k * val / folds, start + (k + 1) * val / folds);
+                    (rows[..a.saturating_sub(gap)].to_vec(), rows[a..b].to_vec())
+                })
+                .filter(|(f, v)| !f.is_empty() && !v.is_empty())
+                .collect()
+        }
+    }
+}
