@@ -146,6 +146,11 @@ pub(crate) struct LearnArgs {
     /// Also write the results as JSON here.
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
+    /// A model file of `neuromotor fit` as feedforward under the PID and the networks
+    /// (τ = model(q_r, q̇_r, q̈_r) + τ_net + u; the networks learn what it leaves). Its joints
+    /// are matched to the arm's by name.
+    #[arg(long)]
+    pub(crate) feedforward: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -300,13 +300,13 @@ fn fit_identifies_a_urdf_arm_and_predict_reproduces_it() {
     let cmp = std::fs::read_to_string(dir.join("model.comparison.csv")).unwrap();
     assert!(
         cmp.starts_with(
-            "method,saved,loses_to_linear_on_validation,fit_s,predict_us_per_sample,mse,\
+            "method,saved_outputs,loses_to_linear_on_validation,fit_s,predict_us_per_sample,mse,\
              validation_nmse_1,validation_nmse_2,nmse_1,nmse_2,heldout_outside_range_share,\
-             heldout_beyond_distance_share,choices\nmean,false,false,"
+             heldout_beyond_distance_share,choices,fold_validation_nmse\nmean,,false,"
         ),
         "{cmp}"
     );
-    assert!(cmp.lines().any(|l| l.starts_with("rigid-body,true,false,")), "saved: {cmp}");
+    assert!(cmp.lines().any(|l| l.starts_with("rigid-body,1 2,false,")), "saved: {cmp}");
 }
 
 #[test]

@@ -37,8 +37,11 @@ pub struct Terms<'a> {
     pub d: &'a [f64],
     /// Feedback torque `u` (p + i + d, or the computed-torque output), N·m.
     pub feedback: &'a [f64],
-    /// Network (feedforward) torque, N·m (zero without a network).
+    /// Network (feedforward) torque, N·m (zero without a network): the feedback-error
+    /// learners', and an on-line learner's on top of a fitted model.
     pub network: &'a [f64],
+    /// A fitted model's feedforward torque, N·m (zero without one).
+    pub model: &'a [f64],
     /// Total torque sent, after saturation, N·m.
     pub total: &'a [f64],
 }
@@ -69,6 +72,7 @@ pub(crate) struct TermBuf {
     pub(crate) d: Vec<f64>,
     pub(crate) feedback: Vec<f64>,
     pub(crate) network: Vec<f64>,
+    pub(crate) model: Vec<f64>,
     pub(crate) total: Vec<f64>,
 }
 
@@ -80,6 +84,7 @@ impl TermBuf {
             d: vec![0.0; n],
             feedback: vec![0.0; n],
             network: vec![0.0; n],
+            model: vec![0.0; n],
             total: vec![0.0; n],
         }
     }
@@ -90,6 +95,7 @@ impl TermBuf {
             d: &self.d,
             feedback: &self.feedback,
             network: &self.network,
+            model: &self.model,
             total: &self.total,
         }
     }
@@ -100,6 +106,7 @@ impl TermBuf {
             &mut self.d,
             &mut self.feedback,
             &mut self.network,
+            &mut self.model,
             &mut self.total,
         ] {
             v.iter_mut().for_each(|x| *x = 0.0);

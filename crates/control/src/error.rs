@@ -34,6 +34,9 @@ pub enum ControlError {
     /// From the networks.
     #[error(transparent)]
     Nn(#[from] neuromotor_nn::NnError),
+    /// From a fitted inverse-dynamics model.
+    #[error(transparent)]
+    Invdyn(#[from] neuromotor_invdyn::InvdynError),
 }
 
 /// `Result` with [`ControlError`].

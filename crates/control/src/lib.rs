@@ -22,6 +22,7 @@
 
 mod controller;
 mod error;
+mod feedforward;
 mod fel;
 mod inputs;
 mod setup;
@@ -30,6 +31,7 @@ mod trajectory;
 
 pub use controller::{ComputedTorque, Controller, Pid, PidGains, Reference, State, Terms};
 pub use error::{ControlError, Result};
+pub use feedforward::{Feedforward, ModelFeedforward};
 pub use fel::{Architecture, Fel, FelConfig, FelStatus, Teach};
 pub use inputs::{
     newton_xu_features, regressor_features, two_link_features, Feature, FeatureEvaluator,

@@ -88,3 +88,50 @@ fn the_control_step_allocates_nothing_with(architecture: Architecture) {
         f.terms().feedback
     );
 }
+
+/// A fitted model (here a GP) as feedforward over a PID: the tick allocates nothing.
+#[test]
+fn the_feedforward_step_allocates_nothing() {
+    use neuromotor_invdyn::compare::{evaluate, Method, Settings};
+    use neuromotor_invdyn::*;
+    let m = models::tsuji_ito();
+    let data = Samples::random_states(&m.chain, &m.gravity, 200, 1.5, 3).unwrap();
+    let pick = |a: usize, b: usize| data.select(&(a..b).collect::<Vec<_>>());
+    let settings = Settings {
+        layer: None,
+        terms: Terms::NONE,
+        generic_basis: None,
+        residual: ResidualSpec::default(),
+        train: TrainSpec::default(),
+        features: FeatureSpec::default(),
+        gp: GpSpec { iterations: 5, ..GpSpec::default() },
+        lwpr: LwprSpec::default(),
+        lagrangian: LagrangianSpec::default(),
+    };
+    let o = evaluate(Method::Gp, &settings, &pick(0, 150), Some(&pick(150, 180)), &pick(180, 200))
+        .unwrap();
+    let file = fit::ModelFile::new(
+        "gp",
+        o.model,
+        &log::ReadOptions::default(),
+        TrainingRange::of(&data).unwrap(),
+    )
+    .unwrap();
+    let names: Vec<String> = m.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let model = ModelFeedforward::new(&file, &names).unwrap();
+    let mut c =
+        Feedforward::with_pid(model, Pid::new(PidGains::pd(&[60.0, 20.0], &[4.0, 1.5])).unwrap())
+            .unwrap();
+    let (q, qd, qdd) = ([0.1, 0.4], [0.2, -0.1], [0.5, 0.3]);
+    let mut tau = [0.0; 2];
+    let st = State { q: &q, qd: &qd };
+    let r = Reference { q: &q, qd: &qd, qdd: &qdd };
+    c.control(&st, &r, 1e-3, &mut tau).unwrap();
+    let count = allocations(|| {
+        for _ in 0..100 {
+            c.control(&st, &r, 1e-3, &mut tau).unwrap();
+        }
+    });
+    assert_eq!(count, 0);
+    assert!(c.terms().model.iter().all(|v| v.is_finite() && *v != 0.0));
+}

@@ -543,3 +543,116 @@ fn a_reading_that_is_not_finite_is_held_and_teaches_nothing() {
     let after: Vec<Vec<f64>> = f.networks().iter().map(|n| n.params().to_vec()).collect();
     assert_ne!(after, before, "learning goes on with the next good reading");
 }
+
+/// The Tsuji–Ito arm without friction (so that its inverse dynamics is the rigid-body model
+/// plus armature), and `rows` samples of it at random states.
+fn frictionless_tsuji() -> (neuromotor_robot::Chain, nalgebra::Vector3<f64>, RigidArm) {
+    let m = models::tsuji_ito();
+    let cfg = PlantConfig { gravity: m.gravity, friction: false, ..PlantConfig::default() };
+    let mut p = RigidArm::new(m.chain.clone(), cfg).unwrap();
+    p.reset(&[0.0, 0.5], &[0.0; 2]).unwrap();
+    (m.chain, m.gravity, p)
+}
+
+fn fitted_file(method: neuromotor_invdyn::compare::Method) -> neuromotor_invdyn::fit::ModelFile {
+    use neuromotor_invdyn::compare::{evaluate, Settings};
+    use neuromotor_invdyn::*;
+    let (chain, gravity, _) = frictionless_tsuji();
+    let mut data = Samples::random_states(&chain, &gravity, 700, 2.0, 5).unwrap();
+    for r in 0..data.len() {
+        for j in 0..2 {
+            let qdd = data.x[r * 6 + 4 + j];
+            data.y[r * 2 + j] += chain.joints()[j].armature() * qdd;
+        }
+    }
+    let pick = |a: usize, b: usize| data.select(&(a..b).collect::<Vec<_>>());
+    let (fit, val, test) = (pick(0, 500), pick(500, 600), pick(600, 700));
+    let settings = Settings {
+        layer: None,
+        terms: Terms::NONE,
+        generic_basis: None,
+        residual: ResidualSpec::default(),
+        train: TrainSpec::default(),
+        features: FeatureSpec::default(),
+        gp: GpSpec::default(),
+        lwpr: LwprSpec::default(),
+        lagrangian: LagrangianSpec::default(),
+    };
+    let o = evaluate(method, &settings, &fit, Some(&val), &test).unwrap();
+    let range = TrainingRange::of(&fit).unwrap();
+    let read = log::ReadOptions::default();
+    fit::ModelFile::new(method.name(false), o.model, &read, range)
+        .unwrap()
+        .with_joints(Some(chain.joints().iter().map(|j| j.name.clone()).collect()))
+        .unwrap()
+}
+
+#[test]
+fn a_fitted_model_as_feedforward_tracks_as_computed_torque_does_and_far_better_than_pd() {
+    use neuromotor_invdyn::compare::Method;
+    let (chain, gravity, _) = frictionless_tsuji();
+    let names: Vec<String> = chain.joints().iter().map(|j| j.name.clone()).collect();
+    let (kp, kd) = ([60.0, 20.0], [4.0, 1.5]);
+    let limits = vec![(-1.0, 1.0), (-0.5, 1.5)];
+    let moves = || {
+        RandomMoves::new(JointBox { limits: limits.clone() }, &[1.5, 1.5], 0.2, &[0.0, 0.5], 77)
+            .unwrap()
+            .sequence(&[0.0, 0.5], 8)
+            .unwrap()
+    };
+    let d = moves().duration();
+    let cfg = RunConfig { dt: 1e-3, duration: d, sensors: SensorConfig::default(), log: false };
+    let run = |c: &mut dyn Controller| {
+        let (_, _, mut p) = frictionless_tsuji();
+        let r = simulate(&mut p, c, &mut moves(), &cfg).unwrap();
+        r.mse.iter().sum::<f64>().sqrt()
+    };
+    let pd = run(&mut Pid::new(PidGains::pd(&kp, &kd)).unwrap());
+    // Computed torque with the exact model at the PD's gains per unit of the inertia at home
+    // (the same closed-loop stiffness).
+    let mut ws = neuromotor_robot::Workspace::new(&chain);
+    let mut mm = nalgebra::DMatrix::zeros(2, 2);
+    neuromotor_robot::mass_matrix(&chain, &mut ws, &[0.0, 0.5], &mut mm).unwrap();
+    let per = |g: [f64; 2]| [g[0] / mm[(0, 0)], g[1] / mm[(1, 1)]];
+    let mut ct = ComputedTorque::new(chain.clone(), gravity, &per(kp), &per(kd)).unwrap();
+    let exact = run(&mut ct);
+    eprintln!("PD {pd:.3e} rad, computed torque {exact:.3e} rad");
+    for method in [Method::Gp, Method::Known] {
+        let file = fitted_file(method);
+        let model = ModelFeedforward::new(&file, &names).unwrap();
+        let mut ff =
+            Feedforward::with_pid(model, Pid::new(PidGains::pd(&kp, &kd)).unwrap()).unwrap();
+        let rms = run(&mut ff);
+        eprintln!("{method:?} feedforward {rms:.3e} rad");
+        // A mechanism check, not the experiment's goal: the same order as computed torque with
+        // the exact model, and far below PD alone.
+        assert!(rms * 50.0 < pd, "{method:?}: {rms:.2e} rad against PD's {pd:.2e}");
+        assert!(rms < 2.0 * exact, "{method:?}: {rms:.2e} against computed torque's {exact:.2e}");
+    }
+}
+
+#[test]
+fn a_feedforward_model_maps_joints_by_name_and_names_those_that_do_not_match() {
+    use neuromotor_invdyn::compare::Method;
+    let file = fitted_file(Method::Linear);
+    let names: Vec<String> = file.joints().unwrap().to_vec();
+    // The arm lists its joints the other way round: the torques follow the names.
+    let swapped = vec![names[1].clone(), names[0].clone()];
+    let mut a = ModelFeedforward::new(&file, &names).unwrap();
+    let mut b = ModelFeedforward::new(&file, &swapped).unwrap();
+    let (q, qd, qdd) = ([0.3, -0.2], [0.1, 0.4], [1.0, -0.5]);
+    let (mut ta, mut tb) = ([0.0; 2], [0.0; 2]);
+    a.torque(&q, &qd, &qdd, &mut ta).unwrap();
+    let rev = |v: [f64; 2]| [v[1], v[0]];
+    b.torque(&rev(q), &rev(qd), &rev(qdd), &mut tb).unwrap();
+    assert_eq!(ta, rev(tb));
+    let other = vec![names[0].clone(), "elbow_2".to_string()];
+    let e = ModelFeedforward::new(&file, &other).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!("the arm has no {}", names[1]))
+            && e.contains("the model has no elbow_2"),
+        "{e}"
+    );
+    let e = ModelFeedforward::new(&file, &names[..1]).unwrap_err().to_string();
+    assert!(e.contains("the arm has no"), "{e}");
+}

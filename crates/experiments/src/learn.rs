@@ -7,9 +7,10 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 use neuromotor_control::{
-    motion_box, simulate, velocity_bounds, ArmSetup, FeatureEvaluator, Fel, FelConfig, JointBox,
-    Pid, RandomMoves, RunConfig,
+    motion_box, simulate, velocity_bounds, ArmSetup, Controller, FeatureEvaluator, Feedforward,
+    Fel, FelConfig, JointBox, ModelFeedforward, Pid, RandomMoves, RunConfig,
 };
+use neuromotor_invdyn::fit::ModelFile;
 use neuromotor_robot::{
     models, parse_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError, SensorConfig,
     UrdfOptions,
@@ -150,6 +151,11 @@ pub struct LearnResult {
     pub test_seconds: f64,
     /// Wall-clock seconds of the whole run.
     pub wall_seconds: f64,
+    /// With a fitted model as feedforward: its method, and the RMS tracking error per joint
+    /// along the test moves under the model + PID before any on-line learning, rad (the
+    /// networks then learn what the model leaves, and `fel_rms` is model + PID + networks).
+    #[serde(default)]
+    pub feedforward: Option<(String, Vec<f64>)>,
 }
 
 fn rms(mse: &[f64]) -> Vec<f64> {
@@ -207,6 +213,19 @@ fn mujoco_plant(_: &ArmSetup, _: &Vector3<f64>) -> Result<Box<dyn Plant>> {
 /// A settings value out of range, the plant refused (e.g. MuJoCo not built in), a diverging
 /// plant or learner (named by the lower layers).
 pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
+    learn_with(arm, cfg, None)
+}
+
+/// [`learn`] with a fitted model as feedforward under the PID and the networks
+/// (`τ = f̂(q_r, q̇_r, q̈_r) + τ_net + u`), its joints matched to the arm's by name.
+///
+/// # Errors
+/// As [`learn`], and a model whose joints are not the arm's (named).
+pub fn learn_with(
+    arm: &LearnArm,
+    cfg: &LearnConfig,
+    feedforward: Option<&ModelFile>,
+) -> Result<LearnResult> {
     check_config(cfg)?;
     let wall = std::time::Instant::now();
     let mut setup = ArmSetup::for_chain(arm.chain.clone(), &arm.gravity)?;
@@ -239,24 +258,44 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
         &run(d, false),
     )?;
 
+    let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let model = feedforward.map(|f| ModelFeedforward::new(f, &names)).transpose()?;
+    let model_rms = match &model {
+        Some(m) => {
+            let mut c = Feedforward::with_pid(m.clone(), Pid::new(setup.gains.clone())?)?;
+            let mut t = test()?;
+            let r = simulate(
+                &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
+                &mut c,
+                &mut t,
+                &run(d, false),
+            )?;
+            Some((m.method().to_string(), rms(&r.mse)))
+        }
+        None => None,
+    };
+
     let fcfg = FelConfig::newton_xu(setup.gains.torque_limit.clone(), cfg.learning_rate, cfg.seed);
     let eval = FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, arm.gravity)))?;
     let mut fel = Fel::new(Pid::new(setup.gains.clone())?, eval, fcfg)?;
     // The inputs' scales from exploratory moves of their own seed.
     fel.calibrate_along(&mut moves(cfg.seed ^ 0x5eed)?, dt, 3000);
+    let mut learner = match model {
+        Some(m) => Learner::Model(Box::new(Feedforward::with_fel(m, fel)?)),
+        None => Learner::Fel(Box::new(fel)),
+    };
     let mut train = moves(cfg.seed)?;
     let trained = simulate(
         &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
-        &mut fel,
+        learner.controller(),
         &mut train,
         &run(cfg.train_seconds, false),
     )?;
-    let diverged = fel.status().diverged;
-    fel.freeze(true);
+    let diverged = learner.freeze();
     let mut t = test()?;
     let after = simulate(
         &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
-        &mut fel,
+        learner.controller(),
         &mut t,
         &run(d, true),
     )?;
@@ -275,7 +314,37 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
         diverged,
         test_seconds: d,
         wall_seconds: wall.elapsed().as_secs_f64(),
+        feedforward: model_rms,
     })
+}
+
+/// What learns on-line: the networks alone, or on top of a fitted model.
+enum Learner {
+    Fel(Box<Fel>),
+    Model(Box<Feedforward>),
+}
+
+impl Learner {
+    fn controller(&mut self) -> &mut dyn Controller {
+        match self {
+            Learner::Fel(f) => &mut **f,
+            Learner::Model(f) => &mut **f,
+        }
+    }
+
+    /// Freezes the learning; whether (when, on which joint) the divergence guard tripped.
+    fn freeze(&mut self) -> Option<(f64, usize)> {
+        match self {
+            Learner::Fel(f) => {
+                f.freeze(true);
+                f.status().diverged
+            }
+            Learner::Model(f) => {
+                f.freeze(true);
+                f.fel().and_then(|f| f.status().diverged)
+            }
+        }
+    }
 }
 
 /// Every setting of `cfg` in range.

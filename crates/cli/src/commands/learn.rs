@@ -1,10 +1,15 @@
 //! `neuromotor learn`: feedback-error learning on any arm, on our plant or MuJoCo's.
 
 use anyhow::Context as _;
-use neuromotor_experiments::learn::{learn, LearnArm, LearnConfig};
+use neuromotor_experiments::learn::{learn_with, LearnArm, LearnConfig};
+use neuromotor_invdyn::fit::ModelFile;
 
 use crate::args::LearnArgs;
 use crate::output::write_atomic;
+
+fn r_name(arm: &LearnArm) -> &str {
+    &arm.name
+}
 
 pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
     let arm = match &a.urdf {
@@ -19,7 +24,11 @@ pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
         learning_rate: a.learning_rate,
         seed: a.seed,
     };
-    let r = learn(&arm, &cfg)?;
+    let model = a.feedforward.as_ref().map(ModelFile::read).transpose()?;
+    let r = learn_with(&arm, &cfg, model.as_ref()).with_context(|| match &a.feedforward {
+        Some(p) => format!("learning on {} with the feedforward of {}", r_name(&arm), p.display()),
+        None => format!("learning on {}", r_name(&arm)),
+    })?;
     println!(
         "{} ({} joints) on plant '{}': {} s of training at {} Hz, test {} s of held-out moves",
         r.arm,
@@ -29,9 +38,26 @@ pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
         cfg.rate_hz,
         r.test_seconds
     );
-    println!("joint,pid_rms_rad,pid_nn_rms_rad,train_rms_rad");
-    for j in 0..r.dof {
-        println!("{j},{:.6e},{:.6e},{:.6e}", r.pid_rms[j], r.fel_rms[j], r.train_rms[j]);
+    match &r.feedforward {
+        Some((method, model_rms)) => {
+            println!(
+                "feedforward: the {method} model of {}",
+                a.feedforward.as_ref().map_or(String::new(), |p| p.display().to_string())
+            );
+            println!("joint,pid_rms_rad,model_pid_rms_rad,model_pid_nn_rms_rad,train_rms_rad");
+            for j in 0..r.dof {
+                println!(
+                    "{j},{:.6e},{:.6e},{:.6e},{:.6e}",
+                    r.pid_rms[j], model_rms[j], r.fel_rms[j], r.train_rms[j]
+                );
+            }
+        }
+        None => {
+            println!("joint,pid_rms_rad,pid_nn_rms_rad,train_rms_rad");
+            for j in 0..r.dof {
+                println!("{j},{:.6e},{:.6e},{:.6e}", r.pid_rms[j], r.fel_rms[j], r.train_rms[j]);
+            }
+        }
     }
     println!(
         "improvement {:.1} % (total MSE), network share of the torque {:.2}, wall {:.1} s",

@@ -1,0 +1,232 @@
+//! A fitted inverse-dynamics model as feedforward (Tsuji & Ito learn the model for this):
+//! `τ = f̂(q_r, q̇_r, q̈_r) + feedback`, the model's joints mapped to the arm's by name, with
+//! optional on-line adaptation on top: Newton & Xu's networks (a [`Fel`] as the feedback),
+//! learning by feedback error what the model leaves.
+
+use neuromotor_invdyn::fit::ModelFile;
+use neuromotor_invdyn::Predictor;
+
+use crate::controller::{check, Controller, Pid, Reference, State, TermBuf, Terms};
+use crate::error::{config, Result};
+use crate::fel::Fel;
+
+/// A model file's prediction at the reference, in the arm's joint order, allocation-free.
+#[derive(Debug, Clone)]
+pub struct ModelFeedforward {
+    predictor: Predictor,
+    /// Model joint `k` is arm joint `map[k]`.
+    map: Vec<usize>,
+    x: Vec<f64>,
+    out: Vec<f64>,
+    method: String,
+}
+
+impl ModelFeedforward {
+    /// The model of `file` for an arm whose joints are `joints` (in its order): a file naming
+    /// its joints is matched by name (any order); one that does not is taken in the arm's
+    /// order when the counts agree.
+    ///
+    /// # Errors
+    /// A model of other outputs than joint torques, joints of the model the arm lacks or of
+    /// the arm the model lacks (named), or a count that differs.
+    pub fn new(file: &ModelFile, joints: &[String]) -> Result<Self> {
+        let n = joints.len();
+        if file.outputs() != file.dof() {
+            return Err(config(
+                "feedforward",
+                format!(
+                    "the model predicts {} outputs for {} joints; a feedforward needs one torque \
+                     per joint",
+                    file.outputs(),
+                    file.dof()
+                ),
+            ));
+        }
+        let map = match file.joints() {
+            Some(names) => {
+                let missing: Vec<&str> =
+                    names.iter().filter(|m| !joints.contains(m)).map(String::as_str).collect();
+                let extra: Vec<&str> =
+                    joints.iter().filter(|j| !names.contains(j)).map(String::as_str).collect();
+                if !missing.is_empty() || !extra.is_empty() {
+                    let mut m = String::from("the model's joints are not the arm's:");
+                    if !missing.is_empty() {
+                        m.push_str(&format!(" the arm has no {}", missing.join(", ")));
+                    }
+                    if !extra.is_empty() {
+                        m.push_str(&format!(
+                            "{} the model has no {}",
+                            if missing.is_empty() { "" } else { ";" },
+                            extra.join(", ")
+                        ));
+                    }
+                    return Err(config("feedforward", m));
+                }
+                names.iter().map(|m| joints.iter().position(|j| j == m).expect("found")).collect()
+            }
+            None if file.dof() == n => (0..n).collect(),
+            None => {
+                return Err(config(
+                    "feedforward",
+                    format!("the model has {} joints, the arm {n}", file.dof()),
+                ))
+            }
+        };
+        Ok(ModelFeedforward {
+            predictor: file.model().predictor(),
+            map,
+            x: vec![0.0; 3 * n],
+            out: vec![0.0; n],
+            method: file.method().to_string(),
+        })
+    }
+
+    /// Joints.
+    pub fn dof(&self) -> usize {
+        self.map.len()
+    }
+
+    /// The method that fitted the model.
+    pub fn method(&self) -> &str {
+        &self.method
+    }
+
+    /// The model's torque at `(q, q̇, q̈)` (arm order) into `tau` (arm order).
+    ///
+    /// # Errors
+    /// Wrong lengths.
+    pub fn torque(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<()> {
+        let n = self.map.len();
+        for (k, &j) in self.map.iter().enumerate() {
+            self.x[k] = q[j];
+            self.x[n + k] = qd[j];
+            self.x[2 * n + k] = qdd[j];
+        }
+        self.predictor.predict_row(&self.x, &mut self.out)?;
+        for (k, &j) in self.map.iter().enumerate() {
+            tau[j] = self.out[k];
+        }
+        Ok(())
+    }
+}
+
+/// The feedback under the model.
+#[derive(Debug, Clone)]
+enum Feedback {
+    Pid(Pid),
+    Fel(Box<Fel>),
+}
+
+/// `τ = f̂(q_r, q̇_r, q̈_r) + feedback`, the feedback a PID or a feedback-error
+/// learner (whose networks then learn what the model leaves); the sum saturated at the
+/// torque limits. Allocation-free per tick.
+#[derive(Debug, Clone)]
+pub struct Feedforward {
+    model: ModelFeedforward,
+    feedback: Feedback,
+    limit: Vec<f64>,
+    model_tau: Vec<f64>,
+    terms: TermBuf,
+}
+
+impl Feedforward {
+    /// The model over a PID.
+    ///
+    /// # Errors
+    /// The model's joints other than the PID's count.
+    pub fn with_pid(model: ModelFeedforward, pid: Pid) -> Result<Self> {
+        let limit = pid.gains().torque_limit.clone();
+        Self::build(model, Feedback::Pid(pid), limit)
+    }
+
+    /// The model over a feedback-error learner: its networks learn what the model leaves.
+    ///
+    /// # Errors
+    /// The model's joints other than the learner's count.
+    pub fn with_fel(model: ModelFeedforward, fel: Fel) -> Result<Self> {
+        let limit = fel.torque_limit().to_vec();
+        Self::build(model, Feedback::Fel(Box::new(fel)), limit)
+    }
+
+    fn build(model: ModelFeedforward, feedback: Feedback, limit: Vec<f64>) -> Result<Self> {
+        let n = model.dof();
+        if limit.len() != n {
+            return Err(config(
+                "feedforward",
+                format!("the model has {n} joints, the feedback {}", limit.len()),
+            ));
+        }
+        Ok(Feedforward { model, feedback, limit, model_tau: vec![0.0; n], terms: TermBuf::new(n) })
+    }
+
+    /// Stops (or resumes) the networks' learning on top of the model.
+    pub fn freeze(&mut self, frozen: bool) {
+        if let Feedback::Fel(f) = &mut self.feedback {
+            f.freeze(frozen);
+        }
+    }
+
+    /// The model under the feedback.
+    pub fn model(&self) -> &ModelFeedforward {
+        &self.model
+    }
+
+    /// The feedback-error learner under the model, if that is the feedback.
+    pub fn fel(&self) -> Option<&Fel> {
+        match &self.feedback {
+            Feedback::Fel(f) => Some(f),
+            Feedback::Pid(_) => None,
+        }
+    }
+}
+
+impl Controller for Feedforward {
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    fn control(
+        &mut self,
+        m: &State<'_>,
+        r: &Reference<'_>,
+        dt: f64,
+        tau: &mut [f64],
+    ) -> Result<()> {
+        let n = self.model.dof();
+        check(n, m, r, tau)?;
+        self.model.torque(r.q, r.qd, r.qdd, &mut self.model_tau)?;
+        match &mut self.feedback {
+            Feedback::Pid(p) => p.control(m, r, dt, tau)?,
+            Feedback::Fel(f) => f.control(m, r, dt, tau)?,
+        }
+        let t = match &self.feedback {
+            Feedback::Pid(p) => p.terms(),
+            Feedback::Fel(f) => f.terms(),
+        };
+        for j in 0..n {
+            let ff = if self.model_tau[j].is_finite() { self.model_tau[j] } else { 0.0 };
+            let total = (ff + t.feedback[j] + t.network[j]).clamp(-self.limit[j], self.limit[j]);
+            self.terms.p[j] = t.p[j];
+            self.terms.i[j] = t.i[j];
+            self.terms.d[j] = t.d[j];
+            self.terms.feedback[j] = t.feedback[j];
+            self.terms.network[j] = t.network[j];
+            self.terms.model[j] = ff;
+            self.terms.total[j] = total;
+            tau[j] = total;
+        }
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        match &mut self.feedback {
+            Feedback::Pid(p) => p.reset(),
+            Feedback::Fel(f) => f.reset(),
+        }
+        self.terms.clear();
+    }
+
+    fn terms(&self) -> Terms<'_> {
+        self.terms.view()
+    }
+}
