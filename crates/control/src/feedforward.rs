@@ -113,7 +113,7 @@ impl ModelFeedforward {
 /// The feedback under the model.
 #[derive(Debug, Clone)]
 enum Feedback {
-    Pid(Pid),
+    Pid(Box<Pid>),
     Fel(Box<Fel>),
 }
 
@@ -136,7 +136,7 @@ impl Feedforward {
     /// The model's joints other than the PID's count.
     pub fn with_pid(model: ModelFeedforward, pid: Pid) -> Result<Self> {
         let limit = pid.gains().torque_limit.clone();
-        Self::build(model, Feedback::Pid(pid), limit)
+        Self::build(model, Feedback::Pid(Box::new(pid)), limit)
     }
 
     /// The model over a feedback-error learner: its networks learn what the model leaves.
