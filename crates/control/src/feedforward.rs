@@ -73,7 +73,7 @@ impl ModelFeedforward {
             }
         };
         Ok(ModelFeedforward {
-            predictor: file.model().predictor(),
+            predictor: Predictor::new(file.model()),
             map,
             x: vec![0.0; 3 * n],
             out: vec![0.0; n],

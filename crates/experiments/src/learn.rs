@@ -216,6 +216,8 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
     learn_with(arm, cfg, None)
 }
 
+// Over 80 lines: the protocol's runs in their order (PID test, model test, training, frozen
+// test), each a few lines sharing the set-up.
 /// [`learn`] with a fitted model as feedforward under the PID and the networks
 /// (`τ = f̂(q_r, q̇_r, q̈_r) + τ_net + u`), its joints matched to the arm's by name.
 ///
@@ -251,25 +253,17 @@ pub fn learn_with(
     let mut t = test()?;
     let d = t.duration();
     let mut pid = Pid::new(setup.gains.clone())?;
-    let before = simulate(
-        &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
-        &mut pid,
-        &mut t,
-        &run(d, false),
-    )?;
+    let mut plant = plant_of(cfg.plant, &setup, &arm.gravity)?;
+    let before = simulate(&mut *plant, &mut pid, &mut t, &run(d, false))?;
 
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
     let model = feedforward.map(|f| ModelFeedforward::new(f, &names)).transpose()?;
+    // The model under the PID alone, before any learning.
     let model_rms = match &model {
         Some(m) => {
             let mut c = Feedforward::with_pid(m.clone(), Pid::new(setup.gains.clone())?)?;
-            let mut t = test()?;
-            let r = simulate(
-                &mut *plant_of(cfg.plant, &setup, &arm.gravity)?,
-                &mut c,
-                &mut t,
-                &run(d, false),
-            )?;
+            let mut plant = plant_of(cfg.plant, &setup, &arm.gravity)?;
+            let r = simulate(&mut *plant, &mut c, &mut test()?, &run(d, false))?;
             Some((m.method().to_string(), rms(&r.mse)))
         }
         None => None,

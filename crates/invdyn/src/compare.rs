@@ -413,6 +413,7 @@ fn fit_and_score(
     })
 }
 
+// Over 80 lines: one arm per method, each a few lines; the match is the list of methods.
 fn fit_method(
     method: Method,
     settings: &Settings,
@@ -486,18 +487,7 @@ fn fit_method(
         }
         Method::LinearGp => linear_gp(settings, train, validation, all),
         Method::KnownGp => known_gp(settings, train, validation, all),
-        Method::Lwpr => {
-            let (m, passes) = Lwpr::fit(settings.lwpr, train, validation)?;
-            let val = score(validation, |x| m.predict(x))?;
-            let kept = (0..passes.len())
-                .min_by(|&a, &b| passes[a].validation.total_cmp(&passes[b].validation))
-                .map_or(passes.len(), |k| k + 1);
-            let spec = LwprSpec { passes: kept, ..*m.spec() };
-            let choices =
-                format!("metric {} / input; kept pass {kept}; {} fields", spec.init_d, m.fields());
-            let (final_model, _) = Lwpr::fit(spec, all, None)?;
-            Ok(plain(Model::Lwpr(Box::new(final_model)), val, choices))
-        }
+        Method::Lwpr => lwpr(settings, train, validation, all),
         Method::Lagrangian => {
             let m = Lagrangian::fit(settings.lagrangian, train, validation)?;
             let val = score(validation, |x| m.predict(x))?;
@@ -506,6 +496,25 @@ fn fit_method(
             Ok(plain(Model::Lagrangian(Box::new(m)), val, choices))
         }
     }
+}
+
+/// LWPR: the metric and the passes chosen on validation, then the same passes on every row.
+fn lwpr(
+    settings: &Settings,
+    train: &Samples,
+    validation: Option<&Samples>,
+    all: &Samples,
+) -> Result<Fitted> {
+    let (m, passes) = Lwpr::fit(settings.lwpr, train, validation)?;
+    let val = score(validation, |x| m.predict(x))?;
+    let kept = (0..passes.len())
+        .min_by(|&a, &b| passes[a].validation.total_cmp(&passes[b].validation))
+        .map_or(passes.len(), |k| k + 1);
+    let spec = LwprSpec { passes: kept, ..*m.spec() };
+    let choices =
+        format!("metric {} / input; kept pass {kept}; {} fields", spec.init_d, m.fields());
+    let (final_model, _) = Lwpr::fit(spec, all, None)?;
+    Ok(Fitted { model: Model::Lwpr(Box::new(final_model)), validation: val, choices, stream: None })
 }
 
 fn gp_choices(g: &GaussianProcess) -> String {

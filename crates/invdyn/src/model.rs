@@ -151,12 +151,6 @@ impl Model {
         }
     }
 
-    /// A predictor of single rows, allocation-free once made (what a controller's
-    /// feedforward runs every tick).
-    pub fn predictor(&self) -> crate::Predictor {
-        crate::Predictor::new(self)
-    }
-
     /// The known layer and its parameters, if the model has one (directly, or as a GP's
     /// mean function).
     pub fn known(&self) -> Option<&Preorganized> {

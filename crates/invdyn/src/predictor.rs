@@ -3,7 +3,7 @@
 
 use crate::error::{InvdynError, Result};
 use crate::gp::GpRows;
-use crate::{MeanFunction, Model, PreorganizedWorkspace};
+use crate::{Model, PreorganizedWorkspace};
 
 /// A model made ready to predict single rows `(q, q̇, q̈)` with every buffer allocated once
 /// ([`Model::predictor`]); [`Predictor::predict_row`] then allocates nothing.
@@ -50,14 +50,6 @@ impl Predictor {
             },
         };
         Predictor { dof: model.dof(), outputs: model.outputs(), kind }
-    }
-
-    /// The predictor of a GP's mean function.
-    pub(crate) fn of_mean(m: &MeanFunction) -> Predictor {
-        match m {
-            MeanFunction::Linear(l) => Predictor::new(&Model::Linear(l.clone())),
-            MeanFunction::Known(k) => Predictor::new(&Model::Preorganized(k.clone())),
-        }
     }
 
     /// Joints of the inputs.

@@ -79,7 +79,7 @@ fn every_models_row_predictor_and_lwprs_update_allocate_nothing() {
     let per = PerOutput::new(parts[..2].to_vec(), vec![1, 0]).unwrap();
     parts.push(("per-output".into(), Model::PerOutput(Box::new(per))));
     for (name, model) in &parts {
-        let mut p = model.predictor();
+        let mut p = Predictor::new(model);
         let mut out = vec![0.0; 2];
         p.predict_row(test.row(0), &mut out).unwrap();
         let count = allocations(|| {

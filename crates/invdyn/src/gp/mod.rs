@@ -377,7 +377,7 @@ impl GaussianProcess {
             x_mean: self.x_mean.clone(),
             x_scale: self.x_scale.clone(),
             scaled,
-            mean: self.mean.as_ref().map(|m| Box::new(crate::predictor::Predictor::of_mean(m))),
+            mean: self.mean.as_ref().map(|m| Box::new(MeanRows::new(m))),
             xs: vec![0.0; din],
         }
     }
@@ -394,6 +394,30 @@ struct ScaledOutput {
     active: bool,
 }
 
+/// A mean function's predictor of single rows.
+#[derive(Debug, Clone)]
+enum MeanRows {
+    Linear(Box<Linear>),
+    Known(Box<Preorganized>, Box<crate::PreorganizedWorkspace>),
+}
+
+impl MeanRows {
+    fn new(m: &MeanFunction) -> Self {
+        match m {
+            MeanFunction::Linear(l) => MeanRows::Linear(l.clone()),
+            MeanFunction::Known(k) => MeanRows::Known(k.clone(), Box::new(k.workspace())),
+        }
+    }
+
+    fn predict_row(&mut self, row: &[f64], out: &mut [f64]) -> Result<()> {
+        match self {
+            MeanRows::Linear(l) => l.predict_row(row, out),
+            MeanRows::Known(k, ws) => k.predict_into(ws, row, out)?,
+        }
+        Ok(())
+    }
+}
+
 /// A GP's predictor of single rows ([`GaussianProcess::row_predictor`]).
 #[derive(Debug, Clone)]
 pub struct GpRows {
@@ -401,7 +425,7 @@ pub struct GpRows {
     x_mean: Vec<f64>,
     x_scale: Vec<f64>,
     scaled: Vec<ScaledOutput>,
-    mean: Option<Box<crate::predictor::Predictor>>,
+    mean: Option<Box<MeanRows>>,
     xs: Vec<f64>,
 }
 

@@ -318,6 +318,8 @@ impl Lagrangian {
         }
     }
 
+    // Over 80 lines: one adjoint derivation, each step the transpose of one line of `torque`,
+    // read against it.
     /// Adds the gradient of `Σ_i g_i τ_i` (at the row whose torque the scratch holds) to
     /// `grad` (mass network, potential network, viscous, Coulomb, in that order).
     fn gradient(
@@ -410,6 +412,8 @@ impl Lagrangian {
         }
     }
 
+    // Over 80 lines: the training loop (epochs, batches, the validation check and patience)
+    // in one place, as the networks' trainer of nn keeps its own.
     /// Fits on `train`, the epoch of least validation error kept (the last without
     /// validation rows).
     ///
@@ -441,27 +445,7 @@ impl Lagrangian {
             return Err(InvdynError::TooFewRows { rows: 0, needed: "rows to fit".into() });
         }
         let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
-        let mut sizes = vec![n];
-        sizes.extend(std::iter::repeat_n(spec.hidden, spec.layers));
-        let (mut l_sizes, mut v_sizes) = (sizes.clone(), sizes);
-        l_sizes.push(n * (n + 1) / 2);
-        v_sizes.push(1);
-        let mut l_theta = vec![0.0; Net::parameters(&l_sizes)];
-        let mut v_theta = vec![0.0; Net::parameters(&v_sizes)];
-        Net::init(&l_sizes, &mut rng, 0.1, &mut l_theta);
-        Net::init(&v_sizes, &mut rng, 0.1, &mut v_theta);
-        let mut m = Lagrangian {
-            dof: n,
-            spec,
-            l_sizes,
-            l_theta,
-            v_sizes,
-            v_theta,
-            viscous: vec![-5.0; n],
-            coulomb: vec![-5.0; n],
-            epochs: 0,
-            kept: 0,
-        };
+        let mut m = Lagrangian::initial(spec, n, &mut rng);
         let (_, sd) = crate::column_moments(&train.y, n);
         let weight: Vec<f64> = sd.iter().map(|s| 1.0 / (s * s)).collect();
         let mut adam = Adam::new(m.parameter_count(), spec.learning_rate);
@@ -524,6 +508,31 @@ impl Lagrangian {
         let mut out = best.map_or(m, |b| b.1);
         out.epochs = trained;
         Ok(out)
+    }
+
+    /// Glorot-initialised networks (outputs scaled down), dissipation near zero.
+    fn initial(spec: LagrangianSpec, n: usize, rng: &mut ChaCha8Rng) -> Self {
+        let mut sizes = vec![n];
+        sizes.extend(std::iter::repeat_n(spec.hidden, spec.layers));
+        let (mut l_sizes, mut v_sizes) = (sizes.clone(), sizes);
+        l_sizes.push(n * (n + 1) / 2);
+        v_sizes.push(1);
+        let mut l_theta = vec![0.0; Net::parameters(&l_sizes)];
+        let mut v_theta = vec![0.0; Net::parameters(&v_sizes)];
+        Net::init(&l_sizes, rng, 0.1, &mut l_theta);
+        Net::init(&v_sizes, rng, 0.1, &mut v_theta);
+        Lagrangian {
+            dof: n,
+            spec,
+            l_sizes,
+            l_theta,
+            v_sizes,
+            v_theta,
+            viscous: vec![-5.0; n],
+            coulomb: vec![-5.0; n],
+            epochs: 0,
+            kept: 0,
+        }
     }
 
     fn parameter_count(&self) -> usize {
