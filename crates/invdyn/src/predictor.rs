@@ -6,7 +6,7 @@ use crate::gp::GpRows;
 use crate::{Model, PreorganizedWorkspace};
 
 /// A model made ready to predict single rows `(q, q̇, q̈)` with every buffer allocated once
-/// ([`Model::predictor`]); [`Predictor::predict_row`] then allocates nothing.
+/// ([`Predictor::new`]); [`Predictor::predict_row`] then allocates nothing.
 #[derive(Debug, Clone)]
 pub struct Predictor {
     dof: usize,

@@ -9,7 +9,7 @@
 //! forward-mode tangents), and a dissipation of its own: viscous `D` and Coulomb `F_c` per
 //! joint, both kept positive by softplus. Trained with Adam on the torque error (each joint
 //! scaled by its variance), gradients back-propagated by hand through the tangents
-//! ([`net`]); the epoch of least validation error kept. The mass matrix is positive definite
+//! (its `net` module); the epoch of least validation error kept. The mass matrix is positive definite
 //! and the model conserves energy but for the dissipation, whatever the data: the structure
 //! DeLaN argues generalises beyond the training motions.
 
