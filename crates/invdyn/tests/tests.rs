@@ -824,3 +824,38 @@ mod fit_protocol {
         assert!(read_csv(&p, &ReadOptions { group: None, ..opts }).is_ok(), "one 30-row run fits");
     }
 }
+
+#[test]
+fn a_robot_logs_column_convention_is_recognised_and_its_roles_said() {
+    use neuromotor_invdyn::log::{read_csv_from, ReadOptions};
+    let mut text = String::from("t,q_shoulder,q_elbow,dq_shoulder,dq_elbow,qdd_shoulder,qdd_elbow,effort_shoulder,effort_elbow\n");
+    for r in 0..10 {
+        let v = r as f64 * 0.1;
+        text.push_str(&format!("{v},{v},{},{},0.5,0,0,{},{}\n", 2.0 * v, 1.0, 3.0 * v, -v));
+    }
+    let log =
+        read_csv_from(text.as_bytes(), std::path::Path::new("log.csv"), &ReadOptions::default())
+            .unwrap();
+    assert_eq!(log.samples.dof, 2);
+    assert_eq!(log.joints.as_deref(), Some(&["shoulder".to_string(), "elbow".to_string()][..]));
+    let roles = log.roles.unwrap();
+    assert!(
+        roles.contains("qd = dq_shoulder,dq_elbow")
+            && roles.contains("tau = effort_shoulder,effort_elbow"),
+        "{roles}"
+    );
+    assert_eq!(log.samples.row(1), &[0.1, 0.2, 1.0, 0.5, 0.0, 0.0]);
+    assert_eq!(log.samples.target(1), &[0.30000000000000004, -0.1]);
+    // position_/velocity_/effort_ columns, accelerations derived.
+    let mut text = String::from("position_a,velocity_a,effort_a\n");
+    for r in 0..10 {
+        text.push_str(&format!("{},{},{}\n", r as f64 * 0.01, 1.0, 2.0));
+    }
+    let opts = ReadOptions { dt: Some(0.01), ..ReadOptions::default() };
+    let log = read_csv_from(text.as_bytes(), std::path::Path::new("log.csv"), &opts).unwrap();
+    assert_eq!((log.samples.dof, log.samples.outputs), (1, 1));
+    assert!(
+        log.roles.unwrap().contains("qdd absent")
+            && log.derived.iter().any(|d| d.starts_with("qdd from qd"))
+    );
+}

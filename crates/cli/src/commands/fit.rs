@@ -237,6 +237,22 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     config.settings()?;
     let read = read_options(&a)?;
     let log = read_csv(&a.data, &read)?;
+    if let Some(r) = &log.roles {
+        eprintln!("{}: {r}", a.data.display());
+    }
+    if let (Some(u), Some(cols)) = (&urdf, &log.joints) {
+        let arm: Vec<&str> = u.arm.chain.joints().iter().map(|j| j.name.as_str()).collect();
+        if arm != cols.iter().map(String::as_str).collect::<Vec<_>>() {
+            bail!(
+                "{}: the log's joints ({}) are not {}'s joints in its order ({}); name the \
+                 columns in the arm's order with --columns",
+                a.data.display(),
+                cols.join(", "),
+                u.arm.file,
+                arm.join(", ")
+            );
+        }
+    }
     for d in &log.derived {
         eprintln!("derived {d}");
     }
@@ -244,8 +260,10 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     print_header(&parts);
     let scored = fit_methods(&config, &parts, |s| print_row(s.name, &s.outcome))
         .with_context(|| format!("fitting {}", a.data.display()))?;
-    let joints =
-        urdf.as_ref().map(|u| u.arm.chain.joints().iter().map(|j| j.name.clone()).collect());
+    let joints = urdf
+        .as_ref()
+        .map(|u| u.arm.chain.joints().iter().map(|j| j.name.clone()).collect())
+        .or(log.joints.clone());
     let fitted = Fitted::new(parts, scored)?.with_joints(joints);
     write_outputs(&a, &read, urdf.as_ref(), &fitted)
 }

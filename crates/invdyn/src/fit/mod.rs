@@ -438,5 +438,5 @@ pub fn parameter_table(model: &Model) -> Option<String> {
 
 /// Builds a log of samples in time order (no trajectory column), as `fit` on arrays takes.
 pub fn log_of(samples: Samples) -> Log {
-    Log { samples, groups: None, derived: Vec::new() }
+    Log { samples, groups: None, derived: Vec::new(), joints: None, roles: None }
 }

@@ -64,6 +64,11 @@ pub struct Log {
     pub groups: Option<Vec<String>>,
     /// What was derived, e.g. `qdd from qd (central)`.
     pub derived: Vec<String>,
+    /// The joints by name, when the columns follow a robot log's convention
+    /// (`q_<joint>`, `position_<joint>`, …).
+    pub joints: Option<Vec<String>>,
+    /// Which columns became which role, when found by a convention (one line, for people).
+    pub roles: Option<String>,
 }
 
 /// Reads a CSV log with a header.
@@ -89,6 +94,14 @@ pub fn read_csv_from(reader: impl std::io::Read, path: &Path, opts: &ReadOptions
         .iter()
         .map(str::to_string)
         .collect();
+    let (conv, joints, roles) = match convention(&header, opts) {
+        Some((map, joints, roles)) => (Some(map), Some(joints), Some(roles)),
+        None => (None, None, None),
+    };
+    let opts = &match conv {
+        Some(columns) => ReadOptions { columns, ..opts.clone() },
+        None => opts.clone(),
+    };
     let cols = Columns::find(path, &header, opts)?;
     let mut raw = read_rows(path, &header, &cols, opts, rdr.records())?;
     let (n, rows) = (cols.q.len(), raw.pos.len() / cols.q.len());
@@ -106,7 +119,81 @@ pub fn read_csv_from(reader: impl std::io::Read, path: &Path, opts: &ReadOptions
         samples: Samples { dof: n, outputs: cols.tau.len(), x, y: raw.y },
         groups: cols.group.map(|_| raw.groups),
         derived,
+        joints,
+        roles,
     })
+}
+
+/// The prefixes and suffixes of robot logs' columns, per role (q, q̇, q̈, τ): `q_<joint>` /
+/// `qd_<joint>` or `dq_<joint>` / `qdd_<joint>` or `ddq_<joint>` / `tau_<joint>` or
+/// `effort_<joint>`; `position_<joint>` / `velocity_<joint>` / `acceleration_<joint>` /
+/// `effort_<joint>`; and `<joint>_position` … `<joint>_effort`.
+const CONVENTIONS: [[&[&str]; 4]; 2] = [
+    [&["q_"], &["qd_", "dq_"], &["qdd_", "ddq_"], &["tau_", "effort_"]],
+    [&["position_"], &["velocity_"], &["acceleration_"], &["effort_"]],
+];
+const SUFFIXES: [&[&str]; 4] = [&["_position"], &["_velocity"], &["_acceleration"], &["_effort"]];
+
+/// The joint a column names in one role (0 q, 1 q̇, 2 q̈, 3 τ), under one convention.
+type RoleOf = dyn Fn(&str, usize) -> Option<String>;
+
+/// With the default columns (`q1…`) absent, the columns of a robot log's convention: the map
+/// by name, the joints in the log's order, and a line saying which column became which role.
+fn convention(header: &[String], opts: &ReadOptions) -> Option<(ColumnMap, Vec<String>, String)> {
+    if opts.columns != ColumnMap::default() || header.iter().any(|h| h == "q1") {
+        return None;
+    }
+    let strip_pre =
+        |h: &str, pre: &[&str]| pre.iter().find_map(|p| h.strip_prefix(p).map(str::to_string));
+    let strip_suf =
+        |h: &str, suf: &[&str]| suf.iter().find_map(|p| h.strip_suffix(p).map(str::to_string));
+    let forms: Vec<Box<RoleOf>> = vec![
+        Box::new(move |h, r| strip_pre(h, CONVENTIONS[0][r])),
+        Box::new(move |h, r| strip_pre(h, CONVENTIONS[1][r])),
+        Box::new(move |h, r| strip_suf(h, SUFFIXES[r])),
+    ];
+    for form in &forms {
+        let joints: Vec<String> =
+            header.iter().filter_map(|h| form(h, 0)).filter(|j| !j.is_empty()).collect();
+        if joints.is_empty() {
+            continue;
+        }
+        // Each role's column of each joint, when the log has it for every joint.
+        let role = |r: usize| -> Option<Vec<String>> {
+            joints
+                .iter()
+                .map(|j| header.iter().find(|h| form(h, r).as_deref() == Some(j.as_str())).cloned())
+                .collect()
+        };
+        let q = role(0)?;
+        let sel = |v: Option<Vec<String>>, none: &str| match v {
+            Some(n) => Selector::Names(n),
+            None => Selector::Prefix(none.into()),
+        };
+        let (qd, qdd, tau) = (role(1), role(2), role(3));
+        let describe = |name: &str, v: &Option<Vec<String>>| match v {
+            Some(c) => format!("{name} = {}", c.join(",")),
+            None => format!("{name} absent"),
+        };
+        let roles = format!(
+            "columns by convention: joints {}; {}; {}; {}; {}",
+            joints.join(","),
+            describe("q", &Some(q.clone())),
+            describe("qd", &qd),
+            describe("qdd", &qdd),
+            describe("tau", &tau)
+        );
+        // An absent role keeps a prefix that matches nothing (so that it is derived, or,
+        // for targets, reported missing).
+        let map = ColumnMap {
+            q: Selector::Names(q),
+            qd: sel(qd, "\u{0}qd"),
+            qdd: sel(qdd, "\u{0}qdd"),
+            tau: sel(tau, "\u{0}tau"),
+        };
+        return Some((map, joints, roles));
+    }
+    None
 }
 
 /// The header's column indices of each role, checked against each other and the options.
