@@ -117,6 +117,15 @@ enum Feedback {
     Fel(Box<Fel>),
 }
 
+impl Feedback {
+    fn controller(&mut self) -> &mut dyn Controller {
+        match self {
+            Feedback::Pid(p) => &mut **p,
+            Feedback::Fel(f) => &mut **f,
+        }
+    }
+}
+
 /// `τ = f̂(q_r, q̇_r, q̈_r) + feedback`, the feedback a PID or a feedback-error
 /// learner (whose networks then learn what the model leaves); the sum saturated at the
 /// torque limits. Allocation-free per tick.
@@ -195,10 +204,7 @@ impl Controller for Feedforward {
         let n = self.model.dof();
         check(n, m, r, tau)?;
         self.model.torque(r.q, r.qd, r.qdd, &mut self.model_tau)?;
-        match &mut self.feedback {
-            Feedback::Pid(p) => p.control(m, r, dt, tau)?,
-            Feedback::Fel(f) => f.control(m, r, dt, tau)?,
-        }
+        self.feedback.controller().control(m, r, dt, tau)?;
         let t = match &self.feedback {
             Feedback::Pid(p) => p.terms(),
             Feedback::Fel(f) => f.terms(),
@@ -219,10 +225,7 @@ impl Controller for Feedforward {
     }
 
     fn reset(&mut self) {
-        match &mut self.feedback {
-            Feedback::Pid(p) => p.reset(),
-            Feedback::Fel(f) => f.reset(),
-        }
+        self.feedback.controller().reset();
         self.terms.clear();
     }
 

@@ -291,12 +291,6 @@ impl Fel {
         &self.cfg.torque_limit
     }
 
-    /// Whether a reading of the last tick was not finite and its last finite value was used
-    /// (nothing is learnt from such a tick).
-    pub fn holding(&self) -> bool {
-        self.pid.holding()
-    }
-
     /// Freezes (true) or resumes (false) learning. Resuming after the divergence guard tripped
     /// requires [`Fel::reset_weights`].
     pub fn freeze(&mut self, frozen: bool) {

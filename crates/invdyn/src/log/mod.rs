@@ -166,10 +166,9 @@ fn convention(header: &[String], opts: &ReadOptions) -> Option<(ColumnMap, Vec<S
                 .collect()
         };
         let q = role(0)?;
-        let sel = |v: Option<Vec<String>>, none: &str| match v {
-            Some(n) => Selector::Names(n),
-            None => Selector::Prefix(none.into()),
-        };
+        // An absent role names no columns (so that it is derived, or, for targets, reported
+        // missing).
+        let sel = |v: Option<Vec<String>>| Selector::Names(v.unwrap_or_default());
         let (qd, qdd, tau) = (role(1), role(2), role(3));
         let describe = |name: &str, v: &Option<Vec<String>>| match v {
             Some(c) => format!("{name} = {}", c.join(",")),
@@ -183,14 +182,7 @@ fn convention(header: &[String], opts: &ReadOptions) -> Option<(ColumnMap, Vec<S
             describe("qdd", &qdd),
             describe("tau", &tau)
         );
-        // An absent role keeps a prefix that matches nothing (so that it is derived, or,
-        // for targets, reported missing).
-        let map = ColumnMap {
-            q: Selector::Names(q),
-            qd: sel(qd, "\u{0}qd"),
-            qdd: sel(qdd, "\u{0}qdd"),
-            tau: sel(tau, "\u{0}tau"),
-        };
+        let map = ColumnMap { q: Selector::Names(q), qd: sel(qd), qdd: sel(qdd), tau: sel(tau) };
         return Some((map, joints, roles));
     }
     None

@@ -101,7 +101,7 @@ impl Field {
 
     /// The field's sizes and numbers checked (a model file's).
     pub(super) fn validate(&self, din: usize, r: usize) -> std::result::Result<(), String> {
-        let vecs: [(&str, &Vec<f64>, usize); 18] = [
+        let vecs: [(&str, &Vec<f64>, usize); 16] = [
             ("c", &self.c, din),
             ("m", &self.m, din),
             ("alpha", &self.alpha, din),
@@ -118,8 +118,6 @@ impl Field {
             ("r", &self.r, r),
             ("sum_w", &self.sum_w, r),
             ("n_data", &self.n_data, r),
-            ("c", &self.c, din),
-            ("m", &self.m, din),
         ];
         for (name, v, len) in vecs {
             if v.len() != len || v.iter().any(|x| !x.is_finite()) {

@@ -238,21 +238,6 @@ impl Lwpr {
         })
     }
 
-    /// An empty model learning a residual (what another model leaves) on-line: inputs
-    /// standardised by `inputs`' rows, targets of mean 0 and the scale `y_scale` per output.
-    ///
-    /// # Errors
-    /// As [`Lwpr::new`], or scales that are not positive and finite, one per output.
-    pub fn residual(spec: LwprSpec, inputs: &Samples, y_scale: &[f64]) -> Result<Self> {
-        let mut m = Lwpr::new(spec, inputs)?;
-        if y_scale.len() != m.outputs || y_scale.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
-            return Err(config("lwpr.y_scale", "one positive, finite scale per output"));
-        }
-        m.y_mean.iter_mut().for_each(|v| *v = 0.0);
-        m.y_scale.copy_from_slice(y_scale);
-        Ok(m)
-    }
-
     /// Fits on `train` by passes in a seeded random order, keeping the pass of least mean
     /// validation nMSE (every pass without validation rows); with `init_d` 0, the metric of
     /// 1, 4 or 16 (times the inputs) of least validation error.
