@@ -1,7 +1,9 @@
 //! A fitted inverse-dynamics model as feedforward (Tsuji & Ito learn the model for this):
 //! `τ = f̂(q_r, q̇_r, q̈_r) + feedback`, the model's joints mapped to the arm's by name, with
 //! optional on-line adaptation on top: Newton & Xu's networks (a [`Fel`] as the feedback),
-//! learning by feedback error what the model leaves.
+//! learning by feedback error what the model leaves, or the model itself learning from what
+//! the arm did ([`Adaptation`]: the random-feature model's recursive least squares, LWPR's
+//! receptive fields).
 
 use neuromotor_invdyn::fit::ModelFile;
 use neuromotor_invdyn::Predictor;
@@ -19,6 +21,7 @@ pub struct ModelFeedforward {
     x: Vec<f64>,
     out: Vec<f64>,
     method: String,
+    forgetting: f64,
 }
 
 impl ModelFeedforward {
@@ -78,6 +81,7 @@ impl ModelFeedforward {
             x: vec![0.0; 3 * n],
             out: vec![0.0; n],
             method: file.method().to_string(),
+            forgetting: 1.0,
         })
     }
 
@@ -110,6 +114,107 @@ impl ModelFeedforward {
     }
 }
 
+impl ModelFeedforward {
+    /// Whether the model learns on-line (random features, LWPR, or a per-output model with
+    /// such a part).
+    pub fn learns(&self) -> bool {
+        self.predictor.learns()
+    }
+
+    /// Learns that `tau` (arm order) moved the arm at `(q, q̇, q̈)`; allocation-free once
+    /// adaptation is prepared.
+    ///
+    /// # Errors
+    /// A model that does not learn on-line.
+    pub fn learn(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) -> Result<()> {
+        let n = self.map.len();
+        for (k, &j) in self.map.iter().enumerate() {
+            self.x[k] = q[j];
+            self.x[n + k] = qd[j];
+            self.x[2 * n + k] = qdd[j];
+            self.out[k] = tau[j];
+        }
+        self.predictor.learn_row(&self.x, &self.out, self.forgetting)?;
+        Ok(())
+    }
+}
+
+/// On-line adaptation of the feedforward model from what the arm did: every `every` ticks,
+/// the torque applied over the last tick is learned at the measured state at the tick's middle
+/// and the acceleration its velocity change gives — what the arm's inverse dynamics maps to
+/// that torque, so that the model learns the plant (friction, a payload) and not the
+/// controller. The random-feature model learns by recursive least squares, LWPR by its own
+/// updates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Adaptation {
+    /// Ticks between updates (≥ 1): an update of 500 random features costs about as much as
+    /// a few hundred predictions.
+    pub every: usize,
+    /// The recursive least squares' forgetting factor, in `(0, 1]` (1: none).
+    pub forgetting: f64,
+}
+
+impl Default for Adaptation {
+    fn default() -> Self {
+        Adaptation { every: 5, forgetting: 1.0 }
+    }
+}
+
+/// The last tick, for learning from it at the next.
+#[derive(Debug, Clone)]
+struct Online {
+    spec: Adaptation,
+    tick: usize,
+    have: bool,
+    learned: usize,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    tau: Vec<f64>,
+    mid_q: Vec<f64>,
+    mid_qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl Online {
+    fn new(spec: Adaptation, n: usize) -> Self {
+        let z = vec![0.0; n];
+        Online {
+            spec,
+            tick: 0,
+            have: false,
+            learned: 0,
+            q: z.clone(),
+            qd: z.clone(),
+            tau: z.clone(),
+            mid_q: z.clone(),
+            mid_qd: z.clone(),
+            qdd: z,
+        }
+    }
+
+    /// Learns the last tick into `model` when one is due.
+    fn learn(&mut self, model: &mut ModelFeedforward, m: &State<'_>, dt: f64) -> Result<()> {
+        if self.have && dt > 0.0 && self.tick.is_multiple_of(self.spec.every) {
+            for j in 0..self.q.len() {
+                self.mid_q[j] = 0.5 * (self.q[j] + m.q[j]);
+                self.mid_qd[j] = 0.5 * (self.qd[j] + m.qd[j]);
+                self.qdd[j] = (m.qd[j] - self.qd[j]) / dt;
+            }
+            model.learn(&self.mid_q, &self.mid_qd, &self.qdd, &self.tau)?;
+            self.learned += 1;
+        }
+        Ok(())
+    }
+
+    fn remember(&mut self, m: &State<'_>, tau: &[f64]) {
+        self.q.copy_from_slice(m.q);
+        self.qd.copy_from_slice(m.qd);
+        self.tau.copy_from_slice(tau);
+        self.have = true;
+        self.tick += 1;
+    }
+}
+
 /// The feedback under the model.
 #[derive(Debug, Clone)]
 enum Feedback {
@@ -136,6 +241,8 @@ pub struct Feedforward {
     limit: Vec<f64>,
     model_tau: Vec<f64>,
     terms: TermBuf,
+    online: Option<Online>,
+    frozen: bool,
 }
 
 impl Feedforward {
@@ -165,14 +272,61 @@ impl Feedforward {
                 format!("the model has {n} joints, the feedback {}", limit.len()),
             ));
         }
-        Ok(Feedforward { model, feedback, limit, model_tau: vec![0.0; n], terms: TermBuf::new(n) })
+        Ok(Feedforward {
+            model,
+            feedback,
+            limit,
+            model_tau: vec![0.0; n],
+            terms: TermBuf::new(n),
+            online: None,
+            frozen: false,
+        })
     }
 
-    /// Stops (or resumes) the networks' learning on top of the model.
+    /// The model adapting on-line ([`Adaptation`]) under the PID; every buffer made here.
+    ///
+    /// # Errors
+    /// A model that does not learn on-line (naming its method), a feedback-error learner as
+    /// the feedback (its networks and the model would learn the same torque), `every` of 0 or
+    /// a forgetting factor outside `(0, 1]`.
+    pub fn adapting(mut self, spec: Adaptation) -> Result<Self> {
+        if !self.model.learns() {
+            return Err(config(
+                "adapt",
+                format!(
+                    "the feedforward model ({}) does not learn on-line; fit it with features or \
+                     lwpr",
+                    self.model.method
+                ),
+            ));
+        }
+        if matches!(self.feedback, Feedback::Fel(_)) {
+            return Err(config(
+                "adapt",
+                "the model adapts under a PID; under feedback-error learning the networks \
+                 learn what it leaves",
+            ));
+        }
+        if spec.every == 0 || !(spec.forgetting > 0.0 && spec.forgetting <= 1.0) {
+            return Err(config("adapt", "every ≥ 1 and a forgetting factor in (0, 1] are needed"));
+        }
+        self.model.forgetting = spec.forgetting;
+        self.model.predictor.prepare_online();
+        self.online = Some(Online::new(spec, self.model.dof()));
+        Ok(self)
+    }
+
+    /// Rows the model has learned on-line.
+    pub fn learned(&self) -> usize {
+        self.online.as_ref().map_or(0, |o| o.learned)
+    }
+
+    /// Stops (or resumes) the learning: the networks' on top of the model, or the model's own.
     pub fn freeze(&mut self, frozen: bool) {
         if let Feedback::Fel(f) = &mut self.feedback {
             f.freeze(frozen);
         }
+        self.frozen = frozen;
     }
 
     /// The model under the feedback.
@@ -203,6 +357,9 @@ impl Controller for Feedforward {
     ) -> Result<()> {
         let n = self.model.dof();
         check(n, m, r, tau)?;
+        if let Some(o) = self.online.as_mut().filter(|_| !self.frozen) {
+            o.learn(&mut self.model, m, dt)?;
+        }
         self.model.torque(r.q, r.qd, r.qdd, &mut self.model_tau)?;
         self.feedback.controller().control(m, r, dt, tau)?;
         let t = match &self.feedback {
@@ -221,12 +378,18 @@ impl Controller for Feedforward {
             self.terms.total[j] = total;
             tau[j] = total;
         }
+        if let Some(o) = self.online.as_mut() {
+            o.remember(m, tau);
+        }
         Ok(())
     }
 
     fn reset(&mut self) {
         self.feedback.controller().reset();
         self.terms.clear();
+        if let Some(o) = self.online.as_mut() {
+            o.have = false;
+        }
     }
 
     fn terms(&self) -> Terms<'_> {

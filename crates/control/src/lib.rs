@@ -31,7 +31,7 @@ mod trajectory;
 
 pub use controller::{ComputedTorque, Controller, Pid, PidGains, Reference, State, Terms};
 pub use error::{ControlError, Result};
-pub use feedforward::{Feedforward, ModelFeedforward};
+pub use feedforward::{Adaptation, Feedforward, ModelFeedforward};
 pub use fel::{Architecture, Fel, FelConfig, FelStatus, Teach};
 pub use inputs::{
     newton_xu_features, regressor_features, two_link_features, Feature, FeatureEvaluator,

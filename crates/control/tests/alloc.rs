@@ -134,4 +134,40 @@ fn the_feedforward_step_allocates_nothing() {
     });
     assert_eq!(count, 0);
     assert!(c.terms().model.iter().all(|v| v.is_finite() && *v != 0.0));
+    // Adapting on-line: the random features' recursive least squares and LWPR's updates
+    // allocate nothing per tick either (their buffers made by `adapting`).
+    for method in [Method::Features, Method::Lwpr] {
+        let settings = Settings {
+            features: FeatureSpec { features: 100, ..settings.features },
+            ..settings.clone()
+        };
+        let o = evaluate(method, &settings, &pick(0, 150), Some(&pick(150, 180)), &pick(180, 200))
+            .unwrap();
+        let file = fit::ModelFile::new(
+            method.name(false),
+            o.model,
+            &log::ReadOptions::default(),
+            TrainingRange::of(&data).unwrap(),
+        )
+        .unwrap();
+        let model = ModelFeedforward::new(&file, &names).unwrap();
+        let mut c = Feedforward::with_pid(
+            model,
+            Pid::new(PidGains::pd(&[60.0, 20.0], &[4.0, 1.5])).unwrap(),
+        )
+        .unwrap()
+        .adapting(Adaptation { every: 1, forgetting: 0.999 })
+        .unwrap();
+        c.control(&st, &r, 1e-3, &mut tau).unwrap();
+        let mut k = 0.0;
+        let count = allocations(|| {
+            for _ in 0..100 {
+                k += 1e-3;
+                let moved = [q[0] + k, q[1] - k];
+                c.control(&State { q: &moved, qd: &qd }, &r, 1e-3, &mut tau).unwrap();
+            }
+        });
+        assert_eq!(count, 0, "{method:?}");
+        assert_eq!(c.learned(), 100, "{method:?}");
+    }
 }

@@ -632,6 +632,73 @@ fn a_fitted_model_as_feedforward_tracks_as_computed_torque_does_and_far_better_t
 }
 
 #[test]
+fn a_feedforward_model_that_adapts_on_line_learns_the_friction_it_was_not_fitted_with() {
+    use neuromotor_invdyn::compare::Method;
+    // Fitted on the frictionless arm, run on the arm with its friction: frozen, the model
+    // leaves the friction to the PD; adapting, it learns it from what the arm did.
+    let m = models::tsuji_ito();
+    let names: Vec<String> = m.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let (kp, kd) = ([60.0, 20.0], [4.0, 1.5]);
+    let limits = vec![(-1.0, 1.0), (-0.5, 1.5)];
+    let moves = || {
+        RandomMoves::new(JointBox { limits: limits.clone() }, &[1.5, 1.5], 0.2, &[0.0, 0.5], 78)
+            .unwrap()
+            .sequence(&[0.0, 0.5], 8)
+            .unwrap()
+    };
+    let cfg = RunConfig {
+        dt: 1e-3,
+        duration: moves().duration(),
+        sensors: SensorConfig::default(),
+        log: false,
+    };
+    let run = |c: &mut dyn Controller| {
+        let pc = PlantConfig { gravity: m.gravity, ..PlantConfig::default() };
+        let mut p = RigidArm::new(m.chain.clone(), pc).unwrap();
+        p.reset(&[0.0, 0.5], &[0.0; 2]).unwrap();
+        let r = simulate(&mut p, c, &mut moves(), &cfg).unwrap();
+        r.mse.iter().sum::<f64>().sqrt()
+    };
+    for method in [Method::Features, Method::Lwpr] {
+        let file = fitted_file(method);
+        let pd = || Pid::new(PidGains::pd(&kp, &kd)).unwrap();
+        let model = || ModelFeedforward::new(&file, &names).unwrap();
+        let mut frozen = Feedforward::with_pid(model(), pd()).unwrap();
+        let fixed = run(&mut frozen);
+        let mut ff = Feedforward::with_pid(model(), pd())
+            .unwrap()
+            .adapting(Adaptation { every: 2, forgetting: 1.0 })
+            .unwrap();
+        let first = run(&mut ff);
+        let second = run(&mut ff);
+        eprintln!("{method:?}: frozen {fixed:.3e} rad; adapting {first:.3e}, then {second:.3e}");
+        assert!(ff.learned() > 1000, "{}", ff.learned());
+        assert!(
+            second < 0.7 * fixed,
+            "{method:?}: adapting {second:.2e} against frozen {fixed:.2e}"
+        );
+        // Frozen again, it keeps what it learned.
+        ff.freeze(true);
+        let n = ff.learned();
+        let kept = run(&mut ff);
+        assert_eq!(ff.learned(), n);
+        assert!(kept < 0.7 * fixed, "{kept:.2e}");
+    }
+    // A model that does not learn on-line is refused, naming its method; so is adaptation under
+    // feedback-error learning.
+    let gp = ModelFeedforward::new(&fitted_file(Method::Linear), &names).unwrap();
+    let e = Feedforward::with_pid(gp, Pid::new(PidGains::pd(&kp, &kd)).unwrap())
+        .unwrap()
+        .adapting(Adaptation::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("(linear) does not learn on-line"), "{e}");
+    let lw = ModelFeedforward::new(&fitted_file(Method::Lwpr), &names).unwrap();
+    let e = Feedforward::with_fel(lw, tsuji_fel(0.5)).unwrap().adapting(Adaptation::default());
+    assert!(e.unwrap_err().to_string().contains("under a PID"));
+}
+
+#[test]
 fn a_feedforward_model_maps_joints_by_name_and_names_those_that_do_not_match() {
     use neuromotor_invdyn::compare::Method;
     let file = fitted_file(Method::Linear);

@@ -519,11 +519,20 @@ fn icub(ctx: &Context<'_>) -> Result<Availability<Vec<DataRun>>> {
 /// offsets that drift through the log (so the last rows reach postures the first did not),
 /// torques from its rigid-body model plus viscous and Coulomb friction and 1 % noise.
 pub fn seven_dof_log(seed: u64) -> Result<Samples> {
-    seven_dof_log_of(seed, 3000)
+    seven_dof_log_of(seed, 3000, 3000)
 }
 
-/// The first `rows` rows of [`seven_dof_log`] (its drift spans 3,000 rows whatever `rows` is).
-fn seven_dof_log_of(seed: u64, rows: usize) -> Result<Samples> {
+/// A log like [`seven_dof_log`] of `rows` rows whose drift spans all of them (44,000 rows is
+/// SARCOS's training size).
+///
+/// # Errors
+/// None in practice (the arm's dynamics).
+pub fn seven_dof_log_rows(seed: u64, rows: usize) -> Result<Samples> {
+    seven_dof_log_of(seed, rows, rows.max(1))
+}
+
+/// The first `rows` rows of a log whose drift spans `span` rows.
+fn seven_dof_log_of(seed: u64, rows: usize, span: usize) -> Result<Samples> {
     use rand::{Rng, SeedableRng};
     use rand_distr::{Distribution, Normal};
     let arm = models::seven_dof();
@@ -546,7 +555,7 @@ fn seven_dof_log_of(seed: u64, rows: usize) -> Result<Samples> {
     let (viscous, coulomb): (Vec<f64>, Vec<f64>) =
         (0..n).map(|_| (rng.random_range(0.5..2.0), rng.random_range(0.5..2.0))).unzip();
     let mut ws = neuromotor_robot::Workspace::new(chain);
-    let (dt, total) = (0.01, 3000.0 * 0.01);
+    let (dt, total) = (0.01, span as f64 * 0.01);
     let mut s = Samples { dof: n, outputs: n, x: vec![], y: vec![] };
     let mut tau = vec![0.0; n];
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -581,7 +590,7 @@ fn seven_dof_log_of(seed: u64, rows: usize) -> Result<Samples> {
 }
 
 fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
-    let log = seven_dof_log_of(ctx.seed * 7 + 3, ctx.scale.pick(3000, 200))?;
+    let log = seven_dof_log_of(ctx.seed * 7 + 3, ctx.scale.pick(3000, 200), 3000)?;
     let rows: Vec<usize> = (0..log.len()).collect();
     let cut = log.len() * 7 / 10;
     let (fit, val) = validation_rows(&rows[..cut], None, 0.2);

@@ -87,6 +87,6 @@ pub use preorganized::{
     Epoch, FitReport, OptimizerKind, Preorganized, PreorganizedWorkspace, ResidualSpec, Stopping,
     TrainSpec,
 };
-pub use random_features::{FeatureRegression, FeatureSpec, StreamReport};
+pub use random_features::{FeatureRegression, FeatureScratch, FeatureSpec, StreamReport};
 pub use regression::{Baseline, Linear, Regularization};
 pub use samples::Samples;

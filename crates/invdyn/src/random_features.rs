@@ -274,6 +274,64 @@ impl FeatureRegression {
         }
     }
 
+    /// Buffers of [`FeatureRegression::learn_row`] (and of single-row predictions).
+    pub fn online_scratch(&self) -> FeatureScratch {
+        let d = self.spec.features;
+        FeatureScratch { z: vec![0.0; d], pz: vec![0.0; d], pred: vec![0.0; self.outputs] }
+    }
+
+    /// Makes the recursive least squares ready: a model fitted in this process keeps
+    /// `(ZᵀZ + λI)⁻¹` of its fit; a model read from a file (which does not store it) starts
+    /// from the ridge prior `I/λ` about its fitted weights. Allocates `D²` values once.
+    pub fn prepare_online(&mut self) {
+        if self.precision_inverse.is_none() {
+            let d = self.spec.features;
+            self.precision_inverse = Some(DMatrix::identity(d, d) * (1.0 / self.spec.ridge));
+        }
+    }
+
+    /// Whether [`FeatureRegression::prepare_online`] has been done.
+    pub fn is_online(&self) -> bool {
+        self.precision_inverse.is_some()
+    }
+
+    /// Learns one row `(q, q̇, q̈) → y` by recursive least squares with forgetting factor
+    /// `forgetting` in `(0, 1]` (1: none): `k = P z / (λ + zᵀPz)`, `w ← w + k (y − ŷ)ᵀ`,
+    /// `P ← (P − k zᵀP) / λ`, on `P`'s lower triangle. Allocation-free after
+    /// [`FeatureRegression::prepare_online`] (done here if it was not). A non-finite row is
+    /// skipped; the lengths are the caller's to check.
+    pub fn learn_row(&mut self, row: &[f64], y: &[f64], forgetting: f64, s: &mut FeatureScratch) {
+        if row.iter().chain(y).any(|v| !v.is_finite()) {
+            return;
+        }
+        self.prepare_online();
+        let d = self.spec.features;
+        let no = self.outputs;
+        self.features_of(row, &mut s.z);
+        self.combine(&s.z, &mut s.pred);
+        let Some(p) = self.precision_inverse.as_mut() else { return };
+        s.pz.fill(0.0);
+        let ps = p.as_mut_slice();
+        for j in 0..d {
+            lower_column_product(&ps[j * d..(j + 1) * d], j, &s.z, &mut s.pz);
+        }
+        let lambda = forgetting.clamp(f64::MIN_POSITIVE, 1.0);
+        let denom = lambda + s.z.iter().zip(&s.pz).map(|(a, b)| a * b).sum::<f64>();
+        for k in 0..d {
+            let gain = s.pz[k] / denom;
+            for o in 0..no {
+                self.weights[k * no + o] += gain * (y[o] - s.pred[o]);
+            }
+        }
+        for j in 0..d {
+            let col = &mut ps[j * d..(j + 1) * d];
+            let c = s.pz[j] / denom;
+            for (x, &v) in col[j..].iter_mut().zip(&s.pz[j..]) {
+                *x = (*x - v * c) / lambda;
+            }
+        }
+    }
+
     /// Over `data` in order: predict each row, then learn from it by recursive least squares.
     /// The report's predictions are those made before each update (the protocol of
     /// incremental learning on a stream).
@@ -341,6 +399,21 @@ impl FeatureRegression {
         self.precision_inverse = Some(p);
         let nmse = crate::nmse(&data.y, &predictions, self.outputs);
         Ok(StreamReport { predictions, nmse })
+    }
+}
+
+/// Buffers of [`FeatureRegression::learn_row`]: the features, `P z` and the prediction.
+#[derive(Debug, Clone)]
+pub struct FeatureScratch {
+    z: Vec<f64>,
+    pz: Vec<f64>,
+    pred: Vec<f64>,
+}
+
+impl FeatureScratch {
+    /// The features buffer, for single-row predictions.
+    pub fn features_mut(&mut self) -> &mut [f64] {
+        &mut self.z
     }
 }
 
