@@ -194,7 +194,7 @@ impl Online {
 
     /// Learns the last tick into `model` when one is due.
     fn learn(&mut self, model: &mut ModelFeedforward, m: &State<'_>, dt: f64) -> Result<()> {
-        if self.have && dt > 0.0 && self.tick.is_multiple_of(self.spec.every) {
+        if self.have && dt > 0.0 && self.tick % self.spec.every == 0 {
             for j in 0..self.q.len() {
                 self.mid_q[j] = 0.5 * (self.q[j] + m.q[j]);
                 self.mid_qd[j] = 0.5 * (self.qd[j] + m.qd[j]);
