@@ -115,6 +115,11 @@ pub(crate) struct ServeArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long, value_parser = values::positive)]
     pub(crate) duration: Option<f64>,
+    /// A model file of `neuromotor fit` as feedforward under the networks and the PID
+    /// (τ = model(q_r, q̇_r, q̈_r) + τ_net + u); its joints are matched to the arm's by name,
+    /// and the recording keeps it.
+    #[arg(long)]
+    pub(crate) feedforward: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -151,6 +156,14 @@ pub(crate) struct LearnArgs {
     /// are matched to the arm's by name.
     #[arg(long)]
     pub(crate) feedforward: Option<PathBuf>,
+    /// With --feedforward: the model itself adapts on-line under the PID, in the networks'
+    /// place (a `features` model by recursive least squares, an `lwpr` model by its updates),
+    /// learning every this many ticks.
+    #[arg(long, requires = "feedforward", value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) adapt_every: Option<u32>,
+    /// The recursive least squares' forgetting factor with --adapt-every, in (0, 1].
+    #[arg(long, default_value_t = 1.0, requires = "adapt_every")]
+    pub(crate) forgetting: f64,
 }
 
 #[derive(Debug, Args)]
@@ -205,6 +218,11 @@ pub(crate) struct FitArgs {
     /// linear are always fitted too.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "all")]
     pub(crate) method: Vec<MethodArg>,
+    /// Save this method's model (it must be among --method) instead of each output's method of
+    /// least validation error: e.g. an lwpr or features model to adapt on-line
+    /// (`learn --feedforward … --adapt-every N`). Every method is still scored and reported.
+    #[arg(long, value_enum)]
+    pub(crate) save: Option<MethodArg>,
     /// Held-out part: blocks:FRACTION (the first FRACTION of rows trains) or trajectory-column:NAME
     /// (whole trajectories; the last 30 % of them are held out).
     #[arg(long, default_value = "blocks:0.7")]

@@ -306,6 +306,11 @@ impl MethodArg {
             .collect();
         Method::list(names.iter().map(String::as_str)).expect("every value names a method")
     }
+
+    /// The one method this choice names (`None` for `all`).
+    pub(crate) fn method(self) -> Option<Method> {
+        Method::from_name(self.to_possible_value().expect("no skipped value").get_name())
+    }
 }
 
 /// The generic layer's basis.

@@ -1115,6 +1115,88 @@ fn learn_runs_feedback_error_learning_on_a_urdf_arm_and_writes_json() {
     assert!(v["fel_rms"][0].as_f64().unwrap() > 0.0);
 }
 
+/// The CSV rows after `header` in `out`: the joints' columns as numbers.
+fn csv_after(out: &str, header: &str) -> Vec<Vec<f64>> {
+    out.lines()
+        .skip_while(|l| !l.starts_with(header))
+        .skip(1)
+        .take_while(|l| l.split(',').count() == header.split(',').count())
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn learn_drives_the_arm_with_a_fitted_feedforward_and_adapts_one_that_learns_on_line() {
+    let d = tmpdir("learn-ff");
+    let urdf = export(&d, "tsuji-ito");
+    let log = tsuji_log(&d, true);
+    let fitted = |method: &str| {
+        let model = d.join(format!("{method}.json"));
+        let o = neuromotor(&[
+            "fit",
+            "--data",
+            log.to_str().unwrap(),
+            "--urdf",
+            urdf.to_str().unwrap(),
+            "--method",
+            method,
+            "--save",
+            method,
+            "--out",
+            model.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("saved the {method} model (as --save asks")));
+        model
+    };
+    let learn = |model: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "learn",
+            "--urdf",
+            urdf.to_str().unwrap(),
+            "--feedforward",
+            model.to_str().unwrap(),
+            "--train",
+            "10",
+            "--test-moves",
+            "3",
+        ];
+        args.extend_from_slice(extra);
+        neuromotor(&args)
+    };
+    // The arm's own rigid-body model (fitted on its log) as feedforward: below PID alone on
+    // every joint before any on-line learning.
+    let rigid = fitted("rigid-body");
+    let o = learn(&rigid, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("feedforward: the rigid-body model"), "{out}");
+    let header = "joint,pid_rms_rad,model_pid_rms_rad,model_pid_nn_rms_rad,train_rms_rad";
+    let rows = csv_after(&out, header);
+    assert_eq!(rows.len(), 2, "{out}");
+    assert!(rows.iter().all(|r| r[2] < r[1]), "model + PID below PID: {out}");
+    // It does not learn on-line: adapting it is refused, saying why.
+    let o = learn(&rigid, &["--adapt-every", "5"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("does not learn on-line"), "{}", stderr(&o));
+    // A random-feature model adapts in the networks' place.
+    let features = fitted("features");
+    let o = learn(&features, &["--adapt-every", "5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let header = "joint,pid_rms_rad,model_pid_rms_rad,model_adapted_pid_rms_rad,train_rms_rad";
+    let rows = csv_after(&out, header);
+    assert_eq!(rows.len(), 2, "{out}");
+    assert!(rows.iter().flat_map(|r| &r[1..]).all(|v| v.is_finite() && *v > 0.0), "{out}");
+    // A model of other joints is refused, naming them.
+    let other = d.join("other.json");
+    let text = std::fs::read_to_string(&rigid).unwrap().replace("\"shoulder\"", "\"upper_arm\"");
+    std::fs::write(&other, text).unwrap();
+    let o = learn(&other, &[]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("the arm has no upper_arm"), "{}", stderr(&o));
+}
+
 #[test]
 fn learn_refuses_an_unknown_plant_a_missing_file_and_bad_settings() {
     let o = neuromotor(&["learn", "--plant", "bullet"]);

@@ -11,6 +11,9 @@ use neuromotor_control::{
     Fel, FelConfig, JointBox, ModelFeedforward, Pid, RandomMoves, RunConfig,
 };
 use neuromotor_invdyn::fit::ModelFile;
+
+/// How a feedforward model adapts on-line (re-exported for [`WithModel`]).
+pub use neuromotor_control::Adaptation;
 use neuromotor_robot::{
     models, parse_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError, SensorConfig,
     UrdfOptions,
@@ -216,17 +219,29 @@ pub fn learn(arm: &LearnArm, cfg: &LearnConfig) -> Result<LearnResult> {
     learn_with(arm, cfg, None)
 }
 
+/// A fitted model as feedforward, and how it learns on-line.
+#[derive(Debug, Clone, Copy)]
+pub struct WithModel<'a> {
+    /// The model file of `neuromotor fit`.
+    pub file: &'a ModelFile,
+    /// `None`: the networks learn what the model leaves (feedback-error learning on top);
+    /// `Some`: the model itself adapts on-line under the PID, and no network learns.
+    pub adapt: Option<Adaptation>,
+}
+
 // Over 80 lines: the protocol's runs in their order (PID test, model test, training, frozen
 // test), each a few lines sharing the set-up.
 /// [`learn`] with a fitted model as feedforward under the PID and the networks
-/// (`τ = f̂(q_r, q̇_r, q̈_r) + τ_net + u`), its joints matched to the arm's by name.
+/// (`τ = f̂(q_r, q̇_r, q̈_r) + τ_net + u`), its joints matched to the arm's by name; or, with
+/// [`WithModel::adapt`], the model adapting on-line under the PID in the networks' place.
 ///
 /// # Errors
-/// As [`learn`], and a model whose joints are not the arm's (named).
+/// As [`learn`], a model whose joints are not the arm's (named), and adaptation asked of a
+/// model that does not learn on-line.
 pub fn learn_with(
     arm: &LearnArm,
     cfg: &LearnConfig,
-    feedforward: Option<&ModelFile>,
+    feedforward: Option<WithModel<'_>>,
 ) -> Result<LearnResult> {
     check_config(cfg)?;
     let wall = std::time::Instant::now();
@@ -257,7 +272,8 @@ pub fn learn_with(
     let before = simulate(&mut *plant, &mut pid, &mut t, &run(d, false))?;
 
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
-    let model = feedforward.map(|f| ModelFeedforward::new(f, &names)).transpose()?;
+    let model = feedforward.map(|f| ModelFeedforward::new(f.file, &names)).transpose()?;
+    let adapt = feedforward.and_then(|f| f.adapt);
     // The model under the PID alone, before any learning.
     let model_rms = match &model {
         Some(m) => {
@@ -274,9 +290,12 @@ pub fn learn_with(
     let mut fel = Fel::new(Pid::new(setup.gains.clone())?, eval, fcfg)?;
     // The inputs' scales from exploratory moves of their own seed.
     fel.calibrate_along(&mut moves(cfg.seed ^ 0x5eed)?, dt, 3000);
-    let mut learner = match model {
-        Some(m) => Learner::Model(Box::new(Feedforward::with_fel(m, fel)?)),
-        None => Learner::Fel(Box::new(fel)),
+    let mut learner = match (model, adapt) {
+        (Some(m), Some(a)) => Learner::Model(Box::new(
+            Feedforward::with_pid(m, Pid::new(setup.gains.clone())?)?.adapting(a)?,
+        )),
+        (Some(m), None) => Learner::Model(Box::new(Feedforward::with_fel(m, fel)?)),
+        (None, _) => Learner::Fel(Box::new(fel)),
     };
     let mut train = moves(cfg.seed)?;
     let trained = simulate(

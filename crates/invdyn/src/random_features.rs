@@ -53,6 +53,9 @@ pub struct FeatureRegression {
     y_mean: Vec<f64>,
     /// `D × outputs`, row-major.
     weights: Vec<f64>,
+    /// Rows of the fit (for the on-line prior of a model read from a file).
+    #[serde(default)]
+    fitted_rows: usize,
     /// The inverse of `ZᵀZ + λI` for recursive updates (not stored in files; a loaded model
     /// restarts it from the ridge prior).
     #[serde(skip)]
@@ -74,6 +77,8 @@ struct FeatureFile {
     x_scale: Vec<f64>,
     y_mean: Vec<f64>,
     weights: Vec<f64>,
+    #[serde(default)]
+    fitted_rows: usize,
 }
 
 impl TryFrom<FeatureFile> for FeatureRegression {
@@ -103,6 +108,7 @@ impl TryFrom<FeatureFile> for FeatureRegression {
             x_scale: f.x_scale,
             y_mean: f.y_mean,
             weights: f.weights,
+            fitted_rows: f.fitted_rows,
             precision_inverse: None,
             omega: vec![],
             phase: vec![],
@@ -138,6 +144,7 @@ impl FeatureRegression {
             x_scale,
             y_mean,
             weights: vec![0.0; spec.features * data.outputs],
+            fitted_rows: 0,
             precision_inverse: None,
             omega: vec![],
             phase: vec![],
@@ -193,6 +200,7 @@ impl FeatureRegression {
                 self.weights[k * outs + o] = w[(k, o)];
             }
         }
+        self.fitted_rows = rows;
         let inv = llt.inverse();
         self.precision_inverse = Some(DMatrix::from_fn(d, d, |i, j| inv[(i, j)]));
         Ok(())
@@ -281,12 +289,15 @@ impl FeatureRegression {
     }
 
     /// Makes the recursive least squares ready: a model fitted in this process keeps
-    /// `(ZᵀZ + λI)⁻¹` of its fit; a model read from a file (which does not store it) starts
-    /// from the ridge prior `I/λ` about its fitted weights. Allocates `D²` values once.
+    /// `(ZᵀZ + λI)⁻¹` of its fit; a model read from a file (which does not store its `D²`
+    /// values) starts from the isotropic approximation `(λ + N/D)⁻¹ I` of it about its fitted
+    /// weights (`N` rows fitted, `|z|² ≈ 1`: the fit's rows weigh about as much as as many
+    /// new ones). Allocates `D²` values once.
     pub fn prepare_online(&mut self) {
         if self.precision_inverse.is_none() {
             let d = self.spec.features;
-            self.precision_inverse = Some(DMatrix::identity(d, d) * (1.0 / self.spec.ridge));
+            let prior = self.spec.ridge + self.fitted_rows as f64 / d as f64;
+            self.precision_inverse = Some(DMatrix::identity(d, d) * (1.0 / prior));
         }
     }
 

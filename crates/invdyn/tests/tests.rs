@@ -838,7 +838,7 @@ fn a_robot_logs_column_convention_is_recognised_and_its_roles_said() {
             .unwrap();
     assert_eq!(log.samples.dof, 2);
     assert_eq!(log.joints.as_deref(), Some(&["shoulder".to_string(), "elbow".to_string()][..]));
-    let roles = log.roles.unwrap();
+    let roles = log.roles.clone().unwrap();
     assert!(
         roles.contains("qd = dq_shoulder,dq_elbow")
             && roles.contains("tau = effort_shoulder,effort_elbow"),
@@ -846,6 +846,17 @@ fn a_robot_logs_column_convention_is_recognised_and_its_roles_said() {
     );
     assert_eq!(log.samples.row(1), &[0.1, 0.2, 1.0, 0.5, 0.0, 0.0]);
     assert_eq!(log.samples.target(1), &[0.30000000000000004, -0.1]);
+    // Matched to an arm whose joints come the other way round: by name, not by order.
+    let mut swapped = log.clone();
+    let arm = ["elbow".to_string(), "shoulder".to_string()];
+    assert!(swapped.in_joint_order(&arm).unwrap());
+    assert_eq!(swapped.samples.row(1), &[0.2, 0.1, 0.5, 1.0, 0.0, 0.0]);
+    assert_eq!(swapped.samples.target(1), &[-0.1, 0.30000000000000004]);
+    assert_eq!(swapped.joints.as_deref(), Some(&arm[..]));
+    assert!(!swapped.in_joint_order(&arm).unwrap(), "already in order");
+    let e = log.clone().in_joint_order(&["shoulder".into(), "wrist".into()]).unwrap_err();
+    let e = e.to_string();
+    assert!(e.contains("the log has no wrist") && e.contains("the arm has no elbow"), "{e}");
     // position_/velocity_/effort_ columns, accelerations derived.
     let mut text = String::from("position_a,velocity_a,effort_a\n");
     for r in 0..10 {

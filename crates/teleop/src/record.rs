@@ -6,6 +6,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use neuromotor_invdyn::fit::ModelFile;
+
 use crate::arm::{Arm, ArmSource};
 use crate::error::{Result, TeleopError};
 use crate::session::{Input, Session, SessionConfig};
@@ -57,6 +59,10 @@ pub struct Recording {
     pub checkpoints: Vec<Checkpoint>,
     /// Timed runs finished, with the tick each finished at.
     pub tasks: Vec<(u64, TaskResult)>,
+    /// The model file (its JSON text) the session ran as feedforward (`serve
+    /// --feedforward`), if any; a replay reads it as `fit`'s files are read, every check made.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedforward: Option<String>,
 }
 
 /// Keeps a recording while a session runs.
@@ -80,9 +86,16 @@ impl Recorder {
                 events: Vec::new(),
                 checkpoints: Vec::new(),
                 tasks: Vec::new(),
+                feedforward: None,
             },
             every,
         }
+    }
+
+    /// Records that the session runs `file` as feedforward (so that a replay runs it too).
+    pub fn with_feedforward(mut self, file: Option<&ModelFile>) -> Self {
+        self.rec.feedforward = file.and_then(|f| serde_json::to_string(f).ok());
+        self
     }
 
     /// Notes an input accepted before the session's next tick.
@@ -212,6 +225,13 @@ pub struct ReplayReport {
 pub fn replay(rec: &Recording) -> Result<ReplayReport> {
     let arm = Arm::from_source(&rec.arm)?;
     let mut s = Session::new(arm, rec.config)?;
+    if let Some(text) = &rec.feedforward {
+        let file =
+            ModelFile::parse(text, Path::new("the recording's feedforward")).map_err(|e| {
+                TeleopError::Replay { tick: 0, message: format!("its feedforward model: {e}") }
+            })?;
+        s = s.with_feedforward(file)?;
+    }
     let mut ev = rec.events.iter().peekable();
     let mut cp = rec.checkpoints.iter().peekable();
     let mut tasks = Vec::new();

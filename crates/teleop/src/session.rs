@@ -7,7 +7,8 @@
 //! inputs at the same ticks give the same numbers bit for bit.
 
 use nalgebra::Vector3;
-use neuromotor_control::{Controller, Fel, FelConfig, Pid, Reference, State};
+use neuromotor_control::{Controller, Fel, FelConfig, ModelFeedforward, Pid, Reference, State};
+use neuromotor_invdyn::fit::ModelFile;
 use neuromotor_robot::{joint_positions, Plant, SensorConfig, Sensors, Workspace};
 use serde::{Deserialize, Serialize};
 
@@ -303,6 +304,9 @@ pub struct Session {
     tool_ref: Vector3<f64>,
     task: Option<TaskRun>,
     finished: Option<TaskResult>,
+    /// A fitted model as feedforward under the networks and the PID, with its file (for the
+    /// recording) and its torque at this tick.
+    feedforward: Option<(Box<ModelFile>, ModelFeedforward, Vec<f64>)>,
 }
 
 impl Session {
@@ -352,6 +356,7 @@ impl Session {
             tool_ref: tool,
             task: None,
             finished: None,
+            feedforward: None,
             ws,
             cfg,
             arm,
@@ -359,6 +364,24 @@ impl Session {
         s.fel.set_learning_rate(0.0)?;
         s.forward()?;
         Ok(s)
+    }
+
+    /// The session with a fitted model as feedforward: each tick's torque is the model's at
+    /// the reference plus the networks' and the PID's (saturated at the arm's limits), its
+    /// joints matched to the arm's by name.
+    ///
+    /// # Errors
+    /// A model whose joints are not the arm's (named) or that predicts other than torques.
+    pub fn with_feedforward(mut self, file: ModelFile) -> Result<Session> {
+        let names: Vec<String> = self.arm.chain.joints().iter().map(|j| j.name.clone()).collect();
+        let model = ModelFeedforward::new(&file, &names)?;
+        self.feedforward = Some((Box::new(file), model, vec![0.0; names.len()]));
+        Ok(self)
+    }
+
+    /// The model file of the feedforward, if the session has one.
+    pub fn feedforward(&self) -> Option<&ModelFile> {
+        self.feedforward.as_ref().map(|f| &*f.0)
     }
 
     /// The arm.
@@ -536,6 +559,14 @@ impl Session {
             dt,
             &mut self.tau,
         )?;
+        if let Some((_, model, ff)) = &mut self.feedforward {
+            model.torque(&self.r, &self.rd, &self.rdd, ff)?;
+            let limit = &self.arm.gains.torque_limit;
+            for j in 0..self.tau.len() {
+                let f = if ff[j].is_finite() { ff[j] } else { 0.0 };
+                self.tau[j] = (self.tau[j] + f).clamp(-limit[j], limit[j]);
+            }
+        }
         self.plant.step(&self.tau, dt)?;
         self.tick += 1;
         self.forward()?;

@@ -287,8 +287,11 @@ fn subjects_differ_within_their_stated_ranges() {
 // ---------- record and replay ----------
 
 fn recorded_session(ticks: usize) -> Recording {
-    let mut s = sm2();
-    let mut rec = Recorder::new(&s.arm().source, *s.config(), 50);
+    recorded(sm2(), ticks)
+}
+
+fn recorded(mut s: Session, ticks: usize) -> Recording {
+    let mut rec = Recorder::new(&s.arm().source, *s.config(), 50).with_feedforward(s.feedforward());
     let mut op = SimulatedOperator::new(subjects(1, 3).remove(0), s.tool());
     op.begin(0.0);
     let mut out = Vec::new();
@@ -333,6 +336,73 @@ fn a_recording_replays_bit_for_bit() {
     let back = Recording::load(&path).unwrap();
     assert_eq!(back, rec);
     assert_eq!(replay(&back).unwrap(), r);
+}
+
+/// A linear model of the SM²'s rigid-body torques at random states, naming its joints.
+fn sm2_model() -> neuromotor_invdyn::fit::ModelFile {
+    use neuromotor_invdyn::compare::{evaluate, Method, Settings};
+    use neuromotor_invdyn::*;
+    let arm = Arm::builtin("sm2").unwrap();
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let data = Samples::random_states(&arm.chain, &g, 300, 1.0, 3).unwrap();
+    let pick = |a: usize, b: usize| data.select(&(a..b).collect::<Vec<_>>());
+    let settings = Settings {
+        layer: None,
+        terms: Terms::NONE,
+        generic_basis: None,
+        residual: ResidualSpec::default(),
+        train: TrainSpec::default(),
+        features: FeatureSpec::default(),
+        gp: GpSpec::default(),
+        lwpr: LwprSpec::default(),
+        lagrangian: LagrangianSpec::default(),
+    };
+    let o =
+        evaluate(Method::Linear, &settings, &pick(0, 200), Some(&pick(200, 250)), &pick(250, 300))
+            .unwrap();
+    let names = arm.chain.joints().iter().map(|j| j.name.clone()).collect();
+    fit::ModelFile::new(
+        "linear",
+        o.model,
+        &log::ReadOptions::default(),
+        TrainingRange::of(&data).unwrap(),
+    )
+    .unwrap()
+    .with_joints(Some(names))
+    .unwrap()
+}
+
+#[test]
+fn a_session_with_a_fitted_feedforward_acts_on_the_arm_and_its_recording_replays_with_it() {
+    let file = sm2_model();
+    let with = Session::new(Arm::builtin("sm2").unwrap(), SessionConfig::default())
+        .unwrap()
+        .with_feedforward(file.clone())
+        .unwrap();
+    assert_eq!(with.feedforward().map(|f| f.method()), Some("linear"));
+    let rec = recorded(with, 600);
+    let plain = recorded_session(600);
+    let (a, b) = (rec.checkpoints.last().unwrap(), plain.checkpoints.last().unwrap());
+    assert_ne!(a.q, b.q, "the model's torque moved the arm");
+    assert!(rec.feedforward.is_some());
+    // The recording keeps the model: the replay runs it and matches bit for bit; without it
+    // the replay differs.
+    assert_eq!(replay(&rec).unwrap().ticks, 600);
+    let mut without = rec.clone();
+    without.feedforward = None;
+    assert!(replay(&without).is_err());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.json");
+    rec.save(&path).unwrap();
+    assert_eq!(replay(&Recording::load(&path).unwrap()).unwrap().ticks, 600);
+    // A model of other joints is refused, naming them.
+    let other = file.with_joints(Some(vec!["a".into(), "b".into(), "c".into()])).unwrap();
+    let e = Session::new(Arm::builtin("sm2").unwrap(), SessionConfig::default())
+        .unwrap()
+        .with_feedforward(other)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("the arm has no a, b, c"), "{e}");
 }
 
 #[test]

@@ -221,10 +221,14 @@ fn write_outputs(
     }
     let method = fitted.chosen()?.0;
     let held = fitted.chosen_heldout();
+    let why = match a.save {
+        Some(_) => "as --save asks".to_string(),
+        None => {
+            format!("per output, least validation nMSE over {} folds", fitted.parts.folds.len())
+        }
+    };
     eprintln!(
-        "saved the {method} model (per output, least validation nMSE over {} folds; held-out \
-         nMSE {}) to {}, {saved}",
-        fitted.parts.folds.len(),
+        "saved the {method} model ({why}; held-out nMSE {}) to {}, {saved}",
         joined(&held),
         a.out.display()
     );
@@ -236,18 +240,19 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     let config = config(&a, urdf.as_ref().map(|u| u.arm.clone()));
     config.settings()?;
     let read = read_options(&a)?;
-    let log = read_csv(&a.data, &read)?;
+    let mut log = read_csv(&a.data, &read)?;
     if let Some(r) = &log.roles {
         eprintln!("{}: {r}", a.data.display());
     }
-    if let (Some(u), Some(cols)) = (&urdf, &log.joints) {
-        let arm: Vec<&str> = u.arm.chain.joints().iter().map(|j| j.name.as_str()).collect();
-        if arm != cols.iter().map(String::as_str).collect::<Vec<_>>() {
-            bail!(
-                "{}: the log's joints ({}) are not {}'s joints in its order ({}); name the \
-                 columns in the arm's order with --columns",
+    if let (Some(u), Some(_)) = (&urdf, &log.joints) {
+        let arm: Vec<String> = u.arm.chain.joints().iter().map(|j| j.name.clone()).collect();
+        let moved = log
+            .in_joint_order(&arm)
+            .with_context(|| format!("{} against {}", a.data.display(), u.arm.file))?;
+        if moved {
+            eprintln!(
+                "{}: the joints taken in {}'s order ({})",
                 a.data.display(),
-                cols.join(", "),
                 u.arm.file,
                 arm.join(", ")
             );
@@ -264,7 +269,11 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|u| u.arm.chain.joints().iter().map(|j| j.name.clone()).collect())
         .or(log.joints.clone());
-    let fitted = Fitted::new(parts, scored)?.with_joints(joints);
+    let save = match a.save {
+        Some(m) => Some(m.method().context("--save names one method, not all")?),
+        None => None,
+    };
+    let fitted = Fitted::new(parts, scored)?.saving(save)?.with_joints(joints);
     write_outputs(&a, &read, urdf.as_ref(), &fitted)
 }
 
@@ -281,9 +290,20 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     if let Some(d) = a.filter {
         opts.derivative = d;
     }
-    let log = read_csv(&a.data, &opts)?;
+    let mut log = read_csv(&a.data, &opts)?;
     for d in &log.derived {
         eprintln!("derived {d}");
+    }
+    if let (Some(model), Some(_)) = (f.joints(), &log.joints) {
+        if log.in_joint_order(model).with_context(|| {
+            format!("{} against the model {}", a.data.display(), a.model.display())
+        })? {
+            eprintln!(
+                "{}: the joints taken in the model's order ({})",
+                a.data.display(),
+                model.join(", ")
+            );
+        }
     }
     if log.samples.dof != f.dof() {
         bail!(

@@ -1,7 +1,7 @@
 //! `neuromotor learn`: feedback-error learning on any arm, on our plant or MuJoCo's.
 
 use anyhow::Context as _;
-use neuromotor_experiments::learn::{learn_with, LearnArm, LearnConfig};
+use neuromotor_experiments::learn::{learn_with, Adaptation, LearnArm, LearnConfig, WithModel};
 use neuromotor_invdyn::fit::ModelFile;
 
 use crate::args::LearnArgs;
@@ -25,7 +25,10 @@ pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
         seed: a.seed,
     };
     let model = a.feedforward.as_ref().map(ModelFile::read).transpose()?;
-    let r = learn_with(&arm, &cfg, model.as_ref()).with_context(|| match &a.feedforward {
+    let adapt =
+        a.adapt_every.map(|every| Adaptation { every: every as usize, forgetting: a.forgetting });
+    let with = model.as_ref().map(|file| WithModel { file, adapt });
+    let r = learn_with(&arm, &cfg, with).with_context(|| match &a.feedforward {
         Some(p) => format!("learning on {} with the feedforward of {}", r_name(&arm), p.display()),
         None => format!("learning on {}", r_name(&arm)),
     })?;
@@ -44,7 +47,9 @@ pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
                 "feedforward: the {method} model of {}",
                 a.feedforward.as_ref().map_or(String::new(), |p| p.display().to_string())
             );
-            println!("joint,pid_rms_rad,model_pid_rms_rad,model_pid_nn_rms_rad,train_rms_rad");
+            let after =
+                if adapt.is_some() { "model_adapted_pid_rms_rad" } else { "model_pid_nn_rms_rad" };
+            println!("joint,pid_rms_rad,model_pid_rms_rad,{after},train_rms_rad");
             for j in 0..r.dof {
                 println!(
                     "{j},{:.6e},{:.6e},{:.6e},{:.6e}",

@@ -16,7 +16,18 @@ pub(crate) fn serve(a: ServeArgs) -> anyhow::Result<()> {
         seed: a.seed,
         ..SessionConfig::default()
     };
-    let session = Session::new(arm, cfg)?;
+    let mut session = Session::new(arm, cfg)?;
+    if let Some(path) = &a.feedforward {
+        let file = neuromotor_invdyn::fit::ModelFile::read(path)?;
+        session = session
+            .with_feedforward(file)
+            .with_context(|| format!("the feedforward of {}", path.display()))?;
+        eprintln!(
+            "feedforward: the {} model of {}",
+            session.feedforward().map_or("", |f| f.method()),
+            path.display()
+        );
+    }
     let running = server::start(
         session,
         ServerConfig {

@@ -315,6 +315,24 @@ impl Fitted {
         Ok(Fitted { parts, scored, choice, joints: None })
     }
 
+    /// Saves `method`'s model for every output instead of the choice on validation (the
+    /// choice of the best method stays as it is, for the report).
+    ///
+    /// # Errors
+    /// A method that was not fitted.
+    pub fn saving(mut self, method: Option<Method>) -> Result<Self> {
+        if let Some(m) = method {
+            let k = self.scored.iter().position(|s| s.outcome.method == m).ok_or_else(|| {
+                crate::error::config(
+                    "save",
+                    format!("{} was not among the methods fitted", m.name(false)),
+                )
+            })?;
+            self.choice.per_output.fill(k);
+        }
+        Ok(self)
+    }
+
     /// Names the joints of the inputs (the arm's joint names).
     pub fn with_joints(mut self, joints: Option<Vec<String>>) -> Self {
         self.joints = joints;

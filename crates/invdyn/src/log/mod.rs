@@ -71,6 +71,66 @@ pub struct Log {
     pub roles: Option<String>,
 }
 
+impl Log {
+    /// Puts the joints of a log read by a column convention in `order` (an arm's joint names):
+    /// the q, q̇ and q̈ columns of each joint, and its torque when there is one per joint, move
+    /// to the joint's place in `order`. Whether it moved anything.
+    ///
+    /// # Errors
+    /// A log whose joints are not named, or are not the same set as `order` (naming those of
+    /// either side the other lacks).
+    pub fn in_joint_order(&mut self, order: &[String]) -> Result<bool> {
+        let Some(joints) = &self.joints else {
+            return Err(InvdynError::Mismatch {
+                what: "data",
+                message: "the log's columns do not name their joints".into(),
+            });
+        };
+        let lacks: Vec<&str> =
+            order.iter().filter(|j| !joints.contains(j)).map(String::as_str).collect();
+        let extra: Vec<&str> =
+            joints.iter().filter(|j| !order.contains(j)).map(String::as_str).collect();
+        if !lacks.is_empty() || !extra.is_empty() || joints.len() != order.len() {
+            let mut m = format!("the log's joints ({}) are not the arm's", joints.join(", "));
+            if !lacks.is_empty() {
+                m.push_str(&format!("; the log has no {}", lacks.join(", ")));
+            }
+            if !extra.is_empty() {
+                m.push_str(&format!("; the arm has no {}", extra.join(", ")));
+            }
+            return Err(InvdynError::Mismatch { what: "data", message: m });
+        }
+        if joints.as_slice() == order {
+            return Ok(false);
+        }
+        // Arm joint `k` is log joint `from[k]`.
+        let from: Vec<usize> =
+            order.iter().map(|j| joints.iter().position(|c| c == j).expect("checked")).collect();
+        let s = &mut self.samples;
+        let n = s.dof;
+        let mut row = vec![0.0; 3 * n];
+        for r in s.x.chunks_exact_mut(3 * n) {
+            for b in 0..3 {
+                for (k, &f) in from.iter().enumerate() {
+                    row[b * n + k] = r[b * n + f];
+                }
+            }
+            r.copy_from_slice(&row);
+        }
+        if s.outputs == n && !s.y.is_empty() {
+            let mut out = vec![0.0; n];
+            for r in s.y.chunks_exact_mut(n) {
+                for (k, &f) in from.iter().enumerate() {
+                    out[k] = r[f];
+                }
+                r.copy_from_slice(&out);
+            }
+        }
+        self.joints = Some(order.to_vec());
+        Ok(true)
+    }
+}
+
 /// Reads a CSV log with a header.
 ///
 /// # Errors

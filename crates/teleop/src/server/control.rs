@@ -140,7 +140,8 @@ pub(super) fn run(
 ) -> Result<Recording> {
     let limit = shared.cfg.limits.inputs_per_tick;
     let recorder =
-        Recorder::new(&session.arm().source, *session.config(), shared.cfg.checkpoint_every);
+        Recorder::new(&session.arm().source, *session.config(), shared.cfg.checkpoint_every)
+            .with_feedforward(session.feedforward());
     let period = Duration::from_secs_f64(session.config().dt);
     let mut owned = Owned { session, recorder, shared };
     let mut clock = Clock { start: Instant::now(), period, jitter_sq: 0.0, work_sum: 0.0 };
