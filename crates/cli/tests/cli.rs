@@ -423,14 +423,15 @@ fn choices_of(cmp: &str) -> Vec<String> {
     let keep: Vec<usize> = (0..header.len())
         .filter(|&i| {
             let h = header[i];
-            ["method", "saved", "loses_to_linear_on_validation", "choices"].contains(&h)
+            ["method", "saved_outputs", "loses_to_linear_on_validation", "choices"].contains(&h)
                 || h.starts_with("validation_nmse")
         })
         .collect();
     cmp.lines()
         .skip(1)
         .map(|l| {
-            // The choices column is last and quoted; the others have no commas.
+            // The choices and every fold's scores are the quoted last columns; the others have
+            // no commas.
             let (head, choices) = l.split_once(",\"").unwrap();
             let cells: Vec<&str> = head.split(',').collect();
             let mut v: Vec<String> =
@@ -518,8 +519,10 @@ fn every_bad_size_field_of_a_model_file_is_an_error_not_a_panic() {
         ("rigid", vec!["--urdf", urdf.to_str().unwrap(), "--method", "rigid-body"]),
         ("linear", vec!["--method", "linear"]),
         ("gp", vec!["--method", "gp", "--gp-optimize-rows", "40", "--gp-iterations", "3"]),
-        ("features", vec!["--method", "features", "--features", "20"]),
+        ("features", vec!["--method", "features", "--features", "20", "--save", "features"]),
         ("mlp", vec!["--method", "mlp", "--iterations", "20", "--hidden", "3", "--stop", "none"]),
+        ("lwpr", vec!["--method", "lwpr", "--save", "lwpr"]),
+        ("lagrangian", vec!["--method", "lagrangian", "--save", "lagrangian"]),
     ] {
         let m = dir.join(format!("{name}.json"));
         let mut args = vec!["fit", "--data", log.to_str().unwrap(), "--out", m.to_str().unwrap()];
