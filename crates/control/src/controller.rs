@@ -312,8 +312,9 @@ impl Controller for Pid {
     }
 }
 
-/// Computed torque from a model: `τ = M(q) (q̈_ref + Kd ė + Kp e) + C(q, q̇) q̇ + g(q)` (a
-/// reference controller: it needs the model the learning controllers do without).
+/// Computed torque from a model: `τ = M(q) (q̈_ref + Kd ė + Kp e) + C(q, q̇) q̇ + g(q)`, `M`
+/// the rigid-body mass matrix plus each joint's armature as the plants have it (a reference
+/// controller: it needs the model the learning controllers do without).
 #[derive(Debug, Clone)]
 pub struct ComputedTorque {
     chain: Chain,
@@ -367,6 +368,11 @@ impl Controller for ComputedTorque {
         let n = self.chain.dof();
         check(n, m, r, tau)?;
         mass_matrix(&self.chain, &mut self.ws, m.q, &mut self.mass)?;
+        // The inertia the motors drive: the links' and the rotors' (the plants add the
+        // armature to the rigid-body mass matrix, so the exact model does too).
+        for (j, joint) in self.chain.joints().iter().enumerate() {
+            self.mass[(j, j)] += joint.armature();
+        }
         bias_forces(&self.chain, &mut self.ws, m.q, m.qd, &self.gravity, &mut self.bias)?;
         for j in 0..n {
             self.terms.p[j] = self.kp[j] * (r.q[j] - m.q[j]);

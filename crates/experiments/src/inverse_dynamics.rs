@@ -24,6 +24,9 @@ use crate::report::{Block, Cell, Report, Section, Table};
 use crate::tsuji_ito::{arm_data, true_weights, unit_values, ArmData, UNITS};
 use crate::{ExperimentError, Result};
 
+mod closed_loop;
+pub use closed_loop::{closed_loop, ClosedLoop, LoopRun};
+
 /// Registry name.
 pub const NAME: &str = "inverse-dynamics";
 /// Registry title.
@@ -123,6 +126,8 @@ pub struct InverseDynamicsResults {
     /// A simulated 7-joint arm whose held-out block reaches postures the training part did
     /// not: rows, the held-out rows' extrapolation, and the methods.
     pub seven_dof: SevenDofRuns,
+    /// Fitted models as feedforward on the 7-joint arm, beside PD and computed torque.
+    pub closed_loop: ClosedLoop,
 }
 
 /// The simulated 7-joint arm's runs.
@@ -630,11 +635,18 @@ pub fn run(ctx: &Context<'_>) -> Result<InverseDynamicsResults> {
         + ctx.find_data(DELAN_FILE).map_or(0, |_| FIT_METHODS.len())
         + ctx.find_data(ICUB_DIR).map_or(0, |_| FIT_METHODS.len() + 1)
         + FIT_METHODS.len()
-        + 2;
+        + 2
+        + 4;
     ctx.progress.stage("inverse-dynamics: fits", fits as u64);
-    let ((tyings, delan), (icub, seven_dof)) = rayon::join(
-        || rayon::join(|| tyings(ctx), || delan(ctx, &FIT_METHODS)),
-        || rayon::join(|| icub(ctx), || seven_dof(ctx)),
+    let loop_settings = scaled(settings(ctx.seed, 500), ctx.scale);
+    let (((tyings, delan), (icub, seven_dof)), closed) = rayon::join(
+        || {
+            rayon::join(
+                || rayon::join(|| tyings(ctx), || delan(ctx, &FIT_METHODS)),
+                || rayon::join(|| icub(ctx), || seven_dof(ctx)),
+            )
+        },
+        || closed_loop(ctx, &loop_settings),
     );
     Ok(InverseDynamicsResults {
         units,
@@ -644,6 +656,7 @@ pub fn run(ctx: &Context<'_>) -> Result<InverseDynamicsResults> {
         delan: delan?,
         icub: icub?,
         seven_dof: seven_dof?,
+        closed_loop: closed?,
     })
 }
 
@@ -725,7 +738,7 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
                   paper's p1, p2, p3 combinations. Tying the weights to the base, standard or \
                   physically consistent parameters, adding friction columns, and training jointly \
                   with a residual network are compared on the paper's data; then the methods run \
-                  on two real data sets."
+                  on two real data sets, and fitted models drive the 7-joint arm as feedforward."
             .into(),
         sections: vec![
             Section {
@@ -737,6 +750,10 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
                 blocks: vec![Block::Table(tyings_table(r))],
             },
             Section { heading: "Real data".into(), blocks: real_data_blocks(r) },
+            Section {
+                heading: "Fitted models driving the arm".into(),
+                blocks: closed_loop_blocks(&r.closed_loop),
+            },
         ],
     }
 }
@@ -814,6 +831,87 @@ fn tyings_table(r: &InverseDynamicsResults) -> Table {
             })
             .collect(),
     }
+}
+
+/// The closed loop's goals: a fitted feedforward within this factor of computed torque's
+/// tracking error, and this many times below PD alone's.
+pub const LOOP_GOAL: (f64, f64) = (1.5, 5.0);
+
+/// The closed loop's table and its computed text.
+fn closed_loop_blocks(c: &ClosedLoop) -> Vec<Block> {
+    let find = |name: &str| c.runs.iter().find(|r| r.controller == name).map(|r| r.rms);
+    let (Some(pd), Some(ct)) = (find("PD alone"), find("computed torque, exact model")) else {
+        return vec![];
+    };
+    let mut rows = Vec::new();
+    let n = c.runs.first().map_or(0, |r| r.per_joint.len());
+    let mut columns: Vec<String> = [
+        "controller",
+        "RMS error (rad)",
+        "× computed torque",
+        "PD ÷ it",
+        "model held-out nMSE",
+        "predict (µs/tick)",
+        "fit (s)",
+    ]
+    .map(String::from)
+    .to_vec();
+    columns.extend((1..=n).map(|j| format!("joint {j} (rad)")));
+    for r in &c.runs {
+        let mut row = vec![
+            Cell::text(&r.controller),
+            Cell::Num(r.rms, 3),
+            Cell::Num(r.rms / ct, 3),
+            Cell::Num(pd / r.rms, 3),
+            r.model_nmse.map_or(Cell::Empty, |v| Cell::Num(v, 3)),
+            r.predict_micros.map_or(Cell::Empty, |v| Cell::Num(v, 3)),
+            r.fit_seconds.map_or(Cell::Empty, |v| Cell::Num(v, 3)),
+        ];
+        row.extend(r.per_joint.iter().map(|v| Cell::Num(*v, 3)));
+        rows.push(row);
+    }
+    let models: Vec<&LoopRun> = c.runs.iter().filter(|r| r.model_nmse.is_some()).collect();
+    let verdicts: Vec<String> = models
+        .iter()
+        .map(|r| {
+            let (a, b) = (r.rms / ct, pd / r.rms);
+            let met = a <= LOOP_GOAL.0 && b >= LOOP_GOAL.1;
+            format!(
+                "{} {:.2}× computed torque's error and {:.1}× below PD's ({}; prediction {:.1} \
+                 µs a tick)",
+                r.method.as_deref().unwrap_or("?"),
+                a,
+                b,
+                if met { "goal met" } else { "goal not met" },
+                r.predict_micros.unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    let text = format!(
+        "The built-in 7-joint arm on its frictionless plant (its inverse dynamics is then the \
+         rigid-body model plus armature, which computed torque has exactly), at {:.0} Hz. Each \
+         model is fitted as `fit` fits it on {} reference rows (50 Hz) of random training \
+         moves, every choice on their last 20 %, and drives the arm as τ = f̂(q_r, q̇_r, q̈_r) + \
+         PD along {:.1} s of held-out moves of another seed (`learn --feedforward` and `serve \
+         --feedforward` run the same controller). PD alone tracks to {pd:.2e} rad RMS, computed \
+         torque at the same closed-loop poles to {ct:.2e}. The goal is within {}× computed \
+         torque and at least {}× below PD: {}.",
+        c.rate_hz,
+        c.rows,
+        c.test_seconds,
+        LOOP_GOAL.0,
+        LOOP_GOAL.1,
+        verdicts.join("; ")
+    );
+    vec![
+        Block::Text(text),
+        Block::Table(Table {
+            name: "closed_loop".into(),
+            caption: "Fitted models as feedforward on the 7-joint arm, held-out moves".into(),
+            columns,
+            rows,
+        }),
+    ]
 }
 
 /// The methods on logs nobody here generated (DeLaN, iCub), and the simulated 7-joint arm.
