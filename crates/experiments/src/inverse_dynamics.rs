@@ -7,8 +7,8 @@
 use std::path::Path;
 
 use nalgebra::DMatrix;
-use neuromotor_invdyn::compare::{evaluate, Method, Settings};
-use neuromotor_invdyn::log::{read_csv, validation_rows, ReadOptions, Split};
+use neuromotor_invdyn::compare::{evaluate_folds, Fold, Method, Settings};
+use neuromotor_invdyn::log::{forward_folds, read_csv, ReadOptions, Split};
 use neuromotor_invdyn::{
     is_physically_consistent, Coulomb, FeatureSpec, GpSpec, KnownLayer, LagrangianSpec,
     LayerSource, LayerSpec, LwprSpec, OptimizerKind, Preorganized, ResidualSpec, Samples, Stopping,
@@ -82,8 +82,12 @@ pub struct TyingRun {
 pub struct DataRun {
     /// Method name.
     pub method: String,
-    /// Validation nMSE per output (of the model fitted without the validation rows).
+    /// Validation nMSE per output: the mean over the forward-chaining folds (each fold's
+    /// model fitted on the rows before its block).
     pub validation: Option<Vec<f64>>,
+    /// Each fold's validation nMSE per output, earliest fold first.
+    #[serde(default)]
+    pub folds: Vec<Vec<f64>>,
     /// What was chosen on validation.
     pub choices: String,
     /// Held-out MSE (all outputs).
@@ -412,24 +416,40 @@ fn scaled(mut s: Settings, scale: Scale) -> Settings {
 /// Every method of `fit --method all` (the baselines first).
 pub const FIT_METHODS: [Method; 9] = Method::FIT_ALL;
 
+/// `fit`'s defaults for the forward-chaining folds: the last 30 % of the training rows (or
+/// trajectories) in 3 blocks, a gap of 1 % of the training rows between a fold's fitting rows
+/// and its block (none between whole trajectories).
+pub const FOLDS: (f64, usize, f64) = (0.3, 3, 0.01);
+
+/// Training rows, their trajectories if any, and the held-out rows.
+type Parts<'a> = (&'a Samples, Option<&'a [String]>, &'a Samples);
+
 fn run_methods(
     methods: &[Method],
     settings: &Settings,
-    parts: (&Samples, Option<&Samples>, &Samples),
+    parts: Parts<'_>,
     ctx: &Context<'_>,
 ) -> Result<Vec<DataRun>> {
-    let (fit, val, test) = parts;
+    let (train, groups, test) = parts;
+    let rows: Vec<usize> = (0..train.len()).collect();
+    let gap = if groups.is_some() { 0 } else { (FOLDS.2 * train.len() as f64).round() as usize };
+    let split = forward_folds(&rows, groups, FOLDS.0, FOLDS.1, gap);
+    let samples: Vec<(Samples, Samples)> =
+        split.iter().map(|(f, v)| (train.select(f), train.select(v))).collect();
+    let folds: Vec<Fold<'_>> =
+        samples.iter().map(|(fit, validation)| Fold { fit, validation }).collect();
     let rigid = settings.layer.is_some();
     // Each method's fit is seeded and its own: in parallel, in order.
     methods
         .par_iter()
         .with_max_len(1)
         .map(|&m| {
-            let o = evaluate(m, settings, fit, val, test)?;
+            let o = evaluate_folds(m, settings, &folds, train, test)?;
             ctx.progress.advance(1);
             Ok(DataRun {
                 method: m.name(rigid).into(),
                 validation: o.validation,
+                folds: o.folds,
                 choices: o.choices,
                 mse: o.mse,
                 nmse: o.nmse,
@@ -438,6 +458,12 @@ fn run_methods(
             })
         })
         .collect()
+}
+
+/// Rows of `train` in the folds' validation blocks.
+fn validation_share(train: &Samples, groups: Option<&[String]>) -> usize {
+    let rows: Vec<usize> = (0..train.len()).collect();
+    forward_folds(&rows, groups, FOLDS.0, FOLDS.1, 0).iter().map(|(_, v)| v.len()).sum()
 }
 
 /// The file name of the project's copy of the DeLaN character data (in `data/`).
@@ -456,12 +482,18 @@ pub fn delan(ctx: &Context<'_>, methods: &[Method]) -> Result<Option<DataSetRuns
     let log = read_csv(&path, &opts)?;
     let split = Split::Trajectories { column: "trajectory".into(), held_out: 0.3 };
     let (train, test) = split.rows(&log)?;
-    let (fit, val) = validation_rows(&train, log.groups.as_deref(), 0.2);
     let s = &log.samples;
-    let (f, v, t) = (s.select(&fit), s.select(&val), s.select(&test));
-    let runs =
-        run_methods(methods, &scaled(settings(ctx.seed, 500), ctx.scale), (&f, Some(&v), &t), ctx)?;
-    Ok(Some(((f.len(), v.len(), t.len()), runs)))
+    let (tr, t) = (s.select(&train), s.select(&test));
+    let groups: Option<Vec<String>> =
+        log.groups.as_ref().map(|g| train.iter().map(|&r| g[r].clone()).collect());
+    let runs = run_methods(
+        methods,
+        &scaled(settings(ctx.seed, 500), ctx.scale),
+        (&tr, groups.as_deref(), &t),
+        ctx,
+    )?;
+    let val = validation_share(&tr, groups.as_deref());
+    Ok(Some(((tr.len() - val, val, t.len()), runs)))
 }
 
 /// Reads the iCub files (whitespace-separated, degrees) into samples (radians).
@@ -507,15 +539,12 @@ fn icub(ctx: &Context<'_>) -> Result<Availability<Vec<DataRun>>> {
             (Ok(a), Ok(b)) => (a, b),
             (Err(e), _) | (_, Err(e)) => return Ok(Availability::Skipped(e.to_string())),
         };
-    let rows: Vec<usize> = (0..train.len()).collect();
-    let (fit, val) = validation_rows(&rows, None, 0.2);
-    let (f, v) = (train.select(&fit), train.select(&val));
     let mut methods = FIT_METHODS.to_vec();
     methods.push(Method::FeaturesOnline);
     Ok(Availability::Ran(run_methods(
         &methods,
         &scaled(settings(ctx.seed, 1000), ctx.scale),
-        (&f, Some(&v), &test),
+        (&train, None, &test),
         ctx,
     )?))
 }
@@ -598,11 +627,10 @@ fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
     let log = seven_dof_log_of(ctx.seed * 7 + 3, ctx.scale.pick(3000, 200), 3000)?;
     let rows: Vec<usize> = (0..log.len()).collect();
     let cut = log.len() * 7 / 10;
-    let (fit, val) = validation_rows(&rows[..cut], None, 0.2);
-    let (f, v, t) = (log.select(&fit), log.select(&val), log.select(&rows[cut..]));
+    let (tr, t) = (log.select(&rows[..cut]), log.select(&rows[cut..]));
     let e = TrainingRange::of(&log.select(&rows[..cut]))?.check(&t.x);
     let base = scaled(settings(ctx.seed, 500), ctx.scale);
-    let mut runs = run_methods(&FIT_METHODS, &base, (&f, Some(&v), &t), ctx)?;
+    let mut runs = run_methods(&FIT_METHODS, &base, (&tr, None, &t), ctx)?;
     let arm = models::seven_dof();
     let rigid = Settings {
         layer: Some(LayerSpec {
@@ -617,9 +645,10 @@ fn seven_dof(ctx: &Context<'_>) -> Result<SevenDofRuns> {
         }),
         ..base
     };
-    runs.extend(run_methods(&[Method::Known, Method::KnownGp], &rigid, (&f, Some(&v), &t), ctx)?);
+    runs.extend(run_methods(&[Method::Known, Method::KnownGp], &rigid, (&tr, None, &t), ctx)?);
+    let val = validation_share(&tr, None);
     Ok(SevenDofRuns {
-        rows: (f.len(), v.len(), t.len()),
+        rows: (tr.len() - val, val, t.len()),
         outside_share: e.outside_share(),
         beyond_share: e.beyond_share(),
         runs,
@@ -676,6 +705,7 @@ fn data_table(name: &str, caption: &str, runs: &[DataRun], outputs: usize) -> Ta
     .map(String::from)
     .to_vec();
     columns.extend((1..=outputs).map(|k| format!("nMSE {k}")));
+    columns.push("folds' validation nMSE".into());
     columns.push("chosen on validation".into());
     Table {
         name: name.into(),
@@ -693,6 +723,9 @@ fn data_table(name: &str, caption: &str, runs: &[DataRun], outputs: usize) -> Ta
                     Cell::Num(r.predict_micros, 3),
                 ];
                 row.extend(r.nmse.iter().map(|v| Cell::Num(*v, 3)));
+                let folds: Vec<String> =
+                    r.folds.iter().map(|f| format!("{:.3}", mean(f))).collect();
+                row.push(Cell::text(folds.join(" / ")));
                 row.push(Cell::text(&r.choices));
                 row
             })
@@ -700,14 +733,58 @@ fn data_table(name: &str, caption: &str, runs: &[DataRun], outputs: usize) -> Ta
     }
 }
 
-/// The run `fit` would save: least mean validation nMSE among the offline methods.
-pub fn saved(runs: &[DataRun]) -> Option<&DataRun> {
-    runs.iter().filter(|r| r.method != "features-online").filter(|r| r.validation.is_some()).min_by(
-        |a, b| {
-            mean(a.validation.as_deref().unwrap_or_default())
-                .total_cmp(&mean(b.validation.as_deref().unwrap_or_default()))
-        },
-    )
+/// What `fit` saves from `runs`: per output, the offline method of least validation nMSE
+/// (the folds' mean; the first of equals), and that method's held-out nMSE there.
+#[derive(Debug, Clone)]
+pub struct Saved<'a> {
+    /// Per output, the method chosen.
+    pub methods: Vec<&'a DataRun>,
+    /// Per output, the chosen method's held-out nMSE.
+    pub heldout: Vec<f64>,
+}
+
+impl Saved<'_> {
+    /// The model's name as `fit` says it: one method, or `per-output (a: 1, 3; b: 2)`.
+    pub fn name(&self) -> String {
+        let mut used: Vec<&str> = Vec::new();
+        for m in &self.methods {
+            if !used.contains(&m.method.as_str()) {
+                used.push(&m.method);
+            }
+        }
+        if let [one] = used[..] {
+            return one.to_string();
+        }
+        let parts: Vec<String> = used
+            .iter()
+            .map(|u| {
+                let outs: Vec<String> = (0..self.methods.len())
+                    .filter(|&o| self.methods[o].method == *u)
+                    .map(|o| (o + 1).to_string())
+                    .collect();
+                format!("{u}: {}", outs.join(", "))
+            })
+            .collect();
+        format!("per-output ({})", parts.join("; "))
+    }
+}
+
+/// The model `fit` would save (see [`Saved`]); `None` without validated offline methods.
+pub fn saved(runs: &[DataRun]) -> Option<Saved<'_>> {
+    let offline: Vec<&DataRun> =
+        runs.iter().filter(|r| r.method != "features-online" && r.validation.is_some()).collect();
+    let outputs = offline.first()?.nmse.len();
+    let val = |r: &DataRun, o: usize| r.validation.as_ref().map_or(f64::INFINITY, |v| v[o]);
+    let methods: Vec<&DataRun> = (0..outputs)
+        .map(|o| {
+            *offline
+                .iter()
+                .min_by(|a, b| val(a, o).total_cmp(&val(b, o)))
+                .expect("at least one method")
+        })
+        .collect();
+    let heldout = methods.iter().enumerate().map(|(o, m)| m.nmse[o]).collect();
+    Some(Saved { methods, heldout })
 }
 
 fn find<'a>(runs: &'a [DataRun], method: &str) -> Option<&'a DataRun> {
@@ -717,14 +794,86 @@ fn find<'a>(runs: &'a [DataRun], method: &str) -> Option<&'a DataRun> {
 /// The sentence on the saved model against linear regression, output by output.
 fn against_linear(runs: &[DataRun]) -> String {
     let (Some(s), Some(l)) = (saved(runs), find(runs, "linear")) else { return String::new() };
-    let below = s.nmse.iter().zip(&l.nmse).filter(|(a, b)| a < b).count();
+    let below = s.heldout.iter().zip(&l.nmse).filter(|(a, b)| a < b).count();
     format!(
-        "The model `fit` saves (least validation error) is {}: held-out nMSE {:.3} against \
-         linear regression's {:.3}, below linear on {below} of {} outputs.",
-        s.method,
-        mean(&s.nmse),
-        mean(&l.nmse),
-        s.nmse.len()
+        "The model `fit` saves (per output, least validation error over {} folds) is {}: \
+         held-out nMSE {} against linear regression's {}, below linear on {below} of {} \
+         outputs.",
+        s.methods.first().map_or(0, |m| m.folds.len()),
+        s.name(),
+        crate::report::format_sig(mean(&s.heldout), 3),
+        crate::report::format_sig(mean(&l.nmse), 3),
+        s.heldout.len()
+    )
+}
+
+/// Per output: the method chosen on validation beside the best on the held-out rows (only
+/// scored: it shows whether the choice was right), so that a wrong choice is visible.
+fn choice_table(name: &str, caption: &str, runs: &[DataRun]) -> Option<Table> {
+    let s = saved(runs)?;
+    let offline: Vec<&DataRun> = runs.iter().filter(|r| r.method != "features-online").collect();
+    let rows = (0..s.heldout.len())
+        .map(|o| {
+            let best = offline
+                .iter()
+                .min_by(|a, b| a.nmse[o].total_cmp(&b.nmse[o]))
+                .expect("the chosen method is among them");
+            let chosen = s.methods[o];
+            vec![
+                Cell::text((o + 1).to_string()),
+                Cell::text(&chosen.method),
+                chosen.validation.as_ref().map_or(Cell::Empty, |v| Cell::Num(v[o], 3)),
+                Cell::text(
+                    chosen
+                        .folds
+                        .iter()
+                        .map(|f| format!("{:.3e}", f[o]))
+                        .collect::<Vec<_>>()
+                        .join(" / "),
+                ),
+                Cell::Num(s.heldout[o], 3),
+                Cell::text(&best.method),
+                Cell::Num(best.nmse[o], 3),
+                Cell::Num(s.heldout[o] / best.nmse[o].max(1e-300), 3),
+            ]
+        })
+        .collect();
+    Some(Table {
+        name: name.into(),
+        caption: caption.into(),
+        columns: [
+            "output",
+            "chosen on validation",
+            "its validation nMSE (folds' mean)",
+            "its folds",
+            "its held-out nMSE",
+            "best on held-out rows",
+            "best held-out nMSE",
+            "chosen ÷ best",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    })
+}
+
+/// The sentence on the choice against the held-out best.
+fn choice_text(runs: &[DataRun]) -> String {
+    let Some(s) = saved(runs) else { return String::new() };
+    let offline: Vec<&DataRun> = runs.iter().filter(|r| r.method != "features-online").collect();
+    let right =
+        (0..s.heldout.len()).filter(|&o| offline.iter().all(|r| r.nmse[o] >= s.heldout[o])).count();
+    let best_single = offline
+        .iter()
+        .min_by(|a, b| mean(&a.nmse).total_cmp(&mean(&b.nmse)))
+        .map_or((String::new(), f64::NAN), |r| (r.method.clone(), mean(&r.nmse)));
+    format!(
+        "The choice on validation took the held-out best on {right} of {} outputs; its held-out \
+         mean nMSE {} against the best single method's on the held-out rows ({}, {}).",
+        s.heldout.len(),
+        crate::report::format_sig(mean(&s.heldout), 3),
+        best_single.0,
+        crate::report::format_sig(best_single.1, 3)
     )
 }
 
@@ -925,10 +1074,14 @@ fn real_data_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
 
 /// How every method of the data tables is fitted and timed.
 fn protocol_text() -> String {
-    "Every method is fitted as `neuromotor fit` fits it: hyper-parameters, early stops and \
-         regularisation chosen on the validation rows with models fitted without them; the \
-         closed-form methods then solved again on training and validation rows with those \
-         choices. Held-out rows are only scored. The methods of a table are fitted side by \
+    "Every method is fitted as `neuromotor fit` fits it, forward in time: the last 30 % of \
+         the training rows (or trajectories) form 3 consecutive validation blocks, each \
+         validating models fitted on every row before it less a gap of 1 % of the training \
+         rows (none between whole trajectories); hyper-parameters, early stops and \
+         regularisation are chosen on each fold, the validation error is the folds' mean, and \
+         the closed-form methods are solved again on every training row with the last fold's \
+         choices. The saved model takes each output from the method of least validation error \
+         on it. Held-out rows are only scored. The methods of a table are fitted side by \
          side (each seeded, its numbers independent of the threads), so `fit (s)` and `predict \
          (µs/row)` are timed while the others share the cores; `RAYON_NUM_THREADS=1 neuromotor \
          reproduce inverse-dynamics` times each alone."
@@ -967,6 +1120,11 @@ fn delan_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
                 runs,
                 2,
             )));
+            real.push(Block::Text(choice_text(runs)));
+            real.extend(
+                choice_table("delan_choice", "DeLaN: the choice per output", runs)
+                    .map(Block::Table),
+            );
         }
         None => real.push(Block::Text("DeLaN data not found in data/; skipped.".into())),
     }
@@ -980,11 +1138,11 @@ fn icub_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
         Availability::Ran(runs) => {
             let offline = saved(runs);
             let online = find(runs, "features-online");
-            let worst = |x: &DataRun| x.nmse.iter().copied().fold(0.0, f64::max);
+            let worst = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
             real.push(Block::Text(format!(
                 "iCub arm (`../shared/data/icub-arm-dynamics`, read in place, not copied): 4 \
                  joints, 6 force/torque outputs; trained on the 2,000-row training file (its \
-                 last 20 % validate), scored on the 5,000-row test file — offline, nothing is \
+                 last 30 % validate in 3 forward folds), scored on the 5,000-row test file — offline, nothing is \
                  learned from test rows. The reference, incremental sparse-spectrum GP \
                  predicting then updating over the test stream, reaches nMSE {:.3}–{:.3}; \
                  `features-online` (1,000 random Fourier features, recursive least squares) \
@@ -993,13 +1151,21 @@ fn icub_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
                  (goal ≤ 0.012: {}).",
                 ICUB_REFERENCE.0,
                 ICUB_REFERENCE.1,
-                offline.map_or("none", |x| x.method.as_str()),
-                offline.map_or(f64::NAN, worst),
-                if offline.is_some_and(|x| worst(x) <= 0.03) { "met" } else { "not met" },
-                online.map_or(f64::NAN, worst),
-                if online.is_some_and(|x| worst(x) <= 0.012) { "met" } else { "not met" },
+                offline.as_ref().map_or("none".to_string(), Saved::name),
+                offline.as_ref().map_or(f64::NAN, |x| worst(&x.heldout)),
+                if offline.as_ref().is_some_and(|x| worst(&x.heldout) <= 0.03) {
+                    "met"
+                } else {
+                    "not met"
+                },
+                online.map_or(f64::NAN, |x| worst(&x.nmse)),
+                if online.is_some_and(|x| worst(&x.nmse) <= 0.012) { "met" } else { "not met" },
             )));
             real.push(Block::Table(data_table("icub", "iCub arm, test file", runs, 6)));
+            real.push(Block::Text(choice_text(runs)));
+            real.extend(
+                choice_table("icub_choice", "iCub: the choice per output", runs).map(Block::Table),
+            );
         }
         Availability::Skipped(e) => {
             real.push(Block::Text(format!("iCub data not available ({e}); skipped.")))
@@ -1031,6 +1197,11 @@ fn seven_dof_blocks(r: &InverseDynamicsResults) -> Vec<Block> {
         &sd.runs,
         7,
     )));
+    real.push(Block::Text(choice_text(&sd.runs)));
+    real.extend(
+        choice_table("seven_dof_choice", "7-joint arm: the choice per output", &sd.runs)
+            .map(Block::Table),
+    );
     real
 }
 
