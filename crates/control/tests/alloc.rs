@@ -97,17 +97,8 @@ fn the_feedforward_step_allocates_nothing() {
     let m = models::tsuji_ito();
     let data = Samples::random_states(&m.chain, &m.gravity, 200, 1.5, 3).unwrap();
     let pick = |a: usize, b: usize| data.select(&(a..b).collect::<Vec<_>>());
-    let settings = Settings {
-        layer: None,
-        terms: Terms::NONE,
-        generic_basis: None,
-        residual: ResidualSpec::default(),
-        train: TrainSpec::default(),
-        features: FeatureSpec::default(),
-        gp: GpSpec { iterations: 5, ..GpSpec::default() },
-        lwpr: LwprSpec::default(),
-        lagrangian: LagrangianSpec::default(),
-    };
+    let settings =
+        Settings { gp: GpSpec { iterations: 5, ..GpSpec::default() }, ..Settings::default() };
     let o = evaluate(Method::Gp, &settings, &pick(0, 150), Some(&pick(150, 180)), &pick(180, 200))
         .unwrap();
     let file = fit::ModelFile::new(

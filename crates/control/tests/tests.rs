@@ -567,17 +567,7 @@ fn fitted_file(method: neuromotor_invdyn::compare::Method) -> neuromotor_invdyn:
     }
     let pick = |a: usize, b: usize| data.select(&(a..b).collect::<Vec<_>>());
     let (fit, val, test) = (pick(0, 500), pick(500, 600), pick(600, 700));
-    let settings = Settings {
-        layer: None,
-        terms: Terms::NONE,
-        generic_basis: None,
-        residual: ResidualSpec::default(),
-        train: TrainSpec::default(),
-        features: FeatureSpec::default(),
-        gp: GpSpec::default(),
-        lwpr: LwprSpec::default(),
-        lagrangian: LagrangianSpec::default(),
-    };
+    let settings = Settings::default();
     let o = evaluate(method, &settings, &fit, Some(&val), &test).unwrap();
     let range = TrainingRange::of(&fit).unwrap();
     let read = log::ReadOptions::default();

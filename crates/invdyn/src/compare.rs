@@ -156,7 +156,8 @@ impl Method {
     ];
 }
 
-/// Settings shared by the methods.
+/// Settings shared by the methods. The default: no known layer (the generic one), no
+/// friction or armature terms, and each method's own defaults.
 #[derive(Debug, Clone)]
 pub struct Settings {
     /// The known layer; `None` for the generic layer of the data's joints and outputs (free
@@ -179,6 +180,22 @@ pub struct Settings {
     pub lwpr: LwprSpec,
     /// The Lagrangian network.
     pub lagrangian: LagrangianSpec,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            layer: None,
+            terms: Terms::NONE,
+            generic_basis: None,
+            residual: ResidualSpec::default(),
+            train: TrainSpec::default(),
+            features: FeatureSpec::default(),
+            gp: GpSpec::default(),
+            lwpr: LwprSpec::default(),
+            lagrangian: LagrangianSpec::default(),
+        }
+    }
 }
 
 /// One method's result.

@@ -346,17 +346,7 @@ fn sm2_model() -> neuromotor_invdyn::fit::ModelFile {
     let g = Vector3::new(0.0, 0.0, -9.81);
     let data = Samples::random_states(&arm.chain, &g, 300, 1.0, 3).unwrap();
     let pick = |a: usize, b: usize| data.select(&(a..b).collect::<Vec<_>>());
-    let settings = Settings {
-        layer: None,
-        terms: Terms::NONE,
-        generic_basis: None,
-        residual: ResidualSpec::default(),
-        train: TrainSpec::default(),
-        features: FeatureSpec::default(),
-        gp: GpSpec::default(),
-        lwpr: LwprSpec::default(),
-        lagrangian: LagrangianSpec::default(),
-    };
+    let settings = Settings::default();
     let o =
         evaluate(Method::Linear, &settings, &pick(0, 200), Some(&pick(200, 250)), &pick(250, 300))
             .unwrap();
