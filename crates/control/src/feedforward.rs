@@ -362,10 +362,7 @@ impl Controller for Feedforward {
         }
         self.model.torque(r.q, r.qd, r.qdd, &mut self.model_tau)?;
         self.feedback.controller().control(m, r, dt, tau)?;
-        let t = match &self.feedback {
-            Feedback::Pid(p) => p.terms(),
-            Feedback::Fel(f) => f.terms(),
-        };
+        let t = self.feedback.controller().terms();
         for j in 0..n {
             let ff = if self.model_tau[j].is_finite() { self.model_tau[j] } else { 0.0 };
             let total = (ff + t.feedback[j] + t.network[j]).clamp(-self.limit[j], self.limit[j]);

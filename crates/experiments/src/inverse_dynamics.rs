@@ -1039,10 +1039,11 @@ fn closed_loop_blocks(c: &ClosedLoop) -> Vec<Block> {
     let text = format!(
         "The built-in 7-joint arm on its frictionless plant (its inverse dynamics is then the \
          rigid-body model plus armature, which computed torque has exactly), at {:.0} Hz. Each \
-         model is fitted as `fit` fits it on {} reference rows (50 Hz) of random training \
-         moves, every choice on their last 20 %, and drives the arm as τ = f̂(q_r, q̇_r, q̈_r) + \
-         PD along {:.1} s of held-out moves of another seed (`learn --feedforward` and `serve \
-         --feedforward` run the same controller). PD alone tracks to {pd:.2e} rad RMS, computed \
+         model is fitted with `fit`'s settings on {} reference rows (50 Hz) of random training \
+         moves, every choice on one validation block (their last 20 %, not `fit`'s folds), and \
+         drives the arm as τ = f̂(q_r, q̇_r, q̈_r) + PD along {:.1} s of held-out moves of \
+         another seed (the controller of `learn --feedforward`; `serve --feedforward` adds the \
+         same model torque). PD alone tracks to {pd:.2e} rad RMS, computed \
          torque at the same closed-loop poles to {ct:.2e}. The goal is within {}× computed \
          torque and at least {}× below PD: {}.",
         c.rate_hz,

@@ -125,11 +125,18 @@ impl Predictor {
     /// # Errors
     /// Wrong lengths, or a model that does not learn on-line (naming its kind).
     pub fn learn_row(&mut self, x: &[f64], y: &[f64], forgetting: f64) -> Result<()> {
-        if x.len() != 3 * self.dof || y.len() != self.outputs {
+        if x.len() != 3 * self.dof {
             return Err(InvdynError::Dimension {
                 what: "inverse-dynamics row",
                 expected: 3 * self.dof,
                 got: x.len(),
+            });
+        }
+        if y.len() != self.outputs {
+            return Err(InvdynError::Dimension {
+                what: "target row",
+                expected: self.outputs,
+                got: y.len(),
             });
         }
         let (learns, kind) = (self.learns(), self.kind_name());
