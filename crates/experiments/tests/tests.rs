@@ -314,6 +314,9 @@ mod inverse_dynamics {
 mod computed_text {
     use neuromotor_experiments::newton_xu::calibrated::Calibrated;
     use neuromotor_experiments::newton_xu::faults::FaultRun;
+    use neuromotor_experiments::newton_xu::training::{
+        endpoint_spread, endpoint_text, feedback_text,
+    };
     use neuromotor_experiments::newton_xu::{
         calibrated_text, faults_text, findings_text, ControllerRun, NewtonXuResults, RigidResults,
         Sm2Setup,
@@ -328,6 +331,7 @@ mod computed_text {
             wall_time: 1.0,
             trace: vec![],
             diverged,
+            feedback_curve: vec![],
         }
     }
 
@@ -376,7 +380,48 @@ mod computed_text {
                     tracking_ratio: 1.01,
                 })
                 .collect(),
+            endpoints: Default::default(),
         }
+    }
+
+    #[test]
+    fn the_feedback_share_sentence_follows_the_runs() {
+        let mut r = results(0.1, true, 500.0, 5.0);
+        r.runs[2].feedback_curve = vec![
+            (60.0, vec![10.0, 4.0, 2.0]),
+            (300.0, vec![5.0, 2.0, 1.0]),
+            (600.0, vec![3.5, 1.4, 0.7]),
+        ];
+        let t = feedback_text(&r);
+        assert!(
+            t.contains("falls by 65 %, 65 %, 65 %") && t.contains("reproduces the paper's 65 %"),
+            "{t}"
+        );
+        r.runs[2].feedback_curve[2].1 = vec![8.0, 3.6, 1.9];
+        let t = feedback_text(&r);
+        assert!(t.contains("falls as the paper's does but not by its 65 %"), "{t}");
+        r.runs[2].feedback_curve[2].1 = vec![11.0, 3.6, 2.5];
+        let t = feedback_text(&r);
+        assert!(t.contains("does not fall") && t.contains("Joint(s) 0, 2 end with more"), "{t}");
+    }
+
+    #[test]
+    fn the_critical_difference_rule_removes_small_moves_from_the_scheme_itself() {
+        let e = endpoint_spread(600, 5).unwrap();
+        // Without the rule, draws that move no joint past its critical difference do occur;
+        // the rule refuses every one of them, so the mean move grows on every joint.
+        assert!(e.small_without > 0.05, "{e:?}");
+        assert_eq!(e.small_with, 0.0, "{e:?}");
+        for j in 0..3 {
+            assert!(e.mean_with[j] > e.mean_without[j], "joint {j}: {e:?}");
+            let total: f64 = e.with_rule[j].iter().sum();
+            assert!((total - 1.0).abs() < 1e-9, "{total}");
+        }
+        let t = endpoint_text(&e);
+        assert!(t.contains("the rule does what the paper says"), "{t}");
+        let mut broken = e.clone();
+        broken.small_with = broken.small_without;
+        assert!(endpoint_text(&broken).contains("removes no small moves"));
     }
 
     #[test]

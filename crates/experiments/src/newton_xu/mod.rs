@@ -6,6 +6,7 @@
 pub mod calibrated;
 pub mod faults;
 pub mod soak;
+pub mod training;
 use faults::{FAULT_AT, RUN};
 
 use std::f64::consts::PI;
@@ -103,7 +104,14 @@ fn sm2_sensors(s: &Sm2Setup, seed: u64) -> SensorConfig {
     }
 }
 
-fn sm2_scheme(q0: &[f64], seed: u64) -> Result<Stochastic> {
+/// The critical difference of every SM² joint, rad: a move is kept only if some joint moves
+/// more than its own.
+pub const SM2_CRITICAL: [f64; 3] = [0.35, 0.35, 0.35];
+/// The velocity bound of every SM² joint's moves, rad/s.
+pub const SM2_VMAX: [f64; 3] = [0.35, 0.35, 0.45];
+
+/// The SM² training endpoints: the polar workspace, with the given critical differences.
+fn sm2_endpoints(critical: &[f64]) -> Result<PolarEndpoints> {
     let m = models::sm2();
     let ws = PolarWorkspace {
         theta: (-PI / 3.0, PI / 3.0),
@@ -111,8 +119,11 @@ fn sm2_scheme(q0: &[f64], seed: u64) -> Result<Stochastic> {
         radius: (0.6, 1.25),
         center: [0.0, 0.0, 0.3],
     };
-    let ends = PolarEndpoints::new(&m.chain, ws, &[0.35, 0.35, 0.35])?;
-    Ok(Stochastic::new(ends, &[0.35, 0.35, 0.45], 1.5, q0, seed)?)
+    Ok(PolarEndpoints::new(&m.chain, ws, critical)?)
+}
+
+fn sm2_scheme(q0: &[f64], seed: u64) -> Result<Stochastic> {
+    Ok(Stochastic::new(sm2_endpoints(&SM2_CRITICAL)?, &SM2_VMAX, 1.5, q0, seed)?)
 }
 
 /// The start posture of every SM² run.
@@ -210,6 +221,11 @@ pub struct ControllerRun {
     pub trace: Vec<(f64, [f64; 3], [f64; 3])>,
     /// Whether the divergence guard tripped.
     pub diverged: bool,
+    /// Mean |feedback torque| per joint over each training chunk: (end of the chunk, s of
+    /// training; N·m per joint). Newton & Xu's §4.1 measure of how much of the work the
+    /// networks take over. Empty for the feedback-only controllers.
+    #[serde(default)]
+    pub feedback_curve: Vec<(f64, Vec<f64>)>,
 }
 
 fn trace_of(r: &RunResult) -> Vec<(f64, [f64; 3], [f64; 3])> {
@@ -227,6 +243,7 @@ pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<
     let test_len = test.duration();
     let wall0 = std::time::Instant::now();
     let mut sim_total = 0.0;
+    let mut feedback_curve = Vec::new();
     let (mse, curve, r, diverged) = match kind {
         0 | 1 => {
             let mut c = pid(s, kind == 1)?;
@@ -269,6 +286,7 @@ pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<
                 )?;
                 sim_total += r.sim_time;
                 t0 += chunk;
+                feedback_curve.push((t0, r.mean_feedback.clone()));
                 f.freeze(true);
                 let mut probe = f.clone();
                 let mut tseq = sm2_test_sequence(s)?;
@@ -299,6 +317,7 @@ pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<
         wall_time: wall,
         trace: trace_of(&r),
         diverged,
+        feedback_curve,
     })
 }
 
@@ -409,6 +428,9 @@ pub struct NewtonXuResults {
     /// Faults injected into the trained Experiment I loop.
     #[serde(default)]
     pub faults: Vec<faults::FaultRun>,
+    /// Fig. 6: the training scheme's moves with and without the critical-difference rule.
+    #[serde(default)]
+    pub endpoints: training::EndpointSpread,
 }
 
 /// Runs the experiment.
@@ -441,7 +463,8 @@ pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
     let four_controller_wall = runs.iter().take(4).map(|r| r.wall_time).sum();
     let calibrated = calibrated::calibrate_in(&setup, ctx.seed, ctx.scale.pick(3, 1))?;
     let faults = faults::faults(&setup, ctx.seed, setup.train_time)?;
-    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated, faults })
+    let endpoints = training::endpoint_spread(ctx.scale.pick(4000, 400), ctx.seed)?;
+    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated, faults, endpoints })
 }
 
 fn total(v: &[f64]) -> f64 {
@@ -471,6 +494,15 @@ pub fn report(r: &NewtonXuResults) -> Report {
                 ],
             },
             Section { heading: "Learning curves".into(), blocks: vec![Block::Figure(curves(r)), Block::Table(speed(r))] },
+            Section {
+                heading: "§4.1: the feedback signal as the networks learn".into(),
+                blocks: vec![
+                    Block::Text(training::feedback_text(r)),
+                    Block::Table(training::feedback_table(r)),
+                    Block::Figure(training::feedback_figure(r)),
+                ],
+            },
+            Section { heading: "Fig. 6: the training moves and the critical difference".into(), blocks: training::endpoint_blocks(&r.endpoints) },
             Section { heading: "Fig. 9: tracking on the test sequence".into(), blocks: sec_fig },
             Section { heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(), blocks: vec![Block::Text(rigid_text(r)), Block::Table(rigid_table(r))] },
             Section { heading: "Faults in the loop".into(), blocks: vec![Block::Text(faults_text(r)), Block::Table(faults_table(r))] },
