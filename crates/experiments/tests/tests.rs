@@ -172,6 +172,71 @@ mod sayers {
         // Both maps order themselves.
         assert!(random.curve.last().unwrap().2 < 0.05 && prior.curve.last().unwrap().2 < 0.05);
     }
+
+    #[test]
+    fn the_two_arm_map_carries_one_arms_posture_to_the_others() {
+        let r = two_arms::two_arms(3, 6000, 400).unwrap();
+        let te = r.curve.last().unwrap().2;
+        assert!(te < 0.1, "{te}");
+        // Looked up by arm A alone, the neuron's arm-B posture lands near the point: far
+        // closer than B's mean posture, and the two tips agree at every neuron's own weights.
+        assert!(r.transfer[0] < 0.3 * r.baseline, "{:?} vs {}", r.transfer, r.baseline);
+        assert!(r.coincidence < 0.02, "{}", r.coincidence);
+        assert!(two_arms::text(&r).contains("carries one arm's posture"));
+    }
+
+    #[test]
+    fn coverage_counts_the_joint_space_a_map_leaves_out() {
+        use neuromotor_som::{Init, Lattice, Som};
+        let lim = [(-1.0, 1.0), (0.0, 2.0)];
+        let n = MOTION_MAP;
+        let grid: Vec<f64> = (0..n * n)
+            .flat_map(|i| {
+                let (r, c) = ((i / n) as f64 / (n - 1) as f64, (i % n) as f64 / (n - 1) as f64);
+                [-1.0 + 2.0 * r, 2.0 * c, 0.0, 0.0]
+            })
+            .collect();
+        let map = |w: Vec<f64>| {
+            Som::new(Lattice::grid(n, n).unwrap(), 4, &Init::Given(w), None, 0).unwrap()
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        use rand::Rng;
+        let test: Vec<f64> = (0..2000)
+            .flat_map(|_| [rng.random_range(-1.0..1.0), rng.random_range(0.0..2.0), 0.0, 0.0])
+            .collect();
+        let radius = lattices::coverage_radius(lim);
+        let even = lattices::coverage(&map(grid.clone()), &test, radius);
+        assert!(even > 0.999, "{even}");
+        // The same grid squeezed into the lower half of θ1: half the space is left out.
+        let half: Vec<f64> =
+            grid.chunks(4).flat_map(|w| [-1.0 + (w[0] + 1.0) / 2.0, w[1], 0.0, 0.0]).collect();
+        let c = lattices::coverage(&map(half), &test, radius);
+        assert!((c - 0.5).abs() < 0.06, "{c}");
+    }
+
+    #[test]
+    fn doubled_edge_gain_unorders_an_ordered_map_at_a_high_gain() {
+        let arm = models::sayers();
+        let mut s = MotionSampler::new(&arm.chain).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let test: Vec<f64> = (0..500).flat_map(|_| s.sample(&mut rng)).collect();
+        let (ordered, _) = motion_map(1, false, &[], &test).unwrap();
+        let runs = lattices::edge_runs(&ordered, &ordered, 1, 12_000, &test).unwrap();
+        let l = lattices::Lattices { edge: runs, ..Default::default() };
+        let (plain, doubled) = lattices::pair(&l, false, 0.5).unwrap();
+        // The report measures 0.121 against 0.073 over 20,000 trials; the only difference
+        // between the two runs is the edges' gain.
+        let (a, b) = (lattices::final_te(plain), lattices::final_te(doubled));
+        assert!(b > a + lattices::ORDER_LOST, "doubled {b} vs plain {a}");
+        assert!(lattices::edge_text(&l).contains("at gain 0.5: topographic error"));
+    }
+
+    #[test]
+    fn summed_turning_measures_a_paths_bends() {
+        assert_eq!(turning(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), 0.0);
+        let right = turning(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [2.0, 1.0]]);
+        assert!((right - std::f64::consts::PI).abs() < 1e-12, "{right}");
+    }
 }
 
 mod newton_xu {

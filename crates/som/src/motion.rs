@@ -125,8 +125,28 @@ pub fn train(
     trials: usize,
     start: Start,
     seed: u64,
+    observe: impl FnMut(usize, &Som),
+) -> Result<Som> {
+    train_on(sampler, Lattice::grid(rows, cols)?, trials, start, seed, observe)
+}
+
+/// [`train`] on any 2-D lattice: a toroidal sheet (Saxon & Mukerjee's suggestion for a joint
+/// space they call a torus) or a hexagonal one (Sayers' §5.2, for smoother paths). The prior
+/// start lays the joint weights on the lattice's integer coordinates.
+///
+/// # Errors
+/// A lattice that is not 2-D.
+pub fn train_on(
+    sampler: &mut MotionSampler,
+    lattice: Lattice,
+    trials: usize,
+    start: Start,
+    seed: u64,
     mut observe: impl FnMut(usize, &Som),
 ) -> Result<Som> {
+    if lattice.dims().len() != 2 {
+        return Err(crate::error::config("lattice.dims", "a motion map is 2-D"));
+    }
     let lim = sampler.limits();
     let prior = start == Start::Prior;
     let init = if prior {
@@ -139,7 +159,7 @@ pub fn train(
     } else {
         Init::Random { low: -0.05, high: 0.05 }
     };
-    let mut som = Som::new(Lattice::grid(rows, cols)?, 4, &init, None, seed)?.with_labels(&LABELS);
+    let mut som = Som::new(lattice, 4, &init, None, seed)?.with_labels(&LABELS);
     if prior {
         som.set_learning(&CARTESIAN)?;
     }

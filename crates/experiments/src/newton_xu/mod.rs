@@ -238,6 +238,8 @@ fn trace_of(r: &RunResult) -> Vec<(f64, [f64; 3], [f64; 3])> {
 }
 
 /// Runs one SM² controller: trains (for the learning ones) with test runs along the way.
+// Over 80 lines: one controller's training chunks, the frozen test probe after each, and the
+// check that the final test run changed no weight, in the order they happen.
 pub fn sm2_controller(label: &str, s: &Sm2Setup, kind: u8, seed: u64) -> Result<ControllerRun> {
     let mut test = sm2_test_sequence(s)?;
     let test_len = test.duration();

@@ -234,8 +234,8 @@ pub fn endpoint_blocks(e: &EndpointSpread) -> Vec<Block> {
         columns: vec![
             "joint".into(),
             "critical (rad)".into(),
-            "mean |Δq| with (rad)".into(),
-            "mean |Δq| without (rad)".into(),
+            "mean move, with the rule (rad)".into(),
+            "mean move, without (rad)".into(),
         ],
         rows: (0..e.critical.len())
             .map(|j| {

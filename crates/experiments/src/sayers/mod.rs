@@ -3,6 +3,9 @@
 //! start), Figs. 5.5–5.6 (plasticity), and path planning on the motion map around obstacles,
 //! measured over 100 random problems against a fine joint-space grid search.
 
+pub mod lattices;
+pub mod two_arms;
+
 use std::time::Instant;
 
 use neuromotor_robot::models;
@@ -32,7 +35,7 @@ pub const MOTION_MAP: usize = 20;
 /// Trials of the motion map.
 pub const MOTION_TRIALS: usize = 60_000;
 
-fn som_err(e: SomError) -> crate::ExperimentError {
+pub(crate) fn som_err(e: SomError) -> crate::ExperimentError {
     crate::ExperimentError::Som(e)
 }
 
@@ -49,7 +52,7 @@ pub struct Snapshot {
 }
 
 /// One training run with snapshots and a quality curve.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct MapRun {
     /// What it is.
     pub label: String,
@@ -60,7 +63,7 @@ pub struct MapRun {
 }
 
 /// Path planning over random problems.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PlanningStats {
     /// Problems posed.
     pub problems: usize,
@@ -82,6 +85,12 @@ pub struct PlanningStats {
     pub mean_plan_ms: f64,
     /// Failure messages (wavefront), counted.
     pub failures: Vec<(String, usize)>,
+    /// Summed turning of each solved path (wavefront), rad.
+    #[serde(default)]
+    pub turning: Vec<f64>,
+    /// The same for the shortest-path search.
+    #[serde(default)]
+    pub turning_shortest: Vec<f64>,
 }
 
 /// Everything measured.
@@ -103,9 +112,18 @@ pub struct SayersResults {
     pub planning: PlanningStats,
     /// An example plan for the figure: obstacles, waypoints, disabled neurons.
     pub example: Example,
+    /// Kohonen's two-arm map (§3.3).
+    #[serde(default)]
+    pub two_arms: two_arms::TwoArms,
+    /// The torus, the hexagonal lattice and doubled edge gain (§5.2, §5.3.2).
+    #[serde(default)]
+    pub lattices: lattices::Lattices,
+    /// Planning on the same problems on the toroidal and the hexagonal map.
+    #[serde(default)]
+    pub planning_lattices: Vec<(String, PlanningStats)>,
 }
 
-fn quality(som: &Som, test: &[f64], t: usize) -> (usize, f64, f64) {
+pub(crate) fn quality(som: &Som, test: &[f64], t: usize) -> (usize, f64, f64) {
     (
         t,
         metrics::quantization_error(som, test),
@@ -291,12 +309,24 @@ pub type Example = Option<(Vec<Obstacle>, Vec<[f64; 2]>, Vec<bool>)>;
 /// Plasticity runs, the upper-half share before/after, and the line density before/after.
 type Plasticity = (Vec<MapRun>, (f64, f64), (usize, usize));
 
-fn planning(map: &Som, seed: u64, problems: usize) -> Result<(PlanningStats, Example)> {
-    let arm = models::sayers();
-    let sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
-    let mut geo = ArmGeometry::new(&arm.chain);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed + 99);
-    let mut st = PlanningStats {
+/// Summed turning of a joint-space path: the angle between each pair of consecutive segments,
+/// summed over the interior waypoints, rad (a straight path: 0).
+pub fn turning(w: &[[f64; 2]]) -> f64 {
+    w.windows(3)
+        .map(|p| {
+            let (a, b) =
+                ([p[1][0] - p[0][0], p[1][1] - p[0][1]], [p[2][0] - p[1][0], p[2][1] - p[1][1]]);
+            let (na, nb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
+            if na < 1e-12 || nb < 1e-12 {
+                return 0.0;
+            }
+            ((a[0] * b[0] + a[1] * b[1]) / (na * nb)).clamp(-1.0, 1.0).acos()
+        })
+        .sum()
+}
+
+fn empty_stats(problems: usize) -> PlanningStats {
+    PlanningStats {
         problems,
         solvable: 0,
         solved: 0,
@@ -307,9 +337,66 @@ fn planning(map: &Som, seed: u64, problems: usize) -> Result<(PlanningStats, Exa
         collision_free_shortest: 0,
         mean_plan_ms: 0.0,
         failures: vec![],
-    };
+        turning: vec![],
+        turning_shortest: vec![],
+    }
+}
+
+/// One problem on one map: both searches, into `st`; the wavefront plan if it succeeded.
+fn plan_on(
+    map: &Som,
+    chain: &neuromotor_robot::Chain,
+    (from, to): ([f64; 2], [f64; 2]),
+    obstacles: &[Obstacle],
+    optimum: Option<f64>,
+    st: &mut PlanningStats,
+) -> Result<(Option<neuromotor_som::plan::Plan>, f64)> {
+    let t0 = Instant::now();
+    let res = plan(map, chain, from, to, obstacles, &PlanConfig::default());
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut kept = None;
+    match res {
+        Ok(p) => {
+            st.solved += 1;
+            if p.collision_free {
+                st.collision_free += 1;
+            }
+            if let Some(o) = optimum {
+                st.length_ratios.push(p.length / o.max(1e-9));
+            }
+            st.turning.push(turning(&p.waypoints));
+            kept = Some(p);
+        }
+        Err(SomError::Plan(why)) => match st.failures.iter_mut().find(|f| f.0 == why.to_string()) {
+            Some(f) => f.1 += 1,
+            None => st.failures.push((why.to_string(), 1)),
+        },
+        Err(e) => return Err(som_err(e)),
+    }
+    let cfg = PlanConfig { search: Search::ShortestPath, ..PlanConfig::default() };
+    if let Ok(p) = plan(map, chain, from, to, obstacles, &cfg) {
+        st.solved_shortest += 1;
+        if p.collision_free {
+            st.collision_free_shortest += 1;
+        }
+        if let Some(o) = optimum {
+            st.length_ratios_shortest.push(p.length / o.max(1e-9));
+        }
+        st.turning_shortest.push(turning(&p.waypoints));
+    }
+    Ok((kept, ms))
+}
+
+/// The same random problems planned on each of `maps` (the grid optimum found once per
+/// problem); the example plan is the first map's.
+fn planning(maps: &[&Som], seed: u64, problems: usize) -> Result<(Vec<PlanningStats>, Example)> {
+    let arm = models::sayers();
+    let sampler = MotionSampler::new(&arm.chain).map_err(som_err)?;
+    let mut geo = ArmGeometry::new(&arm.chain);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 99);
+    let mut stats: Vec<PlanningStats> = maps.iter().map(|_| empty_stats(problems)).collect();
     let mut example = None;
-    let mut total_ms = 0.0;
+    let mut total_ms = vec![0.0; maps.len()];
     let mut posed = 0;
     while posed < problems {
         let k = rng.random_range(1..=3);
@@ -323,51 +410,29 @@ fn planning(map: &Som, seed: u64, problems: usize) -> Result<(PlanningStats, Exa
         }
         posed += 1;
         let optimum = grid_optimum(&arm.chain, from, to, &obstacles, 241);
-        if optimum.is_some() {
-            st.solvable += 1;
-        }
-        let t0 = Instant::now();
-        let res = plan(map, &arm.chain, from, to, &obstacles, &PlanConfig::default());
-        total_ms += t0.elapsed().as_secs_f64() * 1e3;
-        match res {
-            Ok(p) => {
-                st.solved += 1;
-                if p.collision_free {
-                    st.collision_free += 1;
-                }
-                if let Some(o) = optimum {
-                    st.length_ratios.push(p.length / o.max(1e-9));
-                }
-                if example.is_none() && p.neurons.len() > 8 {
+        for (m, map) in maps.iter().enumerate() {
+            let st = &mut stats[m];
+            if optimum.is_some() {
+                st.solvable += 1;
+            }
+            let (p, ms) = plan_on(map, &arm.chain, (from, to), &obstacles, optimum, st)?;
+            total_ms[m] += ms;
+            if let Some(p) = p {
+                if m == 0 && example.is_none() && p.neurons.len() > 8 {
                     example = Some((obstacles.clone(), p.waypoints.clone(), p.disabled.clone()));
                 }
             }
-            Err(SomError::Plan(why)) => {
-                match st.failures.iter_mut().find(|f| f.0 == why.to_string()) {
-                    Some(f) => f.1 += 1,
-                    None => st.failures.push((why.to_string(), 1)),
-                }
-            }
-            Err(e) => return Err(som_err(e)),
-        }
-        let cfg = PlanConfig { search: Search::ShortestPath, ..PlanConfig::default() };
-        if let Ok(p) = plan(map, &arm.chain, from, to, &obstacles, &cfg) {
-            st.solved_shortest += 1;
-            if p.collision_free {
-                st.collision_free_shortest += 1;
-            }
-            if let Some(o) = optimum {
-                st.length_ratios_shortest.push(p.length / o.max(1e-9));
-            }
         }
     }
-    st.mean_plan_ms = total_ms / problems as f64;
-    Ok((st, example))
+    for (st, ms) in stats.iter_mut().zip(total_ms) {
+        st.mean_plan_ms = ms / problems as f64;
+    }
+    Ok((stats, example))
 }
 
 /// Runs the experiment.
 pub fn run(ctx: &Context<'_>) -> Result<SayersResults> {
-    ctx.progress.stage("sayers: maps and planning", 6);
+    ctx.progress.stage("sayers: maps and planning", 8);
     // Smoke scale: every trial count divided by 20, five planning problems.
     let k = ctx.scale.pick(1, 20);
     let square = square_runs(ctx.seed, k)?;
@@ -387,8 +452,35 @@ pub fn run(ctx: &Context<'_>) -> Result<SayersResults> {
         vec![(run53.label.clone(), reach(&run53)), (run54.label.clone(), reach(&run54))];
     let (plasticity, upper_half_share, line_density) = plasticity(&base, ctx.seed, &test, k)?;
     ctx.progress.advance(1);
-    let (planning, example) = planning(&base, ctx.seed, 100 / k)?;
+    // The torus, the hexagonal lattice, doubled edge gain.
+    let (torus, torus_map, hex, hex_map) =
+        lattices::other_lattices(ctx.seed, MOTION_TRIALS / k, &test)?;
+    let radius = lattices::coverage_radius(sampler.limits());
+    let scratch = Som::new(
+        Lattice::grid(MOTION_MAP, MOTION_MAP).map_err(som_err)?,
+        4,
+        &Init::Random { low: -0.05, high: 0.05 },
+        None,
+        ctx.seed,
+    )
+    .map_err(som_err)?;
+    let edge = lattices::edge_runs(&scratch, &base, ctx.seed, MOTION_TRIALS / k, &test)?;
+    let lattices = lattices::Lattices {
+        sheet_coverage: lattices::coverage(&base, &test, 2.0 * radius),
+        sheet_coverage_strict: lattices::coverage(&base, &test, radius),
+        torus: torus_map,
+        hexagonal: hex_map,
+        edge,
+        radius,
+    };
+    ctx.progress.advance(1);
+    let (mut stats, example) = planning(&[&base, &torus, &hex], ctx.seed, 100 / k)?;
+    let planning = stats.remove(0);
+    let planning_lattices =
+        vec![("torus".to_string(), stats.remove(0)), ("hexagonal".to_string(), stats.remove(0))];
     ctx.progress.advance(2);
+    let two_arms = two_arms::two_arms(ctx.seed, 20_000 / k, 2000 / k)?;
+    ctx.progress.advance(1);
     Ok(SayersResults {
         square,
         motion: vec![run53, run54],
@@ -398,11 +490,14 @@ pub fn run(ctx: &Context<'_>) -> Result<SayersResults> {
         line_density,
         planning,
         example,
+        two_arms,
+        lattices,
+        planning_lattices,
     })
 }
 
 /// A mesh figure of components `(a, b)` of a map's weights on a rows × cols lattice.
-fn mesh(
+pub(crate) fn mesh(
     name: &str,
     caption: &str,
     w: &[f64],
@@ -509,6 +604,12 @@ pub fn report(r: &SayersResults) -> Report {
             Section { heading: "Figs. 5.3–5.4: the motion map".into(), blocks: motion_blocks(r) },
             Section { heading: "Figs. 5.5–5.6: plasticity".into(), blocks: plasticity_blocks(r) },
             Section { heading: "Path planning on the motion map (Fig. 5.2)".into(), blocks: planning_blocks(r) },
+            Section { heading: "§5.2: planning on other lattices".into(), blocks: lattice_planning_blocks(r) },
+            Section {
+                heading: "§5.3.2: a torus, and doubled edge gain".into(),
+                blocks: lattices::blocks(&r.lattices, (r.planning.solved, r.planning_lattices.first().map_or(0, |p| p.1.solved)), r.planning.problems),
+            },
+            Section { heading: "§3.3: Kohonen's two-arm map".into(), blocks: two_arms::blocks(&r.two_arms) },
         ],
     }
 }
@@ -520,6 +621,7 @@ fn summary_blocks(r: &SayersResults) -> Vec<Block> {
     rows.extend(motion_rows(r));
     rows.extend(plasticity_rows(r));
     rows.push(planning_row(r));
+    rows.extend(new_rows(r));
     vec![Block::Table(Table {
         name: "summary".into(),
         caption: "Each result beside the paper's statement".into(),
@@ -633,6 +735,133 @@ fn planning_row(r: &SayersResults) -> Vec<Cell> {
         )),
         Cell::text("paths around obstacles on the map"),
         shows(p.collision_free == p.solved && p.solved > 0),
+    ]
+}
+
+/// The median of `v` (NaN when empty).
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(s.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The square sheet's, the torus' and the hexagonal map's planning stats, labelled.
+fn lattice_stats(r: &SayersResults) -> Vec<(&str, &PlanningStats)> {
+    let mut v = vec![("square sheet (Fig. 5.3's map, 8 neighbours)", &r.planning)];
+    v.extend(r.planning_lattices.iter().map(|(n, p)| (n.as_str(), p)));
+    v
+}
+
+/// Whether the hexagonal map's wavefront paths turn less than the square sheet's (medians),
+/// with the two medians.
+fn hex_smoother(r: &SayersResults) -> Option<(bool, f64, f64)> {
+    let hex = r.planning_lattices.iter().find(|p| p.0 == "hexagonal")?;
+    let (h, q) = (median(&hex.1.turning), median(&r.planning.turning));
+    Some((h < q, h, q))
+}
+
+/// The summary rows of the two-arm map, the torus, doubled edge gain and the hexagonal lattice.
+fn new_rows(r: &SayersResults) -> Vec<Vec<Cell>> {
+    let mut rows = Vec::new();
+    let t = &r.two_arms;
+    if let Some(&(_, _, te)) = t.curve.last() {
+        rows.push(vec![
+            Cell::text(format!("Kohonen's two-arm map, {0} × {0}, {1} trials", two_arms::SIDE, t.trials)),
+            Cell::text(format!(
+                "topographic error {te:.3}; reaching through the map alone {:.3} m (B's mean posture: {:.3} m)",
+                t.transfer[0], t.baseline
+            )),
+            Cell::text("an ordered map over both arms' joint angles"),
+            shows(te < 0.05 && t.transfer[0] < 0.25 * t.baseline),
+        ]);
+    }
+    let l = &r.lattices;
+    rows.push(vec![
+        Cell::text("a sheet learns the whole joint space (against a torus)"),
+        Cell::text(format!(
+            "share learned: sheet {:.0} %, torus {:.0} %",
+            100.0 * l.sheet_coverage,
+            100.0 * l.torus.coverage
+        )),
+        Cell::text("Sayers: the sheet learned it all; a planar map is adequate"),
+        shows(l.sheet_coverage >= 0.95),
+    ]);
+    let continuing: Vec<_> =
+        lattices::CONTINUING_GAINS.iter().filter_map(|g| lattices::pair(l, false, *g)).collect();
+    if !continuing.is_empty() {
+        let te = lattices::final_te;
+        let list = continuing
+            .iter()
+            .map(|(a, b)| format!("gain {}: {:.3} doubled vs {:.3} plain", a.gain, te(b), te(a)))
+            .collect::<Vec<_>>()
+            .join("; ");
+        rows.push(vec![
+            Cell::text("doubled edge gain on an ordered map"),
+            Cell::text(format!("topographic error {list}")),
+            Cell::text("Sayers: order can be lost"),
+            shows(continuing.iter().any(|(a, b)| te(b) > te(a) + lattices::ORDER_LOST)),
+        ]);
+    }
+    if let Some((smoother, h, q)) = hex_smoother(r) {
+        rows.push(vec![
+            Cell::text("planning on a hexagonal lattice"),
+            Cell::text(format!("median summed turning {h:.2} rad vs {q:.2} on the square sheet")),
+            Cell::text("may give smoother paths"),
+            shows(smoother),
+        ]);
+    }
+    rows
+}
+
+/// §5.2: the same problems on the square sheet, the torus and the hexagonal map.
+fn lattice_planning_blocks(r: &SayersResults) -> Vec<Block> {
+    let mut rows = Vec::new();
+    for (name, p) in lattice_stats(r) {
+        for (search, solved, free, ratios, turning) in [
+            ("wavefront", p.solved, p.collision_free, &p.length_ratios, &p.turning),
+            (
+                "shortest path",
+                p.solved_shortest,
+                p.collision_free_shortest,
+                &p.length_ratios_shortest,
+                &p.turning_shortest,
+            ),
+        ] {
+            rows.push(vec![
+                Cell::text(name),
+                Cell::text(search),
+                Cell::Int(solved as i64),
+                Cell::Int(p.solvable as i64),
+                Cell::Int(free as i64),
+                Cell::Num(median(ratios), 3),
+                Cell::Num(median(turning), 3),
+            ]);
+        }
+    }
+    let text = match hex_smoother(r) {
+        Some((smoother, h, q)) => format!(
+            "Sayers suggests a hexagonal lattice may give smoother paths than the square one. On the same {} problems,              the median summed turning of a wavefront path is {h:.2} rad on the hexagonal map against {q:.2} on the square              sheet: {}. (Summed turning: the angle between consecutive joint-space segments, summed along the path.)",
+            r.planning.problems,
+            if smoother { "the hexagonal paths are smoother" } else { "the hexagonal paths are not smoother" }
+        ),
+        None => "No hexagonal map was planned on.".into(),
+    };
+    vec![
+        Block::Text(text),
+        Block::Table(Table {
+            name: "planning_lattices".into(),
+            caption: "The same planning problems on three lattices".into(),
+            columns: vec![
+                "map".into(),
+                "search".into(),
+                "solved".into(),
+                "solvable (grid)".into(),
+                "collision-free".into(),
+                "length / optimum (median)".into(),
+                "summed turning (median, rad)".into(),
+            ],
+            rows,
+        }),
     ]
 }
 
