@@ -120,6 +120,10 @@ pub(crate) struct ServeArgs {
     /// and the recording keeps it.
     #[arg(long)]
     pub(crate) feedforward: Option<PathBuf>,
+    /// Transmission delay of the hand's targets to the arm, ms (Newton & Xu's loop had 50),
+    /// rounded to whole control ticks (40 ms).
+    #[arg(long, default_value_t = 0.0, value_parser = values::non_negative)]
+    pub(crate) delay_ms: f64,
 }
 
 #[derive(Debug, Args)]

@@ -48,7 +48,15 @@ pub struct TeleopResults {
     pub short_training: f64,
     /// The same subjects with slower hands ([`SLOWER_HANDS`]), main protocol.
     pub slow: Vec<SubjectResult>,
+    /// The same subjects and protocol with the hand's targets delayed on their way to the arm
+    /// (Newton & Xu §5.1): (delay s, each subject). The main run is the zero delay.
+    #[serde(default)]
+    pub delayed: Vec<(f64, Vec<SubjectResult>)>,
 }
+
+/// The transmission delays of the delayed runs, s (the main run is 0): the paper's loop
+/// delay, and two longer.
+pub const DELAYS: [f64; 3] = [0.05, 0.2, 1.0];
 
 /// Runs both protocols for five simulated subjects (subjects in parallel; each its own seed).
 ///
@@ -64,8 +72,11 @@ pub fn run(ctx: &Context<'_>) -> Result<TeleopResults> {
     let session = SessionConfig { seed: ctx.seed, ..SessionConfig::default() };
     let people = subjects(count, ctx.seed);
     let slow_people: Vec<_> = people.iter().map(|s| s.slower(SLOWER_HANDS)).collect();
-    ctx.progress.stage("teleop: simulated subjects", 3 * count as u64);
-    let go = |p: Protocol, people: &[neuromotor_teleop::Subject]| -> Result<Vec<SubjectResult>> {
+    ctx.progress.stage("teleop: simulated subjects", (3 + DELAYS.len()) as u64 * count as u64);
+    let go_with = |session: SessionConfig,
+                   p: Protocol,
+                   people: &[neuromotor_teleop::Subject]|
+     -> Result<Vec<SubjectResult>> {
         people
             .par_iter()
             .map(|s| {
@@ -75,10 +86,15 @@ pub fn run(ctx: &Context<'_>) -> Result<TeleopResults> {
             })
             .collect()
     };
+    let go = |p: Protocol, people: &[neuromotor_teleop::Subject]| go_with(session, p, people);
     let main = go(protocol, &people)?;
     let short = go(Protocol { training: short_training, ..protocol }, &people)?;
     let slow = go(protocol, &slow_people)?;
-    Ok(TeleopResults { protocol, session, subjects: main, short, short_training, slow })
+    let delayed = DELAYS
+        .iter()
+        .map(|&d| Ok((d, go_with(SessionConfig { delay: d, ..session }, protocol, &people)?)))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(TeleopResults { protocol, session, subjects: main, short, short_training, slow, delayed })
 }
 
 fn improvement(pid: f64, nn: f64) -> f64 {
@@ -135,6 +151,80 @@ fn paper_means() -> (f64, f64) {
     (mean(PAPER_TABLE3.iter().map(|p| p.0)), mean(PAPER_TABLE3.iter().map(|p| p.1)))
 }
 
+/// Every delay's subjects, the main run's first at 0.
+fn by_delay(r: &TeleopResults) -> Vec<(f64, &[SubjectResult])> {
+    std::iter::once((0.0, &r.subjects[..]))
+        .chain(r.delayed.iter().map(|(d, v)| (*d, &v[..])))
+        .collect()
+}
+
+/// The beam task under each transmission delay, PID and PID + NN.
+fn delay_table(r: &TeleopResults) -> Table {
+    let dt = r.session.dt;
+    Table {
+        name: "delay".into(),
+        caption: "The beam task with the hand's targets delayed on their way to the arm (means \
+                  over subjects)"
+            .into(),
+        columns: vec![
+            "delay, ms".into(),
+            "as run, ms (whole ticks)".into(),
+            "PID, s".into(),
+            "PID + NN, s".into(),
+            "improvement (%)".into(),
+            "pause PID, s".into(),
+            "pause PID + NN, s".into(),
+            "abandoned runs".into(),
+        ],
+        rows: by_delay(r)
+            .into_iter()
+            .map(|(d, v)| {
+                vec![
+                    Cell::Int((1000.0 * d).round() as i64),
+                    Cell::Int((1000.0 * (d / dt).round() * dt).round() as i64),
+                    Cell::Num(m(&pid, v), 3),
+                    Cell::Num(m(&nn, v), 3),
+                    Cell::Num(m(&imp, v), 3),
+                    Cell::Num(m(&pause_pid, v), 3),
+                    Cell::Num(m(&pause_nn, v), 3),
+                    Cell::Int(v.iter().map(|s| s.abandoned as i64).sum()),
+                ]
+            })
+            .collect(),
+    }
+}
+
+/// What the delays do, decided by the runs.
+pub fn delay_text(r: &TeleopResults) -> String {
+    let rows = by_delay(r);
+    let Some(&(dmax, worst)) = rows.last() else { return String::new() };
+    let base = rows[0].1;
+    let grows = rows.windows(2).all(|w| m(&pid, w[1].1) >= m(&pid, w[0].1));
+    let holds: Vec<String> = rows
+        .iter()
+        .filter(|(_, v)| m(&imp, v) > 0.0)
+        .map(|(d, _)| format!("{:.0}", 1000.0 * d))
+        .collect();
+    let pause = m(&pause_pid, worst) > m(&pause_pid, base);
+    format!(
+        "Newton & Xu's loop had a 50 ms delay, and they describe operators falling back on \
+         \"move-and-wait\" under delay. Our simulated operators move and wait by construction \
+         (each move starts once the arm is seen on the last mark); with the hand's targets \
+         delayed, the PID time goes from {:.1} s at 0 to {:.1} s at {:.0} ms ({}), and the \
+         settling pause per move from {:.2} s to {:.2} s ({}). PID + NN is faster than PID at \
+         delays of {} ms{}.",
+        m(&pid, base),
+        m(&pid, worst),
+        1000.0 * dmax,
+        if grows { "growing with every step of delay" } else { "not growing with every step" },
+        m(&pause_pid, base),
+        m(&pause_pid, worst),
+        if pause { "the waiting grows" } else { "the waiting does not grow" },
+        if holds.is_empty() { "none of".to_string() } else { holds.join(", ") },
+        if holds.len() == rows.len() { " — every delay tried" } else { "" },
+    )
+}
+
 /// The report: Table 3 and what it says, then how the subjects are simulated.
 pub fn report(r: &TeleopResults) -> Report {
     let text = verdict_text(r);
@@ -151,6 +241,10 @@ pub fn report(r: &TeleopResults) -> Report {
                     Block::Table(summary_table(r)),
                     Block::Figure(runs_figure(r)),
                 ],
+            },
+            Section {
+                heading: "§5.1: a delayed operator".into(),
+                blocks: vec![Block::Text(delay_text(r)), Block::Table(delay_table(r))],
             },
             Section {
                 heading: "How the subjects are simulated".into(),

@@ -45,6 +45,6 @@ pub use error::{Result, TeleopError};
 pub use operator::{subjects, Activity, SimulatedOperator, Subject};
 pub use protocol::{run_subject, Protocol, SubjectResult};
 pub use record::{replay, Checkpoint, Event, Recorder, Recording, ReplayReport, FORMAT, VERSION};
-pub use session::{Input, Session, SessionConfig, Telemetry, ValidInput};
+pub use session::{Input, Session, SessionConfig, Telemetry, ValidInput, MAX_DELAY};
 pub use task::{Beam, Mode, MoveRecord, TaskResult, TaskRun, MOVES, SEQUENCE};
 pub use weights::{read_weights, WeightsName, WeightsStore, WEIGHTS_FORMAT};

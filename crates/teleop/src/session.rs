@@ -66,6 +66,12 @@ pub struct SessionConfig {
     pub sensors: SensorConfig,
     /// Seed of the networks' initial weights (the sensors have their own).
     pub seed: u64,
+    /// Transmission delay of the operator's hand to the arm, s (Newton & Xu §5.1: their
+    /// loop's 50 ms): a target reaches the arm's inverse kinematics this long after it is
+    /// given, rounded to whole ticks; the operator sees the arm as it is. One way, it stands
+    /// for the round trip. 0 by default.
+    #[serde(default)]
+    pub delay: f64,
 }
 
 impl Default for SessionConfig {
@@ -85,11 +91,20 @@ impl Default for SessionConfig {
                 seed: 7,
             },
             seed: 1,
+            delay: 0.0,
         }
     }
 }
 
+/// The longest transmission delay a session takes, s.
+pub const MAX_DELAY: f64 = 10.0;
+
 impl SessionConfig {
+    /// The transmission delay in whole ticks.
+    pub fn delay_ticks(&self) -> u64 {
+        (self.delay / self.dt).round() as u64
+    }
+
     /// Checks every field.
     ///
     /// # Errors
@@ -100,6 +115,12 @@ impl SessionConfig {
         }
         if !(self.max_learning_rate >= 0.0 && self.max_learning_rate.is_finite()) {
             return Err(config("session.max_learning_rate", "must be finite and ≥ 0"));
+        }
+        if !(self.delay >= 0.0 && self.delay <= MAX_DELAY) {
+            return Err(config(
+                "session.delay",
+                format!("must be 0 to {MAX_DELAY} s, got {}", self.delay),
+            ));
         }
         if !(1..=MAX_SMOOTHING).contains(&self.reference_ticks) {
             return Err(config(
@@ -307,6 +328,8 @@ pub struct Session {
     /// A fitted model as feedforward under the networks and the PID, with its file (for the
     /// recording) and its torque at this tick.
     feedforward: Option<(Box<ModelFile>, ModelFeedforward, Vec<f64>)>,
+    /// Targets on their way to the arm: (the tick they arrive, the target).
+    in_transit: std::collections::VecDeque<(u64, Vector3<f64>)>,
 }
 
 impl Session {
@@ -357,6 +380,7 @@ impl Session {
             task: None,
             finished: None,
             feedforward: None,
+            in_transit: std::collections::VecDeque::with_capacity(cfg.delay_ticks() as usize + 16),
             ws,
             cfg,
             arm,
@@ -508,16 +532,24 @@ impl Session {
         self.act(&input.input)
     }
 
+    /// The arm's goal posture for `target` (kept where it is when the target is out of reach).
+    fn aim(&mut self, target: Vector3<f64>) {
+        self.reachable = self.arm.solve(&mut self.ws, &target, &self.goal, &mut self.solved);
+        if self.reachable {
+            self.goal.copy_from_slice(&self.solved);
+        }
+    }
+
     /// Carries out a checked input.
     fn act(&mut self, input: &Input) -> Result<()> {
         match input {
             Input::Target { x, y, z } => {
                 self.target = Vector3::new(*x, *y, *z);
-                let target = self.target;
-                self.reachable =
-                    self.arm.solve(&mut self.ws, &target, &self.goal, &mut self.solved);
-                if self.reachable {
-                    self.goal.copy_from_slice(&self.solved);
+                let d = self.cfg.delay_ticks();
+                if d == 0 {
+                    self.aim(self.target);
+                } else {
+                    self.in_transit.push_back((self.tick + d, self.target));
                 }
             }
             Input::Pressure { value } => {
@@ -544,6 +576,13 @@ impl Session {
     /// From the controller or the plant.
     pub fn tick(&mut self) -> Result<()> {
         let dt = self.cfg.dt;
+        while let Some(&(due, target)) = self.in_transit.front() {
+            if due > self.tick {
+                break;
+            }
+            self.in_transit.pop_front();
+            self.aim(target);
+        }
         self.smooth[0].push(&self.goal, &mut self.mid);
         self.smooth[1].push(&self.mid, &mut self.r);
         for i in 0..self.r.len() {

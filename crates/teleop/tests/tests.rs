@@ -47,6 +47,53 @@ fn the_target_moves_the_arm_there_through_inverse_kinematics() {
 }
 
 #[test]
+fn a_transmission_delay_holds_each_target_back_by_whole_ticks() {
+    let delayed = |d: f64| {
+        Session::new(
+            Arm::builtin("sm2").unwrap(),
+            SessionConfig { delay: d, ..SessionConfig::default() },
+        )
+        .unwrap()
+    };
+    // 0.2 s at 25 Hz: five ticks. The reference does not move until the target arrives, then
+    // follows exactly as the undelayed session's did five ticks earlier.
+    let (mut now, mut late) = (sm2(), delayed(0.2));
+    assert_eq!(late.config().delay_ticks(), 5);
+    let m = mark(&now, 2);
+    now.apply(&target(m)).unwrap();
+    late.apply(&target(m)).unwrap();
+    let (mut a, mut b) = (Session::blank_telemetry(), Session::blank_telemetry());
+    late.telemetry(&mut b);
+    let home = b.q_ref;
+    let mut refs = Vec::new();
+    for k in 0..40 {
+        now.tick().unwrap();
+        late.tick().unwrap();
+        now.telemetry(&mut a);
+        late.telemetry(&mut b);
+        refs.push(a.q_ref);
+        if k < 5 {
+            assert_eq!(b.q_ref, home, "tick {k}: the target has not arrived");
+        } else {
+            // Equal up to rounding: the smoothing's ring sums in another order five ticks on.
+            let d =
+                b.q_ref.iter().zip(&refs[k - 5]).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            assert!(d < 1e-12, "tick {k}: {d}");
+        }
+    }
+    // The operator's own target is shown at once.
+    assert_eq!(Vector3::from(b.target), m);
+    // Out of range, named.
+    let e = Session::new(
+        Arm::builtin("sm2").unwrap(),
+        SessionConfig { delay: -0.1, ..SessionConfig::default() },
+    )
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("session.delay"), "{e}");
+}
+
+#[test]
 fn an_unreachable_target_is_reported_and_leaves_the_reference() {
     let mut s = sm2();
     let m = mark(&s, 1);

@@ -14,6 +14,7 @@ pub(crate) fn serve(a: ServeArgs) -> anyhow::Result<()> {
     let cfg = SessionConfig {
         max_learning_rate: a.max_learning_rate,
         seed: a.seed,
+        delay: a.delay_ms / 1000.0,
         ..SessionConfig::default()
     };
     let mut session = Session::new(arm, cfg)?;
