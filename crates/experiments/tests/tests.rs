@@ -264,6 +264,15 @@ mod newton_xu {
         let last: f64 = nn.learning_curve.last().unwrap().1.iter().sum();
         assert!(last < first, "{first} → {last}");
         assert!(!nn.diverged);
+        // §4.1: the networks take over the feedback's work — the mean |feedback| of the last
+        // training chunk is well below the first's on every joint (the report measures 73–87 %
+        // less; the paper 65 %). The PID run keeps no such curve.
+        assert_eq!(nn.feedback_curve.len(), 10);
+        let (f0, f1) = (&nn.feedback_curve[0].1, &nn.feedback_curve[9].1);
+        for j in 0..3 {
+            assert!(f1[j] < 0.6 * f0[j], "joint {j}: {} → {}", f0[j], f1[j]);
+        }
+        assert!(pid.feedback_curve.is_empty());
     }
 }
 
@@ -326,6 +335,23 @@ mod tsuji_arm {
         let (hs, _) = train(&mut sig, &teach, &val, 400, None).unwrap();
         let (p, s) = (hp.to_005.unwrap(), hs.to_005.unwrap_or(400));
         assert!(3 * p < s, "preorganized {p} vs sigmoid-only {s} iterations to E < 0.05");
+    }
+
+    #[test]
+    fn a_frozen_sign_subnet_learns_the_coulomb_term_and_stays_frozen() {
+        use neuromotor_experiments::tsuji_arm::subnet::{frozen_subnet, text, CoulombUnit};
+        let held: Vec<_> = (0..3).map(|k| arm_data(40 + k)).collect();
+        let f = frozen_subnet(1, &arm_data(31), &arm_data(32), &held, ITERATIONS).unwrap();
+        assert!(f.subnet.rms_away < 0.05, "{:?}", f.subnet.rms_away);
+        let run = |u| f.runs.iter().find(|r| r.unit == u).unwrap();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (none, sub) = (run(CoulombUnit::None), run(CoulombUnit::FrozenSubnet));
+        // The subnet's weights did not move, and the unit it gives carries the friction the
+        // network without it cannot: the report measures 0.0126 against 0.0474.
+        assert!(sub.subnet_unchanged);
+        assert!(mean(&sub.heldout) < 0.6 * mean(&none.heldout), "{sub:?} vs {none:?}");
+        assert!(sub.coulomb.iter().all(|c| *c > 0.1), "{:?}", sub.coulomb);
+        assert!(text(&f).contains("lowers the held-out error"));
     }
 }
 

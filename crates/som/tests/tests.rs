@@ -391,6 +391,33 @@ mod planning {
     }
 
     #[test]
+    fn motion_maps_train_on_hexagonal_and_toroidal_lattices_and_plan_on_them() {
+        use neuromotor_som::motion::{train_on, Start};
+        let arm = models::sayers();
+        let mut s = MotionSampler::new(&arm.chain).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let test: Vec<f64> = (0..400).flat_map(|_| s.sample(&mut rng)).collect();
+        for (kind, torus) in [(LatticeKind::Hexagonal, false), (LatticeKind::Square, true)] {
+            let lat = Lattice::new(&[20, 20], kind, torus).unwrap();
+            let som = train_on(&mut s, lat, 30_000, Start::Random, 3, |_, _| {}).unwrap();
+            assert_eq!(som.lattice().kind(), kind);
+            assert_eq!(som.lattice().is_toroidal(), torus);
+            // Ordered on its own lattice's adjacency (the six on a hexagonal one).
+            let te = metrics::topographic_error(&som, &test, Connectivity::Eight);
+            assert!(te < 0.15, "{kind:?} torus {torus}: topographic error {te}");
+            // An open problem plans on it, end to end.
+            let from = [0.0, 0.5];
+            let to = *ArmGeometry::new(&arm.chain).points(&[0.6, 1.2]).last().unwrap();
+            let p = plan(&som, &arm.chain, from, to, &[], &PlanConfig::default()).unwrap();
+            assert!(p.collision_free && p.neurons.len() >= 2, "{kind:?}: {p:?}");
+        }
+        // A motion map is 2-D.
+        let line = Lattice::new(&[20], LatticeKind::Square, false).unwrap();
+        let e = train_on(&mut s, line, 10, Start::Random, 3, |_, _| {}).unwrap_err();
+        assert!(e.to_string().contains("2-D"), "{e}");
+    }
+
+    #[test]
     fn impossible_problems_get_clear_messages() {
         let arm = models::sayers();
         let som = motion_map();

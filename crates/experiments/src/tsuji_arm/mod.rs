@@ -4,6 +4,8 @@
 //! generalization index G(k) for stopping (Eq. 18, Fig. 6), held-out errors (Table 3), learned
 //! weights against p1, p2, p3 (Fig. 8) and predicted torques (Fig. 7).
 
+pub mod subnet;
+
 use nalgebra::{DMatrix, DVector};
 use neuromotor_nn::{
     Activation, Dataset, DeltaBarDelta, EarlyStopping, Function, Init, Network, NetworkBuilder,
@@ -244,6 +246,9 @@ pub struct TsujiArmResults {
     pub weights: (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>),
     /// Held-out set 1: (sample, true τ1, preorganized τ1, sigmoid τ1, true τ2, preorganized τ2, sigmoid τ2).
     pub fig7: Vec<[f64; 7]>,
+    /// §2: Coulomb friction through a frozen subnet.
+    #[serde(default)]
+    pub frozen: subnet::Frozen,
 }
 
 /// The paper's Table 3: teaching patterns, then sets 1–9.
@@ -337,6 +342,7 @@ pub fn run(ctx: &Context<'_>) -> Result<(TsujiArmResults, Vec<(String, ArmData)>
             ys[1],
         ]);
     }
+    let frozen = subnet::frozen_subnet(s, &teach, &validation, &held, iterations)?;
     let mut data = vec![
         ("train.csv".to_string(), teach.clone()),
         ("validation.csv".to_string(), validation.clone()),
@@ -353,6 +359,7 @@ pub fn run(ctx: &Context<'_>) -> Result<(TsujiArmResults, Vec<(String, ArmData)>
             table3,
             weights: (dbd_w, ls, final_w, truth),
             fig7,
+            frozen,
         },
         data,
     ))
@@ -392,6 +399,7 @@ pub fn report(r: &TsujiArmResults) -> Report {
             },
             Section { heading: "Fig. 8: the learned weights are the physical parameters".into(), blocks: vec![Block::Table(weights_table(r))] },
             Section { heading: "Fig. 7: predicted torques".into(), blocks: vec![Block::Figure(fig7(r, 0)), Block::Figure(fig7(r, 1))] },
+            Section { heading: "§2: a nondifferentiable function as a frozen subnet".into(), blocks: subnet::blocks(&r.frozen) },
             Section { heading: "Where ours differs".into(), blocks: vec![Block::Text(differs_text(r))] },
         ],
     }
