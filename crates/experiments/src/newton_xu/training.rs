@@ -210,8 +210,7 @@ pub fn endpoint_blocks(e: &EndpointSpread) -> Vec<Block> {
         blocks.push(Block::Figure(Figure {
             name: format!("fig6_joint{j}"),
             caption: format!(
-                "Fig. 6: joint {j}'s move |Δq| over {} moves of the training scheme, with the \
-                 critical-difference rule and without",
+                "Fig. 6: joint {j}'s moves, with the critical difference and without ({} moves)",
                 e.moves
             ),
             x_label: "|Δq| (rad)".into(),
