@@ -891,6 +891,33 @@ fn a_sweep_runs_resumes_gathers_and_emits_a_slurm_array() {
     let o = neuromotor(&["sweep", cfg2.to_str().unwrap(), "--emit", "slurm"]);
     let script = stdout(&o);
     assert!(script.contains("#SBATCH --array=0-2"), "{script}");
+    // Every value of the job script is checked: a newline in a field would be a command.
+    let base = "command = \"reproduce\"\nexperiment = \"dynamics\"\nseeds = [3]\nout = \"x\"\n";
+    for (table, field) in [
+        ("[slurm]\ntime = \"01:00:00\\ntouch pwned\"\n", "slurm.time"),
+        ("[slurm]\nmem = \"4G; touch pwned\"\n", "slurm.mem"),
+        ("[slurm]\npartition = \"gpu\\ntouch pwned\"\n", "slurm.partition"),
+        ("[slurm]\ncpus = 0\n", "slurm.cpus"),
+    ] {
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, format!("{base}{table}")).unwrap();
+        let o = neuromotor(&["sweep", bad.to_str().unwrap(), "--emit", "slurm"]);
+        assert!(!o.status.success() && stderr(&o).contains(field), "{field}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty(), "no script written");
+    }
+    // Slurm's time formats are taken, and a path with a quote is quoted.
+    let quoted = dir.path().join("it's.toml");
+    std::fs::write(
+        &quoted,
+        format!("{base}[slurm]\ntime = \"2-12:30\"\npartition = \"gpu,cpu\"\n"),
+    )
+    .unwrap();
+    let o = neuromotor(&["sweep", quoted.to_str().unwrap(), "--emit", "slurm"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let q = dir.path().join("quoted.sh");
+    std::fs::write(&q, stdout(&o)).unwrap();
+    assert!(Command::new("bash").arg("-n").arg(&q).status().unwrap().success());
+    assert!(stdout(&o).contains("it'\\''s.toml"), "{}", stdout(&o));
     let path = dir.path().join("job.sh");
     std::fs::write(&path, &script).unwrap();
     let check = Command::new("bash").arg("-n").arg(&path).status().unwrap();

@@ -31,7 +31,7 @@ pub enum RobotError {
         file: String,
         /// 1-based line of the offending element (0 when unknown).
         line: u32,
-        /// `joint`, `link` or `robot`.
+        /// `joint`, `link`, `material` or `robot`.
         element: &'static str,
         /// The joint's or link's name.
         name: String,

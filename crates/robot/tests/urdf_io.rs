@@ -177,6 +177,43 @@ fn a_branching_tree_loads_whole_and_a_tip_locks_the_other_branch() {
 }
 
 #[test]
+fn names_used_twice_are_refused_as_urdfdom_refuses_them() {
+    let good = variant("1.0", "0.01", "revolute", LIMIT);
+    // Two joints named j2: urdf-rs would keep one and the other body would silently vanish.
+    let two_joints = good.replace(r#"<joint name="cam_mount""#, r#"<joint name="j2""#);
+    let e = err_text(&two_joints);
+    assert!(e.contains("joint 'j2'") && e.contains("is not unique") && e.contains("line"), "{e}");
+    let two_links = good.replace(r#"<link name="camera">"#, r#"<link name="a">"#);
+    let e = err_text(&two_links);
+    assert!(e.contains("link 'a'") && e.contains("is not unique"), "{e}");
+    let two_materials = good.replace(
+        "<link name=\"base\"/>",
+        "<material name=\"grey\"/><material name=\"grey\"/><link name=\"base\"/>",
+    );
+    let e = err_text(&two_materials);
+    assert!(e.contains("material 'grey'") && e.contains("is not unique"), "{e}");
+}
+
+#[test]
+fn a_mimic_of_a_missing_joint_and_a_lock_outside_the_limits_are_errors() {
+    let good = variant("1.0", "0.01", "revolute", LIMIT);
+    let mimic = good.replace(LIMIT, &format!("{LIMIT}<mimic joint=\"j9\" multiplier=\"1\"/>"));
+    let e = err_text(&mimic);
+    assert!(
+        e.contains("joint 'j2'") && e.contains("mimics joint 'j9', which does not exist"),
+        "{e}"
+    );
+    // j2's limits are [−2, 2]: a lock at 2 loads, at 2.5 names the joint and its limits.
+    let at = |v: f64| UrdfOptions { lock: vec![("j2".into(), v)], ..UrdfOptions::default() };
+    assert!(parse_urdf(&good, "arm.urdf", &at(2.0)).is_ok());
+    let e = parse_urdf(&good, "arm.urdf", &at(2.5)).unwrap_err().to_string();
+    assert!(e.contains("joint 'j2'") && e.contains("outside the joint's limits [-2, 2]"), "{e}");
+    // A continuous joint has no limits to leave.
+    let cont = variant("1.0", "0.01", "continuous", "");
+    assert!(parse_urdf(&cont, "arm.urdf", &at(7.0)).is_ok());
+}
+
+#[test]
 fn unreadable_file_names_the_path() {
     let e = load_urdf("/nonexistent/arm.urdf").unwrap_err().to_string();
     assert!(e.contains("/nonexistent/arm.urdf"), "{e}");

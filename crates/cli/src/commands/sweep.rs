@@ -66,6 +66,67 @@ impl Default for Slurm {
     }
 }
 
+impl Slurm {
+    /// Every value that goes into the job script, checked against what Slurm takes: whatever
+    /// else a value holds (a newline, a quote, a `;`) would reach bash as part of the script.
+    fn validate(&self, path: &Path) -> anyhow::Result<()> {
+        let field = |name: &str, why: &str, v: &str| {
+            anyhow::anyhow!("{}: slurm.{name}: {why}, got {v:?}", path.display())
+        };
+        if let Some(p) = &self.partition {
+            let ok =
+                !p.is_empty() && p.chars().all(|c| c.is_ascii_alphanumeric() || "_.,-".contains(c));
+            if !ok {
+                return Err(field(
+                    "partition",
+                    "partition names: letters, digits, _ . - and commas",
+                    p,
+                ));
+            }
+        }
+        if !slurm_time(&self.time) {
+            return Err(field(
+                "time",
+                "a Slurm time: M, M:S, H:M:S, D-H, D-H:M or D-H:M:S",
+                &self.time,
+            ));
+        }
+        let digits = self.mem.trim_end_matches(['K', 'M', 'G', 'T']);
+        if digits.is_empty()
+            || !digits.chars().all(|c| c.is_ascii_digit())
+            || self.mem.len() - digits.len() > 1
+        {
+            return Err(field("mem", "a size: digits and an optional K, M, G or T", &self.mem));
+        }
+        if self.cpus == 0 {
+            return Err(field("cpus", "at least 1", "0"));
+        }
+        Ok(())
+    }
+}
+
+/// Whether `t` is one of Slurm's time formats (`--time`).
+fn slurm_time(t: &str) -> bool {
+    let num = |s: &str| !s.is_empty() && s.len() <= 6 && s.chars().all(|c| c.is_ascii_digit());
+    let (days, rest) = match t.split_once('-') {
+        Some((d, r)) => (Some(d), r),
+        None => (None, t),
+    };
+    let parts: Vec<&str> = rest.split(':').collect();
+    if !parts.iter().all(|p| num(p)) {
+        return false;
+    }
+    match days {
+        Some(d) => num(d) && (1..=3).contains(&parts.len()),
+        None => (1..=3).contains(&parts.len()),
+    }
+}
+
+/// `s` quoted for bash: in single quotes, each `'` closed, escaped and reopened.
+fn shell_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SweepFile {
@@ -132,6 +193,7 @@ impl Sweep {
         if file.seeds.is_empty() {
             bail!("{}: seeds: at least one seed", path.display());
         }
+        file.slurm.validate(path)?;
         if file.command == SweepCommand::Fit && !file.options.contains_key("data") {
             bail!("{}: options.data: `fit` needs the log to fit", path.display());
         }
@@ -322,8 +384,12 @@ impl Sweep {
         Ok(by_name.into_keys().collect())
     }
 
-    fn slurm(&self) -> String {
+    fn slurm(&self) -> anyhow::Result<String> {
         let s = &self.file.slurm;
+        let shown = self.config.display().to_string();
+        if shown.chars().any(char::is_control) {
+            bail!("{shown:?}: a sweep file whose path holds a control character cannot go into a job script");
+        }
         let mut t = String::from("#!/bin/bash\n");
         let _ = writeln!(t, "#SBATCH --job-name=neuromotor-sweep");
         let _ = writeln!(t, "#SBATCH --array=0-{}", self.cells.len() - 1);
@@ -334,25 +400,25 @@ impl Sweep {
         if let Some(p) = &s.partition {
             let _ = writeln!(t, "#SBATCH --partition={p}");
         }
+        // The path goes into comments and a command: quoted for bash, and with no control
+        // character (a newline would end the comment) — refused above.
+        let config = shell_quote(&self.config.display().to_string());
         let _ = writeln!(
             t,
-            "# {} cells of {}: task K runs cell K (done cells are skipped). When the array has",
+            "# {} cells of {config}: task K runs cell K (done cells are skipped). When the array has",
             self.cells.len(),
-            self.config.display()
         );
         let _ = writeln!(
             t,
-            "# finished: neuromotor sweep {} --gather (or submit that with --dependency=afterok:JOBID).",
-            self.config.display()
+            "# finished: neuromotor sweep {config} --gather (or submit that with --dependency=afterok:JOBID).",
         );
         t.push_str("set -euo pipefail\n");
         t.push_str("export RAYON_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n");
         let _ = writeln!(
             t,
-            "\"${{NEUROMOTOR:-neuromotor}}\" sweep '{}' --cell \"$SLURM_ARRAY_TASK_ID\"",
-            self.config.display()
+            "\"${{NEUROMOTOR:-neuromotor}}\" sweep {config} --cell \"$SLURM_ARRAY_TASK_ID\""
         );
-        t
+        Ok(t)
     }
 }
 
@@ -381,7 +447,7 @@ pub(crate) fn run(a: SweepArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if let Some(EmitArg::Slurm) = a.emit {
-        print!("{}", s.slurm());
+        print!("{}", s.slurm()?);
         return Ok(());
     }
     if let Some(k) = a.cell {

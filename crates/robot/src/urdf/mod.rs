@@ -45,8 +45,9 @@ pub struct UrdfOptions {
 /// [`RobotError::Io`], [`RobotError::Xml`] for unparsable XML, [`RobotError::Urdf`] naming the
 /// joint or link (unknown or unsupported joint type, missing limits on a revolute or prismatic
 /// joint, non-positive mass of a moving link, an inertia that is not positive definite or breaks
-/// the triangle inequality, bad drive data, a lock on a joint that does not move), and
-/// [`RobotError::NotSerialChain`] for a file whose links do not form one tree.
+/// the triangle inequality, bad drive data, a lock on a joint that does not move or outside its
+/// limits, a link, joint or material name used twice, a mimic of a joint that does not exist),
+/// and [`RobotError::NotSerialChain`] for a file whose links do not form one tree.
 pub fn load_urdf(path: impl AsRef<Path>) -> Result<Chain> {
     load_urdf_with(path, &UrdfOptions::default())
 }
@@ -132,6 +133,19 @@ fn selection(
                 name,
                 format!("lock value {value} is not finite"),
             ));
+        }
+        if xj.kind != "continuous" && xj.has_limit {
+            if let Some(j) = tree.joints.get(name.as_str()) {
+                let (lo, hi) = (j.limit.lower, j.limit.upper);
+                if *value < lo || *value > hi {
+                    return Err(src.urdf(
+                        xj.line,
+                        "joint",
+                        name,
+                        format!("lock value {value} is outside the joint's limits [{lo}, {hi}]"),
+                    ));
+                }
+            }
         }
         locked.insert(name.clone(), *value);
     }

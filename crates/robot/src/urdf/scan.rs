@@ -52,23 +52,43 @@ pub(super) fn scan(text: &str, src: &Source<'_>) -> Result<Scan> {
         );
     }
     let mut out = Scan::default();
+    let mut materials: HashMap<String, u32> = HashMap::new();
     for n in root.children().filter(|n| n.is_element()) {
         let line = doc.text_pos_at(n.range().start).row;
         let name = n.attribute("name").unwrap_or("").to_string();
         match n.tag_name().name() {
             "link" => {
+                if let Some(&(first, _)) = out.links.get(&name) {
+                    return Err(duplicate(src, line, "link", &name, first));
+                }
                 let has_inertial = n.children().any(|c| c.has_tag_name("inertial"));
                 out.links.insert(name, (line, has_inertial));
             }
             "joint" => {
+                if let Some(first) = out.joints.get(&name) {
+                    return Err(duplicate(src, line, "joint", &name, first.line));
+                }
                 let joint = joint(&n, line, &name, src)?;
                 out.joints.insert(name, joint);
             }
             "neuromotor" => {
                 let (joint, d) = drive(&n, line, src)?;
+                if let Some(&(first, _)) = out.drives.get(&joint) {
+                    return Err(src.urdf(
+                        line,
+                        "joint",
+                        &joint,
+                        format!("a second <neuromotor> element for this joint (the first is on line {first})"),
+                    ));
+                }
                 out.drives.insert(joint, (line, d));
             }
-            "material" => {}
+            "material" => {
+                if let Some(&first) = materials.get(&name) {
+                    return Err(duplicate(src, line, "material", &name, first));
+                }
+                materials.insert(name, line);
+            }
             other => match out.ignored.iter_mut().find(|(t, _)| t == other) {
                 Some(e) => e.1 += 1,
                 None => out.ignored.push((other.to_string(), 1)),
@@ -77,6 +97,23 @@ pub(super) fn scan(text: &str, src: &Source<'_>) -> Result<Scan> {
     }
     out.meshes = root.descendants().filter(|n| n.has_tag_name("mesh")).count();
     Ok(out)
+}
+
+/// A second top-level element of a kind under a name already taken: urdfdom refuses the file
+/// ("… is not unique"), and so do we — keeping either silently would drop a body or a joint.
+fn duplicate(
+    src: &Source<'_>,
+    line: u32,
+    element: &'static str,
+    name: &str,
+    first: u32,
+) -> crate::error::RobotError {
+    src.urdf(
+        line,
+        element,
+        name,
+        format!("is not unique: a {element} of this name is already on line {first}"),
+    )
 }
 
 fn joint(n: &roxmltree::Node<'_, '_>, line: u32, name: &str, src: &Source<'_>) -> Result<XmlJoint> {

@@ -40,6 +40,16 @@ impl<'a> Tree<'a> {
                     "is not found where the XML was scanned (an escaped or malformed name?)".into(),
                 ));
             };
+            if let Some(m) = &j.mimic {
+                if !robot.joints.iter().any(|o| o.name == m.joint) {
+                    return Err(src.urdf(
+                        xj.line,
+                        "joint",
+                        &j.name,
+                        format!("mimics joint '{}', which does not exist", m.joint),
+                    ));
+                }
+            }
             for l in [&j.parent.link, &j.child.link] {
                 if !links.contains_key(l.as_str()) {
                     return Err(src.urdf(
