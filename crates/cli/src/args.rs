@@ -92,6 +92,11 @@ pub(crate) struct ServeArgs {
     /// inertia at home).
     #[arg(long)]
     pub(crate) urdf: Option<PathBuf>,
+    /// A link's inertia that no real body has (not positive definite, or breaking the
+    /// triangle inequality): refuse it, keep it as Pinocchio does, or balance it as MuJoCo's
+    /// balanceinertia does.
+    #[arg(long, value_enum, default_value = "refuse")]
+    pub(crate) inertia: values::InertiaArg,
     /// Address to serve; any but loopback needs --token.
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub(crate) bind: std::net::SocketAddr,
@@ -134,6 +139,11 @@ pub(crate) struct LearnArgs {
     /// A URDF arm instead, under −9.81 m/s² along z.
     #[arg(long)]
     pub(crate) urdf: Option<PathBuf>,
+    /// A link's inertia that no real body has (not positive definite, or breaking the
+    /// triangle inequality): refuse it, keep it as Pinocchio does, or balance it as MuJoCo's
+    /// balanceinertia does.
+    #[arg(long, value_enum, default_value = "refuse")]
+    pub(crate) inertia: values::InertiaArg,
     /// The simulator: ours, or MuJoCo (a build with `--features mujoco`).
     #[arg(long, value_enum, default_value = "ours")]
     pub(crate) plant: values::PlantArg,
@@ -215,6 +225,11 @@ pub(crate) struct FitArgs {
     /// With --tip: leave out the bodies off the path instead of lumping them (reported).
     #[arg(long, requires = "tip")]
     pub(crate) drop_branches: bool,
+    /// A link's inertia that no real body has (not positive definite, or breaking the
+    /// triangle inequality): refuse it, keep it as Pinocchio does, or balance it as MuJoCo's
+    /// balanceinertia does.
+    #[arg(long, value_enum, default_value = "refuse")]
+    pub(crate) inertia: values::InertiaArg,
     /// Gravity for the URDF arm, m/s².
     #[arg(long, default_value = "0,0,-9.81", value_parser = values::vec3, allow_hyphen_values = true)]
     pub(crate) gravity: [f64; 3],
@@ -565,6 +580,11 @@ pub(crate) struct DynamicsArgs {
     /// With --tip: leave out the bodies off the path instead of lumping them (reported).
     #[arg(long, requires = "tip")]
     pub(crate) drop_branches: bool,
+    /// A link's inertia that no real body has (not positive definite, or breaking the
+    /// triangle inequality): refuse it, keep it as Pinocchio does, or balance it as MuJoCo's
+    /// balanceinertia does.
+    #[arg(long, value_enum, default_value = "refuse")]
+    pub(crate) inertia: values::InertiaArg,
     /// What to compute.
     #[arg(long, value_enum)]
     pub(crate) quantity: Quantity,

@@ -466,6 +466,27 @@ impl ArmArg {
     }
 }
 
+/// What a URDF's inertia that no real body has becomes (`--inertia`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum InertiaArg {
+    /// Refuse the file, naming the link.
+    Refuse,
+    /// Keep the numbers as Pinocchio does.
+    AsIs,
+    /// Even the principal moments as MuJoCo's balanceinertia does, saying by how much.
+    Balance,
+}
+
+impl From<InertiaArg> for neuromotor_robot::InertiaPolicy {
+    fn from(a: InertiaArg) -> Self {
+        match a {
+            InertiaArg::Refuse => Self::Refuse,
+            InertiaArg::AsIs => Self::AsIs,
+            InertiaArg::Balance => Self::Balance,
+        }
+    }
+}
+
 /// A simulator of `learn`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub(crate) enum PlantArg {

@@ -51,6 +51,37 @@ fn export(dir: &Path, name: &str) -> PathBuf {
 }
 
 #[test]
+fn an_inertia_no_body_has_needs_the_inertia_option_on_every_command_that_loads_a_urdf() {
+    let dir = tmpdir("inertia");
+    let urdf = export(&dir, "sm2");
+    // The last link's izz made negative: what published files with placeholder links carry.
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    let (at, end) = text
+        .match_indices("izz=\"")
+        .map(|(i, m)| (i + m.len(), i + m.len() + text[i + m.len()..].find('"').unwrap()))
+        .filter(|&(a, e)| &text[a..e] != "0")
+        .last()
+        .unwrap();
+    let bad = dir.join("bad.urdf");
+    std::fs::write(&bad, format!("{}-0.05{}", &text[..at], &text[end..])).unwrap();
+    let b = bad.to_str().unwrap();
+    let csv = dir.join("states.csv");
+    std::fs::write(&csv, "a,b,c,d,e,f,g,h,i\n0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9\n").unwrap();
+    let o = rnea_of(b, &csv, &[]);
+    assert!(!o.status.success() && stderr(&o).contains("--inertia as-is"), "{}", stderr(&o));
+    let o = rnea_of(b, &csv, &["--inertia", "as-is"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("inertia kept as the file gives it"), "{}", stderr(&o));
+    let o = rnea_of(b, &csv, &["--inertia", "balance"]);
+    assert!(o.status.success() && stderr(&o).contains("inertia balanced"), "{}", stderr(&o));
+    // learn and serve take it too (a short learn run; serve refuses before binding).
+    let o = neuromotor(&["learn", "--urdf", b, "--train", "1"]);
+    assert!(!o.status.success() && stderr(&o).contains("--inertia balance"), "{}", stderr(&o));
+    let o = neuromotor(&["serve", "--urdf", b, "--duration", "0.1"]);
+    assert!(!o.status.success() && stderr(&o).contains("--inertia as-is"), "{}", stderr(&o));
+}
+
+#[test]
 fn dynamics_command_matches_the_library_at_full_precision() {
     let dir = tmpdir("dyn");
     let urdf = export(&dir, "sm2");

@@ -15,8 +15,8 @@ use neuromotor_invdyn::fit::ModelFile;
 /// How a feedforward model adapts on-line (re-exported for [`WithModel`]).
 pub use neuromotor_control::Adaptation;
 use neuromotor_robot::{
-    models, parse_urdf, Chain, FlexibleArm, Plant, PlantConfig, RigidArm, RobotError, SensorConfig,
-    UrdfOptions,
+    models, Chain, FlexibleArm, InertiaPolicy, Plant, PlantConfig, RigidArm, RobotError,
+    SensorConfig, UrdfOptions,
 };
 use serde::{Deserialize, Serialize};
 
@@ -78,15 +78,29 @@ impl LearnArm {
     /// # Errors
     /// The file cannot be read or is not a usable URDF (the message names the file and line).
     pub fn from_urdf(path: &Path) -> Result<LearnArm> {
+        Ok(LearnArm::from_urdf_with(path, InertiaPolicy::Refuse)?.0)
+    }
+
+    /// [`LearnArm::from_urdf`] with a policy for inertias no real body has, and what the
+    /// loader did that the file does not say.
+    ///
+    /// # Errors
+    /// As [`LearnArm::from_urdf`].
+    pub fn from_urdf_with(
+        path: &Path,
+        inertia: InertiaPolicy,
+    ) -> Result<(LearnArm, Vec<neuromotor_robot::UrdfNote>)> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| RobotError::Io { path: path.to_path_buf(), cause: e })?;
-        let chain = parse_urdf(&text, &file, &UrdfOptions::default())?;
-        Ok(LearnArm {
+        let opt = UrdfOptions { inertia, ..UrdfOptions::default() };
+        let (chain, notes) = neuromotor_robot::parse_urdf_with_notes(&text, &file, &opt)?;
+        let arm = LearnArm {
             name: chain.name().to_string(),
             chain,
             gravity: Vector3::new(0.0, 0.0, -9.81),
-        })
+        };
+        Ok((arm, notes))
     }
 }
 

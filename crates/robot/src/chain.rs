@@ -202,6 +202,8 @@ pub struct Chain {
     axes: Vec<AxisKind>,
     /// The inverse dynamics specialised at load time (serial chains of rotational joints).
     fast: Option<crate::fast::RneaPlan>,
+    /// Whether the links' inertias were taken as given, physical or not ([`Chain::tree_as_is`]).
+    inertia_as_is: bool,
 }
 
 /// A named frame fixed to a body of the tree (or to the base): a link that a fixed joint
@@ -255,6 +257,8 @@ struct ChainSpec {
     tool_link: Option<usize>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     frames: Vec<Frame>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    inertia_as_is: bool,
 }
 
 impl TryFrom<ChainSpec> for Chain {
@@ -262,7 +266,8 @@ impl TryFrom<ChainSpec> for Chain {
     fn try_from(s: ChainSpec) -> Result<Chain> {
         let n = s.joints.len();
         let parents = s.parents.unwrap_or_else(|| serial_parents(n));
-        let c = Chain::tree(&s.name, &s.base, s.joints, s.links, parents)?;
+        let c =
+            Chain::tree_checked(&s.name, &s.base, s.joints, s.links, parents, !s.inertia_as_is)?;
         let tool_link = s.tool_link.unwrap_or(n.saturating_sub(1));
         c.with_frames(s.frames)?.with_tool_at(tool_link, s.tool)
     }
@@ -275,6 +280,7 @@ impl From<Chain> for ChainSpec {
             parents: (!c.serial).then(|| c.parents.clone()),
             tool_link: (c.tool_link != last).then_some(c.tool_link),
             frames: c.frames,
+            inertia_as_is: c.inertia_as_is,
             name: c.name,
             base: c.base,
             joints: c.joints,
@@ -427,15 +433,20 @@ fn check_joint(j: &mut Joint) -> Result<()> {
     Ok(())
 }
 
-/// Checks a link: a positive mass, a finite centre of mass, a real body's inertia.
-fn check_link(l: &Link) -> Result<()> {
+/// Checks a link: a positive mass, a finite centre of mass, a real body's inertia (with
+/// `physical` false, only a finite one).
+fn check_link(l: &Link, physical: bool) -> Result<()> {
     if !(l.mass > 0.0 && l.mass.is_finite()) {
         return Err(invalid("link", &l.name, format!("mass must be positive, got {}", l.mass)));
     }
     if l.com.iter().any(|v| !v.is_finite()) {
         return Err(invalid("link", &l.name, "centre of mass is not finite"));
     }
-    check_inertia(&l.inertia).map_err(|e| invalid("link", &l.name, e.to_string()))?;
+    if physical {
+        check_inertia(&l.inertia).map_err(|e| invalid("link", &l.name, e.to_string()))?;
+    } else if l.inertia.iter().any(|v| !v.is_finite()) {
+        return Err(invalid("link", &l.name, InertiaError::NonFinite.to_string()));
+    }
     Ok(())
 }
 
@@ -461,9 +472,43 @@ impl Chain {
     pub fn tree(
         name: &str,
         base: &str,
+        joints: Vec<Joint>,
+        links: Vec<Link>,
+        parents: Vec<Option<usize>>,
+    ) -> Result<Chain> {
+        Chain::tree_checked(name, base, joints, links, parents, true)
+    }
+
+    /// [`Chain::tree`] taking the links' inertias as they are — positive definite or not, the
+    /// triangle inequality kept or not — as Pinocchio takes a description file's (`--inertia
+    /// as-is`); masses, centres of mass and finiteness are still checked. The dynamics are then
+    /// those of the numbers given, not of a physical body: an articulated inertia may be
+    /// singular.
+    ///
+    /// # Errors
+    /// As [`Chain::tree`], less the inertia's physical checks.
+    pub fn tree_as_is(
+        name: &str,
+        base: &str,
+        joints: Vec<Joint>,
+        links: Vec<Link>,
+        parents: Vec<Option<usize>>,
+    ) -> Result<Chain> {
+        Chain::tree_checked(name, base, joints, links, parents, false)
+    }
+
+    /// Whether the links' inertias were taken as given ([`Chain::tree_as_is`]).
+    pub fn inertia_as_is(&self) -> bool {
+        self.inertia_as_is
+    }
+
+    fn tree_checked(
+        name: &str,
+        base: &str,
         mut joints: Vec<Joint>,
         links: Vec<Link>,
         parents: Vec<Option<usize>>,
+        physical: bool,
     ) -> Result<Chain> {
         check_shape(name, &joints, &links, &parents)?;
         let mut names = std::collections::HashSet::new();
@@ -477,7 +522,7 @@ impl Chain {
             if !names.insert(("l", l.name.clone())) {
                 return Err(invalid("link", &l.name, "name used twice"));
             }
-            check_link(l)?;
+            check_link(l, physical)?;
         }
         let origins = joints
             .iter()
@@ -504,6 +549,7 @@ impl Chain {
             inertias,
             axes,
             fast: None,
+            inertia_as_is: !physical,
         };
         chain.fast = chain.compile_plan();
         Ok(chain)

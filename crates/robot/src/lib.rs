@@ -71,7 +71,8 @@ pub use plant::{
 pub use regressor::{regressor, BaseParameters};
 pub use urdf::{
     load_urdf, load_urdf_with, load_urdf_with_notes, parameter_changes_csv, parse_urdf,
-    parse_urdf_with_notes, to_urdf, write_parameters, ParameterChange, UrdfNote, UrdfOptions,
+    parse_urdf_with_notes, to_urdf, write_parameters, InertiaPolicy, ParameterChange, UrdfNote,
+    UrdfOptions,
 };
 pub use workspace::Workspace;
 

@@ -213,6 +213,84 @@ fn a_mimic_of_a_missing_joint_and_a_lock_outside_the_limits_are_errors() {
     assert!(parse_urdf(&cont, "arm.urdf", &at(7.0)).is_ok());
 }
 
+/// The test arm with link b's principal moments (about x, y, z) set.
+fn with_moments(m: [&str; 3]) -> String {
+    variant("1.0", m[0], "revolute", LIMIT).replace(
+        r#"iyy="0.02" iyz="0" izz="0.02"/></inertial>
+  </link>
+  <link name="camera">"#,
+        &format!(
+            r#"iyy="{}" iyz="0" izz="{}"/></inertial>
+  </link>
+  <link name="camera">"#,
+            m[1], m[2]
+        ),
+    )
+}
+
+/// τ₂ at rest with q̈ = (0, 1): both axes are z, so it is link b's (and the camera's) inertia
+/// about joint 2's axis — where a change of izz shows one for one.
+fn tau2(c: &Chain) -> f64 {
+    let mut ws = Workspace::new(c);
+    let mut tau = [0.0; 2];
+    rnea(c, &mut ws, &[0.0, 0.0], &[0.0, 0.0], &[0.0, 1.0], &Vector3::zeros(), &mut tau).unwrap();
+    tau[1]
+}
+
+#[test]
+fn an_inertia_no_body_has_is_refused_kept_or_balanced_as_asked() {
+    let opt = |inertia| UrdfOptions { inertia, ..UrdfOptions::default() };
+    let good = parse(&with_moments(["0.01", "0.02", "0.02"])).unwrap();
+    // Not positive definite (izz < 0).
+    let bad = with_moments(["0.01", "0.02", "-0.05"]);
+    let e = err_text(&bad);
+    assert!(
+        e.contains("link 'b'")
+            && e.contains("not positive definite")
+            && e.contains("--inertia as-is")
+            && e.contains("--inertia balance"),
+        "{e}"
+    );
+    // As is, as Pinocchio computes: the torque carries the file's izz one for one.
+    let (c, notes) = parse_urdf_with_notes(&bad, "arm.urdf", &opt(InertiaPolicy::AsIs)).unwrap();
+    assert!(c.inertia_as_is() && !good.inertia_as_is());
+    assert!(
+        (tau2(&c) - tau2(&good) - (-0.05 - 0.02)).abs() < 1e-12,
+        "{} vs {}",
+        tau2(&c),
+        tau2(&good)
+    );
+    assert!(
+        matches!(&notes[..], [UrdfNote::Inertia { link, balanced: None, .. }, ..] if link == "b"),
+        "{notes:?}"
+    );
+    // It survives a round trip through the chain's serialised form.
+    let back: Chain = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+    assert!(back.inertia_as_is() && (tau2(&back) - tau2(&c)).abs() < 1e-15);
+    // Balanced, as MuJoCo's balanceinertia: moments 0.01, 0.01, 0.05 break the triangle
+    // inequality; each becomes their mean, and the note says by how much.
+    let tri = with_moments(["0.01", "0.01", "0.05"]);
+    assert!(err_text(&tri).contains("triangle inequality"));
+    let (c, notes) = parse_urdf_with_notes(&tri, "arm.urdf", &opt(InertiaPolicy::Balance)).unwrap();
+    let mean = 0.07 / 3.0;
+    assert!((tau2(&c) - tau2(&good) - (mean - 0.02)).abs() < 1e-12);
+    let [UrdfNote::Inertia { link, balanced: Some(b), .. }, ..] = &notes[..] else {
+        panic!("{notes:?}")
+    };
+    assert!(link == "b" && (b - mean).abs() < 1e-15);
+    let shown = notes[0].to_string();
+    assert!(shown.contains("balanced") && shown.contains("2.333e-2 each"), "{shown}");
+    // A mean that is not positive cannot be balanced into a body.
+    let e = parse_urdf(
+        &with_moments(["-0.2", "0.01", "0.01"]),
+        "arm.urdf",
+        &opt(InertiaPolicy::Balance),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("link 'b'") && e.contains("mean is not positive"), "{e}");
+}
+
 #[test]
 fn unreadable_file_names_the_path() {
     let e = load_urdf("/nonexistent/arm.urdf").unwrap_err().to_string();

@@ -6,8 +6,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use neuromotor_control::{newton_xu_features, ArmSetup, Feature, FeatureEvaluator, PidGains};
 use neuromotor_robot::{
-    dls_ik, models, parse_urdf, to_urdf, tool_position, Chain, DlsOptions, FlexibleArm, IkChoice,
-    Plant, PlantConfig, RigidArm, UrdfOptions, Workspace, YawPitchPitchIk,
+    dls_ik, models, parse_urdf, parse_urdf_with_notes, to_urdf, tool_position, Chain, DlsOptions,
+    FlexibleArm, IkChoice, InertiaPolicy, Plant, PlantConfig, RigidArm, UrdfNote, UrdfOptions,
+    Workspace, YawPitchPitchIk,
 };
 use serde::{Deserialize, Serialize};
 
@@ -28,7 +29,14 @@ pub enum ArmSource {
         path: String,
         /// Its text.
         text: String,
+        /// What the loader did with an inertia no real body has (`refuse` when absent).
+        #[serde(default, skip_serializing_if = "is_refuse")]
+        inertia: InertiaPolicy,
     },
+}
+
+fn is_refuse(p: &InertiaPolicy) -> bool {
+    *p == InertiaPolicy::Refuse
 }
 
 /// How the arm's reference is solved from a Cartesian target.
@@ -114,12 +122,22 @@ impl Arm {
     /// # Errors
     /// The file cannot be read or is not a usable URDF (the message names the file and line).
     pub fn from_urdf(path: &Path) -> Result<Arm> {
+        Ok(Arm::from_urdf_with(path, InertiaPolicy::Refuse)?.0)
+    }
+
+    /// [`Arm::from_urdf`] with a policy for inertias no real body has, and what the loader
+    /// did that the file does not say.
+    ///
+    /// # Errors
+    /// As [`Arm::from_urdf`].
+    pub fn from_urdf_with(path: &Path, inertia: InertiaPolicy) -> Result<(Arm, Vec<UrdfNote>)> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| TeleopError::Io { path: path.display().to_string(), source: e })?;
         let name = path.display().to_string();
-        let chain = parse_urdf(&text, &name, &UrdfOptions::default())?;
-        let source = ArmSource::Urdf { path: name, text: text.clone() };
-        Arm::from_chain(source, chain, Vector3::zeros(), Some(text))
+        let opt = UrdfOptions { inertia, ..UrdfOptions::default() };
+        let (chain, notes) = parse_urdf_with_notes(&text, &name, &opt)?;
+        let source = ArmSource::Urdf { path: name, text: text.clone(), inertia };
+        Ok((Arm::from_chain(source, chain, Vector3::zeros(), Some(text))?, notes))
     }
 
     /// Rebuilds an arm from its source (a recording's).
@@ -129,8 +147,9 @@ impl Arm {
     pub fn from_source(source: &ArmSource) -> Result<Arm> {
         match source {
             ArmSource::Builtin { name } => Arm::builtin(name),
-            ArmSource::Urdf { path, text } => {
-                let chain = parse_urdf(text, path, &UrdfOptions::default())?;
+            ArmSource::Urdf { path, text, inertia } => {
+                let opt = UrdfOptions { inertia: *inertia, ..UrdfOptions::default() };
+                let chain = parse_urdf(text, path, &opt)?;
                 Arm::from_chain(source.clone(), chain, Vector3::zeros(), Some(text.clone()))
             }
         }

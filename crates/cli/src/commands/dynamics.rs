@@ -81,8 +81,12 @@ fn describe(allowed: &[usize]) -> String {
 }
 
 pub(crate) fn run(a: DynamicsArgs) -> anyhow::Result<()> {
-    let opt =
-        UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone(), drop_branches: a.drop_branches };
+    let opt = UrdfOptions {
+        tip: a.tip.clone(),
+        lock: a.lock.clone(),
+        drop_branches: a.drop_branches,
+        inertia: a.inertia.into(),
+    };
     let chain = super::load_arm(&a.urdf, &opt)?;
     let n = chain.dof();
     let g = Vector3::from(a.gravity);

@@ -33,8 +33,12 @@ fn read_urdf(a: &FitArgs) -> anyhow::Result<Option<Urdf>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
     let file = path.display().to_string();
-    let opt =
-        UrdfOptions { tip: a.tip.clone(), lock: a.lock.clone(), drop_branches: a.drop_branches };
+    let opt = UrdfOptions {
+        tip: a.tip.clone(),
+        lock: a.lock.clone(),
+        drop_branches: a.drop_branches,
+        inertia: a.inertia.into(),
+    };
     let (chain, notes) = parse_urdf_with_notes(&text, &file, &opt)?;
     for n in &notes {
         eprintln!("{file}: {n}");

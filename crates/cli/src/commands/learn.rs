@@ -13,7 +13,13 @@ fn r_name(arm: &LearnArm) -> &str {
 
 pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
     let arm = match &a.urdf {
-        Some(p) => LearnArm::from_urdf(p)?,
+        Some(p) => {
+            let (arm, notes) = LearnArm::from_urdf_with(p, a.inertia.into())?;
+            for n in &notes {
+                eprintln!("{}: {n}", p.display());
+            }
+            arm
+        }
         None => LearnArm::builtin(a.arm.name())?,
     };
     let cfg = LearnConfig {

@@ -22,7 +22,7 @@ pub(crate) fn run(a: ModelsArgs) -> anyhow::Result<()> {
             let chain = match (model, urdf) {
                 (Some(m), _) => m.chain,
                 (None, Some(path)) => {
-                    super::load_arm(&path, &UrdfOptions { tip, lock, drop_branches: false })?
+                    super::load_arm(&path, &UrdfOptions { tip, lock, ..UrdfOptions::default() })?
                 }
                 (None, None) => anyhow::bail!("give a model name or --urdf"),
             };

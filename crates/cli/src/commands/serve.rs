@@ -8,7 +8,13 @@ use crate::args::{ReplayArgs, ServeArgs};
 
 pub(crate) fn serve(a: ServeArgs) -> anyhow::Result<()> {
     let arm = match &a.urdf {
-        Some(path) => Arm::from_urdf(path)?,
+        Some(path) => {
+            let (arm, notes) = Arm::from_urdf_with(path, a.inertia.into())?;
+            for n in &notes {
+                eprintln!("{}: {n}", path.display());
+            }
+            arm
+        }
         None => Arm::builtin(a.arm.name())?,
     };
     let cfg = SessionConfig {

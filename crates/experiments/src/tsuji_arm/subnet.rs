@@ -1,5 +1,5 @@
 //! Tsuji & Ito §2: "if it is required to embed a nondifferentiable function into the network,
-//! the function should be learned in advance by [a] back-propagation-type neural network (a
+//! the function should be learned in advance by \[a\] back-propagation-type neural network (a
 //! subnet), and then the subnet might be embedded into the preorganized network … the
 //! weighting coefficients within the subnet should be fixed during learning."
 //!

@@ -13,7 +13,7 @@ use crate::chain::{
     check_inertia, pose, Chain, Flexibility, Frame, Friction, Joint, JointKind, Limits, Link,
     Stribeck,
 };
-use crate::error::{Result, RobotError};
+use crate::error::{InertiaError, Result, RobotError};
 use crate::spatial::{skew, RigidInertia};
 
 fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -52,6 +52,16 @@ pub enum UrdfNote {
         /// The mass left out, kg.
         mass: f64,
     },
+    /// A link whose inertia no real body has, kept as given (`balanced` `None`) or with its
+    /// principal moments set to their mean.
+    Inertia {
+        /// The link.
+        link: String,
+        /// Its principal moments as the file gives them, kg·m², ascending.
+        moments: [f64; 3],
+        /// The moment each was set to, when balanced.
+        balanced: Option<f64>,
+    },
     /// A `<mimic>` joint, kept as an independent coordinate: a model of one coordinate for
     /// both would need a constrained dynamics no plant or controller here uses; set its value
     /// (or lock it) as the mimic relation says.
@@ -76,6 +86,23 @@ impl std::fmt::Display for UrdfNote {
                 into.as_deref().map_or("the base (it no longer moves)".to_string(), |b| {
                     format!("link '{b}'")
                 })
+            ),
+            UrdfNote::Inertia { link, moments: m, balanced: None } => write!(
+                f,
+                "link '{link}': inertia kept as the file gives it (principal moments {:.3e}, \
+                 {:.3e}, {:.3e}; no real body has them)",
+                m[0], m[1], m[2]
+            ),
+            UrdfNote::Inertia { link, moments: m, balanced: Some(b) } => write!(
+                f,
+                "link '{link}': inertia balanced, principal moments {:.3e}, {:.3e}, {:.3e} → \
+                 {b:.3e} each (changes of {:+.3e}, {:+.3e}, {:+.3e})",
+                m[0],
+                m[1],
+                m[2],
+                b - m[0],
+                b - m[1],
+                b - m[2]
             ),
             UrdfNote::Ignored { elements, meshes } => {
                 let e: Vec<String> = elements.iter().map(|(t, n)| format!("{n} <{t}>")).collect();
@@ -105,6 +132,8 @@ pub(super) struct Selection {
     pub(super) dropped: std::collections::HashSet<String>,
     /// The link the tool frame is at (the tip), if one was named.
     pub(super) tip: Option<String>,
+    /// What to do with an inertia no real body has.
+    pub(super) inertia: super::InertiaPolicy,
 }
 
 /// The moving bodies so far, and what the traversal lumped.
@@ -138,8 +167,10 @@ pub(super) fn chain(
     }
     let out_links = moved_links(&b.links, &b.inertias, scan, src)?;
     let n = b.joints.len();
-    let chain = Chain::tree(&robot.name, tree.base, b.joints, out_links, b.parents).map_err(
-        |e| match e {
+    let build =
+        if sel.inertia == super::InertiaPolicy::AsIs { Chain::tree_as_is } else { Chain::tree };
+    let chain =
+        build(&robot.name, tree.base, b.joints, out_links, b.parents).map_err(|e| match e {
             RobotError::InvalidModel { element, name, message } => {
                 let line = if element == "joint" {
                     scan.joints.get(&name).map_or(0, |j| j.line)
@@ -149,8 +180,7 @@ pub(super) fn chain(
                 src.urdf(line, element, &name, message)
             }
             other => other,
-        },
-    )?;
+        })?;
     let (tool_link, tool) = tool_frame(&chain, &b.frames, sel, tree, n, src)?;
     if !scan.ignored.is_empty() || scan.meshes > 0 {
         b.notes.push(UrdfNote::Ignored { elements: scan.ignored.clone(), meshes: scan.meshes });
@@ -177,7 +207,7 @@ fn visit(
     sel: &Selection,
     src: &Source<'_>,
 ) -> Result<()> {
-    *sink = sink.add(&link_inertia(link, &pose, scan, tree, src)?);
+    *sink = sink.add(&link_inertia(link, &pose, (scan, tree, sel), &mut b.notes, src)?);
     for jn in tree.children.get(link).cloned().unwrap_or_default() {
         let uj = tree.joints[jn];
         let child = uj.child.link.as_str();
@@ -305,8 +335,8 @@ fn tool_frame(
 fn link_inertia(
     name: &str,
     pose: &Isometry3<f64>,
-    scan: &Scan,
-    tree: &Tree<'_>,
+    (scan, tree, sel): (&Scan, &Tree<'_>, &Selection),
+    notes: &mut Vec<UrdfNote>,
     src: &Source<'_>,
 ) -> Result<RigidInertia> {
     let ul = tree.links[name];
@@ -323,11 +353,55 @@ fn link_inertia(
     }
     let i = &ul.inertial.inertia;
     let ic = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-    check_inertia(&ic).map_err(|e| src.urdf(line, "link", name, e.to_string()))?;
+    let ic = physical_inertia(name, ic, sel.inertia, notes)
+        .map_err(|e| src.urdf(line, "link", name, e))?;
     let o = pose * iso(&ul.inertial.origin);
     let r = o.rotation.to_rotation_matrix();
     let ic_b = r.matrix() * ic * r.matrix().transpose();
     Ok(RigidInertia::from_com(m, &o.translation.vector, &ic_b))
+}
+
+/// A link's inertia about its centre of mass under `policy`: as given when a real body has
+/// it; otherwise refused (naming the options), kept, or balanced, with a note.
+fn physical_inertia(
+    name: &str,
+    ic: Matrix3<f64>,
+    policy: super::InertiaPolicy,
+    notes: &mut Vec<UrdfNote>,
+) -> std::result::Result<Matrix3<f64>, String> {
+    use super::InertiaPolicy;
+    let why = match check_inertia(&ic) {
+        Ok(()) => return Ok(ic),
+        Err(e @ (InertiaError::NonFinite | InertiaError::NotSymmetric)) => {
+            return Err(e.to_string())
+        }
+        Err(e) => e,
+    };
+    let moments = match why {
+        InertiaError::NotPositiveDefinite(m) | InertiaError::Triangle(m) => m,
+        _ => [f64::NAN; 3],
+    };
+    match policy {
+        InertiaPolicy::Refuse => Err(format!(
+            "{why}; `--inertia as-is` computes with it as Pinocchio does, `--inertia balance` \
+             evens its principal moments as MuJoCo's balanceinertia does"
+        )),
+        InertiaPolicy::AsIs => {
+            notes.push(UrdfNote::Inertia { link: name.to_string(), moments, balanced: None });
+            Ok(ic)
+        }
+        InertiaPolicy::Balance => {
+            let mean = moments.iter().sum::<f64>() / 3.0;
+            if !(mean > 0.0) {
+                return Err(format!(
+                    "{why}; their mean is not positive, so balancing cannot make a body of it"
+                ));
+            }
+            notes.push(UrdfNote::Inertia { link: name.to_string(), moments, balanced: Some(mean) });
+            // Equal principal moments: the same about every axis.
+            Ok(Matrix3::identity() * mean)
+        }
+    }
 }
 
 /// A movable joint (its origin is set by the caller, after the fixed joints before it).

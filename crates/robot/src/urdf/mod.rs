@@ -24,6 +24,23 @@ use crate::error::{Result, RobotError};
 
 pub use build::UrdfNote;
 
+/// What the loader does with a link whose inertia no real body has (not positive definite, or
+/// principal moments breaking the triangle inequality) — common in published description
+/// files (a gripper's finger pads, placeholder links).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InertiaPolicy {
+    /// Refuse the file, naming the link and these options (urdfdom's and MuJoCo's default).
+    #[default]
+    Refuse,
+    /// Keep the numbers as given, as Pinocchio does ([`Chain::tree_as_is`]): the dynamics are
+    /// those of the numbers, not of a physical body.
+    AsIs,
+    /// Set the three principal moments to their mean, as MuJoCo's `balanceinertia` does,
+    /// and say by how much each moved (refused still when the mean is not positive).
+    Balance,
+}
+
 /// Options of [`load_urdf_with`].
 #[derive(Debug, Clone, Default)]
 pub struct UrdfOptions {
@@ -37,6 +54,8 @@ pub struct UrdfOptions {
     /// With a tip: leave out the bodies off the path to it instead of lumping them (each
     /// reported with its mass).
     pub drop_branches: bool,
+    /// A link's inertia that no real body has: refused, kept, or balanced.
+    pub inertia: InertiaPolicy,
 }
 
 /// Loads an arm (a kinematic tree, or the chain to a tip) from a URDF file.
@@ -161,7 +180,7 @@ fn selection(
             }
         }
     }
-    Ok(build::Selection { locked, dropped, tip: opt.tip.clone() })
+    Ok(build::Selection { locked, dropped, tip: opt.tip.clone(), inertia: opt.inertia })
 }
 
 /// The file being read, for errors.
