@@ -446,16 +446,57 @@ fn opt_num(v: Option<f64>, digits: usize) -> Cell {
     v.map_or(Cell::Empty, |x| Cell::Num(x, digits))
 }
 
+/// The report's summary, decided per row: under delta-bar-delta (the paper's method), which
+/// preorganized rows learn Eq. 5 in fewer mean iterations than the sigmoid-only D 10×2 and
+/// which interpolate it better (grid RMS).
+pub fn summary_text(r: &Table1Results) -> String {
+    let dbd = |k: usize| r.stats.get(k).and_then(|m| m.first());
+    let Some(base) = r.rows.iter().position(|x| x.kind == 'D' && x.hidden_layers == 2) else {
+        return "Table 1 without its sigmoid-only D 10×2 row.".into();
+    };
+    let (d_it, d_rms) = dbd(base).map_or((None, None), |s| (s.mean_iterations, s.mean_grid_rms));
+    let label = |k: usize| {
+        let x = &r.rows[k];
+        let hidden =
+            if x.hidden_layers == 0 { String::new() } else { format!(" 10×{}", x.hidden_layers) };
+        format!("{} {}{hidden}", x.kind, x.preorganized_label())
+    };
+    let (mut faster, mut slower, mut better, mut worse) = (vec![], vec![], vec![], vec![]);
+    for k in (0..r.rows.len()).filter(|&k| r.rows[k].kind != 'D') {
+        let Some(s) = dbd(k) else { continue };
+        match (s.mean_iterations, d_it) {
+            (Some(a), Some(b)) if a < b => faster.push(label(k)),
+            (Some(_), Some(_)) | (None, _) => slower.push(label(k)),
+            _ => {}
+        }
+        match (s.mean_grid_rms, d_rms) {
+            (Some(a), Some(b)) if a < b => better.push(label(k)),
+            (Some(_), Some(_)) => worse.push(label(k)),
+            _ => {}
+        }
+    }
+    let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
+    let n = faster.len() + slower.len();
+    format!(
+        "Networks with known-function units (sin, cos, x²) beside sigmoid ones, learning Eq. 5 from nine points, set beside \
+         the paper's Table 1 (Adam and Levenberg–Marquardt as extra columns). Under delta-bar-delta, {} of {n} \
+         preorganized rows need fewer mean iterations than the sigmoid-only D 10×2 ({}): faster {}; not faster {}. \
+         Interpolation (grid RMS) is better than D 10×2's for {} and not for {}.",
+        faster.len(),
+        d_it.map_or("did not converge".to_string(), |v| format!("{v:.0}")),
+        list(&faster),
+        list(&slower),
+        list(&better),
+        list(&worse),
+    )
+}
+
 /// Turns the results into a report.
 pub fn report(r: &Table1Results) -> Report {
     Report {
         name: NAME.into(),
         title: TITLE.into(),
-        summary: "Networks with known-function units (sin, cos, x²) learn Eq. 5 from nine points faster and interpolate it better \
-                  than a sigmoid-only network; the table sets our runs beside the paper's, with \
-                  Adam and Levenberg–Marquardt as \
-                  extra columns."
-            .into(),
+        summary: summary_text(r),
         sections: vec![
             Section { heading: "Table 1".into(), blocks: vec![Block::Text(settings_text()), Block::Table(table1(r)), Block::Text(remarks_text(r))] },
             Section {

@@ -110,6 +110,37 @@ mod tsuji_table1 {
     }
 
     #[test]
+    fn the_table1_summary_names_each_row_by_its_numbers() {
+        let rows = rows();
+        let stat = |it: f64, rms: f64| RowStats {
+            success: 100.0,
+            mean_iterations: Some(it),
+            mean_grid_rms: Some(rms),
+        };
+        // Every row at 500 iterations, RMS 1; D 10×2 at 439 and 1.9: none faster, all better.
+        let stats: Vec<Vec<RowStats>> = rows
+            .iter()
+            .map(|r| {
+                let s = if r.kind == 'D' { stat(439.0, 1.9) } else { stat(500.0, 1.0) };
+                vec![s.clone(), s.clone(), s]
+            })
+            .collect();
+        let mut r =
+            Table1Results { rows, stats, runs: vec![], slices: vec![], sensitivity: vec![] };
+        let t = summary_text(&r);
+        assert!(
+            t.contains("0 of 10 preorganized rows need fewer") && t.contains("faster none"),
+            "{t}"
+        );
+        assert!(t.contains("and not for none"), "{t}");
+        r.stats[0][0].mean_iterations = Some(100.0);
+        r.stats[0][0].mean_grid_rms = Some(3.0);
+        let t = summary_text(&r);
+        assert!(t.contains("1 of 10") && t.contains("faster A sin, cos (2+2) 10×1;"), "{t}");
+        assert!(t.contains("not for A sin, cos (2+2) 10×1"), "{t}");
+    }
+
+    #[test]
     fn bias_free_type_d_with_one_hidden_layer_never_fits_eq5() {
         let rows = rows();
         let d1 = rows.iter().position(|r| r.kind == 'D' && r.hidden_layers == 1).unwrap();
@@ -409,8 +440,8 @@ mod computed_text {
         endpoint_spread, endpoint_text, feedback_text,
     };
     use neuromotor_experiments::newton_xu::{
-        calibrated_text, faults_text, findings_text, ControllerRun, NewtonXuResults, RigidResults,
-        Sm2Setup,
+        calibrated_text, faults_text, findings_text, summary_text, ControllerRun, NewtonXuResults,
+        RigidResults, Sm2Setup,
     };
 
     fn run(label: &str, mse: f64, diverged: bool, speed: f64) -> ControllerRun {
@@ -473,6 +504,26 @@ mod computed_text {
                 .collect(),
             endpoints: Default::default(),
         }
+    }
+
+    #[test]
+    fn the_newton_xu_summary_follows_the_runs() {
+        let mut r = results(0.1, true, 500.0, 5.0);
+        r.runs[2].mse = vec![0.05; 3];
+        let t = summary_text(&r);
+        assert!(t.contains("falls by an order of magnitude or more (20× lower)"), "{t}");
+        assert!(t.contains("against PID, on every joint"), "{t}");
+        // The calibrated plant's PID + NN row has joint 0 above PID's (0.05 vs 0.035).
+        assert!(t.contains("leave joint 0 (1.4× PID's) worse than PID alone"), "{t}");
+        r.runs[2].mse = vec![0.5, 0.5, 1.5];
+        let t = summary_text(&r);
+        assert!(
+            t.contains("falls 1.2×, less than an order")
+                && t.contains("worse on joint 2 (1.5× PID's)"),
+            "{t}"
+        );
+        r.calibrated.runs[2].mse = vec![0.01, 0.0004, 0.0010];
+        assert!(summary_text(&r).contains("better on every joint"));
     }
 
     #[test]
@@ -620,7 +671,20 @@ mod computed_text {
         assert_ne!(text, flipped);
         assert!(flipped.contains("learning speed reproduces too"), "{flipped}");
         r.table3[0] = r.table3[1].iter().map(|v| v * 2.0).collect();
-        assert!(differs_text(&r).contains("generalizes no better"), "{}", differs_text(&r));
+        let t = differs_text(&r);
+        assert!(t.contains("generalizes no better"), "{t}");
+        // Each finding sits in the list its numbers put it in.
+        let does_not = t.split("What does not:").nth(1).unwrap();
+        assert!(does_not.contains("generalizes no better"), "{t}");
+        r.minima[0] = (10, 1900);
+        let t = differs_text(&r);
+        assert!(t.split("What does not:").nth(1).unwrap().contains("G(k)"), "{t}");
+        // The weights' sentence: the data's least squares against the arm's parameters.
+        use neuromotor_experiments::tsuji_arm::weights_text;
+        let w = weights_text(&r);
+        assert!(w.contains("does not recover"), "{w}");
+        r.weights.1 = r.weights.3.clone();
+        assert!(weights_text(&r).contains("recovers the physical parameters"));
     }
 }
 

@@ -482,20 +482,25 @@ pub fn report(r: &NewtonXuResults) -> Report {
     Report {
         name: NAME.into(),
         title: TITLE.into(),
-        summary: "On-line feedback-error learning beside PID on a flexible, high-friction arm: networks learn the feedforward torque \
-                  from the feedback signal alone, and the tracking error falls by an order of \
-                  magnitude."
-            .into(),
+        summary: summary_text(r),
         sections: vec![
-            Section { heading: "Table 2".into(), blocks: vec![Block::Text(setup_text(r)), Block::Table(table2(r)), Block::Table(reductions(r)), Block::Text(findings_text(r))] },
             Section {
-                heading: "Calibrated on the PD row".into(),
+                heading: "Table 2".into(),
                 blocks: vec![
-                    Block::Text(calibrated_text(r)),
-                    Block::Table(calibrated_table(r)),
+                    Block::Text(setup_text(r)),
+                    Block::Table(table2(r)),
+                    Block::Table(reductions(r)),
+                    Block::Text(findings_text(r)),
                 ],
             },
-            Section { heading: "Learning curves".into(), blocks: vec![Block::Figure(curves(r)), Block::Table(speed(r))] },
+            Section {
+                heading: "Calibrated on the PD row".into(),
+                blocks: vec![Block::Text(calibrated_text(r)), Block::Table(calibrated_table(r))],
+            },
+            Section {
+                heading: "Learning curves".into(),
+                blocks: vec![Block::Figure(curves(r)), Block::Table(speed(r))],
+            },
             Section {
                 heading: "§4.1: the feedback signal as the networks learn".into(),
                 blocks: vec![
@@ -504,12 +509,76 @@ pub fn report(r: &NewtonXuResults) -> Report {
                     Block::Figure(training::feedback_figure(r)),
                 ],
             },
-            Section { heading: "Fig. 6: the training moves and the critical difference".into(), blocks: training::endpoint_blocks(&r.endpoints) },
+            Section {
+                heading: "Fig. 6: the training moves and the critical difference".into(),
+                blocks: training::endpoint_blocks(&r.endpoints),
+            },
             Section { heading: "Fig. 9: tracking on the test sequence".into(), blocks: sec_fig },
-            Section { heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(), blocks: vec![Block::Text(rigid_text(r)), Block::Table(rigid_table(r))] },
-            Section { heading: "Faults in the loop".into(), blocks: vec![Block::Text(faults_text(r)), Block::Table(faults_table(r))] },
+            Section {
+                heading: "The Tsuji–Ito direct-drive arm at 1 kHz".into(),
+                blocks: vec![Block::Text(rigid_text(r)), Block::Table(rigid_table(r))],
+            },
+            Section {
+                heading: "Faults in the loop".into(),
+                blocks: vec![Block::Text(faults_text(r)), Block::Table(faults_table(r))],
+            },
         ],
     }
+}
+
+/// The report's summary, decided by the runs: PID + NN against PID on the main plant (the
+/// total, and any joint it leaves worse), and on the plant calibrated to the paper's PD row.
+pub fn summary_text(r: &NewtonXuResults) -> String {
+    let (pid, nn) = (mse_of(r, 1), mse_of(r, 2));
+    let ratio = total(&pid) / total(&nn);
+    let by = if ratio >= 10.0 {
+        format!("falls by an order of magnitude or more ({ratio:.0}× lower)")
+    } else if ratio > 1.0 {
+        format!("falls {ratio:.1}×, less than an order of magnitude")
+    } else {
+        format!("does not fall ({:.1}× PID's)", 1.0 / ratio)
+    };
+    let worse = |a: &[f64], b: &[f64]| -> Vec<String> {
+        (0..a.len().min(b.len()))
+            .filter(|&j| b[j] > a[j])
+            .map(|j| format!("joint {j} ({:.1}× PID's)", b[j] / a[j]))
+            .collect()
+    };
+    let main = worse(&pid, &nn);
+    let main = if main.is_empty() {
+        "on every joint".to_string()
+    } else {
+        format!("though it is worse on {}", main.join(", "))
+    };
+    let cal = &r.calibrated.runs;
+    let calibrated = match (cal.get(1), cal.get(2)) {
+        (Some(p), Some(n)) => {
+            let w = worse(&p.mse, &n.mse);
+            let ct = total(&p.mse) / total(&n.mse);
+            let change = if ct >= 1.0 {
+                format!("{ct:.1}× lower")
+            } else {
+                format!("{:.1}× higher", 1.0 / ct)
+            };
+            if w.is_empty() {
+                format!(
+                    " On the plant calibrated to the paper's PD row the total is {change}, better on every joint."
+                )
+            } else {
+                format!(
+                    " On the plant calibrated to the paper's PD row the total is {change} and the networks leave {} \
+                     worse than PID alone (the paper's PID + NN row is below its PID row on every joint).",
+                    w.join(", ")
+                )
+            }
+        }
+        _ => String::new(),
+    };
+    format!(
+        "On-line feedback-error learning beside PID on a flexible, high-friction arm: networks learn the feedforward \
+         torque from the feedback signal alone. On the SM²-like arm the test MSE (sum over joints) {by} against PID, \
+         {main}.{calibrated}"
+    )
 }
 
 /// What the fault runs show, computed from them.
@@ -911,8 +980,8 @@ pub fn findings_text(r: &NewtonXuResults) -> String {
         "Integral action cuts PD's error by {pid:.0} % (paper 74 %; the direction {}), and the learned feedforward cuts \
          PID's by {nn:.0} % (paper 85 %; {}), after {:.0} simulated seconds of training. Then \
          {recurrent}{scaled}. Absolute \
-         MSEs are smaller than the paper's because our test moves are slower and our arm is a \
-         model; compare the ratios. \
+         MSEs differ from the paper's (our arm is a model and the test moves are our own draw of \
+         their scheme); compare the ratios. \
          The four paper controllers take {:.1} s of wall time together, training included (goal < \
          10 s: {}); a control \
          step with three learning networks and 40 plant substeps runs at {speed:.0}× the paper's \

@@ -397,7 +397,7 @@ pub fn report(r: &TsujiArmResults) -> Report {
                 heading: "Fig. 6 and Table 3: generalization".into(),
                 blocks: vec![Block::Text(minima_text(r)), Block::Figure(fig6(hp, "fig6_preorganized", "preorganized")), Block::Figure(fig6(hs, "fig6_sigmoid", "sigmoid-only")), Block::Table(table3(r))],
             },
-            Section { heading: "Fig. 8: the learned weights are the physical parameters".into(), blocks: vec![Block::Table(weights_table(r))] },
+            Section { heading: "Fig. 8: the learned weights against the physical parameters".into(), blocks: vec![Block::Text(weights_text(r)), Block::Table(weights_table(r))] },
             Section { heading: "Fig. 7: predicted torques".into(), blocks: vec![Block::Figure(fig7(r, 0)), Block::Figure(fig7(r, 1))] },
             Section { heading: "§2: a nondifferentiable function as a frozen subnet".into(), blocks: subnet::blocks(&r.frozen) },
             Section { heading: "Where ours differs".into(), blocks: vec![Block::Text(differs_text(r))] },
@@ -648,29 +648,42 @@ pub fn differs_text(r: &TsujiArmResults) -> String {
     let mean = |v: &[f64]| v[1..].iter().sum::<f64>() / 9.0;
     let (pre, sig) = (mean(&r.table3[0]), mean(&r.table3[1]));
     let (paper_pre, paper_sig) = (mean(&PAPER_TABLE3[0]), mean(&PAPER_TABLE3[1]));
+    // Each finding goes to the list its numbers put it in.
+    let (mut holds, mut fails) = (Vec::new(), Vec::new());
+    let identified = format!(
+        "stage 1's ten output weights are least-squares identification (within {max_ls:.1e} of \
+         the closed form after {STAGE2_AT} iterations)"
+    );
+    if max_ls < 1e-6 { &mut holds } else { &mut fails }.push(identified);
     let generalization = format!(
         "the preorganized network generalizes {} than the sigmoid-only one (mean held-out \
          normalized error {pre:.2} against {sig:.2}; paper {paper_pre:.3} against {paper_sig:.2})",
         better(pre, sig)
     );
+    if pre < sig { &mut holds } else { &mut fails }.push(generalization);
+    let (g, v) = r.minima[0];
+    let stop = format!(
+        "G(k) on unseen data stops training at iteration {g} against the validation minimum's {v}"
+    );
+    // "Near": within a twentieth of the run.
+    if g.abs_diff(v) <= ITERATIONS / 20 { &mut holds } else { &mut fails }.push(stop);
     let (fast, slow) = (r.to_005[0].0, r.to_005[1].0);
-    let speed = if fast < slow {
-        format!(
+    if fast < slow {
+        holds.push(format!(
             "learning speed reproduces too: {fast:.0} iterations to E < 0.05 against the sigmoid \
              network's {slow:.0} (paper: 191 against 600)"
-        )
+        ));
     } else {
         // The level stage 1 leaves: the training error when the hidden layer starts learning.
         let h = &r.history.0.train;
         let left = h.get(STAGE2_AT.min(h.len().saturating_sub(1))).copied().unwrap_or(f64::NAN);
-        format!(
+        fails.push(format!(
             "learning speed on these data — ours needs {fast:.0} iterations to E < 0.05 against \
-             the sigmoid network's {slow:.0} (paper: 191 against 600). After stage 1 our training \
-             error is {left:.2}, the level the rigid-body model cannot explain (the friction we \
-             added is large beside this light arm's torques), so the hidden layer has to learn \
-             that on its own"
-        )
-    };
+             the sigmoid network's {slow:.0} (paper: 191 against 600); after stage 1 our training \
+             error is {left:.2}, what the rigid-body layer leaves of these torques (the friction \
+             the data carry), for the hidden layer to learn on its own"
+        ));
+    }
     let (ff, fs) = (r.to_005_frictionless[0].0, r.to_005_frictionless[1].0);
     let frictionless = if ff < fs {
         format!(
@@ -686,13 +699,29 @@ pub fn differs_text(r: &TsujiArmResults) -> String {
              iterations against {fs:.0}"
         )
     };
+    let list = |v: &[String]| if v.is_empty() { "nothing".to_string() } else { v.join("; ") };
+    format!("What reproduces: {}. What does not: {}. {frictionless}.", list(&holds), list(&fails))
+}
+
+/// How the learned weights compare with the arm's: for least squares and for stage 2, how many
+/// of the ten have the true sign and how many are within 25 % of the true value.
+pub fn weights_text(r: &TsujiArmResults) -> String {
+    let (_, ls, fin, truth) = &r.weights;
+    let count = |w: &[f64]| {
+        let sign = w.iter().zip(truth).filter(|(a, t)| a.signum() == t.signum()).count();
+        let near = w.iter().zip(truth).filter(|(a, t)| (*a - *t).abs() <= 0.25 * t.abs()).count();
+        (sign, near)
+    };
+    let ((ls_sign, ls_near), (st_sign, st_near)) = (count(ls), count(fin));
+    let verdict = if ls_sign == truth.len() && ls_near == truth.len() {
+        "least squares recovers the physical parameters, as the paper's Fig. 8 shows"
+    } else {
+        "on these data least squares does not recover the physical parameters: the friction and \
+         noise the data carry go into the weights the layer has"
+    };
     format!(
-        "What reproduces: the ten output weights of the preorganized layer are least-squares \
-         identification (to {max_ls:.1e}); {generalization}; G(k) on unseen data stops training \
-         at iteration {} against the validation minimum's {}. {}: {speed}. {frictionless}.",
-        r.minima[0].0,
-        r.minima[0].1,
-        if fast < slow { "Also" } else { "What does not" }
+        "Of the ten weights, least squares gives {ls_sign} the true sign and {ls_near} within 25 % \
+         of the true value; after stage 2, {st_sign} and {st_near}: {verdict}."
     )
 }
 
