@@ -1,8 +1,8 @@
 //! `inverse-dynamics`: the preorganized layer generalised — built automatically from the
 //! Tsuji–Ito arm's model and compared with the paper's hand-built one; the weight tyings and
-//! joint training on the paper's data; and the methods on real data nobody here generated
-//! (the DeLaN characters, shipped in `data/`, and the iCub arm, read from `../shared/data`
-//! when present).
+//! joint training on our simulation of the paper's arm; and the methods on data nobody here
+//! generated (the DeLaN characters, shipped in `data/`, and the iCub arm, read from
+//! `../shared/data` when present).
 
 use std::path::Path;
 
@@ -64,7 +64,7 @@ pub type AutomaticLayer = (Vec<AutoUnit>, SpanRanks, usize);
 /// Rows (fit, validation, held out) and the methods' results on one data set.
 pub type DataSetRuns = ((usize, usize, usize), Vec<DataRun>);
 
-/// One method on the paper's data.
+/// One method on our simulation of the paper's arm.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TyingRun {
     /// What was fitted.
@@ -77,7 +77,7 @@ pub struct TyingRun {
     pub consistent: Option<bool>,
 }
 
-/// One method on one real data set.
+/// One method on one data set.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DataRun {
     /// Method name.
@@ -121,7 +121,7 @@ pub struct InverseDynamicsResults {
     pub span_ranks: SpanRanks,
     /// Units of the layer without the on-axis assumption.
     pub unpruned_units: usize,
-    /// Tyings and joint training on the paper's data.
+    /// Tyings and joint training on our simulation of the paper's arm.
     pub tyings: Vec<TyingRun>,
     /// DeLaN characters: rows (train, validation, held out) and the methods.
     pub delan: Option<DataSetRuns>,
@@ -877,18 +877,37 @@ fn choice_text(runs: &[DataRun]) -> String {
     )
 }
 
+/// The report's summary, naming each data set for what it is and which ran.
+pub fn summary_text(r: &InverseDynamicsResults) -> String {
+    let mut sets = Vec::new();
+    if r.delan.is_some() {
+        sets.push(
+            "DeLaN's character trajectories (simulated by DeLaN's authors, not by us)".to_string(),
+        );
+    }
+    match &r.icub {
+        Availability::Ran(_) => sets.push("the iCub arm's recorded log (a real robot)".to_string()),
+        Availability::Skipped(why) => sets.push(format!("not the iCub log ({why})")),
+    }
+    sets.push(
+        "a 7-joint arm we simulate, whose held-out block reaches postures training did not".into(),
+    );
+    format!(
+        "The preorganized layer is derived from the arm's dynamics regressor: for the Tsuji–Ito arm it is exactly the \
+         paper's Fig. 4 layer, with weights that are the paper's p1, p2, p3 combinations. Tying the weights to the base, \
+         standard or physically consistent parameters, adding friction columns, and training jointly with a residual \
+         network are compared on our simulation of the paper's arm; then the methods run on {}; and fitted models drive \
+         the 7-joint arm as feedforward.",
+        sets.join("; ")
+    )
+}
+
 /// The report.
 pub fn report(r: &InverseDynamicsResults) -> Report {
     Report {
         name: NAME.into(),
         title: TITLE.into(),
-        summary: "The preorganized layer is derived from the arm's dynamics regressor: for the \
-                  Tsuji–Ito arm it is exactly the paper's Fig. 4 layer, with weights that are the \
-                  paper's p1, p2, p3 combinations. Tying the weights to the base, standard or \
-                  physically consistent parameters, adding friction columns, and training jointly \
-                  with a residual network are compared on the paper's data; then the methods run \
-                  on two real data sets, and fitted models drive the 7-joint arm as feedforward."
-            .into(),
+        summary: summary_text(r),
         sections: vec![
             Section {
                 heading: "The automatic layer of the Tsuji–Ito arm".into(),
@@ -898,7 +917,7 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
                 heading: "Tyings and joint training".into(),
                 blocks: vec![Block::Table(tyings_table(r))],
             },
-            Section { heading: "Real data".into(), blocks: real_data_blocks(r) },
+            Section { heading: "Other data sets".into(), blocks: real_data_blocks(r) },
             Section {
                 heading: "Fitted models driving the arm".into(),
                 blocks: closed_loop_blocks(&r.closed_loop),
@@ -955,7 +974,7 @@ fn span_text(r: &InverseDynamicsResults) -> String {
     )
 }
 
-/// The tyings and joint training on the paper's data.
+/// The tyings and joint training on our simulation of the paper's arm.
 fn tyings_table(r: &InverseDynamicsResults) -> Table {
     Table {
         name: "tyings".into(),

@@ -594,7 +594,9 @@ pub fn faults_text(r: &NewtonXuResults) -> String {
     let unrecovered: Vec<&str> =
         f.iter().filter(|x| x.recovery.is_none()).map(|x| x.fault.as_str()).collect();
     let limits = if bad.is_empty() {
-        "every torque sent stayed finite and within its limit".to_string()
+        "every torque sent stayed finite (and within its limit, which holds by construction: the \
+         controller clamps to it)"
+            .to_string()
     } else {
         format!("the torque left its limits or was not finite under: {}", bad.join("; "))
     };

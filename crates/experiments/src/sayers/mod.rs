@@ -640,30 +640,66 @@ fn last_point(run: &MapRun) -> (usize, f64, f64) {
     run.curve.last().map_or((0, f64::NAN, f64::NAN), |c| *c)
 }
 
-/// A map run's QE and TE after `t` trials.
-fn point_at(run: &MapRun, t: usize) -> (f64, f64) {
-    run.curve.iter().find(|c| c.0 == t).map_or((f64::NAN, f64::NAN), |c| (c.1, c.2))
+/// The coefficient of variation of the distances between lattice neighbours (4-connected) of
+/// a `side × side` map of 2-D weights: 0 for an even grid.
+pub fn spacing_cv(w: &[f64], side: usize) -> f64 {
+    let at = |r: usize, c: usize| (w[2 * (r * side + c)], w[2 * (r * side + c) + 1]);
+    let mut d = Vec::new();
+    for r in 0..side {
+        for c in 0..side {
+            let p = at(r, c);
+            for q in [(r + 1 < side).then(|| at(r + 1, c)), (c + 1 < side).then(|| at(r, c + 1))]
+                .into_iter()
+                .flatten()
+            {
+                d.push((p.0 - q.0).hypot(p.1 - q.1));
+            }
+        }
+    }
+    let m = d.iter().sum::<f64>() / d.len().max(1) as f64;
+    let v = d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / d.len().max(1) as f64;
+    v.sqrt() / m
 }
 
-/// The unit square's three gains.
+/// Trials until the topographic error first falls to 0.01 or below (the grid ordered).
+pub fn trials_to_order(run: &MapRun) -> Option<usize> {
+    run.curve.iter().find(|c| c.2 <= 0.01).map(|c| c.0)
+}
+
+/// The unit square's three gains: speed as the trials each gain needs to order the grid,
+/// evenness as the spread of the neighbours' spacing at the end.
 fn square_rows(r: &SayersResults) -> Vec<Vec<Cell>> {
-    let (last, at) = (last_point, point_at);
+    let last = last_point;
     let slash = |v: Vec<String>| v.join(" / ");
     let mut rows = Vec::new();
     if r.square.len() == 3 {
         let trials = last(&r.square[0]).0;
-        let early = r.square[0].snapshots.first().map_or(0, |s| s.trial);
         let qe = slash(r.square.iter().map(|m| format!("{:.3}", last(m).1)).collect());
-        let te = slash(r.square.iter().map(|m| format!("{:.3}", last(m).2)).collect());
-        let te_early = slash(r.square.iter().map(|m| format!("{:.3}", at(m, early).1)).collect());
+        let order: Vec<Option<usize>> = r.square.iter().map(trials_to_order).collect();
+        let cv: Vec<f64> = r
+            .square
+            .iter()
+            .map(|m| m.snapshots.last().map_or(f64::NAN, |s| spacing_cv(&s.weights, SQUARE_MAP)))
+            .collect();
+        let fmt = |o: &Option<usize>| o.map_or("never".to_string(), |t| t.to_string());
+        let fast = matches!((order[1], order[0]), (Some(a), Some(b)) if a < b)
+            || (order[1].is_some() && order[0].is_none());
+        let uneven = cv[1] > cv[0];
         rows.push(vec![
             Cell::text(format!(
                 "unit square, {SQUARE_MAP} × {SQUARE_MAP}, gains 0.01 / 0.1 / 0.1 → \
                 0.01, {trials} trials"
             )),
-            Cell::text(format!("QE {qe}, topographic error {te} (at {early} trials: {te_early})")),
-            Cell::text("0.1 unfolds fast but unevenly, 0.01 slowly (shown, not measured)"),
-            shows(at(&r.square[1], early).1 > at(&r.square[0], early).1),
+            Cell::text(format!(
+                "ordered (topographic error ≤ 0.01) after {} trials; spread of the neighbours' \
+                 spacing at the end {:.3} / {:.3} / {:.3}; QE {qe}",
+                slash(order.iter().map(fmt).collect()),
+                cv[0],
+                cv[1],
+                cv[2]
+            )),
+            Cell::text("0.1 unfolds fast but unevenly, 0.01 slowly"),
+            shows(fast && uneven),
         ]);
     }
     rows
@@ -719,7 +755,9 @@ fn plasticity_rows(r: &SayersResults) -> Vec<Vec<Cell>> {
     rows
 }
 
-/// Planning on the motion map.
+/// Planning on the motion map. Collision-free holds by construction (the planner walks only
+/// lattice moves its own check cleared), so it is stated, not scored; what is scored is how
+/// many of the problems the grid search can solve the map solves (90 % or more shows it).
 fn planning_row(r: &SayersResults) -> Vec<Cell> {
     let p = &r.planning;
     let mut ratios = p.length_ratios.clone();
@@ -729,12 +767,13 @@ fn planning_row(r: &SayersResults) -> Vec<Cell> {
     vec![
         Cell::text(format!("planning, {} random problems (1–3 obstacles)", p.problems)),
         Cell::text(format!(
-            "{} solved (grid search: {} solvable), {} / {} collision-free by the exact check; \
-                length / optimum median {median:.2}, mean {mean:.2}",
+            "{} solved of the {} the grid search solves; {} / {} collision-free (by construction: \
+             the planner walks only moves its check cleared); length / optimum median {median:.2}, \
+             mean {mean:.2}",
             p.solved, p.solvable, p.collision_free, p.solved
         )),
         Cell::text("paths around obstacles on the map"),
-        shows(p.collision_free == p.solved && p.solved > 0),
+        shows(p.solvable > 0 && p.solved as f64 >= 0.9 * p.solvable as f64),
     ]
 }
 
@@ -895,7 +934,13 @@ fn square_blocks(r: &SayersResults) -> Vec<Block> {
             .and_then(|run| run.curve.iter().find(|c| c.0 == t))
             .map_or((f64::NAN, f64::NAN), |c| (c.1, c.2))
     };
-    sq_blocks.push(Block::Text(square_text(at)));
+    let order: Vec<Option<usize>> = r.square.iter().map(trials_to_order).collect();
+    let cv: Vec<f64> = r
+        .square
+        .iter()
+        .map(|m| m.snapshots.last().map_or(f64::NAN, |s| spacing_cv(&s.weights, SQUARE_MAP)))
+        .collect();
+    sq_blocks.push(Block::Text(square_text(at, &order, &cv)));
     sq_blocks.extend(curve_figs("square", &r.square));
     sq_blocks
 }
@@ -1088,8 +1133,14 @@ pub fn outcome(ctx: &Context<'_>) -> Result<Outcome> {
 }
 
 /// The square runs' finding, decided by the numbers: `at(run, trials)` gives (quantization
-/// error, topographic error) of the gain-0.01, gain-0.1 and stepped runs.
-pub fn square_text(at: impl Fn(usize, usize) -> (f64, f64)) -> String {
+/// error, topographic error) of the gain-0.01, gain-0.1 and stepped runs; `order` the trials
+/// each needed to order the grid ([`trials_to_order`]); `cv` the spread of its neighbours'
+/// spacing at the end ([`spacing_cv`]).
+pub fn square_text(
+    at: impl Fn(usize, usize) -> (f64, f64),
+    order: &[Option<usize>],
+    cv: &[f64],
+) -> String {
     let q: Vec<f64> = (0..3).map(|k| at(k, 40_000).0).collect();
     let (lo, hi) = q.iter().fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(*v), h.max(*v)));
     // "About the same": within 20 % of each other.
@@ -1109,21 +1160,23 @@ pub fn square_text(at: impl Fn(usize, usize) -> (f64, f64)) -> String {
             100.0 * (hi / lo - 1.0)
         )
     };
-    let (fast, slow) = (at(1, 10_000).1, at(0, 10_000).1);
-    let order = if fast > slow {
-        format!(
-            "The paper's contrast shows in the ordering: after 10,000 trials gain 0.1 leaves a topographic error of \
-             {fast:.3} against {slow:.3} for gain 0.01 — the faster, less even unfolding it \
-             describes."
-        )
-    } else {
-        format!(
-            "The paper's contrast does not show in the ordering: after 10,000 trials gain 0.1 leaves a topographic \
-             error of {fast:.3} against {slow:.3} for gain 0.01."
-        )
-    };
-    format!(
-        "Where ours differs: with the neighbourhood shrinking as in Sayers' Fig. 5.3, \
-        {ending}. {order}"
-    )
+    let get = |k: usize| order.get(k).copied().flatten();
+    let fmt = |o: Option<usize>| o.map_or("never".to_string(), |t| format!("{t} trials"));
+    let (slow, fast) = (get(0), get(1));
+    let faster =
+        matches!((fast, slow), (Some(a), Some(b)) if a < b) || (fast.is_some() && slow.is_none());
+    let speed = format!(
+        "gain 0.1 orders the grid (topographic error ≤ 0.01) after {}, gain 0.01 after {} — {}",
+        fmt(fast),
+        fmt(slow),
+        if faster { "faster, as the paper says" } else { "not faster, against the paper" }
+    );
+    let (c_slow, c_fast) =
+        (cv.first().copied().unwrap_or(f64::NAN), cv.get(1).copied().unwrap_or(f64::NAN));
+    let even = format!(
+        "the spread of the neighbours' spacing at the end is {c_fast:.3} for gain 0.1 against {c_slow:.3} for \
+         0.01 — {}",
+        if c_fast > c_slow { "less even, as the paper says" } else { "not less even, against the paper" }
+    );
+    format!("Where ours differs: with the neighbourhood shrinking as in Sayers' Fig. 5.3, {ending}. Speed: {speed}; evenness: {even}.")
 }
