@@ -85,7 +85,8 @@ fn dynamics_report_backs_its_claims() {
         assert!(e.max_relative_drift < 1e-6, "{} {}: {}", e.arm, e.plant, e.max_relative_drift);
     }
     for t in &r.round_trips {
-        assert!(t.max_aba_rnea_error < 1e-9 && t.max_regressor_error < 1e-9, "{t:?}");
+        // The report's goal, 1e-12 N·m (measured: 5.4e-14 at worst).
+        assert!(t.max_aba_rnea_error < 1e-12 && t.max_regressor_error < 1e-12, "{t:?}");
         assert!(t.base_parameters < t.standard_parameters);
     }
     // The SM²-like arm: friction takes more than 30 % of the drive effort on every joint, and
@@ -288,9 +289,9 @@ mod newton_xu {
     fn feedback_error_learning_beats_pid_on_the_rigid_arm() {
         let r = tsuji_arm(1, 300.0).unwrap();
         let (pid, nn) = (&r.mse[1].1, &r.mse[2].1);
-        // Stated margin: at least five times lower on every joint.
+        // The report (seed 1) measures 21× and 45× lower; the bound keeps half of the smaller.
         for j in 0..2 {
-            assert!(nn[j] < 0.2 * pid[j], "joint {j}: NN {} vs PID {}", nn[j], pid[j]);
+            assert!(nn[j] < 0.1 * pid[j], "joint {j}: NN {} vs PID {}", nn[j], pid[j]);
         }
     }
 
@@ -300,8 +301,9 @@ mod newton_xu {
         let pid = sm2_controller("PID", &s, 1, 1).unwrap();
         let nn = sm2_controller("PID + NN", &s, 2, 1).unwrap();
         let (a, b): (f64, f64) = (pid.mse.iter().sum(), nn.mse.iter().sum());
-        // Stated margin: at least half the PID's test MSE gone, and the learning curve falls.
-        assert!(b < 0.5 * a, "NN {b} vs PID {a}");
+        // The report (seed 1) measures 14× lower; the bound keeps half of that, and the
+        // learning curve falls.
+        assert!(b < 0.15 * a, "NN {b} vs PID {a}");
         let first: f64 = nn.learning_curve.first().unwrap().1.iter().sum();
         let last: f64 = nn.learning_curve.last().unwrap().1.iter().sum();
         assert!(last < first, "{first} → {last}");
@@ -730,12 +732,13 @@ fn faults_in_the_loop_keep_the_torque_finite_and_within_its_limits() {
 #[test]
 fn real_arms_equal_pinocchio() {
     // Eight makers' URDFs, full trees (the Panda's fingers, the Robotiq's mimics) and locked
-    // models: RNEA, the mass matrix and ABA against Pinocchio's tables, to 1e-9 relative.
+    // models: RNEA, the mass matrix and ABA against Pinocchio's tables, to 1e-12 relative.
     let arms = dynamics::real_arms::compare().unwrap();
     assert_eq!(arms.len(), 8);
     for a in &arms {
         assert!(a.states >= 12 && a.joints >= 6, "{a:?}");
-        assert!(a.rnea < 1e-9 && a.mass < 1e-9 && a.aba < 1e-9, "{a:?}");
+        // The report's goal (measured: 2.2e-15 at worst).
+        assert!(a.rnea < 1e-12 && a.mass < 1e-12 && a.aba < 1e-12, "{a:?}");
     }
 }
 

@@ -391,8 +391,8 @@ fn round_trip_rows(r: &DynamicsResults) -> Vec<Vec<Cell>> {
     rows.push(vec![
         Cell::text(format!("`rnea(aba(τ)) − τ`, {states} states per built-in arm")),
         Cell::text(format!("≤ {aba_err:.1e} N·m")),
-        Cell::text("≤ 1e-9"),
-        yes(aba_err <= 1e-9),
+        Cell::text("≤ 1e-12"),
+        yes(aba_err <= 1e-12),
     ]);
     let reg_err = worst(|t| t.max_regressor_error);
     let join = |f: fn(&RoundTrip) -> usize| {
@@ -405,8 +405,8 @@ fn round_trip_rows(r: &DynamicsResults) -> Vec<Vec<Cell>> {
             join(|t| t.base_parameters),
             join(|t| t.standard_parameters)
         )),
-        Cell::text("≤ 1e-9; fewer base than standard"),
-        yes(reg_err <= 1e-9
+        Cell::text("≤ 1e-12; fewer base than standard"),
+        yes(reg_err <= 1e-12
             && r.round_trips.iter().all(|t| t.base_parameters < t.standard_parameters)),
     ]);
     rows
