@@ -358,7 +358,7 @@ mod planning {
         let arm = models::sayers();
         let som = motion_map();
         let mut geo = ArmGeometry::new(&arm.chain);
-        let mut solved = 0;
+        let (mut solved, mut solvable) = (0, 0);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let s = MotionSampler::new(&arm.chain).unwrap();
         for _ in 0..30 {
@@ -370,6 +370,9 @@ mod planning {
             let goal_q = s.random_posture(&mut rng);
             let g = geo.points(&goal_q);
             let to = *g.last().unwrap();
+            // The reference: a fine grid search over the joint limits, independent of the map.
+            let optimum = grid_optimum(&arm.chain, from, to, &obstacles, 121);
+            solvable += optimum.is_some() as usize;
             match plan(&som, &arm.chain, from, to, &obstacles, &PlanConfig::default()) {
                 Ok(p) => {
                     solved += 1;
@@ -383,11 +386,16 @@ mod planning {
                         "ends at the goal"
                     );
                 }
-                Err(SomError::Plan(_)) => {}
+                // A problem the grid search cannot solve must be refused with a reason; one it
+                // can solve may be missed only as the lattice's coarseness allows (below).
+                Err(SomError::Plan(why)) => assert!(!why.to_string().is_empty()),
                 Err(e) => panic!("{e}"),
             }
         }
-        assert!(solved >= 15, "only {solved} of 30 solved");
+        // Collision-freedom holds by construction; what the map is measured on is how many of
+        // the solvable problems it solves.
+        assert!(solvable >= 15, "the test poses too few solvable problems: {solvable}");
+        assert!(solved * 10 >= solvable * 9, "{solved} of {solvable} solvable problems solved");
     }
 
     #[test]

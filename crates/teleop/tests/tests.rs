@@ -320,6 +320,27 @@ fn simulated_subjects_finish_the_protocol_and_the_same_seed_gives_the_same_times
 }
 
 #[test]
+fn after_the_protocols_training_a_subject_is_faster_under_pid_and_nn_than_under_pid() {
+    // The default protocol (300 s of pressing before each PID + NN block): the report's five
+    // subjects are all faster under PID + NN (11 % on average) and their settling pause falls
+    // from 0.53 to 0.07 s. One subject here; a network that learned nothing would tie.
+    let sub = &subjects(5, 1)[0];
+    let r = run_subject(
+        Arm::builtin("sm2").unwrap(),
+        SessionConfig::default(),
+        sub,
+        &Protocol::default(),
+    )
+    .unwrap();
+    assert_eq!(r.abandoned, 0);
+    let (pid, nn) = (r.mean_time(Mode::Pid), r.mean_time(Mode::PidNn));
+    assert!(nn < 0.97 * pid, "PID + NN {nn} s vs PID {pid} s");
+    let (pp, pn) = (r.mean_pause(Mode::Pid), r.mean_pause(Mode::PidNn));
+    assert!(pn < 0.5 * pp, "pause under PID + NN {pn} s vs PID {pp} s");
+    assert!(!r.diverged);
+}
+
+#[test]
 fn subjects_differ_within_their_stated_ranges() {
     let s = subjects(5, 1);
     assert_eq!(s.len(), 5);
