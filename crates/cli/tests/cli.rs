@@ -796,8 +796,11 @@ fn reach_trains_a_reacher_runs_it_and_refuses_bad_input_clearly() {
     for l in &lines[1..] {
         let f: Vec<&str> = l.split(',').collect();
         assert_eq!(f.len(), 11);
-        let final_mm: f64 = f[5].parse().unwrap();
-        assert!(final_mm.is_finite() && final_mm >= 0.0);
+        let (coarse_mm, final_mm): (f64, f64) = (f[4].parse().unwrap(), f[5].parse().unwrap());
+        // The corrective moves through the maps' Jacobians close most of the coarse lookup's
+        // error (measured: 40–54 mm → 0.1–0.9 mm after 40 trials); a reacher whose Jacobians
+        // learned nothing would not.
+        assert!(final_mm >= 0.0 && final_mm < 0.1 * coarse_mm, "{l}");
     }
     // The same seed gives the same reaches.
     let again = neuromotor(&["reach", "run", "--model", m, "--targets", "4", "--noise", "0.1"]);
@@ -1173,7 +1176,10 @@ fn learn_runs_feedback_error_learning_on_a_urdf_arm_and_writes_json() {
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(v["dof"], 5);
     assert_eq!(v["pid_rms"].as_array().unwrap().len(), 5);
-    assert!(v["fel_rms"][0].as_f64().unwrap() > 0.0);
+    // Learning lowers the total tracking error (measured: 98 % lower MSE after 20 s).
+    let mse =
+        |k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().powi(2)).sum::<f64>();
+    assert!(mse("fel_rms") < 0.2 * mse("pid_rms"), "{} vs {}", mse("fel_rms"), mse("pid_rms"));
 }
 
 /// The CSV rows after `header` in `out`: the joints' columns as numbers.
@@ -1292,6 +1298,23 @@ fn the_kernel_can_be_chosen_and_a_misspelt_choice_is_an_error() {
     for ok in ["portable", "avx2"] {
         assert!(run(ok).status.success(), "{ok}");
     }
+    // A command that runs the kernel (feedback-error learning's fused networks) gives the
+    // same numbers under either.
+    let d = tmpdir("kernel");
+    let urdf = export(&d, "reach5");
+    let learn = |k: &str| {
+        Command::new(env!("CARGO_BIN_EXE_neuromotor"))
+            .args(["learn", "--urdf", urdf.to_str().unwrap(), "--train", "5", "--test-moves", "1"])
+            .env("NEUROMOTOR_KERNEL", k)
+            .output()
+            .expect("binary runs")
+    };
+    let (p, a) = (learn("portable"), learn("avx2"));
+    assert!(p.status.success() && a.status.success(), "{}", stderr(&p));
+    let rows = |o: &Output| {
+        stdout(o).lines().filter(|l| !l.contains("wall")).map(str::to_string).collect::<Vec<_>>()
+    };
+    assert_eq!(rows(&p), rows(&a));
 }
 
 #[test]
