@@ -1343,6 +1343,16 @@ fn models_codegen_writes_the_shipped_modules_and_a_urdf_arms_own() {
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.contains("use neuromotor_robot::codegen::Generated;"));
     assert!(text.contains("fn crba(sc: &[f64], m: &mut [f64])") && text.contains("m[48] = "));
+    // The module written for the shipped xArm 7 (its real, non-right angles) is the one the
+    // robot crate's tests compile and check against the kernels: what a user's build gets.
+    let xarm = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot/tests/data/urdf/xarm7.urdf");
+    let o = neuromotor(&["models", "codegen", "--urdf", xarm]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o) == include_str!("../../robot/tests/data/generated/xarm7.rs"),
+        "crates/robot/tests/data/generated/xarm7.rs is stale: write it again with `neuromotor \
+         models codegen --urdf crates/robot/tests/data/urdf/xarm7.urdf --out …`"
+    );
     // Down to a finger, the chain has a prismatic joint: refused, by name, nothing written.
     let finger = dir.join("finger.rs");
     let o = neuromotor(&[

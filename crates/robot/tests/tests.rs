@@ -2,6 +2,7 @@
 
 mod common;
 mod dynamics_invariants;
+mod generated;
 mod kinematics;
 mod plants;
 mod properties;
