@@ -97,6 +97,37 @@ fn dynamics_report_backs_its_claims() {
         "{:?}",
         r.sm2.modes_stretched_hz
     );
+    // With the elbow bent the modes move (the inertia the springs see changes with posture)
+    // and the lowest stays below half the loop rate, as the README's row says.
+    let (bent, stretched) = (&r.sm2.modes_bent_hz, &r.sm2.modes_stretched_hz);
+    assert_eq!(bent.len(), 3);
+    assert!(bent[0] > 1.0 && bent[0] < 12.5, "{bent:?}");
+    assert!(
+        bent.iter().zip(stretched).any(|(a, b)| (a - b).abs() > 0.1),
+        "{bent:?} vs {stretched:?}"
+    );
+    // Semi-implicit Euler drifts as a first-order method does (≥ 1e-4, far above RK4's on the
+    // same arm), and stays bounded (symplectic: no blow-up over the 10 s swing).
+    for e in
+        r.energy.iter().filter(|e| e.integrator == neuromotor_robot::Integrator::SemiImplicitEuler)
+    {
+        let rk4 = r
+            .energy
+            .iter()
+            .find(|x| {
+                x.arm == e.arm
+                    && x.plant == e.plant
+                    && x.integrator == neuromotor_robot::Integrator::Rk4
+            })
+            .unwrap();
+        assert!(
+            e.max_relative_drift >= 1e-4 && e.max_relative_drift < 0.5,
+            "{} {}",
+            e.arm,
+            e.max_relative_drift
+        );
+        assert!(e.max_relative_drift > 1e3 * rk4.max_relative_drift, "{}", e.arm);
+    }
 }
 
 mod tsuji_table1 {

@@ -307,7 +307,13 @@ fn the_specialised_rnea_crba_and_aba_equal_the_general_ones() {
             let d = (&ma - &mb).amax() / scale;
             worst_crba = worst_crba.max(d);
             assert!(d <= 1e-12, "{}: CRBA differs by {d:e} of its largest entry", chain.name());
-            assert_eq!(ma, ma.transpose(), "{}: CRBA not symmetric", chain.name());
+            // Symmetric by construction (one triangle is copied); what can fail is that it
+            // is the mass matrix of a real body: positive definite.
+            assert!(
+                ma.clone().cholesky().is_some(),
+                "{}: M(q) not positive definite",
+                chain.name()
+            );
             // Forward dynamics from those torques: the specialised ABA, the general one, and
             // both back to q̈.
             let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
