@@ -69,15 +69,26 @@ def main():
     out, crit_dir, start, quick = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4] == "1"
     peers = [json.loads(l) for l in open(os.path.join(out, "rows.jsonl")) if l.strip()]
     crit = criterion(crit_dir, start)
+    # ImexEuler's accuracy as the newton-xu report measured it in this run (all.sh keeps its
+    # results): its trajectory over the report's test sequence against RK4 at a fine step.
+    accuracy = "accuracy not measured (no newton-xu results in this run)"
+    try:
+        check = json.load(open(os.path.join(out, "newton-xu-results.json"))).get("imex")
+        if check:
+            accuracy = (f"within {check['imex_max_rad']:.1e} rad of RK4 at {check['fine_step']:.0e} s over the "
+                        f"newton-xu test sequence (the report's measurement)")
+    except (OSError, ValueError, KeyError):
+        pass
     # The whole loop tick against the paper's 25 Hz real time (goal ≥ 10,000×).
     for c in crit:
         if c["id"].startswith("loop_tick/"):
             r = 0.04 / c["median_s"]
-            # The goal is the tick with an integrator fitted to the plant's stiffness (ImexEuler);
-            # RK4, kept as the option the report's runs use, is shown beside it as a reference.
+            # The goal names the tick with an integrator fitted to the plant's stiffness
+            # (ImexEuler), as the newton-xu report judges it; RK4, the option the report's other
+            # runs use, is shown beside it as a reference.
             imex = "imex" in c["id"]
-            note = ("plant ImexEuler at 20 ms: 4.6e-3 rad from fine RK4 over a 10 s move" if imex
-                    else "plant RK4 at 1 ms (the report's; the option kept beside ImexEuler, a reference row)")
+            note = (f"plant ImexEuler at 20 ms: {accuracy}" if imex
+                    else "plant RK4 at 1 ms (the report's other runs; a reference row)")
             peers.append({"work": f"whole loop tick ({c['id']}, criterion)", "ours_s": c["median_s"], "peer": "real time (40 ms tick)",
                           "peer_s": 0.04, "ratio": r, "ratio_is": "peer / ours", "goal": "≥ 10000" if imex else "—",
                           "met": r >= 10000 if imex else None, "note": note})

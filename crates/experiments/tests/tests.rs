@@ -547,7 +547,36 @@ mod computed_text {
                 })
                 .collect(),
             endpoints: Default::default(),
+            imex: None,
         }
+    }
+
+    #[test]
+    fn the_loop_tick_goal_is_judged_on_the_integrator_it_names() {
+        use neuromotor_experiments::newton_xu::ImexCheck;
+        let mut r = results(0.1, true, 500.0, 5.0);
+        let imex = |speed| ImexCheck {
+            imex_max_rad: 4.6e-3,
+            rk4_max_rad: 1e-6,
+            fine_step: 1e-4,
+            run: ControllerRun {
+                speed_ratio: speed,
+                ..run("PID + NN, ImexEuler", 0.1, false, speed)
+            },
+        };
+        r.imex = Some(imex(36_000.0));
+        let t = findings_text(&r);
+        assert!(
+            t.contains("500× the paper's real time on the report's RK4 plant")
+                && t.contains("36000× with the plant on ImexEuler"),
+            "{t}"
+        );
+        assert!(
+            t.contains("within 4.6e-3 rad of RK4") && t.contains("ImexEuler at 20 ms: met"),
+            "{t}"
+        );
+        r.imex = Some(imex(9_000.0));
+        assert!(findings_text(&r).contains("ImexEuler at 20 ms: not met"));
     }
 
     #[test]
@@ -641,14 +670,16 @@ mod computed_text {
         assert!(base.contains("cuts PD's error by 75 %") && base.contains("does not:"), "{base}");
         assert!(base.contains("drove its network past the divergence guard"), "{base}");
         assert!(
-            base.contains("goal 10000×: not met") && base.contains("goal < 10 s: met"),
+            base.contains("goal 10000× with the plant on ImexEuler at 20 ms: not met")
+                && base.contains("goal < 10 s: met"),
             "{base}"
         );
         let better = findings_text(&results(0.04, false, 20_000.0, 12.0));
         assert!(better.contains("reproduces the paper's gain: -60 %"), "{better}");
         assert!(better.contains("trained without tripping the divergence guard"), "{better}");
         assert!(
-            better.contains("goal 10000×: met") && better.contains("goal < 10 s: not met"),
+            better.contains("goal 10000× with the plant on ImexEuler at 20 ms: met")
+                && better.contains("goal < 10 s: not met"),
             "{better}"
         );
         // The calibrated rows: PD matched; PID + NN j0 is 5× the paper's, the rest equal.

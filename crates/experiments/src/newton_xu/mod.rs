@@ -17,7 +17,9 @@ use neuromotor_control::{
     RunConfig, RunResult, Sequence, Stochastic, Teach, Trajectory,
 };
 use neuromotor_nn::FilterKind;
-use neuromotor_robot::{models, FlexibleArm, Plant, PlantConfig, RigidArm, SensorConfig};
+use neuromotor_robot::{
+    models, FlexibleArm, Integrator, Plant, PlantConfig, RigidArm, SensorConfig,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome, Scale};
@@ -54,6 +56,20 @@ pub struct Sm2Setup {
     /// Scale of each joint's friction (viscous and Coulomb) against the SM² model's.
     #[serde(default = "unit_scales")]
     pub friction_scale: [f64; 3],
+    /// The plant's integrator (RK4 in every run of the report but the loop-tick goal's).
+    #[serde(default = "rk4")]
+    pub integrator: Integrator,
+    /// The plant's largest integration step, s.
+    #[serde(default = "one_ms")]
+    pub max_step: f64,
+}
+
+fn rk4() -> Integrator {
+    Integrator::Rk4
+}
+
+fn one_ms() -> f64 {
+    1e-3
 }
 
 fn unit_scales() -> [f64; 3] {
@@ -73,6 +89,8 @@ impl Default for Sm2Setup {
             lowpass_hz: 4.0,
             test_moves: 12,
             friction_scale: [1.0; 3],
+            integrator: Integrator::Rk4,
+            max_step: 1e-3,
         }
     }
 }
@@ -90,7 +108,12 @@ fn sm2_plant(s: &Sm2Setup) -> Result<FlexibleArm> {
         joints,
         m.chain.links().to_vec(),
     )?;
-    let cfg = PlantConfig { gravity: m.gravity, max_step: 1e-3, ..PlantConfig::default() };
+    let cfg = PlantConfig {
+        gravity: m.gravity,
+        max_step: s.max_step,
+        integrator: s.integrator,
+        ..PlantConfig::default()
+    };
     Ok(FlexibleArm::new(chain, cfg)?)
 }
 
@@ -433,6 +456,48 @@ pub struct NewtonXuResults {
     /// Fig. 6: the training scheme's moves with and without the critical-difference rule.
     #[serde(default)]
     pub endpoints: training::EndpointSpread,
+    /// The loop-tick goal's integrator: its accuracy over the test sequence and Experiment I
+    /// run on it.
+    #[serde(default)]
+    pub imex: Option<ImexCheck>,
+}
+
+/// The plant on ImexEuler at 20 ms — what the loop-tick goal names — against RK4: how far its
+/// trajectory strays from a fine RK4's over the report's own test sequence (PID driving), and
+/// Experiment I run on it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ImexCheck {
+    /// Largest |q − q_fine| over the test sequence and joints, rad: ImexEuler at 20 ms.
+    pub imex_max_rad: f64,
+    /// The same for the report's RK4 at 1 ms.
+    pub rk4_max_rad: f64,
+    /// The fine reference's step, s (RK4).
+    pub fine_step: f64,
+    /// Experiment I with the plant on ImexEuler at 20 ms.
+    pub run: ControllerRun,
+}
+
+/// [`ImexCheck`] on the setup `s`.
+///
+/// # Errors
+/// From the plant and the controllers.
+pub fn imex_check(s: &Sm2Setup, seed: u64) -> Result<ImexCheck> {
+    let fine_step = 1e-4;
+    let trace = |integrator, max_step| -> Result<Vec<f64>> {
+        let setup = Sm2Setup { integrator, max_step, ..s.clone() };
+        let mut c = pid(&setup, true)?;
+        let mut test = sm2_test_sequence(&setup)?;
+        let len = test.duration();
+        Ok(run_on_sm2(&mut c, &mut test, &setup, len, true, seed)?.log.q)
+    };
+    let fine = trace(Integrator::Rk4, fine_step)?;
+    let off = |q: &[f64]| q.iter().zip(&fine).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let imex_max_rad = off(&trace(Integrator::ImexEuler, 0.02)?);
+    let rk4_max_rad = off(&trace(Integrator::Rk4, 1e-3)?);
+    let setup = Sm2Setup { integrator: Integrator::ImexEuler, max_step: 0.02, ..s.clone() };
+    let run =
+        sm2_controller("PID + NN (Experiment I), plant on ImexEuler at 20 ms", &setup, 2, seed)?;
+    Ok(ImexCheck { imex_max_rad, rk4_max_rad, fine_step, run })
 }
 
 /// Runs the experiment.
@@ -466,7 +531,17 @@ pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
     let calibrated = calibrated::calibrate_in(&setup, ctx.seed, ctx.scale.pick(3, 1))?;
     let faults = faults::faults(&setup, ctx.seed, setup.train_time)?;
     let endpoints = training::endpoint_spread(ctx.scale.pick(4000, 400), ctx.seed)?;
-    Ok(NewtonXuResults { setup, runs, rigid, four_controller_wall, calibrated, faults, endpoints })
+    let imex = Some(imex_check(&setup, ctx.seed)?);
+    Ok(NewtonXuResults {
+        setup,
+        runs,
+        rigid,
+        four_controller_wall,
+        calibrated,
+        faults,
+        endpoints,
+        imex,
+    })
 }
 
 fn total(v: &[f64]) -> f64 {
@@ -978,6 +1053,20 @@ pub fn findings_text(r: &NewtonXuResults) -> String {
         None => String::new(),
     };
     let speed = r.runs.get(2).map_or(f64::NAN, |c| c.speed_ratio);
+    // The goal names the plant on ImexEuler at 20 ms: its verdict is that run's, beside the
+    // report's RK4 plant and the integrator's measured accuracy.
+    let (goal_speed, tick) = match &r.imex {
+        Some(c) => (
+            c.run.speed_ratio,
+            format!(
+                "{speed:.0}× the paper's real time on the report's RK4 plant (1 ms steps) and {:.0}× with the plant on \
+                 ImexEuler at 20 ms, whose trajectory over the test sequence stays within \
+                 {:.1e} rad of RK4 at {:.0e} s (the 1 ms RK4: {:.1e} rad)",
+                c.run.speed_ratio, c.imex_max_rad, c.fine_step, c.rk4_max_rad
+            ),
+        ),
+        None => (speed, format!("{speed:.0}× the paper's real time")),
+    };
     format!(
         "Integral action cuts PD's error by {pid:.0} % (paper 74 %; the direction {}), and the learned feedforward cuts \
          PID's by {nn:.0} % (paper 85 %; {}), after {:.0} simulated seconds of training. Then \
@@ -986,15 +1075,14 @@ pub fn findings_text(r: &NewtonXuResults) -> String {
          their scheme); compare the ratios. \
          The four paper controllers take {:.1} s of wall time together, training included (goal < \
          10 s: {}); a control \
-         step with three learning networks and 40 plant substeps runs at {speed:.0}× the paper's \
-         real time (goal \
-         {SPEED_GOAL:.0}×: {}).",
+         step with three learning networks runs at {tick} (goal \
+         {SPEED_GOAL:.0}× with the plant on ImexEuler at 20 ms: {}).",
         verdict(pid > 0.0),
         verdict(nn > 0.0),
         r.setup.train_time,
         r.four_controller_wall,
         if r.four_controller_wall < 10.0 { "met" } else { "not met" },
-        if speed >= SPEED_GOAL { "met" } else { "not met" },
+        if goal_speed >= SPEED_GOAL { "met" } else { "not met" },
     )
 }
 
