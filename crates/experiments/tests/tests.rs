@@ -532,6 +532,7 @@ mod computed_text {
                     ])
                     .map(|(l, m)| ControllerRun { mse: m.to_vec(), ..run(l, 0.0, false, speed) })
                     .collect(),
+                spread: vec![],
             },
             faults: ["sensor NaN", "spike"]
                 .iter()
@@ -577,6 +578,16 @@ mod computed_text {
         );
         r.imex = Some(imex(9_000.0));
         assert!(findings_text(&r).contains("ImexEuler at 20 ms: not met"));
+    }
+
+    #[test]
+    fn the_calibrated_rows_spread_over_seeds_is_reported() {
+        let mut r = results(0.1, true, 500.0, 5.0);
+        assert!(!calibrated_text(&r).contains("further seeds"));
+        r.calibrated.spread = vec![vec![0.02, 0.0005, 0.001], vec![0.05, 0.0003, 0.004]];
+        let t = calibrated_text(&r);
+        assert!(t.contains("Over 2 further seeds the PID + NN row spans joint 0 0.020–0.050 (1 of 2 worse than PID's 0.035)"), "{t}");
+        assert!(t.contains("joint 2 0.001–0.004 (1 of 2 worse"), "{t}");
     }
 
     #[test]

@@ -55,7 +55,15 @@ pub struct Calibrated {
     /// PD, PID, PID + NN (Experiment I), Experiment II (literal) on the calibrated setup
     /// (traces left out).
     pub runs: Vec<ControllerRun>,
+    /// PID + NN's test MSE per joint on the calibrated setup for each of [`SPREAD_SEEDS`]
+    /// further seeds (networks, training moves and sensor noise): the row's spread, which one
+    /// run's digits do not show.
+    #[serde(default)]
+    pub spread: Vec<Vec<f64>>,
 }
+
+/// Further seeds of the calibrated PID + NN row.
+pub const SPREAD_SEEDS: u64 = 5;
 
 impl Calibrated {
     /// Per joint, whether the PD row is within 15 % of the paper's.
@@ -125,5 +133,9 @@ pub fn calibrate_in(base: &Sm2Setup, seed: u64, rounds: usize) -> Result<Calibra
             Ok(r)
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(Calibrated { gains: [g[0], g[1], g[2]], base_friction: g[3], evaluations, runs })
+    let spread = (1..=SPREAD_SEEDS)
+        .into_par_iter()
+        .map(|k| Ok(sm2_controller("PID + NN", &setup, 2, seed + k)?.mse))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Calibrated { gains: [g[0], g[1], g[2]], base_friction: g[3], evaluations, runs, spread })
 }

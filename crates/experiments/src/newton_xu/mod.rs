@@ -570,7 +570,11 @@ pub fn report(r: &NewtonXuResults) -> Report {
             },
             Section {
                 heading: "Calibrated on the PD row".into(),
-                blocks: vec![Block::Text(calibrated_text(r)), Block::Table(calibrated_table(r))],
+                blocks: vec![
+                    Block::Text(calibrated_text(r)),
+                    Block::Table(calibrated_table(r)),
+                    Block::Table(calibrated_spread_table(r)),
+                ],
             },
             Section {
                 heading: "Learning curves".into(),
@@ -738,6 +742,41 @@ fn faults_table(r: &NewtonXuResults) -> Table {
 }
 
 /// The calibrated variant beside the paper: ours, the paper's, and ours / paper per joint.
+/// The calibrated PID + NN row over further seeds: per joint the median, least and largest,
+/// beside PID's and the paper's.
+fn calibrated_spread_table(r: &NewtonXuResults) -> Table {
+    let c = &r.calibrated;
+    let pid = c.runs.get(1).map(|x| x.mse.clone()).unwrap_or_default();
+    let rows = (0..3)
+        .map(|j| {
+            let mut v: Vec<f64> = c.spread.iter().filter_map(|m| m.get(j).copied()).collect();
+            v.sort_by(f64::total_cmp);
+            let at = |i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+            let worse = v.iter().filter(|x| pid.get(j).is_some_and(|p| *x > p)).count();
+            vec![
+                Cell::Int(j as i64),
+                Cell::Num(at(v.len() / 2), 3),
+                Cell::Num(at(0), 3),
+                Cell::Num(at(v.len().saturating_sub(1)), 3),
+                Cell::Int(worse as i64),
+                Cell::Num(pid.get(j).copied().unwrap_or(f64::NAN), 3),
+                Cell::Num(PAPER_TABLE2[2].1[j], 3),
+            ]
+        })
+        .collect();
+    Table {
+        name: "calibrated_spread".into(),
+        caption: format!(
+            "Calibrated plant: PID + NN's test MSE (rad²) over {} further seeds (networks, training moves, sensor noise)",
+            c.spread.len()
+        ),
+        columns: ["joint", "median", "least", "largest", "seeds worse than PID", "PID", "paper PID + NN"]
+            .map(String::from)
+            .to_vec(),
+        rows,
+    }
+}
+
 fn calibrated_table(r: &NewtonXuResults) -> Table {
     let c = &r.calibrated;
     let rows = c
@@ -796,10 +835,34 @@ pub fn calibrated_text(r: &NewtonXuResults) -> String {
         }
     }
     let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
+    // One run's digits of the learning row are one draw: the spread over further seeds.
+    let spread = match c.runs.get(1) {
+        Some(pid) if !c.spread.is_empty() => {
+            let per: Vec<String> = (0..3)
+                .map(|j| {
+                    let v: Vec<f64> = c.spread.iter().filter_map(|m| m.get(j).copied()).collect();
+                    let (lo, hi) =
+                        v.iter().fold((f64::INFINITY, 0.0f64), |(l, h), x| (l.min(*x), h.max(*x)));
+                    let worse = v.iter().filter(|x| **x > pid.mse[j]).count();
+                    format!(
+                        "joint {j} {lo:.3}–{hi:.3} ({worse} of {} worse than PID's {:.3})",
+                        v.len(),
+                        pid.mse[j]
+                    )
+                })
+                .collect();
+            format!(
+                " Over {} further seeds the PID + NN row spans {}.",
+                c.spread.len(),
+                per.join("; ")
+            )
+        }
+        _ => String::new(),
+    };
     format!(
         "{pd} (base-joint friction ×{:.2}; gain scales {:.3}, {:.3}, {:.3} on joints 0–2). With that plant and \
          those gains unchanged, the \
-         other rows are predicted within a factor of two of the paper's for: {}; not for: {}.",
+         other rows are predicted within a factor of two of the paper's for: {}; not for: {}.{spread}",
         c.base_friction,
         c.gains[0],
         c.gains[1],
