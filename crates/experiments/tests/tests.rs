@@ -586,8 +586,8 @@ mod computed_text {
         assert!(!calibrated_text(&r).contains("further seeds"));
         r.calibrated.spread = vec![vec![0.02, 0.0005, 0.001], vec![0.05, 0.0003, 0.004]];
         let t = calibrated_text(&r);
-        assert!(t.contains("Over 2 further seeds the PID + NN row spans joint 0 0.020–0.050 (1 of 2 worse than PID's 0.035)"), "{t}");
-        assert!(t.contains("joint 2 0.001–0.004 (1 of 2 worse"), "{t}");
+        assert!(t.contains("Over 2 further seeds the PID + NN row spans joint 0 2.00e-2–5.00e-2 (1 of 2 worse than PID's 3.50e-2)"), "{t}");
+        assert!(t.contains("joint 2 1.00e-3–4.00e-3 (1 of 2 worse"), "{t}");
     }
 
     #[test]

@@ -845,7 +845,7 @@ pub fn calibrated_text(r: &NewtonXuResults) -> String {
                         v.iter().fold((f64::INFINITY, 0.0f64), |(l, h), x| (l.min(*x), h.max(*x)));
                     let worse = v.iter().filter(|x| **x > pid.mse[j]).count();
                     format!(
-                        "joint {j} {lo:.3}–{hi:.3} ({worse} of {} worse than PID's {:.3})",
+                        "joint {j} {lo:.2e}–{hi:.2e} ({worse} of {} worse than PID's {:.2e})",
                         v.len(),
                         pid.mse[j]
                     )
