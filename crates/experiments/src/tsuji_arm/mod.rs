@@ -716,8 +716,8 @@ pub fn weights_text(r: &TsujiArmResults) -> String {
     let verdict = if ls_sign == truth.len() && ls_near == truth.len() {
         "least squares recovers the physical parameters, as the paper's Fig. 8 shows"
     } else {
-        "on these data least squares does not recover the physical parameters: the friction and \
-         noise the data carry go into the weights the layer has"
+        "on these data (friction and noise included) least squares does not recover the \
+         physical parameters; on noise-free, frictionless data it does, to 1e-10 (a test)"
     };
     format!(
         "Of the ten weights, least squares gives {ls_sign} the true sign and {ls_near} within 25 % \
