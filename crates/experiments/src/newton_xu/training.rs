@@ -263,10 +263,9 @@ pub fn endpoint_text(e: &EndpointSpread) -> String {
     };
     format!(
         "Without the rule, {:.1} % of {} moves leave every joint within its critical difference \
-         (the difference of two bounded random endpoints piles up near zero, the paper's Fig. 6); \
+         (the paper's Fig. 6: the difference of two bounded random endpoints piles up near zero); \
          with it, {:.1} % ({} by construction: such a draw is refused). The mean move grows on \
-         {larger} of {} joints: {effect}. Neither distribution is even, as the paper says of its \
-         own.",
+         {larger} of {} joints: {effect}.",
         100.0 * e.small_without,
         e.moves,
         100.0 * e.small_with,

@@ -302,9 +302,8 @@ pub fn torus_text(l: &Lattices, solved: (usize, usize), problems: usize) -> Stri
         "about as much"
     };
     format!(
-        "{learned}. The torus learned {:.0} %, {torus} — the joints are limited, \
-         so their space is a rectangle, not a torus, and joining the lattice's edges forces \
-         neurons at opposite limits to be neighbours. Planning on the same {problems} problems: \
+        "{learned}. The torus learned {:.0} %, {torus} (Sayers' argument: the joints are limited, so their space \
+         is a rectangle and a planar map suffices). Planning on the same {problems} problems: \
          {} solved on the sheet, {} on the torus.",
         100.0 * t,
         solved.0,

@@ -3,7 +3,7 @@
 //! map's input. The ordered map is a coordinate transformation between the arms: looked up by
 //! one arm's posture alone, a neuron gives the other arm's posture for the same point.
 
-use neuromotor_som::{metrics, Connectivity, Init, Lattice, Neighbourhood, Schedule, Som};
+use neuromotor_som::{Init, Lattice, Neighbourhood, Schedule, Som};
 use neuromotor_som::{SomError, TrainSchedule};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -92,13 +92,7 @@ pub fn two_arms(seed: u64, trials: usize, tests: usize) -> Result<TwoArms> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed + 31);
     let test_points: Vec<[f64; 2]> = (0..tests).map(|_| point(&mut rng)).collect();
     let test: Vec<f64> = test_points.iter().flat_map(|p| input(*p)).collect();
-    let quality = |som: &Som, t: usize| {
-        (
-            t,
-            metrics::quantization_error(som, &test),
-            metrics::topographic_error(som, &test, Connectivity::Eight),
-        )
-    };
+    let quality = |som: &Som, t: usize| super::quality(som, &test, t);
     let mut curve = vec![quality(&som, 0)];
     let mut snapshots = Vec::new();
     let mut mean_b = [0.0; 2];
