@@ -562,14 +562,16 @@ impl Chain {
             .iter()
             .zip(&self.origins)
             .zip(&self.inertias)
-            .map(|((j, origin), inertia)| crate::fast::JointData {
+            .zip(&self.parents)
+            .map(|(((j, origin), inertia), &parent)| crate::fast::JointData {
                 rotational: j.kind.is_rotational(),
                 axis: j.axis,
                 origin,
                 inertia,
+                parent,
             })
             .collect();
-        crate::fast::RneaPlan::compile(self.serial, &data)
+        crate::fast::RneaPlan::compile(&data)
     }
 
     /// Sets the tool frame: a pose in body `link`'s frame.
@@ -810,6 +812,13 @@ impl Chain {
     /// The generated dynamics this chain runs ([`Chain::with_generated`]), if any.
     pub fn generated(&self) -> Option<&'static crate::codegen::Generated> {
         self.fast.as_ref().and_then(|p| p.generated())
+    }
+
+    /// Whether the kernels specialised at load time (or code generated for this chain) serve
+    /// its RNEA, CRBA and ABA — every chain and tree whose subtrees are runs of the joint
+    /// order, as depth-first order gives; the general algorithms serve the others.
+    pub fn is_specialised(&self) -> bool {
+        self.fast.is_some()
     }
 
     /// The specialised inverse dynamics, when the chain has one.

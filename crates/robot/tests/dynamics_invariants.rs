@@ -275,7 +275,78 @@ fn test_chains(r: &mut rand_chacha::ChaCha8Rng) -> Vec<Chain> {
             (0..n).map(|i| Link::rod(&format!("l{i}"), 0.5 + i as f64, 0.3, 0.02)).collect();
         chains.push(Chain::new("random", "base", joints, links).unwrap());
     }
+    chains.extend((0..20).map(|k| random_tree(r, k)));
     chains
+}
+
+/// Whether every joint's subtree is the run of joints from it to its last descendant.
+fn subtrees_are_runs(parents: &[Option<usize>]) -> bool {
+    let n = parents.len();
+    (0..n).all(|k| {
+        let below = |mut j: usize| loop {
+            if j == k {
+                return true;
+            }
+            match parents[j] {
+                Some(p) => j = p,
+                None => return false,
+            }
+        };
+        let members: Vec<usize> = (0..n).filter(|&j| below(j)).collect();
+        members.iter().enumerate().all(|(m, &j)| j == k + m)
+    })
+}
+
+/// A random tree of 2–13 joints, revolute, continuous and prismatic, with general axes and
+/// origins: the even ones in depth-first order (each joint hanging from the previous one or
+/// one of its ancestors: the specialised kernels serve them), the odd ones from any earlier
+/// joint (subtrees interleaved: the general algorithms serve them).
+fn random_tree(r: &mut rand_chacha::ChaCha8Rng, k: usize) -> Chain {
+    let n = 2 + k % 12;
+    let mut parents: Vec<Option<usize>> = vec![None];
+    for i in 1..n {
+        let p = if k % 2 == 0 {
+            // Walk up from the previous joint a random number of steps (possibly to the base).
+            let mut p = Some(i - 1);
+            while let Some(j) = p {
+                if r.random_range(0.0..1.0) < 0.6 {
+                    break;
+                }
+                p = parents[j];
+            }
+            p
+        } else {
+            (r.random_range(0.0..1.0) < 0.9).then(|| r.random_range(0..i))
+        };
+        parents.push(p);
+    }
+    let joints = (0..n)
+        .map(|i| {
+            let axis = nalgebra::Vector3::new(
+                r.random_range(-1.0..1.0),
+                r.random_range(-1.0..1.0),
+                r.random_range(-1.0..1.0),
+            )
+            .normalize();
+            let origin = pose(
+                [r.random_range(-0.3..0.3), r.random_range(-0.3..0.3), r.random_range(0.0..0.3)],
+                [r.random_range(-3.0..3.0), r.random_range(-1.5..1.5), r.random_range(-3.0..3.0)],
+            );
+            let lim = Limits { lower: -1.0, upper: 1.0, effort: 50.0, velocity: 2.0 };
+            let mut j = Joint::revolute(&format!("j{i}"), origin, axis, lim);
+            match r.random_range(0..3) {
+                0 => j.kind = JointKind::Prismatic,
+                1 => {
+                    j.kind = JointKind::Continuous;
+                    j.limits = None;
+                }
+                _ => {}
+            }
+            j
+        })
+        .collect();
+    let links = (0..n).map(|i| Link::rod(&format!("l{i}"), 0.5 + i as f64, 0.3, 0.02)).collect();
+    Chain::tree(&format!("tree{k}"), "base", joints, links, parents).unwrap()
 }
 
 /// The chains specialised at load time (serial, rotational joints) against the general RNEA,
@@ -285,7 +356,7 @@ fn the_specialised_rnea_crba_and_aba_equal_the_general_ones() {
     let mut r = rng(11);
     let chains = test_chains(&mut r);
     let g = nalgebra::Vector3::new(0.3, -0.2, -9.81);
-    let mut specialised = 0;
+    let (mut specialised, mut trees) = (0, 0);
     let (mut worst_rnea, mut worst_aba, mut worst_crba): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for chain in &chains {
         let mut ws = Workspace::new(chain);
@@ -333,12 +404,22 @@ fn the_specialised_rnea_crba_and_aba_equal_the_general_ones() {
                 );
             }
         }
-        specialised += chain.is_serial() as usize;
+        specialised += chain.is_specialised() as usize;
+        trees += (chain.is_specialised() && !chain.is_serial()) as usize;
+        assert_eq!(
+            chain.is_specialised(),
+            subtrees_are_runs(chain.parents()),
+            "{}: specialised exactly when each subtree is a run of the joint order",
+            chain.name()
+        );
     }
     eprintln!(
         "specialised vs general: RNEA {worst_rnea:.1e}, CRBA {worst_crba:.1e}, ABA {worst_aba:.1e} (relative)"
     );
-    assert!(specialised >= 25, "{specialised} serial chains compared");
+    assert!(specialised >= 35, "{specialised} specialised chains compared");
+    // The shipped trees (Panda with its hand, UR5e with the Robotiq gripper, …) and the
+    // depth-first random ones.
+    assert!(trees >= 12, "{trees} specialised trees compared");
 }
 
 /// The batched RNEA: every row equal, bit for bit, to the single call on it — on every test

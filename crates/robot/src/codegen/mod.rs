@@ -35,8 +35,8 @@ use tape::{Node, Sym};
 /// ```
 ///
 /// # Errors
-/// [`RobotError::InvalidModel`] when the chain has no specialised form (a tree, a prismatic
-/// joint) or more than [`MAX_DOF`] joints.
+/// [`RobotError::InvalidModel`] when the chain has no specialised form (a tree whose
+/// joints are not in depth-first order) or more than [`MAX_DOF`] joints.
 pub fn generate(chain: &Chain) -> Result<String> {
     generate_for(chain, "neuromotor_robot", &format!("neuromotor models codegen {}", chain.name()))
 }
@@ -65,7 +65,11 @@ pub(crate) fn generate_for(chain: &Chain, krate: &str, command: &str) -> Result<
         message,
     };
     let plan = chain.fast().ok_or_else(|| {
-        invalid("code is generated for serial chains of revolute joints only".into())
+        invalid(
+            "code is generated for chains and trees whose joints are in depth-first order \
+             (each subtree one run of the joint order)"
+                .into(),
+        )
     })?;
     let n = chain.dof();
     if n > MAX_DOF {
@@ -174,9 +178,13 @@ fn rnea(plan: &RneaPlan, n: usize) -> Kernel {
         let mut at = 0;
         let (sc, qd, qdd, g) =
             (inputs(&mut at, 2 * n), inputs(&mut at, n), inputs(&mut at, n), inputs(&mut at, 3));
-        let mut forces = vec![Sym::default(); 6 * n];
+        let mut forces = vec![Sym::default(); plan.forces_len()];
         let mut tau = vec![Sym::default(); n];
-        plan.kernel(&mut forces, &sc, &qd, &qdd, [g[0], g[1], g[2]], &mut tau);
+        if plan.is_tree() {
+            plan.kernel_tree(&mut forces, &sc, &qd, &qdd, [g[0], g[1], g[2]], &mut tau);
+        } else {
+            plan.kernel(&mut forces, &sc, &qd, &qdd, [g[0], g[1], g[2]], &mut tau);
+        }
         tau
     });
     Kernel {
@@ -193,7 +201,13 @@ fn crba(plan: &RneaPlan, n: usize) -> Kernel {
     let (nodes, outputs) = tape::record(|| {
         let sc = inputs(&mut 0, 2 * n);
         let mut m = vec![Sym::default(); n * n];
-        plan.crba_columns(&sc, &mut m);
+        if plan.is_tree() {
+            let mut cols = vec![[Sym::default(); 6]; n];
+            let mut comp = vec![crate::fast::Composite::<Sym>::default(); n];
+            plan.crba_tree(&sc, &mut cols, &mut comp, &mut m);
+        } else {
+            plan.crba_columns(&sc, &mut m);
+        }
         m
     });
     Kernel {
@@ -485,11 +499,14 @@ mod tests {
         let edited = Chain::new("sm2", "base", sm2.joints().to_vec(), links).unwrap();
         assert!(edited.generated().is_none());
         assert!(edited.with_generated(code).is_err());
-        // A prismatic joint has no specialised form to generate from.
-        let mut joints = sm2.joints().to_vec();
-        joints[1].kind = crate::JointKind::Prismatic;
-        let slider = Chain::new("slider", "base", joints, sm2.links().to_vec()).unwrap();
-        let err = generate(&slider).unwrap_err().to_string();
-        assert!(err.contains("'slider'") && err.contains("revolute joints only"), "{err}");
+        // A tree whose subtrees interleave in the joint order has no specialised form (joint 3
+        // hangs from 1, but 2 — from 0 — comes between them).
+        let arm = models::seven_dof().chain;
+        let parents = vec![None, Some(0), Some(0), Some(1), Some(3), Some(4), Some(5)];
+        let tree =
+            Chain::tree("forked", "base", arm.joints().to_vec(), arm.links().to_vec(), parents)
+                .unwrap();
+        let err = generate(&tree).unwrap_err().to_string();
+        assert!(err.contains("'forked'") && err.contains("depth-first"), "{err}");
     }
 }

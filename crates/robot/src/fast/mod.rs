@@ -7,9 +7,16 @@
 //! velocity-product `v × S q̇` is two multiplies per half, `τ = f.n_z`, `M_ij = F.n_z`, and
 //! the joint rotation is a plane rotation of two components. A permutation origin costs a
 //! gather and a sign. The RNEA kernel is generic over [`Lane`]: one state in `f64`, or four
-//! states side by side in [`F4`] for the batched call (bit-identical per row). The general
-//! [`crate::rnea`], [`crate::mass_matrix_general`] and ABA serve anything else (trees,
-//! prismatic joints); both agree to rounding (tested to 1e-12 relative).
+//! states side by side in [`F4`] for the batched call (bit-identical per row). Trees (a
+//! gripper's fingers on an arm) and prismatic joints run the same frames through the kernels
+//! of [`tree`], each body reading its parent's motion and adding its force into its
+//! parent's; the general [`crate::rnea`], [`crate::mass_matrix_general`] and ABA serve
+//! anything else (joints in an order whose subtrees are not contiguous); all agree to
+//! rounding (tested to 1e-12 relative).
+
+mod tree;
+
+pub(crate) use tree::Composite;
 
 use crate::codegen::code::{Generated, MAX_DOF};
 use crate::lanes::{Field, Lane, F4};
@@ -142,12 +149,47 @@ struct Body {
     h: V3,
     /// Rotational inertia about the frame origin: xx, yy, zz, xy, xz, yz.
     i: [f64; 6],
+    /// The parent body, `None` at the base.
+    parent: Option<usize>,
+    /// A prismatic joint: it slides along its z axis (its "sine" slot holds the displacement).
+    prismatic: bool,
+}
+
+impl Body {
+    /// The force `f = I a + v ×* (I v)` that moves the body at velocity `(w, v)` and
+    /// acceleration `(dw, dv)`, in its frame: moment, then linear part.
+    #[inline(always)]
+    fn force<L: Lane>(&self, w: &[L; 3], v: &[L; 3], dw: &[L; 3], dv: &[L; 3]) -> ([L; 3], [L; 3]) {
+        let i = self.i.map(L::splat);
+        let (h, mass) = (splat3(&self.h), L::splat(self.mass));
+        let imul = |ang: &[L; 3], lin: &[L; 3]| -> ([L; 3], [L; 3]) {
+            let hl = cross(&h, lin);
+            let hw = cross(&h, ang);
+            (
+                [
+                    i[0] * ang[0] + i[3] * ang[1] + i[4] * ang[2] + hl[0],
+                    i[3] * ang[0] + i[1] * ang[1] + i[5] * ang[2] + hl[1],
+                    i[4] * ang[0] + i[5] * ang[1] + i[2] * ang[2] + hl[2],
+                ],
+                [mass * lin[0] - hw[0], mass * lin[1] - hw[1], mass * lin[2] - hw[2]],
+            )
+        };
+        let (fa, fl) = imul(dw, dv);
+        let (ga, gl) = imul(w, v);
+        let na = add(&add(&fa, &cross(w, &ga)), &cross(v, &gl));
+        let nl = add(&fl, &cross(w, &gl));
+        (na, nl)
+    }
 }
 
 /// A serial chain of rotational joints, specialised for inverse dynamics (module docs).
 #[derive(Debug, Clone)]
 pub(crate) struct RneaPlan {
     bodies: Vec<Body>,
+    /// A tree or a chain with a prismatic joint: the kernels of [`tree`] run.
+    tree: bool,
+    /// One past the last body of each body's subtree (the subtree of `k` is `k..end[k]`).
+    end: Vec<usize>,
     /// Straight-line code generated from these bodies ([`crate::codegen`]), when there is some.
     generated: Option<&'static Generated>,
 }
@@ -221,6 +263,24 @@ fn classify(r: &Matrix3<f64>) -> Origin {
     }
 }
 
+/// One past each body's last descendant, or `None` unless every parent precedes its children
+/// and each subtree is one run of the joint order (what depth-first order gives).
+fn subtree_ends(joints: &[JointData<'_>]) -> Option<Vec<usize>> {
+    let n = joints.len();
+    let mut end: Vec<usize> = (1..=n).collect();
+    let mut size = vec![1usize; n];
+    for k in (0..n).rev() {
+        if let Some(p) = joints[k].parent {
+            if p >= k {
+                return None;
+            }
+            end[p] = end[p].max(end[k]);
+            size[p] += size[k];
+        }
+    }
+    (0..n).all(|k| end[k] - k == size[k]).then_some(end)
+}
+
 /// What the plan needs of one joint and its body (the chain builds these; this module does
 /// not know the chain).
 #[derive(Debug, Clone, Copy)]
@@ -233,23 +293,25 @@ pub(crate) struct JointData<'a> {
     pub(crate) origin: &'a Xform,
     /// The body's spatial inertia in its own frame.
     pub(crate) inertia: &'a RigidInertia,
+    /// The parent joint, `None` at the base.
+    pub(crate) parent: Option<usize>,
 }
 
 impl RneaPlan {
-    /// The plan of a chain, or `None` for a tree (`serial` false) or one with a prismatic
-    /// joint.
-    pub(crate) fn compile(serial: bool, joints: &[JointData<'_>]) -> Option<RneaPlan> {
-        if !serial || joints.iter().any(|j| !j.rotational) {
-            return None;
-        }
+    /// The plan of a chain or tree, or `None` when a subtree's joints are not contiguous in
+    /// the joint order (every parent before its children, each subtree one run).
+    pub(crate) fn compile(joints: &[JointData<'_>]) -> Option<RneaPlan> {
         let n = joints.len();
+        let end = subtree_ends(joints)?;
+        let serial = joints.iter().enumerate().all(|(i, j)| j.parent == i.checked_sub(1));
+        let tree = !serial || joints.iter().any(|j| !j.rotational);
         // A_i: joint i's frame → its z-axis frame rotation (the frame with S = e_z).
         let a: Vec<Matrix3<f64>> = joints.iter().map(|j| to_axis(&j.axis)).collect();
         let mut bodies = Vec::with_capacity(n);
         for i in 0..n {
             let o = joints[i].origin;
-            // In the parent's z-axis frame: parent A_{i−1}ᵀ applies to the origin.
-            let pa = if i == 0 { Matrix3::identity() } else { a[i - 1] };
+            // In the parent's z-axis frame: parent A_{λ(i)}ᵀ applies to the origin.
+            let pa = joints[i].parent.map_or(Matrix3::identity(), |p| a[p]);
             let rot = pa.transpose() * o.rot * a[i];
             let pos = pa.transpose() * o.pos;
             let ri = joints[i].inertia;
@@ -268,9 +330,11 @@ impl RneaPlan {
                     inertia[(0, 2)],
                     inertia[(1, 2)],
                 ],
+                parent: joints[i].parent,
+                prismatic: !joints[i].rotational,
             });
         }
-        let mut plan = RneaPlan { bodies, generated: None };
+        let mut plan = RneaPlan { bodies, tree, end, generated: None };
         let c = plan.constants();
         plan.generated = crate::generated::BUILT_IN.iter().copied().find(|g| same_bits(&c, g.plan));
         Some(plan)
@@ -321,7 +385,34 @@ impl RneaPlan {
             c.extend(b.h);
             c.extend(b.i);
         }
+        // A tree's shape (a serial chain of revolute joints has none, so that its constants
+        // are what they were before trees were specialised).
+        if self.tree {
+            for b in &self.bodies {
+                c.push(b.parent.map_or(-1.0, |p| p as f64));
+                c.push(f64::from(u8::from(b.prismatic)));
+            }
+        }
         c
+    }
+
+    /// Whether the kernels of [`tree`] run (a tree, or a prismatic joint).
+    pub(crate) fn is_tree(&self) -> bool {
+        self.tree
+    }
+
+    /// The sines and cosines of `q` into `sc` (interleaved), a prismatic joint's pair holding
+    /// its displacement and 1.
+    #[inline(always)]
+    pub(crate) fn angles(&self, q: &[f64], sc: &mut [f64]) {
+        crate::sincos::sincos_into(q, sc);
+        if self.tree {
+            for (k, b) in self.bodies.iter().enumerate() {
+                if b.prismatic {
+                    (sc[2 * k], sc[2 * k + 1]) = (q[k], 1.0);
+                }
+            }
+        }
     }
 
     /// `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`; `scratch` holds 6 numbers and a sine–cosine pair per
@@ -336,18 +427,29 @@ impl RneaPlan {
         tau: &mut [f64],
     ) {
         let n = self.bodies.len();
-        let (forces, sc) = scratch.split_at_mut(6 * n);
-        crate::sincos::sincos_into(q, sc);
+        let (sc, forces) = scratch.split_at_mut(2 * n);
+        self.angles(q, sc);
         let g = [gravity.x, gravity.y, gravity.z];
         match self.generated {
             Some(gen) => (gen.rnea)(sc, qd, qdd, &g, tau),
+            None if self.tree => self.kernel_tree(forces, sc, qd, qdd, g, tau),
             None => self.kernel(forces, sc, qd, qdd, g, tau),
         }
     }
 
     /// The scratch length [`RneaPlan::rnea`] needs.
     pub(crate) fn scratch_len(&self) -> usize {
-        8 * self.bodies.len()
+        2 * self.bodies.len() + self.forces_len()
+    }
+
+    /// The length of the RNEA kernels' `forces`: six numbers a body, and on a tree twelve
+    /// more (each body's velocity and acceleration, read by its children).
+    pub(crate) fn forces_len(&self) -> usize {
+        if self.tree {
+            18 * self.bodies.len()
+        } else {
+            6 * self.bodies.len()
+        }
     }
 
     /// [`RneaPlan::rnea`] of many states: row `r` of `q`, `qd`, `qdd` (each `rows × n`,
@@ -397,6 +499,7 @@ impl RneaPlan {
         let mut x = Groups::new(n, scratch);
         for r0 in (0..q.len() / n).step_by(4) {
             let m = x.gather(r0, q, qd, qdd);
+            self.prismatic_lanes(&mut x);
             (gen.rnea4)(lanes(x.sc), lanes(x.qd), lanes(x.qdd), &g, lanes_mut(x.tau));
             x.scatter(r0, m, tau);
         }
@@ -404,7 +507,7 @@ impl RneaPlan {
 
     /// The length of [`RneaPlan::rnea_batch`]'s scratch.
     pub(crate) fn batch_scratch_len(&self) -> usize {
-        12 * self.bodies.len()
+        6 * self.bodies.len() + self.forces_len()
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -436,12 +539,17 @@ impl RneaPlan {
         if n == 0 {
             return;
         }
-        let (forces, rest) = scratch.split_at_mut(6 * n);
+        let (forces, rest) = scratch.split_at_mut(self.forces_len());
         let g = splat3(&[gravity.x, gravity.y, gravity.z]);
         let mut x = Groups::new(n, rest);
         for r0 in (0..q.len() / n).step_by(4) {
             let m = x.gather(r0, q, qd, qdd);
-            self.kernel(forces, x.sc, x.qd, x.qdd, g, x.tau);
+            self.prismatic_lanes(&mut x);
+            if self.tree {
+                self.kernel_tree(forces, x.sc, x.qd, x.qdd, g, x.tau);
+            } else {
+                self.kernel(forces, x.sc, x.qd, x.qdd, g, x.tau);
+            }
             x.scatter(r0, m, tau);
         }
     }
@@ -483,25 +591,7 @@ impl RneaPlan {
             dv[0] += qdk * v[1];
             dv[1] -= qdk * v[0];
             w[2] += qdk;
-            // f = I a + v ×* (I v).
-            let i = b.i.map(L::splat);
-            let (h, mass) = (splat3(&b.h), L::splat(b.mass));
-            let imul = |ang: &[L; 3], lin: &[L; 3]| -> ([L; 3], [L; 3]) {
-                let hl = cross(&h, lin);
-                let hw = cross(&h, ang);
-                (
-                    [
-                        i[0] * ang[0] + i[3] * ang[1] + i[4] * ang[2] + hl[0],
-                        i[3] * ang[0] + i[1] * ang[1] + i[5] * ang[2] + hl[1],
-                        i[4] * ang[0] + i[5] * ang[1] + i[2] * ang[2] + hl[2],
-                    ],
-                    [mass * lin[0] - hw[0], mass * lin[1] - hw[1], mass * lin[2] - hw[2]],
-                )
-            };
-            let (fa, fl) = imul(&dw, &dv);
-            let (ga, gl) = imul(&w, &v);
-            let na = add(&add(&fa, &cross(&w, &ga)), &cross(&v, &gl));
-            let nl = add(&fl, &cross(&w, &gl));
+            let (na, nl) = b.force(&w, &v, &dw, &dv);
             forces[6 * k..6 * k + 3].copy_from_slice(&na);
             forces[6 * k + 3..6 * k + 6].copy_from_slice(&nl);
         }
@@ -704,6 +794,20 @@ impl<'a> Groups<'a> {
     }
 }
 
+impl RneaPlan {
+    /// A prismatic joint's lanes of `sc`: the displacements and ones (as [`RneaPlan::angles`]).
+    #[inline(always)]
+    fn prismatic_lanes(&self, x: &mut Groups<'_>) {
+        if self.tree {
+            for (k, b) in self.bodies.iter().enumerate() {
+                if b.prismatic {
+                    (x.sc[2 * k], x.sc[2 * k + 1]) = (x.q[k], F4::splat(1.0));
+                }
+            }
+        }
+    }
+}
+
 /// Lane groups as the four-number arrays generated code takes.
 fn lanes(x: &[F4]) -> &[[f64; 4]] {
     // SAFETY: `F4` is `repr(C)` around one `[f64; 4]` (size 32, alignment 32 ≥ 8).
@@ -723,12 +827,20 @@ fn lanes_mut(x: &mut [F4]) -> &mut [[f64; 4]] {
 pub(crate) struct CrbaScratch {
     sc: Vec<f64>,
     cols: Vec<[F4; 6]>,
+    /// A tree's columns, one a joint, and its subtrees' inertias ([`tree`]).
+    tree_cols: Vec<[f64; 6]>,
+    composite: Vec<tree::Composite>,
 }
 
 impl CrbaScratch {
     /// Sized for `n` joints.
     pub(crate) fn new(n: usize) -> CrbaScratch {
-        CrbaScratch { sc: vec![0.0; 2 * n], cols: vec![[F4::default(); 6]; n.div_ceil(4)] }
+        CrbaScratch {
+            sc: vec![0.0; 2 * n],
+            cols: vec![[F4::default(); 6]; n.div_ceil(4)],
+            tree_cols: vec![[0.0; 6]; n],
+            composite: vec![tree::Composite::default(); n],
+        }
     }
 
     /// The joints it was sized for.
@@ -756,8 +868,12 @@ impl RneaPlan {
     /// triangles written; `st` has one entry per joint.
     pub(crate) fn crba(&self, st: &mut CrbaScratch, q: &[f64], m: &mut [f64]) {
         if let Some(gen) = self.generated {
-            crate::sincos::sincos_into(q, &mut st.sc);
+            self.angles(q, &mut st.sc);
             return (gen.crba)(&st.sc, m);
+        }
+        if self.tree {
+            self.angles(q, &mut st.sc);
+            return self.crba_tree(&st.sc, &mut st.tree_cols, &mut st.composite, m);
         }
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx2() {
@@ -778,7 +894,7 @@ impl RneaPlan {
     #[inline(always)]
     fn crba_impl(&self, st: &mut CrbaScratch, q: &[f64], m: &mut [f64]) {
         let n = self.bodies.len();
-        let CrbaScratch { sc, cols } = st;
+        let CrbaScratch { sc, cols, .. } = st;
         crate::sincos::sincos_into(q, sc);
         for g in cols.iter_mut() {
             *g = [F4::default(); 6];
@@ -917,6 +1033,10 @@ pub(crate) struct AbaState<L = f64> {
     ul: [L; 3],
     d: L,
     u: L,
+    /// On a tree, the body's angular and linear velocity (first pass), then acceleration
+    /// (last pass), read by its children.
+    w: [L; 3],
+    v: [L; 3],
 }
 
 impl<L: Copy> AbaState<L> {
@@ -962,7 +1082,7 @@ impl RneaPlan {
             let mut sc = [0.0; 2 * MAX_DOF];
             const NO_ARMATURE: [f64; MAX_DOF] = [0.0; MAX_DOF];
             let sc = &mut sc[..2 * n];
-            crate::sincos::sincos_into(q, sc);
+            self.angles(q, sc);
             let arm = armature.unwrap_or(&NO_ARMATURE[..n]);
             return (gen.aba)(sc, qd, tau, &[gravity.x, gravity.y, gravity.z], arm, qdd);
         }
@@ -972,6 +1092,13 @@ impl RneaPlan {
             crate::sincos::sincos_into(&q[k0..k0 + m], &mut sc[..2 * m]);
             for l in 0..m {
                 st[k0 + l].set_angle(sc[2 * l], sc[2 * l + 1]);
+            }
+        }
+        if self.tree {
+            for (k, b) in self.bodies.iter().enumerate() {
+                if b.prismatic {
+                    st[k].set_angle(q[k], 1.0);
+                }
             }
         }
         self.aba_kernel(st, qd, tau, &[gravity.x, gravity.y, gravity.z], armature, qdd);
@@ -991,6 +1118,9 @@ impl RneaPlan {
         armature: Option<&[L]>,
         qdd: &mut [L],
     ) {
+        if self.tree {
+            return self.aba_tree(st, qd, tau, gravity, armature, qdd);
+        }
         self.aba_velocities(st, qd);
         for k in (0..self.bodies.len()).rev() {
             let (head, tail) = st.split_at_mut(k);
@@ -1040,6 +1170,17 @@ impl RneaPlan {
     /// into its parent's (in the parent's frame: `R = O Rz(q)`, then the shift by the origin).
     #[inline(always)]
     fn aba_into_parent<L: Field>(&self, b: &Body, e: &AbaState<L>, pe: &mut AbaState<L>) {
+        let (ia, fa, fl) = e.projected();
+        b.add_into_parent(e.s, e.co, &splat3(&b.pos), &ia, &fa, &fl, pe);
+    }
+}
+
+impl<L: Field> AbaState<L> {
+    /// The body's articulated inertia with its joint projected out, `I_A − U Uᵀ / D`, and the
+    /// force it passes to its parent, `p + I_a c + U u / D` (moment, linear part).
+    #[inline(always)]
+    fn projected(&self) -> (Art<L>, [L; 3], [L; 3]) {
+        let e = self;
         let (ua, ul, u) = (e.ua, e.ul, e.u);
         let inv = L::splat(1.0) / e.d;
         let mut ia = e.art;
@@ -1070,12 +1211,40 @@ impl RneaPlan {
             e.pl[1] + icl[1] + ul[1] * kq,
             e.pl[2] + icl[2] + ul[2] * kq,
         ];
-        // Into the parent's frame: R = O Rz(q), then the shift by p.
-        let (s, c) = (e.s, e.co);
-        let pos = splat3(&b.pos);
-        let ra = b.origin.similar(&rz_similar_sym(&ia.a, s, c));
-        let rb = b.origin.similar(&rz_similar(&ia.b, s, c));
-        let rc = b.origin.similar(&rz_similar_sym(&ia.c, s, c));
+        (ia, fa, fl)
+    }
+}
+
+impl Body {
+    /// Adds a projected articulated inertia `ia` and force `(fa, fl)` of this body into its
+    /// parent's state `pe`, in the parent's frame: `R = O Rz(q)` (`O` alone on a prismatic
+    /// joint, `s, c` then unused), then the shift by `pos`, the body's origin in the parent's
+    /// frame.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the joint's angle, the offset, the inertia and force it passes on, the parent"
+    )]
+    #[inline(always)]
+    fn add_into_parent<L: Field>(
+        &self,
+        s: L,
+        c: L,
+        pos: &[L; 3],
+        ia: &Art<L>,
+        fa: &[L; 3],
+        fl: &[L; 3],
+        pe: &mut AbaState<L>,
+    ) {
+        let (b, pos) = (self, *pos);
+        let (ra, rb, rc) = if b.prismatic {
+            (b.origin.similar(&ia.a), b.origin.similar(&ia.b), b.origin.similar(&ia.c))
+        } else {
+            (
+                b.origin.similar(&rz_similar_sym(&ia.a, s, c)),
+                b.origin.similar(&rz_similar(&ia.b, s, c)),
+                b.origin.similar(&rz_similar_sym(&ia.c, s, c)),
+            )
+        };
         let pc = skew_mul(&pos, &rc);
         let bp = mul_skew(&rb, &pos);
         let pcp = mul_skew(&pc, &pos);
@@ -1090,13 +1259,21 @@ impl RneaPlan {
         parent.a = m3_add(&parent.a, &na);
         parent.b = m3_add(&parent.b, &m3_add(&rb, &pc));
         parent.c = m3_add(&parent.c, &rc);
-        let rz = |x: [L; 3]| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
+        let rz = |x: &[L; 3]| {
+            if b.prismatic {
+                *x
+            } else {
+                [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]]
+            }
+        };
         let pl = b.origin.mul(&rz(fl));
         let pa = add(&b.origin.mul(&rz(fa)), &cross(&pos, &pl));
         pe.pa = add(&pe.pa, &pa);
         pe.pl = add(&pe.pl, &pl);
     }
+}
 
+impl RneaPlan {
     /// The last pass: each joint's acceleration from its parent's, out from the base (gravity
     /// as the base's acceleration).
     #[inline(always)]
