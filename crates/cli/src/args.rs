@@ -521,9 +521,9 @@ pub(crate) enum ModelsAction {
         out: Option<PathBuf>,
     },
     /// Write straight-line Rust for an arm's RNEA, CRBA and ABA, its constants folded in (a
-    /// module to compile into a program and attach with `Chain::with_generated`; the same
-    /// numbers as the built-in kernels, sooner). Also reports whether the arm already runs
-    /// generated code.
+    /// module to compile into a program and attach with `Chain::with_generated`, or with
+    /// --crate a crate around it; the same numbers as the built-in kernels, sooner), for
+    /// serial chains and trees. Also reports whether the arm already runs generated code.
     Codegen {
         /// A built-in model's name (or give --urdf).
         #[arg(value_parser = values::arm, required_unless_present = "urdf", conflicts_with = "urdf")]
@@ -537,6 +537,23 @@ pub(crate) enum ModelsAction {
         /// With --urdf: hold a joint at a value (JOINT=VALUE, repeatable).
         #[arg(long = "lock", value_parser = values::lock, requires = "urdf")]
         lock: Vec<(String, f64)>,
+        /// With --urdf: a link's inertia that no real body has — refuse it, keep it as
+        /// Pinocchio does, or balance it as MuJoCo's balanceinertia does.
+        #[arg(long, value_enum, default_value = "refuse", requires = "urdf")]
+        inertia: values::InertiaArg,
+        /// Write a crate into this directory instead of a module: Cargo.toml, src/lib.rs
+        /// (`chain()`: the arm as loaded, running the code; `attach(chain)`; a test against
+        /// the kernels), src/dynamics.rs, chain.json. Each file written atomically.
+        #[arg(long = "crate", conflicts_with_all = ["out", "built_in"])]
+        krate: Option<PathBuf>,
+        /// With --crate: the crate's name (default: the arm's name, e.g. `uf-robot-dynamics`).
+        #[arg(long, requires = "krate")]
+        name: Option<String>,
+        /// With --crate: the neuromotor-robot crate to depend on, a directory (default: the
+        /// source tree this program was built from, when it is still there; else the
+        /// published version).
+        #[arg(long, requires = "krate")]
+        robot: Option<PathBuf>,
         /// The module of a built-in arm inside neuromotor-robot (crates/robot/src/generated/),
         /// naming that crate `crate`.
         #[arg(long, requires = "model")]

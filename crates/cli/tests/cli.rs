@@ -1317,6 +1317,47 @@ fn the_kernel_can_be_chosen_and_a_misspelt_choice_is_an_error() {
     assert_eq!(rows(&p), rows(&a));
 }
 
+/// `models codegen --crate` on a shipped real tree (Panda with its hand: two prismatic
+/// fingers, one mimicking the other): the crate it writes compiles, and its own test — the
+/// generated code against the kernels on random states — passes. Built offline against this
+/// workspace's lock file, in a target directory of its own under `target/`.
+#[test]
+fn models_codegen_writes_a_crate_for_a_tree_that_compiles_and_checks_itself() {
+    let dir = tmpdir("codegen-crate").join("panda-dynamics");
+    let panda = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot/tests/data/urdf/panda.urdf");
+    let o = neuromotor(&["models", "codegen", "--urdf", panda, "--crate", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("'panda-dynamics'") && stderr(&o).contains("a tree"));
+    for f in ["Cargo.toml", "chain.json", "src/lib.rs", "src/dynamics.rs"] {
+        assert!(dir.join(f).is_file(), "{f} written");
+    }
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    std::fs::copy(format!("{root}/Cargo.lock"), dir.join("Cargo.lock")).unwrap();
+    let o = std::process::Command::new(env!("CARGO"))
+        .args(["test", "--offline", "--quiet", "--manifest-path"])
+        .arg(dir.join("Cargo.toml"))
+        .env("CARGO_TARGET_DIR", format!("{root}/target/codegen-crate"))
+        .output()
+        .unwrap();
+    let out = format!("{}{}", stdout(&o), stderr(&o));
+    assert!(o.status.success(), "the generated crate's tests: {out}");
+    assert!(out.contains("test result: ok. 1 passed"), "{out}");
+    // A crate name that is not one is refused before anything is written.
+    let bad = tmpdir("codegen-crate").join("bad");
+    let o = neuromotor(&[
+        "models",
+        "codegen",
+        "--urdf",
+        panda,
+        "--crate",
+        bad.to_str().unwrap(),
+        "--name",
+        "9 lives",
+    ]);
+    assert!(!o.status.success() && stderr(&o).contains("'9 lives'"), "{}", stderr(&o));
+    assert!(!bad.exists());
+}
+
 #[test]
 fn models_codegen_writes_the_shipped_modules_and_a_urdf_arms_own() {
     let dir = tmpdir("codegen");
@@ -1353,7 +1394,8 @@ fn models_codegen_writes_the_shipped_modules_and_a_urdf_arms_own() {
         "crates/robot/tests/data/generated/xarm7.rs is stale: write it again with `neuromotor \
          models codegen --urdf crates/robot/tests/data/urdf/xarm7.urdf --out …`"
     );
-    // Down to a finger, the chain has a prismatic joint: refused, by name, nothing written.
+    // Down to a finger, the chain has a prismatic joint: generated too (its slot holds the
+    // displacement).
     let finger = dir.join("finger.rs");
     let o = neuromotor(&[
         "models",
@@ -1365,9 +1407,8 @@ fn models_codegen_writes_the_shipped_modules_and_a_urdf_arms_own() {
         "--out",
         finger.to_str().unwrap(),
     ]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("revolute joints only"), "{}", stderr(&o));
-    assert!(!finger.exists());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&finger).unwrap().contains("qdd[7]"));
     // A name or a URDF, not both.
     let o = neuromotor(&["models", "codegen", "sm2", "--urdf", panda]);
     assert!(!o.status.success());

@@ -10,12 +10,16 @@
 //! constants), it serves [`crate::rnea`], [`crate::mass_matrix`], [`crate::aba`] and the
 //! plants. Every built-in arm ships its module (`neuromotor models codegen NAME --built-in`
 //! writes them into [`crate::generated`]; a test keeps them current) and any chain with the
-//! same constants — one loaded from their exported URDF, say — uses it.
+//! same constants — one loaded from their exported URDF, say — uses it. For a user's own arm,
+//! [`crate_files`] writes a crate around the module (`neuromotor models codegen --urdf ARM
+//! --crate DIR`), which checks itself against the kernels in its tests.
 
 pub(crate) mod code;
+mod krate;
 pub(crate) mod tape;
 
 pub use code::{AbaFn, Generated, Rnea4Fn, RneaFn, MAX_DOF};
+pub use krate::{crate_files, crate_name};
 
 use std::fmt::Write as _;
 
