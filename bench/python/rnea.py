@@ -1,12 +1,14 @@
 """RNEA on N states from Python: neuromotor's one batched call against a Python loop over
-Pinocchio's `rnea`, same URDF (neuromotor's 7-DOF arm exported), same states; results checked
+Pinocchio's `rnea`, on the description files users bring (the shipped xArm 7, Panda with its
+hand, UR5e + Robotiq 2F-85: each loaded at run time by both), same states; results checked
 equal; wall time, minimum over repetitions. neuromotor is timed on every core (its rows are
 shared out over threads) and, for the per-core figure, with RAYON_NUM_THREADS=1 in a child
-process."""
+process.
+
+    rnea.py [STATES] [REPS]"""
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
 import numpy as np
@@ -33,10 +35,15 @@ if os.environ.get("NEUROMOTOR_CHILD"):
     print(best)
     sys.exit(0)
 
-with tempfile.TemporaryDirectory() as d:
-    urdf = os.path.join(d, "seven-dof.urdf")
-    with open(urdf, "w") as f:
-        f.write(nm.Arm.builtin("seven-dof").to_urdf())
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+ARMS = [
+    ("xarm7", "xArm 7"),
+    ("panda", "Panda + hand, a tree"),
+    ("ur5e_robotiq_2f85", "UR5e + Robotiq 2F-85, a tree"),
+]
+cores = os.cpu_count()
+for file, label in ARMS:
+    urdf = os.path.join(ROOT, "crates", "robot", "tests", "data", "urdf", file + ".urdf")
     arm = nm.Arm.from_urdf(urdf)
     model = pin.buildModelFromUrdf(urdf)
     data = model.createData()
@@ -65,20 +72,20 @@ with tempfile.TemporaryDirectory() as d:
     t_peer, tau_peer = timed(peer)
     diff = float(np.max(np.abs(tau_ours - tau_peer)))
     scale = float(np.max(np.abs(tau_peer)))
-    print(f"check: max |ours − pinocchio| = {diff:.3e} (largest torque {scale:.3e})")
+    print(f"{label}: check max |ours − pinocchio| = {diff:.3e} (largest torque {scale:.3e})")
     if diff > 1e-8 * max(1.0, scale):
         sys.exit("MISMATCH")
     env = dict(os.environ, NEUROMOTOR_CHILD=urdf, RAYON_NUM_THREADS="1")
     t_one = float(subprocess.check_output([sys.executable, __file__, str(n_states), str(reps)], env=env))
-
-cores = os.cpu_count()
-print(f"RNEA on {n_states} states of a 7-DOF arm from Python (minimum of {reps}):")
-print(f"  neuromotor, one batched call, {cores} threads: {t_ours:.4f} s ({1e9 * t_ours / n_states:.0f} ns/state)")
-print(f"  neuromotor, one batched call, 1 thread:      {t_one:.4f} s ({1e9 * t_one / n_states:.0f} ns/state)")
-print(f"  Pinocchio {pin.__version__}, Python loop:          {t_peer:.4f} s ({1e9 * t_peer / n_states:.0f} ns/state)")
-ratio, ratio_one = t_peer / t_ours, t_peer / t_one
-print(f"  speed-up {ratio:.1f}× ({ratio_one:.1f}× on one thread); goal ≥ 10×: {'met' if ratio >= 10 else 'NOT met'}")
-record(f"RNEA from Python, {n_states} states, 7-DOF ({cores} threads)", t_ours,
-       f"Pinocchio {pin.__version__}, Python loop", t_peer, ratio, "peer / ours", "≥ 10", ratio >= 10)
-record(f"RNEA from Python, {n_states} states, 7-DOF (1 thread)", t_one,
-       f"Pinocchio {pin.__version__}, Python loop", t_peer, ratio_one, "peer / ours", "≥ 10", ratio_one >= 10)
+    n = arm.dof
+    print(f"RNEA on {n_states} states of {label} ({n} DOF) from Python (minimum of {reps}):")
+    print(f"  neuromotor, one batched call, {cores} threads: {t_ours:.4f} s ({1e9 * t_ours / n_states:.0f} ns/state)")
+    print(f"  neuromotor, one batched call, 1 thread:      {t_one:.4f} s ({1e9 * t_one / n_states:.0f} ns/state)")
+    print(f"  Pinocchio {pin.__version__}, Python loop:          {t_peer:.4f} s ({1e9 * t_peer / n_states:.0f} ns/state)")
+    ratio, ratio_one = t_peer / t_ours, t_peer / t_one
+    print(f"  speed-up {ratio:.1f}× ({ratio_one:.1f}× on one thread); goal ≥ 10×: {'met' if ratio >= 10 else 'NOT met'}")
+    note = "URDF loaded at run time by both"
+    record(f"RNEA from Python, {n_states} states, {label}, {n} DOF ({cores} threads)", t_ours,
+           f"Pinocchio {pin.__version__}, Python loop", t_peer, ratio, "peer / ours", "≥ 10", ratio >= 10, note)
+    record(f"RNEA from Python, {n_states} states, {label}, {n} DOF (1 thread)", t_one,
+           f"Pinocchio {pin.__version__}, Python loop", t_peer, ratio_one, "peer / ours", "≥ 10", ratio_one >= 10, note)

@@ -5,19 +5,37 @@
 //! batched RNEA (every state in one call), per state. Also prints our results on the first state.
 //!
 //! `cargo run --release -p neuromotor-robot --example time_dynamics -- ARM.urdf STATES.csv REPS`
+//! (`ARM.urdf --names`: the joints in the order of the states' columns)
 
 use std::hint::black_box;
 use std::time::Instant;
 
-use nalgebra::{DMatrix, Vector3};
-use neuromotor_robot::{aba, load_urdf, mass_matrix, rnea, rnea_batch, Workspace};
+use neuromotor_robot::nalgebra::{DMatrix, Vector3};
+use neuromotor_robot::{aba, load_urdf, mass_matrix, rnea, rnea_batch, Chain, Workspace};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    run(Ok)
+}
+
+/// What a failure of the timing program is.
+type Error = Box<dyn std::error::Error>;
+
+/// The timing on the URDF of the command line, loaded at run time, then given to `attach`
+/// (`Ok` here; `bench/pinocchio/run.sh` builds this file with a crate of code generated for
+/// the arm, whose `attach` it passes).
+pub fn run(attach: impl Fn(Chain) -> Result<Chain, Error>) -> Result<(), Error> {
     let args: Vec<String> = std::env::args().collect();
-    if args.len() < 4 {
-        return Err("usage: time_dynamics ARM.urdf STATES.csv REPS".into());
+    if args.len() == 3 && args[2] == "--names" {
+        // The joints in the chain's order (the states' columns), one a line.
+        for j in load_urdf(&args[1])?.joints() {
+            println!("{}", j.name);
+        }
+        return Ok(());
     }
-    let chain = load_urdf(&args[1])?;
+    if args.len() < 4 {
+        return Err("usage: time_dynamics ARM.urdf (STATES.csv REPS | --names)".into());
+    }
+    let chain = attach(load_urdf(&args[1])?)?;
     let n = chain.dof();
     let text = std::fs::read_to_string(&args[2])?;
     let mut states = Vec::new();
@@ -78,7 +96,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sink += btau[0];
     }
     println!(
-        "{{\"lib\":\"neuromotor\",\"dof\":{n},\"states\":{},\"generated\":{},\"rnea_ns\":{t_rnea:.2},\"aba_ns\":{t_aba:.2},\"crba_ns\":{t_crba:.2},\"specialised_rnea_ns\":{s_rnea:.2},\"specialised_aba_ns\":{s_aba:.2},\"specialised_crba_ns\":{s_crba:.2},\"rnea_batch_ns\":{t_batch:.2},\"sink\":{sink}}}",
+        "{{\"lib\":\"neuromotor\",\"dof\":{n},\"specialised\":{},\"states\":{},\"generated\":{},\"rnea_ns\":{t_rnea:.2},\"aba_ns\":{t_aba:.2},\"crba_ns\":{t_crba:.2},\"specialised_rnea_ns\":{s_rnea:.2},\"specialised_aba_ns\":{s_aba:.2},\"specialised_crba_ns\":{s_crba:.2},\"rnea_batch_ns\":{t_batch:.2},\"sink\":{sink}}}",
+        chain.is_specialised(),
         states.len(),
         chain.generated().is_some()
     );

@@ -741,6 +741,27 @@ impl Origin {
             }
         }
     }
+
+    /// `R M Rᵀ` of a symmetric `M`: on a general rotation the upper triangle of `(R M) Rᵀ`
+    /// computed and mirrored (18 products for the second factor, not 27).
+    #[inline(always)]
+    fn similar_sym<L: Lane>(&self, m: &M3<L>) -> M3<L> {
+        match self {
+            Origin::Perm { .. } => self.similar(m),
+            Origin::General(r) => {
+                let r = r.map(|row| row.map(L::splat));
+                let t = m3_mul(&r, m);
+                let mut o = t;
+                for i in 0..3 {
+                    for j in i..3 {
+                        o[i][j] = t[i][0] * r[j][0] + t[i][1] * r[j][1] + t[i][2] * r[j][2];
+                        o[j][i] = o[i][j];
+                    }
+                }
+                o
+            }
+        }
+    }
 }
 
 /// The lane groups of the batched calls: the sines and cosines, then `q`, `q̇`, `q̈` and `τ`
@@ -938,7 +959,7 @@ impl RneaPlan {
             }
             // The subtree's inertia into the parent's frame.
             let rz = |x: &V3| [co * x[0] - s * x[1], s * x[0] + co * x[1], x[2]];
-            let i_r = b.origin.similar(&rz_similar_sym(&i, s, co));
+            let i_r = b.origin.similar_sym(&rz_similar_sym(&i, s, co));
             let h_r = b.origin.mul(&rz(&h));
             let p = b.pos;
             // I − [h]ₓ[p]ₓ − [p]ₓ[h + m p]ₓ = I − (p hᵀ + h pᵀ + m p pᵀ) + (2 h·p + m p·p) 1.
@@ -990,7 +1011,7 @@ impl RneaPlan {
                 let fa = add(&b.origin.mul(&rz([col[0], col[1], col[2]])), &cross(&pos, &fl));
                 *col = [fa[0], fa[1], fa[2], fl[0], fl[1], fl[2]];
             }
-            let i_r = b.origin.similar(&rz_similar_sym(&i, s, co));
+            let i_r = b.origin.similar_sym(&rz_similar_sym(&i, s, co));
             let h_r = b.origin.mul(&rz(h));
             let p = pos;
             let d = L::splat(2.0) * (h_r[0] * p[0] + h_r[1] * p[1] + h_r[2] * p[2])
@@ -1237,12 +1258,12 @@ impl Body {
     ) {
         let (b, pos) = (self, *pos);
         let (ra, rb, rc) = if b.prismatic {
-            (b.origin.similar(&ia.a), b.origin.similar(&ia.b), b.origin.similar(&ia.c))
+            (b.origin.similar_sym(&ia.a), b.origin.similar(&ia.b), b.origin.similar_sym(&ia.c))
         } else {
             (
-                b.origin.similar(&rz_similar_sym(&ia.a, s, c)),
+                b.origin.similar_sym(&rz_similar_sym(&ia.a, s, c)),
                 b.origin.similar(&rz_similar(&ia.b, s, c)),
-                b.origin.similar(&rz_similar_sym(&ia.c, s, c)),
+                b.origin.similar_sym(&rz_similar_sym(&ia.c, s, c)),
             )
         };
         let pc = skew_mul(&pos, &rc);

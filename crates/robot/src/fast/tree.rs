@@ -185,9 +185,9 @@ impl RneaPlan {
             // The subtree's inertia into the parent's frame: rotated, then shifted by the
             // offset (I − (p hᵀ + h pᵀ + m p pᵀ) + (2 h·p + m p·p) 1).
             let i_r = if b.prismatic {
-                b.origin.similar(&i)
+                b.origin.similar_sym(&i)
             } else {
-                b.origin.similar(&super::rz_similar_sym(&i, s, co))
+                b.origin.similar_sym(&super::rz_similar_sym(&i, s, co))
             };
             let h_r = b.up(s, co, &h);
             let p_ = b.offset(s);
