@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# neuromotor from Python vs a Python loop over Pinocchio's bindings: RNEA on 10⁵ states of the
-# same 7-DOF URDF. Builds the neuromotor wheel (crates/python/build.sh), installs it with
+# neuromotor from Python vs a Python loop over Pinocchio's bindings: RNEA on 10⁵ states of each
+# shipped real description file (xArm 7, Panda + hand, UR5e + Robotiq 2F-85), loaded at run time. Builds the neuromotor wheel (crates/python/build.sh), installs it with
 # Pinocchio (`pin` from PyPI) and numpy into bench/python/.venv, and runs rnea.py.
 #
 #   bench/python/run.sh [STATES] [REPS]
