@@ -533,6 +533,8 @@ mod computed_text {
                     .map(|(l, m)| ControllerRun { mse: m.to_vec(), ..run(l, 0.0, false, speed) })
                     .collect(),
                 spread: vec![],
+                friction_split: vec![],
+                base_joint: Default::default(),
             },
             faults: ["sensor NaN", "spike"]
                 .iter()
@@ -704,6 +706,57 @@ mod computed_text {
             t.contains("does not match the paper's PD row within 15 % on joint 1 (1.50×"),
             "{t}"
         );
+    }
+
+    /// The friction split's sentence: which term stops joint 0 learning follows the runs, as
+    /// does whether PD alone can break the Coulomb level free and whether the PD row tells the
+    /// terms apart.
+    #[test]
+    fn the_friction_split_names_the_term_its_runs_point_to() {
+        use neuromotor_experiments::newton_xu::calibrated::{BaseJoint, FrictionCase};
+        use neuromotor_experiments::newton_xu::friction_split_text;
+        let case = |label: &str, v: f64, c: f64, learning: [f64; 3], misfit: f64| FrictionCase {
+            label: label.into(),
+            viscous: v,
+            coulomb: c,
+            pd: vec![0.12, 0.006, 0.009],
+            pd_misfit: misfit,
+            pid: vec![0.13, 0.002, 0.002],
+            learning: learning.iter().map(|&x| vec![x, 0.0002, 0.0003]).collect(),
+        };
+        let mut c = Calibrated {
+            gains: [0.0625, 0.7, 0.7],
+            base_friction: 16.0,
+            evaluations: 1,
+            runs: vec![],
+            spread: vec![],
+            friction_split: vec![
+                case("as calibrated", 16.0, 16.0, [0.5, 0.2, 0.06], 0.022),
+                case("Coulomb at the model's value", 16.0, 1.0, [0.03, 0.02, 0.07], 0.050),
+                case("viscous at the model's value", 1.0, 16.0, [0.17, 0.2, 0.1], 0.021),
+            ],
+            base_joint: BaseJoint { coulomb: 40.0, kp: 2.5, largest_move: 0.9 },
+        };
+        let t = friction_split_text(&c);
+        assert!(t.contains("The Coulomb term is what stops joint 0 learning"), "{t}");
+        assert!(t.contains("1.54× PID's (2 of 3 seeds worse) as calibrated"), "{t}");
+        assert!(t.contains("0.23× PID's (0 of 3 seeds worse) with the Coulomb term"), "{t}");
+        assert!(t.contains("only at a 16.0 rad error, 18× the largest test move"), "{t}");
+        assert!(t.contains("cannot tell the terms apart"), "{t}");
+        // The runs the other way round: the viscous term is named.
+        let (a, b) = (c.friction_split[1].learning.clone(), c.friction_split[2].learning.clone());
+        (c.friction_split[1].learning, c.friction_split[2].learning) = (b, a);
+        let t = friction_split_text(&c);
+        assert!(t.contains("The viscous term is what stops joint 0 learning"), "{t}");
+        // Joint 0 learning as calibrated; a gain that breaks the Coulomb level within a move;
+        // a PD row that separates the terms.
+        c.friction_split[0].learning = vec![vec![0.01, 0.0, 0.0]; 3];
+        c.base_joint.kp = 100.0;
+        c.friction_split[1].pd_misfit = 0.9;
+        let t = friction_split_text(&c);
+        assert!(t.contains("Joint 0 learns on the calibrated plant"), "{t}");
+        assert!(t.contains("PD balances it at a 0.40 rad error, within the largest"), "{t}");
+        assert!(t.contains("tells the terms apart"), "{t}");
     }
 
     #[test]

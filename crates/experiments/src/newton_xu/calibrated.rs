@@ -60,6 +60,71 @@ pub struct Calibrated {
     /// run's digits do not show.
     #[serde(default)]
     pub spread: Vec<Vec<f64>>,
+    /// Why joint 0 learns or not: the calibrated plant with one of the base joint's two
+    /// friction terms put back to the model's value, each over the same seeds as `spread`.
+    #[serde(default)]
+    pub friction_split: Vec<FrictionCase>,
+    /// The base joint on the calibrated plant: its Coulomb level (N·m), its PD gain (N·m/rad),
+    /// and the largest distance a test move covers on it (rad).
+    #[serde(default)]
+    pub base_joint: BaseJoint,
+}
+
+/// One variant of the calibrated plant's base-joint friction.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FrictionCase {
+    /// What changed.
+    pub label: String,
+    /// Scales of the base joint's viscous and Coulomb terms against the SM² model's.
+    pub viscous: f64,
+    /// See `viscous`.
+    pub coulomb: f64,
+    /// The PD row's test MSE per joint and its misfit to the paper's (the search's measure).
+    pub pd: Vec<f64>,
+    /// See `pd`.
+    pub pd_misfit: f64,
+    /// PID's test MSE per joint.
+    pub pid: Vec<f64>,
+    /// PID + NN's test MSE per joint, one entry per seed.
+    pub learning: Vec<Vec<f64>>,
+}
+
+impl FrictionCase {
+    /// Joint `j`'s median PID + NN error over the seeds, divided by PID's.
+    pub fn median_ratio(&self, j: usize) -> f64 {
+        let mut v: Vec<f64> = self.learning.iter().filter_map(|m| m.get(j).copied()).collect();
+        v.sort_by(f64::total_cmp);
+        match (v.get(v.len() / 2), self.pid.get(j)) {
+            (Some(m), Some(p)) => m / p,
+            _ => f64::NAN,
+        }
+    }
+
+    /// How many seeds leave joint `j` worse than PID.
+    pub fn worse(&self, j: usize) -> usize {
+        self.learning
+            .iter()
+            .filter(|m| m.get(j).zip(self.pid.get(j)).is_some_and(|(a, b)| a > b))
+            .count()
+    }
+}
+
+/// The calibrated base joint's friction against its feedback (see [`Calibrated::base_joint`]).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+pub struct BaseJoint {
+    /// Coulomb level, N·m.
+    pub coulomb: f64,
+    /// Proportional gain, N·m/rad.
+    pub kp: f64,
+    /// The largest distance one test move covers on the joint, rad.
+    pub largest_move: f64,
+}
+
+impl BaseJoint {
+    /// The position error at which PD alone balances the Coulomb level, rad.
+    pub fn breakaway_error(&self) -> f64 {
+        self.coulomb / self.kp
+    }
 }
 
 /// Further seeds of the calibrated PID + NN row.
@@ -137,5 +202,79 @@ pub fn calibrate_in(base: &Sm2Setup, seed: u64, rounds: usize) -> Result<Calibra
         .into_par_iter()
         .map(|k| Ok(sm2_controller("PID + NN", &setup, 2, seed + k)?.mse))
         .collect::<Result<Vec<_>>>()?;
-    Ok(Calibrated { gains: [g[0], g[1], g[2]], base_friction: g[3], evaluations, runs, spread })
+    let f = g[3];
+    let case = |viscous: f64, coulomb: f64| (viscous, coulomb);
+    let mut friction_split = vec![FrictionCase {
+        label: "as calibrated".into(),
+        viscous: f,
+        coulomb: f,
+        pd: runs[0].mse.clone(),
+        pd_misfit: misfit(&runs[0].mse),
+        pid: runs[1].mse.clone(),
+        learning: spread.clone(),
+    }];
+    for (label, (viscous, coulomb)) in [
+        ("Coulomb at the model's value", case(f, 1.0)),
+        ("viscous at the model's value", case(1.0, f)),
+    ] {
+        let mut s = setup.clone();
+        s.friction_scale[0] = base.friction_scale[0] * viscous;
+        s.coulomb_scale[0] = base.coulomb_scale[0] * coulomb / viscous;
+        let pd = sm2_controller("PD", &s, 0, seed)?.mse;
+        let pid = sm2_controller("PID", &s, 1, seed)?.mse;
+        let learning = (1..=SPREAD_SEEDS)
+            .into_par_iter()
+            .map(|k| Ok(sm2_controller("PID + NN", &s, 2, seed + k)?.mse))
+            .collect::<Result<Vec<_>>>()?;
+        friction_split.push(FrictionCase {
+            label: label.into(),
+            viscous,
+            coulomb,
+            pd_misfit: misfit(&pd),
+            pd,
+            pid,
+            learning,
+        });
+    }
+    let base_joint = base_joint(&setup)?;
+    Ok(Calibrated {
+        gains: [g[0], g[1], g[2]],
+        base_friction: g[3],
+        evaluations,
+        runs,
+        spread,
+        friction_split,
+        base_joint,
+    })
+}
+
+/// The base joint's Coulomb level and gain on `setup`, and the largest distance a test move
+/// covers on it.
+fn base_joint(setup: &Sm2Setup) -> Result<BaseJoint> {
+    use neuromotor_control::Trajectory as _;
+    let m = neuromotor_robot::models::sm2();
+    let coulomb =
+        m.chain.joints()[0].friction.coulomb * setup.friction_scale[0] * setup.coulomb_scale[0];
+    let mut seq = super::sm2_test_sequence(setup)?;
+    let (mut q, mut qd, mut qdd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    // A move's distance: between two instants at rest (the reference's velocity zero).
+    let (mut largest, mut from, mut t) = (0.0f64, None::<f64>, 0.0);
+    let mut moving = false;
+    while t <= seq.duration() {
+        seq.sample(t, &mut q, &mut qd, &mut qdd);
+        let at_rest = qd[0].abs() < 1e-9;
+        match (moving, at_rest) {
+            (false, true) => from = Some(q[0]),
+            (true, true) => {
+                if let Some(a) = from {
+                    largest = largest.max((q[0] - a).abs());
+                }
+                from = Some(q[0]);
+            }
+            _ => {}
+        }
+        moving = !at_rest;
+        t += setup.dt / 4.0;
+    }
+    Ok(BaseJoint { coulomb, kp: setup.kp[0], largest_move: largest })
 }

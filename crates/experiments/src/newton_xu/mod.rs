@@ -56,6 +56,9 @@ pub struct Sm2Setup {
     /// Scale of each joint's friction (viscous and Coulomb) against the SM² model's.
     #[serde(default = "unit_scales")]
     pub friction_scale: [f64; 3],
+    /// A further scale of each joint's Coulomb level alone (1: as `friction_scale` has it).
+    #[serde(default = "unit_scales")]
+    pub coulomb_scale: [f64; 3],
     /// The plant's integrator (RK4 in every run of the report but the loop-tick goal's).
     #[serde(default = "rk4")]
     pub integrator: Integrator,
@@ -89,6 +92,7 @@ impl Default for Sm2Setup {
             lowpass_hz: 4.0,
             test_moves: 12,
             friction_scale: [1.0; 3],
+            coulomb_scale: [1.0; 3],
             integrator: Integrator::Rk4,
             max_step: 1e-3,
         }
@@ -98,9 +102,9 @@ impl Default for Sm2Setup {
 fn sm2_plant(s: &Sm2Setup) -> Result<FlexibleArm> {
     let m = models::sm2();
     let mut joints = m.chain.joints().to_vec();
-    for (j, scale) in joints.iter_mut().zip(s.friction_scale) {
+    for ((j, scale), coulomb) in joints.iter_mut().zip(s.friction_scale).zip(s.coulomb_scale) {
         j.friction.viscous *= scale;
-        j.friction.coulomb *= scale;
+        j.friction.coulomb *= scale * coulomb;
     }
     let chain = neuromotor_robot::Chain::new(
         m.chain.name(),
@@ -574,6 +578,8 @@ pub fn report(r: &NewtonXuResults) -> Report {
                     Block::Text(calibrated_text(r)),
                     Block::Table(calibrated_table(r)),
                     Block::Table(calibrated_spread_table(r)),
+                    Block::Text(friction_split_text(&r.calibrated)),
+                    Block::Table(friction_split_table(&r.calibrated)),
                 ],
             },
             Section {
@@ -775,6 +781,116 @@ fn calibrated_spread_table(r: &NewtonXuResults) -> Table {
             .to_vec(),
         rows,
     }
+}
+
+/// The calibrated plant with one base-joint friction term at a time put back: PD (and its
+/// misfit, what the search minimises), PID and PID + NN on joint 0.
+fn friction_split_table(c: &calibrated::Calibrated) -> Table {
+    let rows = c
+        .friction_split
+        .iter()
+        .map(|k| {
+            let mut v: Vec<f64> = k.learning.iter().filter_map(|m| m.first().copied()).collect();
+            v.sort_by(f64::total_cmp);
+            vec![
+                Cell::text(&k.label),
+                Cell::Num(k.viscous, 3),
+                Cell::Num(k.coulomb, 3),
+                Cell::Num(k.pd.first().copied().unwrap_or(f64::NAN), 3),
+                Cell::Num(k.pd_misfit, 2),
+                Cell::Num(k.pid.first().copied().unwrap_or(f64::NAN), 3),
+                Cell::Num(v.get(v.len() / 2).copied().unwrap_or(f64::NAN), 3),
+                Cell::Num(k.median_ratio(0), 2),
+                Cell::Int(k.worse(0) as i64),
+            ]
+        })
+        .collect();
+    Table {
+        name: "calibrated_friction".into(),
+        caption: format!(
+            "Joint 0 on the calibrated plant with one of its friction terms put back to the model's \
+             value: test MSE (rad²), PD's misfit to the paper's PD row (what the search minimises), \
+             PID + NN's median over {} seeds",
+            c.friction_split.first().map_or(0, |k| k.learning.len())
+        ),
+        columns: [
+            "base joint",
+            "viscous ×",
+            "Coulomb ×",
+            "PD j0",
+            "PD misfit",
+            "PID j0",
+            "PID + NN j0, median",
+            "÷ PID",
+            "seeds worse than PID",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    }
+}
+
+/// Why joint 0 learns or not on the calibrated plant, from [`calibrated::Calibrated`]'s
+/// friction split: which term, put back to the model's value, lets it learn; what its Coulomb
+/// level asks of PD; whether the PD row the search fits tells the terms apart.
+pub fn friction_split_text(c: &calibrated::Calibrated) -> String {
+    let [calibrated, coulomb_back, viscous_back] = match &c.friction_split[..] {
+        [a, b, d] => [a, b, d],
+        _ => return String::new(),
+    };
+    let b = &c.base_joint;
+    let describe = |k: &calibrated::FrictionCase| {
+        format!(
+            "{:.2}× PID's ({} of {} seeds worse)",
+            k.median_ratio(0),
+            k.worse(0),
+            k.learning.len()
+        )
+    };
+    let learns = |k: &calibrated::FrictionCase| k.median_ratio(0) < 1.0;
+    let verdict = match (learns(calibrated), learns(coulomb_back), learns(viscous_back)) {
+        (false, true, false) => "The Coulomb term is what stops joint 0 learning",
+        (false, false, true) => "The viscous term is what stops joint 0 learning",
+        (false, true, true) => "Either term put back lets joint 0 learn",
+        (false, false, false) => "Neither term put back alone lets joint 0 learn",
+        (true, ..) => "Joint 0 learns on the calibrated plant",
+    };
+    let stick = b.breakaway_error();
+    let sticks = if stick > b.largest_move {
+        format!(
+            "PD alone balances it only at a {stick:.1} rad error, {:.0}× the largest test move on the \
+             joint ({:.2} rad): the joint sticks until the integral has wound up, then slips",
+            stick / b.largest_move,
+            b.largest_move
+        )
+    } else {
+        format!(
+            "PD balances it at a {stick:.2} rad error, within the largest test move on the joint ({:.2} rad)",
+            b.largest_move
+        )
+    };
+    let (m0, m1, m2) = (calibrated.pd_misfit, coulomb_back.pd_misfit, viscous_back.pd_misfit);
+    let tells = if (m0 - m1).abs() < 0.1 && (m0 - m2).abs() < 0.1 {
+        "cannot tell the terms apart"
+    } else {
+        "tells the terms apart"
+    };
+    format!(
+        "Why joint 0 does not follow the paper's PID + NN row here. {verdict}: PID + NN's median \
+         joint-0 error is {} as calibrated (viscous and Coulomb ×{:.2}), {} with the Coulomb term \
+         at the model's value (viscous kept), {} with the viscous term at the model's value \
+         (Coulomb kept); the paper's PID + NN row is {:.2}× its PID row. The calibrated Coulomb \
+         level is {:.1} N·m against a PD gain of {:.2} N·m/rad: {sticks}. The PD row the search \
+         fits {tells}: its misfit is {m0:.3} as calibrated, {m1:.3} with the Coulomb term at the \
+         model's value, {m2:.3} with the viscous term at it (a smaller misfit is a closer match).",
+        describe(calibrated),
+        calibrated.viscous,
+        describe(coulomb_back),
+        describe(viscous_back),
+        PAPER_TABLE2[2].1[0] / PAPER_TABLE2[1].1[0],
+        b.coulomb,
+        b.kp,
+    )
 }
 
 fn calibrated_table(r: &NewtonXuResults) -> Table {
