@@ -848,8 +848,7 @@ fn lanes_mut(x: &mut [F4]) -> &mut [[f64; 4]] {
 pub(crate) struct CrbaScratch {
     sc: Vec<f64>,
     cols: Vec<[F4; 6]>,
-    /// A tree's columns, one a joint, and its subtrees' inertias ([`tree`]).
-    tree_cols: Vec<[f64; 6]>,
+    /// A tree's subtrees' inertias ([`tree`]).
     composite: Vec<tree::Composite>,
 }
 
@@ -859,7 +858,6 @@ impl CrbaScratch {
         CrbaScratch {
             sc: vec![0.0; 2 * n],
             cols: vec![[F4::default(); 6]; n.div_ceil(4)],
-            tree_cols: vec![[0.0; 6]; n],
             composite: vec![tree::Composite::default(); n],
         }
     }
@@ -894,7 +892,12 @@ impl RneaPlan {
         }
         if self.tree {
             self.angles(q, &mut st.sc);
-            return self.crba_tree(&st.sc, &mut st.tree_cols, &mut st.composite, m);
+            #[cfg(target_arch = "x86_64")]
+            if crate::lanes::avx2() {
+                // SAFETY: AVX2 and FMA were detected.
+                return unsafe { self.crba_tree_avx2(st, m) };
+            }
+            return self.crba_tree_lanes(st, m);
         }
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx2() {
@@ -910,6 +913,13 @@ impl RneaPlan {
     #[target_feature(enable = "avx2,fma")]
     unsafe fn crba_avx2(&self, st: &mut CrbaScratch, q: &[f64], m: &mut [f64]) {
         self.crba_impl(st, q, m);
+    }
+
+    /// [`RneaPlan::crba_tree_lanes`] built with AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn crba_tree_avx2(&self, st: &mut CrbaScratch, m: &mut [f64]) {
+        self.crba_tree_lanes(st, m);
     }
 
     #[inline(always)]

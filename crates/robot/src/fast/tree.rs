@@ -15,9 +15,20 @@
 //! code.
 
 use super::{add, cross, m3_add, skew3, splat3, AbaState, Art, Body, RneaPlan, M3};
-use crate::lanes::{Field, Lane};
+use crate::lanes::{Field, Lane, F4};
 
 impl Body {
+    /// The body's own inertia as a [`Composite`] (a leaf's subtree).
+    #[inline(always)]
+    fn own_inertia<L: Lane>(&self) -> Composite<L> {
+        let i = self.i.map(L::splat);
+        Composite {
+            mass: L::splat(self.mass),
+            h: splat3(&self.h),
+            i: [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]],
+        }
+    }
+
     /// Parent frame → this body's: `Rᵀ x`, `R = O Rz(q)` (`O` on a prismatic joint).
     #[inline(always)]
     fn down<L: Lane>(&self, s: L, c: L, x: &[L; 3]) -> [L; 3] {
@@ -71,6 +82,62 @@ pub(crate) struct Composite<L = f64> {
     mass: L,
     h: [L; 3],
     i: M3<L>,
+}
+
+impl<L: Lane> Composite<L> {
+    /// `self += o`.
+    #[inline(always)]
+    fn add(&mut self, o: &Composite<L>) {
+        self.mass += o.mass;
+        for a in 0..3 {
+            self.h[a] += o.h[a];
+        }
+        self.i = m3_add(&self.i, &o.i);
+    }
+}
+
+impl Body {
+    /// A subtree's inertia `c` in this body's frame, in its parent's: rotated, then shifted by
+    /// the offset `p` (`I − (p hᵀ + h pᵀ + m p pᵀ) + (2 h·p + m p·p) 1`, `h + m p`).
+    #[inline(always)]
+    fn composite_up<L: Lane>(&self, s: L, co: L, c: &Composite<L>) -> Composite<L> {
+        let (b, z, mass) = (self, L::splat(0.0), c.mass);
+        let i_r = if b.prismatic {
+            b.origin.similar_sym(&c.i)
+        } else {
+            b.origin.similar_sym(&super::rz_similar_sym(&c.i, s, co))
+        };
+        let h_r = b.up(s, co, &c.h);
+        let p = b.offset(s);
+        let d = L::splat(2.0) * (h_r[0] * p[0] + h_r[1] * p[1] + h_r[2] * p[2])
+            + mass * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        let mut shifted = i_r;
+        for a in 0..3 {
+            for k in a..3 {
+                let t = p[a] * h_r[k] + h_r[a] * p[k] + mass * p[a] * p[k];
+                shifted[a][k] = i_r[a][k] - t + if a == k { d } else { z };
+                shifted[k][a] = shifted[a][k];
+            }
+        }
+        Composite {
+            mass,
+            h: [h_r[0] + mass * p[0], h_r[1] + mass * p[1], h_r[2] + mass * p[2]],
+            i: shifted,
+        }
+    }
+
+    /// Column `F = I_c S` of this body's joint from its subtree's inertia `c`, and the entry
+    /// of a column that `S` reads (`(I e_z, −h × e_z)` and the moment's z for a revolute
+    /// joint; `(h × e_z, m e_z)` and the force's z for a prismatic one).
+    #[inline(always)]
+    fn column<L: Lane>(&self, c: &Composite<L>) -> ([L; 6], usize) {
+        let (z, h, i) = (L::splat(0.0), c.h, c.i);
+        if self.prismatic {
+            ([h[1], -h[0], z, z, z, c.mass], 5)
+        } else {
+            ([i[0][2], i[1][2], i[2][2], -h[1], h[0], z], 2)
+        }
+    }
 }
 
 impl RneaPlan {
@@ -153,23 +220,12 @@ impl RneaPlan {
         let z = L::splat(0.0);
         m.fill(z);
         for (c, b) in comp.iter_mut().zip(&self.bodies) {
-            let i = b.i.map(L::splat);
-            *c = Composite {
-                mass: L::splat(b.mass),
-                h: splat3(&b.h),
-                i: [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]],
-            };
+            *c = b.own_inertia();
         }
         for k in (0..n).rev() {
             let b = &self.bodies[k];
-            let Composite { mass, h, i } = comp[k];
-            // F = I_c S: (I e_z, −h × e_z) for a revolute joint, (h × e_z, m e_z) for a
-            // prismatic one; M_kc = S · F_c.
-            let (col, row) = if b.prismatic {
-                ([h[1], -h[0], z, z, z, mass], 5)
-            } else {
-                ([i[0][2], i[1][2], i[2][2], -h[1], h[0], z], 2)
-            };
+            // F = I_c S; M_kc = S · F_c.
+            let (col, row) = b.column(&comp[k]);
             cols[k] = col;
             for c in k..self.end[k] {
                 m[c + k * n] = cols[c][row];
@@ -182,31 +238,8 @@ impl RneaPlan {
                     b.force_up(s, co, &[col[0], col[1], col[2]], &[col[3], col[4], col[5]]);
                 *col = [fa[0], fa[1], fa[2], fl[0], fl[1], fl[2]];
             }
-            // The subtree's inertia into the parent's frame: rotated, then shifted by the
-            // offset (I − (p hᵀ + h pᵀ + m p pᵀ) + (2 h·p + m p·p) 1).
-            let i_r = if b.prismatic {
-                b.origin.similar_sym(&i)
-            } else {
-                b.origin.similar_sym(&super::rz_similar_sym(&i, s, co))
-            };
-            let h_r = b.up(s, co, &h);
-            let p_ = b.offset(s);
-            let d = L::splat(2.0) * (h_r[0] * p_[0] + h_r[1] * p_[1] + h_r[2] * p_[2])
-                + mass * (p_[0] * p_[0] + p_[1] * p_[1] + p_[2] * p_[2]);
-            let mut shifted = i_r;
-            for a in 0..3 {
-                for c in a..3 {
-                    let t = p_[a] * h_r[c] + h_r[a] * p_[c] + mass * p_[a] * p_[c];
-                    shifted[a][c] = i_r[a][c] - t + if a == c { d } else { z };
-                    shifted[c][a] = shifted[a][c];
-                }
-            }
-            let parent = &mut comp[p];
-            parent.mass += mass;
-            for a in 0..3 {
-                parent.h[a] += h_r[a] + mass * p_[a];
-            }
-            parent.i = m3_add(&parent.i, &shifted);
+            let up = b.composite_up(s, co, &comp[k]);
+            comp[p].add(&up);
         }
     }
 
@@ -286,6 +319,74 @@ impl RneaPlan {
                 aw[2] += a;
             }
             (e.w, e.v) = (aw, av);
+        }
+    }
+}
+
+/// `TAKE[r]`: 1 in the lanes below `r`, 0 from `r` on; `KEEP[r]` the other way round (a
+/// group's lanes past a subtree's end keep their columns, which belong to other subtrees).
+const TAKE: [F4; 4] = [
+    F4([1.0, 1.0, 1.0, 1.0]),
+    F4([1.0, 0.0, 0.0, 0.0]),
+    F4([1.0, 1.0, 0.0, 0.0]),
+    F4([1.0, 1.0, 1.0, 0.0]),
+];
+const KEEP: [F4; 4] = [
+    F4([0.0, 0.0, 0.0, 0.0]),
+    F4([0.0, 1.0, 1.0, 1.0]),
+    F4([0.0, 0.0, 1.0, 1.0]),
+    F4([0.0, 0.0, 0.0, 1.0]),
+];
+
+impl RneaPlan {
+    /// [`RneaPlan::crba_tree`] with the subtree's columns carried four to a lane group, as the
+    /// serial CRBA carries them (the sines and cosines already in `st`): the hot path. A
+    /// group's lanes below the subtree's first column hold zeros (columns not yet joined) and
+    /// move harmlessly; those past its last are kept as they were. The same operations per
+    /// column as [`RneaPlan::crba_tree`] (but for the blend's exact products by 1 and 0).
+    #[inline(always)]
+    pub(crate) fn crba_tree_lanes(&self, st: &mut super::CrbaScratch, m: &mut [f64]) {
+        let n = self.bodies.len();
+        let super::CrbaScratch { sc, cols, composite, .. } = st;
+        for g in cols.iter_mut() {
+            *g = [F4::default(); 6];
+        }
+        m.fill(0.0);
+        for (c, b) in composite.iter_mut().zip(&self.bodies) {
+            *c = b.own_inertia();
+        }
+        for k in (0..n).rev() {
+            let b = &self.bodies[k];
+            let (col, row) = b.column(&composite[k]);
+            let (g, hot) = (k / 4, super::ONE_HOT[k % 4]);
+            for (x, v) in cols[g].iter_mut().zip(col) {
+                *x += hot * F4::splat(v);
+            }
+            let end = self.end[k];
+            for c in k..end {
+                let z = cols[c / 4][row].0[c % 4];
+                m[c + k * n] = z;
+                m[k + c * n] = z;
+            }
+            let Some(p) = b.parent else { continue };
+            let (s, co) = (sc[2 * k], sc[2 * k + 1]);
+            let (s4, c4) = (F4::splat(s), F4::splat(co));
+            let last = (end - 1) / 4;
+            for (gi, grp) in cols.iter_mut().enumerate().take(last + 1).skip(g) {
+                let (fa, fl) =
+                    b.force_up(s4, c4, &[grp[0], grp[1], grp[2]], &[grp[3], grp[4], grp[5]]);
+                let new = [fa[0], fa[1], fa[2], fl[0], fl[1], fl[2]];
+                if gi == last && end % 4 != 0 {
+                    let (take, keep) = (TAKE[end % 4], KEEP[end % 4]);
+                    for (x, v) in grp.iter_mut().zip(new) {
+                        *x = v * take + *x * keep;
+                    }
+                } else {
+                    *grp = new;
+                }
+            }
+            let up = b.composite_up(s, co, &composite[k]);
+            composite[p].add(&up);
         }
     }
 }
