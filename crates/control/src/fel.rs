@@ -121,6 +121,13 @@ pub struct Fel {
     status: FelStatus,
     terms: TermBuf,
     network_on: bool,
+    /// The networks' own period (s) when they run slower than the loop (Newton & Xu's dual
+    /// rate: control at 40 Hz, networks at 25 Hz); `None`: every tick.
+    network_period: Option<f64>,
+    /// When the networks next run (controller time, s).
+    next_network: f64,
+    /// Each joint's network torque, held between the networks' ticks.
+    held_net: Vec<f64>,
 }
 
 fn joint_network(inputs: usize, cfg: &FelConfig) -> Result<Network> {
@@ -225,6 +232,9 @@ impl Fel {
             status: FelStatus { frozen: false, diverged: None, updates: 0 },
             terms: TermBuf::new(n),
             network_on: true,
+            network_period: None,
+            next_network: 0.0,
+            held_net: vec![0.0; n],
             cfg,
         })
     }
@@ -308,6 +318,32 @@ impl Fel {
         }
         self.status = FelStatus { frozen: false, diverged: None, updates: 0 };
         self.time = 0.0;
+    }
+
+    /// Runs the networks at their own period (s), slower than the loop, as Newton & Xu's
+    /// dual-rate system did (PID at 40 Hz, networks at 25 Hz): at the first control tick at or
+    /// after each network tick they compute and learn; between, their last torque is held and
+    /// nothing is learnt. `None` (the default) runs them every tick.
+    ///
+    /// # Errors
+    /// A period that is not finite and positive (nothing is changed).
+    pub fn set_network_period(&mut self, period: Option<f64>) -> Result<()> {
+        if let Some(p) = period {
+            if !(p.is_finite() && p > 0.0) {
+                return Err(config(
+                    "fel.network_period",
+                    format!("must be finite and > 0 s, got {p}"),
+                ));
+            }
+        }
+        self.network_period = period;
+        self.next_network = self.time;
+        Ok(())
+    }
+
+    /// The networks' own period, if they run slower than the loop.
+    pub fn network_period(&self) -> Option<f64> {
+        self.network_period
     }
 
     /// Switches the networks in (true, the default) or out (false): out, the controller is its
@@ -509,15 +545,37 @@ impl Controller for Fel {
             Teach::Pd => self.pid.pd_part(&mut self.teach),
             Teach::Full => self.teach.copy_from_slice(self.pid.terms().feedback),
         }
-        self.eval.prepare(r.q, r.qd, r.qdd);
-        let shock = if self.time < self.cfg.shock.1 { self.cfg.shock.0 } else { 1.0 };
-        let lr = self.lr * shock;
-        for j in 0..n {
-            for k in 0..self.x[j].len() {
-                self.x[j][k] = self.eval.value(j, k, r.q, r.qd, r.qdd) * self.scales[j][k];
+        // On the dual rate, the networks run at the first tick at or after their own; the
+        // tolerance absorbs the sum of the loop's steps drifting from the exact times.
+        let net_tick = match self.network_period {
+            None => true,
+            Some(p) if self.time + 1e-9 >= self.next_network => {
+                while self.next_network <= self.time + 1e-9 {
+                    self.next_network += p;
+                }
+                true
             }
+            Some(_) => false,
+        };
+        if net_tick {
+            self.eval.prepare(r.q, r.qd, r.qdd);
+        }
+        let shock = if self.time < self.cfg.shock.1 { self.cfg.shock.0 } else { 1.0 };
+        let lr = if net_tick { self.lr * shock } else { 0.0 };
+        for j in 0..n {
             let net_on = self.network_on && self.status.diverged.is_none();
-            let tn = if net_on { self.network_torque(j)? } else { 0.0 };
+            let tn = if !net_on {
+                0.0
+            } else if net_tick {
+                for k in 0..self.x[j].len() {
+                    self.x[j][k] = self.eval.value(j, k, r.q, r.qd, r.qdd) * self.scales[j][k];
+                }
+                let tn = self.network_torque(j)?;
+                self.held_net[j] = tn;
+                tn
+            } else {
+                self.held_net[j]
+            };
             let u = self.pid.terms().feedback[j];
             let total = (tn + u).clamp(-self.cfg.torque_limit[j], self.cfg.torque_limit[j]);
             tau[j] = if total.is_finite() {
@@ -549,6 +607,8 @@ impl Controller for Fel {
 
     fn reset(&mut self) {
         self.pid.reset();
+        self.next_network = self.time;
+        self.held_net.fill(0.0);
         for w in &mut self.ws {
             w.reset();
         }

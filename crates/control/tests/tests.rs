@@ -198,6 +198,47 @@ fn tsuji_fel_with(lr: f64, architecture: Architecture) -> Fel {
     Fel::new(pid, FeatureEvaluator::new(two_link_features(), None).unwrap(), cfg).unwrap()
 }
 
+/// Newton & Xu's dual rate: the loop at 40 Hz, the networks at 25 Hz — they compute and learn
+/// at the first tick at or after each of theirs (25 updates a second), their torque held
+/// between; a period that is not positive is refused by name.
+#[test]
+fn networks_on_their_own_period_update_at_that_rate_and_hold_between() {
+    let mut f = tsuji_fel(0.01);
+    assert!(f
+        .set_network_period(Some(0.0))
+        .unwrap_err()
+        .to_string()
+        .contains("fel.network_period"));
+    assert!(f.set_network_period(Some(f64::NAN)).is_err());
+    f.set_network_period(Some(0.04)).unwrap();
+    let mut seq =
+        Sequence::new(vec![Cycloid::between(&[0.0, 0.5], &[1.0, -0.5], &[2.0, 2.0]).unwrap()], 0.2);
+    let cfg = RunConfig { dt: 0.025, duration: 2.0, sensors: SensorConfig::default(), log: true };
+    let r = simulate(&mut tsuji_plant(), &mut f, &mut seq, &cfg).unwrap();
+    // Ticks 0, 2, 4, 5, 7, 9, 10, … (t = 0, 0.05, 0.1, 0.125, …): the first at or after each
+    // 0.04 s; between them the network torque is the last one, held.
+    let slot = |k: usize| ((k as f64 * 0.025 + 1e-9) / 0.04).floor();
+    let due_ticks = 1 + (1..r.ticks).filter(|&k| slot(k) != slot(k - 1)).count();
+    assert!(r.ticks > 40 && due_ticks < r.ticks * 2 / 3, "{} ticks", r.ticks);
+    assert_eq!(f.status().updates as usize, due_ticks, "25 network updates a second");
+    let net = |k: usize| r.log.network[2 * k];
+    let mut changed = 0;
+    for k in 1..r.ticks {
+        let due = slot(k) != slot(k - 1);
+        if !due {
+            assert_eq!(net(k), net(k - 1), "tick {k}: held");
+        } else if net(k) != net(k - 1) {
+            changed += 1;
+        }
+    }
+    assert!(changed + 5 > due_ticks, "{changed} of {due_ticks} network ticks changed the torque");
+    // Every tick runs the networks again once the period is cleared.
+    f.set_network_period(None).unwrap();
+    let before = f.status().updates;
+    let again = simulate(&mut tsuji_plant(), &mut f, &mut seq, &cfg).unwrap();
+    assert_eq!((f.status().updates - before) as usize, again.ticks);
+}
+
 #[test]
 fn a_run_with_learning_off_changes_no_weight() {
     let mut f = tsuji_fel(0.01);

@@ -536,6 +536,7 @@ mod computed_text {
                 friction_split: vec![],
                 base_joint: Default::default(),
             },
+            dual_rate: vec![],
             faults: ["sensor NaN", "spike"]
                 .iter()
                 .map(|f| FaultRun {
@@ -711,6 +712,30 @@ mod computed_text {
     /// The friction split's sentence: which term stops joint 0 learning follows the runs, as
     /// does whether PD alone can break the Coulomb level free and whether the PD row tells the
     /// terms apart.
+    /// The dual rate's sentence follows its runs: the reduction, the comparison with the single
+    /// loop and the joints left worse.
+    #[test]
+    fn the_dual_rate_sentence_follows_the_runs() {
+        use neuromotor_experiments::newton_xu::dual_rate_text;
+        let mut r = results(0.1, true, 500.0, 5.0);
+        let mse = |m: [f64; 3]| ControllerRun { mse: m.to_vec(), ..run("x", 0.0, false, 1.0) };
+        r.runs[1] = mse([1e-3, 1e-3, 1e-3]);
+        r.runs[2] = mse([1e-4, 1e-4, 1e-4]);
+        r.dual_rate = vec![mse([1e-3, 1e-3, 1e-3]), mse([6e-5, 6e-5, 6e-5])];
+        let t = dual_rate_text(&r);
+        assert!(
+            t.contains(
+                "by 94 % (every joint better), about as much as on the single 25 Hz loop (90 %"
+            ),
+            "{t}"
+        );
+        r.dual_rate[1] = mse([2e-3, 1e-4, 1e-4]);
+        let t = dual_rate_text(&r);
+        assert!(t.contains("by 27 % (joint 0 worse), less than on the single"), "{t}");
+        r.dual_rate.clear();
+        assert_eq!(dual_rate_text(&r), "");
+    }
+
     #[test]
     fn the_friction_split_names_the_term_its_runs_point_to() {
         use neuromotor_experiments::newton_xu::calibrated::{BaseJoint, FrictionCase};

@@ -202,7 +202,30 @@ pub fn calibrate_in(base: &Sm2Setup, seed: u64, rounds: usize) -> Result<Calibra
         .into_par_iter()
         .map(|k| Ok(sm2_controller("PID + NN", &setup, 2, seed + k)?.mse))
         .collect::<Result<Vec<_>>>()?;
-    let f = g[3];
+    let friction_split = friction_split(base, &setup, g[3], &runs, &spread, seed)?;
+    let base_joint = base_joint(&setup)?;
+    Ok(Calibrated {
+        gains: [g[0], g[1], g[2]],
+        base_friction: g[3],
+        evaluations,
+        runs,
+        spread,
+        friction_split,
+        base_joint,
+    })
+}
+
+/// The calibrated plant (`setup`, base-joint friction ×`f`) as it is (its `runs` and `spread`
+/// already measured), then with each of the base joint's two friction terms put back to the
+/// model's value: PD, PID and PID + NN over the spread's seeds.
+fn friction_split(
+    base: &Sm2Setup,
+    setup: &Sm2Setup,
+    f: f64,
+    runs: &[ControllerRun],
+    spread: &[Vec<f64>],
+    seed: u64,
+) -> Result<Vec<FrictionCase>> {
     let case = |viscous: f64, coulomb: f64| (viscous, coulomb);
     let mut friction_split = vec![FrictionCase {
         label: "as calibrated".into(),
@@ -211,7 +234,7 @@ pub fn calibrate_in(base: &Sm2Setup, seed: u64, rounds: usize) -> Result<Calibra
         pd: runs[0].mse.clone(),
         pd_misfit: misfit(&runs[0].mse),
         pid: runs[1].mse.clone(),
-        learning: spread.clone(),
+        learning: spread.to_vec(),
     }];
     for (label, (viscous, coulomb)) in [
         ("Coulomb at the model's value", case(f, 1.0)),
@@ -236,16 +259,7 @@ pub fn calibrate_in(base: &Sm2Setup, seed: u64, rounds: usize) -> Result<Calibra
             learning,
         });
     }
-    let base_joint = base_joint(&setup)?;
-    Ok(Calibrated {
-        gains: [g[0], g[1], g[2]],
-        base_friction: g[3],
-        evaluations,
-        runs,
-        spread,
-        friction_split,
-        base_joint,
-    })
+    Ok(friction_split)
 }
 
 /// The base joint's Coulomb level and gain on `setup`, and the largest distance a test move

@@ -59,6 +59,10 @@ pub struct Sm2Setup {
     /// A further scale of each joint's Coulomb level alone (1: as `friction_scale` has it).
     #[serde(default = "unit_scales")]
     pub coulomb_scale: [f64; 3],
+    /// The networks' own period (s) when they run slower than the control loop (the paper's
+    /// dual rate: 0.04 with `dt` 0.025); `None`: every control tick.
+    #[serde(default)]
+    pub network_period: Option<f64>,
     /// The plant's integrator (RK4 in every run of the report but the loop-tick goal's).
     #[serde(default = "rk4")]
     pub integrator: Integrator,
@@ -93,6 +97,7 @@ impl Default for Sm2Setup {
             test_moves: 12,
             friction_scale: [1.0; 3],
             coulomb_scale: [1.0; 3],
+            network_period: None,
             integrator: Integrator::Rk4,
             max_step: 1e-3,
         }
@@ -191,7 +196,29 @@ fn fel(s: &Sm2Setup, arch: Architecture, seed: u64) -> Result<Fel> {
         samples.push((q, qd, qdd));
     }
     f.calibrate(samples.iter().map(|(a, b, c)| (&a[..], &b[..], &c[..])));
+    f.set_network_period(s.network_period)?;
     Ok(f)
+}
+
+/// The paper's dual rate beside the single loop: PID at 40 Hz alone, then with the networks
+/// at 25 Hz (Experiment I's networks, training and test otherwise as Table 2's).
+///
+/// # Errors
+/// Those of the runs.
+pub fn dual_rate(base: &Sm2Setup, seed: u64) -> Result<Vec<ControllerRun>> {
+    let mut s = base.clone();
+    s.dt = 0.025;
+    s.network_period = Some(0.04);
+    use rayon::prelude::*;
+    let kinds = [("PID, 40 Hz", 1u8), ("PID + NN, PID at 40 Hz, networks at 25 Hz", 2)];
+    kinds
+        .par_iter()
+        .map(|&(label, k)| {
+            let mut r = sm2_controller(label, &s, k, seed)?;
+            r.trace.clear();
+            Ok(r)
+        })
+        .collect()
 }
 
 fn run_on_sm2(
@@ -454,6 +481,9 @@ pub struct NewtonXuResults {
     pub four_controller_wall: f64,
     /// The variant calibrated on the paper's PD row.
     pub calibrated: calibrated::Calibrated,
+    /// The paper's dual rate: PID at 40 Hz alone, and with the networks at 25 Hz.
+    #[serde(default)]
+    pub dual_rate: Vec<ControllerRun>,
     /// Faults injected into the trained Experiment I loop.
     #[serde(default)]
     pub faults: Vec<faults::FaultRun>,
@@ -536,8 +566,10 @@ pub fn run(ctx: &Context<'_>) -> Result<NewtonXuResults> {
     let faults = faults::faults(&setup, ctx.seed, setup.train_time)?;
     let endpoints = training::endpoint_spread(ctx.scale.pick(4000, 400), ctx.seed)?;
     let imex = Some(imex_check(&setup, ctx.seed)?);
+    let dual_rate = dual_rate(&setup, ctx.seed)?;
     Ok(NewtonXuResults {
         setup,
+        dual_rate,
         runs,
         rigid,
         four_controller_wall,
@@ -570,6 +602,8 @@ pub fn report(r: &NewtonXuResults) -> Report {
                     Block::Table(table2(r)),
                     Block::Table(reductions(r)),
                     Block::Text(findings_text(r)),
+                    Block::Text(dual_rate_text(r)),
+                    Block::Table(dual_rate_table(r)),
                 ],
             },
             Section {
@@ -989,6 +1023,70 @@ pub fn calibrated_text(r: &NewtonXuResults) -> String {
 }
 
 /// Table 2: ours beside the paper's.
+/// The single 25 Hz loop's PID and PID + NN rows beside the dual rate's, with each PID + NN
+/// row's reduction of its own PID's total.
+fn dual_rate_table(r: &NewtonXuResults) -> Table {
+    let single: Vec<&ControllerRun> = r.runs.iter().skip(1).take(2).collect();
+    let dual: Vec<&ControllerRun> = r.dual_rate.iter().collect();
+    let mut rows = Vec::new();
+    for runs in [&single[..], &dual[..]] {
+        let pid_total = runs.first().map_or(f64::NAN, |p| total(&p.mse));
+        for run in runs {
+            let mut row = vec![Cell::text(&run.label)];
+            row.extend(run.mse.iter().map(|m| Cell::Num(*m, 3)));
+            row.push(Cell::Num(total(&run.mse), 3));
+            row.push(Cell::Num(100.0 * (1.0 - total(&run.mse) / pid_total), 3));
+            rows.push(row);
+        }
+    }
+    Table {
+        name: "dual_rate".into(),
+        caption: "The single 25 Hz loop and the paper's dual rate (PID at 40 Hz, networks at 25 Hz): test MSE \
+                  per joint (rad²), the total, and the total's reduction from the same loop's PID (%)"
+            .into(),
+        columns: ["controller", "j0", "j1", "j2", "total", "below PID, %"].map(String::from).to_vec(),
+        rows,
+    }
+}
+
+/// What the dual rate changes, from the runs: each loop's PID + NN reduction of its own PID's
+/// total, and the joints it leaves worse.
+pub fn dual_rate_text(r: &NewtonXuResults) -> String {
+    let (Some(pid1), Some(nn1), Some(pid2), Some(nn2)) =
+        (r.runs.get(1), r.runs.get(2), r.dual_rate.first(), r.dual_rate.get(1))
+    else {
+        return String::new();
+    };
+    let cut =
+        |nn: &ControllerRun, pid: &ControllerRun| 100.0 * (1.0 - total(&nn.mse) / total(&pid.mse));
+    let worse = |nn: &ControllerRun, pid: &ControllerRun| -> String {
+        let w: Vec<String> =
+            (0..3).filter(|&j| nn.mse[j] > pid.mse[j]).map(|j| format!("joint {j}")).collect();
+        if w.is_empty() {
+            "every joint better".into()
+        } else {
+            format!("{} worse", w.join(", "))
+        }
+    };
+    let (c1, c2) = (cut(nn1, pid1), cut(nn2, pid2));
+    let compare = if (c2 - c1).abs() < 5.0 {
+        "about as much as"
+    } else if c2 > c1 {
+        "more than"
+    } else {
+        "less than"
+    };
+    format!(
+        "The paper ran its PID at 40 Hz and its networks at 25 Hz; Table 2 here runs both at 25 Hz. At the dual \
+         rate PID + NN cuts its PID's total error by {c2:.0} % ({}), {compare} on the single 25 Hz loop ({c1:.0} %, \
+         {}); PID alone at 40 Hz has a total of {:.2e} rad² against {:.2e} at 25 Hz.",
+        worse(nn2, pid2),
+        worse(nn1, pid1),
+        total(&pid2.mse),
+        total(&pid1.mse),
+    )
+}
+
 fn table2(r: &NewtonXuResults) -> Table {
     let mut rows = Vec::new();
     for (k, run) in r.runs.iter().enumerate() {
