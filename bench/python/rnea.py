@@ -48,8 +48,14 @@ for file, label in ARMS:
     model = pin.buildModelFromUrdf(urdf)
     data = model.createData()
     assert model.nv == arm.dof, (model.nv, arm.dof)
+    # The joints by name: the two number a tree's branches differently (every joint here has
+    # one coordinate). perm[i]: Pinocchio's index of our joint i.
+    pin_names = list(model.names)[1:]
+    perm = [pin_names.index(n) for n in arm.joint_names]
     rng = np.random.default_rng(7)
     q, qd, qdd = (rng.uniform(-1.5, 1.5, (n_states, arm.dof)) for _ in range(3))
+    inv = np.argsort(perm)
+    pq, pqd, pqdd = q[:, inv], qd[:, inv], qdd[:, inv]
 
     def ours():
         return arm.rnea(q, qd, qdd)
@@ -57,8 +63,8 @@ for file, label in ARMS:
     def peer():
         out = np.empty_like(q)
         for i in range(n_states):
-            out[i] = pin.rnea(model, data, q[i], qd[i], qdd[i])
-        return out
+            out[i] = pin.rnea(model, data, pq[i], pqd[i], pqdd[i])
+        return out[:, perm]
 
     def timed(f):
         best, result = float("inf"), None
