@@ -69,11 +69,11 @@ def main():
     out, crit_dir, start, quick = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4] == "1"
     peers = [json.loads(l) for l in open(os.path.join(out, "rows.jsonl")) if l.strip()]
     crit = criterion(crit_dir, start)
-    # ImexEuler's accuracy as the newton-xu report measured it in this run (all.sh keeps its
-    # results): its trajectory over the report's test sequence against RK4 at a fine step.
+    # ImexEuler's accuracy as the newton-xu report measured it in this run (all.sh keeps that
+    # part of its results): its trajectory over the report's test sequence against RK4 at a fine step.
     accuracy = "accuracy not measured (no newton-xu results in this run)"
     try:
-        check = json.load(open(os.path.join(out, "newton-xu-results.json"))).get("imex")
+        check = json.load(open(os.path.join(out, "newton-xu-imex.json"))).get("imex")
         if check:
             accuracy = (f"within {check['imex_max_rad']:.1e} rad of RK4 at {check['fine_step']:.0e} s over the "
                         f"newton-xu test sequence (the report's measurement)")
