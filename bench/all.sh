@@ -55,7 +55,7 @@ NEUROMOTOR_DATA="${NEUROMOTOR_DATA:-data:../shared/data}" \
   /usr/bin/time -f "%e %M" -o "$out/reproduce.time" ./target/release/neuromotor reproduce --out "$out/report-run" --quiet
 read -r secs kib <"$out/reproduce.time"
 # The loop-tick row's accuracy is the report's measurement (newton-xu: ImexEuler against fine RK4).
-python3 -c 'import json, sys; json.dump({"imex": json.load(open(sys.argv[1])).get("imex")}, open(sys.argv[2], "w"))' \
+python3 -c 'import json, sys; i = json.load(open(sys.argv[1])).get("imex") or {}; json.dump({"imex": {k: v for k, v in i.items() if k != "run"}}, open(sys.argv[2], "w"))' \
   "$out/report-run/newton-xu/results.json" "$out/newton-xu-imex.json"
 rm -rf "$out/report-run" "$out/reproduce.time"
 PYTHONPATH="$here" python3 -c "from record import record; record('reproduce, every experiment, $(nproc) cores', $secs, 'target 60 s', 60.0, $secs / 60.0, 'ours / target', '≤ 1', $secs <= 60, 'peak memory $((kib / 1024)) MiB')"
