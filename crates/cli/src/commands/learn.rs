@@ -39,7 +39,7 @@ pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
         None => format!("learning on {}", r_name(&arm)),
     })?;
     println!(
-        "{} ({} joints) on plant '{}': {} s of training at {} Hz, test {} s of held-out moves",
+        "{} ({} joints) on plant '{}': {} s of training at {} Hz, test {:.1} s of held-out moves",
         r.arm,
         r.dof,
         cfg.plant.name(),
