@@ -244,26 +244,7 @@ fn test_chains(r: &mut rand_chacha::ChaCha8Rng) -> Vec<Chain> {
         let n = 1 + k % 7;
         let joints = (0..n)
             .map(|i| {
-                let axis = nalgebra::Vector3::new(
-                    r.random_range(-1.0..1.0),
-                    r.random_range(-1.0..1.0),
-                    r.random_range(-1.0..1.0),
-                )
-                .normalize();
-                let origin = pose(
-                    [
-                        r.random_range(-0.3..0.3),
-                        r.random_range(-0.3..0.3),
-                        r.random_range(0.0..0.3),
-                    ],
-                    [
-                        r.random_range(-3.0..3.0),
-                        r.random_range(-1.5..1.5),
-                        r.random_range(-3.0..3.0),
-                    ],
-                );
-                let lim = Limits { lower: -3.0, upper: 3.0, effort: 50.0, velocity: 2.0 };
-                let mut j = Joint::revolute(&format!("j{i}"), origin, axis, lim);
+                let mut j = random_joint(r, i, 3.0);
                 if i % 3 == 2 {
                     j.kind = JointKind::Continuous;
                     j.limits = None;
@@ -277,6 +258,22 @@ fn test_chains(r: &mut rand_chacha::ChaCha8Rng) -> Vec<Chain> {
     }
     chains.extend((0..20).map(|k| random_tree(r, k)));
     chains
+}
+
+/// A revolute joint `j{i}` with a random unit axis and origin, limited to ±`limit`.
+fn random_joint(r: &mut rand_chacha::ChaCha8Rng, i: usize, limit: f64) -> Joint {
+    let axis = nalgebra::Vector3::new(
+        r.random_range(-1.0..1.0),
+        r.random_range(-1.0..1.0),
+        r.random_range(-1.0..1.0),
+    )
+    .normalize();
+    let origin = pose(
+        [r.random_range(-0.3..0.3), r.random_range(-0.3..0.3), r.random_range(0.0..0.3)],
+        [r.random_range(-3.0..3.0), r.random_range(-1.5..1.5), r.random_range(-3.0..3.0)],
+    );
+    let lim = Limits { lower: -limit, upper: limit, effort: 50.0, velocity: 2.0 };
+    Joint::revolute(&format!("j{i}"), origin, axis, lim)
 }
 
 /// Whether every joint's subtree is the run of joints from it to its last descendant.
@@ -322,18 +319,7 @@ fn random_tree(r: &mut rand_chacha::ChaCha8Rng, k: usize) -> Chain {
     }
     let joints = (0..n)
         .map(|i| {
-            let axis = nalgebra::Vector3::new(
-                r.random_range(-1.0..1.0),
-                r.random_range(-1.0..1.0),
-                r.random_range(-1.0..1.0),
-            )
-            .normalize();
-            let origin = pose(
-                [r.random_range(-0.3..0.3), r.random_range(-0.3..0.3), r.random_range(0.0..0.3)],
-                [r.random_range(-3.0..3.0), r.random_range(-1.5..1.5), r.random_range(-3.0..3.0)],
-            );
-            let lim = Limits { lower: -1.0, upper: 1.0, effort: 50.0, velocity: 2.0 };
-            let mut j = Joint::revolute(&format!("j{i}"), origin, axis, lim);
+            let mut j = random_joint(r, i, 1.0);
             match r.random_range(0..3) {
                 0 => j.kind = JointKind::Prismatic,
                 1 => {

@@ -226,7 +226,6 @@ fn friction_split(
     spread: &[Vec<f64>],
     seed: u64,
 ) -> Result<Vec<FrictionCase>> {
-    let case = |viscous: f64, coulomb: f64| (viscous, coulomb);
     let mut friction_split = vec![FrictionCase {
         label: "as calibrated".into(),
         viscous: f,
@@ -236,10 +235,9 @@ fn friction_split(
         pid: runs[1].mse.clone(),
         learning: spread.to_vec(),
     }];
-    for (label, (viscous, coulomb)) in [
-        ("Coulomb at the model's value", case(f, 1.0)),
-        ("viscous at the model's value", case(1.0, f)),
-    ] {
+    for (label, (viscous, coulomb)) in
+        [("Coulomb at the model's value", (f, 1.0)), ("viscous at the model's value", (1.0, f))]
+    {
         let mut s = setup.clone();
         s.friction_scale[0] = base.friction_scale[0] * viscous;
         s.coulomb_scale[0] = base.coulomb_scale[0] * coulomb / viscous;

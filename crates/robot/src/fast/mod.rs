@@ -1078,6 +1078,33 @@ impl<L: Copy> AbaState<L> {
 }
 
 impl<L: Field> AbaState<L> {
+    /// The first pass's start for body `b` moving at `(w, v)`: its rigid-body inertia as the
+    /// articulated one, and its bias force `p = v ×* (I v)`.
+    #[inline(always)]
+    fn rigid_start(&mut self, b: &Body, w: &[L; 3], v: &[L; 3]) {
+        let z = L::splat(0.0);
+        let i = b.i.map(L::splat);
+        let ibar = [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]];
+        let (h, mass) = (splat3(&b.h), L::splat(b.mass));
+        self.art = Art { a: ibar, b: skew3(&h), c: [[mass, z, z], [z, mass, z], [z, z, mass]] };
+        let ga = add(&m3_vec(&ibar, w), &cross(&h, v));
+        let hw = cross(&h, w);
+        let gl = [mass * v[0] - hw[0], mass * v[1] - hw[1], mass * v[2] - hw[2]];
+        self.pa = add(&cross(w, &ga), &cross(v, &gl));
+        self.pl = cross(w, &gl);
+    }
+
+    /// [`AbaState::joint_terms`] for a prismatic joint, `S = (0, e_z)`: `U` the third columns
+    /// of `b` and `c`, `D = U_z(linear) + armature`, `u = τ − p_z(linear)`.
+    #[inline(always)]
+    fn joint_terms_prismatic(&mut self, tau: L, armature: L) {
+        let ua = [self.art.b[0][2], self.art.b[1][2], self.art.b[2][2]];
+        let ul = [self.art.c[0][2], self.art.c[1][2], self.art.c[2][2]];
+        let d = ul[2] + armature;
+        let u = tau - self.pl[2];
+        (self.ua, self.ul, self.d, self.u) = (ua, ul, d, u);
+    }
+
     /// The joint's `U = I_A e_z` (the third column of `[[a, b], [bᵀ, c]]`), `D = U_z +
     /// armature` and `u = τ − p_z`.
     #[inline(always)]
@@ -1184,16 +1211,7 @@ impl RneaPlan {
             e.cw = [qdk * w[1], -qdk * w[0], z];
             e.cv = [qdk * v[1], -qdk * v[0], z];
             w[2] += qdk;
-            let i = b.i.map(L::splat);
-            let ibar = [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]];
-            let (h, mass) = (splat3(&b.h), L::splat(b.mass));
-            e.art = Art { a: ibar, b: skew3(&h), c: [[mass, z, z], [z, mass, z], [z, z, mass]] };
-            // p = v ×* (I v).
-            let ga = add(&m3_vec(&ibar, &w), &cross(&h, &v));
-            let hw = cross(&h, &w);
-            let gl = [mass * v[0] - hw[0], mass * v[1] - hw[1], mass * v[2] - hw[2]];
-            e.pa = add(&cross(&w, &ga), &cross(&v, &gl));
-            e.pl = cross(&w, &gl);
+            e.rigid_start(b, &w, &v);
         }
     }
 

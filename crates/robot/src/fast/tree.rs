@@ -14,7 +14,7 @@
 //! traces it as it traces the serial ones: generated code for a tree is the same straight-line
 //! code.
 
-use super::{add, cross, m3_add, skew3, splat3, AbaState, Art, Body, RneaPlan, M3};
+use super::{add, cross, m3_add, splat3, AbaState, Body, RneaPlan, M3};
 use crate::lanes::{Field, Lane, F4};
 
 impl Body {
@@ -270,13 +270,7 @@ impl RneaPlan {
                 e.cv = [qdk * v[1], -qdk * v[0], z];
                 w[2] += qdk;
             }
-            let i = b.i.map(L::splat);
-            let ibar = [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]];
-            let (h, mass) = (splat3(&b.h), L::splat(b.mass));
-            e.art = Art { a: ibar, b: skew3(&h), c: [[mass, z, z], [z, mass, z], [z, z, mass]] };
-            // p = v ×* (I v).
-            let (ga, gl) = b.force(&w, &v, &[z; 3], &[z; 3]);
-            (e.pa, e.pl) = (ga, gl);
+            e.rigid_start(b, &w, &v);
             (e.w, e.v) = (w, v);
         }
         for k in (0..self.bodies.len()).rev() {
@@ -285,11 +279,7 @@ impl RneaPlan {
             let e = &mut tail[0];
             let arm = armature.map_or(z, |a| a[k]);
             if b.prismatic {
-                // U = I_A (0, e_z): the third columns of b and c; D = U · S; u = τ − p · S.
-                e.ua = [e.art.b[0][2], e.art.b[1][2], e.art.b[2][2]];
-                e.ul = [e.art.c[0][2], e.art.c[1][2], e.art.c[2][2]];
-                e.d = e.ul[2] + arm;
-                e.u = tau[k] - e.pl[2];
+                e.joint_terms_prismatic(tau[k], arm);
             } else {
                 e.joint_terms(tau[k], arm);
             }
