@@ -144,6 +144,10 @@ pub(crate) struct LearnArgs {
     /// balanceinertia does.
     #[arg(long, value_enum, default_value = "refuse")]
     pub(crate) inertia: values::InertiaArg,
+    /// With --urdf: hold a joint at a value and lump what it carries into its parent body
+    /// (JOINT=VALUE, rad or m; repeatable), e.g. a gripper's fingers.
+    #[arg(long = "lock", value_parser = values::lock, requires = "urdf")]
+    pub(crate) lock: Vec<(String, f64)>,
     /// The simulator: ours, or MuJoCo (a build with `--features mujoco`).
     #[arg(long, value_enum, default_value = "ours")]
     pub(crate) plant: values::PlantArg,

@@ -1182,6 +1182,34 @@ fn learn_runs_feedback_error_learning_on_a_urdf_arm_and_writes_json() {
     assert!(mse("fel_rms") < 0.2 * mse("pid_rms"), "{} vs {}", mse("fel_rms"), mse("pid_rms"));
 }
 
+/// The generic gains hold a light arm whose first joint carries a fraction of what it drives
+/// at home (the shipped Kinova: `M₀₀` a fifth of `M₀₁` there): sized at home alone they lost
+/// the joint as soon as the arm unfolded (1.7 rad RMS on it over these four moves, 18.9 over
+/// `learn`'s default fifteen); sized by the largest inertia
+/// over the motion box every joint stays within 0.5 rad. And a gripper held with `--lock`
+/// leaves the arm's joints, a lock of a joint the file lacks named.
+#[test]
+fn learn_holds_a_light_coupled_arm_under_pid_and_locks_a_gripper() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot/tests/data/urdf/");
+    let kinova = format!("{dir}kinova.urdf");
+    let o = neuromotor(&["learn", "--urdf", &kinova, "--train", "0", "--test-moves", "4"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = csv_after(&stdout(&o), "joint,pid_rms_rad,pid_nn_rms_rad,train_rms_rad");
+    assert_eq!(rows.len(), 6, "{}", stdout(&o));
+    for r in &rows {
+        assert!(r[1] < 0.5, "joint {}: PID RMS {} rad\n{}", r[0], r[1], stdout(&o));
+    }
+    let panda = format!("{dir}panda.urdf");
+    let lock = ["--lock", "panda_finger_joint1=0.02", "--lock", "panda_finger_joint2=0.02"];
+    let mut args = vec!["learn", "--urdf", &panda, "--train", "0", "--test-moves", "1"];
+    args.extend(lock);
+    let o = neuromotor(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("panda (7 joints)"), "{}", stdout(&o));
+    let o = neuromotor(&["learn", "--urdf", &panda, "--train", "0", "--lock", "gripper=0"]);
+    assert!(!o.status.success() && stderr(&o).contains("gripper"), "{}", stderr(&o));
+}
+
 /// The CSV rows after `header` in `out`: the joints' columns as numbers.
 fn csv_after(out: &str, header: &str) -> Vec<Vec<f64>> {
     out.lines()

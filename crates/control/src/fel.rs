@@ -1,6 +1,7 @@
 //! Feedback-error learning (Kawato; Newton & Xu's Eq. 1): `τ = τ_net + u`, each joint's network
 //! trained on-line after every control cycle toward `τ̂ = τ_net + s`, where `s` is the feedback
-//! teaching signal (the PD part of the PID output, as Newton & Xu recommend, or all of it).
+//! teaching signal (the PD part of the PID output, as Newton & Xu recommend, or all of it),
+//! the target held within the joint's torque limit.
 //! Our reading of the paper: docs/papers.md, Newton & Xu Eq. 1, "The networks".
 
 use neuromotor_nn::{
@@ -595,6 +596,11 @@ impl Controller for Fel {
             let held = self.pid.holding();
             if net_on && !held && !self.status.frozen && lr > 0.0 && self.status.diverged.is_none()
             {
+                // The target no further than the actuator reaches: a PD part beyond the torque
+                // limit (the arm far off its reference, the output saturated) would teach a
+                // torque no command can deliver and grow the network to the guard's level.
+                let l = self.cfg.torque_limit[j];
+                self.teach[j] = (tn + self.teach[j]).clamp(-l, l) - tn;
                 self.learn_joint(j, lr)?;
             }
         }

@@ -36,7 +36,9 @@ pub use fel::{Architecture, Fel, FelConfig, FelStatus, Teach};
 pub use inputs::{
     newton_xu_features, regressor_features, two_link_features, Feature, FeatureEvaluator,
 };
-pub use setup::{motion_box, velocity_bounds, ArmSetup, BANDWIDTH, DEFAULT_EFFORT};
+pub use setup::{
+    motion_box, velocity_bounds, ArmSetup, BANDWIDTH, DEFAULT_EFFORT, INERTIA_SAMPLES,
+};
 pub use sim::{
     run_callback, run_realtime, run_realtime_watched, run_realtime_with, simulate, Clock, Log,
     RealtimeStats, RobotState, RunConfig, RunResult, SafeStop, Torques, WallClock, Watchdog,

@@ -12,6 +12,25 @@ use crate::inputs::{regressor_features, Feature};
 /// The closed-loop bandwidth of [`ArmSetup::for_chain`]'s gains: 2 Hz, rad/s.
 pub const BANDWIDTH: f64 = 2.0 * std::f64::consts::PI * 2.0;
 
+/// Postures of the motion box at which [`ArmSetup::for_chain`] reads the inertia: home and a
+/// Halton sequence.
+pub const INERTIA_SAMPLES: usize = 64;
+
+/// The Halton sequence's bases, one per joint (beyond 24 joints they repeat).
+const PRIMES: [u64; 24] =
+    [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89];
+
+/// The `k`-th term of the van der Corput sequence in `base`, in [0, 1).
+fn van_der_corput(mut k: usize, base: u64) -> f64 {
+    let (mut x, mut f) = (0.0, 1.0 / base as f64);
+    while k > 0 {
+        x += f * (k as u64 % base) as f64;
+        k /= base as usize;
+        f /= base as f64;
+    }
+    x
+}
+
 /// The torque limit of a joint whose model states no effort, N·m.
 pub const DEFAULT_EFFORT: f64 = 100.0;
 
@@ -23,7 +42,7 @@ pub struct ArmSetup {
     pub chain: Chain,
     /// Start posture: the middle of each joint's range (0 where the range holds it).
     pub home: Vec<f64>,
-    /// PID gains from the inertia at home.
+    /// PID gains from each joint's largest inertia over the motion box.
     pub gains: PidGains,
     /// Each joint's network inputs: the arm's regressor columns that act on it.
     pub features: Vec<Vec<Feature>>,
@@ -35,8 +54,12 @@ impl ArmSetup {
     /// integration stable under its own friction (b viscous, F_c Coulomb, ε the plant's
     /// default friction smoothing) — a light gripper joint with URDF friction would otherwise
     /// need microsecond steps; home at the middle of each joint's range (0 where the range
-    /// holds it); PD gains from the joint-space inertia at home with the
-    /// armature, `kp = Mᵢᵢ ω²`, `kd = 2 Mᵢᵢ ω`
+    /// holds it); PD gains from each joint's largest joint-space inertia (armature
+    /// included) over home and [`INERTIA_SAMPLES`]` − 1` postures of a Halton sequence over
+    /// the [`motion_box`], `kp = max Mᵢᵢ ω²`, `kd = 2 max Mᵢᵢ ω` — at home alone a joint can
+    /// carry a fraction of what it drives once the arm unfolds (the shipped Kinova's first
+    /// joint: `M₀₀` 0.003 kg m² at home, a fifth of its coupling `M₀₁`), and gains sized
+    /// there lose the joint as soon as the arm leaves home
     /// (critically damped, ω = [`BANDWIDTH`]) and `ki = kp` on a one-second moving sum (25
     /// ticks at 25 Hz), each limited by the joint's effort ([`DEFAULT_EFFORT`] where it has
     /// none), the integral to a quarter of it; the networks' inputs from the arm's regressor.
@@ -66,7 +89,14 @@ impl ArmSetup {
             .collect();
         let mut ws = Workspace::new(&chain);
         let mut m = DMatrix::zeros(n, n);
-        mass_matrix(&chain, &mut ws, &home, &mut m)?;
+        let mut peak = DMatrix::zeros(n, n);
+        for q in postures(&chain, &home) {
+            mass_matrix(&chain, &mut ws, &q, &mut m)?;
+            for i in 0..n {
+                peak[(i, i)] = f64::max(peak[(i, i)], m[(i, i)]);
+            }
+        }
+        let mut m = peak;
         // The inertia each motor drives: the links' and its own armature (the rigid-body mass
         // matrix leaves the armature out; the plants add it).
         for (i, j) in chain.joints().iter().enumerate() {
@@ -92,6 +122,22 @@ impl ArmSetup {
         };
         Ok(ArmSetup { features: regressor_features(&chain, gravity), chain, home, gains })
     }
+}
+
+/// Home and [`INERTIA_SAMPLES`]` − 1` postures of a Halton sequence over the motion box.
+fn postures(chain: &Chain, home: &[f64]) -> Vec<Vec<f64>> {
+    let bx = motion_box(chain, home);
+    (0..INERTIA_SAMPLES)
+        .map(|k| {
+            if k == 0 {
+                return home.to_vec();
+            }
+            bx.iter()
+                .enumerate()
+                .map(|(i, &(lo, hi))| lo + (hi - lo) * van_der_corput(k, PRIMES[i % PRIMES.len()]))
+                .collect()
+        })
+        .collect()
 }
 
 /// The middle half of each joint's range around `home` (a range wider than a turn counted as

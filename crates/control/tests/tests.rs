@@ -258,6 +258,36 @@ fn a_run_with_learning_off_changes_no_weight() {
     }
 }
 
+/// An arm held far from its reference (a blocked joint, a collision): the PD part is ten
+/// times the torque limit for 20 s, yet the networks are taught no torque beyond the limit —
+/// they settle at it rather than growing to the guard's level (2.5 × the limit here once
+/// they chase the whole PD part) and switching themselves off.
+#[test]
+fn a_saturated_arm_teaches_its_networks_no_torque_beyond_the_limit() {
+    let limits = [60.0, 20.0];
+    let mut f = tsuji_fel_with(1e-3, Architecture::Standard);
+    // 60 N·m/rad × 10 rad and 20 × 10 against limits of 60 and 20: ten times each.
+    let (q, qd) = ([0.0, 0.0], [0.0, 0.0]);
+    let (qr, qdr, qddr) = ([10.0, 10.0], [0.0, 0.0], [0.0, 0.0]);
+    let r = Reference { q: &qr, qd: &qdr, qdd: &qddr };
+    let mut tau = [0.0; 2];
+    let mut peak = [0.0f64; 2];
+    for _ in 0..20_000 {
+        f.control(&st(&q, &qd), &r, 1e-3, &mut tau).unwrap();
+        for (p, n) in peak.iter_mut().zip(f.terms().network) {
+            *p = p.max(n.abs());
+        }
+    }
+    assert_eq!(f.status().diverged, None, "{:?}", f.status());
+    for j in 0..2 {
+        let net = f.terms().network[j];
+        assert!(peak[j] <= 1.05 * limits[j], "joint {j}: network reached {}", peak[j]);
+        // It did learn: the torque toward the reference, near the limit.
+        assert!(net > 0.8 * limits[j], "joint {j}: network {net}");
+        assert_eq!(tau[j], limits[j]);
+    }
+}
+
 #[test]
 fn the_divergence_guard_freezes_learning_and_never_sends_nan() {
     let mut f = tsuji_fel(1e6);

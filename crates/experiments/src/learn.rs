@@ -90,11 +90,23 @@ impl LearnArm {
         path: &Path,
         inertia: InertiaPolicy,
     ) -> Result<(LearnArm, Vec<neuromotor_robot::UrdfNote>)> {
+        LearnArm::from_urdf_options(path, &UrdfOptions { inertia, ..UrdfOptions::default() })
+    }
+
+    /// [`LearnArm::from_urdf`] with the loader's every option: joints locked (a gripper's
+    /// fingers held, what they carry lumped into the hand), a tip, the inertia policy.
+    ///
+    /// # Errors
+    /// As [`LearnArm::from_urdf`]; a lock of a joint the file does not move or outside its
+    /// limits (named).
+    pub fn from_urdf_options(
+        path: &Path,
+        opt: &UrdfOptions,
+    ) -> Result<(LearnArm, Vec<neuromotor_robot::UrdfNote>)> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| RobotError::Io { path: path.to_path_buf(), cause: e })?;
-        let opt = UrdfOptions { inertia, ..UrdfOptions::default() };
-        let (chain, notes) = neuromotor_robot::parse_urdf_with_notes(&text, &file, &opt)?;
+        let (chain, notes) = neuromotor_robot::parse_urdf_with_notes(&text, &file, opt)?;
         let arm = LearnArm {
             name: chain.name().to_string(),
             chain,

@@ -3,6 +3,7 @@
 use anyhow::Context as _;
 use neuromotor_experiments::learn::{learn_with, Adaptation, LearnArm, LearnConfig, WithModel};
 use neuromotor_invdyn::fit::ModelFile;
+use neuromotor_robot::UrdfOptions;
 
 use crate::args::LearnArgs;
 use crate::output::write_atomic;
@@ -14,7 +15,12 @@ fn r_name(arm: &LearnArm) -> &str {
 pub(crate) fn run(a: LearnArgs) -> anyhow::Result<()> {
     let arm = match &a.urdf {
         Some(p) => {
-            let (arm, notes) = LearnArm::from_urdf_with(p, a.inertia.into())?;
+            let opt = UrdfOptions {
+                lock: a.lock.clone(),
+                inertia: a.inertia.into(),
+                ..UrdfOptions::default()
+            };
+            let (arm, notes) = LearnArm::from_urdf_options(p, &opt)?;
             for n in &notes {
                 eprintln!("{}: {n}", p.display());
             }
