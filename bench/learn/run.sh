@@ -37,17 +37,17 @@ table=$(mktemp)
   echo "|---|---|---|---|---|"
   for r in "${runs[@]}"; do
     # shellcheck disable=SC2086
-    "$bin" learn $r 2>&1 | awk -v opts="${r//$d\//}" '
+    { "$bin" learn $r 2>&1 || true; } | awk -v opts="${r//$d\//}" '
       /^error/ { err = $0 }
       /joints\) on plant/ { n = $2; sub(/\(/, "", n) }
-      /^[0-9]+,/ { split($0, f, ","); rows++; if (f[3] + 0 > f[2] + 0) worse = worse (worse ? ", " : "") f[1] }
+      /^[0-9]+,/ { split($0, f, ","); rows++; if (f[3] + 0 > f[2] + 0) worse = worse (worse == "" ? "" : ", ") f[1] }
       /^improvement/ { imp = $2 }
       /divergence guard/ { guard = "; the guard tripped" }
       END {
         if (err != "") { gsub(/\|/, "/", err); printf "| %s | — | %s | — | no |\n", opts, err; exit }
         met = (worse == "" && imp + 0 >= 80) ? "yes" : "no"
         fall = (imp + 0 >= 0) ? imp " % lower" : (-imp) " % higher"
-        printf "| %s | %s | %s%s | %s | %s |\n", opts, rows, fall, guard, (worse ? worse : "none"), met
+        printf "| %s | %s | %s%s | %s | %s |\n", opts, rows, fall, guard, (worse == "" ? "none" : worse), met
       }'
   done
 } >"$table"
