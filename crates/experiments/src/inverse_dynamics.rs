@@ -923,6 +923,7 @@ pub fn report(r: &InverseDynamicsResults) -> Report {
                 blocks: closed_loop_blocks(&r.closed_loop),
             },
         ],
+        ..Report::default()
     }
 }
 

@@ -32,7 +32,10 @@ pub mod visuomotor;
 
 pub use context::{Context, NoProgress, Outcome, Progress, Scale};
 pub use registry::{find, Entry, EXPERIMENTS};
-pub use report::{format_sig, Block, Cell, Figure, Report, Section, Series, Style, Table};
+pub use report::{
+    format_sig, Better, Block, Cell, Claim, Figure, Report, Section, Series, Style, Table, Verdict,
+    FACTOR, VERDICT_RULE,
+};
 
 /// Errors of an experiment run.
 #[derive(Debug, thiserror::Error)]

@@ -112,6 +112,7 @@ pub fn report(r: &MujocoResults) -> Report {
                 Block::Table(learning_table(r)),
             ],
         }],
+        ..Report::default()
     }
 }
 

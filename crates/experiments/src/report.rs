@@ -14,6 +14,156 @@ pub struct Report {
     pub summary: String,
     /// Sections in order.
     pub sections: Vec<Section>,
+    /// The papers' headline claims this experiment tests, each set against our run (the
+    /// report's front page gathers them).
+    #[serde(default)]
+    pub claims: Vec<Claim>,
+    /// The figure that stands for the experiment on the front page (its thumbnail); `None`:
+    /// the first figure.
+    #[serde(default)]
+    pub key_figure: Option<String>,
+}
+
+impl Report {
+    /// The name of the figure the front page shows: [`Report::key_figure`], else the first.
+    pub fn thumbnail(&self) -> Option<&str> {
+        if let Some(k) = &self.key_figure {
+            return Some(k);
+        }
+        self.sections.iter().flat_map(|s| &s.blocks).find_map(|b| match b {
+            Block::Figure(f) => Some(f.name.as_str()),
+            _ => None,
+        })
+    }
+}
+
+/// Which way a claim's number is better.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Better {
+    /// Lower is better (an error): ours at or below the paper's reproduces it, and up to
+    /// [`FACTOR`] times above.
+    Lower,
+    /// Higher is better (an improvement, a speed-up): ours at or above the paper's, and down
+    /// to a [`FACTOR`]th of it.
+    Higher,
+    /// Neither: ours within a [`FACTOR`] either way.
+    Near,
+}
+
+/// How far ours may sit from the paper's number, as a ratio, and still reproduce it.
+pub const FACTOR: f64 = 2.0;
+
+/// The rule that turns a claim into a verdict, stated once (the front page prints it).
+pub const VERDICT_RULE: &str = "A claim **reproduces** when what it states holds on our run \
+    and, where the paper gives a number, ours is within a factor of two of it (or beyond it in \
+    the claim's favour); **partly** when what it states holds but our number is more than a \
+    factor of two from the paper's; **does not** when what it states fails on our run.";
+
+/// The verdict on a claim.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// The claim holds, and its number within [`FACTOR`].
+    Reproduces,
+    /// The claim holds but its number is further off.
+    Partly,
+    /// The claim fails on our run.
+    DoesNot,
+}
+
+impl Verdict {
+    /// How the verdict reads.
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Reproduces => "reproduces",
+            Verdict::Partly => "partly",
+            Verdict::DoesNot => "does not",
+        }
+    }
+}
+
+/// A paper's headline claim set against our run: every field computed from the results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    /// The paper (and where in it), e.g. "Newton & Xu, Table 2".
+    pub paper: String,
+    /// What the paper claims, in a line, e.g. "PID + NN cuts PID's test error by 85 %".
+    pub claim: String,
+    /// The paper's number as shown (or what it reports without one).
+    pub paper_shows: String,
+    /// Ours as shown.
+    pub ours_shows: String,
+    /// Whether what the claim states holds on our run.
+    pub holds: bool,
+    /// The paper's number and ours, in the same unit, where the claim has one.
+    pub numbers: Option<(f64, f64)>,
+    /// Which way the number is better.
+    pub better: Better,
+    /// The heading of the report's section that shows it.
+    pub section: String,
+    /// Why it does not reproduce, or what differs, as the experiment measured it (empty when
+    /// nothing does).
+    pub reason: String,
+}
+
+impl Claim {
+    /// A claim without a number: it holds or not.
+    pub fn stated(
+        paper: &str,
+        claim: impl Into<String>,
+        paper_shows: impl Into<String>,
+        ours_shows: impl Into<String>,
+        holds: bool,
+        section: &str,
+    ) -> Claim {
+        Claim {
+            paper: paper.into(),
+            claim: claim.into(),
+            paper_shows: paper_shows.into(),
+            ours_shows: ours_shows.into(),
+            holds,
+            numbers: None,
+            better: Better::Near,
+            section: section.into(),
+            reason: String::new(),
+        }
+    }
+
+    /// The same claim with the paper's number and ours.
+    pub fn with_numbers(mut self, paper: f64, ours: f64, better: Better) -> Claim {
+        self.numbers = Some((paper, ours));
+        self.better = better;
+        self
+    }
+
+    /// The same claim with the reason it does not reproduce.
+    pub fn because(mut self, reason: impl Into<String>) -> Claim {
+        self.reason = reason.into();
+        self
+    }
+
+    /// The verdict by [`VERDICT_RULE`]; a number that is not finite (a row that did not
+    /// converge) counts as off.
+    pub fn verdict(&self) -> Verdict {
+        if !self.holds {
+            return Verdict::DoesNot;
+        }
+        let Some((paper, ours)) = self.numbers else {
+            return Verdict::Reproduces;
+        };
+        let r = ours / paper;
+        let within = match self.better {
+            Better::Lower => r <= FACTOR,
+            Better::Higher => r >= 1.0 / FACTOR,
+            Better::Near => (1.0 / FACTOR..=FACTOR).contains(&r),
+        };
+        if r.is_finite() && within {
+            Verdict::Reproduces
+        } else {
+            Verdict::Partly
+        }
+    }
 }
 
 /// A headed section.

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
-use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::report::{Better, Block, Cell, Claim, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
 /// Registry name.
@@ -256,7 +256,40 @@ pub fn report(r: &TeleopResults) -> Report {
                 ],
             },
         ],
+        claims: claims(r),
+        key_figure: None,
     }
+}
+
+/// Newton & Xu's Section 5 claims for the front page: one per row of the summary table, the
+/// mean improvement with the paper's number and ours.
+pub fn claims(r: &TeleopResults) -> Vec<Claim> {
+    let paper_mean = mean(paper_improvements().iter().copied());
+    let ours_mean = m(&imp, &r.subjects);
+    summary_table(r)
+        .rows
+        .iter()
+        .filter_map(|row| match row.as_slice() {
+            [result, paper, ours, shown] => {
+                let holds = shown.display() == "yes";
+                let c = Claim::stated(
+                    "Newton & Xu, §5 (Table 3)",
+                    result.display(),
+                    paper.display(),
+                    ours.display(),
+                    holds,
+                    "Table 3: task completion times",
+                );
+                let c = if result.display().starts_with("mean improvement") {
+                    c.with_numbers(paper_mean, ours_mean, Better::Near)
+                } else {
+                    c
+                };
+                Some(c)
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 /// Table 3: the paper's subjects beside ours, and the means.

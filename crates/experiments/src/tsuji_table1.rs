@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
-use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::report::{Better, Block, Cell, Claim, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
 /// Registry name.
@@ -525,7 +525,93 @@ pub fn report(r: &Table1Results) -> Report {
                 blocks: vec![Block::Figure(learning_curves(r))],
             },
         ],
+        claims: claims(r),
+        key_figure: Some("learning_curves".into()),
     }
+}
+
+/// Tsuji & Ito's Table 1 claims for the front page, each against our delta-bar-delta runs:
+/// the preorganized rows faster than the sigmoid-only D 10×2 (it holds when as many are as in
+/// the paper), the
+/// A (2+2) 10×2's lead, D 10×1 never converging, and C (2+2+2)'s success rate.
+pub fn claims(r: &Table1Results) -> Vec<Claim> {
+    const PAPER: &str = "Tsuji & Ito, Table 1";
+    const SECTION: &str = "Table 1";
+    let spec = rows();
+    let dbd = |k: usize| r.stats.get(k).and_then(|m| m.first());
+    let find = |kind: char, layers: usize, units: usize| {
+        r.rows
+            .iter()
+            .position(|x| x.kind == kind && x.hidden_layers == layers && x.functions.len() == units)
+    };
+    let mut out = Vec::new();
+    let Some(base) = r.rows.iter().position(|x| x.kind == 'D' && x.hidden_layers == 2) else {
+        return out;
+    };
+    let (ours_d, paper_d) =
+        (dbd(base).and_then(|s| s.mean_iterations), spec.get(base).and_then(|s| s.paper_min));
+    let pre: Vec<usize> = (0..r.rows.len()).filter(|&k| r.rows[k].kind != 'D').collect();
+    let ours_fast = pre
+        .iter()
+        .filter(|&&k| matches!((dbd(k).and_then(|s| s.mean_iterations), ours_d), (Some(a), Some(b)) if a < b))
+        .count();
+    let paper_fast = pre
+        .iter()
+        .filter(|&&k| matches!((spec.get(k).and_then(|s| s.paper_min), paper_d), (Some(a), Some(b)) if a < b))
+        .count();
+    let n = pre.len();
+    let c = Claim::stated(
+        PAPER,
+        "Preorganized networks learn Eq. 5 in fewer iterations than the sigmoid-only D 10×2 \
+         (rows faster, delta-bar-delta)",
+        format!("{paper_fast} of {n}"),
+        format!("{ours_fast} of {n}"),
+        ours_fast >= paper_fast,
+        SECTION,
+    );
+    out.push(if ours_fast >= paper_fast { c } else { c.because(summary_text(r)) });
+    if let Some(a) = find('A', 2, 4) {
+        let ours = ours_d.zip(dbd(a).and_then(|s| s.mean_iterations)).map(|(d, x)| d / x);
+        let paper = paper_d.zip(spec.get(a).and_then(|s| s.paper_min)).map(|(d, x)| d / x);
+        if let (Some(ours), Some(paper)) = (ours, paper) {
+            let c = Claim::stated(
+                PAPER,
+                "The preorganized A (2+2) 10×2 learns faster than D 10×2 (D's iterations ÷ A's)",
+                format!("{paper:.0}×"),
+                format!("{ours:.1}×"),
+                ours > 1.0,
+                SECTION,
+            )
+            .with_numbers(paper, ours, Better::Higher);
+            out.push(if ours > 1.0 { c } else { c.because(remarks_text(r)) });
+        }
+    }
+    if let Some(d1) = r.rows.iter().position(|x| x.kind == 'D' && x.hidden_layers == 1) {
+        let ours = dbd(d1).map_or(f64::NAN, |s| s.success);
+        out.push(Claim::stated(
+            PAPER,
+            "The sigmoid-only D 10×1 never learns Eq. 5 (success rate)",
+            format!("{:.0} %", spec[d1].paper_success),
+            format!("{ours:.0} %"),
+            ours == 0.0,
+            SECTION,
+        ));
+    }
+    if let Some(c2) = find('C', 0, 6) {
+        let ours = dbd(c2).map_or(f64::NAN, |s| s.success);
+        let paper = spec[c2].paper_success;
+        let c = Claim::stated(
+            PAPER,
+            "Type C (2+2+2), Eq. 5's own units, learns it (success rate)",
+            format!("{paper:.0} %"),
+            format!("{ours:.0} %"),
+            ours > 0.0,
+            SECTION,
+        )
+        .with_numbers(paper, ours, Better::Higher);
+        out.push(c);
+    }
+    out
 }
 
 /// Table 1: ours beside the paper's, one column pair per method.

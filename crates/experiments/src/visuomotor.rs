@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
-use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::report::{Better, Block, Cell, Claim, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
 /// Registry name.
@@ -754,6 +754,8 @@ pub fn report(r: &VisuomotorResults) -> Report {
             Section { heading: "The maps".into(), blocks: maps },
             Section { heading: "Coarse-to-fine lookup".into(), blocks: c2f },
         ],
+        claims: claims(r),
+        key_figure: None,
     }
 }
 
@@ -1025,6 +1027,42 @@ fn anchors_table(v: &View<'_>) -> Table {
             rows
         },
     }
+}
+
+/// Martinez & Schulten's claims (as Sayers reviews them) for the front page: the position and
+/// orientation errors after two trials per outer neuron, against theirs; each holds when it is
+/// below the untrained start's.
+pub fn claims(r: &VisuomotorResults) -> Vec<Claim> {
+    const PAPER: &str = "Martinez & Schulten (in Sayers' review)";
+    const SECTION: &str = "Learning to reach";
+    let v = View::new(r);
+    let Some(c) = v.at_two() else { return Vec::new() };
+    let position = pct(c.summary.final_mm, v.ws);
+    let per = v.per_neuron(c.trials);
+    // What the claim states beyond its numbers: the reach is learnt (below the untrained
+    // start's error).
+    let start =
+        r.curve.first().map_or((f64::NAN, f64::NAN), |s| (s.summary.final_mm, s.summary.final_deg));
+    vec![
+        Claim::stated(
+            PAPER,
+            "Reaching learns to 0.3 % of the robot's size within 2 trials per neuron",
+            "0.3 %",
+            format!("{position:.3} % after {per:.2} trials per neuron"),
+            c.summary.final_mm < start.0,
+            SECTION,
+        )
+        .with_numbers(0.3, position, Better::Lower),
+        Claim::stated(
+            PAPER,
+            "… and the gripper's orientation to 3.8°",
+            "3.8°",
+            format!("{:.2}°", c.summary.final_deg),
+            c.summary.final_deg < start.1,
+            SECTION,
+        )
+        .with_numbers(3.8, c.summary.final_deg, Better::Lower),
+    ]
 }
 
 /// The settings compared on the same test targets.

@@ -477,6 +477,40 @@ mod inverse_dynamics {
 }
 
 /// Report sentences are computed: a perturbed result changes them.
+mod claims {
+    use neuromotor_experiments::{Better, Claim, Verdict};
+
+    fn claim(paper: f64, ours: f64, better: Better) -> Claim {
+        Claim::stated("p", "c", "", "", true, "s").with_numbers(paper, ours, better)
+    }
+
+    /// The verdict rule, both sides of every boundary: a factor of two, in the claim's favour
+    /// without limit, a failed statement whatever the number, a number that is not finite.
+    #[test]
+    fn the_verdict_rule_has_both_sides_of_each_boundary() {
+        use Better::*;
+        use Verdict::*;
+        for (paper, ours, better, v) in [
+            (1.0, 2.0, Lower, Reproduces),
+            (1.0, 2.01, Lower, Partly),
+            (1.0, 0.01, Lower, Reproduces),
+            (1.0, 0.5, Higher, Reproduces),
+            (1.0, 0.49, Higher, Partly),
+            (1.0, 100.0, Higher, Reproduces),
+            (1.0, 0.5, Near, Reproduces),
+            (1.0, 0.49, Near, Partly),
+            (1.0, 2.01, Near, Partly),
+            (1.0, f64::NAN, Near, Partly),
+        ] {
+            assert_eq!(claim(paper, ours, better).verdict(), v, "{paper} {ours} {better:?}");
+        }
+        let mut c = claim(1.0, 1.0, Near);
+        c.holds = false;
+        assert_eq!(c.verdict(), DoesNot);
+        assert_eq!(Claim::stated("p", "c", "", "", true, "s").verdict(), Reproduces);
+    }
+}
+
 mod computed_text {
     use neuromotor_experiments::newton_xu::calibrated::Calibrated;
     use neuromotor_experiments::newton_xu::faults::FaultRun;
@@ -611,6 +645,34 @@ mod computed_text {
         );
         r.calibrated.runs[2].mse = vec![0.01, 0.0004, 0.0010];
         assert!(summary_text(&r).contains("better on every joint"));
+    }
+
+    /// The front page's verdicts on Newton & Xu follow the runs: the learned feedforward's cut
+    /// of PID's error reproduces the paper's 85 % (within a factor of two), partly reproduces
+    /// at a tenth of it, and does not when it makes things worse; the calibrated plant's joint
+    /// 0 claim turns with its row, carrying the measured reason when it fails.
+    #[test]
+    fn the_newton_xu_claims_follow_the_runs() {
+        use neuromotor_experiments::{newton_xu::claims, Verdict};
+        let verdict = |r: &NewtonXuResults, start: &str| {
+            let c = claims(r);
+            let c = c.iter().find(|c| c.claim.starts_with(start)).unwrap_or_else(|| panic!("{start}"));
+            (c.verdict(), c.reason.clone())
+        };
+        let nn = "Learned feedforward";
+        let mut r = results(0.1, true, 500.0, 5.0);
+        assert_eq!(verdict(&r, nn).0, Verdict::Reproduces);
+        r.runs[2].mse = vec![0.92; 3];
+        assert_eq!(verdict(&r, nn).0, Verdict::Partly);
+        r.runs[2].mse = vec![1.5; 3];
+        let (v, why) = verdict(&r, nn);
+        assert_eq!(v, Verdict::DoesNot);
+        assert!(why.contains("the learned feedforward cuts PID's by -50 %"), "{why}");
+        let cal = "On the plant as the paper's PD row";
+        // Joint 0: 0.05 against PID's 0.035.
+        assert_eq!(verdict(&r, cal).0, Verdict::DoesNot);
+        r.calibrated.runs[2].mse = vec![0.0101, 0.0004, 0.0010];
+        assert_eq!(verdict(&r, cal), (Verdict::Reproduces, String::new()));
     }
 
     #[test]

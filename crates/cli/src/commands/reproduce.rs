@@ -29,6 +29,7 @@ pub(crate) fn run(a: ReproduceArgs) -> anyhow::Result<()> {
                 .filter_map(|n| if let ExperimentArg::One(e) = n { Some(*e) } else { None })
                 .collect()
         };
+    let run_info = render::front::RunInfo::here(a.seed);
     let multi = MultiProgress::new();
     // Each experiment is seeded on its own and its numbers do not depend on the threads
     // (`same_seed_same_results`), so independent experiments share the pool: a thread that
@@ -39,7 +40,7 @@ pub(crate) fn run(a: ReproduceArgs) -> anyhow::Result<()> {
         let outcome = (e.run)(&Context { data_dirs: &a.data_dirs, ..Context::new(&bars, a.seed) });
         bars.finish();
         let outcome = outcome.map_err(|err| anyhow::anyhow!("experiment '{}': {err}", e.name))?;
-        render::write_experiment(&a.out, &outcome)?;
+        render::write_experiment(&a.out, &outcome, start.elapsed().as_secs_f64(), &run_info)?;
         let line = format!(
             "{}: done in {:.1} s, written to {}",
             e.name,
@@ -81,7 +82,7 @@ pub(crate) fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             print!("{text}");
         }
     }
-    render::write_index(&a.out)?;
+    render::write_index(&a.out, &run_info)?;
     eprintln!("report: {}", Path::new(&a.out).join("index.html").display());
     Ok(())
 }

@@ -7,7 +7,7 @@ pub(crate) fn escape(s: &str) -> String {
 }
 
 /// Inline Markdown emphasis (`**bold**`, `` `code` ``) to HTML, after escaping.
-fn inline(s: &str) -> String {
+pub(crate) fn inline(s: &str) -> String {
     let mut out = String::new();
     let e = escape(s);
     let mut bold = false;
@@ -34,6 +34,10 @@ pub(crate) fn page(title: &str, body: &str) -> String {
          body{{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;line-height:1.4}}\
          table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:.25em .6em;text-align:right}}\
          th{{background:#eee}}td:first-child{{text-align:left}}img{{max-width:100%}}figcaption,caption{{font-style:italic}}\
+         table.claims td{{text-align:left;vertical-align:top}}tr.yes td.verdict,span.yes{{color:#1a7f37;font-weight:bold}}\
+         tr.partly td.verdict,span.partly{{color:#9a6700;font-weight:bold}}tr.no td.verdict,span.no{{color:#cf222e;font-weight:bold}}\
+         .cards{{display:flex;flex-wrap:wrap;gap:1em}}.card{{width:320px;border:1px solid #ddd;padding:.5em}}\
+         .card h3{{margin:.3em 0}}.card p{{margin:.3em 0}}.meta{{color:#555;font-size:90%}}\
          </style></head><body>\n{body}\n</body></html>\n",
         escape(title)
     )
@@ -42,7 +46,11 @@ pub(crate) fn page(title: &str, body: &str) -> String {
 pub(crate) fn report(r: &Report) -> String {
     let mut b = format!("<h1>{}</h1>\n<p>{}</p>\n", escape(&r.title), inline(&r.summary));
     for sec in &r.sections {
-        b.push_str(&format!("<h2>{}</h2>\n", escape(&sec.heading)));
+        b.push_str(&format!(
+            "<h2 id=\"{}\">{}</h2>\n",
+            super::front::anchor(&sec.heading),
+            escape(&sec.heading)
+        ));
         for blk in &sec.blocks {
             match blk {
                 Block::Text(t) => b.push_str(&format!("<p>{}</p>\n", inline(t))),

@@ -8,6 +8,7 @@ use neuromotor_experiments::{Block, Figure, Outcome, Table};
 
 use crate::output::write_atomic;
 
+pub(crate) mod front;
 pub(crate) mod html;
 pub(crate) mod markdown;
 pub(crate) mod plot;
@@ -36,8 +37,14 @@ pub(crate) fn figure_csv(f: &Figure) -> anyhow::Result<Vec<u8>> {
 }
 
 /// Writes one experiment's directory: `results.json`, tables and series as CSV, plots as PNG
-/// and SVG, `report.md` and `report.html`.
-pub(crate) fn write_experiment(out: &Path, o: &Outcome) -> anyhow::Result<()> {
+/// and SVG, `report.md`, `report.html`, and what the front page reads of it (`summary.json`:
+/// its claims, key figure, wall time and run).
+pub(crate) fn write_experiment(
+    out: &Path,
+    o: &Outcome,
+    wall_seconds: f64,
+    run: &front::RunInfo,
+) -> anyhow::Result<()> {
     let dir = out.join(&o.report.name);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     write_atomic(&dir.join("results.json"), serde_json::to_string_pretty(&o.results)?.as_bytes())?;
@@ -61,29 +68,12 @@ pub(crate) fn write_experiment(out: &Path, o: &Outcome) -> anyhow::Result<()> {
     }
     write_atomic(&dir.join("report.md"), markdown::report(&o.report).as_bytes())?;
     write_atomic(&dir.join("report.html"), html::report(&o.report).as_bytes())?;
+    let summary = front::ExperimentSummary::of(o, wall_seconds, run);
+    write_atomic(&dir.join(front::SUMMARY), serde_json::to_string_pretty(&summary)?.as_bytes())?;
     Ok(())
 }
 
-/// Rewrites `index.md` and `index.html`, listing every experiment directory present.
-pub(crate) fn write_index(out: &Path) -> anyhow::Result<()> {
-    let mut entries = Vec::new();
-    for e in neuromotor_experiments::EXPERIMENTS {
-        let md = out.join(e.name).join("report.md");
-        if md.exists() {
-            entries.push((e.name, e.title));
-        }
-    }
-    let mut md = String::from("# neuromotor report\n\n");
-    let mut html = String::from("<h1>neuromotor report</h1>\n<ul>\n");
-    for (name, title) in &entries {
-        md.push_str(&format!("- [{name}]({name}/report.md): {title}\n"));
-        html.push_str(&format!(
-            "<li><a href=\"{name}/report.html\">{name}</a>: {}</li>\n",
-            html::escape(title)
-        ));
-    }
-    html.push_str("</ul>\n");
-    write_atomic(&out.join("index.md"), md.as_bytes())?;
-    write_atomic(&out.join("index.html"), html::page("neuromotor report", &html).as_bytes())?;
-    Ok(())
+/// Rewrites `index.md` and `index.html`: the front page over every experiment present.
+pub(crate) fn write_index(out: &Path, run: &front::RunInfo) -> anyhow::Result<()> {
+    front::write(out, run)
 }

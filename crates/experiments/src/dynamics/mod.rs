@@ -328,6 +328,7 @@ pub fn report(r: &DynamicsResults) -> Report {
             sm2_section(r),
             real_arms_section(r),
         ],
+        ..Report::default()
     }
 }
 

@@ -23,7 +23,7 @@ use neuromotor_robot::{
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome, Scale};
-use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::report::{Better, Block, Cell, Claim, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
 /// Registry name.
@@ -642,7 +642,69 @@ pub fn report(r: &NewtonXuResults) -> Report {
                 blocks: vec![Block::Text(faults_text(r)), Block::Table(faults_table(r))],
             },
         ],
+        claims: claims(r),
+        key_figure: Some("curves".into()),
     }
+}
+
+/// Newton & Xu's headline claims for the front page, each against our run: the reductions
+/// the paper's text quotes (their numbers from its Table 2), PID + NN below PID on the plant
+/// calibrated to its PD row, and the feedback's fall as the networks learn.
+pub fn claims(r: &NewtonXuResults) -> Vec<Claim> {
+    const PAPER: &str = "Newton & Xu, Table 2";
+    let cut = |a: usize, b: usize| {
+        (reduction(&mse_of(r, a), &mse_of(r, b)), reduction(&paper_of(a), &paper_of(b)))
+    };
+    let pct = |v: f64| format!("{v:.0} %");
+    let mut out = Vec::new();
+    for (a, b, what) in [
+        (1, 0, "Integral action (PID) cuts PD's test error"),
+        (2, 1, "Learned feedforward (PID + NN) cuts PID's test error"),
+        (3, 2, "The recurrent layer (Experiment II) cuts Experiment I's test error"),
+    ] {
+        let (ours, paper) = cut(a, b);
+        let c = Claim::stated(
+            PAPER,
+            format!("{what} by {:.0} % (mean over joints)", paper),
+            pct(paper),
+            pct(ours),
+            ours > 0.0,
+            "Table 2",
+        )
+        .with_numbers(paper, ours, Better::Higher);
+        out.push(if ours > 0.0 { c } else { c.because(findings_text(r)) });
+    }
+    if let (Some(p), Some(n)) = (r.calibrated.runs.get(1), r.calibrated.runs.get(2)) {
+        let paper = PAPER_TABLE2[2].1[0] / PAPER_TABLE2[1].1[0];
+        let ours = n.mse[0] / p.mse[0];
+        let c = Claim::stated(
+            PAPER,
+            "On the plant as the paper's PD row shows it, PID + NN is below PID on joint 0 \
+             (MSE, PID + NN ÷ PID)",
+            format!("{paper:.2}×"),
+            format!("{ours:.2}×"),
+            ours < 1.0,
+            "Calibrated on the PD row",
+        )
+        .with_numbers(paper, ours, Better::Lower);
+        out.push(if ours < 1.0 { c } else { c.because(friction_split_text(&r.calibrated)) });
+    }
+    if let Some(typical) = training::typical_decrease(r) {
+        let c = Claim::stated(
+            "Newton & Xu, §4.1",
+            format!(
+                "The feedback's share of the torque falls by {:.0} % as the networks learn",
+                training::PAPER_DECREASE
+            ),
+            pct(training::PAPER_DECREASE),
+            format!("{typical:.0} % (median over joints)"),
+            typical > 0.0,
+            "§4.1: the feedback signal as the networks learn",
+        )
+        .with_numbers(training::PAPER_DECREASE, typical, Better::Near);
+        out.push(if typical > 0.0 { c } else { c.because(training::feedback_text(r)) });
+    }
+    out
 }
 
 /// The report's summary, decided by the runs: PID + NN against PID on the main plant (the

@@ -101,6 +101,16 @@ pub fn feedback_ends(r: &NewtonXuResults) -> Vec<(String, f64, Vec<f64>, Vec<f64
         .collect()
 }
 
+/// The median over joints of Experiment I's feedback decrease, first chunk to last, %; `None`
+/// when no learning run recorded its feedback.
+pub fn typical_decrease(r: &NewtonXuResults) -> Option<f64> {
+    let ends = feedback_ends(r);
+    let (_, _, first, last) = ends.first()?;
+    let mut d: Vec<f64> = first.iter().zip(last).map(|(a, b)| decrease(*a, *b)).collect();
+    d.sort_by(f64::total_cmp);
+    d.get(d.len() / 2).copied()
+}
+
 /// Decrease from `a` to `b`, %.
 fn decrease(a: f64, b: f64) -> f64 {
     100.0 * (1.0 - b / a)
@@ -147,9 +157,7 @@ pub fn feedback_text(r: &NewtonXuResults) -> String {
         return "No learning run recorded its feedback.".into();
     };
     let d: Vec<f64> = first.iter().zip(last).map(|(a, b)| decrease(*a, *b)).collect();
-    let mut sorted = d.clone();
-    sorted.sort_by(f64::total_cmp);
-    let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
+    let typical = typical_decrease(r).unwrap_or(f64::NAN);
     let list = d.iter().map(|v| format!("{v:.0} %")).collect::<Vec<_>>().join(", ");
     let verdict = if (typical - PAPER_DECREASE).abs() <= DECREASE_BAND {
         format!("reproduces the paper's 65 % (within ±{DECREASE_BAND:.0} points)")

@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
-use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::report::{Block, Cell, Claim, Figure, Report, Section, Series, Style, Table};
 use crate::Result;
 
 /// Registry name.
@@ -611,17 +611,48 @@ pub fn report(r: &SayersResults) -> Report {
             },
             Section { heading: "§3.3: Kohonen's two-arm map".into(), blocks: two_arms::blocks(&r.two_arms) },
         ],
+        claims: claims(r),
+        key_figure: None,
     }
 }
 
-/// One row per result beside the paper's (qualitative) statement, with whether ours shows it —
-/// each computed from the run.
-fn summary_blocks(r: &SayersResults) -> Vec<Block> {
+/// The summary's rows: each result, ours, the paper's (qualitative) statement, and whether
+/// ours shows it — each computed from the run.
+fn summary_rows(r: &SayersResults) -> Vec<Vec<Cell>> {
     let mut rows = square_rows(r);
     rows.extend(motion_rows(r));
     rows.extend(plasticity_rows(r));
     rows.push(planning_row(r));
     rows.extend(new_rows(r));
+    rows
+}
+
+/// The review's claims for the front page: one per summary row (the review states them
+/// without numbers, so each holds or not; ours is the measurement that decides it).
+pub fn claims(r: &SayersResults) -> Vec<Claim> {
+    summary_rows(r)
+        .iter()
+        .filter_map(|row| match row.as_slice() {
+            [result, ours, paper, shows] => {
+                let said = paper.display();
+                let said = said.trim_start_matches("Sayers: ").trim_matches('"');
+                Some(Claim::stated(
+                    "Sayers",
+                    format!("{said} — {}", result.display()),
+                    "shown qualitatively",
+                    ours.display(),
+                    shows.display() == "yes",
+                    "Summary",
+                ))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// One row per result beside the paper's (qualitative) statement, with whether ours shows it.
+fn summary_blocks(r: &SayersResults) -> Vec<Block> {
+    let rows = summary_rows(r);
     vec![Block::Table(Table {
         name: "summary".into(),
         caption: "Each result beside the paper's statement".into(),

@@ -15,7 +15,7 @@ use neuromotor_robot::models::tsuji_ito_params as tp;
 use serde::{Deserialize, Serialize};
 
 use crate::context::{Context, Outcome};
-use crate::report::{Block, Cell, Figure, Report, Section, Series, Style, Table};
+use crate::report::{Better, Block, Cell, Claim, Figure, Report, Section, Series, Style, Table};
 use crate::tsuji_ito::{
     arm_data, arm_data_with, true_weights, unit_values, ArmData, NOISE, SAMPLE_PERIOD, SET_SIZE,
 };
@@ -402,7 +402,64 @@ pub fn report(r: &TsujiArmResults) -> Report {
             Section { heading: "§2: a nondifferentiable function as a frozen subnet".into(), blocks: subnet::blocks(&r.frozen) },
             Section { heading: "Where ours differs".into(), blocks: vec![Block::Text(differs_text(r))] },
         ],
+        claims: claims(r),
+        key_figure: Some("fig5_learning".into()),
     }
+}
+
+/// Tsuji & Ito's claims on the 2-link arm for the front page, the findings of
+/// [`differs_text`] each against our run.
+pub fn claims(r: &TsujiArmResults) -> Vec<Claim> {
+    const PAPER: &str = "Tsuji & Ito, §4 (Figs. 5–6, Table 3)";
+    let (dbd, ls, _, _) = &r.weights;
+    let max_ls = dbd.iter().zip(ls).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let mean = |v: &[f64]| v[1..].iter().sum::<f64>() / 9.0;
+    let (pre, sig) = (mean(&r.table3[0]), mean(&r.table3[1]));
+    let (paper_pre, paper_sig) = (mean(&PAPER_TABLE3[0]), mean(&PAPER_TABLE3[1]));
+    let (g, v) = r.minima[0];
+    let (fast, slow) = (r.to_005[0].0, r.to_005[1].0);
+    let why = differs_text(r);
+    let mark = |c: Claim| if c.holds { c } else { c.because(why.clone()) };
+    vec![
+        mark(Claim::stated(
+            PAPER,
+            "Stage 1's output weights are least-squares identification",
+            "stated",
+            format!("within {max_ls:.1e} of the closed form"),
+            max_ls < 1e-6,
+            "Fig. 8: the learned weights against the physical parameters",
+        )),
+        mark(
+            Claim::stated(
+                PAPER,
+                "The preorganized network learns faster (iterations to E < 0.05, sigmoid-only ÷ preorganized)",
+                "600 ÷ 191",
+                format!("{slow:.0} ÷ {fast:.0}"),
+                fast < slow,
+                "Fig. 5: learning history",
+            )
+            .with_numbers(600.0 / 191.0, slow / fast, Better::Higher),
+        ),
+        mark(
+            Claim::stated(
+                PAPER,
+                "The preorganized network generalizes better (mean held-out normalized error, preorganized ÷ sigmoid-only)",
+                format!("{paper_pre:.3} ÷ {paper_sig:.2}"),
+                format!("{pre:.2} ÷ {sig:.2}"),
+                pre < sig,
+                "Fig. 6 and Table 3: generalization",
+            )
+            .with_numbers(paper_pre / paper_sig, pre / sig, Better::Lower),
+        ),
+        mark(Claim::stated(
+            PAPER,
+            "The generalization index G(k) stops training near the validation minimum",
+            "stated",
+            format!("iteration {g} against {v}"),
+            g.abs_diff(v) <= ITERATIONS / 20,
+            "Fig. 6 and Table 3: generalization",
+        )),
+    ]
 }
 
 /// Fig. 5: the normalized error on the teaching set.
