@@ -656,7 +656,8 @@ mod computed_text {
         use neuromotor_experiments::{newton_xu::claims, Verdict};
         let verdict = |r: &NewtonXuResults, start: &str| {
             let c = claims(r);
-            let c = c.iter().find(|c| c.claim.starts_with(start)).unwrap_or_else(|| panic!("{start}"));
+            let c =
+                c.iter().find(|c| c.claim.starts_with(start)).unwrap_or_else(|| panic!("{start}"));
             (c.verdict(), c.reason.clone())
         };
         let nn = "Learned feedforward";

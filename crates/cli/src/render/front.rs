@@ -250,7 +250,15 @@ pub(crate) fn html_page(s: &[ExperimentSummary], run: &RunInfo) -> String {
         all.len(),
         html::inline(VERDICT_RULE)
     ));
-    b.push_str(
+    b.push_str(&claims_table(s));
+    b.push_str(&not_list(s));
+    b.push_str(&cards(s));
+    html::page("neuromotor report", &b)
+}
+
+/// The claims' table.
+fn claims_table(s: &[ExperimentSummary]) -> String {
+    let mut b = String::from(
         "<table class=\"claims\">\n<tr><th>paper</th><th>claim</th><th>paper's</th><th>ours</th>\
          <th>verdict</th><th>where</th></tr>\n",
     );
@@ -272,9 +280,14 @@ pub(crate) fn html_page(s: &[ExperimentSummary], run: &RunInfo) -> String {
             ));
         }
     }
-    b.push_str(
-        "</table>\n<h2 id=\"does-not-reproduce\">Does not reproduce</h2>\n<ul class=\"not\">\n",
-    );
+    b.push_str("</table>\n");
+    b
+}
+
+/// The claims that do not reproduce, each with the experiment's reason.
+fn not_list(s: &[ExperimentSummary]) -> String {
+    let mut b =
+        String::from("<h2 id=\"does-not-reproduce\">Does not reproduce</h2>\n<ul class=\"not\">\n");
     let mut none = true;
     for e in s {
         for c in e.claims.iter().filter(|c| c.verdict() == Verdict::DoesNot) {
@@ -296,7 +309,13 @@ pub(crate) fn html_page(s: &[ExperimentSummary], run: &RunInfo) -> String {
     if none {
         b.push_str("<li>Every claim reproduces at least partly.</li>\n");
     }
-    b.push_str("</ul>\n<h2 id=\"experiments\">Experiments</h2>\n<div class=\"cards\">\n");
+    b.push_str("</ul>\n");
+    b
+}
+
+/// One card per experiment: its key figure, title, verdicts, wall time, seed and commit.
+fn cards(s: &[ExperimentSummary]) -> String {
+    let mut b = String::from("<h2 id=\"experiments\">Experiments</h2>\n<div class=\"cards\">\n");
     for e in s {
         let (y, p, n) = counts(&e.claims.iter().collect::<Vec<_>>());
         let thumb = e.thumbnail.as_ref().map_or(String::new(), |f| {
@@ -322,7 +341,7 @@ pub(crate) fn html_page(s: &[ExperimentSummary], run: &RunInfo) -> String {
         ));
     }
     b.push_str("</div>\n");
-    html::page("neuromotor report", &b)
+    b
 }
 
 /// Rewrites `index.md` and `index.html` from every experiment present under `out`.
