@@ -526,7 +526,7 @@ pub fn report(r: &Table1Results) -> Report {
             },
         ],
         claims: claims(r),
-        key_figure: Some("learning_curves".into()),
+        key_figure: Some("fig2_x1".into()),
     }
 }
 
@@ -712,7 +712,7 @@ fn slice_fig(r: &Table1Results, which: &str, name: &str) -> Figure {
         name: name.into(),
         caption: format!("Fig. 2: network output and target along {which}"),
         x_label: which.split(',').next().unwrap_or("x").into(),
-        y_label: "output".into(),
+        y_label: "output y (dimensionless, Eq. 5's scale)".into(),
         series: r
             .slices
             .iter()

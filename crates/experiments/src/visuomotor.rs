@@ -1300,7 +1300,7 @@ fn curve_figure(r: &VisuomotorResults) -> Figure {
             "Mean position error over trials: after the coarse move and after the corrective moves"
                 .into(),
         x_label: "trials".into(),
-        y_label: "mm".into(),
+        y_label: "mean position error (mm)".into(),
         log_y: true,
         series: vec![
             Series::line(
@@ -1330,7 +1330,7 @@ fn per_move_figure(r: &VisuomotorResults) -> Option<Figure> {
             c.trials
         ),
         x_label: "move".into(),
-        y_label: "mm".into(),
+        y_label: "mean position error (mm)".into(),
         log_y: true,
         series: vec![Series::line(
             "position",

@@ -79,7 +79,7 @@ pub(crate) fn run(a: PlanArgs) -> anyhow::Result<()> {
         if path.extension().is_some_and(|e| e == "svg") {
             plot::write_svg(path, &fig)?;
         } else {
-            plot::write_png(path, &fig)?;
+            plot::write_png(path, &fig, plot::FULL)?;
         }
         eprintln!("wrote {}", path.display());
     }

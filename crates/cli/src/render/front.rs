@@ -103,6 +103,9 @@ impl ExperimentSummary {
     }
 }
 
+/// What a key figure's thumbnail file adds to its name (`NAME.thumb.png`).
+pub(crate) const THUMB_SUFFIX: &str = ".thumb.png";
+
 /// The file name of a summary in an experiment's directory.
 pub(crate) const SUMMARY: &str = "summary.json";
 
@@ -208,10 +211,9 @@ pub(crate) fn markdown(s: &[ExperimentSummary], run: &RunInfo) -> String {
     m.push_str("\n## Experiments\n\n| experiment | key figure | claims | wall time | seed | commit |\n|---|---|---|---|---|---|\n");
     for e in s {
         let (y, p, n) = counts(&e.claims.iter().collect::<Vec<_>>());
-        let thumb = e
-            .thumbnail
-            .as_ref()
-            .map_or(String::new(), |f| format!("[![{f}]({0}/{f}.png)]({0}/report.md)", e.name));
+        let thumb = e.thumbnail.as_ref().map_or(String::new(), |f| {
+            format!("[![{f}]({0}/{f}{THUMB_SUFFIX})]({0}/report.md)", e.name)
+        });
         m.push_str(&format!(
             "| [{}]({}/report.md): {} | {thumb} | {} | {:.1} s | {} | `{}` |\n",
             e.name,
@@ -320,7 +322,7 @@ fn cards(s: &[ExperimentSummary]) -> String {
         let (y, p, n) = counts(&e.claims.iter().collect::<Vec<_>>());
         let thumb = e.thumbnail.as_ref().map_or(String::new(), |f| {
             format!(
-                "<a href=\"{0}/report.html\"><img src=\"{0}/{1}.png\" alt=\"{0}: {1}\" width=\"320\"></a>",
+                "<a href=\"{0}/report.html\"><img src=\"{0}/{1}{THUMB_SUFFIX}\" alt=\"{0}: {1}\" width=\"320\"></a>",
                 e.name,
                 escape(f)
             )
@@ -443,7 +445,7 @@ mod tests {
             "abc123",
             "Thu, 24 Dec 2026",
             "12.5 s",
-            "newton-xu/curves.png",
+            "newton-xu/curves.thumb.png",
             "Every claim reproduces at least partly",
         ] {
             assert!(page.contains(part), "{part}");

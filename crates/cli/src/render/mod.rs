@@ -60,7 +60,11 @@ pub(crate) fn write_experiment(
                 Block::Figure(f) => {
                     write_atomic(&dir.join(format!("{}.csv", f.name)), &figure_csv(f)?)?;
                     plot::write_svg(&dir.join(format!("{}.svg", f.name)), f)?;
-                    plot::write_png(&dir.join(format!("{}.png", f.name)), f)?;
+                    plot::write_png(&dir.join(format!("{}.png", f.name)), f, plot::FULL)?;
+                    if o.report.thumbnail() == Some(f.name.as_str()) {
+                        let thumb = dir.join(format!("{}{}", f.name, front::THUMB_SUFFIX));
+                        plot::write_png(&thumb, f, plot::THUMB)?;
+                    }
                 }
                 Block::Text(_) => {}
             }

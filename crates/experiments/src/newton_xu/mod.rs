@@ -1251,7 +1251,7 @@ fn fig9(r: &NewtonXuResults) -> Vec<Block> {
                 name: format!("fig9_{k}_joint{j}"),
                 caption: format!("Fig. 9: {} — joint {j}, reference vs measured", run.label),
                 x_label: "t (s)".into(),
-                y_label: "rad".into(),
+                y_label: "joint angle (rad)".into(),
                 series: vec![
                     Series { label: "reference".into(), style: Style::Dashed, points: reference },
                     Series::line("arm", measured),

@@ -954,7 +954,7 @@ fn square_blocks(r: &SayersResults) -> Vec<Block> {
                 2,
                 SQUARE_MAP,
                 (0, 1),
-                ("input 1", "input 2"),
+                ("input x₁ (dimensionless)", "input x₂ (dimensionless)"),
             )));
         }
     }
@@ -1003,7 +1003,7 @@ fn motion_blocks(r: &SayersResults) -> Vec<Block> {
                 4,
                 MOTION_MAP,
                 (2, 3),
-                ("x", "y"),
+                ("x (link lengths)", "y (link lengths)"),
             )));
         }
     }
@@ -1057,7 +1057,7 @@ fn plasticity_blocks(r: &SayersResults) -> Vec<Block> {
                 4,
                 MOTION_MAP,
                 (2, 3),
-                ("x", "y"),
+                ("x (link lengths)", "y (link lengths)"),
             )));
         }
     }
@@ -1133,8 +1133,8 @@ fn planning_blocks(r: &SayersResults) -> Vec<Block> {
             caption:
                 "An example plan: the arm along the path (thin), obstacles (red), the tip's path"
                     .into(),
-            x_label: "x".into(),
-            y_label: "y".into(),
+            x_label: "x (link lengths)".into(),
+            y_label: "y (link lengths)".into(),
             equal_axes: true,
             series,
             ..Figure::default()

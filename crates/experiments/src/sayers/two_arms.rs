@@ -220,7 +220,7 @@ pub fn blocks(r: &TwoArms) -> Vec<Block> {
         name: "two_arms_quality".into(),
         caption: "The two-arm map's quantization and topographic error over training".into(),
         x_label: "trial".into(),
-        y_label: "error".into(),
+        y_label: "error (rad; topographic: share of samples)".into(),
         series: vec![
             Series::line(
                 "quantization error (rad)",

@@ -469,7 +469,7 @@ fn fig5(r: &TsujiArmResults) -> Figure {
         name: "fig5_learning".into(),
         caption: "Fig. 5: normalized error (Eq. 12) on the teaching set, first weight set".into(),
         x_label: "iteration".into(),
-        y_label: "E".into(),
+        y_label: "normalized error E (dimensionless)".into(),
         log_y: true,
         series: vec![
             Series::line(
@@ -643,7 +643,7 @@ fn fig7(r: &TsujiArmResults, j: usize) -> Figure {
         name: format!("fig7_tau{}", j + 1),
         caption: format!("Fig. 7: torque τ{} on held-out set 1 — measured and predicted", j + 1),
         x_label: "t (s)".into(),
-        y_label: "N·m".into(),
+        y_label: "torque (N·m)".into(),
         series: vec![
             Series {
                 label: "measured".into(),
