@@ -25,15 +25,17 @@ pub struct Report {
 }
 
 impl Report {
-    /// The name of the figure the front page shows: [`Report::key_figure`], else the first.
+    /// The name of the figure the front page shows: [`Report::key_figure`] where the report
+    /// has a figure of that name, else its first figure.
     pub fn thumbnail(&self) -> Option<&str> {
-        if let Some(k) = &self.key_figure {
-            return Some(k);
-        }
-        self.sections.iter().flat_map(|s| &s.blocks).find_map(|b| match b {
+        let mut figures = self.sections.iter().flat_map(|s| &s.blocks).filter_map(|b| match b {
             Block::Figure(f) => Some(f.name.as_str()),
             _ => None,
-        })
+        });
+        match &self.key_figure {
+            Some(k) if figures.clone().any(|f| f == k) => Some(k),
+            _ => figures.next(),
+        }
     }
 }
 

@@ -509,6 +509,24 @@ mod claims {
         assert_eq!(c.verdict(), DoesNot);
         assert_eq!(Claim::stated("p", "c", "", "", true, "s").verdict(), Reproduces);
     }
+
+    /// The front page's thumbnail is the key figure where the report has it, else its first
+    /// figure (a misnamed key never leaves a broken image), and none without figures.
+    #[test]
+    fn the_thumbnail_is_a_figure_the_report_has() {
+        use neuromotor_experiments::{Block, Figure, Report, Section};
+        let fig = |n: &str| Block::Figure(Figure { name: n.into(), ..Figure::default() });
+        let mut r = Report {
+            sections: vec![Section { heading: "s".into(), blocks: vec![fig("a"), fig("b")] }],
+            ..Report::default()
+        };
+        assert_eq!(r.thumbnail(), Some("a"));
+        r.key_figure = Some("b".into());
+        assert_eq!(r.thumbnail(), Some("b"));
+        r.key_figure = Some("curves".into());
+        assert_eq!(r.thumbnail(), Some("a"));
+        assert_eq!(Report::default().thumbnail(), None);
+    }
 }
 
 mod computed_text {

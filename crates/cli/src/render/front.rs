@@ -322,7 +322,7 @@ fn cards(s: &[ExperimentSummary]) -> String {
         let (y, p, n) = counts(&e.claims.iter().collect::<Vec<_>>());
         let thumb = e.thumbnail.as_ref().map_or(String::new(), |f| {
             format!(
-                "<a href=\"{0}/report.html\"><img src=\"{0}/{1}{THUMB_SUFFIX}\" alt=\"{0}: {1}\" width=\"320\"></a>",
+                "<a href=\"{0}/report.html\"><img src=\"{0}/{1}{THUMB_SUFFIX}\" alt=\"{0}: {1}\" width=\"400\"></a>",
                 e.name,
                 escape(f)
             )

@@ -34,9 +34,9 @@ pub(crate) fn page(title: &str, body: &str) -> String {
          body{{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;line-height:1.4}}\
          table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:.25em .6em;text-align:right}}\
          th{{background:#eee}}td:first-child{{text-align:left}}img{{max-width:100%}}figcaption,caption{{font-style:italic}}\
-         table.claims td{{text-align:left;vertical-align:top}}tr.yes td.verdict,span.yes{{color:#1a7f37;font-weight:bold}}\
+         table.claims td,table.claims th{{text-align:left;vertical-align:top}}tr.yes td.verdict,span.yes{{color:#1a7f37;font-weight:bold}}\
          tr.partly td.verdict,span.partly{{color:#9a6700;font-weight:bold}}tr.no td.verdict,span.no{{color:#cf222e;font-weight:bold}}\
-         .cards{{display:flex;flex-wrap:wrap;gap:1em}}.card{{width:320px;border:1px solid #ddd;padding:.5em}}\
+         .cards{{display:flex;flex-wrap:wrap;gap:1em}}.card{{width:400px;border:1px solid #ddd;padding:.5em}}\
          .card h3{{margin:.3em 0}}.card p{{margin:.3em 0}}.meta{{color:#555;font-size:90%}}\
          </style></head><body>\n{body}\n</body></html>\n",
         escape(title)

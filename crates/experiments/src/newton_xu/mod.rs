@@ -643,7 +643,7 @@ pub fn report(r: &NewtonXuResults) -> Report {
             },
         ],
         claims: claims(r),
-        key_figure: Some("curves".into()),
+        key_figure: Some("learning_curves".into()),
     }
 }
 
@@ -657,16 +657,17 @@ pub fn claims(r: &NewtonXuResults) -> Vec<Claim> {
     };
     let pct = |v: f64| format!("{v:.0} %");
     let mut out = Vec::new();
-    for (a, b, what) in [
-        (1, 0, "Integral action (PID) cuts PD's test error"),
-        (2, 1, "Learned feedforward (PID + NN) cuts PID's test error"),
-        (3, 2, "The recurrent layer (Experiment II) cuts Experiment I's test error"),
+    // The paper's text quotes its own round figures beside the table's.
+    for (a, b, what, text) in [
+        (1, 0, "Integral action (PID) cuts PD's test error", 74),
+        (2, 1, "Learned feedforward (PID + NN) cuts PID's test error", 85),
+        (3, 2, "The recurrent layer (Experiment II) cuts Experiment I's test error", 50),
     ] {
         let (ours, paper) = cut(a, b);
         let c = Claim::stated(
             PAPER,
-            format!("{what} by {:.0} % (mean over joints)", paper),
-            pct(paper),
+            format!("{what} by {:.0} % (mean over joints of Table 2)", paper),
+            format!("{} (its text: {text} %)", pct(paper)),
             pct(ours),
             ours > 0.0,
             "Table 2",
