@@ -73,7 +73,8 @@ pub(crate) fn write_experiment(
     write_atomic(&dir.join("report.md"), markdown::report(&o.report).as_bytes())?;
     write_atomic(&dir.join("report.html"), html::report(&o.report).as_bytes())?;
     let summary = front::ExperimentSummary::of(o, wall_seconds, run);
-    write_atomic(&dir.join(front::SUMMARY), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    let summary = serde_json::to_string_pretty(&summary)? + "\n";
+    write_atomic(&dir.join(front::SUMMARY), summary.as_bytes())?;
     Ok(())
 }
 
