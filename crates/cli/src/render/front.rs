@@ -25,7 +25,8 @@ pub(crate) struct RunInfo {
     pub(crate) seed: u64,
     /// When (HTTP date, UTC).
     pub(crate) date: String,
-    /// The commit of the working directory (`git describe --always --dirty`), or why none.
+    /// The commit of the checkout the binary was built from (`git describe --always --dirty`),
+    /// or why none.
     pub(crate) commit: String,
     /// CPU model, cores, operating system.
     pub(crate) machine: String,
@@ -39,14 +40,23 @@ impl RunInfo {
             .map(|(i, a)| if i == 0 { "neuromotor".to_string() } else { a })
             .collect::<Vec<_>>()
             .join(" ");
+        // The checkout the binary was built from, not the directory it runs in (a user's own
+        // project may be a git checkout too).
         let commit = std::process::Command::new("git")
-            .args(["describe", "--always", "--dirty", "--abbrev=12"])
+            .args([
+                "-C",
+                env!("CARGO_MANIFEST_DIR"),
+                "describe",
+                "--always",
+                "--dirty",
+                "--abbrev=12",
+            ])
             .output()
             .ok()
             .filter(|o| o.status.success())
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
             .filter(|s| !s.is_empty())
-            .unwrap_or_else(|| "unknown (not run in a git checkout)".into());
+            .unwrap_or_else(|| "unknown (the binary's source checkout is not at hand)".into());
         RunInfo {
             command,
             seed,
@@ -151,9 +161,12 @@ fn verdict_class(v: Verdict) -> &'static str {
 }
 
 /// Counts of each verdict over `all`.
-fn counts(all: &[&Claim]) -> (usize, usize, usize) {
-    let n = |v: Verdict| all.iter().filter(|c| c.verdict() == v).count();
-    (n(Verdict::Reproduces), n(Verdict::Partly), n(Verdict::DoesNot))
+fn counts<'a>(all: impl IntoIterator<Item = &'a Claim>) -> (usize, usize, usize) {
+    all.into_iter().fold((0, 0, 0), |(y, p, n), c| match c.verdict() {
+        Verdict::Reproduces => (y + 1, p, n),
+        Verdict::Partly => (y, p + 1, n),
+        Verdict::DoesNot => (y, p, n + 1),
+    })
 }
 
 /// The front page as Markdown.
@@ -164,7 +177,7 @@ pub(crate) fn markdown(s: &[ExperimentSummary], run: &RunInfo) -> String {
         run.command, run.seed, run.machine, run.date, run.commit
     ));
     let all: Vec<&Claim> = s.iter().flat_map(|e| &e.claims).collect();
-    let (y, p, n) = counts(&all);
+    let (y, p, n) = counts(all.iter().copied());
     m.push_str(&format!(
         "## The papers' claims\n\nOf {} claims, {y} reproduce, {p} partly, {n} do not. {VERDICT_RULE}\n\n",
         all.len()
@@ -210,7 +223,7 @@ pub(crate) fn markdown(s: &[ExperimentSummary], run: &RunInfo) -> String {
     }
     m.push_str("\n## Experiments\n\n| experiment | key figure | claims | wall time | seed | commit |\n|---|---|---|---|---|---|\n");
     for e in s {
-        let (y, p, n) = counts(&e.claims.iter().collect::<Vec<_>>());
+        let (y, p, n) = counts(&e.claims);
         let thumb = e.thumbnail.as_ref().map_or(String::new(), |f| {
             format!("[![{f}]({0}/{f}{THUMB_SUFFIX})]({0}/report.md)", e.name)
         });
@@ -244,7 +257,7 @@ pub(crate) fn html_page(s: &[ExperimentSummary], run: &RunInfo) -> String {
         escape(&run.commit)
     ));
     let all: Vec<&Claim> = s.iter().flat_map(|e| &e.claims).collect();
-    let (y, p, n) = counts(&all);
+    let (y, p, n) = counts(all.iter().copied());
     b.push_str(&format!(
         "<h2 id=\"claims\">The papers' claims</h2>\n<p class=\"tally\">Of {} claims, \
          <span class=\"yes\">{y} reproduce</span>, <span class=\"partly\">{p} partly</span>, \
@@ -319,7 +332,7 @@ fn not_list(s: &[ExperimentSummary]) -> String {
 fn cards(s: &[ExperimentSummary]) -> String {
     let mut b = String::from("<h2 id=\"experiments\">Experiments</h2>\n<div class=\"cards\">\n");
     for e in s {
-        let (y, p, n) = counts(&e.claims.iter().collect::<Vec<_>>());
+        let (y, p, n) = counts(&e.claims);
         let thumb = e.thumbnail.as_ref().map_or(String::new(), |f| {
             format!(
                 "<a href=\"{0}/report.html\"><img src=\"{0}/{1}{THUMB_SUFFIX}\" alt=\"{0}: {1}\" width=\"400\"></a>",
