@@ -1,0 +1,58 @@
+//! # neuromotor-ros2
+//!
+//! neuromotor on a real robot: ROS 2 over DDS with `ros2-client` and RustDDS (pure Rust, so
+//! building and testing need no ROS installation; on a real network it talks to ROS 2 nodes on
+//! the same domain). The messages as ROS 2 defines them ([`msgs`]), and the DDS participant
+//! restricted to the networks a user names ([`Transport`]).
+//!
+//! Work in progress on its own branch (issue: a ROS 2 node for feedback-error learning).
+//!
+//! ```
+//! use neuromotor_ros2::msgs::{JointState, Ros2Type};
+//! assert_eq!(JointState::type_name().dds_msg_type(), "sensor_msgs::msg::dds_::JointState_");
+//! ```
+#![deny(missing_docs)]
+
+pub mod msgs;
+
+use std::net::IpAddr;
+
+/// Where the node's DDS participant lives: its domain and the networks it may use.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Transport {
+    /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`).
+    pub domain: u16,
+    /// The interfaces' addresses it binds to and announces; empty: every interface, as ROS 2
+    /// does.
+    pub only: Vec<IpAddr>,
+}
+
+impl Transport {
+    /// Domain `domain` on loopback only (tests, one machine).
+    pub fn loopback(domain: u16) -> Transport {
+        Transport { domain, only: vec![IpAddr::V4(std::net::Ipv4Addr::LOCALHOST)] }
+    }
+
+    /// The ros2-client context of this transport.
+    ///
+    /// # Errors
+    /// The participant cannot be created (ports taken, no such interface), as RustDDS says.
+    pub fn context(&self) -> Result<ros2_client::Context, Error> {
+        let mut b = rustdds::DomainParticipantBuilder::new(self.domain);
+        if !self.only.is_empty() {
+            b = b.with_only_networks(self.only.iter().copied());
+        }
+        let p = b.build().map_err(|e| Error::Dds(format!("domain {}: {e:?}", self.domain)))?;
+        ros2_client::Context::from_domain_participant(p)
+            .map_err(|e| Error::Dds(format!("domain {}: {e:?}", self.domain)))
+    }
+}
+
+/// What can go wrong.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// DDS refused (the participant, a topic, a reader or writer).
+    #[error("DDS: {0}")]
+    Dds(String),
+}

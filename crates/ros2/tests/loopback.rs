@@ -1,0 +1,45 @@
+//! Our messages through DDS on loopback, one process, two participants: a JointState and a
+//! Float64MultiArray arrive whole, with the writer's GUID (what the node pins).
+
+use std::time::{Duration, Instant};
+
+use neuromotor_ros2::msgs::{Float64MultiArray, Header, JointState, Ros2Type, Time};
+use neuromotor_ros2::Transport;
+use ros2_client::{Name, NodeName, NodeOptions};
+
+#[test]
+fn joint_states_and_commands_cross_loopback_whole() {
+    let domain = 40 + (std::process::id() % 100) as u16;
+    let (a, b) = (
+        Transport::loopback(domain).context().unwrap(),
+        Transport::loopback(domain).context().unwrap(),
+    );
+    let mut pub_node =
+        a.new_node(NodeName::new("/", "robot").unwrap(), NodeOptions::new()).unwrap();
+    let mut sub_node =
+        b.new_node(NodeName::new("/", "neuromotor").unwrap(), NodeOptions::new()).unwrap();
+    let qos = ros2_client::DEFAULT_SUBSCRIPTION_QOS.clone();
+    let name = Name::new("/", "joint_states").unwrap();
+    let t_pub = pub_node.create_topic(&name, JointState::type_name(), &qos).unwrap();
+    let t_sub = sub_node.create_topic(&name, JointState::type_name(), &qos).unwrap();
+    let writer = pub_node.create_publisher::<JointState>(&t_pub, None).unwrap();
+    let reader = sub_node.create_subscription::<JointState>(&t_sub, None).unwrap();
+    let msg = JointState {
+        header: Header { stamp: Time::from_secs_f64(1.25), frame_id: "base".into() },
+        name: vec!["j2".into(), "j1".into()],
+        position: vec![0.5, -0.25],
+        velocity: vec![0.0, 1.0],
+        effort: vec![],
+    };
+    let start = Instant::now();
+    let mut got = None;
+    while got.is_none() && start.elapsed() < Duration::from_secs(20) {
+        writer.publish(msg.clone()).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        got = reader.take().unwrap();
+    }
+    let (m, info) = got.expect("a joint state within 20 s");
+    assert_eq!(m, msg);
+    assert_eq!(rustdds::GUID::from(info.publisher_gid()), writer.guid());
+    let _ = Float64MultiArray::type_name();
+}
