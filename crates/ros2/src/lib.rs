@@ -13,6 +13,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod joints;
 pub mod msgs;
 
 use std::net::IpAddr;

@@ -43,3 +43,51 @@ fn joint_states_and_commands_cross_loopback_whole() {
     assert_eq!(rustdds::GUID::from(info.publisher_gid()), writer.guid());
     let _ = Float64MultiArray::type_name();
 }
+
+mod joints {
+    use neuromotor_ros2::joints::{ArmState, JointMap, Refusal};
+    use neuromotor_ros2::msgs::JointState;
+
+    fn state(names: &[&str], q: &[f64], qd: &[f64]) -> JointState {
+        JointState {
+            name: names.iter().map(|s| s.to_string()).collect(),
+            position: q.to_vec(),
+            velocity: qd.to_vec(),
+            ..JointState::default()
+        }
+    }
+
+    /// By name, in any order, extra joints ignored; each bad message refused by its reason,
+    /// the last good state left as it was.
+    #[test]
+    fn joints_are_matched_by_name_and_bad_messages_refused() {
+        let mut map = JointMap::new(vec!["a".into(), "b".into()]);
+        let mut s = ArmState::zeros(2);
+        map.read(&state(&["finger", "b", "a"], &[9.0, 2.0, 1.0], &[0.0, 20.0, 10.0]), &mut s)
+            .unwrap();
+        assert_eq!((s.q.clone(), s.qd.clone()), (vec![1.0, 2.0], vec![10.0, 20.0]));
+        let good = s.clone();
+        let cases = [
+            (state(&["a"], &[1.0], &[1.0]), Refusal::Missing("b".into())),
+            (
+                state(&["a", "b"], &[1.0], &[1.0, 1.0]),
+                Refusal::Length { field: "position", got: 1, names: 2 },
+            ),
+            (state(&["a", "b"], &[1.0, 2.0], &[]), Refusal::NoVelocity),
+            (
+                state(&["a", "b", "a"], &[1.0, 2.0, 3.0], &[1.0, 1.0, 1.0]),
+                Refusal::Twice("a".into()),
+            ),
+        ];
+        for (m, why) in cases {
+            assert_eq!(map.read(&m, &mut s).unwrap_err(), why);
+            assert_eq!(s, good);
+        }
+        let e = map.read(&state(&["b", "a"], &[f64::NAN, 1.0], &[0.0, 0.0]), &mut s).unwrap_err();
+        assert!(
+            matches!(e, Refusal::NotFinite { field: "position", ref joint, .. } if joint == "b"),
+            "{e}"
+        );
+        assert_eq!(s, good);
+    }
+}
