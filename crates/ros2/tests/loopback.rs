@@ -91,3 +91,45 @@ mod joints {
         assert_eq!(s, good);
     }
 }
+
+/// A robot played by Eclipse Cyclone DDS (PyPI `cyclonedds`, the DDS inside ROS 2's
+/// rmw_cyclonedds) publishing ROS 2's JointState under ROS 2's wire names: our reader takes
+/// it whole. Runs when `NEUROMOTOR_CYCLONE_PEER` names a Python with `cyclonedds` (a test of
+/// the branch's interop; CI will provide it).
+#[test]
+fn a_cyclone_dds_robot_s_joint_states_arrive() {
+    let Ok(python) = std::env::var("NEUROMOTOR_CYCLONE_PEER") else {
+        eprintln!("NEUROMOTOR_CYCLONE_PEER not set: not run");
+        return;
+    };
+    let domain = 140 + (std::process::id() % 90) as u16;
+    let ctx = Transport::loopback(domain).context().unwrap();
+    let mut node =
+        ctx.new_node(NodeName::new("/", "neuromotor").unwrap(), NodeOptions::new()).unwrap();
+    // ROS 2's sensor-data profile: best effort, the last sample.
+    let qos = ros2_client::DEFAULT_SUBSCRIPTION_QOS;
+    let t = node
+        .create_topic(&Name::new("/", "joint_states").unwrap(), JointState::type_name(), &qos)
+        .unwrap();
+    let reader = node.create_subscription::<JointState>(&t, Some(qos)).unwrap();
+    let mut peer = std::process::Command::new(python)
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peer/publish_states.py"))
+        .arg(domain.to_string())
+        .env(
+            "CYCLONEDDS_URI",
+            concat!("file://", env!("CARGO_MANIFEST_DIR"), "/tests/peer/cyclone-loopback.xml"),
+        )
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let mut got = None;
+    while got.is_none() && start.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+        got = reader.take().unwrap();
+    }
+    let _ = peer.kill();
+    let (m, _) = got.expect("Cyclone's joint state within 30 s");
+    assert_eq!(m.name, ["extra", "b", "a"]);
+    assert_eq!(m.velocity, [0.0, 20.0, 10.0]);
+    eprintln!("after {:?}", start.elapsed());
+}
