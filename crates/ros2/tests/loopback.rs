@@ -133,3 +133,61 @@ fn a_cyclone_dds_robot_s_joint_states_arrive() {
     assert_eq!(m.velocity, [0.0, 20.0, 10.0]);
     eprintln!("after {:?}", start.elapsed());
 }
+
+/// Our commands, `std_msgs/Float64MultiArray` on `/effort_controller/commands`, reliable,
+/// reach a Cyclone DDS reader as ROS 2's forward_command_controller would take them.
+#[test]
+fn our_commands_reach_a_cyclone_dds_robot() {
+    use std::io::{BufRead, BufReader};
+    let Ok(python) = std::env::var("NEUROMOTOR_CYCLONE_PEER") else {
+        eprintln!("NEUROMOTOR_CYCLONE_PEER not set: not run");
+        return;
+    };
+    let domain = 10 + (std::process::id() % 29) as u16;
+    let mut peer = std::process::Command::new(python)
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peer/take_commands.py"))
+        .args([domain.to_string(), "3".into()])
+        .env(
+            "CYCLONEDDS_URI",
+            concat!("file://", env!("CARGO_MANIFEST_DIR"), "/tests/peer/cyclone-loopback.xml"),
+        )
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(peer.stdout.take().unwrap()).lines();
+    assert_eq!(lines.next().unwrap().unwrap(), "ready");
+    let ctx = Transport::loopback(domain).context().unwrap();
+    let mut node =
+        ctx.new_node(NodeName::new("/", "neuromotor").unwrap(), NodeOptions::new()).unwrap();
+    let qos = ros2_client::DEFAULT_PUBLISHER_QOS;
+    let t = node
+        .create_topic(
+            &Name::new("/effort_controller", "commands").unwrap(),
+            Float64MultiArray::type_name(),
+            &qos,
+        )
+        .unwrap();
+    let writer = node.create_publisher::<Float64MultiArray>(&t, Some(qos)).unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for l in lines {
+            let _ = tx.send(l.unwrap());
+        }
+    });
+    let start = Instant::now();
+    let mut got = Vec::new();
+    let mut k = 0.0;
+    while got.len() < 3 && start.elapsed() < Duration::from_secs(30) {
+        k += 1.0;
+        writer.publish(Float64MultiArray { data: vec![k, -k, 0.5], ..Default::default() }).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        got.extend(rx.try_iter());
+    }
+    let _ = peer.kill();
+    assert!(got.len() >= 3, "{got:?}");
+    let first: Vec<f64> =
+        got[0].trim_matches(['[', ']']).split(", ").map(|v| v.parse().unwrap()).collect();
+    assert_eq!(first.len(), 3);
+    assert_eq!(first[1], -first[0]);
+    assert_eq!(first[2], 0.5);
+}
