@@ -37,6 +37,9 @@ pub enum Refusal {
     /// The message has no velocity and the node needs it.
     #[error("the joint state has no velocity")]
     NoVelocity,
+    /// It came from a publisher other than the one the node pinned at start.
+    #[error("a second publisher of joint states: refused (the node takes states from the one it pinned at start)")]
+    Foreign,
 }
 
 /// The arm's joints by name, and where each sits in the last message's layout (cached: a

@@ -1,0 +1,176 @@
+//! The node's loop closed on a simulated arm in one process (no DDS): it waits for a state of
+//! every joint, tracks its reference, keeps every effort within the URDF's limits, refuses bad
+//! and foreign states, and the watchdog brakes then stops the arm when the states stop.
+
+use nalgebra::Vector3;
+use neuromotor_control::{
+    motion_box, velocity_bounds, ArmSetup, JointBox, Pid, PidGains, RandomMoves,
+};
+use neuromotor_robot::{models, Plant, PlantConfig, RigidArm};
+use neuromotor_ros2::control_loop::{ControlLoop, LoopConfig, Output, StopReason};
+use neuromotor_ros2::joints::Refusal;
+use neuromotor_ros2::msgs::{Header, JointState, Time};
+
+const ROBOT: [u8; 16] = [7; 16];
+
+fn arm() -> (ArmSetup, Vector3<f64>) {
+    let m = models::by_name("seven-dof").unwrap();
+    (ArmSetup::for_chain(m.chain, &m.gravity).unwrap(), m.gravity)
+}
+
+fn message(names: &[String], p: &dyn Plant, t: f64) -> JointState {
+    // Reversed, with an extra joint: the loop matches by name.
+    let mut name: Vec<String> = names.iter().rev().cloned().collect();
+    let mut position: Vec<f64> = p.q().iter().rev().copied().collect();
+    let mut velocity: Vec<f64> = p.qd().iter().rev().copied().collect();
+    name.push("gripper".into());
+    position.push(0.0);
+    velocity.push(0.0);
+    JointState {
+        header: Header { stamp: Time::from_secs_f64(t), frame_id: String::new() },
+        name,
+        position,
+        velocity,
+        effort: vec![],
+    }
+}
+
+fn config(setup: &ArmSetup) -> LoopConfig {
+    LoopConfig {
+        state_timeout: 0.05,
+        brake_damping: setup.gains.kd.clone(),
+        brake_time: 0.1,
+        torque_limit: setup.gains.torque_limit.clone(),
+    }
+}
+
+#[test]
+fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
+    let (setup, gravity) = arm();
+    let n = setup.chain.dof();
+    let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let moves = RandomMoves::new(
+        JointBox { limits: motion_box(&setup.chain, &setup.home) },
+        &velocity_bounds(&setup.chain, 0.6),
+        0.5,
+        &setup.home,
+        3,
+    )
+    .unwrap();
+    let mut gains = setup.gains.clone();
+    gains.window = 250;
+    let pid = Pid::new(gains).unwrap();
+    let mut lp =
+        ControlLoop::new(names.clone(), Box::new(pid), Box::new(moves), config(&setup)).unwrap();
+    let mut plant = RigidArm::new(
+        setup.chain.clone(),
+        PlantConfig { gravity, max_step: 1e-3, ..PlantConfig::default() },
+    )
+    .unwrap();
+    plant.reset(&setup.home, &vec![0.0; n]).unwrap();
+    let dt = 0.004;
+    // Nothing is commanded before a state of every joint.
+    assert_eq!(lp.tick(0.0, dt).unwrap(), Output::Wait);
+    let mut partial = message(&names, &plant, 0.0);
+    partial.name.remove(0);
+    partial.position.remove(0);
+    partial.velocity.remove(0);
+    assert!(matches!(lp.on_state(&partial, ROBOT, 0.0), Err(Refusal::Missing(_))));
+    assert_eq!(lp.tick(0.0, dt).unwrap(), Output::Wait);
+
+    let (mut sq, mut ticks) = (0.0, 0);
+    let mut t = 0.0;
+    let mut tau = vec![0.0; n];
+    let mut stopped = None;
+    let mut braked = 0;
+    for k in 0..2000 {
+        t = k as f64 * dt;
+        // The states stop after 6 s.
+        if t < 6.0 {
+            lp.on_state(&message(&names, &plant, t), ROBOT, t).unwrap();
+            if k % 100 == 50 {
+                // A foreign publisher and a NaN are refused; the loop goes on.
+                assert_eq!(
+                    lp.on_state(&message(&names, &plant, t), [9; 16], t),
+                    Err(Refusal::Foreign)
+                );
+                let mut bad = message(&names, &plant, t);
+                bad.position[1] = f64::NAN;
+                assert!(matches!(lp.on_state(&bad, ROBOT, t), Err(Refusal::NotFinite { .. })));
+            }
+        }
+        match lp.tick(t, dt).unwrap() {
+            Output::Command(c) => {
+                for (j, (&c, l)) in c.iter().zip(&setup.gains.torque_limit).enumerate() {
+                    assert!(c.abs() <= *l, "joint {j}: {c} beyond {l}");
+                }
+                tau.copy_from_slice(c);
+            }
+            Output::Braking(c) => {
+                braked += 1;
+                tau.copy_from_slice(c);
+            }
+            Output::Stopped(r) => {
+                stopped = Some(r.clone());
+                tau.fill(0.0);
+                break;
+            }
+            Output::Wait => panic!("waiting after a state"),
+        }
+        plant.step(&tau, dt).unwrap();
+        if (1.0..6.0).contains(&t) && braked == 0 {
+            // The tracking error, read back from the PID's proportional term.
+            let terms = lp.controller().terms();
+            for j in 0..n {
+                sq += (terms.p[j] / setup.gains.kp[j]).powi(2);
+            }
+            ticks += 1;
+        }
+    }
+    let c = lp.counters().clone();
+    // One foreign and one NaN state every 100 ticks over 6 s, and the partial one.
+    assert_eq!(c.foreign, 15, "{c:?}");
+    assert_eq!(c.refused, 16, "{c:?}");
+    let rms = (sq / (ticks * n) as f64).sqrt();
+    assert!(rms < 0.1, "tracking RMS {rms} rad under PID through the loop");
+    let r = stopped.expect("the watchdog stopped the arm");
+    let StopReason::StateTimeout { last, at } = r.clone();
+    assert!(last < 6.0 && at - last > 0.05 && at - last < 0.06, "{r:?}");
+    assert!(braked > 0 && braked <= 26, "{braked} braking ticks");
+    assert!(t < 6.2, "stopped at {t}");
+    assert!(r.to_string().contains("no joint state for"), "{r}");
+    assert!(ticks > 1000);
+}
+
+#[test]
+fn limits_and_sizes_are_checked() {
+    let (setup, _) = arm();
+    let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let pid = || Box::new(Pid::new(PidGains::pd(&vec![1.0; 7], &vec![1.0; 7])).unwrap());
+    let moves = || {
+        Box::new(
+            RandomMoves::new(
+                JointBox { limits: motion_box(&setup.chain, &setup.home) },
+                &velocity_bounds(&setup.chain, 0.6),
+                0.5,
+                &setup.home,
+                3,
+            )
+            .unwrap(),
+        )
+    };
+    let mut cfg = config(&setup);
+    cfg.torque_limit[2] = f64::NAN;
+    let e = ControlLoop::new(names.clone(), pid(), moves(), cfg).unwrap_err();
+    assert_eq!(e.field, "torque_limit");
+    let mut cfg = config(&setup);
+    cfg.state_timeout = 0.0;
+    assert_eq!(
+        ControlLoop::new(names.clone(), pid(), moves(), cfg).unwrap_err().field,
+        "state_timeout"
+    );
+    assert_eq!(
+        ControlLoop::new(names[..6].to_vec(), pid(), moves(), config(&setup)).unwrap_err().field,
+        "controller"
+    );
+}
