@@ -196,6 +196,11 @@ impl ControlLoop {
         Ok(())
     }
 
+    /// The arm's joints.
+    pub fn dof(&self) -> usize {
+        self.tau.len()
+    }
+
     /// The publisher the loop takes states from, once pinned.
     pub fn pinned(&self) -> Option<PublisherId> {
         self.pinned

@@ -16,6 +16,8 @@
 pub mod control_loop;
 pub mod joints;
 pub mod msgs;
+pub mod node;
+pub mod sim;
 
 use std::net::IpAddr;
 

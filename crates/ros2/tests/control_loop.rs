@@ -174,3 +174,60 @@ fn limits_and_sizes_are_checked() {
         "controller"
     );
 }
+
+/// The node and the simulated robot over DDS on loopback, each on its own thread: the node
+/// waits for the robot's states, tracks its moves under PID, and when the robot stops
+/// publishing the watchdog stops the arm and the node says why.
+#[test]
+fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
+    use neuromotor_ros2::node::{self, NodeConfig};
+    use neuromotor_ros2::{sim, Transport};
+    let (setup, gravity) = arm();
+    let n = setup.chain.dof();
+    let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let domain = 60 + (std::process::id() % 60) as u16;
+    let cfg = NodeConfig::new(Transport::loopback(domain), 250.0);
+    let mut plant = RigidArm::new(
+        setup.chain.clone(),
+        PlantConfig { gravity, max_step: 1e-3, ..PlantConfig::default() },
+    )
+    .unwrap();
+    plant.reset(&setup.home, &vec![0.0; n]).unwrap();
+    let sim_cfg = cfg.clone();
+    // The robot publishes for 4 s, then goes quiet.
+    let robot = std::thread::spawn(move || sim::run(&sim_cfg, &mut plant, |t| t > 4.0).unwrap());
+    let moves = RandomMoves::new(
+        JointBox { limits: motion_box(&setup.chain, &setup.home) },
+        &velocity_bounds(&setup.chain, 0.6),
+        0.5,
+        &setup.home,
+        3,
+    )
+    .unwrap();
+    let mut gains = setup.gains.clone();
+    gains.window = 250;
+    let mut lp = ControlLoop::new(
+        names,
+        Box::new(Pid::new(gains).unwrap()),
+        Box::new(moves),
+        config(&setup),
+    )
+    .unwrap();
+    let stats = node::run(&cfg, &mut lp, |t| t > 20.0).unwrap();
+    let sim = robot.join().unwrap();
+    eprintln!(
+        "{stats:?}\n{sim:?}",
+        stats = (stats.ticks, stats.missed, stats.commands, &stats.stopped)
+    );
+    let r = stats.stopped.clone().expect("the watchdog stopped the arm");
+    assert!(r.to_string().contains("no joint state"), "{r}");
+    assert!(stats.commands > 500, "{} commands", stats.commands);
+    assert!(sim.commands > 500 && sim.refused == 0, "{sim:?}");
+    let mut l = stats.latency.clone();
+    l.sort_by(f64::total_cmp);
+    eprintln!(
+        "latency p50 {:.1} µs, p99 {:.1} µs",
+        1e6 * l[l.len() / 2],
+        1e6 * l[l.len() * 99 / 100]
+    );
+}
