@@ -225,6 +225,9 @@ impl ControlLoop {
         now: f64,
         dt: f64,
     ) -> Result<Output<'_>, neuromotor_control::ControlError> {
+        // `if let Some(r) = &self.stopped { return … r }` keeps `self.stopped` borrowed over
+        // the rest of the function today (the borrow checker's "problem case 3").
+        #[allow(clippy::unnecessary_unwrap)]
         if self.stopped.is_some() {
             return Ok(Output::Stopped(self.stopped.as_ref().expect("checked")));
         }

@@ -13,6 +13,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod bag;
 pub mod control_loop;
 pub mod joints;
 pub mod msgs;

@@ -146,7 +146,7 @@ fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
 fn limits_and_sizes_are_checked() {
     let (setup, _) = arm();
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
-    let pid = || Box::new(Pid::new(PidGains::pd(&vec![1.0; 7], &vec![1.0; 7])).unwrap());
+    let pid = || Box::new(Pid::new(PidGains::pd(&[1.0; 7], &[1.0; 7])).unwrap());
     let moves = || {
         Box::new(
             RandomMoves::new(

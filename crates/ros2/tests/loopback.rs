@@ -128,6 +128,7 @@ fn a_cyclone_dds_robot_s_joint_states_arrive() {
         got = reader.take().unwrap();
     }
     let _ = peer.kill();
+    let _ = peer.wait();
     let (m, _) = got.expect("Cyclone's joint state within 30 s");
     assert_eq!(m.name, ["extra", "b", "a"]);
     assert_eq!(m.velocity, [0.0, 20.0, 10.0]);
@@ -184,6 +185,7 @@ fn our_commands_reach_a_cyclone_dds_robot() {
         got.extend(rx.try_iter());
     }
     let _ = peer.kill();
+    let _ = peer.wait();
     assert!(got.len() >= 3, "{got:?}");
     let first: Vec<f64> =
         got[0].trim_matches(['[', ']']).split(", ").map(|v| v.parse().unwrap()).collect();

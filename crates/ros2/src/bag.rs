@@ -1,0 +1,153 @@
+//! rosbag2 logs: the joint states of a bag — one `.mcap` file (ROS 2's default storage since
+//! Jazzy), or a bag folder (`metadata.yaml` beside its storage files) — with their header
+//! stamps, for `fit` and `predict`.
+
+use std::path::{Path, PathBuf};
+
+use crate::msgs::JointState;
+
+/// A joint state of a bag and where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stamped {
+    /// The message's header stamp, s.
+    pub stamp: f64,
+    /// The message.
+    pub state: JointState,
+}
+
+/// What can be wrong with a bag.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BagError {
+    /// The file or folder cannot be read.
+    #[error("{path}: {cause}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// Why.
+        cause: std::io::Error,
+    },
+    /// The storage is not one we read.
+    #[error("{path}: {message}")]
+    Storage {
+        /// The path.
+        path: PathBuf,
+        /// What it is.
+        message: String,
+    },
+    /// A record or message does not decode.
+    #[error("{path}: message {index} on {topic}: {message}")]
+    Message {
+        /// The file.
+        path: PathBuf,
+        /// The topic.
+        topic: String,
+        /// Its index on the topic.
+        index: usize,
+        /// Why.
+        message: String,
+    },
+    /// The topic is not in the bag, or not a JointState.
+    #[error("{path}: {message}")]
+    Topic {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// The storage files of `path`: itself if a file, else the bag folder's `.mcap` (and `.db3`)
+/// files in name order.
+fn storage_files(path: &Path) -> Result<Vec<PathBuf>, BagError> {
+    let io = |cause| BagError::Io { path: path.to_path_buf(), cause };
+    if path.is_file() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+        .map_err(io)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("mcap" | "db3")))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(BagError::Storage {
+            path: path.to_path_buf(),
+            message: "no .mcap or .db3 storage file in the bag folder".into(),
+        });
+    }
+    Ok(files)
+}
+
+/// Decodes one serialized ROS 2 message: the 4-byte encapsulation header (CDR, little or big
+/// endian), then CDR.
+fn decode(data: &[u8]) -> Result<JointState, String> {
+    if data.len() < 4 {
+        return Err(format!("{} bytes: shorter than the CDR header", data.len()));
+    }
+    let body = &data[4..];
+    let r = match data[1] {
+        1 => rustdds::cdr_encoding::from_bytes::<JointState, byteorder::LittleEndian>(body),
+        0 => rustdds::cdr_encoding::from_bytes::<JointState, byteorder::BigEndian>(body),
+        k => return Err(format!("encapsulation kind {k} is not plain CDR")),
+    };
+    r.map(|(m, _)| m).map_err(|e| format!("{e}"))
+}
+
+/// The JointState messages on `topic` of the bag at `path`, in their order in the files.
+///
+/// # Errors
+/// A path that cannot be read, a storage we do not read (`.db3` for now), a topic that is not
+/// there or not `sensor_msgs/msg/JointState`, a message that does not decode (named with its
+/// file and index).
+pub fn joint_states(path: &Path, topic: &str) -> Result<Vec<Stamped>, BagError> {
+    let mut out = Vec::new();
+    let mut found = false;
+    for file in storage_files(path)? {
+        if file.extension().and_then(|e| e.to_str()) == Some("db3") {
+            return Err(BagError::Storage {
+                path: file,
+                message: "sqlite3 bags (Humble's storage) are not read yet".into(),
+            });
+        }
+        let bytes =
+            std::fs::read(&file).map_err(|cause| BagError::Io { path: file.clone(), cause })?;
+        let stream = mcap::MessageStream::new(&bytes).map_err(|e| BagError::Storage {
+            path: file.clone(),
+            message: format!("not a readable MCAP file: {e}"),
+        })?;
+        let mut index = 0;
+        for m in stream {
+            let m = m.map_err(|e| BagError::Storage {
+                path: file.clone(),
+                message: format!("not a readable MCAP file: {e}"),
+            })?;
+            if m.channel.topic != topic {
+                continue;
+            }
+            let ty = m.channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("");
+            if ty != "sensor_msgs/msg/JointState" {
+                return Err(BagError::Topic {
+                    path: file.clone(),
+                    message: format!("{topic} carries '{ty}', not sensor_msgs/msg/JointState"),
+                });
+            }
+            found = true;
+            let state = decode(&m.data).map_err(|message| BagError::Message {
+                path: file.clone(),
+                topic: topic.into(),
+                index,
+                message,
+            })?;
+            out.push(Stamped { stamp: state.header.stamp.as_secs_f64(), state });
+            index += 1;
+        }
+    }
+    if !found {
+        return Err(BagError::Topic {
+            path: path.to_path_buf(),
+            message: format!("no messages on {topic}"),
+        });
+    }
+    Ok(out)
+}
