@@ -1,6 +1,6 @@
 //! rosbag2 logs: the joint states of a bag — one `.mcap` file (ROS 2's default storage since
-//! Jazzy), or a bag folder (`metadata.yaml` beside its storage files) — with their header
-//! stamps, for `fit` and `predict`.
+//! Jazzy) or `.db3` file (sqlite3, Humble's), or a bag folder (`metadata.yaml` beside its
+//! storage files) — with their header stamps, for `fit` and `predict`.
 
 use std::path::{Path, PathBuf};
 
@@ -94,10 +94,55 @@ fn decode(data: &[u8]) -> Result<JointState, String> {
     r.map(|(m, _)| m).map_err(|e| format!("{e}"))
 }
 
+/// Appends the JointStates on `topic` of a sqlite3 storage file (Humble's default) to `out`, in
+/// their time order.
+fn sqlite_states(file: &Path, topic: &str, out: &mut Vec<Stamped>) -> Result<(), BagError> {
+    let storage = |e: rusqlite::Error| BagError::Storage {
+        path: file.to_path_buf(),
+        message: format!("not a readable rosbag2 sqlite3 file: {e}"),
+    };
+    let db =
+        rusqlite::Connection::open_with_flags(file, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)
+            .map_err(storage)?;
+    let ty: Option<String> = db
+        .query_row("SELECT type FROM topics WHERE name = ?1", [topic], |r| r.get(0))
+        .map(Some)
+        .or_else(|e| if e == rusqlite::Error::QueryReturnedNoRows { Ok(None) } else { Err(e) })
+        .map_err(storage)?;
+    match ty.as_deref() {
+        None => return Ok(()),
+        Some("sensor_msgs/msg/JointState") => {}
+        Some(other) => {
+            return Err(BagError::Topic {
+                path: file.to_path_buf(),
+                message: format!("{topic} carries '{other}', not sensor_msgs/msg/JointState"),
+            })
+        }
+    }
+    let mut q = db
+        .prepare(
+            "SELECT m.data FROM messages m JOIN topics t ON m.topic_id = t.id \
+             WHERE t.name = ?1 ORDER BY m.timestamp, m.id",
+        )
+        .map_err(storage)?;
+    let rows = q.query_map([topic], |r| r.get::<_, Vec<u8>>(0)).map_err(storage)?;
+    for (index, data) in rows.enumerate() {
+        let data = data.map_err(storage)?;
+        let state = decode(&data).map_err(|message| BagError::Message {
+            path: file.to_path_buf(),
+            topic: topic.into(),
+            index,
+            message,
+        })?;
+        out.push(Stamped { stamp: state.header.stamp.as_secs_f64(), state });
+    }
+    Ok(())
+}
+
 /// The JointState messages on `topic` of the bag at `path`, in their order in the files.
 ///
 /// # Errors
-/// A path that cannot be read, a storage we do not read (`.db3` for now), a topic that is not
+/// A path that cannot be read, a storage we do not read, a topic that is not
 /// there or not `sensor_msgs/msg/JointState`, a message that does not decode (named with its
 /// file and index).
 pub fn joint_states(path: &Path, topic: &str) -> Result<Vec<Stamped>, BagError> {
@@ -105,10 +150,10 @@ pub fn joint_states(path: &Path, topic: &str) -> Result<Vec<Stamped>, BagError> 
     let mut found = false;
     for file in storage_files(path)? {
         if file.extension().and_then(|e| e.to_str()) == Some("db3") {
-            return Err(BagError::Storage {
-                path: file,
-                message: "sqlite3 bags (Humble's storage) are not read yet".into(),
-            });
+            let before = out.len();
+            sqlite_states(&file, topic, &mut out)?;
+            found |= out.len() > before;
+            continue;
         }
         let bytes =
             std::fs::read(&file).map_err(|cause| BagError::Io { path: file.clone(), cause })?;

@@ -32,6 +32,18 @@ fn an_mcap_bag_written_by_rosbags_reads_back_as_its_rows() {
             assert_eq!((s.state.velocity[2], s.state.effort[0]), (r[3], r[6]));
         }
     }
+    // The same rows as Humble's sqlite3 storage.
+    let db = dir.path().join("run_db3");
+    let o = std::process::Command::new(std::env::var("NEUROMOTOR_ROSBAGS_PYTHON").unwrap())
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peer/write_bag.py"))
+        .arg(&db)
+        .args(["sqlite3", "200"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let from_db = bag::joint_states(&db, "/joint_states").unwrap();
+    let from_mcap = bag::joint_states(&out, "/joint_states").unwrap();
+    assert_eq!(from_db, from_mcap);
     let e = bag::joint_states(&out, "/nope").unwrap_err().to_string();
     assert!(e.contains("no messages on /nope"), "{e}");
     std::fs::write(dir.path().join("bad.mcap"), b"not an mcap").unwrap();
