@@ -196,3 +196,61 @@ pub fn joint_states(path: &Path, topic: &str) -> Result<Vec<Stamped>, BagError> 
     }
     Ok(out)
 }
+
+/// Splits a stream at its gaps: a step longer than `factor` × the median step (or not
+/// forward in time) starts a new segment. Each message's segment index, from 0.
+pub fn segments(stamps: &[f64], factor: f64) -> Vec<usize> {
+    let mut steps: Vec<f64> = stamps.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps.get(steps.len() / 2).copied().unwrap_or(f64::INFINITY);
+    let mut seg = 0;
+    let mut out = Vec::with_capacity(stamps.len());
+    for (i, &t) in stamps.iter().enumerate() {
+        if i > 0 {
+            let d = t - stamps[i - 1];
+            if !(d > 0.0 && d <= factor * median) {
+                seg += 1;
+            }
+        }
+        out.push(seg);
+    }
+    out
+}
+
+/// The joint states as a log `fit` reads: a header `t,segment,q_<joint>…,qd_<joint>…,
+/// tau_<joint>…` in `joints`' order (matched by name; other joints left out), a row per
+/// message, full precision; `segment` numbers the runs between gaps ([`segments`], steps over
+/// `gap_factor` × the median), so that derivatives are never taken across one.
+///
+/// # Errors
+/// A message that lacks one of `joints`, has mismatched lengths, NaN, or no effort (the
+/// targets), named with its index.
+pub fn to_log_csv(
+    states: &[Stamped],
+    joints: &[String],
+    gap_factor: f64,
+) -> Result<String, String> {
+    let mut map = crate::joints::JointMap::new(joints.to_vec());
+    let mut s = crate::joints::ArmState::zeros(joints.len());
+    let seg = segments(&states.iter().map(|m| m.stamp).collect::<Vec<_>>(), gap_factor);
+    let mut out = String::from("t,segment");
+    for p in ["q", "qd", "tau"] {
+        for j in joints {
+            out.push_str(&format!(",{p}_{j}"));
+        }
+    }
+    out.push('\n');
+    for (i, m) in states.iter().enumerate() {
+        map.read(&m.state, &mut s).map_err(|e| format!("message {i}: {e}"))?;
+        let tau = s
+            .effort
+            .as_ref()
+            .ok_or_else(|| format!("message {i}: no effort (the torques to fit)"))?;
+        out.push_str(&format!("{:?},{}", m.stamp, seg[i]));
+        for v in s.q.iter().chain(&s.qd).chain(tau) {
+            out.push_str(&format!(",{v:?}"));
+        }
+        out.push('\n');
+    }
+    Ok(out)
+}

@@ -44,10 +44,28 @@ fn an_mcap_bag_written_by_rosbags_reads_back_as_its_rows() {
     let from_db = bag::joint_states(&db, "/joint_states").unwrap();
     let from_mcap = bag::joint_states(&out, "/joint_states").unwrap();
     assert_eq!(from_db, from_mcap);
+    // As the log `fit` reads: the arm's joints (a, b) by name, the gripper left out, the gap
+    // at row 100 (0.5 s) a new segment.
+    let log = bag::to_log_csv(&from_mcap, &["a".into(), "b".into()], 5.0).unwrap();
+    let mut lines = log.lines();
+    assert_eq!(lines.next().unwrap(), "t,segment,q_a,q_b,qd_a,qd_b,tau_a,tau_b");
+    for (k, (l, r)) in lines.zip(&rows).enumerate() {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(v[1], if k < 100 { 0.0 } else { 1.0 }, "row {k}");
+        assert_eq!(&v[2..], &r[1..], "row {k}");
+        assert_eq!(v[0], r[0]);
+    }
     let e = bag::joint_states(&out, "/nope").unwrap_err().to_string();
     assert!(e.contains("no messages on /nope"), "{e}");
     std::fs::write(dir.path().join("bad.mcap"), b"not an mcap").unwrap();
     let e =
         bag::joint_states(&dir.path().join("bad.mcap"), "/joint_states").unwrap_err().to_string();
     assert!(e.contains("bad.mcap") && e.contains("not a readable MCAP file"), "{e}");
+}
+
+/// A gap splits the stream; irregular steps within a run do not.
+#[test]
+fn gaps_split_the_stream_and_irregular_steps_do_not() {
+    let t = [0.0, 0.004, 0.0085, 0.012, 0.6, 0.604, 0.609, 0.609, 0.613];
+    assert_eq!(bag::segments(&t, 5.0), [0, 0, 0, 0, 1, 1, 1, 2, 2]);
 }
