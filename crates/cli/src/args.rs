@@ -53,6 +53,73 @@ pub(crate) enum Command {
     /// finished cells skipped), one cell (a cluster task), gather the tables, or emit a Slurm
     /// array job.
     Sweep(SweepArgs),
+    /// On a real robot: a ROS 2 node driving an arm through ros2_control's effort interface,
+    /// or a simulated robot behind the same topics.
+    #[command(subcommand)]
+    Ros2(Ros2Command),
+}
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum Ros2Command {
+    /// Drive the arm: joint states in (`sensor_msgs/JointState`, by name), efforts out
+    /// (`std_msgs/Float64MultiArray` in the URDF's joint order), a watchdog on the states.
+    Control(Ros2ControlArgs),
+    /// A simulated robot behind the same topics: publishes its joint states, applies the
+    /// effort commands.
+    Sim(Ros2SimArgs),
+}
+
+/// What both ROS 2 commands share.
+#[derive(Debug, Args)]
+pub(crate) struct Ros2Common {
+    /// The arm.
+    #[arg(long)]
+    pub(crate) urdf: PathBuf,
+    /// Rate, Hz.
+    #[arg(long, default_value_t = 250.0, value_parser = values::positive)]
+    pub(crate) rate: f64,
+    /// The DDS domain (ROS_DOMAIN_ID).
+    #[arg(long, default_value_t = 0, env = "ROS_DOMAIN_ID")]
+    pub(crate) domain: u16,
+    /// Keep DDS on loopback (one machine).
+    #[arg(long, conflicts_with = "interface")]
+    pub(crate) only_loopback: bool,
+    /// Use only this interface's address (repeatable); default: every interface, as ROS 2.
+    #[arg(long)]
+    pub(crate) interface: Vec<std::net::IpAddr>,
+    /// The joint states' topic.
+    #[arg(long, default_value = "/joint_states")]
+    pub(crate) joint_states: String,
+    /// The effort commands' topic.
+    #[arg(long, default_value = "/effort_controller/commands")]
+    pub(crate) command: String,
+    /// Stop after this many seconds (default: run until the watchdog or Ctrl-C).
+    #[arg(long, value_parser = values::positive)]
+    pub(crate) duration: Option<f64>,
+    /// A link's inertia that no real body has: refuse, keep as-is, or balance.
+    #[arg(long, value_enum, default_value = "refuse")]
+    pub(crate) inertia: values::InertiaArg,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct Ros2ControlArgs {
+    #[command(flatten)]
+    pub(crate) common: Ros2Common,
+    /// The controller: PID alone, or PID + feedback-error learning.
+    #[arg(long, value_enum, default_value = "pid")]
+    pub(crate) controller: values::Ros2Controller,
+    /// No joint state for this long (ms) trips the watchdog.
+    #[arg(long, default_value_t = 50.0, value_parser = values::positive)]
+    pub(crate) state_timeout_ms: f64,
+    /// Seed of the built-in reference's random moves.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct Ros2SimArgs {
+    #[command(flatten)]
+    pub(crate) common: Ros2Common,
 }
 
 #[derive(Debug, Args)]

@@ -100,5 +100,6 @@ fn run(cli: args::Cli) -> anyhow::Result<()> {
         args::Command::Learn(a) => commands::learn::run(a),
         args::Command::Replay(a) => commands::serve::replay(a),
         args::Command::Sweep(a) => commands::sweep::run(a),
+        args::Command::Ros2(c) => commands::ros2::run(c),
     }
 }

@@ -606,3 +606,12 @@ mod tests {
         }
     }
 }
+
+/// `neuromotor ros2 control --controller`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum Ros2Controller {
+    /// PID alone (the generic 2 Hz gains of `learn`).
+    Pid,
+    /// PID + feedback-error learning (Newton & Xu's networks on the arm's regressor inputs).
+    Fel,
+}

@@ -8,6 +8,7 @@ pub(crate) mod plan;
 pub(crate) mod reach;
 pub(crate) mod readme;
 pub(crate) mod reproduce;
+pub(crate) mod ros2;
 pub(crate) mod serve;
 pub(crate) mod som;
 pub(crate) mod sweep;
