@@ -341,6 +341,14 @@ impl Feedforward {
             Feedback::Pid(_) => None,
         }
     }
+
+    /// The feedback-error learner under the model, to change (its learning rate, weights).
+    pub fn fel_mut(&mut self) -> Option<&mut Fel> {
+        match &mut self.feedback {
+            Feedback::Fel(f) => Some(f),
+            Feedback::Pid(_) => None,
+        }
+    }
 }
 
 impl Controller for Feedforward {

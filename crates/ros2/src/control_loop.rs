@@ -3,10 +3,12 @@
 //! efforts out within the URDF's limits — and a watchdog that stops the arm when the states
 //! stop.
 
-use neuromotor_control::{Controller, Reference, State, Trajectory};
+use neuromotor_control::{Controller, Reference, State};
 
+use crate::controller::{NodeController, Setting};
 use crate::joints::{ArmState, JointMap, Refusal};
-use crate::msgs::JointState;
+use crate::msgs::{JointState, JointTrajectory};
+use crate::reference::ReferenceSource;
 
 /// Who sent a message: its DDS writer's GUID (16 bytes).
 pub type PublisherId = [u8; 16];
@@ -74,7 +76,21 @@ pub struct Counters {
     pub commands: usize,
     /// Commands that a torque limit cut.
     pub clamped: usize,
+    /// Reference trajectories taken.
+    pub references: usize,
+    /// Reference trajectories refused for their content.
+    pub refused_references: usize,
 }
+
+/// The rows of the telemetry matrix ([`ControlLoop::telemetry`]), one value per joint each.
+pub const TELEMETRY_ROWS: [&str; 11] =
+    ["q_ref", "qd_ref", "q", "qd", "p", "i", "d", "feedback", "network", "model", "total"];
+
+/// The scalars before the telemetry matrix: the loop's time (s), the learning rate (NaN
+/// without networks), learning frozen (0/1), the guard tripped (0/1), commands, refused
+/// states, states from a second publisher, commands cut to a limit.
+pub const TELEMETRY_SCALARS: [&str; 8] =
+    ["time", "learning_rate", "frozen", "diverged", "commands", "refused", "foreign", "clamped"];
 
 /// The node's loop: [`ControlLoop::on_state`] for each joint state, [`ControlLoop::tick`] at
 /// the control rate.
@@ -84,8 +100,8 @@ pub struct ControlLoop {
     scratch: ArmState,
     last_state: Option<f64>,
     pinned: Option<PublisherId>,
-    controller: Box<dyn Controller>,
-    reference: Box<dyn Trajectory>,
+    controller: NodeController,
+    reference: ReferenceSource,
     start: Option<f64>,
     q_r: Vec<f64>,
     qd_r: Vec<f64>,
@@ -125,8 +141,8 @@ impl ControlLoop {
     /// finite.
     pub fn new(
         joints: Vec<String>,
-        controller: Box<dyn Controller>,
-        reference: Box<dyn Trajectory>,
+        controller: NodeController,
+        reference: ReferenceSource,
         cfg: LoopConfig,
     ) -> Result<ControlLoop, ConfigError> {
         let n = joints.len();
@@ -212,8 +228,79 @@ impl ControlLoop {
     }
 
     /// The controller (its terms, its learning state).
-    pub fn controller(&mut self) -> &mut dyn Controller {
-        &mut *self.controller
+    pub fn controller(&self) -> &NodeController {
+        &self.controller
+    }
+
+    /// Applies an operator's setting to the controller.
+    ///
+    /// # Errors
+    /// As [`NodeController::apply`].
+    pub fn apply(&mut self, s: &Setting) -> Result<(), String> {
+        self.controller.apply(s, self.map.names())
+    }
+
+    /// Takes a reference trajectory at `now`, when the reference comes from the topic.
+    ///
+    /// # Errors
+    /// The trajectory's [`Refusal`] (counted, the old reference kept), or
+    /// [`Refusal::Unknown`] naming the topic when the loop runs a built-in reference.
+    pub fn on_reference(&mut self, m: &JointTrajectory, now: f64) -> Result<(), Refusal> {
+        let ReferenceSource::Topic(r) = &mut self.reference else {
+            self.counters.refused_references += 1;
+            return Err(Refusal::Unknown("the reference topic (a built-in reference runs)".into()));
+        };
+        // It starts from the reference as it is now (or the measured posture before any).
+        if !r.sample(now, &mut self.q_r, &mut self.qd_r, &mut self.qdd_r) {
+            self.q_r.copy_from_slice(&self.state.q);
+            self.qd_r.fill(0.0);
+        }
+        match r.take(m, now, &self.q_r, &self.qd_r) {
+            Ok(()) => {
+                self.counters.references += 1;
+                Ok(())
+            }
+            Err(e) => {
+                self.counters.refused_references += 1;
+                Err(e)
+            }
+        }
+    }
+
+    /// The telemetry of the last tick into `out` (cleared first): [`TELEMETRY_SCALARS`], then
+    /// the [`TELEMETRY_ROWS`] × joints matrix, row by row. Allocation-free once `out` holds
+    /// it.
+    pub fn telemetry(&self, now: f64, out: &mut Vec<f64>) {
+        out.clear();
+        let fel = self.controller.fel();
+        let st = fel.map(|f| f.status());
+        let c = &self.counters;
+        out.extend_from_slice(&[
+            now,
+            fel.map_or(f64::NAN, |f| f.learning_rate()),
+            st.as_ref().map_or(0.0, |s| f64::from(u8::from(s.frozen))),
+            st.as_ref().map_or(0.0, |s| f64::from(u8::from(s.diverged.is_some()))),
+            c.commands as f64,
+            c.refused as f64,
+            c.foreign as f64,
+            c.clamped as f64,
+        ]);
+        let t = self.controller.terms();
+        for row in [
+            &self.q_r[..],
+            &self.qd_r,
+            &self.state.q,
+            &self.state.qd,
+            t.p,
+            t.i,
+            t.d,
+            t.feedback,
+            t.network,
+            t.model,
+            &self.tau,
+        ] {
+            out.extend_from_slice(row);
+        }
     }
 
     /// One control tick at `now` (s) of length `dt`.
@@ -247,7 +334,15 @@ impl ControlLoop {
             return Ok(Output::Braking(&self.tau));
         }
         let t = now - *self.start.get_or_insert(now);
-        self.reference.sample(t, &mut self.q_r, &mut self.qd_r, &mut self.qdd_r);
+        match &mut self.reference {
+            ReferenceSource::Builtin(r) => {
+                r.sample(t, &mut self.q_r, &mut self.qd_r, &mut self.qdd_r);
+            }
+            ReferenceSource::Topic(r) => {
+                r.hold_at(&self.state.q);
+                r.sample(now, &mut self.q_r, &mut self.qd_r, &mut self.qdd_r);
+            }
+        }
         self.controller.control(
             &State { q: &self.state.q, qd: &self.state.qd },
             &Reference { q: &self.q_r, qd: &self.qd_r, qdd: &self.qdd_r },

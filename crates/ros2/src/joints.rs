@@ -37,6 +37,20 @@ pub enum Refusal {
     /// The message has no velocity and the node needs it.
     #[error("the joint state has no velocity")]
     NoVelocity,
+    /// A joint the arm does not have (a reference names only the arm's joints).
+    #[error("joint '{0}' is not one of the arm's")]
+    Unknown(String),
+    /// A trajectory without points.
+    #[error("the trajectory has no points")]
+    Empty,
+    /// A trajectory point's time not after the one before.
+    #[error("a point at {at} s from the start follows one at {after} s: times must increase")]
+    Time {
+        /// Its time from the start, s.
+        at: f64,
+        /// The time before it, s.
+        after: f64,
+    },
     /// It came from a publisher other than the one the node pinned at start.
     #[error("a second publisher of joint states: refused (the node takes states from the one it pinned at start)")]
     Foreign,

@@ -15,9 +15,11 @@
 
 pub mod bag;
 pub mod control_loop;
+pub mod controller;
 pub mod joints;
 pub mod msgs;
 pub mod node;
+pub mod reference;
 pub mod sim;
 
 use std::net::IpAddr;

@@ -4,12 +4,14 @@
 
 use nalgebra::Vector3;
 use neuromotor_control::{
-    motion_box, velocity_bounds, ArmSetup, JointBox, Pid, PidGains, RandomMoves,
+    motion_box, velocity_bounds, ArmSetup, Controller, JointBox, Pid, PidGains, RandomMoves,
 };
 use neuromotor_robot::{models, Plant, PlantConfig, RigidArm};
 use neuromotor_ros2::control_loop::{ControlLoop, LoopConfig, Output, StopReason};
+use neuromotor_ros2::controller::NodeController;
 use neuromotor_ros2::joints::Refusal;
 use neuromotor_ros2::msgs::{Header, JointState, Time};
+use neuromotor_ros2::reference::ReferenceSource;
 
 const ROBOT: [u8; 16] = [7; 16];
 
@@ -33,6 +35,10 @@ fn message(names: &[String], p: &dyn Plant, t: f64) -> JointState {
         velocity,
         effort: vec![],
     }
+}
+
+fn builtin(moves: RandomMoves) -> ReferenceSource {
+    ReferenceSource::Builtin(Box::new(moves))
 }
 
 fn config(setup: &ArmSetup) -> LoopConfig {
@@ -61,7 +67,8 @@ fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
     gains.window = 250;
     let pid = Pid::new(gains).unwrap();
     let mut lp =
-        ControlLoop::new(names.clone(), Box::new(pid), Box::new(moves), config(&setup)).unwrap();
+        ControlLoop::new(names.clone(), NodeController::Pid(pid), builtin(moves), config(&setup))
+            .unwrap();
     let mut plant = RigidArm::new(
         setup.chain.clone(),
         PlantConfig { gravity, max_step: 1e-3, ..PlantConfig::default() },
@@ -146,9 +153,9 @@ fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
 fn limits_and_sizes_are_checked() {
     let (setup, _) = arm();
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
-    let pid = || Box::new(Pid::new(PidGains::pd(&[1.0; 7], &[1.0; 7])).unwrap());
+    let pid = || NodeController::Pid(Pid::new(PidGains::pd(&[1.0; 7], &[1.0; 7])).unwrap());
     let moves = || {
-        Box::new(
+        builtin(
             RandomMoves::new(
                 JointBox { limits: motion_box(&setup.chain, &setup.home) },
                 &velocity_bounds(&setup.chain, 0.6),
@@ -208,12 +215,12 @@ fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
     gains.window = 250;
     let mut lp = ControlLoop::new(
         names,
-        Box::new(Pid::new(gains).unwrap()),
-        Box::new(moves),
+        NodeController::Pid(Pid::new(gains).unwrap()),
+        builtin(moves),
         config(&setup),
     )
     .unwrap();
-    let stats = node::run(&cfg, &mut lp, |t| t > 20.0).unwrap();
+    let stats = node::run(&cfg, &mut lp, |t| t > 20.0, |e| eprintln!("{e:?}")).unwrap();
     let sim = robot.join().unwrap();
     eprintln!(
         "{stats:?}\n{sim:?}",
