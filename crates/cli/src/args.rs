@@ -105,13 +105,39 @@ pub(crate) struct Ros2Common {
 pub(crate) struct Ros2ControlArgs {
     #[command(flatten)]
     pub(crate) common: Ros2Common,
-    /// The controller: PID alone, or PID + feedback-error learning.
+    /// The controller: PID alone, PID + feedback-error learning, or computed torque from the
+    /// URDF.
     #[arg(long, value_enum, default_value = "pid")]
     pub(crate) controller: values::Ros2Controller,
+    /// A model file of `neuromotor fit` as feedforward under the PID (or the networks, with
+    /// `--controller fel`).
+    #[arg(long)]
+    pub(crate) feedforward: Option<PathBuf>,
+    /// What the arm follows: the built-in cycloidal random moves within the URDF's limits,
+    /// Newton & Xu's stochastic rule (moves kept only when a joint moves more than 0.35 rad),
+    /// or trajectories on the reference topic.
+    #[arg(long, value_enum, default_value = "random")]
+    pub(crate) reference: values::Ros2Reference,
+    /// The reference topic (`trajectory_msgs/JointTrajectory`).
+    #[arg(long, default_value = "/neuromotor/reference")]
+    pub(crate) reference_topic: String,
+    /// The telemetry topic (`std_msgs/Float64MultiArray`: the controller's terms, the
+    /// networks' share, the learning rate, the counters).
+    #[arg(long, default_value = "/neuromotor/telemetry")]
+    pub(crate) telemetry: String,
+    /// The networks' learning rate (also the node's ROS 2 parameter `learning_rate`).
+    #[arg(long, default_value_t = 0.01, value_parser = values::non_negative)]
+    pub(crate) learning_rate: f64,
+    /// Start the networks from this weights file (of `--save-weights`).
+    #[arg(long)]
+    pub(crate) load_weights: Option<PathBuf>,
+    /// Save the networks' weights to this file when the node ends.
+    #[arg(long)]
+    pub(crate) save_weights: Option<PathBuf>,
     /// No joint state for this long (ms) trips the watchdog.
     #[arg(long, default_value_t = 50.0, value_parser = values::positive)]
     pub(crate) state_timeout_ms: f64,
-    /// Seed of the built-in reference's random moves.
+    /// Seed of the built-in reference's random moves and the networks' initial weights.
     #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
 }
@@ -120,6 +146,21 @@ pub(crate) struct Ros2ControlArgs {
 pub(crate) struct Ros2SimArgs {
     #[command(flatten)]
     pub(crate) common: Ros2Common,
+    /// The plant: ours, or MuJoCo's (a build with `--features mujoco`).
+    #[arg(long, value_enum, default_value = "ours")]
+    pub(crate) plant: values::PlantArg,
+    /// Standard deviation of the joint states' position noise, rad.
+    #[arg(long, default_value_t = 0.0, value_parser = values::non_negative)]
+    pub(crate) position_noise: f64,
+    /// Standard deviation of the joint states' velocity noise, rad/s.
+    #[arg(long, default_value_t = 0.0, value_parser = values::non_negative)]
+    pub(crate) velocity_noise: f64,
+    /// From a command's arrival to its torque on the joints, ms.
+    #[arg(long, default_value_t = 0.0, value_parser = values::non_negative)]
+    pub(crate) latency_ms: f64,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
 }
 
 #[derive(Debug, Args)]
@@ -276,9 +317,22 @@ pub(crate) struct ReadmeArgs {
 #[derive(Debug, Args)]
 pub(crate) struct FitArgs {
     /// The log: a CSV with a header naming the joint positions, velocities, accelerations and
-    /// targets (q1…, qd1…, qdd1…, tau1… unless --columns says otherwise).
-    #[arg(long)]
-    pub(crate) data: PathBuf,
+    /// targets (q1…, qd1…, qdd1…, tau1… unless --columns says otherwise) — or rosbag2
+    /// recordings of the robot's joint states (`.mcap`, `.db3`, or a bag folder; several
+    /// bags in one fit: `--data a.mcap b.mcap`), read on their stamps' time axis.
+    #[arg(long, required = true, num_args = 1..)]
+    pub(crate) data: Vec<PathBuf>,
+    /// The joint states' topic in a bag (`sensor_msgs/msg/JointState`; effort is the target).
+    #[arg(long, default_value = "/joint_states")]
+    pub(crate) topic: String,
+    /// A bag's joints to fit, by name, comma-separated (default: the URDF's with --urdf, else
+    /// every joint of the first message).
+    #[arg(long, value_delimiter = ',', conflicts_with = "urdf")]
+    pub(crate) joints: Vec<String>,
+    /// A column of each row's time (s): derivatives on this real, irregular axis, a gap in it
+    /// splitting the log (a bag's stamps are its time axis without it).
+    #[arg(long, conflicts_with = "dt")]
+    pub(crate) time: Option<String>,
     /// Column names: ROLE=PREFIX* or ROLE=NAME,NAME… for the roles q, qd, qdd, tau, separated by
     /// ';' (e.g. "q=pos*;qd=vel*;tau=effort1,effort2"). Missing roles keep q*, qd*, qdd*, tau*.
     #[arg(long)]
@@ -429,9 +483,12 @@ pub(crate) struct PredictArgs {
     /// Model file from `neuromotor fit`.
     #[arg(long)]
     pub(crate) model: PathBuf,
-    /// CSV with the joint columns (as for fit).
+    /// CSV with the joint columns (as for fit), or a rosbag2 recording.
     #[arg(long)]
     pub(crate) data: PathBuf,
+    /// The joint states' topic in a bag.
+    #[arg(long, default_value = "/joint_states")]
+    pub(crate) topic: String,
     /// Column names, as for fit (default: the fit's).
     #[arg(long)]
     pub(crate) columns: Option<ColumnMap>,

@@ -614,4 +614,18 @@ pub(crate) enum Ros2Controller {
     Pid,
     /// PID + feedback-error learning (Newton & Xu's networks on the arm's regressor inputs).
     Fel,
+    /// Computed torque from the URDF's model, at the PID's bandwidth (needs the model the
+    /// learners do without).
+    ComputedTorque,
+}
+
+/// `neuromotor ros2 control --reference`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum Ros2Reference {
+    /// Cycloidal random moves within the URDF's limits (as `learn` trains on).
+    Random,
+    /// Newton & Xu's stochastic rule in joint space.
+    Stochastic,
+    /// Trajectories on the reference topic.
+    Topic,
 }

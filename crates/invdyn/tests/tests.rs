@@ -870,3 +870,98 @@ fn a_robot_logs_column_convention_is_recognised_and_its_roles_said() {
             && log.derived.iter().any(|d| d.starts_with("qdd from qd"))
     );
 }
+
+/// A robot's stamps are irregular: derivatives on the time column follow the real axis (a
+/// fixed step would misread them), and a gap splits the log so that no derivative crosses it.
+#[test]
+fn derivatives_follow_an_irregular_time_axis_and_stop_at_its_gaps() {
+    use neuromotor_invdyn::log::read_csv_from;
+    let w: f64 = 3.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut t: f64 = 0.0;
+    let mut rows: Vec<f64> = Vec::new();
+    for r in 0..400 {
+        // 2 ms ± 40 % jitter, and a 0.2 s gap (a dropped stream) after row 200.
+        t += 0.002 * rng.random_range(0.6..1.4) + if r == 200 { 0.2 } else { 0.0 };
+        rows.push(t);
+    }
+    let mut text = String::from("stamp,q_a,tau_a\n");
+    for &t in &rows {
+        text.push_str(&format!("{t:?},{:?},0.5\n", (w * t).sin()));
+    }
+    let path = std::path::Path::new("bag.csv");
+    for (filter, tol_v, tol_a) in [
+        (Derivative::Central, 2e-4, 0.08),
+        (Derivative::SavitzkyGolay { window: 9, order: 3 }, 1e-5, 0.01),
+    ] {
+        let opts = ReadOptions {
+            time: Some("stamp".into()),
+            derivative: filter,
+            ..ReadOptions::default()
+        };
+        let log = read_csv_from(text.as_bytes(), path, &opts).unwrap();
+        assert!(
+            log.derived.iter().any(|d| d.contains("column 'stamp'") && d.contains("1 gap")),
+            "{:?}",
+            log.derived
+        );
+        let x = &log.samples.x;
+        // Interior rows of both runs (the ends of a run are one-sided), the gap's neighbours
+        // included: row 201 is the first of the second run.
+        for r in (3..197).chain(204..397) {
+            let (v, a) = (x[r * 3 + 1], x[r * 3 + 2]);
+            let t = rows[r];
+            assert!((v - w * (w * t).cos()).abs() < tol_v, "{filter:?} row {r}: qd {v}");
+            assert!((a + w * w * (w * t).sin()).abs() < tol_a, "{filter:?} row {r}: qdd {a}");
+        }
+        // Across the gap a difference would read the 0.2 s jump as a velocity.
+        for r in [200, 201] {
+            let v = x[r * 3 + 1];
+            assert!((v - w * (w * rows[r]).cos()).abs() < 0.05, "{filter:?} row {r}: qd {v}");
+        }
+    }
+    // Read on a fixed step instead, the same rows give other velocities.
+    let fixed = ReadOptions { dt: Some(0.002), ..ReadOptions::default() };
+    let text_fixed = text.replace("stamp,", "t_unused,");
+    let log = read_csv_from(text_fixed.as_bytes(), path, &fixed).unwrap();
+    let off = (3..197)
+        .map(|r| (log.samples.x[r * 3 + 1] - w * (w * rows[r]).cos()).abs())
+        .fold(0.0, f64::max);
+    assert!(off > 0.5, "a fixed step misreads jittered stamps: {off}");
+    // An even grid: the time axis gives what the fixed step gives.
+    let mut even = String::from("stamp,q_a,tau_a\n");
+    for r in 0..50 {
+        let t: f64 = r as f64 * 0.25;
+        even.push_str(&format!("{t:?},{:?},0.5\n", (w * t).sin()));
+    }
+    let a = read_csv_from(
+        even.as_bytes(),
+        path,
+        &ReadOptions { time: Some("stamp".into()), ..ReadOptions::default() },
+    )
+    .unwrap();
+    let b = read_csv_from(
+        even.replace("stamp,", "t_unused,").as_bytes(),
+        path,
+        &ReadOptions { dt: Some(0.25), ..ReadOptions::default() },
+    )
+    .unwrap();
+    for (p, q) in a.samples.x.iter().zip(&b.samples.x) {
+        assert!((p - q).abs() <= 1e-12 * q.abs().max(1.0), "{p} vs {q}");
+    }
+    // The time column missing, or beside a fixed step, is named.
+    let e = read_csv_from(
+        text.as_bytes(),
+        path,
+        &ReadOptions { time: Some("when".into()), ..ReadOptions::default() },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("no column named 'when' (the time column)"), "{e}");
+    let e = read_csv_from(
+        text.as_bytes(),
+        path,
+        &ReadOptions { time: Some("stamp".into()), dt: Some(0.01), ..ReadOptions::default() },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("time column"), "{e}");
+}

@@ -198,23 +198,10 @@ pub fn joint_states(path: &Path, topic: &str) -> Result<Vec<Stamped>, BagError> 
 }
 
 /// Splits a stream at its gaps: a step longer than `factor` × the median step (or not
-/// forward in time) starts a new segment. Each message's segment index, from 0.
+/// forward in time) starts a new segment. Each message's segment index, from 0 (the rule
+/// `fit` applies to a log's time column, [`neuromotor_invdyn::log::time_runs`]).
 pub fn segments(stamps: &[f64], factor: f64) -> Vec<usize> {
-    let mut steps: Vec<f64> = stamps.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
-    steps.sort_by(f64::total_cmp);
-    let median = steps.get(steps.len() / 2).copied().unwrap_or(f64::INFINITY);
-    let mut seg = 0;
-    let mut out = Vec::with_capacity(stamps.len());
-    for (i, &t) in stamps.iter().enumerate() {
-        if i > 0 {
-            let d = t - stamps[i - 1];
-            if !(d > 0.0 && d <= factor * median) {
-                seg += 1;
-            }
-        }
-        out.push(seg);
-    }
-    out
+    neuromotor_invdyn::log::time_runs(stamps, factor)
 }
 
 /// The joint states as a log `fit` reads: a header `t,segment,q_<joint>…,qd_<joint>…,

@@ -66,7 +66,7 @@ pub enum Output<'a> {
 }
 
 /// What the loop has refused and sent.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Counters {
     /// Joint states refused for their content.
     pub refused: usize,
@@ -80,6 +80,15 @@ pub struct Counters {
     pub references: usize,
     /// Reference trajectories refused for their content.
     pub refused_references: usize,
+    /// Sum over commands of the squared tracking error `q_ref − q` of every joint, rad².
+    pub tracking_sq: f64,
+}
+
+impl Counters {
+    /// The RMS tracking error over the commands so far, rad (NaN before any).
+    pub fn tracking_rms(&self, joints: usize) -> f64 {
+        (self.tracking_sq / (self.commands * joints) as f64).sqrt()
+    }
 }
 
 /// The rows of the telemetry matrix ([`ControlLoop::telemetry`]), one value per joint each.
@@ -361,6 +370,8 @@ impl ControlLoop {
         }
         self.counters.clamped += usize::from(cut);
         self.counters.commands += 1;
+        self.counters.tracking_sq +=
+            self.q_r.iter().zip(&self.state.q).map(|(r, q)| (r - q).powi(2)).sum::<f64>();
         Ok(Output::Command(&self.tau))
     }
 }

@@ -17,7 +17,7 @@ pub const WEIGHTS_FORMAT: &str = "neuromotor-ros2-weights";
 #[derive(Debug)]
 pub enum NodeController {
     /// PID alone.
-    Pid(Pid),
+    Pid(Box<Pid>),
     /// Computed torque from the arm's model.
     ComputedTorque(Box<ComputedTorque>),
     /// PID + feedback-error learning.
@@ -68,7 +68,7 @@ impl NodeController {
 
     fn inner(&mut self) -> &mut dyn Controller {
         match self {
-            NodeController::Pid(c) => c,
+            NodeController::Pid(c) => &mut **c,
             NodeController::ComputedTorque(c) => &mut **c,
             NodeController::Fel(c) => &mut **c,
             NodeController::Feedforward(c) => &mut **c,

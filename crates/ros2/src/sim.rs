@@ -1,11 +1,16 @@
 //! A simulated robot behind ROS 2's topics — the stand-in for ros2_control's hardware: it
 //! publishes the plant's joint states on `/joint_states` at a fixed rate and applies the latest
 //! effort command from `/effort_controller/commands` (held between commands, refused when its
-//! length is not the arm's or a value is not finite).
+//! length is not the arm's or a value is not finite), with the sensor noise and actuation
+//! latency a real arm has ([`SimOptions`]).
 
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 use neuromotor_robot::Plant;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 use ros2_client::{NodeName, NodeOptions};
 
 use crate::msgs::{Float64MultiArray, Header, JointState, Ros2Type, Time};
@@ -21,6 +26,28 @@ pub struct SimStats {
     pub commands: usize,
     /// Commands refused (wrong length, not finite).
     pub refused: usize,
+    /// Steps, after the first command, that no new command reached in time (the robot's view
+    /// of the controller's missed deadlines).
+    pub stale: usize,
+}
+
+/// A real arm's imperfections.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    /// Standard deviation of the position noise, rad (or m).
+    pub position_noise: f64,
+    /// Standard deviation of the velocity noise, rad/s (or m/s).
+    pub velocity_noise: f64,
+    /// From a command's arrival to its torque on the joints, s.
+    pub latency: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions { position_noise: 0.0, velocity_noise: 0.0, latency: 0.0, seed: 1 }
+    }
 }
 
 /// Runs `plant` behind the topics of `cfg` (its `rate_hz` is the state rate; the plant steps
@@ -31,8 +58,19 @@ pub struct SimStats {
 pub fn run(
     cfg: &NodeConfig,
     plant: &mut dyn Plant,
+    opt: &SimOptions,
     mut until: impl FnMut(f64) -> bool,
 ) -> Result<SimStats, Error> {
+    let normal = |sd: f64, what: &str| {
+        Normal::new(0.0, sd).map_err(|_| Error::Dds(format!("{what} noise {sd}: must be ≥ 0")))
+    };
+    let (nq, nqd) =
+        (normal(opt.position_noise, "position")?, normal(opt.velocity_noise, "velocity")?);
+    if !(opt.latency >= 0.0 && opt.latency.is_finite()) {
+        return Err(Error::Dds(format!("latency {} s: must be finite and ≥ 0", opt.latency)));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(opt.seed);
+    let mut pending: VecDeque<(f64, Vec<f64>)> = VecDeque::new();
     let ctx = cfg.transport.context()?;
     let dds = |e: &dyn std::fmt::Debug| Error::Dds(format!("{e:?}"));
     let mut node = ctx
@@ -75,20 +113,27 @@ pub fn run(
         if until(now) {
             break;
         }
+        let mut fresh = false;
         while let Some((m, _)) = reader.take().map_err(|e| dds(&e))? {
             if m.data.len() == n && m.data.iter().all(|v| v.is_finite()) {
-                tau.copy_from_slice(&m.data);
+                pending.push_back((now + opt.latency, m.data));
                 stats.commands += 1;
+                fresh = true;
             } else {
                 stats.refused += 1;
             }
+        }
+        stats.stale += usize::from(!fresh && stats.commands > 0);
+        while pending.front().is_some_and(|(at, _)| *at <= now) {
+            let (_, c) = pending.pop_front().expect("checked");
+            tau.copy_from_slice(&c);
         }
         plant.step(&tau, dt).map_err(|e| Error::Dds(format!("plant: {e}")))?;
         let msg = JointState {
             header: Header { stamp: Time::from_secs_f64(plant.time()), frame_id: String::new() },
             name: names.clone(),
-            position: plant.q().to_vec(),
-            velocity: plant.qd().to_vec(),
+            position: plant.q().iter().map(|q| q + nq.sample(&mut rng)).collect(),
+            velocity: plant.qd().iter().map(|v| v + nqd.sample(&mut rng)).collect(),
             effort: plant.applied_torque().to_vec(),
         };
         writer.publish(msg).map_err(|e| dds(&e))?;

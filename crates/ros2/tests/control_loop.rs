@@ -66,9 +66,13 @@ fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
     let mut gains = setup.gains.clone();
     gains.window = 250;
     let pid = Pid::new(gains).unwrap();
-    let mut lp =
-        ControlLoop::new(names.clone(), NodeController::Pid(pid), builtin(moves), config(&setup))
-            .unwrap();
+    let mut lp = ControlLoop::new(
+        names.clone(),
+        NodeController::Pid(Box::new(pid)),
+        builtin(moves),
+        config(&setup),
+    )
+    .unwrap();
     let mut plant = RigidArm::new(
         setup.chain.clone(),
         PlantConfig { gravity, max_step: 1e-3, ..PlantConfig::default() },
@@ -153,7 +157,8 @@ fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
 fn limits_and_sizes_are_checked() {
     let (setup, _) = arm();
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
-    let pid = || NodeController::Pid(Pid::new(PidGains::pd(&[1.0; 7], &[1.0; 7])).unwrap());
+    let pid =
+        || NodeController::Pid(Box::new(Pid::new(PidGains::pd(&[1.0; 7], &[1.0; 7])).unwrap()));
     let moves = || {
         builtin(
             RandomMoves::new(
@@ -202,7 +207,9 @@ fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
     plant.reset(&setup.home, &vec![0.0; n]).unwrap();
     let sim_cfg = cfg.clone();
     // The robot publishes for 4 s, then goes quiet.
-    let robot = std::thread::spawn(move || sim::run(&sim_cfg, &mut plant, |t| t > 4.0).unwrap());
+    let robot = std::thread::spawn(move || {
+        sim::run(&sim_cfg, &mut plant, &Default::default(), |t| t > 4.0).unwrap()
+    });
     let moves = RandomMoves::new(
         JointBox { limits: motion_box(&setup.chain, &setup.home) },
         &velocity_bounds(&setup.chain, 0.6),
@@ -215,7 +222,7 @@ fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
     gains.window = 250;
     let mut lp = ControlLoop::new(
         names,
-        NodeController::Pid(Pid::new(gains).unwrap()),
+        NodeController::Pid(Box::new(Pid::new(gains).unwrap())),
         builtin(moves),
         config(&setup),
     )
@@ -237,4 +244,159 @@ fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
         1e6 * l[l.len() / 2],
         1e6 * l[l.len() * 99 / 100]
     );
+}
+
+/// An operator's side over DDS, against the node and the simulated robot on loopback: a
+/// reference trajectory on `/neuromotor/reference` (one with a joint the arm lacks refused, one
+/// by name followed to its end), the node's telemetry read back, and the learning rate set
+/// through the node's ROS 2 `set_parameters` service.
+#[test]
+fn the_reference_telemetry_and_parameters_work_over_dds() {
+    use neuromotor_control::{FeatureEvaluator, Fel, FelConfig};
+    use neuromotor_ros2::control_loop::{TELEMETRY_ROWS, TELEMETRY_SCALARS};
+    use neuromotor_ros2::msgs::{
+        Duration, Float64MultiArray, JointTrajectory, JointTrajectoryPoint, Ros2Type,
+    };
+    use neuromotor_ros2::node::{self, NodeConfig};
+    use neuromotor_ros2::reference::TopicReference;
+    use neuromotor_ros2::{sim, Transport};
+    use ros2_client::rcl_interfaces::{SetParametersRequest, SetParametersResponse};
+    use ros2_client::{
+        Name, NodeName, NodeOptions, Parameter, ParameterValue, ServiceMapping, ServiceTypeName,
+    };
+    let (setup, gravity) = arm();
+    let n = setup.chain.dof();
+    let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let domain = 120 + (std::process::id() % 60) as u16;
+    let cfg = NodeConfig::new(Transport::loopback(domain), 250.0);
+    let mut plant = RigidArm::new(
+        setup.chain.clone(),
+        PlantConfig { gravity, max_step: 1e-3, ..PlantConfig::default() },
+    )
+    .unwrap();
+    plant.reset(&setup.home, &vec![0.0; n]).unwrap();
+    let sim_cfg = cfg.clone();
+    let robot = std::thread::spawn(move || {
+        sim::run(&sim_cfg, &mut plant, &Default::default(), |t| t > 7.0).unwrap()
+    });
+    let mut gains = setup.gains.clone();
+    gains.window = 250;
+    let fcfg = FelConfig::newton_xu(setup.gains.torque_limit.clone(), 0.01, 1);
+    let eval =
+        FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, gravity))).unwrap();
+    let fel = Fel::new(Pid::new(gains).unwrap(), eval, fcfg).unwrap();
+    let lp = ControlLoop::new(
+        names.clone(),
+        NodeController::Fel(Box::new(fel)),
+        ReferenceSource::Topic(TopicReference::new(names.clone())),
+        config(&setup),
+    )
+    .unwrap();
+    let node_cfg = cfg.clone();
+    let driver = std::thread::spawn(move || {
+        let mut lp = lp;
+        let stats = node::run(&node_cfg, &mut lp, |t| t > 6.5, |e| eprintln!("{e:?}")).unwrap();
+        (stats, lp)
+    });
+
+    // The operator.
+    let ctx = cfg.transport.context().unwrap();
+    let mut op = ctx
+        .new_node(NodeName::new("/", "operator").unwrap(), NodeOptions::new().enable_rosout(false))
+        .unwrap();
+    let qos = ros2_client::DEFAULT_PUBLISHER_QOS;
+    let rt = op
+        .create_topic(
+            &Name::new("/neuromotor", "reference").unwrap(),
+            JointTrajectory::type_name(),
+            &qos,
+        )
+        .unwrap();
+    let tt = op
+        .create_topic(
+            &Name::new("/neuromotor", "telemetry").unwrap(),
+            Float64MultiArray::type_name(),
+            &ros2_client::DEFAULT_SUBSCRIPTION_QOS,
+        )
+        .unwrap();
+    let refs = op.create_publisher::<JointTrajectory>(&rt, None).unwrap();
+    let tele = op.create_subscription::<Float64MultiArray>(&tt, None).unwrap();
+    let client = op
+        .create_client::<SetParametersRequest, SetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/neuromotor", "set_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .unwrap();
+    let spinner = op.spinner().unwrap();
+    std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let target: Vec<f64> = setup.home.iter().map(|h| h + 0.3).collect();
+    let point = |q: &[f64], t: i32| JointTrajectoryPoint {
+        positions: q.to_vec(),
+        time_from_start: Duration { sec: t, nanosec: 0 },
+        ..Default::default()
+    };
+    let mut bad_names = names.clone();
+    bad_names[3] = "elbow_of_another_arm".into();
+    refs.publish(JointTrajectory {
+        joint_names: bad_names,
+        points: vec![point(&target, 2)],
+        ..Default::default()
+    })
+    .unwrap();
+    // By name, in reverse order.
+    refs.publish(JointTrajectory {
+        joint_names: names.iter().rev().cloned().collect(),
+        points: vec![point(&target.iter().rev().copied().collect::<Vec<_>>(), 2)],
+        ..Default::default()
+    })
+    .unwrap();
+    let set = SetParametersRequest {
+        parameter: vec![Parameter {
+            name: "learning_rate".into(),
+            value: ParameterValue::Double(0.0025),
+        }
+        .into()],
+    };
+    let mut answered = None;
+    let t0 = std::time::Instant::now();
+    client.send_request(set).unwrap();
+    let mut last = None;
+    while t0.elapsed() < std::time::Duration::from_secs(4) {
+        if let Ok(Some((_, r))) = client.receive_response() {
+            answered = Some(r.results.iter().all(|r| r.successful));
+        }
+        while let Ok(Some((m, _))) = tele.take() {
+            last = Some(m);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let (stats, lp) = driver.join().unwrap();
+    robot.join().unwrap();
+    assert_eq!(answered, Some(true), "the set_parameters service answered");
+    let c = lp.counters();
+    assert_eq!((c.references, c.refused_references), (1, 1), "{c:?}");
+    assert!(stats.stopped.is_none() && stats.commands > 1000, "{stats:?}");
+    let m = last.expect("telemetry arrived");
+    let s = TELEMETRY_SCALARS.len();
+    assert_eq!(m.layout.data_offset as usize, s);
+    assert_eq!(m.layout.dim[0].label, TELEMETRY_ROWS.join(","));
+    assert_eq!(m.data.len(), s + TELEMETRY_ROWS.len() * n);
+    assert_eq!(m.data[1], 0.0025, "the learning rate set over DDS");
+    let row = |name: &str| {
+        let r = TELEMETRY_ROWS.iter().position(|x| *x == name).unwrap();
+        &m.data[s + r * n..s + (r + 1) * n]
+    };
+    for j in 0..n {
+        assert!((row("q_ref")[j] - target[j]).abs() < 1e-9, "the reference ends on the target");
+        assert!(
+            (row("q")[j] - target[j]).abs() < 0.05,
+            "joint {j}: {} vs {}",
+            row("q")[j],
+            target[j]
+        );
+    }
 }

@@ -11,13 +11,14 @@ use std::path::Path;
 use anyhow::{bail, Context as _};
 use neuromotor_invdyn::compare::{validation_mean, Outcome, Scored};
 use neuromotor_invdyn::fit::{companion, fit_methods, FitArm, FitConfig, Fitted, ModelFile, Parts};
-use neuromotor_invdyn::log::{read_csv, ReadOptions};
+use neuromotor_invdyn::log::ReadOptions;
 use neuromotor_invdyn::{
     Coulomb, FeatureSpec, GpSpec, LagrangianSpec, LwprSpec, ResidualSpec, Stopping, Terms,
     TrainSpec,
 };
 use neuromotor_robot::{parse_urdf_with_notes, UrdfOptions};
 
+use super::logs::{read_log, shown};
 use crate::args::{FitArgs, PredictArgs};
 use crate::output::{write_atomic, write_set};
 use crate::values::{FrictionArg, MethodArg, StopArg};
@@ -112,6 +113,7 @@ fn read_options(a: &FitArgs) -> anyhow::Result<ReadOptions> {
         derivative: a.filter,
         qdd_from_q: a.qdd_from_q,
         group,
+        time: a.time.clone(),
         need_targets: true,
     })
 }
@@ -243,20 +245,25 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     let urdf = read_urdf(&a)?;
     let config = config(&a, urdf.as_ref().map(|u| u.arm.clone()));
     config.settings()?;
-    let read = read_options(&a)?;
-    let mut log = read_csv(&a.data, &read)?;
+    let mut read = read_options(&a)?;
+    let arm_joints: Option<Vec<String>> = match &urdf {
+        Some(u) => Some(u.arm.chain.joints().iter().map(|j| j.name.clone()).collect()),
+        None => (!a.joints.is_empty()).then(|| a.joints.clone()),
+    };
+    let mut log = read_log(&a.data, &a.topic, arm_joints.as_deref(), &mut read)?;
+    let data = shown(&a.data);
     if let Some(r) = &log.roles {
-        eprintln!("{}: {r}", a.data.display());
+        eprintln!("{}: {r}", data.display());
     }
     if let (Some(u), Some(_)) = (&urdf, &log.joints) {
         let arm: Vec<String> = u.arm.chain.joints().iter().map(|j| j.name.clone()).collect();
         let moved = log
             .in_joint_order(&arm)
-            .with_context(|| format!("{} against {}", a.data.display(), u.arm.file))?;
+            .with_context(|| format!("{} against {}", data.display(), u.arm.file))?;
         if moved {
             eprintln!(
                 "{}: the joints taken in {}'s order ({})",
-                a.data.display(),
+                data.display(),
                 u.arm.file,
                 arm.join(", ")
             );
@@ -265,10 +272,10 @@ pub(crate) fn run(a: FitArgs) -> anyhow::Result<()> {
     for d in &log.derived {
         eprintln!("derived {d}");
     }
-    let parts = Parts::of(&config, &log, &a.data)?;
+    let parts = Parts::of(&config, &log, &data)?;
     print_header(&parts);
     let scored = fit_methods(&config, &parts, |s| print_row(s.name, &s.outcome))
-        .with_context(|| format!("fitting {}", a.data.display()))?;
+        .with_context(|| format!("fitting {}", data.display()))?;
     let joints = urdf
         .as_ref()
         .map(|u| u.arm.chain.joints().iter().map(|j| j.name.clone()).collect())
@@ -294,17 +301,23 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
     if let Some(d) = a.filter {
         opts.derivative = d;
     }
-    let mut log = read_csv(&a.data, &opts)?;
+    let mut log = read_log(
+        std::slice::from_ref(&a.data),
+        &a.topic,
+        f.joints().map(<[String]>::to_vec).as_deref(),
+        &mut opts,
+    )?;
+    let data = a.data.clone();
     for d in &log.derived {
         eprintln!("derived {d}");
     }
     if let (Some(model), Some(_)) = (f.joints(), &log.joints) {
         if log.in_joint_order(model).with_context(|| {
-            format!("{} against the model {}", a.data.display(), a.model.display())
+            format!("{} against the model {}", data.display(), a.model.display())
         })? {
             eprintln!(
                 "{}: the joints taken in the model's order ({})",
-                a.data.display(),
+                data.display(),
                 model.join(", ")
             );
         }
@@ -314,7 +327,7 @@ pub(crate) fn predict(a: PredictArgs) -> anyhow::Result<()> {
             "{}: the model has {} joints; {} has {}",
             a.model.display(),
             f.dof(),
-            a.data.display(),
+            data.display(),
             log.samples.dof
         );
     }

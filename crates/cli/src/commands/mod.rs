@@ -3,6 +3,7 @@
 pub(crate) mod dynamics;
 pub(crate) mod fit;
 pub(crate) mod learn;
+pub(crate) mod logs;
 pub(crate) mod models;
 pub(crate) mod plan;
 pub(crate) mod reach;

@@ -84,6 +84,64 @@ impl Derivative {
         Ok(())
     }
 
+    /// The `k`-th derivative (1 or 2) of `v` sampled at the times `t` (increasing, not
+    /// evenly spaced: a robot's stamps), into `out`. Central differences are the three-point
+    /// formula of an uneven grid (exact for a parabola; on an even grid the same as
+    /// [`Derivative::apply`]'s); Savitzky–Golay fits its polynomial to each window's own
+    /// times.
+    pub(super) fn apply_at(self, v: &[f64], t: &[f64], k: usize, out: &mut [f64]) {
+        let n = v.len();
+        match self {
+            Derivative::Central => {
+                if k == 2 {
+                    let mut d1 = vec![0.0; n];
+                    self.apply_at(v, t, 1, &mut d1);
+                    self.apply_at(&d1, t, 1, out);
+                    return;
+                }
+                if n < 2 {
+                    out.fill(0.0);
+                    return;
+                }
+                for i in 0..n {
+                    out[i] = if i == 0 {
+                        (v[1] - v[0]) / (t[1] - t[0])
+                    } else if i == n - 1 {
+                        (v[i] - v[i - 1]) / (t[i] - t[i - 1])
+                    } else {
+                        let (h1, h2) = (t[i] - t[i - 1], t[i + 1] - t[i]);
+                        (-h2 / (h1 * (h1 + h2))) * v[i - 1]
+                            + ((h2 - h1) / (h1 * h2)) * v[i]
+                            + (h1 / (h2 * (h1 + h2))) * v[i + 1]
+                    };
+                }
+            }
+            Derivative::SavitzkyGolay { window, order } => {
+                if n < window || order < k {
+                    Derivative::Central.apply_at(v, t, k, out);
+                    return;
+                }
+                let half = window / 2;
+                for i in 0..n {
+                    let start = i.saturating_sub(half).min(n - window);
+                    // The window's times about sample i, scaled by its span (conditioning).
+                    let scale = (t[start + window - 1] - t[start]) / (window - 1) as f64;
+                    let vm = DMatrix::from_fn(window, order + 1, |r, c| {
+                        ((t[start + r] - t[i]) / scale).powi(c as i32)
+                    });
+                    let seg = DVector::from_column_slice(&v[start..start + window]);
+                    let c = (vm.transpose() * &vm)
+                        .lu()
+                        .solve(&(vm.transpose() * seg))
+                        .unwrap_or_else(|| DVector::zeros(order + 1));
+                    // At the sample itself (offset 0): only the k-th coefficient remains.
+                    let fall: f64 = (1..=k).map(|x| x as f64).product();
+                    out[i] = c[k] * fall / scale.powi(k as i32);
+                }
+            }
+        }
+    }
+
     /// The `k`-th derivative (1 or 2) of `v` sampled at step `dt`, into `out`.
     pub(super) fn apply(self, v: &[f64], dt: f64, k: usize, out: &mut [f64]) {
         let n = v.len();

@@ -37,6 +37,12 @@ pub struct ReadOptions {
     pub qdd_from_q: bool,
     /// A column naming each row's trajectory (derivatives never cross trajectories).
     pub group: Option<String>,
+    /// A column of each row's time, s (a robot's message stamps): derivatives are taken on
+    /// this real, irregular time axis instead of a fixed `dt`, and a gap in it (a step not
+    /// forward, or over [`GAP_FACTOR`] × the median step) ends a run, so that no derivative
+    /// crosses it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<String>,
     /// Whether target columns are required (fitting) or ignored (prediction).
     #[serde(skip)]
     pub need_targets: bool,
@@ -50,9 +56,33 @@ impl Default for ReadOptions {
             derivative: Derivative::Central,
             qdd_from_q: false,
             group: None,
+            time: None,
             need_targets: true,
         }
     }
+}
+
+/// A step of the time column over this many times its median step is a gap in the log.
+pub const GAP_FACTOR: f64 = 5.0;
+
+/// Where a log's time column breaks: a step not forward in time, or over `factor` × the
+/// median forward step. Each row's run index, from 0 (a gap starts a new run).
+pub fn time_runs(t: &[f64], factor: f64) -> Vec<usize> {
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps.get(steps.len() / 2).copied().unwrap_or(f64::INFINITY);
+    let mut run = 0;
+    let mut out = Vec::with_capacity(t.len());
+    for (i, &ti) in t.iter().enumerate() {
+        if i > 0 {
+            let d = ti - t[i - 1];
+            if !(d > 0.0 && d <= factor * median) {
+                run += 1;
+            }
+        }
+        out.push(run);
+    }
+    out
 }
 
 /// A log read into samples.
@@ -255,6 +285,7 @@ struct Columns {
     qdd: Vec<usize>,
     tau: Vec<usize>,
     group: Option<usize>,
+    time: Option<usize>,
     derive_qd: bool,
     derive_qdd: bool,
 }
@@ -297,14 +328,22 @@ impl Columns {
         }
         let derive_qd = qd.is_empty();
         let derive_qdd = qdd.is_empty() || opts.qdd_from_q;
-        if (derive_qd || derive_qdd) && opts.dt.is_none() {
+        if opts.time.is_some() && opts.dt.is_some() {
+            return Err(syntax(
+                "--dt",
+                "the log has a time column (--time): its stamps are the time axis, not a fixed \
+                 step"
+                    .into(),
+            ));
+        }
+        if (derive_qd || derive_qdd) && opts.dt.is_none() && opts.time.is_none() {
             let what = if derive_qd { "velocity" } else { "acceleration" };
             return Err(log_error(
                 path,
                 1,
                 format!(
-                    "no {what} columns ({}); give the sample step (--dt) to derive them with a \
-                     filter",
+                    "no {what} columns ({}); give the sample step (--dt) or a time column \
+                     (--time) to derive them with a filter",
                     if derive_qd { cm.qd.describe() } else { cm.qdd.describe() }
                 ),
             ));
@@ -330,7 +369,13 @@ impl Columns {
             })?),
             None => None,
         };
-        Ok(Columns { q, qd, qdd, tau, group, derive_qd, derive_qdd })
+        let time = match &opts.time {
+            Some(name) => Some(header.iter().position(|h| h == name).ok_or_else(|| {
+                log_error(path, 1, format!("no column named '{name}' (the time column)"))
+            })?),
+            None => None,
+        };
+        Ok(Columns { q, qd, qdd, tau, group, time, derive_qd, derive_qdd })
     }
 }
 
@@ -341,6 +386,7 @@ struct Raw {
     acc: Vec<f64>,
     y: Vec<f64>,
     groups: Vec<String>,
+    times: Vec<f64>,
 }
 
 /// Reads every record: a row of the wrong width, or a cell that is not a finite number, is
@@ -358,6 +404,7 @@ fn read_rows<R: std::io::Read>(
         acc: Vec::new(),
         y: Vec::new(),
         groups: Vec::new(),
+        times: Vec::new(),
     };
     for rec in records {
         let rec = rec.map_err(|e| {
@@ -400,6 +447,9 @@ fn read_rows<R: std::io::Read>(
         if let Some(g) = cols.group {
             raw.groups.push(rec[g].to_string());
         }
+        if let Some(t) = cols.time {
+            raw.times.push(num(t)?);
+        }
     }
     Ok(raw)
 }
@@ -423,15 +473,33 @@ fn derive_missing(
         }
     };
     let dt = opts.dt.unwrap_or(1.0);
-    // Trajectory boundaries: derivatives are taken within each run of equal group values.
+    // Trajectory boundaries: derivatives are taken within each run of equal group values,
+    // and, on a time axis, between its gaps.
     let groups = &raw.groups;
+    let gaps = if raw.times.is_empty() { Vec::new() } else { time_runs(&raw.times, GAP_FACTOR) };
     let mut runs = Vec::new();
     let mut start = 0;
     for r in 1..=rows {
-        if r == rows || (!groups.is_empty() && groups[r] != groups[r - 1]) {
+        if r == rows
+            || (!groups.is_empty() && groups[r] != groups[r - 1])
+            || (!gaps.is_empty() && gaps[r] != gaps[r - 1])
+        {
             runs.push((start, r));
             start = r;
         }
+    }
+    let mut derived = Vec::new();
+    if !gaps.is_empty() && (cols.derive_qd || cols.derive_qdd) {
+        let splits = gaps.last().copied().unwrap_or(0);
+        let mut d: Vec<f64> = raw.times.windows(2).map(|w| w[1] - w[0]).collect();
+        d.sort_by(f64::total_cmp);
+        derived.push(format!(
+            "the time axis from column '{}' (median step {:.3} ms, {} gap{} splitting the log)",
+            opts.time.as_deref().unwrap_or(""),
+            d.get(d.len() / 2).copied().unwrap_or(0.0) * 1e3,
+            splits,
+            if splits == 1 { "" } else { "s" }
+        ));
     }
     let order = if cols.derive_qd || opts.qdd_from_q { 2 } else { 1 };
     if cols.derive_qd || cols.derive_qdd {
@@ -452,7 +520,11 @@ fn derive_missing(
             for j in 0..n {
                 let col: Vec<f64> = (a..b).map(|r| src[r * n + j]).collect();
                 let mut d = vec![0.0; b - a];
-                opts.derivative.apply(&col, dt, k, &mut d);
+                if raw.times.is_empty() {
+                    opts.derivative.apply(&col, dt, k, &mut d);
+                } else {
+                    opts.derivative.apply_at(&col, &raw.times[a..b], k, &mut d);
+                }
                 for (i, r) in (a..b).enumerate() {
                     out[r * n + j] = d[i];
                 }
@@ -460,7 +532,6 @@ fn derive_missing(
         }
         out
     };
-    let mut derived = Vec::new();
     if cols.derive_qd {
         raw.vel = derive(&raw.pos, 1);
         derived.push(format!("qd from q ({filter_name})"));
