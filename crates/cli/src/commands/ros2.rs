@@ -79,6 +79,11 @@ fn controller(
         }
         Ok(fel)
     };
+    if a.controller == Ros2Controller::ComputedTorque && a.feedforward.is_some() {
+        anyhow::bail!(
+            "--feedforward goes under --controller pid or fel (computed torque is a model itself)"
+        );
+    }
     let model = match &a.feedforward {
         Some(p) => {
             let file = ModelFile::read(p)?;
@@ -99,7 +104,8 @@ fn controller(
         (Ros2Controller::Fel, Some(m)) => {
             NodeController::Feedforward(Box::new(Feedforward::with_fel(m, fel()?)?))
         }
-        (Ros2Controller::ComputedTorque, None) => {
+        // A model beside it was refused above.
+        (Ros2Controller::ComputedTorque, _) => {
             let n = setup.chain.dof();
             NodeController::ComputedTorque(Box::new(ComputedTorque::new(
                 setup.chain.clone(),
@@ -108,9 +114,6 @@ fn controller(
                 &vec![2.0 * w; n],
             )?))
         }
-        (Ros2Controller::ComputedTorque, Some(_)) => anyhow::bail!(
-            "--feedforward goes under --controller pid or fel (computed torque is a model itself)"
-        ),
     })
 }
 
