@@ -177,3 +177,73 @@ fn fit_on_rosbag2_logs_equals_fit_on_their_rows_as_csv() {
     let e = text(&c.output().unwrap());
     assert!(e.contains("elbow") && e.contains("run"), "{e}");
 }
+
+/// The node against a robot played by Eclipse Cyclone DDS (the DDS of ROS 2's
+/// `rmw_cyclonedds_cpp`, not ours), `tests/peer/robot.py`: two pendulums with friction,
+/// joints shuffled with an extra one, a NaN or short state after every 100th. Each run ends
+/// when the robot goes quiet: the watchdog stops the arm and the node says why. After 20 s of
+/// on-line learning the networks, frozen, track held-out moves better than PID alone.
+/// Runs when `NEUROMOTOR_CYCLONE_PEER` names a Python with `cyclonedds`.
+#[test]
+fn the_node_learns_on_a_cyclone_dds_robot() {
+    let Ok(python) = std::env::var("NEUROMOTOR_CYCLONE_PEER") else {
+        eprintln!("NEUROMOTOR_CYCLONE_PEER not set: not run");
+        return;
+    };
+    let dir = tmpdir("cyclone");
+    let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/../ros2/tests/peer/");
+    let urdf = format!("{peer}pendulums.urdf");
+    let domain = 230 + (std::process::id() % 20) as u16;
+    let run = |secs: u32, args: &[&str]| -> (String, serde_json::Value) {
+        let mut robot = Command::new(&python)
+            .arg(format!("{peer}robot.py"))
+            .args([domain.to_string(), secs.to_string()])
+            .env("CYCLONEDDS_URI", format!("file://{peer}cyclone-loopback.xml"))
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let o = bin()
+            .args(["ros2", "control", "--urdf", &urdf, "--only-loopback"])
+            .args(["--domain", &domain.to_string(), "--duration", &(secs + 5).to_string()])
+            .args(args)
+            .output()
+            .unwrap();
+        let out = text(&o);
+        robot.wait().unwrap();
+        let mut said = String::new();
+        std::io::Read::read_to_string(&mut robot.stdout.take().unwrap(), &mut said).unwrap();
+        // The robot went quiet first: the watchdog stopped the node.
+        assert!(!o.status.success() && out.contains("stopped the arm: no joint state"), "{out}");
+        (out, serde_json::from_str(said.trim()).unwrap_or_else(|_| panic!("{said}")))
+    };
+    let rms = |out: &str| -> f64 {
+        let v = out.split("tracking RMS ").nth(1).and_then(|s| s.split_whitespace().next());
+        v.and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{out}"))
+    };
+    let w = dir.join("w.json");
+    let w = w.to_str().unwrap();
+    let (train, robot) =
+        run(20, &["--controller", "fel", "--learning-rate", "0.01", "--save-weights", w]);
+    assert!(train.contains("pinned the publisher"), "{train}");
+    // Every state went through the name map; every bad one was refused, none acted on.
+    let refused: usize = train
+        .split(" states refused")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{train}"));
+    let states = robot["states"].as_u64().unwrap() as usize;
+    assert!(refused >= states / 100 - 2 && refused <= states / 100, "{refused} of {states}");
+    assert!(robot["commands"].as_u64().unwrap() as usize > states * 9 / 10, "{robot}");
+    assert_eq!(robot["bad_commands"], 0);
+    let test = ["--seed", "2"];
+    let (pid, _) = run(8, &[&["--controller", "pid"][..], &test].concat());
+    let (fel, _) = run(
+        8,
+        &[&["--controller", "fel", "--learning-rate", "0", "--load-weights", w][..], &test]
+            .concat(),
+    );
+    let (p, f) = (rms(&pid), rms(&fel));
+    eprintln!("held-out tracking RMS: PID {p:.4} rad, PID + trained networks {f:.4} rad");
+    assert!(f < 0.7 * p, "the trained networks {f} against PID alone {p}");
+}

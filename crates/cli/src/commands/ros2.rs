@@ -57,6 +57,9 @@ fn setup(c: &Ros2Common) -> anyhow::Result<(ArmSetup, Vector3<f64>, NodeConfig)>
     Ok((setup, gravity, cfg))
 }
 
+/// The seed of the moves the networks' input scales are calibrated on.
+const CALIBRATION_SEED: u64 = 0x5eed;
+
 /// The controller `a` asks for, on the arm's generic set-up.
 fn controller(
     a: &Ros2ControlArgs,
@@ -71,8 +74,9 @@ fn controller(
         let cfg = FelConfig::newton_xu(setup.gains.torque_limit.clone(), a.learning_rate, a.seed);
         let eval = FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, gravity)))?;
         let mut fel = Fel::new(pid()?, eval, cfg)?;
-        // The networks' input scales from the arm's own moves (not the user's).
-        fel.calibrate_along(&mut moves(a.seed ^ 0x5eed)?, dt, 3000);
+        // The networks' input scales from the arm's own moves, the same whatever --seed (so
+        // that saved weights meet the scales they were learnt with).
+        fel.calibrate_along(&mut moves(CALIBRATION_SEED)?, dt, 3000);
         if let Some(p) = &a.load_weights {
             let w = load(p, &names, &fel.weight_counts()).map_err(anyhow::Error::msg)?;
             fel.set_weights(&w).with_context(|| format!("the weights of {}", p.display()))?;
