@@ -212,7 +212,8 @@ fn print_stats(stats: &node::RunStats, lp: &ControlLoop, rate: f64) {
     println!(
         "{} ticks at {rate} Hz, {} missed deadlines; {} commands ({} cut to a limit); {} states \
          refused, {} from a second publisher; {} references taken, {} refused; state arrival → \
-         command p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs; tracking RMS {:.4} rad",
+         command p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs (from the state's DDS source \
+         timestamp: p50 {:.0} µs, p99 {:.0} µs); tracking RMS {:.4} rad",
         stats.ticks,
         stats.missed,
         c.commands,
@@ -224,6 +225,8 @@ fn print_stats(stats: &node::RunStats, lp: &ControlLoop, rate: f64) {
         pct(&stats.latency, 50),
         pct(&stats.latency, 99),
         pct(&stats.latency, 100),
+        pct(&stats.delivery, 50),
+        pct(&stats.delivery, 99),
         c.tracking_rms(lp.dof()),
     );
 }

@@ -4,7 +4,7 @@ ROS 2 JointStates on rt/joint_states (best effort, XCDR1; joints shuffled, an ex
 250 Hz and applying the latest Float64MultiArray from rt/effort_controller/commands (reliable).
 Every 100th state is followed by a bad one (NaN, or a short position) that the node must refuse.
 After SECONDS it goes quiet (the node's watchdog must stop the arm) and prints a JSON summary.
-Usage: robot.py DOMAIN SECONDS."""
+Usage: robot.py DOMAIN SECONDS [RATE_HZ]."""
 import json
 import math
 import os
@@ -34,7 +34,9 @@ reader = DataReader(
     qos=Qos(Policy.Reliability.Reliable(duration(milliseconds=100)), Policy.History.KeepLast(10), rep),
 )
 q, qd, tau = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
-commands, bad_commands, states, period = 0, 0, 0, 1.0 / 250.0
+rate = float(sys.argv[3]) if len(sys.argv) > 3 else 250.0
+commands, bad_commands, states, period = 0, 0, 0, 1.0 / rate
+substeps = max(1, round(1000.0 / rate))
 start = time.time()
 while time.time() - start < seconds:
     for m in reader.take(N=20):
@@ -43,7 +45,7 @@ while time.time() - start < seconds:
             commands += 1
         else:
             bad_commands += 1
-    for _ in range(4):  # 1 ms steps
+    for _ in range(substeps):  # 1 ms steps
         for j in range(2):
             inertia = M[j] * L[j] ** 2
             acc = (tau[j] + M[j] * G * L[j] * math.cos(q[j]) - B[j] * qd[j]
