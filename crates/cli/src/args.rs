@@ -87,6 +87,11 @@ pub(crate) struct Ros2Common {
     /// Use only this interface's address (repeatable); default: every interface, as ROS 2.
     #[arg(long)]
     pub(crate) interface: Vec<std::net::IpAddr>,
+    /// DDS Security as SROS2 configures it: an enclave's folder of a keystore
+    /// (`KEYSTORE/enclaves/neuromotor`, made by `ros2 security create_enclave`); only
+    /// participants it authenticates and permits are heard.
+    #[arg(long, env = "NEUROMOTOR_SECURITY_ENCLAVE")]
+    pub(crate) security_enclave: Option<PathBuf>,
     /// The joint states' topic.
     #[arg(long, default_value = "/joint_states")]
     pub(crate) joint_states: String,

@@ -32,12 +32,17 @@ pub struct Transport {
     /// The interfaces' addresses it binds to and announces; empty: every interface, as ROS 2
     /// does.
     pub only: Vec<IpAddr>,
+    /// DDS Security as SROS2 configures it: the enclave's folder of a keystore (its
+    /// `identity_ca.cert.pem`, `cert.pem`, `key.pem`, `permissions_ca.cert.pem`,
+    /// `governance.p7s`, `permissions.p7s`); `None`: plain DDS, where any process on the
+    /// domain may publish.
+    pub security: Option<std::path::PathBuf>,
 }
 
 impl Transport {
     /// Domain `domain` on loopback only (tests, one machine).
     pub fn loopback(domain: u16) -> Transport {
-        Transport { domain, only: vec![IpAddr::V4(std::net::Ipv4Addr::LOCALHOST)] }
+        Transport { domain, only: vec![IpAddr::V4(std::net::Ipv4Addr::LOCALHOST)], security: None }
     }
 
     /// The ros2-client context of this transport.
@@ -49,11 +54,57 @@ impl Transport {
         if !self.only.is_empty() {
             b = b.with_only_networks(self.only.iter().copied());
         }
+        if let Some(dir) = &self.security {
+            b = secure(b, dir)?;
+        }
         let p = b.build().map_err(|e| Error::Dds(format!("domain {}: {e:?}", self.domain)))?;
         ros2_client::Context::from_domain_participant(p)
             .map_err(|e| Error::Dds(format!("domain {}: {e:?}", self.domain)))
     }
 }
+
+/// The participant authenticated by the enclave at `dir` and held to its permissions
+/// (RustDDS's built-in plugins: PKI-DH authentication, access control, AES-GCM).
+#[cfg(feature = "security")]
+fn secure(
+    b: rustdds::DomainParticipantBuilder,
+    dir: &std::path::Path,
+) -> Result<rustdds::DomainParticipantBuilder, Error> {
+    for f in SROS2_FILES {
+        if !dir.join(f).is_file() {
+            return Err(Error::Dds(format!(
+                "the security enclave {} has no {f} (an SROS2 enclave holds {})",
+                dir.display(),
+                SROS2_FILES.join(", ")
+            )));
+        }
+    }
+    // SROS2's keys are not encrypted: no password.
+    let files =
+        rustdds::DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new());
+    Ok(b.builtin_security(files))
+}
+
+#[cfg(not(feature = "security"))]
+fn secure(
+    _: rustdds::DomainParticipantBuilder,
+    dir: &std::path::Path,
+) -> Result<rustdds::DomainParticipantBuilder, Error> {
+    Err(Error::Dds(format!(
+        "DDS Security (the enclave {}) needs a build with the `security` feature",
+        dir.display()
+    )))
+}
+
+/// The files of an SROS2 enclave.
+pub const SROS2_FILES: [&str; 6] = [
+    "identity_ca.cert.pem",
+    "cert.pem",
+    "key.pem",
+    "permissions_ca.cert.pem",
+    "governance.p7s",
+    "permissions.p7s",
+];
 
 /// What can go wrong.
 #[derive(Debug, thiserror::Error)]

@@ -38,7 +38,8 @@ fn setup(c: &Ros2Common) -> anyhow::Result<(ArmSetup, Vector3<f64>, NodeConfig)>
     setup.gains.window = (c.rate.round() as usize).max(1);
     let only =
         if c.only_loopback { vec![IpAddr::V4(Ipv4Addr::LOCALHOST)] } else { c.interface.clone() };
-    let mut cfg = NodeConfig::new(Transport { domain: c.domain, only }, c.rate);
+    let transport = Transport { domain: c.domain, only, security: c.security_enclave.clone() };
+    let mut cfg = NodeConfig::new(transport, c.rate);
     cfg.joint_states = c.joint_states.clone();
     cfg.command = c.command.clone();
     let nets = if cfg.transport.only.is_empty() {
