@@ -141,8 +141,14 @@ impl JointMap {
             out.q[j] = m.position[self.index[j]];
             out.qd[j] = m.velocity[self.index[j]];
         }
-        out.effort = (!m.effort.is_empty())
-            .then(|| (0..self.names.len()).map(|j| m.effort[self.index[j]]).collect());
+        if m.effort.is_empty() {
+            out.effort = None;
+        } else {
+            // The buffer is kept from one message to the next: no allocation per state.
+            let e = out.effort.get_or_insert_with(Vec::new);
+            e.clear();
+            e.extend(self.index.iter().map(|&i| m.effort[i]));
+        }
         out.stamp = m.header.stamp.as_secs_f64();
         Ok(())
     }

@@ -400,3 +400,82 @@ fn the_reference_telemetry_and_parameters_work_over_dds() {
         );
     }
 }
+
+/// After set-up, taking a state, a control tick (PID + feedback-error learning, its networks
+/// learning) and the telemetry allocate nothing — on the built-in reference and on one from the
+/// topic.
+#[test]
+fn the_loop_allocates_nothing_per_state_and_tick() {
+    use neuromotor_control::{FeatureEvaluator, Fel, FelConfig};
+    use neuromotor_ros2::msgs::{Duration, JointTrajectory, JointTrajectoryPoint};
+    use neuromotor_ros2::reference::TopicReference;
+    let (setup, gravity) = arm();
+    let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let moves = RandomMoves::new(
+        JointBox { limits: motion_box(&setup.chain, &setup.home) },
+        &velocity_bounds(&setup.chain, 0.6),
+        0.5,
+        &setup.home,
+        3,
+    )
+    .unwrap();
+    let fel = || {
+        let cfg = FelConfig::newton_xu(setup.gains.torque_limit.clone(), 0.01, 1);
+        let eval =
+            FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, gravity))).unwrap();
+        NodeController::Fel(Box::new(
+            Fel::new(Pid::new(setup.gains.clone()).unwrap(), eval, cfg).unwrap(),
+        ))
+    };
+    let mut plant = RigidArm::new(
+        setup.chain.clone(),
+        PlantConfig { gravity, max_step: 1e-3, ..PlantConfig::default() },
+    )
+    .unwrap();
+    plant.reset(&setup.home, &vec![0.0; names.len()]).unwrap();
+    let mut msgs: Vec<JointState> =
+        (0..400).map(|k| message(&names, &plant, k as f64 * 0.004)).collect();
+    for m in &mut msgs {
+        m.effort = vec![0.5; m.name.len()];
+    }
+    let topic = {
+        let mut r = TopicReference::new(names.clone());
+        let target: Vec<f64> = setup.home.iter().map(|h| h + 0.2).collect();
+        r.take(
+            &JointTrajectory {
+                joint_names: names.clone(),
+                points: vec![JointTrajectoryPoint {
+                    positions: target,
+                    time_from_start: Duration { sec: 1, nanosec: 0 },
+                    ..Default::default()
+                }],
+                ..Default::default()
+            },
+            0.0,
+            &setup.home,
+            &vec![0.0; names.len()],
+        )
+        .unwrap();
+        ReferenceSource::Topic(r)
+    };
+    for reference in [builtin(moves), topic] {
+        let mut lp = ControlLoop::new(names.clone(), fel(), reference, config(&setup)).unwrap();
+        let mut tele = Vec::new();
+        for (k, m) in msgs[..100].iter().enumerate() {
+            let t = k as f64 * 0.004;
+            lp.on_state(m, ROBOT, t).unwrap();
+            lp.tick(t, 0.004).unwrap();
+            lp.telemetry(t, &mut tele);
+        }
+        let n = neuromotor_testkit::allocations(|| {
+            for (k, m) in msgs[100..].iter().enumerate() {
+                let t = (k + 100) as f64 * 0.004;
+                lp.on_state(m, ROBOT, t).unwrap();
+                assert!(matches!(lp.tick(t, 0.004).unwrap(), Output::Command(_)));
+                lp.telemetry(t, &mut tele);
+            }
+        });
+        assert_eq!(n, 0, "allocations in 300 states and ticks");
+        assert!(lp.controller().fel().unwrap().status().updates > 0, "the networks learnt");
+    }
+}
