@@ -2,10 +2,12 @@
 //!
 //! neuromotor on a real robot: ROS 2 over DDS with `ros2-client` and RustDDS (pure Rust, so
 //! building and testing need no ROS installation; on a real network it talks to ROS 2 nodes on
-//! the same domain). The messages as ROS 2 defines them ([`msgs`]), and the DDS participant
-//! restricted to the networks a user names ([`Transport`]).
-//!
-//! Work in progress on its own branch (issue: a ROS 2 node for feedback-error learning).
+//! the same domain). The messages as ROS 2 defines them ([`msgs`]); the DDS participant
+//! restricted to the networks a user names, optionally under DDS Security ([`Transport`]); the
+//! node's loop apart from DDS ([`control_loop`]: joint states by name from one pinned publisher,
+//! a controller that is a parameter ([`controller`]), a reference ([`reference`]), efforts
+//! within the URDF's limits, a watchdog) and on DDS ([`node`]); a simulated robot behind the
+//! same topics ([`sim`]); rosbag2 joint states for `fit` ([`bag`]).
 //!
 //! ```
 //! use neuromotor_ros2::msgs::{JointState, Ros2Type};

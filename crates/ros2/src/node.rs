@@ -173,12 +173,142 @@ fn wall_nanos() -> i64 {
     SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as i64)
 }
 
+/// The node's DDS side: its readers and writers, the parameter channel, the spinner serving
+/// the parameter services.
+struct Endpoints {
+    node: ros2_client::Node,
+    states: ros2_client::Subscription<JointState>,
+    refs: ros2_client::Subscription<JointTrajectory>,
+    command: ros2_client::Publisher<Float64MultiArray>,
+    telemetry: ros2_client::Publisher<Float64MultiArray>,
+    settings: mpsc::Receiver<Setting>,
+    spin: std::thread::JoinHandle<ros2_client::CreateResult<()>>,
+    /// Wakes the loop when a state or a reference arrives.
+    poll: Poll,
+}
+
+fn dds(e: &dyn std::fmt::Debug) -> Error {
+    Error::Dds(format!("{e:?}"))
+}
+
+fn poll_error(e: std::io::Error) -> Error {
+    Error::Dds(format!("poll: {e}"))
+}
+
+impl Endpoints {
+    fn open(cfg: &NodeConfig, lp: &ControlLoop) -> Result<Endpoints, Error> {
+        let ctx = cfg.transport.context()?;
+        let (tx, settings) = mpsc::channel();
+        let name = NodeName::new("/", &cfg.name).map_err(|e| dds(&e))?;
+        let mut node = ctx.new_node(name, node_options(lp, tx)).map_err(|e| dds(&e))?;
+        // Declaring the parameters sets each to its present value: nothing to apply.
+        while settings.try_recv().is_ok() {}
+        let sub_qos = ros2_client::DEFAULT_SUBSCRIPTION_QOS;
+        let pub_qos = ros2_client::DEFAULT_PUBLISHER_QOS;
+        let topic =
+            |name: &str, t, q| node.create_topic(&topic_name(name)?, t, q).map_err(|e| dds(&e));
+        let states = topic(&cfg.joint_states, JointState::type_name(), &sub_qos)?;
+        let command = topic(&cfg.command, Float64MultiArray::type_name(), &pub_qos)?;
+        let reference = topic(&cfg.reference, JointTrajectory::type_name(), &pub_qos)?;
+        let telemetry = topic(&cfg.telemetry, Float64MultiArray::type_name(), &sub_qos)?;
+        let mut states =
+            node.create_subscription(&states, Some(sub_qos.clone())).map_err(|e| dds(&e))?;
+        let mut refs =
+            node.create_subscription(&reference, Some(pub_qos.clone())).map_err(|e| dds(&e))?;
+        let poll = Poll::new().map_err(poll_error)?;
+        poll.registry().register(&mut states, STATES, Interest::READABLE).map_err(poll_error)?;
+        poll.registry().register(&mut refs, REFERENCE, Interest::READABLE).map_err(poll_error)?;
+        let command = node.create_publisher(&command, Some(pub_qos)).map_err(|e| dds(&e))?;
+        let telemetry = node.create_publisher(&telemetry, Some(sub_qos)).map_err(|e| dds(&e))?;
+        let spinner = node.spinner().map_err(|e| dds(&e))?;
+        let spin = std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
+        Ok(Endpoints { node, states, refs, command, telemetry, settings, spin, poll })
+    }
+
+    fn close(self) {
+        self.node.stop_spinner();
+        let _ = self.spin.join();
+    }
+}
+
+/// What the loop has reported once (refusals per topic, second publishers).
+#[derive(Default)]
+struct Reported {
+    states: usize,
+    references: usize,
+    foreign: Vec<[u8; 16]>,
+    diverged: bool,
+}
+
+/// Takes every joint state that arrived; how many were accepted, and the last one's DDS
+/// source timestamp (ns).
+fn take_states(
+    cfg: &NodeConfig,
+    ep: &Endpoints,
+    lp: &mut ControlLoop,
+    now: f64,
+    rep: &mut Reported,
+    on_event: &mut impl FnMut(Event),
+) -> Result<(usize, Option<i64>), Error> {
+    let (mut fresh, mut source) = (0usize, None);
+    while let Some((m, info)) = ep.states.take().map_err(|e| dds(&e))? {
+        let id = rustdds::GUID::from(info.publisher_gid()).to_bytes();
+        let was = lp.pinned();
+        match lp.on_state(&m, id, now) {
+            Ok(()) => {
+                fresh += 1;
+                source = info.source_timestamp().map(|t| t.to_nanos());
+                if was.is_none() {
+                    on_event(Event::Pinned(id));
+                }
+            }
+            Err(crate::joints::Refusal::Foreign) => {
+                if !rep.foreign.contains(&id) {
+                    rep.foreign.push(id);
+                    on_event(Event::Foreign(id));
+                }
+            }
+            Err(e) if rep.states < REPORTED => {
+                rep.states += 1;
+                let reason = e.to_string();
+                on_event(Event::Refused { topic: cfg.joint_states.clone(), reason });
+            }
+            Err(_) => {}
+        }
+    }
+    Ok((fresh, source))
+}
+
+/// Applies the operator's settings and takes the reference trajectories that arrived.
+fn take_inputs(
+    cfg: &NodeConfig,
+    ep: &Endpoints,
+    lp: &mut ControlLoop,
+    now: f64,
+    rep: &mut Reported,
+    on_event: &mut impl FnMut(Event),
+) -> Result<(), Error> {
+    while let Ok(s) = ep.settings.try_recv() {
+        let result = lp.apply(&s);
+        on_event(Event::Setting { setting: s, result });
+    }
+    while let Some((m, _)) = ep.refs.take().map_err(|e| dds(&e))? {
+        if let Err(e) = lp.on_reference(&m, now) {
+            if rep.references < REPORTED {
+                rep.references += 1;
+                let reason = e.to_string();
+                on_event(Event::Refused { topic: cfg.reference.clone(), reason });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs `lp` on DDS until `until` says stop (checked at every wake-up) or the loop stops the
 /// arm, telling `on_event` what happens.
 ///
 /// # Errors
 /// DDS refusing the participant, a topic, the reader or the writer; the controller's error.
-// Over 80 lines: one loop of take, control, publish, with the set-up it needs in scope.
 pub fn run(
     cfg: &NodeConfig,
     lp: &mut ControlLoop,
@@ -188,101 +318,26 @@ pub fn run(
     if !(cfg.rate_hz > 0.0 && cfg.rate_hz.is_finite()) {
         return Err(Error::Dds(format!("rate {} Hz: must be positive", cfg.rate_hz)));
     }
-    let ctx = cfg.transport.context()?;
-    let dds = |e: &dyn std::fmt::Debug| Error::Dds(format!("{e:?}"));
-    let (tx, settings) = mpsc::channel();
-    let mut node = ctx
-        .new_node(NodeName::new("/", &cfg.name).map_err(|e| dds(&e))?, node_options(lp, tx))
-        .map_err(|e| dds(&e))?;
-    // Declaring the parameters sets each to its present value: nothing to apply.
-    while settings.try_recv().is_ok() {}
-    let sub_qos = ros2_client::DEFAULT_SUBSCRIPTION_QOS;
-    let pub_qos = ros2_client::DEFAULT_PUBLISHER_QOS;
-    let topic = |name: &str, t, q| node.create_topic(&topic_name(name)?, t, q).map_err(|e| dds(&e));
-    let states = topic(&cfg.joint_states, JointState::type_name(), &sub_qos)?;
-    let command = topic(&cfg.command, Float64MultiArray::type_name(), &pub_qos)?;
-    let reference = topic(&cfg.reference, JointTrajectory::type_name(), &pub_qos)?;
-    let telemetry = topic(&cfg.telemetry, Float64MultiArray::type_name(), &sub_qos)?;
-    let mut reader = node
-        .create_subscription::<JointState>(&states, Some(sub_qos.clone()))
-        .map_err(|e| dds(&e))?;
-    let mut refs = node
-        .create_subscription::<JointTrajectory>(&reference, Some(pub_qos.clone()))
-        .map_err(|e| dds(&e))?;
-    let writer = node
-        .create_publisher::<Float64MultiArray>(&command, Some(pub_qos.clone()))
-        .map_err(|e| dds(&e))?;
-    let tele = node
-        .create_publisher::<Float64MultiArray>(&telemetry, Some(sub_qos.clone()))
-        .map_err(|e| dds(&e))?;
-    let spinner = node.spinner().map_err(|e| dds(&e))?;
-    let spin = std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
-    let io = |e: std::io::Error| Error::Dds(format!("poll: {e}"));
-    let mut poll = Poll::new().map_err(io)?;
-    poll.registry().register(&mut reader, STATES, Interest::READABLE).map_err(io)?;
-    poll.registry().register(&mut refs, REFERENCE, Interest::READABLE).map_err(io)?;
+    let mut ep = Endpoints::open(cfg, lp)?;
     let mut events = Events::with_capacity(8);
-
     let dt = 1.0 / cfg.rate_hz;
     let period = Duration::from_secs_f64(dt);
     let start = Instant::now();
     let mut stats = RunStats::default();
     let mut msg = Float64MultiArray::default();
     let mut tmsg = Float64MultiArray { layout: telemetry_layout(lp.dof()), data: Vec::new() };
-    let mut reported = (0usize, 0usize);
-    let mut foreign: Vec<[u8; 16]> = Vec::new();
-    let mut diverged = false;
+    let mut rep = Reported::default();
     let mut last_tick = start;
     let result = loop {
-        poll.poll(&mut events, Some(period.saturating_sub(last_tick.elapsed()))).map_err(io)?;
+        let wait = period.saturating_sub(last_tick.elapsed());
+        ep.poll.poll(&mut events, Some(wait)).map_err(poll_error)?;
         let wake = Instant::now();
         let now = start.elapsed().as_secs_f64();
         if until(now) {
             break Ok(());
         }
-        while let Ok(s) = settings.try_recv() {
-            let result = lp.apply(&s);
-            on_event(Event::Setting { setting: s, result });
-        }
-        while let Some((m, _)) = refs.take().map_err(|e| dds(&e))? {
-            if let Err(e) = lp.on_reference(&m, now) {
-                if reported.1 < REPORTED {
-                    reported.1 += 1;
-                    on_event(Event::Refused {
-                        topic: cfg.reference.clone(),
-                        reason: e.to_string(),
-                    });
-                }
-            }
-        }
-        let (mut fresh, mut source) = (0usize, None);
-        while let Some((m, info)) = reader.take().map_err(|e| dds(&e))? {
-            let id = rustdds::GUID::from(info.publisher_gid()).to_bytes();
-            let was = lp.pinned();
-            match lp.on_state(&m, id, now) {
-                Ok(()) => {
-                    fresh += 1;
-                    source = info.source_timestamp().map(|t| t.to_nanos());
-                    if was.is_none() {
-                        on_event(Event::Pinned(id));
-                    }
-                }
-                Err(crate::joints::Refusal::Foreign) => {
-                    if !foreign.contains(&id) {
-                        foreign.push(id);
-                        on_event(Event::Foreign(id));
-                    }
-                }
-                Err(e) if reported.0 < REPORTED => {
-                    reported.0 += 1;
-                    on_event(Event::Refused {
-                        topic: cfg.joint_states.clone(),
-                        reason: e.to_string(),
-                    });
-                }
-                Err(_) => {}
-            }
-        }
+        take_inputs(cfg, &ep, lp, now, &mut rep, &mut on_event)?;
+        let (fresh, source) = take_states(cfg, &ep, lp, now, &mut rep, &mut on_event)?;
         // A state answers at once; without one the loop ticks once a period (the watchdog).
         if fresh == 0 && last_tick.elapsed() < period {
             continue;
@@ -299,7 +354,7 @@ pub fn run(
             Output::Command(tau) | Output::Braking(tau) => {
                 msg.data.clear();
                 msg.data.extend_from_slice(tau);
-                writer.publish(msg.clone()).map_err(|e| dds(&e))?;
+                ep.command.publish(msg.clone()).map_err(|e| dds(&e))?;
                 stats.commands += 1;
                 if fresh > 0 {
                     let l = wake.elapsed();
@@ -315,21 +370,20 @@ pub fn run(
                 break Ok(());
             }
         }
-        if !diverged && lp.controller().fel().is_some_and(|f| f.status().diverged.is_some()) {
-            diverged = true;
+        if !rep.diverged && lp.controller().fel().is_some_and(|f| f.status().diverged.is_some()) {
+            rep.diverged = true;
             on_event(Event::Diverged { at: now });
         }
         if cfg.telemetry_every > 0 && stats.commands % cfg.telemetry_every == 0 {
             lp.telemetry(now, &mut tmsg.data);
-            tele.publish(tmsg.clone()).map_err(|e| dds(&e))?;
+            ep.telemetry.publish(tmsg.clone()).map_err(|e| dds(&e))?;
         }
     };
     if stats.stopped.is_some() || result.is_err() {
         // Zero torque on every joint: the drives off.
         let zero = Float64MultiArray { data: vec![0.0; lp.dof()], ..Default::default() };
-        writer.publish(zero).map_err(|e| dds(&e))?;
+        ep.command.publish(zero).map_err(|e| dds(&e))?;
     }
-    node.stop_spinner();
-    let _ = spin.join();
+    ep.close();
     result.map(|()| stats)
 }

@@ -50,6 +50,30 @@ impl Default for SimOptions {
     }
 }
 
+type Endpoints = (
+    ros2_client::Node,
+    ros2_client::Publisher<JointState>,
+    ros2_client::Subscription<Float64MultiArray>,
+);
+
+/// The robot's node: its joint states' writer (best effort) and commands' reader (reliable).
+fn open(cfg: &NodeConfig) -> Result<Endpoints, Error> {
+    let ctx = cfg.transport.context()?;
+    let dds = |e: &dyn std::fmt::Debug| Error::Dds(format!("{e:?}"));
+    let name = NodeName::new("/", &format!("{}_sim", cfg.name)).map_err(|e| dds(&e))?;
+    let mut node = ctx.new_node(name, NodeOptions::new()).map_err(|e| dds(&e))?;
+    let sub_qos = ros2_client::DEFAULT_SUBSCRIPTION_QOS;
+    let pub_qos = ros2_client::DEFAULT_PUBLISHER_QOS;
+    let topic = |name: &str, t, q| {
+        node.create_topic(&crate::node::topic_name(name)?, t, q).map_err(|e| dds(&e))
+    };
+    let states = topic(&cfg.joint_states, JointState::type_name(), &sub_qos)?;
+    let command = topic(&cfg.command, Float64MultiArray::type_name(), &pub_qos)?;
+    let writer = node.create_publisher(&states, Some(sub_qos)).map_err(|e| dds(&e))?;
+    let reader = node.create_subscription(&command, Some(pub_qos)).map_err(|e| dds(&e))?;
+    Ok((node, writer, reader))
+}
+
 /// Runs `plant` behind the topics of `cfg` (its `rate_hz` is the state rate; the plant steps
 /// at it with the last command held) until `until` says stop.
 ///
@@ -71,35 +95,8 @@ pub fn run(
     }
     let mut rng = ChaCha8Rng::seed_from_u64(opt.seed);
     let mut pending: VecDeque<(f64, Vec<f64>)> = VecDeque::new();
-    let ctx = cfg.transport.context()?;
+    let (_node, writer, reader) = open(cfg)?;
     let dds = |e: &dyn std::fmt::Debug| Error::Dds(format!("{e:?}"));
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", &format!("{}_sim", cfg.name)).map_err(|e| dds(&e))?,
-            NodeOptions::new(),
-        )
-        .map_err(|e| dds(&e))?;
-    let sub_qos = ros2_client::DEFAULT_SUBSCRIPTION_QOS;
-    let pub_qos = ros2_client::DEFAULT_PUBLISHER_QOS;
-    let states = node
-        .create_topic(
-            &crate::node::topic_name(&cfg.joint_states)?,
-            JointState::type_name(),
-            &sub_qos,
-        )
-        .map_err(|e| dds(&e))?;
-    let command = node
-        .create_topic(
-            &crate::node::topic_name(&cfg.command)?,
-            Float64MultiArray::type_name(),
-            &pub_qos,
-        )
-        .map_err(|e| dds(&e))?;
-    let writer =
-        node.create_publisher::<JointState>(&states, Some(sub_qos)).map_err(|e| dds(&e))?;
-    let reader = node
-        .create_subscription::<Float64MultiArray>(&command, Some(pub_qos))
-        .map_err(|e| dds(&e))?;
     let n = plant.dof();
     let names: Vec<String> = plant.chain().joints().iter().map(|j| j.name.clone()).collect();
     let dt = 1.0 / cfg.rate_hz;

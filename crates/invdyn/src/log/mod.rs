@@ -328,14 +328,7 @@ impl Columns {
         }
         let derive_qd = qd.is_empty();
         let derive_qdd = qdd.is_empty() || opts.qdd_from_q;
-        if opts.time.is_some() && opts.dt.is_some() {
-            return Err(syntax(
-                "--dt",
-                "the log has a time column (--time): its stamps are the time axis, not a fixed \
-                 step"
-                    .into(),
-            ));
-        }
+        check_time_axis(opts)?;
         if (derive_qd || derive_qdd) && opts.dt.is_none() && opts.time.is_none() {
             let what = if derive_qd { "velocity" } else { "acceleration" };
             return Err(log_error(
@@ -347,14 +340,6 @@ impl Columns {
                     if derive_qd { cm.qd.describe() } else { cm.qdd.describe() }
                 ),
             ));
-        }
-        if let Some(dt) = opts.dt {
-            if !(dt > 0.0 && dt.is_finite()) {
-                return Err(syntax(
-                    "--dt",
-                    format!("must be a positive step in seconds, got {dt}"),
-                ));
-            }
         }
         if opts.need_targets && tau.is_empty() {
             return Err(log_error(
@@ -377,6 +362,23 @@ impl Columns {
         };
         Ok(Columns { q, qd, qdd, tau, group, time, derive_qd, derive_qdd })
     }
+}
+
+/// A time column or a fixed step, not both; a fixed step positive.
+fn check_time_axis(opts: &ReadOptions) -> Result<()> {
+    if opts.time.is_some() && opts.dt.is_some() {
+        return Err(syntax(
+            "--dt",
+            "the log has a time column (--time): its stamps are the time axis, not a fixed step"
+                .into(),
+        ));
+    }
+    if let Some(dt) = opts.dt {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(syntax("--dt", format!("must be a positive step in seconds, got {dt}")));
+        }
+    }
+    Ok(())
 }
 
 /// The cells of a log, per role, row-major.
@@ -454,6 +456,37 @@ fn read_rows<R: std::io::Read>(
     Ok(raw)
 }
 
+/// The runs derivatives are taken within, `[start, end)`: each run of equal group values
+/// (when there are groups) and, on a time axis, each stretch between its gaps (`gaps`: each
+/// row's [`time_runs`] index, when there is a time column).
+fn runs(groups: &[String], gaps: &[usize], rows: usize) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut start = 0;
+    for r in 1..=rows {
+        if r == rows
+            || (!groups.is_empty() && groups[r] != groups[r - 1])
+            || (!gaps.is_empty() && gaps[r] != gaps[r - 1])
+        {
+            runs.push((start, r));
+            start = r;
+        }
+    }
+    runs
+}
+
+/// What the time axis is, for the user: its column, median step and the gaps that split it.
+fn time_axis(times: &[f64], gaps: &[usize], column: &str) -> String {
+    let splits = gaps.last().copied().unwrap_or(0);
+    let mut d: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    d.sort_by(f64::total_cmp);
+    format!(
+        "the time axis from column '{column}' (median step {:.3} ms, {splits} gap{} splitting the \
+         log)",
+        d.get(d.len() / 2).copied().unwrap_or(0.0) * 1e3,
+        if splits == 1 { "" } else { "s" }
+    )
+}
+
 /// Derives the missing q̇ and q̈ within each trajectory; what was derived, for the user.
 ///
 /// # Errors
@@ -473,33 +506,12 @@ fn derive_missing(
         }
     };
     let dt = opts.dt.unwrap_or(1.0);
-    // Trajectory boundaries: derivatives are taken within each run of equal group values,
-    // and, on a time axis, between its gaps.
     let groups = &raw.groups;
     let gaps = if raw.times.is_empty() { Vec::new() } else { time_runs(&raw.times, GAP_FACTOR) };
-    let mut runs = Vec::new();
-    let mut start = 0;
-    for r in 1..=rows {
-        if r == rows
-            || (!groups.is_empty() && groups[r] != groups[r - 1])
-            || (!gaps.is_empty() && gaps[r] != gaps[r - 1])
-        {
-            runs.push((start, r));
-            start = r;
-        }
-    }
+    let runs = runs(groups, &gaps, rows);
     let mut derived = Vec::new();
     if !gaps.is_empty() && (cols.derive_qd || cols.derive_qdd) {
-        let splits = gaps.last().copied().unwrap_or(0);
-        let mut d: Vec<f64> = raw.times.windows(2).map(|w| w[1] - w[0]).collect();
-        d.sort_by(f64::total_cmp);
-        derived.push(format!(
-            "the time axis from column '{}' (median step {:.3} ms, {} gap{} splitting the log)",
-            opts.time.as_deref().unwrap_or(""),
-            d.get(d.len() / 2).copied().unwrap_or(0.0) * 1e3,
-            splits,
-            if splits == 1 { "" } else { "s" }
-        ));
+        derived.push(time_axis(&raw.times, &gaps, opts.time.as_deref().unwrap_or("")));
     }
     let order = if cols.derive_qd || opts.qdd_from_q { 2 } else { 1 };
     if cols.derive_qd || cols.derive_qdd {
