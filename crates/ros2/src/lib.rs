@@ -5,7 +5,7 @@
 //! the same domain). The messages as ROS 2 defines them ([`msgs`]); the DDS participant
 //! restricted to the networks a user names, optionally under DDS Security ([`Transport`]); the
 //! node's loop apart from DDS ([`control_loop`]: joint states by name from one pinned publisher,
-//! a controller that is a parameter ([`controller`]), a reference ([`reference`]), efforts
+//! a controller that is a parameter ([`controller`]), a reference ([`mod@reference`]), efforts
 //! within the URDF's limits, a watchdog) and on DDS ([`node`]); a simulated robot behind the
 //! same topics ([`sim`]); rosbag2 joint states for `fit` ([`bag`]).
 //!
