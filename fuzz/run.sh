@@ -16,11 +16,11 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
 declare -A default=([urdf]=600000 [log_csv]=1400000 [model]=3000000 [network]=2000000 [som_map]=2000000 [reacher]=2000000 [teleop]=200000 [options]=2000000
-  [cli_options]=1000000 [cli_states]=1000000 [model_file]=500000)
+  [cli_options]=1000000 [cli_states]=1000000 [model_file]=500000 [ros2_bag]=1000000)
 summary_only=0
 if [ "${1:-}" = --summary ]; then summary_only=1; shift; fi
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(urdf log_csv model network som_map reacher teleop options model_file cli_options cli_states)
+[ ${#targets[@]} -gt 0 ] || targets=(urdf log_csv model network som_map reacher teleop options model_file cli_options cli_states ros2_bag)
 if [ $summary_only = 0 ]; then
 cargo +nightly fuzz --version >/dev/null 2>&1 || cargo install -q cargo-fuzz --locked
 cd "$root"

@@ -78,8 +78,9 @@ pub(crate) struct Ros2Common {
     /// Rate, Hz.
     #[arg(long, default_value_t = 250.0, value_parser = values::positive)]
     pub(crate) rate: f64,
-    /// The DDS domain (ROS_DOMAIN_ID).
-    #[arg(long, default_value_t = 0, env = "ROS_DOMAIN_ID")]
+    /// The DDS domain (ROS_DOMAIN_ID), 0–232.
+    #[arg(long, default_value_t = 0, env = "ROS_DOMAIN_ID",
+          value_parser = clap::value_parser!(u16).range(0..=232))]
     pub(crate) domain: u16,
     /// Keep DDS on loopback (one machine).
     #[arg(long, conflicts_with = "interface")]

@@ -5,6 +5,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+/// The tests that run a loop in real time take turns: side by side on a small machine they
+/// would measure each other's load, not the node.
+static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_neuromotor"))
 }
@@ -49,6 +53,7 @@ fn closed_loop(urdf: &Path, domain: u16, secs: &str, args: &[&str]) -> (Output, 
 /// them, and a weights file of another arm is refused naming the file.
 #[test]
 fn ros2_control_drives_ros2_sim_and_its_weights_load_back() {
+    let _one_at_a_time = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tmpdir("loop");
     let urdf = seven_dof(&dir);
     let domain = 180 + (std::process::id() % 50) as u16;
@@ -133,6 +138,7 @@ fn ros2_control_refuses_what_it_cannot_run() {
 /// rows as a CSV with its time column; several bags fit together; `predict` reads a bag.
 #[test]
 fn fit_on_rosbag2_logs_equals_fit_on_their_rows_as_csv() {
+    let _one_at_a_time = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Ok(python) = std::env::var("NEUROMOTOR_ROSBAGS_PYTHON") else {
         eprintln!("NEUROMOTOR_ROSBAGS_PYTHON not set: not run");
         return;
@@ -186,6 +192,7 @@ fn fit_on_rosbag2_logs_equals_fit_on_their_rows_as_csv() {
 /// Runs when `NEUROMOTOR_CYCLONE_PEER` names a Python with `cyclonedds`.
 #[test]
 fn the_node_learns_on_a_cyclone_dds_robot() {
+    let _one_at_a_time = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Ok(python) = std::env::var("NEUROMOTOR_CYCLONE_PEER") else {
         eprintln!("NEUROMOTOR_CYCLONE_PEER not set: not run");
         return;
@@ -193,7 +200,7 @@ fn the_node_learns_on_a_cyclone_dds_robot() {
     let dir = tmpdir("cyclone");
     let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/../ros2/tests/peer/");
     let urdf = format!("{peer}pendulums.urdf");
-    let domain = 230 + (std::process::id() % 20) as u16;
+    let domain = 100 + (std::process::id() % 30) as u16;
     let run = |secs: u32, args: &[&str]| -> (String, serde_json::Value) {
         let mut robot = Command::new(&python)
             .arg(format!("{peer}robot.py"))

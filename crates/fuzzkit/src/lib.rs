@@ -2,7 +2,7 @@
 //!
 //! Every parser that reads a user's file or option, as one entry point taking arbitrary
 //! bytes: the URDF loader, the log CSV reader, every model file kind of `fit`, a network's
-//! spec and weights, a map file, a reacher file, a teleoperation recording and the page's WebSocket messages, and the option mini-languages of `--split`, `--columns` and
+//! spec and weights, a map file, a reacher file, a teleoperation recording and the page's WebSocket messages, a rosbag2 log's joint states, and the option mini-languages of `--split`, `--columns` and
 //! `--filter`. Each entry point must return — an error is fine, a panic, a hang or a
 //! non-finite result from accepted input is a finding. The cargo-fuzz targets of `fuzz/` call
 //! them, and so does this crate's stable proptest (`tests/smoke.rs`, part of the test suite),
@@ -194,6 +194,32 @@ pub fn options(data: &[u8]) {
     }
 }
 
+/// rosbag2 joint states (`fit --data BAG`): the first byte chooses one serialized
+/// `JointState` (CDR with its encapsulation header) or an MCAP file; accepted states are made
+/// into the log `fit` reads for the first message's joints (an error is fine).
+pub fn ros2_bag(data: &[u8]) {
+    use neuromotor_ros2::bag;
+    let data = &data[..data.len().min(MAX_LEN)];
+    let Some((&kind, rest)) = data.split_first() else { return };
+    let states = if kind % 2 == 0 {
+        match bag::decode(rest) {
+            Ok(state) => vec![bag::Stamped { stamp: state.header.stamp.as_secs_f64(), state }],
+            Err(_) => return,
+        }
+    } else {
+        let mut out = Vec::new();
+        if bag::mcap_states(rest, Path::new("fuzz.mcap"), "/joint_states", &mut out).is_err() {
+            return;
+        }
+        out
+    };
+    if let Some(first) = states.first() {
+        let names = first.state.name.clone();
+        let _ = bag::to_log_csv(&states, &names, 5.0);
+    }
+    let _ = bag::segments(&states.iter().map(|s| s.stamp).collect::<Vec<_>>(), 5.0);
+}
+
 /// One fuzz target: its name (as in `fuzz/fuzz_targets/`) and entry point.
 #[derive(Clone, Copy)]
 pub struct Target {
@@ -210,7 +236,7 @@ impl std::fmt::Debug for Target {
 }
 
 /// Every target.
-pub const TARGETS: [Target; 9] = [
+pub const TARGETS: [Target; 10] = [
     Target { name: "urdf", run: urdf },
     Target { name: "log_csv", run: log_csv },
     Target { name: "model", run: model },
@@ -220,6 +246,7 @@ pub const TARGETS: [Target; 9] = [
     Target { name: "reacher", run: reacher },
     Target { name: "teleop", run: teleop },
     Target { name: "options", run: options },
+    Target { name: "ros2_bag", run: ros2_bag },
 ];
 
 mod seeds;

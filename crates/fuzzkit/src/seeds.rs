@@ -201,6 +201,27 @@ fn model_files() -> Vec<String> {
         .collect()
 }
 
+/// Joint states as a bag holds them: one message (first byte even), an MCAP file of a few
+/// (odd), with shuffled, extra and missing efforts.
+fn bag() -> Vec<Vec<u8>> {
+    use neuromotor_ros2::bag::{encode, to_mcap};
+    use neuromotor_ros2::msgs::{Header, JointState, Time};
+    let states: Vec<JointState> = (0..6)
+        .map(|k| JointState {
+            header: Header { stamp: Time::from_secs_f64(0.004 * k as f64), frame_id: "".into() },
+            name: vec!["b".into(), "a".into()],
+            position: vec![0.1 * k as f64, -0.2],
+            velocity: vec![0.0, 1.0],
+            effort: if k == 3 { vec![] } else { vec![2.0, -1.0] },
+        })
+        .collect();
+    let mut one = vec![0];
+    one.extend(encode(&states[1]).expect("encodes"));
+    let mut file = vec![1];
+    file.extend(to_mcap(&states, "/joint_states").expect("writes"));
+    vec![one, file]
+}
+
 /// Each target with its seed inputs.
 pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
     let bytes = |v: Vec<String>| v.into_iter().map(String::into_bytes).collect::<Vec<_>>();
@@ -228,6 +249,7 @@ pub fn seeds() -> Vec<(Target, Vec<Vec<u8>>)> {
                 "som_map" => bytes(map().into_iter().collect()),
                 "reacher" => bytes(reacher().into_iter().collect()),
                 "teleop" => bytes(teleop()),
+                "ros2_bag" => bag(),
                 _ => bytes(vec![
                     "blocks:0.7\ntrajectory-column:trajectory\ncentral\nsavgol:9:3\n".into(),
                     "q=pos*;qd=vel*;qdd=acc*;tau=effort*\nq=q1,q2;tau=tau1,tau2\n".into(),

@@ -81,3 +81,36 @@ fn fuzzer_findings_stay_fixed() {
     }
     assert!(n >= 1, "the regression inputs are found");
 }
+
+/// A bag whose zstd chunk ends before its stated uncompressed size is refused (mcap 0.24's
+/// streaming reader spins for ever on it; found by the `ros2_bag` target's mutations).
+#[test]
+fn a_truncated_mcap_chunk_is_refused_not_spun_on() {
+    use neuromotor_ros2::bag::{mcap_states, to_mcap};
+    use neuromotor_ros2::msgs::JointState;
+    let states: Vec<JointState> = (0..50)
+        .map(|k| JointState {
+            name: vec!["a".into()],
+            position: vec![k as f64],
+            velocity: vec![0.0],
+            ..Default::default()
+        })
+        .collect();
+    let good = to_mcap(&states, "/joint_states").unwrap();
+    let mut out = Vec::new();
+    mcap_states(&good, std::path::Path::new("good.mcap"), "/joint_states", &mut out).unwrap();
+    assert_eq!(out.len(), 50);
+    // Every single-byte change of the file's first 600 bytes returns (an error or the rows).
+    for i in 8..good.len().min(600) {
+        for b in [0u8, 0xff, good[i].wrapping_add(1)] {
+            let mut bad = good.clone();
+            bad[i] = b;
+            let _ = mcap_states(
+                &bad,
+                std::path::Path::new("bad.mcap"),
+                "/joint_states",
+                &mut Vec::new(),
+            );
+        }
+    }
+}

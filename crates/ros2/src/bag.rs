@@ -79,9 +79,156 @@ fn storage_files(path: &Path) -> Result<Vec<PathBuf>, BagError> {
     Ok(files)
 }
 
-/// Decodes one serialized ROS 2 message: the 4-byte encapsulation header (CDR, little or big
-/// endian), then CDR.
-fn decode(data: &[u8]) -> Result<JointState, String> {
+/// The largest chunk, uncompressed, a bag may hold (rosbag2 writes chunks of about 1 MiB).
+pub const MAX_CHUNK: u64 = 256 << 20;
+
+/// A chunk's records, decompressed here, bounded: exactly its stated uncompressed size or an
+/// error. (mcap 0.24's own streaming reader spins for ever on a chunk whose compressed data
+/// end early, and reserves whatever length a record inside a chunk claims — both found by the
+/// `ros2_bag` fuzz target — so we walk the records ourselves and use its parsers only on
+/// bounded buffers.)
+fn chunk_records(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+    use std::io::Read as _;
+    let (want, got) = (header.uncompressed_size, data.len() as u64);
+    if got != header.compressed_size || want > MAX_CHUNK {
+        return Err(format!(
+            "a chunk states {} compressed bytes ({got} present) and {want} uncompressed (at \
+             most {MAX_CHUNK})",
+            header.compressed_size
+        ));
+    }
+    let mut out = Vec::new();
+    let read = match header.compression.as_str() {
+        "" => {
+            out.extend_from_slice(data);
+            Ok(got)
+        }
+        "zstd" => zstd::stream::read::Decoder::new(data)
+            .and_then(|d| d.take(want + 1).read_to_end(&mut out).map(|n| n as u64)),
+        "lz4" => lz4::Decoder::new(data)
+            .and_then(|d| d.take(want + 1).read_to_end(&mut out).map(|n| n as u64)),
+        other => return Err(format!("a chunk compressed by '{other}', not zstd or lz4")),
+    };
+    match read {
+        Ok(n) if n == want => Ok(out),
+        _ => Err(format!("a chunk's data do not decompress to its {want} stated bytes")),
+    }
+}
+
+/// Appends the JointStates on `topic` of the MCAP bytes of `file` (named in errors) to `out`:
+/// every record in file order, chunks decompressed ([`chunk_records`]), channels matched to
+/// their topic and schema as they are declared.
+///
+/// # Errors
+/// Bytes that are not MCAP, the topic carrying another type, a message that does not decode.
+pub fn mcap_states(
+    bytes: &[u8],
+    file: &Path,
+    topic: &str,
+    out: &mut Vec<Stamped>,
+) -> Result<(), BagError> {
+    use mcap::records::Record;
+    let storage = |message: String| BagError::Storage {
+        path: file.to_path_buf(),
+        message: format!("not a readable MCAP file: {message}"),
+    };
+    let mut schemas: std::collections::HashMap<u16, String> = Default::default();
+    // Channel id → whether it is `topic` (checked to carry JointState when declared).
+    let mut channels: std::collections::HashMap<u16, bool> = Default::default();
+    let mut index = 0;
+    let mut take = |r: Record<'_>, index: &mut usize| -> Result<(), BagError> {
+        match r {
+            Record::Schema { header, .. } => {
+                schemas.insert(header.id, header.name);
+            }
+            Record::Channel(c) => {
+                let ours = c.topic == topic;
+                let ty = schemas.get(&c.schema_id).map_or("", String::as_str);
+                if ours && ty != "sensor_msgs/msg/JointState" {
+                    return Err(BagError::Topic {
+                        path: file.to_path_buf(),
+                        message: format!("{topic} carries '{ty}', not sensor_msgs/msg/JointState"),
+                    });
+                }
+                channels.insert(c.id, ours);
+            }
+            Record::Message { header, data } if channels.get(&header.channel_id) == Some(&true) => {
+                let state = decode(&data).map_err(|message| BagError::Message {
+                    path: file.to_path_buf(),
+                    topic: topic.into(),
+                    index: *index,
+                    message,
+                })?;
+                out.push(Stamped { stamp: state.header.stamp.as_secs_f64(), state });
+                *index += 1;
+            }
+            _ => {}
+        }
+        Ok(())
+    };
+    let top = mcap::read::LinearReader::new(bytes).map_err(|e| storage(e.to_string()))?;
+    for record in top {
+        match record.map_err(|e| storage(e.to_string()))? {
+            Record::Chunk { header, data } => {
+                let inner = chunk_records(&header, &data).map_err(storage)?;
+                for r in mcap::read::LinearReader::sans_magic(&inner) {
+                    take(r.map_err(|e| storage(e.to_string()))?, &mut index)?;
+                }
+            }
+            r => take(r, &mut index)?,
+        }
+    }
+    Ok(())
+}
+
+/// Serializes a `JointState` as a bag stores it: the CDR little-endian encapsulation header,
+/// then CDR (what [`decode`] reads).
+///
+/// # Errors
+/// The serializer's (a message too large for CDR's 32-bit lengths).
+pub fn encode(state: &JointState) -> Result<Vec<u8>, String> {
+    let body = rustdds::cdr_encoding::to_vec::<JointState, byteorder::LittleEndian>(state)
+        .map_err(|e| e.to_string())?;
+    let mut out = vec![0, 1, 0, 0];
+    out.extend_from_slice(&body);
+    Ok(out)
+}
+
+/// An MCAP file of `states` on `topic` as rosbag2 writes one (schema
+/// `sensor_msgs/msg/JointState`, `cdr` messages, log time from the header stamps): the writer
+/// of the tests and the fuzz targets' seeds.
+///
+/// # Errors
+/// The MCAP writer's, or a message's serializer's.
+pub fn to_mcap(states: &[JointState], topic: &str) -> Result<Vec<u8>, String> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let e = |e: mcap::McapError| e.to_string();
+    {
+        let mut w = mcap::Writer::new(&mut buf).map_err(e)?;
+        let schema = w.add_schema("sensor_msgs/msg/JointState", "ros2msg", b"").map_err(e)?;
+        let channel =
+            w.add_channel(schema, topic, "cdr", &std::collections::BTreeMap::new()).map_err(e)?;
+        for (k, m) in states.iter().enumerate() {
+            let t = (m.header.stamp.as_secs_f64() * 1e9) as u64;
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: k as u32,
+                log_time: t,
+                publish_time: t,
+            };
+            w.write_to_known_channel(&header, &encode(m)?).map_err(e)?;
+        }
+        w.finish().map_err(e)?;
+    }
+    Ok(buf.into_inner())
+}
+
+/// Decodes one serialized ROS 2 `JointState` as a bag stores it: the 4-byte encapsulation
+/// header (CDR, little or big endian), then CDR.
+///
+/// # Errors
+/// Fewer than 4 bytes, another encapsulation, CDR that is not a `JointState`.
+pub fn decode(data: &[u8]) -> Result<JointState, String> {
     if data.len() < 4 {
         return Err(format!("{} bytes: shorter than the CDR header", data.len()));
     }
@@ -157,36 +304,9 @@ pub fn joint_states(path: &Path, topic: &str) -> Result<Vec<Stamped>, BagError> 
         }
         let bytes =
             std::fs::read(&file).map_err(|cause| BagError::Io { path: file.clone(), cause })?;
-        let stream = mcap::MessageStream::new(&bytes).map_err(|e| BagError::Storage {
-            path: file.clone(),
-            message: format!("not a readable MCAP file: {e}"),
-        })?;
-        let mut index = 0;
-        for m in stream {
-            let m = m.map_err(|e| BagError::Storage {
-                path: file.clone(),
-                message: format!("not a readable MCAP file: {e}"),
-            })?;
-            if m.channel.topic != topic {
-                continue;
-            }
-            let ty = m.channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("");
-            if ty != "sensor_msgs/msg/JointState" {
-                return Err(BagError::Topic {
-                    path: file.clone(),
-                    message: format!("{topic} carries '{ty}', not sensor_msgs/msg/JointState"),
-                });
-            }
-            found = true;
-            let state = decode(&m.data).map_err(|message| BagError::Message {
-                path: file.clone(),
-                topic: topic.into(),
-                index,
-                message,
-            })?;
-            out.push(Stamped { stamp: state.header.stamp.as_secs_f64(), state });
-            index += 1;
-        }
+        let before = out.len();
+        mcap_states(&bytes, &file, topic, &mut out)?;
+        found |= out.len() > before;
     }
     if !found {
         return Err(BagError::Topic {

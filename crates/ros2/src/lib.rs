@@ -26,6 +26,9 @@ pub mod sim;
 
 use std::net::IpAddr;
 
+/// The largest DDS domain: its ports must stay below 65536 (ROS 2 advises 0–101 and 215–232).
+pub const MAX_DOMAIN: u16 = 232;
+
 /// Where the node's DDS participant lives: its domain and the networks it may use.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Transport {
@@ -52,6 +55,12 @@ impl Transport {
     /// # Errors
     /// The participant cannot be created (ports taken, no such interface), as RustDDS says.
     pub fn context(&self) -> Result<ros2_client::Context, Error> {
+        if self.domain > MAX_DOMAIN {
+            return Err(Error::Dds(format!(
+                "domain {}: DDS's port mapping (7400 + 250 × domain + …) leaves 0–{MAX_DOMAIN}",
+                self.domain
+            )));
+        }
         let mut b = rustdds::DomainParticipantBuilder::new(self.domain);
         if !self.only.is_empty() {
             b = b.with_only_networks(self.only.iter().copied());

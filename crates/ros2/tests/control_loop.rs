@@ -13,6 +13,10 @@ use neuromotor_ros2::joints::Refusal;
 use neuromotor_ros2::msgs::{Header, JointState, Time};
 use neuromotor_ros2::reference::ReferenceSource;
 
+/// The tests that run a loop in real time take turns: side by side on a small machine they
+/// would measure each other's load, not the node.
+static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 const ROBOT: [u8; 16] = [7; 16];
 
 fn arm() -> (ArmSetup, Vector3<f64>) {
@@ -192,6 +196,7 @@ fn limits_and_sizes_are_checked() {
 /// publishing the watchdog stops the arm and the node says why.
 #[test]
 fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
+    let _one_at_a_time = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     use neuromotor_ros2::node::{self, NodeConfig};
     use neuromotor_ros2::{sim, Transport};
     let (setup, gravity) = arm();
@@ -252,6 +257,7 @@ fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
 /// through the node's ROS 2 `set_parameters` service.
 #[test]
 fn the_reference_telemetry_and_parameters_work_over_dds() {
+    let _one_at_a_time = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     use neuromotor_control::{FeatureEvaluator, Fel, FelConfig};
     use neuromotor_ros2::control_loop::{TELEMETRY_ROWS, TELEMETRY_SCALARS};
     use neuromotor_ros2::msgs::{

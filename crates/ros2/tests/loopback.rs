@@ -193,3 +193,10 @@ fn our_commands_reach_a_cyclone_dds_robot() {
     assert_eq!(first[1], -first[0]);
     assert_eq!(first[2], 0.5);
 }
+
+/// A domain beyond DDS's port range is refused by name, not a panic in the port arithmetic.
+#[test]
+fn a_domain_beyond_the_port_range_is_refused() {
+    let e = Transport::loopback(neuromotor_ros2::MAX_DOMAIN + 1).context().err().unwrap();
+    assert!(e.to_string().contains("domain 233"), "{e}");
+}
