@@ -9,16 +9,17 @@
 # Issue 31's goals: p99 ≤ 0.5 ms at 1 kHz; 0 missed in 10 min at 500 Hz idle, ≤ 0.1 % busy;
 # learning cuts the held-out RMS ≥ 5× on the 7-DOF arm.
 #
-#   bench/ros2/run.sh [--minutes M] [--train-minutes T] [--out FILE]
+#   bench/ros2/run.sh [--minutes M] [--train-minutes T] [--learning-only] [--out FILE]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-minutes=10 train=5 out=
+minutes=10 train=5 out= learning_only=0
 while [ $# -gt 0 ]; do
   case $1 in
     --minutes) minutes=$2; shift 2 ;;
     --train-minutes) train=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
+    --learning-only) learning_only=1; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -49,20 +50,22 @@ PY
 }
 
 # run ROBOT RATE SECONDS LOG -- node options: the robot (ours|cyclone|mujoco), then the node.
+# The node starts first and waits for the robot's first state, so that the arm never hangs
+# uncontrolled; the robot ends after SECONDS and the node's watchdog ends the run.
 run() {
   local robot=$1 rate=$2 secs=$3 log=$4 urdf=$work/seven.urdf
   shift 4
-  case $robot in
-    cyclone) urdf=$peer/pendulums.urdf
-      "$NEUROMOTOR_CYCLONE_PEER" "$peer/robot.py" $domain "$secs" "$rate" >/dev/null 2>&1 & ;;
-    *) "$bin" ros2 sim --urdf "$urdf" --plant "$robot" --only-loopback --domain $domain \
-         --rate "$rate" --duration "$((secs + 2))" >/dev/null 2>&1 & ;;
-  esac
-  local robot_pid=$!
-  sleep 1
+  [ "$robot" = cyclone ] && urdf=$peer/pendulums.urdf
   "$bin" ros2 control --urdf "$urdf" --only-loopback --domain $domain --rate "$rate" \
-    --duration "$((secs - 1))" "$@" >"$log" 2>&1 || true
-  wait $robot_pid || true
+    --duration "$((secs + 5))" "$@" >"$log" 2>&1 &
+  local node_pid=$!
+  sleep 1
+  case $robot in
+    cyclone) "$NEUROMOTOR_CYCLONE_PEER" "$peer/robot.py" $domain "$secs" "$rate" >/dev/null 2>&1 ;;
+    *) "$bin" ros2 sim --urdf "$urdf" --plant "$robot" --only-loopback --domain $domain \
+         --rate "$rate" --duration "$secs" >/dev/null 2>&1 ;;
+  esac
+  wait $node_pid || true
 }
 
 table=$(mktemp)
@@ -71,12 +74,13 @@ table=$(mktemp)
   echo
   echo "| robot | rate | run | ticks | missed deadlines | state → command p50 / p99 / max, µs | from the DDS source stamp, p99 µs | tracking RMS, rad |"
   echo "|---|---|---|---|---|---|---|---|"
-  for rate in 500 1000; do
+  [ $learning_only = 1 ] || for rate in 500 1000; do
     for robot in ours cyclone; do
       run $robot $rate 60 "$work/lat.log" --controller fel
       echo "| $robot | $rate Hz | 60 s, PID + NN | $(cells "$work/lat.log") |"
     done
   done
+  if [ $learning_only = 0 ]; then
   run ours 500 $((minutes * 60)) "$work/idle.log" --controller fel
   echo "| ours | 500 Hz | $minutes min idle, PID + NN | $(cells "$work/idle.log") |"
   python3 -c "while True: pass" & b1=$!
@@ -84,6 +88,7 @@ table=$(mktemp)
   run ours 500 $((minutes * 60)) "$work/busy.log" --controller fel
   kill $b1 $b2
   echo "| ours | 500 Hz | $minutes min beside two busy processes, PID + NN | $(cells "$work/busy.log") |"
+  fi
   echo
   echo "| plant behind \`ros2 sim\` | PID alone, held-out RMS rad | PID + NN after $train min on-line, frozen, held-out RMS rad | ratio | goal ≥ 5× |"
   echo "|---|---|---|---|---|"

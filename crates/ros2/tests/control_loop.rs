@@ -485,3 +485,76 @@ fn the_loop_allocates_nothing_per_state_and_tick() {
         assert!(lp.controller().fel().unwrap().status().updates > 0, "the networks learnt");
     }
 }
+
+/// Learning that diverges trips the networks' guard: from then on the arm goes on under
+/// feedback alone — the networks' share zero, every command finite and within the limits, the
+/// telemetry saying so — and holds its moves as PID does.
+#[test]
+fn a_diverging_learner_trips_its_guard_and_the_arm_goes_on_under_feedback() {
+    use neuromotor_control::{FeatureEvaluator, Fel, FelConfig};
+    use neuromotor_ros2::control_loop::{TELEMETRY_ROWS, TELEMETRY_SCALARS};
+    let (setup, gravity) = arm();
+    let n = setup.chain.dof();
+    let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
+    let moves = RandomMoves::new(
+        JointBox { limits: motion_box(&setup.chain, &setup.home) },
+        &velocity_bounds(&setup.chain, 0.6),
+        0.5,
+        &setup.home,
+        3,
+    )
+    .unwrap();
+    let mut gains = setup.gains.clone();
+    gains.window = 250;
+    // A learning rate ten thousand times Newton & Xu's.
+    let cfg = FelConfig::newton_xu(setup.gains.torque_limit.clone(), 100.0, 1);
+    let eval =
+        FeatureEvaluator::new(setup.features.clone(), Some((&setup.chain, gravity))).unwrap();
+    let fel = Fel::new(Pid::new(gains).unwrap(), eval, cfg).unwrap();
+    let mut lp = ControlLoop::new(
+        names.clone(),
+        NodeController::Fel(Box::new(fel)),
+        builtin(moves),
+        config(&setup),
+    )
+    .unwrap();
+    let mut plant = RigidArm::new(
+        setup.chain.clone(),
+        PlantConfig { gravity, max_step: 1e-3, ..PlantConfig::default() },
+    )
+    .unwrap();
+    plant.reset(&setup.home, &vec![0.0; n]).unwrap();
+    let (dt, mut tripped_at, mut after, mut sq) = (0.004, None, 0usize, 0.0);
+    let mut tele = Vec::new();
+    for k in 0..2500 {
+        let t = k as f64 * dt;
+        lp.on_state(&message(&names, &plant, t), ROBOT, t).unwrap();
+        let Output::Command(c) = lp.tick(t, dt).unwrap() else { panic!("a command") };
+        for (j, (&c, l)) in c.iter().zip(&setup.gains.torque_limit).enumerate() {
+            assert!(c.is_finite() && c.abs() <= *l, "joint {j}: {c}");
+        }
+        let tau = c.to_vec();
+        plant.step(&tau, dt).unwrap();
+        let st = lp.controller().fel().unwrap().status();
+        if st.diverged.is_some() {
+            let first = tripped_at.is_none();
+            tripped_at.get_or_insert(t);
+            after += 1;
+            let terms = lp.controller().terms();
+            // From the tick after the trip (joints before the tripping one ran that tick).
+            assert!(first || terms.network.iter().all(|v| *v == 0.0), "the networks' share is off");
+            if tripped_at.is_some_and(|t0| t > t0 + 1.0) {
+                sq += (0..n).map(|j| (terms.p[j] / setup.gains.kp[j]).powi(2)).sum::<f64>();
+            }
+        }
+    }
+    let t0 = tripped_at.expect("the guard tripped");
+    assert!(t0 < 5.0 && after > 1000, "tripped at {t0} s, {after} ticks after");
+    lp.telemetry(10.0, &mut tele);
+    let i = TELEMETRY_SCALARS.iter().position(|s| *s == "diverged").unwrap();
+    assert_eq!(tele[i], 1.0);
+    assert_eq!(tele.len(), TELEMETRY_SCALARS.len() + TELEMETRY_ROWS.len() * n);
+    let ticks = after.saturating_sub(250).max(1);
+    let rms = (sq / (ticks * n) as f64).sqrt();
+    assert!(rms < 0.1, "tracking RMS {rms} rad under feedback alone after the trip");
+}
