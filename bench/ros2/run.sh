@@ -9,7 +9,7 @@
 # Issue 31's goals: p99 ≤ 0.5 ms at 1 kHz; 0 missed in 10 min at 500 Hz idle, ≤ 0.1 % busy;
 # learning cuts the held-out RMS ≥ 5× on the 7-DOF arm.
 #
-#   bench/ros2/run.sh [--minutes M] [--train-minutes T] [--learning-only] [--out FILE]
+#   [PLANTS="ours mujoco"] bench/ros2/run.sh [--minutes M] [--train-minutes T] [--learning-only] [--out FILE]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -92,7 +92,7 @@ table=$(mktemp)
   echo
   echo "| plant behind \`ros2 sim\` | PID alone, held-out RMS rad | PID + NN after $train min on-line, frozen, held-out RMS rad | ratio | goal ≥ 5× |"
   echo "|---|---|---|---|---|"
-  for plant in ours mujoco; do
+  for plant in ${PLANTS:-ours mujoco}; do
     run $plant 250 60 "$work/pid.log" --controller pid --seed 2
     run $plant 250 $((train * 60)) "$work/train.log" --controller fel --save-weights "$work/w.json"
     run $plant 250 60 "$work/test.log" --controller fel --seed 2 --learning-rate 0 --load-weights "$work/w.json"

@@ -307,3 +307,21 @@ fn bad_drive_extension_is_reported() {
         .replace("</robot>", r#"<neuromotor joint="j2" stiffness="10"/></robot>"#);
     assert!(err_text(&text).contains("needs both motor_inertia and stiffness"));
 }
+
+/// A chain loaded from an exported URDF exports again (what `learn` and `ros2 sim --plant
+/// mujoco` hand MuJoCo for a user's file): the last export's tool link is one of its frames,
+/// and the new tool link takes a name not yet used — MuJoCo refuses a repeated URDF name.
+#[test]
+fn a_re_exported_urdf_keeps_its_names_unique() {
+    for m in all_models() {
+        let once = parse_urdf(&to_urdf(&m.chain), m.name, &UrdfOptions::default()).unwrap();
+        let text = to_urdf(&once);
+        let twice = parse_urdf(&text, m.name, &UrdfOptions::default())
+            .unwrap_or_else(|e| panic!("{}: {e}\n{text}", m.name));
+        assert_eq!(twice.dof(), m.chain.dof());
+        let links = text.matches("<link name=\"").count();
+        let unique_links: std::collections::HashSet<&str> =
+            text.split("<link name=\"").skip(1).filter_map(|s| s.split('"').next()).collect();
+        assert_eq!(links, unique_links.len(), "{}: a link name twice", m.name);
+    }
+}

@@ -21,10 +21,18 @@ pub fn to_urdf(chain: &Chain) -> String {
         links.push(massless(&f.name));
         joints.push(fixed(&format!("{}_frame_joint", f.name), body(f.link), &f.name, &f.pose));
     }
-    let tool_name = format!("{}_tool", chain.name());
+    // A chain loaded from an exported URDF has the last export's tool link among its frames:
+    // the new tool link takes a name not yet used (a URDF's names must be unique).
+    let taken = |n: &str| links.iter().any(|l| l.name == n) || joints.iter().any(|j| j.name == n);
+    let mut tool_name = format!("{}_tool", chain.name());
+    let mut k = 1;
+    while taken(&tool_name) || taken(&format!("{tool_name}_joint")) {
+        k += 1;
+        tool_name = format!("{}_tool{k}", chain.name());
+    }
+    let tool_joint = format!("{tool_name}_joint");
     links.push(massless(&tool_name));
     let tool_body = body(Some(chain.tool_link()));
-    let tool_joint = format!("{}_tool_joint", chain.name());
     joints.push(fixed(&tool_joint, tool_body, &tool_name, chain.tool()));
     let robot = u::Robot {
         name: chain.name().to_string(),
