@@ -116,8 +116,8 @@ fn chunk_records(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec
 }
 
 /// Appends the JointStates on `topic` of the MCAP bytes of `file` (named in errors) to `out`:
-/// every record in file order, chunks decompressed ([`chunk_records`]), channels matched to
-/// their topic and schema as they are declared.
+/// every record in file order, chunks decompressed to exactly their stated size (at most
+/// [`MAX_CHUNK`]), channels matched to their topic and schema as they are declared.
 ///
 /// # Errors
 /// Bytes that are not MCAP, the topic carrying another type, a message that does not decode.
