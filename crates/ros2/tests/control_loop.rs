@@ -41,6 +41,18 @@ fn message(names: &[String], p: &dyn Plant, t: f64) -> JointState {
     }
 }
 
+/// The built-in random moves of the arm's motion box, seed 3.
+fn moves(setup: &ArmSetup) -> RandomMoves {
+    RandomMoves::new(
+        JointBox { limits: motion_box(&setup.chain, &setup.home) },
+        &velocity_bounds(&setup.chain, 0.6),
+        0.5,
+        &setup.home,
+        3,
+    )
+    .unwrap()
+}
+
 fn builtin(moves: RandomMoves) -> ReferenceSource {
     ReferenceSource::Builtin(Box::new(moves))
 }
@@ -59,14 +71,7 @@ fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
     let (setup, gravity) = arm();
     let n = setup.chain.dof();
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
-    let moves = RandomMoves::new(
-        JointBox { limits: motion_box(&setup.chain, &setup.home) },
-        &velocity_bounds(&setup.chain, 0.6),
-        0.5,
-        &setup.home,
-        3,
-    )
-    .unwrap();
+    let moves = moves(&setup);
     let mut gains = setup.gains.clone();
     gains.window = 250;
     let pid = Pid::new(gains).unwrap();
@@ -163,18 +168,7 @@ fn limits_and_sizes_are_checked() {
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
     let pid =
         || NodeController::Pid(Box::new(Pid::new(PidGains::pd(&[1.0; 7], &[1.0; 7])).unwrap()));
-    let moves = || {
-        builtin(
-            RandomMoves::new(
-                JointBox { limits: motion_box(&setup.chain, &setup.home) },
-                &velocity_bounds(&setup.chain, 0.6),
-                0.5,
-                &setup.home,
-                3,
-            )
-            .unwrap(),
-        )
-    };
+    let moves = || builtin(moves(&setup));
     let mut cfg = config(&setup);
     cfg.torque_limit[2] = f64::NAN;
     let e = ControlLoop::new(names.clone(), pid(), moves(), cfg).unwrap_err();
@@ -215,14 +209,7 @@ fn the_node_drives_the_simulated_robot_over_dds_and_stops_when_it_goes_quiet() {
     let robot = std::thread::spawn(move || {
         sim::run(&sim_cfg, &mut plant, &Default::default(), |t| t > 4.0).unwrap()
     });
-    let moves = RandomMoves::new(
-        JointBox { limits: motion_box(&setup.chain, &setup.home) },
-        &velocity_bounds(&setup.chain, 0.6),
-        0.5,
-        &setup.home,
-        3,
-    )
-    .unwrap();
+    let moves = moves(&setup);
     let mut gains = setup.gains.clone();
     gains.window = 250;
     let mut lp = ControlLoop::new(
@@ -417,14 +404,7 @@ fn the_loop_allocates_nothing_per_state_and_tick() {
     use neuromotor_ros2::reference::TopicReference;
     let (setup, gravity) = arm();
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
-    let moves = RandomMoves::new(
-        JointBox { limits: motion_box(&setup.chain, &setup.home) },
-        &velocity_bounds(&setup.chain, 0.6),
-        0.5,
-        &setup.home,
-        3,
-    )
-    .unwrap();
+    let moves = moves(&setup);
     let fel = || {
         let cfg = FelConfig::newton_xu(setup.gains.torque_limit.clone(), 0.01, 1);
         let eval =
@@ -496,14 +476,7 @@ fn a_diverging_learner_trips_its_guard_and_the_arm_goes_on_under_feedback() {
     let (setup, gravity) = arm();
     let n = setup.chain.dof();
     let names: Vec<String> = setup.chain.joints().iter().map(|j| j.name.clone()).collect();
-    let moves = RandomMoves::new(
-        JointBox { limits: motion_box(&setup.chain, &setup.home) },
-        &velocity_bounds(&setup.chain, 0.6),
-        0.5,
-        &setup.home,
-        3,
-    )
-    .unwrap();
+    let moves = moves(&setup);
     let mut gains = setup.gains.clone();
     gains.window = 250;
     // A learning rate ten thousand times Newton & Xu's.
