@@ -5,21 +5,26 @@
 # robot played by Eclipse Cyclone DDS (crates/ros2/tests/peer/robot.py); missed deadlines
 # over MINUTES at 500 Hz, idle and beside two busy processes; and feedback-error learning
 # through DDS on `ros2 sim` (our plant and MuJoCo's): tracking RMS on held-out moves, the
-# trained networks frozen, against PID alone on the same moves.
+# trained networks frozen, against PID alone on the same moves. The deadline runs are made
+# twice: under Linux's normal time sharing, and with the node and the robot under SCHED_FIFO
+# at priority 50 with their memory locked (`--realtime-priority 50`, as ros2_control runs;
+# needs root or CAP_SYS_NICE), the busy processes left at normal priority.
 # Issue 31's goals: p99 ≤ 0.5 ms at 1 kHz; 0 missed in 10 min at 500 Hz idle, ≤ 0.1 % busy;
 # learning cuts the held-out RMS ≥ 5× on the 7-DOF arm.
 #
-#   [PLANTS="ours mujoco"] bench/ros2/run.sh [--minutes M] [--train-minutes T] [--learning-only] [--out FILE]
+#   [PLANTS="ours mujoco"] bench/ros2/run.sh [--minutes M] [--train-minutes T]
+#       [--only latency,deadlines,realtime,learning] [--learning-only] [--out FILE]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-minutes=10 train=5 out= learning_only=0
+minutes=10 train=5 out= only=latency,deadlines,realtime,learning
 while [ $# -gt 0 ]; do
   case $1 in
     --minutes) minutes=$2; shift 2 ;;
     --train-minutes) train=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    --learning-only) learning_only=1; shift ;;
+    --only) only=$2; shift 2 ;;
+    --learning-only) only=learning; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -33,6 +38,8 @@ export CYCLONEDDS_URI="file://$peer/cyclone-loopback.xml"
 work=$(mktemp -d)
 "$bin" models export seven-dof --out "$work/seven.urdf" >/dev/null
 domain=77
+# Whether section $1 is to be run.
+wanted() { case ",$only," in *",$1,"*) return 0 ;; *) return 1 ;; esac; }
 
 # The node's summary line as table cells: ticks, missed (%), p50 / p99 / max µs, delivery p99.
 cells() {
@@ -49,7 +56,8 @@ print(f"{t} | {miss} ({100 * int(miss) / int(t):.3f} %) | {p50} / {p99} / {mx} |
 PY
 }
 
-# run ROBOT RATE SECONDS LOG -- node options: the robot (ours|cyclone|mujoco), then the node.
+# run ROBOT RATE SECONDS LOG -- node options: the robot (ours|cyclone|mujoco), then the node;
+# SIM_OPTS: more options of `ros2 sim`.
 # The node starts first and waits for the robot's first state, so that the arm never hangs
 # uncontrolled; the robot ends after SECONDS and the node's watchdog ends the run.
 run() {
@@ -63,32 +71,40 @@ run() {
   case $robot in
     cyclone) "$NEUROMOTOR_CYCLONE_PEER" "$peer/robot.py" $domain "$secs" "$rate" >/dev/null 2>&1 ;;
     *) "$bin" ros2 sim --urdf "$urdf" --plant "$robot" --only-loopback --domain $domain \
-         --rate "$rate" --duration "$secs" >/dev/null 2>&1 ;;
+         --rate "$rate" --duration "$secs" ${SIM_OPTS:-} >/dev/null 2>&1 ;;
   esac
   wait $node_pid || true
 }
 
 table=$(mktemp)
 {
-  echo "Measured on $(nproc) cores, $(date -u +%Y-%m-%d), \`bench/ros2/run.sh --minutes $minutes --train-minutes $train\`."
+  echo "Measured on $(nproc) cores, $(date -u +%Y-%m-%d), \`bench/ros2/run.sh --minutes $minutes --train-minutes $train --only $only\`."
   echo
   echo "| robot | rate | run | ticks | missed deadlines | state → command p50 / p99 / max, µs | from the DDS source stamp, p99 µs | tracking RMS, rad |"
   echo "|---|---|---|---|---|---|---|---|"
-  [ $learning_only = 1 ] || for rate in 500 1000; do
+  wanted latency && for rate in 500 1000; do
     for robot in ours cyclone; do
       run $robot $rate 60 "$work/lat.log" --controller fel
       echo "| $robot | $rate Hz | 60 s, PID + NN | $(cells "$work/lat.log") |"
     done
   done
-  if [ $learning_only = 0 ]; then
-  run ours 500 $((minutes * 60)) "$work/idle.log" --controller fel
-  echo "| ours | 500 Hz | $minutes min idle, PID + NN | $(cells "$work/idle.log") |"
-  python3 -c "while True: pass" & b1=$!
-  python3 -c "while True: pass" & b2=$!
-  run ours 500 $((minutes * 60)) "$work/busy.log" --controller fel
-  kill $b1 $b2
-  echo "| ours | 500 Hz | $minutes min beside two busy processes, PID + NN | $(cells "$work/busy.log") |"
+  # deadlines LABEL [NODE OPTIONS]: MINUTES idle, then MINUTES beside two busy processes.
+  deadlines() {
+    local label=$1
+    shift
+    run ours 500 $((minutes * 60)) "$work/idle.log" --controller fel "$@"
+    echo "| ours | 500 Hz | $minutes min idle, PID + NN$label | $(cells "$work/idle.log") |"
+    python3 -c "while True: pass" & b1=$!
+    python3 -c "while True: pass" & b2=$!
+    run ours 500 $((minutes * 60)) "$work/busy.log" --controller fel "$@"
+    kill $b1 $b2
+    echo "| ours | 500 Hz | $minutes min beside two busy processes, PID + NN$label | $(cells "$work/busy.log") |"
+  }
+  if wanted deadlines; then deadlines ""; fi
+  if wanted realtime; then
+    SIM_OPTS="--realtime-priority 50" deadlines ", SCHED_FIFO 50" --realtime-priority 50
   fi
+  wanted learning || exit 0
   echo
   echo "| plant behind \`ros2 sim\` | PID alone, held-out RMS rad | PID + NN after $train min on-line, frozen, held-out RMS rad | ratio | goal ≥ 5× |"
   echo "|---|---|---|---|---|"

@@ -105,6 +105,11 @@ pub(crate) struct Ros2Common {
     /// A link's inertia that no real body has: refuse, keep as-is, or balance.
     #[arg(long, value_enum, default_value = "refuse")]
     pub(crate) inertia: values::InertiaArg,
+    /// Run under SCHED_FIFO at this priority (1–99; ros2_control's controller manager uses
+    /// 50) with the memory locked, as on a real arm; needs root, CAP_SYS_NICE or an rtprio
+    /// limit. Default: Linux's normal time sharing.
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub(crate) realtime_priority: Option<i32>,
 }
 
 #[derive(Debug, Args)]

@@ -33,11 +33,22 @@ fn seven_dof(dir: &Path) -> PathBuf {
 
 /// The robot and the node, each its own process; the node runs `args` for `secs`.
 fn closed_loop(urdf: &Path, domain: u16, secs: &str, args: &[&str]) -> (Output, Output) {
+    closed_loop_with(urdf, domain, secs, args, &[])
+}
+
+/// As [`closed_loop`], the robot with `sim_args`.
+fn closed_loop_with(
+    urdf: &Path,
+    domain: u16,
+    secs: &str,
+    args: &[&str],
+    sim_args: &[&str],
+) -> (Output, Output) {
     let common = |c: &mut Command| {
         c.arg("--urdf").arg(urdf).args(["--only-loopback", "--domain", &domain.to_string()]);
     };
     let mut sim = bin();
-    sim.args(["ros2", "sim", "--duration", "30"]);
+    sim.args(["ros2", "sim", "--duration", "30"]).args(sim_args);
     common(&mut sim);
     let mut sim = sim.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     let mut ctl = bin();
@@ -86,6 +97,22 @@ fn ros2_control_drives_ros2_sim_and_its_weights_load_back() {
         &["--controller", "fel", "--load-weights", w.to_str().unwrap(), "--learning-rate", "0"],
     );
     assert!(ctl.status.success(), "{}", text(&ctl));
+    // As on a real arm: the node and the robot under SCHED_FIFO with their memory locked —
+    // or, where the system does not permit it, refused before DDS, saying what to change.
+    let rt = ["--realtime-priority", "20"];
+    let (ctl, sim) = closed_loop_with(&urdf, domain, "1", &rt, &rt);
+    let (out, sim_out) = (text(&ctl), text(&sim));
+    if out.contains("real-time scheduling:") {
+        assert!(!ctl.status.success() && out.contains("needs root, CAP_"), "{out}");
+    } else {
+        assert!(
+            ctl.status.success() && out.contains("under SCHED_FIFO priority 20, memory locked"),
+            "{out}"
+        );
+        assert!(!sim_out.contains("real-time scheduling:"), "{sim_out}");
+        assert!(out.contains("pinned the publisher"), "{out}");
+        assert!(sim_out.contains("under SCHED_FIFO priority 20, memory locked"), "{sim_out}");
+    }
     // Another arm's file: refused before the node starts.
     let mut other = saved.clone();
     other["joints"][0] = "shoulder_of_another_arm".into();

@@ -7,7 +7,8 @@
 //! node's loop apart from DDS ([`control_loop`]: joint states by name from one pinned publisher,
 //! a controller that is a parameter ([`controller`]), a reference ([`mod@reference`]), efforts
 //! within the URDF's limits, a watchdog) and on DDS ([`node`]); a simulated robot behind the
-//! same topics ([`sim`]); rosbag2 joint states for `fit` ([`bag`]).
+//! same topics ([`sim`]); rosbag2 joint states for `fit` ([`bag`]); `SCHED_FIFO` and locked
+//! memory for both, as ros2_control runs on a real arm ([`realtime`]).
 //!
 //! ```
 //! use neuromotor_ros2::msgs::{JointState, Ros2Type};
@@ -21,6 +22,7 @@ pub mod controller;
 pub mod joints;
 pub mod msgs;
 pub mod node;
+pub mod realtime;
 pub mod reference;
 pub mod sim;
 
@@ -124,4 +126,7 @@ pub enum Error {
     /// DDS refused (the participant, a topic, a reader or writer).
     #[error("DDS: {0}")]
     Dds(String),
+    /// The real-time set-up was refused ([`realtime::apply`]).
+    #[error("real-time scheduling: {0}")]
+    Realtime(String),
 }

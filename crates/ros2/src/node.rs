@@ -40,6 +40,9 @@ pub struct NodeConfig {
     pub telemetry_every: usize,
     /// The robot's state rate, Hz: the controller's time step, and the watchdog's wake-up.
     pub rate_hz: f64,
+    /// Real-time scheduling, applied to the calling thread before the DDS participant starts
+    /// (its threads inherit it); `None`: Linux's normal time sharing.
+    pub realtime: Option<crate::realtime::Realtime>,
 }
 
 impl NodeConfig {
@@ -54,6 +57,7 @@ impl NodeConfig {
             telemetry: "/neuromotor/telemetry".into(),
             telemetry_every: (rate_hz / 50.0).round().max(1.0) as usize,
             rate_hz,
+            realtime: None,
         }
     }
 }
@@ -197,6 +201,10 @@ fn poll_error(e: std::io::Error) -> Error {
 
 impl Endpoints {
     fn open(cfg: &NodeConfig, lp: &ControlLoop) -> Result<Endpoints, Error> {
+        // Before the participant: its threads inherit the policy.
+        if let Some(rt) = &cfg.realtime {
+            crate::realtime::apply(rt)?;
+        }
         let ctx = cfg.transport.context()?;
         let (tx, settings) = mpsc::channel();
         let name = NodeName::new("/", &cfg.name).map_err(|e| dds(&e))?;

@@ -58,6 +58,10 @@ type Endpoints = (
 
 /// The robot's node: its joint states' writer (best effort) and commands' reader (reliable).
 fn open(cfg: &NodeConfig) -> Result<Endpoints, Error> {
+    // Before the participant: its threads inherit the policy.
+    if let Some(rt) = &cfg.realtime {
+        crate::realtime::apply(rt)?;
+    }
     let ctx = cfg.transport.context()?;
     let dds = |e: &dyn std::fmt::Debug| Error::Dds(format!("{e:?}"));
     let name = NodeName::new("/", &format!("{}_sim", cfg.name)).map_err(|e| dds(&e))?;

@@ -15,6 +15,7 @@ use neuromotor_robot::UrdfOptions;
 use neuromotor_ros2::control_loop::{ControlLoop, LoopConfig};
 use neuromotor_ros2::controller::{load, NodeController, Setting};
 use neuromotor_ros2::node::{self, Event, NodeConfig};
+use neuromotor_ros2::realtime::Realtime;
 use neuromotor_ros2::reference::{CriticalBox, ReferenceSource, TopicReference};
 use neuromotor_ros2::sim::{self, SimOptions};
 use neuromotor_ros2::Transport;
@@ -42,13 +43,19 @@ fn setup(c: &Ros2Common) -> anyhow::Result<(ArmSetup, Vector3<f64>, NodeConfig)>
     let mut cfg = NodeConfig::new(transport, c.rate);
     cfg.joint_states = c.joint_states.clone();
     cfg.command = c.command.clone();
+    cfg.realtime = c.realtime_priority.map(|priority| Realtime { priority, lock_memory: true });
     let nets = if cfg.transport.only.is_empty() {
         "every interface".to_string()
     } else {
         cfg.transport.only.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(", ")
     };
+    let sched = match c.realtime_priority {
+        Some(p) => format!("to run under SCHED_FIFO priority {p}, memory locked"),
+        None => "normal time sharing".into(),
+    };
     eprintln!(
-        "DDS domain {} on {nets}; joint states on {}, efforts on {} ({} joints, URDF order: {})",
+        "DDS domain {} on {nets}; joint states on {}, efforts on {} ({} joints, URDF order: {}); \
+         {sched}",
         cfg.transport.domain,
         cfg.joint_states,
         cfg.command,
