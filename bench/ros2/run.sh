@@ -12,16 +12,17 @@
 # Issue 31's goals: p99 ≤ 0.5 ms at 1 kHz; 0 missed in 10 min at 500 Hz idle, ≤ 0.1 % busy;
 # learning cuts the held-out RMS ≥ 5× on the 7-DOF arm.
 #
-#   [PLANTS="ours mujoco"] bench/ros2/run.sh [--minutes M] [--train-minutes T]
+#   [PLANTS="ours mujoco"] bench/ros2/run.sh [--minutes M] [--train-minutes T] [--learning-rate R]
 #       [--only latency,deadlines,realtime,learning] [--learning-only] [--out FILE]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-minutes=10 train=5 out= only=latency,deadlines,realtime,learning
+minutes=10 train=5 rate=0.01 out= only=latency,deadlines,realtime,learning
 while [ $# -gt 0 ]; do
   case $1 in
     --minutes) minutes=$2; shift 2 ;;
     --train-minutes) train=$2; shift 2 ;;
+    --learning-rate) rate=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --only) only=$2; shift 2 ;;
     --learning-only) only=learning; shift ;;
@@ -78,7 +79,7 @@ run() {
 
 table=$(mktemp)
 {
-  echo "Measured on $(nproc) cores, $(date -u +%Y-%m-%d), \`bench/ros2/run.sh --minutes $minutes --train-minutes $train --only $only\`."
+  echo "Measured on $(nproc) cores, $(date -u +%Y-%m-%d), \`bench/ros2/run.sh --minutes $minutes --train-minutes $train --learning-rate $rate --only $only\`."
   echo
   echo "| robot | rate | run | ticks | missed deadlines | state → command p50 / p99 / max, µs | from the DDS source stamp, p99 µs | tracking RMS, rad |"
   echo "|---|---|---|---|---|---|---|---|"
@@ -106,17 +107,18 @@ table=$(mktemp)
   fi
   wanted learning || exit 0
   echo
-  echo "| plant behind \`ros2 sim\` | PID alone, held-out RMS rad | PID + NN after $train min on-line, frozen, held-out RMS rad | ratio | goal ≥ 5× |"
-  echo "|---|---|---|---|---|"
+  echo "| plant behind \`ros2 sim\` | PID alone, held-out RMS rad | PID + NN after $train min on-line (learning rate $rate), frozen, held-out RMS rad | ratio | goal ≥ 5× | the same, the networks still learning on the held-out moves | ratio |"
+  echo "|---|---|---|---|---|---|---|"
   for plant in ${PLANTS:-ours mujoco}; do
     run $plant 250 60 "$work/pid.log" --controller pid --seed 2
-    run $plant 250 $((train * 60)) "$work/train.log" --controller fel --save-weights "$work/w.json"
+    run $plant 250 $((train * 60)) "$work/train.log" --controller fel --learning-rate "$rate" --save-weights "$work/w.json"
     run $plant 250 60 "$work/test.log" --controller fel --seed 2 --learning-rate 0 --load-weights "$work/w.json"
-    python3 - "$plant" "$work/pid.log" "$work/test.log" <<'PY'
+    run $plant 250 60 "$work/online.log" --controller fel --seed 2 --learning-rate "$rate" --load-weights "$work/w.json"
+    python3 - "$plant" "$work/pid.log" "$work/test.log" "$work/online.log" <<'PY'
 import re, sys
 rms = [float(re.search(r"tracking RMS ([\d.]+) rad", open(f).read()).group(1)) for f in sys.argv[2:]]
-r = rms[0] / rms[1]
-print(f"| {sys.argv[1]} (seven-dof) | {rms[0]:.4f} | {rms[1]:.4f} | {r:.1f}× | {'met' if r >= 5 else 'not met'} |")
+r, o = rms[0] / rms[1], rms[0] / rms[2]
+print(f"| {sys.argv[1]} (seven-dof) | {rms[0]:.4f} | {rms[1]:.4f} | {r:.1f}× | {'met' if r >= 5 else 'not met'} | {rms[2]:.4f} | {o:.1f}× |")
 PY
   done
 } | tee "$table"
