@@ -80,9 +80,11 @@ run() {
 table=$(mktemp)
 {
   echo "Measured on $(nproc) cores, $(date -u +%Y-%m-%d), \`bench/ros2/run.sh --minutes $minutes --train-minutes $train --learning-rate $rate --only $only\`."
-  echo
-  echo "| robot | rate | run | ticks | missed deadlines | state → command p50 / p99 / max, µs | from the DDS source stamp, p99 µs | tracking RMS, rad |"
-  echo "|---|---|---|---|---|---|---|---|"
+  if wanted latency || wanted deadlines || wanted realtime; then
+    echo
+    echo "| robot | rate | run | ticks | missed deadlines | state → command p50 / p99 / max, µs | from the DDS source stamp, p99 µs | tracking RMS, rad |"
+    echo "|---|---|---|---|---|---|---|---|"
+  fi
   wanted latency && for rate in 500 1000; do
     for robot in ours cyclone; do
       run $robot $rate 60 "$work/lat.log" --controller fel
