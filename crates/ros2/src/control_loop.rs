@@ -117,7 +117,7 @@ pub struct ControlLoop {
     qdd_r: Vec<f64>,
     tau: Vec<f64>,
     cfg: LoopConfig,
-    braking_since: Option<f64>,
+    braking_since: Option<(f64, f64)>,
     stopped: Option<StopReason>,
     counters: Counters,
 }
@@ -329,7 +329,10 @@ impl ControlLoop {
         }
         let Some(last) = self.last_state else { return Ok(Output::Wait) };
         if now - last > self.cfg.state_timeout || self.braking_since.is_some() {
-            let since = *self.braking_since.get_or_insert(now);
+            // The state before the gap that tripped it: a state that arrives while the brake
+            // acts does not call the stop off (the robot's stream was not to be trusted), and
+            // the reason names the gap, not that late state.
+            let (since, last) = *self.braking_since.get_or_insert((now, last));
             let fade = 1.0 - (now - since) / self.cfg.brake_time;
             if fade <= 0.0 {
                 self.tau.fill(0.0);

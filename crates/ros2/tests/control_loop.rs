@@ -118,6 +118,11 @@ fn the_loop_tracks_waits_clamps_refuses_and_stops_when_the_states_stop() {
                 bad.position[1] = f64::NAN;
                 assert!(matches!(lp.on_state(&bad, ROBOT, t), Err(Refusal::NotFinite { .. })));
             }
+        } else if k == 1520 {
+            // One late state while the brake acts (t = 6.08 s): it does not call the stop
+            // off, and the reason names the gap that tripped the watchdog, not this state.
+            assert!(braked > 0, "braking at {t}");
+            lp.on_state(&message(&names, &plant, t), ROBOT, t).unwrap();
         }
         match lp.tick(t, dt).unwrap() {
             Output::Command(c) => {
