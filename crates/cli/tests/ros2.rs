@@ -100,7 +100,7 @@ fn ros2_control_drives_ros2_sim_and_its_weights_load_back() {
     // As on a real arm: the node and the robot under SCHED_FIFO with their memory locked —
     // or, where the system does not permit it, refused before DDS, saying what to change.
     let rt = ["--realtime-priority", "20"];
-    let (ctl, sim) = closed_loop_with(&urdf, domain, "1", &rt, &rt);
+    let (ctl, sim) = closed_loop_with(&urdf, domain, "2", &rt, &rt);
     let (out, sim_out) = (text(&ctl), text(&sim));
     if out.contains("real-time scheduling:") {
         assert!(!ctl.status.success() && out.contains("needs root, CAP_"), "{out}");
