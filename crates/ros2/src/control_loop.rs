@@ -117,6 +117,7 @@ pub struct ControlLoop {
     qdd_r: Vec<f64>,
     tau: Vec<f64>,
     cfg: LoopConfig,
+    // When the brake began, and the last state before the gap that tripped it.
     braking_since: Option<(f64, f64)>,
     stopped: Option<StopReason>,
     counters: Counters,
