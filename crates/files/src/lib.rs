@@ -9,6 +9,12 @@
 //! - [`write_set`]: several files as one result — all staged first, then all renamed (a
 //!   failure before the renames leaves the earlier set untouched).
 //!
+//! A target that exists but is no regular file — a device such as `/dev/null` or `/dev/stdout`,
+//! a FIFO — is written straight into instead: renaming over it would put a regular file where
+//! the device was (as root, `/dev/null` itself, after which every `2>/dev/null` of the machine
+//! writes into a file and every read of it returns that text). A symbolic link is followed: the
+//! file it names is replaced, the link stays.
+//!
 //! Staging files are named `.NAME.PID.neuromotor-tmp`. A process killed between staging and
 //! rename leaves its staging file; every later write into the same folder removes those of
 //! processes that no longer run (on Linux, where `/proc` tells), so nothing accumulates.
@@ -129,28 +135,68 @@ fn commit(mut staged: Staged, path: &Path) -> Result<(), WriteError> {
     Ok(())
 }
 
+/// Where a write to `path` goes.
+enum Target {
+    /// A regular file (or none yet): staged beside it and renamed over it.
+    Replace(PathBuf),
+    /// A device, FIFO or socket: written into directly, never replaced.
+    Stream(PathBuf),
+}
+
+impl Target {
+    fn of(path: &Path) -> Target {
+        // `metadata` follows symbolic links, so `/dev/stdout` is the pipe or terminal it names.
+        match std::fs::metadata(path) {
+            Ok(m) if !m.is_file() && !m.is_dir() => Target::Stream(path.to_path_buf()),
+            Ok(m) if m.is_file() && path.is_symlink() => {
+                Target::Replace(std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()))
+            }
+            _ => Target::Replace(path.to_path_buf()),
+        }
+    }
+}
+
+/// `bytes` written into an existing device or FIFO.
+fn stream(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let mut f =
+        std::fs::OpenOptions::new().write(true).open(path).map_err(failed("opening", path))?;
+    f.write_all(bytes).map_err(failed("writing", path))?;
+    f.flush().map_err(failed("flushing", path))
+}
+
 /// Writes `bytes` to `path` atomically (never a half-written file); the directory is created
-/// when missing.
+/// when missing. A device or FIFO at `path` is written into, not replaced.
 ///
 /// # Errors
 /// The step that failed, with the file and the I/O error; the staging file is removed.
 pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), WriteError> {
-    let path = path.as_ref();
-    commit(stage(path, bytes)?, path)
+    match Target::of(path.as_ref()) {
+        Target::Replace(path) => commit(stage(&path, bytes)?, &path),
+        Target::Stream(path) => stream(&path, bytes),
+    }
 }
 
 /// Writes a set of files as one result: every file is written and flushed to a staging file
-/// beside its target first, and only when all are written are they renamed into place.
+/// beside its target first, and only when all are written are they renamed into place (devices
+/// and FIFOs among the targets are written then, in order).
 ///
 /// # Errors
 /// As [`write_atomic`]; a failure while staging leaves every target as it was.
 pub fn write_set<B: AsRef<[u8]>>(files: &[(PathBuf, B)]) -> Result<(), WriteError> {
     let staged = files
         .iter()
-        .map(|(path, bytes)| Ok((stage(path, bytes.as_ref())?, path)))
+        .map(|(path, bytes)| {
+            Ok(match Target::of(path) {
+                Target::Replace(path) => (Some(stage(&path, bytes.as_ref())?), path, bytes),
+                Target::Stream(path) => (None, path, bytes),
+            })
+        })
         .collect::<Result<Vec<_>, WriteError>>()?;
-    for (s, path) in staged {
-        commit(s, path)?;
+    for (s, path, bytes) in staged {
+        match s {
+            Some(s) => commit(s, &path)?,
+            None => stream(&path, bytes.as_ref())?,
+        }
     }
     Ok(())
 }
@@ -199,6 +245,47 @@ mod tests {
             .filter(|e| e.file_name().to_string_lossy().ends_with(STAGING_SUFFIX))
             .count();
         assert_eq!(staging, 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_or_fifo_is_written_into_never_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        // The null device stays a device (as root, renaming over it would make it a file).
+        if std::fs::metadata("/dev/null").is_ok_and(|m| m.file_type().is_char_device()) {
+            write_atomic("/dev/null", b"gone").unwrap();
+            write_set(&[(PathBuf::from("/dev/null"), b"gone")]).unwrap();
+            let m = std::fs::symlink_metadata("/dev/null").unwrap();
+            assert!(m.file_type().is_char_device(), "/dev/null is now {:?}", m.file_type());
+        }
+        // A FIFO: its reader gets the bytes, and it is still a FIFO afterwards.
+        let dir = fresh_dir("fifo");
+        let fifo = dir.join("pipe");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let reader = {
+                let fifo = fifo.clone();
+                std::thread::spawn(move || std::fs::read(fifo).unwrap())
+            };
+            write_atomic(&fifo, b"through").unwrap();
+            assert_eq!(reader.join().unwrap(), b"through");
+            assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+            assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_is_followed_and_kept() {
+        let dir = fresh_dir("link");
+        let (file, link) = (dir.join("model.json"), dir.join("current.json"));
+        std::fs::write(&file, b"old").unwrap();
+        std::os::unix::fs::symlink(&file, &link).unwrap();
+        write_atomic(&link, b"new").unwrap();
+        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read(&file).unwrap(), b"new");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
