@@ -5,6 +5,9 @@
 //! security, the same intruder is heard (and refused only by the pinning).
 #![cfg(feature = "security")]
 
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use neuromotor_control::{motion_box, velocity_bounds, ArmSetup, JointBox, Pid, RandomMoves};
@@ -23,8 +26,10 @@ struct Run {
     intruder_heard: usize,
 }
 
-/// The robot and the node for 3 s on `domain` (in the enclave when `enclave` is given), an
-/// intruder without credentials publishing joint states and reading commands beside them.
+/// The robot and the node on `domain` (in the enclave when `enclave` is given) for 3 s after the
+/// node pinned its publisher of joint states (the secure handshakes take seconds on a loaded
+/// machine; 20 s at most without a pin), an intruder without credentials publishing joint
+/// states and reading commands beside them until the node is done.
 fn run(domain: u16, enclave: Option<std::path::PathBuf>) -> Run {
     let m = models::by_name("seven-dof").unwrap();
     let setup = ArmSetup::for_chain(m.chain, &m.gravity).unwrap();
@@ -40,12 +45,15 @@ fn run(domain: u16, enclave: Option<std::path::PathBuf>) -> Run {
     .unwrap();
     plant.reset(&setup.home, &vec![0.0; n]).unwrap();
     let sim_cfg = cfg.clone();
+    let done = Arc::new(AtomicBool::new(false));
+    let robot_done = done.clone();
     let robot = std::thread::spawn(move || {
-        sim::run(&sim_cfg, &mut plant, &Default::default(), |t| t > 4.0).unwrap()
+        sim::run(&sim_cfg, &mut plant, &Default::default(), |_| robot_done.load(Ordering::Relaxed))
+            .unwrap()
     });
     // The intruder: plain DDS, loopback, the ROS 2 names.
     let intruder_names = names.clone();
-    let stop = Instant::now() + Duration::from_secs(4);
+    let intruder_done = done.clone();
     let intruder = std::thread::spawn(move || {
         let ctx = Transport::loopback(domain).context().unwrap();
         let mut node =
@@ -65,7 +73,7 @@ fn run(domain: u16, enclave: Option<std::path::PathBuf>) -> Run {
         let w = node.create_publisher::<JointState>(&st, Some(sq.clone())).unwrap();
         let r = node.create_subscription::<Float64MultiArray>(&ct, Some(pq)).unwrap();
         let mut heard = 0;
-        while Instant::now() < stop {
+        while !intruder_done.load(Ordering::Relaxed) {
             let forged = JointState {
                 name: intruder_names.clone(),
                 position: vec![1.0; intruder_names.len()],
@@ -103,7 +111,21 @@ fn run(domain: u16, enclave: Option<std::path::PathBuf>) -> Run {
         lcfg,
     )
     .unwrap();
-    let stats = node::run(&cfg, &mut lp, |t| t > 3.0, |e| eprintln!("{e:?}")).unwrap();
+    let started = Instant::now();
+    let pinned_at = Cell::new(None::<f64>);
+    let stats = node::run(
+        &cfg,
+        &mut lp,
+        |t| pinned_at.get().map_or(t > 20.0, |p| t > p + 3.0),
+        |e| {
+            if matches!(e, node::Event::Pinned(_)) && pinned_at.get().is_none() {
+                pinned_at.set(Some(started.elapsed().as_secs_f64()));
+            }
+            eprintln!("{e:?}");
+        },
+    )
+    .unwrap();
+    done.store(true, Ordering::Relaxed);
     robot.join().unwrap();
     let intruder_heard = intruder.join().unwrap();
     Run { commands: stats.commands, foreign: lp.counters().foreign, intruder_heard }
