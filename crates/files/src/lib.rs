@@ -156,12 +156,11 @@ impl Target {
     }
 }
 
-/// `bytes` written into an existing device or FIFO.
+/// `bytes` written into an existing device or FIFO (a `File` has no buffer to flush).
 fn stream(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let mut f =
         std::fs::OpenOptions::new().write(true).open(path).map_err(failed("opening", path))?;
-    f.write_all(bytes).map_err(failed("writing", path))?;
-    f.flush().map_err(failed("flushing", path))
+    f.write_all(bytes).map_err(failed("writing", path))
 }
 
 /// Writes `bytes` to `path` atomically (never a half-written file); the directory is created
@@ -259,17 +258,19 @@ mod tests {
             let m = std::fs::symlink_metadata("/dev/null").unwrap();
             assert!(m.file_type().is_char_device(), "/dev/null is now {:?}", m.file_type());
         }
-        // A FIFO: its reader gets the bytes, and it is still a FIFO afterwards.
+        // A FIFO: its reader gets the bytes, and it is still a FIFO afterwards. The reader
+        // answers through a channel with a deadline: a FIFO renamed over would leave it blocked
+        // for ever, and the test must fail then, not hang.
         let dir = fresh_dir("fifo");
         let fifo = dir.join("pipe");
         let made = std::process::Command::new("mkfifo").arg(&fifo).status();
         if made.is_ok_and(|s| s.success()) {
-            let reader = {
-                let fifo = fifo.clone();
-                std::thread::spawn(move || std::fs::read(fifo).unwrap())
-            };
+            let (tx, rx) = std::sync::mpsc::channel();
+            let path = fifo.clone();
+            std::thread::spawn(move || tx.send(std::fs::read(path).unwrap()));
             write_atomic(&fifo, b"through").unwrap();
-            assert_eq!(reader.join().unwrap(), b"through");
+            let read = rx.recv_timeout(std::time::Duration::from_secs(10));
+            assert_eq!(read.expect("the FIFO's reader got nothing in 10 s"), b"through");
             assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
             assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
         }
